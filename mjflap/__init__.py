@@ -1,0 +1,17 @@
+"""mjflap: a MuJoCo virtual robotic flapper for "Optimal Hovering Kinematics of Flapping Wings
+for Micro Air Vehicles".
+
+Python API (the CLI's verbs under the same names)::
+
+    from mjflap import KinematicParams, RunConfig, run_flapper, evaluate_log
+    result = run_flapper(KinematicParams(theta_f_deg=90), RunConfig(cycles=10))
+    result.measured.CL, result.model.CL
+"""
+from .errors import InputError, SimulationError
+from .evaluate import evaluate_log
+from .kinematics import KinematicParams, WingMotion, reference_motion
+from .runner import RunConfig, RunResult, run_flapper
+
+__version__ = "0.1.0"
+__all__ = ["InputError", "SimulationError", "KinematicParams", "WingMotion", "reference_motion",
+           "RunConfig", "RunResult", "run_flapper", "evaluate_log"]

@@ -1,0 +1,76 @@
+"""The aerodynamic-model interface.
+
+A model turns the wing's state into a wrench in the wing frame, moment about the wing base B.
+Each model supplies one numba-compiled scalar kernel; the step loop calls it once per physics
+step and the analysis calls the same kernel over a whole time series, so the rig's physics and
+the analysis model cannot drift apart.
+
+Kernel signature (all float64)::
+
+    kernel(state, r, c, dr, rho, coeffs, out) -> None
+      state  (5,)  theta_r rad, dtheta_f rad/s, dtheta_r rad/s, ddtheta_f rad/s^2, ddtheta_r rad/s^2
+      r, c, dr (N,) m, strip centres, chords and widths
+      rho    kg/m^3
+      coeffs (k,)  the model's coefficients, in the order of ``coefficient_names``
+      out    (6,)  written: F_x, F_y, F_z (N) and M_x, M_y, M_z (N m, about B), wing frame
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+
+@dataclass(frozen=True)
+class WingWrench:
+    """Aerodynamic wrench history.
+
+    Attributes:
+        force: (n, 3) N, wing frame.
+        moment: (n, 3) N m, about the wing base B, wing frame.
+    """
+    force: np.ndarray
+    moment: np.ndarray
+
+
+class AeroModel(ABC):
+    """A quasi-steady aerodynamic model of one rigid wing."""
+
+    name: str = ""
+    source: str = ""
+    coefficient_names: tuple = ()
+
+    @abstractmethod
+    def coefficients(self) -> np.ndarray:
+        """(k,) the coefficient vector passed to the kernel."""
+
+    @staticmethod
+    @abstractmethod
+    def kernel():
+        """The numba-compiled kernel (see module docstring)."""
+
+    def describe(self) -> dict:
+        return {"name": self.name, "source": self.source,
+                "coefficients": dict(zip(self.coefficient_names, self.coefficients().tolist()))}
+
+    def wrench(self, strips, rho, theta_r, dtheta_f, dtheta_r, ddtheta_f=None, ddtheta_r=None) -> WingWrench:
+        """Evaluate the kernel over a time series; every angle argument is (n,) in rad, rad/s, rad/s^2."""
+        theta_r = np.asarray(theta_r, dtype=float)
+        zeros = np.zeros_like(theta_r)
+        state = np.ascontiguousarray(np.stack([
+            theta_r, np.asarray(dtheta_f, float), np.asarray(dtheta_r, float),
+            zeros if ddtheta_f is None else np.asarray(ddtheta_f, float),
+            zeros if ddtheta_r is None else np.asarray(ddtheta_r, float)], axis=-1))
+        out = _batch(self.kernel(), state, np.ascontiguousarray(strips.r), np.ascontiguousarray(strips.c),
+                     np.ascontiguousarray(strips.dr), float(rho), self.coefficients())
+        return WingWrench(force=out[:, :3], moment=out[:, 3:])
+
+
+@numba.njit(cache=True)
+def _batch(kernel, state, r, c, dr, rho, coeffs):
+    out = np.empty((state.shape[0], 6))
+    for k in range(state.shape[0]):
+        kernel(state[k], r, c, dr, rho, coeffs, out[k])
+    return out

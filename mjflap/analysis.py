@@ -1,0 +1,101 @@
+"""Cycle metrics of a wrench history (Eqs. 8, 10, 20, 21) and the analysis model's evaluation.
+
+Power follows docs/paper-notes: Section V's "power required" is the negative of Eq. 10's
+M . omega, so P_rot = -M_y dtheta_r and P_flap = -M_z dtheta_f cos theta_r (W).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .aero import AeroModel, WingWrench
+from .frames import rot_y, rot_z
+from .kinematics import WingMotion
+from .wing import Strips
+
+
+@dataclass(frozen=True)
+class ForceSeries:
+    """Force and power histories derived from a wing-frame wrench (Eqs. 8, 10).
+
+    Attributes:
+        L: (n,) N, lift: z_1 component of R_1^w F (normal to the stroke plane).
+        D: (n,) N, drag: x_1 component of R_1^w F (in the stroke plane).
+        Fv: (n,) N, vertical force: z_o component of R_o^s R_s^1 R_1^w F (z_o up).
+        Fh: (n,) N, horizontal force: x_o component.
+        P_rot: (n,) W, power required to rotate, -M_y dtheta_r.
+        P_flap: (n,) W, power required to flap, -M_z dtheta_f cos theta_r.
+    """
+    L: np.ndarray
+    D: np.ndarray
+    Fv: np.ndarray
+    Fh: np.ndarray
+    P_rot: np.ndarray
+    P_flap: np.ndarray
+
+
+@dataclass(frozen=True)
+class CycleMetrics:
+    """Cycle-averaged performance (Eq. 21, Sec. IV.E, Sec. V); means over whole beats.
+
+    Attributes:
+        CL: mean(L) / (0.5 rho S2 pi^2 (f Theta_f)^2).
+        CD: mean(|D|) / the same.
+        L_over_D: mean(L) / mean(|D|).
+        Fv: N, mean vertical force.
+        Fh: N, mean horizontal force.
+        Fv_over_D: mean(Fv) / mean(|D|).
+        P_rot: W, mean rotational power required.
+        P_flap: W, mean flapping power required.
+        P_total: W, P_rot + P_flap (P_a of Sec. V).
+        L: N, mean lift.
+        D: N, mean |drag|.
+    """
+    CL: float
+    CD: float
+    L_over_D: float
+    Fv: float
+    Fh: float
+    Fv_over_D: float
+    P_rot: float
+    P_flap: float
+    P_total: float
+    L: float
+    D: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def force_series(wrench: WingWrench, motion: WingMotion) -> ForceSeries:
+    """Eq. 8 and Eq. 10 on a wrench history (n samples) and the motion it belongs to."""
+    F, M = wrench.force, wrench.moment
+    frame1 = np.einsum("nij,nj->ni", rot_y(motion.theta_r), F)
+    inertial = np.einsum("ij,nj->ni", rot_y(motion.beta), np.einsum("nij,nj->ni", rot_z(motion.theta_f), frame1))
+    return ForceSeries(L=frame1[:, 2], D=frame1[:, 0], Fv=inertial[:, 2], Fh=inertial[:, 0],
+                       P_rot=-M[:, 1] * motion.dtheta_r,
+                       P_flap=-M[:, 2] * motion.dtheta_f * np.cos(motion.theta_r))
+
+
+def force_scale(strips: Strips, rho: float, f: float, theta_f: float) -> float:
+    """N, the denominator of Eq. 21: 0.5 rho S2 pi^2 (f Theta_f)^2 (theta_f in rad)."""
+    return 0.5 * rho * strips.S2 * math.pi**2 * (f * theta_f) ** 2
+
+
+def cycle_metrics(series: ForceSeries, strips: Strips, rho: float, f: float, theta_f: float) -> CycleMetrics:
+    """Cycle averages of a ForceSeries holding whole beats; theta_f is Theta_f in rad."""
+    q = force_scale(strips, rho, f, theta_f)
+    L, D = float(np.mean(series.L)), float(np.mean(np.abs(series.D)))
+    Fv, Fh = float(np.mean(series.Fv)), float(np.mean(series.Fh))
+    Pr, Pf = float(np.mean(series.P_rot)), float(np.mean(series.P_flap))
+    return CycleMetrics(CL=L / q, CD=D / q, L_over_D=L / D if D else math.nan, Fv=Fv, Fh=Fh,
+                        Fv_over_D=Fv / D if D else math.nan, P_rot=Pr, P_flap=Pf, P_total=Pr + Pf,
+                        L=L, D=D)
+
+
+def model_wrench(model: AeroModel, strips: Strips, rho: float, motion: WingMotion) -> WingWrench:
+    """The analysis model evaluated on a motion."""
+    return model.wrench(strips, rho, motion.theta_r, motion.dtheta_f, motion.dtheta_r,
+                        motion.ddtheta_f, motion.ddtheta_r)

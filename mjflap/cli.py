@@ -1,0 +1,160 @@
+"""The ``mjflap`` command line.
+
+Bad input prints one line on stderr naming the value and its allowed range, and exits with
+code 2; a diverging simulation prints one line and exits with code 1.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+
+from .errors import InputError, SimulationError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        raise InputError(message)
+
+
+def _finite(text):
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return v
+
+
+def _integer(text):
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+
+
+def _add_run_args(p):
+    from .kinematics import KinematicParams
+    from .runner import RunConfig
+    k, c = KinematicParams(), RunConfig()
+    p.add_argument("--theta-f", type=_finite, default=k.theta_f_deg, help="stroke amplitude Theta_f, deg, (0, 90] (default %(default)s)")
+    p.add_argument("--alpha", type=_finite, default=None, help="alpha* = alpha_u = alpha_d, deg, (0, 90) (default 35)")
+    p.add_argument("--alpha-d", type=_finite, default=None, help="downstroke angle of attack, deg (overrides --alpha)")
+    p.add_argument("--alpha-u", type=_finite, default=None, help="upstroke angle of attack, deg (overrides --alpha)")
+    p.add_argument("--phi-r", type=_finite, default=k.phi_r_deg, help="rotation phase phi_r, deg, [-30, 30] (default %(default)s)")
+    p.add_argument("--delta-t", type=_finite, default=k.delta_t, help="flip-duration parameter delta_T of Eq. 18, > 0 (default %(default)s)")
+    p.add_argument("--beta", type=_finite, default=k.beta_deg, help="stroke-plane inclination, deg, [0, 90] (default %(default)s)")
+    p.add_argument("--re", type=_finite, default=c.re, help="Reynolds number (Eq. 20), sets f (default %(default)s)")
+    p.add_argument("--cycles", type=_integer, default=c.cycles, help="measured beats (default %(default)s)")
+    p.add_argument("--settle-cycles", type=_integer, default=c.settle_cycles, help="discarded beats first (default %(default)s)")
+    p.add_argument("--strips", type=_integer, default=c.strips, help="blade elements (default %(default)s)")
+    p.add_argument("--seed", type=_integer, default=c.seed, help="sensor-noise seed (default %(default)s)")
+    p.add_argument("--rho", type=_finite, default=c.rho, help="air density, kg/m^3 (default %(default)s)")
+    p.add_argument("--physics", default=c.physics, help="aero model acting in the rig (default %(default)s)")
+    p.add_argument("--model", default=c.model, help="aero model the measurements are compared with (default %(default)s)")
+    p.add_argument("--truncated", action="store_true", help="analysis model C1 F1 only (same as --model paper-truncated)")
+    p.add_argument("--out", default=None, help="folder for run.json, encoder.csv, cycle.csv")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+
+
+def _params_from(a):
+    from .kinematics import KinematicParams
+    alpha = 35.0 if a.alpha is None else a.alpha
+    return KinematicParams(theta_f_deg=a.theta_f, alpha_d_deg=alpha if a.alpha_d is None else a.alpha_d,
+                           alpha_u_deg=alpha if a.alpha_u is None else a.alpha_u, phi_r_deg=a.phi_r,
+                           delta_t=a.delta_t, beta_deg=a.beta)
+
+
+def _cmd_run(a):
+    from .atomic import csv_text, write_dir
+    from .runner import RunConfig, run_flapper
+    params = _params_from(a)
+    config = RunConfig(re=a.re, cycles=a.cycles, settle_cycles=a.settle_cycles, strips=a.strips, seed=a.seed,
+                       rho=a.rho, physics=a.physics, model="paper-truncated" if a.truncated else a.model)
+    if a.out is not None and os.path.exists(a.out) and not os.path.isdir(a.out):
+        raise InputError(f"--out {a.out!r} exists and is not a folder")
+    result = run_flapper(params, config)
+    obj = result.to_dict()
+    if a.out is not None:
+        e, b = result.encoder, result.beat
+        names = ("F_x", "F_z", "M_y", "M_z", "L", "D")
+        write_dir(a.out, {
+            "run.json": json.dumps(obj, indent=2) + "\n",
+            "encoder.csv": csv_text(["t", "theta_f", "theta_r", "dtheta_f", "dtheta_r"],
+                                    [e.t, e.theta_f, e.theta_r, e.dtheta_f, e.dtheta_r]),
+            "cycle.csv": csv_text(["t_over_T"] + [f"measured_{n}" for n in names] + [f"model_{n}" for n in names],
+                                  [b.t_over_T] + [b.measured[n] for n in names] + [b.model[n] for n in names]),
+        })
+    if a.json:
+        print(json.dumps(obj, indent=2))
+    else:
+        print(_run_table(result))
+
+
+def _run_table(r) -> str:
+    p = r.params
+    lines = [f"mjflap run: Theta_f {p.theta_f_deg:g} deg, alpha_d {p.alpha_d_deg:g} deg, alpha_u {p.alpha_u_deg:g} deg, "
+             f"phi_r {p.phi_r_deg:g} deg, delta_T {p.delta_t:g}, beta {p.beta_deg:g} deg",
+             f"  physics {r.config.physics}, model {r.config.model}, {r.config.cycles} measured beats, seed {r.config.seed}",
+             f"  f = {r.f:.4f} Hz   Re = {r.Re:.0f}   K = {r.K:.4f}   DAQ {r.sample_rate:.0f} Hz, physics x{r.substeps}",
+             f"  tracking RMS: flap {r.tracking_rms_deg['flap']:.4f} deg, rotation {r.tracking_rms_deg['rot']:.4f} deg",
+             "",
+             f"  {'metric':<12}{'unit':<6}{'measured':>14}{'model':>14}{'diff %':>9}"]
+    units = {"CL": "-", "CD": "-", "L_over_D": "-", "Fv": "N", "Fh": "N", "Fv_over_D": "-", "P_rot": "W",
+             "P_flap": "W", "P_total": "W"}
+    m, q = r.measured.to_dict(), r.model.to_dict()
+    for k, u in units.items():
+        diff = 100 * (m[k] / q[k] - 1) if abs(q[k]) > 1e-6 else float("nan")
+        lines.append(f"  {k:<12}{u:<6}{m[k]:>14.6g}{q[k]:>14.6g}{diff:>9.2f}")
+    lines.append(f"  wall time {r.wall_s:.2f} s")
+    return "\n".join(lines)
+
+
+def _cmd_evaluate(a):
+    from .evaluate import evaluate_log
+    ev = evaluate_log(a.file, beta_deg=a.beta, rho=a.rho, model="paper-truncated" if a.truncated else a.model,
+                      strips=a.strips)
+    obj = ev.to_dict()
+    if a.json:
+        print(json.dumps(obj, indent=2))
+        return
+    print(f"mjflap evaluate {a.file}: model {ev.model}, {ev.cycles} beats")
+    print(f"  f = {ev.f:.4f} Hz   Theta_f = {math.degrees(ev.theta_f):.3f} deg   Re = {ev.Re:.0f}   K = {ev.K:.4f}")
+    for k, u in (("CL", "-"), ("CD", "-"), ("L_over_D", "-"), ("Fv", "N"), ("Fh", "N"), ("Fv_over_D", "-"),
+                 ("P_rot", "W"), ("P_flap", "W"), ("P_total", "W")):
+        print(f"  {k:<12}{u:<4}{obj[k]:>14.6g}")
+
+
+def main(argv=None) -> int:
+    parser = _Parser(prog="mjflap", description="MuJoCo virtual robotic flapper (Optimal Hovering Kinematics of Flapping Wings).")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    p_run = sub.add_parser("run", help="one virtual experiment on the flapper")
+    _add_run_args(p_run)
+    p_ev = sub.add_parser("evaluate", help="the analysis model on an encoder log")
+    p_ev.add_argument("file", help="CSV with t, theta_f, theta_r [, dtheta_f, dtheta_r] (s, rad, rad/s)")
+    p_ev.add_argument("--beta", type=_finite, default=0.0, help="stroke-plane inclination, deg (default 0)")
+    p_ev.add_argument("--rho", type=_finite, default=1.2, help="air density, kg/m^3 (default 1.2)")
+    p_ev.add_argument("--model", default="paper", help="analysis model (default paper)")
+    p_ev.add_argument("--truncated", action="store_true", help="same as --model paper-truncated")
+    p_ev.add_argument("--strips", type=_integer, default=40, help="blade elements (default 40)")
+    p_ev.add_argument("--json", action="store_true", help="print one JSON object")
+    try:
+        a = parser.parse_args(argv)
+        {"run": _cmd_run, "evaluate": _cmd_evaluate}[a.command](a)
+    except InputError as e:
+        print(f"mjflap: error: {e}", file=sys.stderr)
+        return 2
+    except SimulationError as e:
+        print(f"mjflap: simulation error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("mjflap: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,37 @@
+"""The one exception type for bad user input.
+
+The CLI turns it into one line on stderr and exit code 2; the Python API raises it as an
+ordinary ``ValueError`` subclass so callers can catch it.
+"""
+
+
+class InputError(ValueError):
+    """A value outside its allowed range, a malformed file, or a missing model file."""
+
+
+class SimulationError(RuntimeError):
+    """The simulation diverged (non-finite state or a MuJoCo warning)."""
+
+
+def require_finite(name, value):
+    """Return ``float(value)``; raise InputError if it is not a finite number."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {value!r} is not a number") from None
+    if v != v or v in (float("inf"), float("-inf")):
+        raise InputError(f"{name} = {value!r} must be a finite number")
+    return v
+
+
+def require_range(name, value, lo, hi, unit="", lo_open=False, hi_open=False):
+    """Return ``float(value)`` after checking ``lo <(=) value <(=) hi``; else InputError."""
+    v = require_finite(name, value)
+    bad_lo = v <= lo if lo_open else v < lo
+    bad_hi = v >= hi if hi_open else v > hi
+    if bad_lo or bad_hi:
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        u = f" {unit}" if unit else ""
+        raise InputError(f"{name} = {value!r}{u} is outside the allowed range {left}{lo:g}, {hi:g}{right}{u}")
+    return v

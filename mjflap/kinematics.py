@@ -1,0 +1,192 @@
+"""Kinematic parameters and the robotic flapper's reference trajectories (Eqs. 17-18).
+
+Angles in the parameter set are in degrees (as the paper states them); every array is in rad.
+Conventions (docs/paper-notes): the downstroke is dtheta_f/dt < 0 with theta_r = theta_r^d > 0;
+F(t) of Eq. 18 is in degrees; phi_r is the phase of the clipped forcing F(t); with phi_r = 0
+the zero crossings of F fall on the stroke reversals.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .errors import InputError, require_range
+
+DEFAULT_HARMONICS = ((1.0, math.pi / 2), (0.0, 0.0), (0.0, 0.0))
+"""Flap shape of Eq. 17 as (c_n / c_1, theta_n rad), n = 1..3. The fundamental's phase pi/2
+puts mid-downstroke at t = 0 (theta_f = -Theta_f sin(2 pi f t)), which makes the zero
+crossings of F(t) fall on the stroke reversals for phi_r = 0. Until the thorax model supplies
+fitted harmonics, the flap reference is the first harmonic alone."""
+
+FORCING_GRID = 8192
+"""Samples per cycle on which the clipped forcing F(t) is Fourier-transformed (Eq. 18); its
+harmonics fall as 1/n^2, so aliasing at this size is below 1e-8 of F."""
+
+
+@dataclass(frozen=True)
+class KinematicParams:
+    """One kinematic set {Theta_f, alpha_u, alpha_d, phi_r, Delta_T, beta} (Sec. II.C, III.A).
+
+    Attributes:
+        theta_f_deg: Theta_f, deg, stroke amplitude = c_1 of Eq. 17; (0, 90].
+        alpha_d_deg: alpha_d = 90 - theta_r^d, deg, downstroke angle of attack; (0, 90).
+        alpha_u_deg: alpha_u = 90 + theta_r^u, deg, upstroke angle of attack; (0, 90).
+        phi_r_deg: phi_r, deg, phase of the rotation forcing (> 0: advanced flip); [-30, 30].
+        delta_t: delta_T of Eq. 18 (dimensionless; 90 slow, 150 nominal, 3000 fast); > 0.
+        beta_deg: beta, deg, stroke-plane inclination; [0, 90].
+        harmonics: ((c_n / c_1, theta_n rad), n = 1..3), the flap shape of Eq. 17.
+    """
+    theta_f_deg: float = 70.0
+    alpha_d_deg: float = 35.0
+    alpha_u_deg: float = 35.0
+    phi_r_deg: float = 0.0
+    delta_t: float = 150.0
+    beta_deg: float = 0.0
+    harmonics: tuple = field(default=DEFAULT_HARMONICS)
+
+    def __post_init__(self):
+        # Bounds of Eqs. 23-25. Theta_f = 90 deg and phi_r = +-30 deg are included because the
+        # paper's own experiments use them; the angles of attack stay strictly inside (0, 90).
+        require_range("theta_f", self.theta_f_deg, 0.0, 90.0, "deg", lo_open=True)
+        require_range("alpha_d", self.alpha_d_deg, 0.0, 90.0, "deg", lo_open=True, hi_open=True)
+        require_range("alpha_u", self.alpha_u_deg, 0.0, 90.0, "deg", lo_open=True, hi_open=True)
+        require_range("phi_r", self.phi_r_deg, -30.0, 30.0, "deg")
+        require_range("delta_t", self.delta_t, 0.0, 1e6, lo_open=True)
+        require_range("beta", self.beta_deg, 0.0, 90.0, "deg")
+        h = tuple((float(a), float(p)) for a, p in self.harmonics)
+        if len(h) != 3 or h[0][0] != 1.0 or not all(math.isfinite(a) and math.isfinite(p) for a, p in h):
+            raise InputError(f"harmonics = {self.harmonics!r} must be three finite (c_n/c_1, theta_n) pairs with c_1/c_1 = 1")
+        object.__setattr__(self, "harmonics", h)
+        for name in ("theta_f_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg", "delta_t", "beta_deg"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+
+    @property
+    def theta_f(self) -> float:
+        """Theta_f, rad."""
+        return math.radians(self.theta_f_deg)
+
+    @property
+    def beta(self) -> float:
+        """beta, rad."""
+        return math.radians(self.beta_deg)
+
+    @property
+    def theta_r_down_deg(self) -> float:
+        """theta_r^d = 90 - alpha_d, deg (> 0)."""
+        return 90.0 - self.alpha_d_deg
+
+    @property
+    def theta_r_up_deg(self) -> float:
+        """theta_r^u = alpha_u - 90, deg (< 0)."""
+        return self.alpha_u_deg - 90.0
+
+    def with_(self, **changes) -> "KinematicParams":
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        return {"theta_f_deg": self.theta_f_deg, "alpha_d_deg": self.alpha_d_deg,
+                "alpha_u_deg": self.alpha_u_deg, "phi_r_deg": self.phi_r_deg,
+                "delta_t": self.delta_t, "beta_deg": self.beta_deg,
+                "harmonics": [{"n": n + 1, "c_over_c1": a, "theta_n_rad": p}
+                              for n, (a, p) in enumerate(self.harmonics)]}
+
+
+@dataclass(frozen=True)
+class WingMotion:
+    """Sampled wing kinematics, uniform in time.
+
+    Attributes:
+        t: (n,) s.
+        theta_f, dtheta_f, ddtheta_f: (n,) rad, rad/s, rad/s^2, flap angle about z_s.
+        theta_r, dtheta_r, ddtheta_r: (n,) rad, rad/s, rad/s^2, rotation angle about y_1.
+        f: Hz, flapping frequency.
+        beta: rad, stroke-plane inclination.
+    """
+    t: np.ndarray
+    theta_f: np.ndarray
+    dtheta_f: np.ndarray
+    ddtheta_f: np.ndarray
+    theta_r: np.ndarray
+    dtheta_r: np.ndarray
+    ddtheta_r: np.ndarray
+    f: float
+    beta: float
+
+    @property
+    def samples_per_cycle(self) -> int:
+        """Samples in one beat; the motion must hold whole beats on a uniform grid."""
+        return int(round(1.0 / (self.f * (self.t[1] - self.t[0]))))
+
+    def slice(self, start: int, stop: int) -> "WingMotion":
+        s = slice(start, stop)
+        return replace(self, t=self.t[s], theta_f=self.theta_f[s], dtheta_f=self.dtheta_f[s],
+                       ddtheta_f=self.ddtheta_f[s], theta_r=self.theta_r[s],
+                       dtheta_r=self.dtheta_r[s], ddtheta_r=self.ddtheta_r[s])
+
+
+def flap_reference(t, f, params: KinematicParams):
+    """Eq. 17: (theta_f, dtheta_f, ddtheta_f), each shaped like ``t`` (s); rad, rad/s, rad/s^2."""
+    t = np.asarray(t, dtype=float)
+    th, dth, ddth = (np.zeros_like(t) for _ in range(3))
+    for n, (ratio, phase) in enumerate(params.harmonics, start=1):
+        if ratio == 0.0:
+            continue
+        w = 2.0 * math.pi * n * f
+        c = params.theta_f * ratio
+        arg = w * t + phase
+        th += c * np.cos(arg)
+        dth -= c * w * np.sin(arg)
+        ddth -= c * w * w * np.cos(arg)
+    return th, dth, ddth
+
+
+def rotation_forcing_deg(phase, params: KinematicParams):
+    """F of Eq. 18 in degrees at cycle phase ``phase`` = f t (cycles): the clipped cosine."""
+    raw = params.delta_t * np.cos(2.0 * math.pi * np.asarray(phase) + math.radians(params.phi_r_deg))
+    return np.clip(raw, params.theta_r_up_deg, params.theta_r_down_deg)
+
+
+def rotation_filter_response(n):
+    """Eq. 18's transfer function at harmonic n of f (dimensionless; f cancels out):
+    400 / (400 - (2 pi n)^2 + i 30 (2 pi n)). Natural frequency 20 f, damping ratio 0.75."""
+    w = 2.0 * math.pi * np.asarray(n, dtype=float)
+    return 400.0 / (400.0 - w * w + 1j * 30.0 * w)
+
+
+def rotation_reference_grid(f, params: KinematicParams, samples_per_cycle: int):
+    """Periodic steady state of Eq. 18 on the grid t_k = k / (f N), k = 0..N-1.
+
+    Solved in the frequency domain (exactly periodic, no start-up transient, smooth in the
+    parameters, which the optimiser needs). Returns (theta_r, dtheta_r, ddtheta_r), each (N,),
+    rad, rad/s, rad/s^2.
+    """
+    N = int(samples_per_cycle)
+    q = max(1, -(-FORCING_GRID // N))
+    M = N * q
+    F = np.deg2rad(rotation_forcing_deg(np.arange(M) / M, params))
+    X = np.fft.rfft(F) * rotation_filter_response(np.arange(M // 2 + 1))
+    w = 2.0 * math.pi * f * np.arange(M // 2 + 1)
+    th = np.fft.irfft(X, M)[::q]
+    dth = np.fft.irfft(1j * w * X, M)[::q]
+    ddth = np.fft.irfft(-(w * w) * X, M)[::q]
+    return th, dth, ddth
+
+
+def reference_motion(params: KinematicParams, f: float, samples_per_cycle: int, cycles: int) -> WingMotion:
+    """The Eq. 17-18 references sampled on ``cycles`` whole beats of ``samples_per_cycle`` samples."""
+    N = int(samples_per_cycle)
+    t = np.arange(N * cycles) / (f * N)
+    thf, dthf, ddthf = flap_reference(t, f, params)
+    thr, dthr, ddthr = (np.tile(a, cycles) for a in rotation_reference_grid(f, params, N))
+    return WingMotion(t=t, theta_f=thf, dtheta_f=dthf, ddtheta_f=ddthf, theta_r=thr,
+                      dtheta_r=dthr, ddtheta_r=ddthr, f=float(f), beta=params.beta)
+
+
+def fundamental(x, cycles: int):
+    """(amplitude, phase rad) of the first harmonic of a record holding ``cycles`` whole beats:
+    x ~ amplitude cos(2 pi f t + phase) with t from the first sample."""
+    x = np.asarray(x, dtype=float)
+    X = np.fft.rfft(x)
+    return 2.0 * abs(X[cycles]) / x.size, float(np.angle(X[cycles]))

@@ -1,0 +1,373 @@
+"""The virtual robotic flapper: MJCF loading, servos and the one step loop.
+
+This is the only module that touches ``MjData``. Each physics step runs
+
+    ctrl <- servo command;  mj_step1  (positions, velocities of the *current* state)
+    aero model(current state) -> wing-frame wrench -> world frame, about the COM -> xfrc_applied
+    mj_step2  (accelerations, force/torque sensors, integration)
+
+so the aerodynamics always use the state being integrated, never last step's. Only loads
+applied through ``xfrc_applied`` reach the force/torque sensor as external loads: MuJoCo's
+own fluid forces or ``qfrc_applied`` would pass "through the joint" and be invisible to it,
+which is why the aerodynamics go through ``xfrc_applied``.
+
+Two implementations of the same loop exist: ``loop="compiled"`` (numba, calling MuJoCo's C
+``mj_step1``/``mj_step2`` directly, the default) and ``loop="python"`` (the plain reference,
+through the Python bindings). tests/test_rig.py checks they agree.
+"""
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+from dataclasses import dataclass
+
+import mujoco
+import numba
+import numpy as np
+
+from .aero import AeroModel, PaperModel
+from .errors import InputError, SimulationError
+from .kinematics import WingMotion
+from .mass import MassProperties
+from .wing import DEFAULT_PLANFORM, MODELS_DIR, Planform, Strips, load_planform
+
+DEFAULT_MODEL = os.path.join(MODELS_DIR, "flapper", "scene.xml")
+SAMPLE_INTERVAL = 2e-4
+"""s, target DAQ sample interval (~5 kHz): the run uses T / round(T / 2e-4 s), a whole
+number of samples per beat."""
+PHYSICS_SUBSTEPS = 4
+"""Physics steps per DAQ sample (~20 kHz physics). Semi-implicit Euler makes MuJoCo's
+velocities lag the positions by half a step, an O(dt) inconsistency the Newton-Euler
+subtraction sees as a residual (~19 torque resolutions of M_x at 5 kHz, ~5 at 20 kHz:
+benchmarks/ and tests/test_sensor.py)."""
+
+FLAP_JOINT, ROTATION_JOINT = "flap", "rotation"
+FLAP_ACTUATOR, ROTATION_ACTUATOR = "flap", "rotation"
+WING_BODY, STROKE_PLANE_BODY = "wing", "stroke_plane"
+SENSOR_SITE, FORCE_SENSOR, TORQUE_SENSOR = "ft_sensor", "ft_force", "ft_torque"
+MEMBRANE_CLASS = "wing_membrane"
+MEMBRANE_HALF_THICKNESS = 0.0005  # m, display only (the membrane geoms are massless)
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Time base of one run.
+
+    Attributes:
+        f: Hz, flapping frequency.
+        samples_per_cycle: DAQ samples per beat.
+        substeps: physics steps per DAQ sample.
+    """
+    f: float
+    samples_per_cycle: int
+    substeps: int = PHYSICS_SUBSTEPS
+
+    @property
+    def sample_interval(self) -> float:
+        """s, DAQ sample interval."""
+        return 1.0 / (self.f * self.samples_per_cycle)
+
+    @property
+    def timestep(self) -> float:
+        """s, physics step."""
+        return self.sample_interval / self.substeps
+
+
+def timing_for(f: float, sample_interval: float = SAMPLE_INTERVAL, substeps: int = PHYSICS_SUBSTEPS) -> Timing:
+    """The run's time base for flapping frequency ``f`` Hz: whole samples and steps per beat."""
+    return Timing(f=float(f), samples_per_cycle=max(16, int(round(1.0 / (f * sample_interval)))),
+                  substeps=int(substeps))
+
+
+@dataclass(frozen=True)
+class Recording:
+    """What the rig records at each DAQ sample; row k is the state at t_k, before that step.
+
+    Attributes:
+        t: (n,) s.
+        theta: (n, 2) rad, true joint angles (flap, rotation), MuJoCo's internal state.
+        dtheta: (n, 2) rad/s, true joint rates.
+        reference: (n, 2) rad, servo reference angles (flap, rotation).
+        sensor_force: (n, 3) N, exact F/T force reading, sensor-site frame (parent on wing).
+        sensor_torque: (n, 3) N m, exact F/T torque reading about the site, site frame.
+        aero_force: (n, 3) N, aerodynamic force applied, wing frame ("truth").
+        aero_moment: (n, 3) N m, aerodynamic moment applied about B, wing frame ("truth").
+        actuator_force: (n, 2) N m, servo torques (flap, rotation).
+        timestep: s, DAQ sample interval (the physics ran ``substeps`` steps per sample).
+        substeps: physics steps per sample.
+        f: Hz, flapping frequency.
+        beta: rad, stroke-plane inclination.
+        samples_per_cycle: steps per beat.
+    """
+    t: np.ndarray
+    theta: np.ndarray
+    dtheta: np.ndarray
+    reference: np.ndarray
+    sensor_force: np.ndarray
+    sensor_torque: np.ndarray
+    aero_force: np.ndarray
+    aero_moment: np.ndarray
+    actuator_force: np.ndarray
+    timestep: float
+    substeps: int
+    f: float
+    beta: float
+    samples_per_cycle: int
+
+
+def _load_libmujoco():
+    pkg = os.path.dirname(mujoco.__file__)
+    names = sorted(n for n in os.listdir(pkg) if n.startswith("libmujoco.so") or n.startswith("libmujoco.")
+                   and n.endswith(".dylib") or n == "mujoco.dll")
+    lib = ctypes.CDLL(os.path.join(pkg, names[0]))
+    fns = []
+    for name in ("mj_step1", "mj_step2", "mj_inverse"):
+        fn = getattr(lib, name)
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+        fn.restype = None
+        fns.append(fn)
+    return fns
+
+
+_mj_step1, _mj_step2, _mj_inverse = _load_libmujoco()
+
+
+@numba.njit
+def _inverse_dynamics(maddr, daddr, ids, qpos, qvel, qacc, qfrc_inverse, th, dth, ddth, out):
+    """Rigid-body inverse dynamics along a trajectory: th, dth, ddth (n, 2) -> out (n, 2) N m."""
+    q_f, q_r, v_f, v_r = ids[2], ids[3], ids[4], ids[5]
+    for k in range(th.shape[0]):
+        qpos[q_f] = th[k, 0]
+        qpos[q_r] = th[k, 1]
+        qvel[v_f] = dth[k, 0]
+        qvel[v_r] = dth[k, 1]
+        qacc[v_f] = ddth[k, 0]
+        qacc[v_r] = ddth[k, 1]
+        _mj_inverse(maddr, daddr)
+        out[k, 0] = qfrc_inverse[v_f]
+        out[k, 1] = qfrc_inverse[v_r]
+
+
+@numba.njit
+def _compiled_loop(maddr, daddr, kernel, use_aero, substeps, ctrl_cmd, ids, r, c, dr, rho, coeffs,
+                   ctrl, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, sensordata, actforce,
+                   out_theta, out_dtheta, out_sensor, out_aero, out_act):
+    """The step loop, compiled. ``ids`` = (act_flap, act_rot, qadr_flap, qadr_rot, dof_flap,
+    dof_rot, wing_body, force_adr, torque_adr). Returns the number of steps completed."""
+    a_f, a_r, q_f, q_r, v_f, v_r, wing, fadr, tadr = (ids[0], ids[1], ids[2], ids[3], ids[4],
+                                                       ids[5], ids[6], ids[7], ids[8])
+    state = np.zeros(5)
+    w = np.zeros(6)
+    for k in range(ctrl_cmd.shape[0]):
+        ctrl[a_f] = ctrl_cmd[k, 0]
+        ctrl[a_r] = ctrl_cmd[k, 1]
+        _mj_step1(maddr, daddr)
+        thf, thr, dthf, dthr = qpos[q_f], qpos[q_r], qvel[v_f], qvel[v_r]
+        if not (math.isfinite(thf) and math.isfinite(thr) and math.isfinite(dthf) and math.isfinite(dthr)):
+            return k
+        if use_aero:
+            # qacc still holds the previous step's accelerations: the current ones depend on
+            # the very forces being computed. Models that need them see a one-step lag.
+            state[0] = thr
+            state[1] = dthf
+            state[2] = dthr
+            state[3] = qacc[v_f]
+            state[4] = qacc[v_r]
+            kernel(state, r, c, dr, rho, coeffs, w)
+            R = xmat[wing]
+            for i in range(3):
+                xfrc[wing, i] = R[3 * i] * w[0] + R[3 * i + 1] * w[1] + R[3 * i + 2] * w[2]
+            mx = R[0] * w[3] + R[1] * w[4] + R[2] * w[5]
+            my = R[3] * w[3] + R[4] * w[4] + R[5] * w[5]
+            mz = R[6] * w[3] + R[7] * w[4] + R[8] * w[5]
+            # xfrc_applied acts at the body's COM: move the moment from B to the COM.
+            ax = xpos[wing, 0] - xipos[wing, 0]
+            ay = xpos[wing, 1] - xipos[wing, 1]
+            az = xpos[wing, 2] - xipos[wing, 2]
+            fx, fy, fz = xfrc[wing, 0], xfrc[wing, 1], xfrc[wing, 2]
+            xfrc[wing, 3] = mx + ay * fz - az * fy
+            xfrc[wing, 4] = my + az * fx - ax * fz
+            xfrc[wing, 5] = mz + ax * fy - ay * fx
+        _mj_step2(maddr, daddr)
+        if k % substeps == 0:
+            j = k // substeps
+            out_theta[j, 0] = thf
+            out_theta[j, 1] = thr
+            out_dtheta[j, 0] = dthf
+            out_dtheta[j, 1] = dthr
+            for i in range(3):
+                out_sensor[j, i] = sensordata[fadr + i]
+                out_sensor[j, 3 + i] = sensordata[tadr + i]
+            if use_aero:
+                for i in range(6):
+                    out_aero[j, i] = w[i]
+            out_act[j, 0] = actforce[a_f]
+            out_act[j, 1] = actforce[a_r]
+    return ctrl_cmd.shape[0]
+
+
+class FlapperRig:
+    """The robotic flapper of Sec. III.A as a MuJoCo model.
+
+    Args:
+        beta: rad, stroke-plane inclination (rotation of ``stroke_plane`` about y_o).
+        timestep: s, physics step (and sensor sample interval).
+        planform: the wing planform table (default ``models/flapper/wing.csv``); its segments
+            become the membrane geoms.
+        model_path: the MJCF scene to load.
+    """
+
+    def __init__(self, beta: float = 0.0, timestep: float = SAMPLE_INTERVAL / PHYSICS_SUBSTEPS,
+                 planform: Planform | None = None, model_path: str = DEFAULT_MODEL):
+        if not os.path.isfile(model_path):
+            raise InputError(f"model file {model_path!r} does not exist")
+        self.planform = planform if planform is not None else load_planform(DEFAULT_PLANFORM)
+        spec = mujoco.MjSpec.from_file(model_path)
+        spec.body(STROKE_PLANE_BODY).quat = [math.cos(beta / 2), 0.0, math.sin(beta / 2), 0.0]
+        spec.option.timestep = float(timestep)
+        wing = spec.body(WING_BODY)
+        membrane = spec.find_default(MEMBRANE_CLASS)
+        p = self.planform
+        for k in range(p.r.size - 1):
+            half_span = 0.5 * (p.r[k + 1] - p.r[k])
+            chord = 0.5 * (p.c[k] + p.c[k + 1])
+            if chord <= 0:
+                continue
+            wing.add_geom(default=membrane, name=f"membrane_{k}",
+                          size=[MEMBRANE_HALF_THICKNESS, half_span, 0.5 * chord],
+                          pos=[0.0, p.r[k] + half_span, -0.5 * chord])
+        self.spec = spec
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.beta = float(beta)
+        m = self.model
+        jf, jr = m.joint(FLAP_JOINT), m.joint(ROTATION_JOINT)
+        self._ids = np.array([m.actuator(FLAP_ACTUATOR).id, m.actuator(ROTATION_ACTUATOR).id,
+                              jf.qposadr[0], jr.qposadr[0], jf.dofadr[0], jr.dofadr[0],
+                              m.body(WING_BODY).id, m.sensor(FORCE_SENSOR).adr[0],
+                              m.sensor(TORQUE_SENSOR).adr[0]], dtype=np.int64)
+
+    @property
+    def timestep(self) -> float:
+        return float(self.model.opt.timestep)
+
+    def wing_mass_properties(self) -> MassProperties:
+        """The wing's nominal mass properties as stated in the model, wing frame."""
+        b = self.model.body(WING_BODY)
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, b.iquat)
+        R = R.reshape(3, 3)
+        return MassProperties(mass=float(b.mass[0]), com=b.ipos.copy(), inertia=R @ np.diag(b.inertia) @ R.T)
+
+    def sensor_mount(self) -> tuple[np.ndarray, np.ndarray]:
+        """(position (3,) m, rotation (3, 3) site-to-wing) of the F/T sensor site in the wing frame."""
+        s = self.model.site(SENSOR_SITE)
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, s.quat)
+        return s.pos.copy(), R.reshape(3, 3)
+
+    def servo_gains(self) -> dict:
+        """{actuator: (kp N m/rad, kv N m s/rad)} read from the model."""
+        out = {}
+        for name in (FLAP_ACTUATOR, ROTATION_ACTUATOR):
+            a = self.model.actuator(name)
+            out[name] = (float(a.gainprm[0]), float(-a.biasprm[2]))
+        return out
+
+    def servo_commands(self, ref: WingMotion) -> np.ndarray:
+        """(n, 2) position commands that turn each position servo into PD + feedforward:
+        ctrl = theta_ref + (kv dtheta_ref + tau_ff) / kp, with tau_ff the rigid-body inverse
+        dynamics of the reference (gravity, inertia, coupling; no aerodynamics)."""
+        m = self.model
+        d = mujoco.MjData(m)
+        tau = np.empty((ref.t.size, 2))
+        _inverse_dynamics(m._address, d._address, self._ids, d.qpos, d.qvel, d.qacc, d.qfrc_inverse,
+                          np.stack([ref.theta_f, ref.theta_r], 1), np.stack([ref.dtheta_f, ref.dtheta_r], 1),
+                          np.stack([ref.ddtheta_f, ref.ddtheta_r], 1), tau)
+        g = self.servo_gains()
+        cmd = np.empty((ref.t.size, 2))
+        for j, (name, th, dth) in enumerate(((FLAP_ACTUATOR, ref.theta_f, ref.dtheta_f),
+                                             (ROTATION_ACTUATOR, ref.theta_r, ref.dtheta_r))):
+            kp, kv = g[name]
+            cmd[:, j] = th + (kv * dth + tau[:, j]) / kp
+        return cmd
+
+    def run(self, ref: WingMotion, aero: AeroModel | None, strips: Strips, rho: float,
+            substeps: int = PHYSICS_SUBSTEPS, loop: str = "compiled") -> Recording:
+        """Fly the reference ``ref`` (sampled at this rig's physics timestep), starting on it,
+        and record every ``substeps``-th step. ``aero=None`` flies in vacuum.
+
+        Raises SimulationError on a non-finite state or any MuJoCo warning."""
+        m = self.model
+        dt = self.timestep
+        if abs((ref.t[1] - ref.t[0]) - dt) > 1e-9 * dt:
+            raise ValueError("the reference must be sampled at the rig's physics timestep")
+        if loop not in ("compiled", "python"):
+            raise InputError(f"loop = {loop!r} must be 'compiled' or 'python'")
+        n = ref.t.size
+        if n % substeps:
+            raise ValueError("the reference must hold a whole number of DAQ samples")
+        d = self.data
+        mujoco.mj_resetData(m, d)
+        ids = self._ids
+        d.qpos[ids[2]], d.qpos[ids[3]] = ref.theta_f[0], ref.theta_r[0]
+        d.qvel[ids[4]], d.qvel[ids[5]] = ref.dtheta_f[0], ref.dtheta_r[0]
+        mujoco.mj_forward(m, d)
+        cmd = np.ascontiguousarray(self.servo_commands(ref))
+        ns = n // substeps
+        out_theta, out_dtheta = np.zeros((ns, 2)), np.zeros((ns, 2))
+        out_sensor, out_aero, out_act = np.zeros((ns, 6)), np.zeros((ns, 6)), np.zeros((ns, 2))
+        model = aero if aero is not None else PaperModel()
+        args = (int(substeps), cmd, ids, np.ascontiguousarray(strips.r), np.ascontiguousarray(strips.c),
+                np.ascontiguousarray(strips.dr), float(rho), model.coefficients())
+        outs = (out_theta, out_dtheta, out_sensor, out_aero, out_act)
+        if loop == "compiled":
+            done = _compiled_loop(m._address, d._address, model.kernel(), aero is not None, *args,
+                                  d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos,
+                                  d.xfrc_applied, d.sensordata, d.actuator_force, *outs)
+        else:
+            done = _python_loop(m, d, model.kernel(), aero is not None, *args, *outs)
+        warnings = {mujoco.mjtWarning(i).name: int(d.warning[i].number)
+                    for i in range(len(d.warning)) if d.warning[i].number > 0}
+        if done < n or warnings:
+            what = f"MuJoCo warnings {warnings}" if warnings else "a non-finite state"
+            raise SimulationError(f"the simulation diverged at t = {done * dt:.6f} s "
+                                  f"(step {done} of {n}): {what}")
+        return Recording(t=ref.t[::substeps].copy(), theta=out_theta, dtheta=out_dtheta,
+                         reference=np.stack([ref.theta_f, ref.theta_r], axis=1)[::substeps],
+                         sensor_force=out_sensor[:, :3], sensor_torque=out_sensor[:, 3:],
+                         aero_force=out_aero[:, :3], aero_moment=out_aero[:, 3:],
+                         actuator_force=out_act, timestep=dt * substeps, substeps=int(substeps),
+                         f=ref.f, beta=self.beta, samples_per_cycle=ref.samples_per_cycle // substeps)
+
+
+def _python_loop(m, d, kernel, use_aero, substeps, ctrl_cmd, ids, r, c, dr, rho, coeffs,
+                 out_theta, out_dtheta, out_sensor, out_aero, out_act):
+    """The plain reference for ``_compiled_loop``: same steps through the Python bindings."""
+    a_f, a_r, q_f, q_r, v_f, v_r, wing, fadr, tadr = (int(i) for i in ids)
+    state, w = np.zeros(5), np.zeros(6)
+    for k in range(ctrl_cmd.shape[0]):
+        d.ctrl[a_f], d.ctrl[a_r] = ctrl_cmd[k]
+        mujoco.mj_step1(m, d)
+        th = np.array([d.qpos[q_f], d.qpos[q_r]])
+        dth = np.array([d.qvel[v_f], d.qvel[v_r]])
+        if not (np.all(np.isfinite(th)) and np.all(np.isfinite(dth))):
+            return k
+        if use_aero:
+            state[:] = th[1], dth[0], dth[1], d.qacc[v_f], d.qacc[v_r]
+            kernel(state, r, c, dr, rho, coeffs, w)
+            R = d.xmat[wing].reshape(3, 3)
+            F, M = R @ w[:3], R @ w[3:]
+            d.xfrc_applied[wing, :3] = F
+            d.xfrc_applied[wing, 3:] = M + np.cross(d.xpos[wing] - d.xipos[wing], F)
+        mujoco.mj_step2(m, d)
+        if k % substeps == 0:
+            j = k // substeps
+            out_theta[j], out_dtheta[j] = th, dth
+            out_sensor[j, :3] = d.sensordata[fadr:fadr + 3]
+            out_sensor[j, 3:] = d.sensordata[tadr:tadr + 3]
+            if use_aero:
+                out_aero[j] = w
+            out_act[j] = d.actuator_force[a_f], d.actuator_force[a_r]
+    return ctrl_cmd.shape[0]

@@ -1,0 +1,179 @@
+"""One virtual experiment on the robotic flapper, end to end.
+
+kinematics -> rig step loop -> recording -> instrument -> sensor pipeline -> analysis.
+"measured" metrics come only from the simulated sensor and encoders; "model" metrics are the
+analysis model evaluated on the encoder kinematics, as in Figs. 6-11.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from . import analysis, sensor
+from .aero import get_model
+from .errors import InputError, require_range
+from .kinematics import KinematicParams, WingMotion, reference_motion
+from .rig import FlapperRig, timing_for
+from .wing import (AIR_DENSITY, AIR_VISCOSITY, DEFAULT_PLANFORM, DEFAULT_STRIPS, frequency_for_reynolds,
+                   load_planform, reduced_frequency, reynolds)
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """How a run is performed (everything but the kinematics).
+
+    Attributes:
+        re: Reynolds number of Eq. 20; fixes f through f Theta_f.
+        cycles: measured beats (averaged).
+        settle_cycles: beats flown and discarded first (servo and filter settling).
+        strips: blade elements.
+        seed: seeds the sensor noise.
+        rho: kg/m^3, air density.
+        nu: m^2/s, kinematic viscosity.
+        physics: aero model name acting in the rig.
+        model: aero model name the measurements are compared with.
+        planform: path of the planform table.
+    """
+    re: float = 18326.0
+    cycles: int = 10
+    settle_cycles: int = 2
+    strips: int = DEFAULT_STRIPS
+    seed: int = 0
+    rho: float = AIR_DENSITY
+    nu: float = AIR_VISCOSITY
+    physics: str = "paper"
+    model: str = "paper"
+    planform: str = DEFAULT_PLANFORM
+
+    def __post_init__(self):
+        require_range("re", self.re, 0.0, 1e7, lo_open=True)
+        require_range("rho", self.rho, 0.0, 1e4, "kg/m^3", lo_open=True)
+        require_range("nu", self.nu, 0.0, 1.0, "m^2/s", lo_open=True)
+        for name, lo, hi in (("cycles", 1, 1000), ("settle_cycles", 1, 100), ("strips", 1, 10000),
+                             ("seed", 0, 2**63 - 1)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
+                raise InputError(f"{name} = {v!r} is outside the allowed range [{lo}, {hi}] (an integer)")
+        get_model(self.physics)
+        get_model(self.model)
+
+
+@dataclass(frozen=True)
+class BeatAverage:
+    """The ensemble-averaged beat, measured and model.
+
+    Attributes:
+        t_over_T: (N,) phase in the beat, 0..1.
+        measured: {name: (N,)} F_x, F_z (N), M_y, M_z (N m, about B), L, D (N).
+        model: the same names, from the analysis model.
+    """
+    t_over_T: np.ndarray
+    measured: dict
+    model: dict
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """A finished run.
+
+    Attributes:
+        params: the kinematics flown.
+        config: how it was flown.
+        f: Hz, flapping frequency.
+        Re: Reynolds number (Eq. 20) of the run.
+        K: reduced frequency (Eq. 20).
+        sample_rate: Hz, DAQ rate; the physics ran ``substeps`` steps per sample.
+        substeps: physics steps per sample.
+        tracking_rms_deg: {"flap", "rot"} deg, RMS of encoder - reference over the measured beats.
+        measured: metrics from the simulated sensor.
+        model: metrics of the analysis model on the encoder kinematics.
+        beat: the averaged beat.
+        encoder: the encoder kinematics over the measured beats (rad, rad/s).
+        wall_s: s, wall time of the run.
+    """
+    params: KinematicParams
+    config: RunConfig
+    f: float
+    Re: float
+    K: float
+    sample_rate: float
+    substeps: int
+    tracking_rms_deg: dict
+    measured: analysis.CycleMetrics
+    model: analysis.CycleMetrics
+    beat: BeatAverage = field(repr=False)
+    encoder: WingMotion = field(repr=False)
+    wall_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        """The JSON object of ``mjflap run --json`` (SI units; angles in deg where named _deg)."""
+        return {
+            "params": self.params.to_dict(),
+            "config": asdict(self.config),
+            "physics": self.config.physics,
+            "model_name": self.config.model,
+            "f": self.f, "T": 1.0 / self.f, "Re": self.Re, "K": self.K,
+            "sample_rate": self.sample_rate, "physics_rate": self.sample_rate * self.substeps,
+            "tracking_rms_deg": self.tracking_rms_deg,
+            "measured": self.measured.to_dict(),
+            "model": self.model.to_dict(),
+            "sensor": {"force_resolution_N": sensor.FORCE_RESOLUTION,
+                       "torque_resolution_Nm": sensor.TORQUE_RESOLUTION,
+                       "force_noise_N": sensor.FORCE_NOISE, "torque_noise_Nm": sensor.TORQUE_NOISE,
+                       "encoder_resolution_rad": sensor.ENCODER_RESOLUTION,
+                       "online_cutoff_Hz": sensor.ONLINE_CUTOFF_HZ,
+                       "offline_cutoff_Hz": sensor.OFFLINE_CUTOFF_BEATS * self.f},
+            "units": {"force": "N", "moment": "N m", "power": "W", "f": "Hz", "angles": "deg where _deg, else rad"},
+            "wall_s": self.wall_s,
+        }
+
+
+def _beat_signals(wrench, series):
+    return {"F_x": wrench.force[:, 0], "F_z": wrench.force[:, 2], "M_y": wrench.moment[:, 1],
+            "M_z": wrench.moment[:, 2], "L": series.L, "D": series.D}
+
+
+def run_flapper(params: KinematicParams = KinematicParams(), config: RunConfig = RunConfig()) -> RunResult:
+    """Fly ``params`` on the virtual flapper and measure it as the lab did."""
+    start = time.perf_counter()
+    planform = load_planform(config.planform)
+    strips = planform.strips(config.strips)
+    f = frequency_for_reynolds(config.re, params.theta_f, strips, config.nu)
+    timing = timing_for(f)
+    N, sub = timing.samples_per_cycle, timing.substeps
+    beats = config.settle_cycles + config.cycles
+    ref = reference_motion(params, f, N * sub, beats)
+    rig = FlapperRig(params.beta, timing.timestep, planform)
+    physics = get_model(config.physics)
+    rec = rig.run(ref, physics, strips, config.rho, substeps=sub)
+
+    # Instrument: what the lab's DAQ would have recorded.
+    rng = np.random.default_rng(config.seed)
+    enc = sensor.encoder_reading(rec.theta)
+    raw = sensor.ft_sensor_reading(rec.sensor_force, rec.sensor_torque, rng)
+
+    # Pipeline over the measured beats only.
+    keep = slice(config.settle_cycles * N, beats * N)
+    dt = rec.timestep
+    motion = sensor.encoder_motion(enc[keep, 0], enc[keep, 1], dt, f, params.beta)
+    motion = WingMotion(**{**motion.__dict__, "t": rec.t[keep]})
+    pos, rot = rig.sensor_mount()
+    measured_w = sensor.measured_aero_wrench(raw[keep], motion, rig.wing_mass_properties(), pos, rot, dt, N)
+    model_w = analysis.model_wrench(get_model(config.model), strips, config.rho, motion)
+    ms, mm = analysis.force_series(measured_w, motion), analysis.force_series(model_w, motion)
+    track = np.rad2deg(enc[keep] - rec.reference[keep])
+    beat = BeatAverage(
+        t_over_T=np.arange(N) / N,
+        measured={k: sensor.beat_average(v, N) for k, v in _beat_signals(measured_w, ms).items()},
+        model={k: sensor.beat_average(v, N) for k, v in _beat_signals(model_w, mm).items()})
+    return RunResult(
+        params=params, config=config, f=f, Re=reynolds(f, params.theta_f, strips, config.nu),
+        K=reduced_frequency(params.theta_f, strips), sample_rate=1.0 / dt, substeps=sub,
+        tracking_rms_deg={"flap": float(np.sqrt(np.mean(track[:, 0] ** 2))),
+                          "rot": float(np.sqrt(np.mean(track[:, 1] ** 2)))},
+        measured=analysis.cycle_metrics(ms, strips, config.rho, f, params.theta_f),
+        model=analysis.cycle_metrics(mm, strips, config.rho, f, params.theta_f),
+        beat=beat, encoder=motion, wall_s=time.perf_counter() - start)

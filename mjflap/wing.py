@@ -1,0 +1,128 @@
+"""Wing planform: the strip table of the blade-element model and the dynamic-scaling numbers.
+
+One table (span station r, chord c, metres) describes the wing. It is read both for the
+MJCF geometry (see ``rig.py``) and for the aerodynamic strips, so the two cannot drift.
+"""
+from __future__ import annotations
+
+import csv
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import InputError
+
+MODELS_DIR = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "models")
+DEFAULT_PLANFORM = os.path.join(MODELS_DIR, "flapper", "wing.csv")
+DEFAULT_STRIPS = 40
+"""Default strip count: S2 and cbar change by < 0.05 % from 40 to 400 strips (tests/test_wing.py)."""
+
+AIR_DENSITY = 1.2        # kg/m^3, paper-notes "Dynamic scaling"
+AIR_VISCOSITY = 1.5e-5   # m^2/s, kinematic
+
+
+@dataclass(frozen=True)
+class Strips:
+    """Blade elements of a wing.
+
+    Attributes:
+        r: (N,) m, span station of each strip centre, from the wing base B.
+        c: (N,) m, chord of each strip.
+        dr: (N,) m, width of each strip.
+    """
+    r: np.ndarray
+    c: np.ndarray
+    dr: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return int(self.r.size)
+
+    @property
+    def length(self) -> float:
+        """R, m: wing length from the base to the tip."""
+        return float(np.sum(self.dr))
+
+    @property
+    def area(self) -> float:
+        """m^2, one wing's planform area."""
+        return float(np.sum(self.c * self.dr))
+
+    @property
+    def mean_chord(self) -> float:
+        """cbar, m: sum(c dr) / R (Sec. III.B)."""
+        return self.area / self.length
+
+    @property
+    def S2(self) -> float:
+        """m^4, second moment of area as defined under Eq. 21: 2 sum(r^2 c dr)."""
+        return float(2.0 * np.sum(self.r**2 * self.c * self.dr))
+
+    def to_dict(self) -> dict:
+        return {"r": self.r.tolist(), "c": self.c.tolist(), "dr": self.dr.tolist()}
+
+
+@dataclass(frozen=True)
+class Planform:
+    """A planform table.
+
+    Attributes:
+        r: (M,) m, increasing span stations from 0 (wing base) to R (tip).
+        c: (M,) m, chord at each station (>= 0).
+        source: where the table came from.
+    """
+    r: np.ndarray
+    c: np.ndarray
+    source: str = ""
+
+    @property
+    def length(self) -> float:
+        return float(self.r[-1])
+
+    def strips(self, n: int = DEFAULT_STRIPS) -> Strips:
+        """N equal-width strips; each strip's chord is the table interpolated at its centre."""
+        if not isinstance(n, (int, np.integer)) or n < 1 or n > 10000:
+            raise InputError(f"strips = {n!r} is outside the allowed range [1, 10000]")
+        edges = np.linspace(0.0, self.length, int(n) + 1)
+        centres = 0.5 * (edges[1:] + edges[:-1])
+        return Strips(r=centres, c=np.interp(centres, self.r, self.c), dr=np.diff(edges))
+
+
+def load_planform(path: str = DEFAULT_PLANFORM) -> Planform:
+    """Read a planform CSV with columns ``r,c`` (m); lines starting with '#' are comments."""
+    if not os.path.isfile(path):
+        raise InputError(f"planform file {path!r} does not exist")
+    rows = []
+    with open(path, newline="") as fh:
+        reader = csv.reader(line for line in fh if line.strip() and not line.lstrip().startswith("#"))
+        header = next(reader, None)
+        if header is None or [h.strip() for h in header[:2]] != ["r", "c"]:
+            raise InputError(f"planform file {path!r} must start with the header 'r,c'")
+        for k, row in enumerate(reader, start=2):
+            try:
+                rows.append((float(row[0]), float(row[1])))
+            except (ValueError, IndexError):
+                raise InputError(f"planform file {path!r}: row {k} {row!r} is not two numbers") from None
+    a = np.array(rows, dtype=float)
+    if a.shape[0] < 2 or not np.all(np.isfinite(a)):
+        raise InputError(f"planform file {path!r} needs at least 2 finite rows")
+    r, c = a[:, 0], a[:, 1]
+    if r[0] != 0.0 or np.any(np.diff(r) <= 0) or np.any(c < 0):
+        raise InputError(f"planform file {path!r}: r must start at 0 and increase, c must be >= 0")
+    return Planform(r=r, c=c, source=path)
+
+
+def reynolds(f: float, theta_f: float, strips: Strips, nu: float = AIR_VISCOSITY) -> float:
+    """Re = 4 f Theta_f R cbar / nu (Eq. 20); f in Hz, theta_f in rad, nu in m^2/s."""
+    return 4.0 * f * theta_f * strips.length * strips.mean_chord / nu
+
+
+def reduced_frequency(theta_f: float, strips: Strips) -> float:
+    """K = cbar / (4 Theta_f R) (Eq. 20), theta_f in rad."""
+    return strips.mean_chord / (4.0 * theta_f * strips.length)
+
+
+def frequency_for_reynolds(re: float, theta_f: float, strips: Strips, nu: float = AIR_VISCOSITY) -> float:
+    """The flapping frequency f (Hz) that gives Reynolds number ``re`` at amplitude theta_f (rad)."""
+    return re * nu / (4.0 * theta_f * strips.length * strips.mean_chord)
