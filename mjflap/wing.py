@@ -81,12 +81,21 @@ class Planform:
         return float(self.r[-1])
 
     def strips(self, n: int = DEFAULT_STRIPS) -> Strips:
-        """N equal-width strips; each strip's chord is the table interpolated at its centre."""
+        """N equal-width strips; each strip's chord is the table's mean chord over the strip
+        (the exact area of the piecewise-linear outline), which converges much faster near the
+        rounded tip than sampling the chord at the strip centre."""
         if not isinstance(n, (int, np.integer)) or n < 1 or n > 10000:
             raise InputError(f"strips = {n!r} is outside the allowed range [1, 10000]")
         edges = np.linspace(0.0, self.length, int(n) + 1)
         centres = 0.5 * (edges[1:] + edges[:-1])
-        return Strips(r=centres, c=np.interp(centres, self.r, self.c), dr=np.diff(edges))
+        area = np.concatenate([[0.0], np.cumsum(0.5 * (self.c[1:] + self.c[:-1]) * np.diff(self.r))])
+        # Area under the piecewise-linear chord from the root to each edge (exact: quadratic in r).
+        k = np.clip(np.searchsorted(self.r, edges, side="right") - 1, 0, self.r.size - 2)
+        x = edges - self.r[k]
+        slope = (self.c[k + 1] - self.c[k]) / (self.r[k + 1] - self.r[k])
+        cum = area[k] + self.c[k] * x + 0.5 * slope * x * x
+        dr = np.diff(edges)
+        return Strips(r=centres, c=np.diff(cum) / dr, dr=dr)
 
 
 def load_planform(path: str = DEFAULT_PLANFORM) -> Planform:

@@ -1,0 +1,15 @@
+import pytest
+
+from mjflap import KinematicParams, RunConfig, run_flapper
+
+
+@pytest.fixture(scope="session")
+def nominal_run():
+    """The paper's nominal kinematics, flown once for the whole session (10 beats, seed 0)."""
+    return run_flapper(KinematicParams(), RunConfig())
+
+
+@pytest.fixture(scope="session")
+def wide_run():
+    """Theta_f = 90 deg, the other nominal parameters."""
+    return run_flapper(KinematicParams(theta_f_deg=90.0), RunConfig())

@@ -1,0 +1,126 @@
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+from mjflap.cli import main
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_run_json_and_out_files(tmp_path, capsys):
+    out = tmp_path / "nominal"
+    code, stdout, err = _run(capsys, "run", "--cycles", "3", "--out", str(out), "--json")
+    assert code == 0, err
+    obj = json.loads(stdout)
+    for key in ("params", "f", "Re", "K", "tracking_rms_deg", "measured", "model"):
+        assert key in obj
+    assert set(obj["tracking_rms_deg"]) == {"flap", "rot"}
+    for side in ("measured", "model"):
+        assert {"CL", "CD", "L_over_D", "Fv", "Fh", "Fv_over_D", "P_rot", "P_flap", "P_total"} <= set(obj[side])
+    assert sorted(os.listdir(out)) == ["cycle.csv", "encoder.csv", "run.json"]
+    assert json.loads((out / "run.json").read_text()) == obj
+    assert (out / "encoder.csv").read_text().splitlines()[0] == "t,theta_f,theta_r,dtheta_f,dtheta_r"
+    head = (out / "cycle.csv").read_text().splitlines()[0].split(",")
+    assert head[0] == "t_over_T" and "measured_F_x" in head and "model_D" in head
+
+    # The encoder log feeds `evaluate`; with the run's rates the model's L/D is the run's.
+    code, stdout, err = _run(capsys, "evaluate", str(out / "encoder.csv"), "--json")
+    assert code == 0, err
+    ev = json.loads(stdout)
+    assert ev["L_over_D"] == pytest.approx(obj["model"]["L_over_D"], rel=1e-9)
+    assert ev["f"] == pytest.approx(obj["f"], rel=1e-9)
+    assert math.degrees(ev["Theta_f"]) == pytest.approx(70, abs=0.05)
+    assert set(ev["wing"]) >= {"R", "mean_chord", "S2", "strips"} and len(ev["wing"]["strips"]["r"]) == 40
+
+
+def test_run_table_is_readable(capsys):
+    code, stdout, _ = _run(capsys, "run", "--cycles", "1", "--theta-f", "90")
+    assert code == 0 and "measured" in stdout and "CL" in stdout and "deg" in stdout
+
+
+def test_evaluate_differentiates_rates_when_absent(tmp_path, capsys):
+    import numpy as np
+    f, N, beats = 2.0, 200, 3
+    t = np.arange(N * beats) / (f * N)
+    thf = -math.radians(60) * np.sin(2 * math.pi * f * t)
+    thr = math.radians(55) * np.tanh(3 * np.cos(2 * math.pi * f * t))
+    log = tmp_path / "log.csv"
+    log.write_text("t,theta_f,theta_r\n" + "\n".join(f"{a:.17g},{b:.17g},{c:.17g}" for a, b, c in zip(t, thf, thr)) + "\n")
+    code, stdout, err = _run(capsys, "evaluate", str(log), "--json")
+    assert code == 0, err
+    ev = json.loads(stdout)
+    assert ev["f"] == pytest.approx(2.0, rel=1e-12)
+    assert math.degrees(ev["Theta_f"]) == pytest.approx(60, rel=1e-9)
+    assert ev["CL"] > 0
+
+
+BAD_RUNS = [
+    ["--theta-f", "0"], ["--theta-f", "91"], ["--theta-f", "-5"], ["--alpha", "0"], ["--alpha", "90"],
+    ["--alpha-d", "95"], ["--alpha-u", "-1"], ["--phi-r", "31"], ["--phi-r", "-30.5"], ["--delta-t", "0"],
+    ["--beta", "91"], ["--theta-f", "nan"], ["--alpha", "inf"], ["--re", "0"], ["--cycles", "0"],
+    ["--cycles", "2.5"], ["--strips", "0"], ["--seed", "-3"], ["--bogus"], ["--physics", "nope"],
+    ["--theta-f", "abc"],
+]
+
+
+@pytest.mark.parametrize("argv", BAD_RUNS, ids=" ".join)
+def test_bad_run_input_is_one_line_exit_2_nothing_written(argv, tmp_path, capsys):
+    out = tmp_path / "out"
+    code, stdout, err = _run(capsys, "run", *argv, "--out", str(out))
+    assert code == 2
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mjflap: error:") and "Traceback" not in err
+    assert not out.exists() and os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("content", ["", "t,theta_f\n0,1\n", "t,theta_f,theta_r\n0,1,x\n",
+                                     "t,theta_f,theta_r\n" + "".join(f"{k * 0.01},0.1,0.2\n" for k in range(10)),
+                                     "t,theta_f,theta_r\n" + "".join(f"{k * 0.01},{math.sin(k * 0.37)},0\n" for k in range(300)),
+                                     "t,theta_f,theta_r\n" + "".join(f"{k * 0.01 + (k % 2) * 0.003},{math.sin(k * 0.1)},0\n" for k in range(300))],
+                         ids=["empty", "missing-column", "not-a-number", "too-short", "not-whole-cycles", "non-uniform"])
+def test_bad_encoder_logs(content, tmp_path, capsys):
+    log = tmp_path / "log.csv"
+    log.write_text(content)
+    code, _, err = _run(capsys, "evaluate", str(log))
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "encoder log" in err
+
+
+def test_missing_files(tmp_path, capsys):
+    code, _, err = _run(capsys, "evaluate", str(tmp_path / "none.csv"))
+    assert code == 2 and "does not exist" in err
+    code, _, err = _run(capsys, "evaluate", str(tmp_path / "none.csv"), "--beta", "100")
+    assert code == 2 and "beta" in err or "does not exist" in err
+
+
+def test_failed_write_leaves_the_old_folder_intact(tmp_path, monkeypatch):
+    from mjflap import atomic
+    out = tmp_path / "run"
+    atomic.write_dir(str(out), {"a.txt": "old\n"})
+
+    class Boom(str):
+        pass
+
+    def bad_open(*a, **k):
+        raise OSError("disk full")
+    files = {"a.txt": "new\n", "b.txt": "x\n"}
+    monkeypatch.setattr("builtins.open", bad_open)
+    with pytest.raises(OSError):
+        atomic.write_dir(str(out), files)
+    monkeypatch.undo()
+    assert (out / "a.txt").read_text() == "old\n"
+    assert sorted(os.listdir(tmp_path)) == ["run"]
+
+
+def test_console_script_reports_bad_input_without_traceback():
+    """The installed entry point, as a user calls it."""
+    p = subprocess.run([sys.executable, "-m", "mjflap", "run", "--theta-f", "120"], capture_output=True, text=True)
+    assert p.returncode == 2
+    assert p.stderr.strip() == "mjflap: error: theta_f = 120.0 deg is outside the allowed range (0, 90] deg"

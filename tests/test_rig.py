@@ -1,0 +1,75 @@
+import math
+
+import numpy as np
+import pytest
+
+from mjflap.aero import get_model
+from mjflap.errors import SimulationError
+from mjflap.kinematics import KinematicParams, reference_motion
+from mjflap.rig import FlapperRig, timing_for
+from mjflap.wing import frequency_for_reynolds, load_planform
+
+
+def _setup(theta_f=70.0, cycles=2):
+    p = KinematicParams(theta_f_deg=theta_f)
+    s = load_planform().strips()
+    f = frequency_for_reynolds(18326, p.theta_f, s)
+    tm = timing_for(f)
+    ref = reference_motion(p, f, tm.samples_per_cycle * tm.substeps, cycles)
+    return FlapperRig(p.beta, tm.timestep), ref, s, tm
+
+
+def test_compiled_loop_equals_the_python_reference():
+    rig, ref, s, tm = _setup(cycles=1)
+    a = rig.run(ref, get_model("paper"), s, 1.2, substeps=tm.substeps, loop="compiled")
+    b = rig.run(ref, get_model("paper"), s, 1.2, substeps=tm.substeps, loop="python")
+    for name in ("theta", "dtheta", "sensor_force", "sensor_torque", "aero_force", "aero_moment", "actuator_force"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.allclose(x, y, rtol=1e-9, atol=1e-12), name
+
+
+def test_applied_aero_is_the_model_on_the_true_state():
+    rig, ref, s, tm = _setup(cycles=1)
+    rec = rig.run(ref, get_model("paper"), s, 1.2, substeps=tm.substeps)
+    w = get_model("paper").wrench(s, 1.2, rec.theta[:, 1], rec.dtheta[:, 0], rec.dtheta[:, 1])
+    assert np.allclose(rec.aero_force, w.force, rtol=1e-12, atol=1e-15)
+    assert np.allclose(rec.aero_moment, w.moment, rtol=1e-12, atol=1e-15)
+
+
+def test_vacuum_sensor_reads_only_gravity_and_inertia():
+    """With no air the sensor equals the Newton-Euler load of the motion: no hidden fluid force.
+
+    Exact encoder angles, differentiated spectrally over the second (periodic) beat; the first
+    beat holds the start-up transient, whose break in periodicity spectral derivatives amplify."""
+    from mjflap import sensor
+    rig, ref, s, tm = _setup(cycles=2)
+    rec = rig.run(ref, None, s, 1.2, substeps=tm.substeps)
+    assert np.all(rec.aero_force == 0)
+    N = rec.samples_per_cycle
+    m = sensor.encoder_motion(rec.theta[N:, 0], rec.theta[N:, 1], rec.timestep, rec.f, 0.0, None)
+    pos, rot = rig.sensor_mount()
+    gi = sensor.gravity_inertial_wrench(m, rig.wing_mass_properties(), pos, rot)
+    raw = np.concatenate([rec.sensor_force, rec.sensor_torque], 1)[N:]
+    # Residual: ~1e-3 N on ~1.2 N of inertial load, the O(dt) lag of semi-implicit Euler's velocities.
+    assert np.max(np.abs(gi[:, :3] - raw[:, :3])) < 2e-3 * np.max(np.abs(raw[:, :3]))
+    assert np.max(np.abs(gi[:, 3:] - raw[:, 3:])) < 2e-3 * np.max(np.abs(raw[:, 3:]))
+    # The mean force along world z is the wing's weight.
+    R_ow = __import__("mjflap.frames", fromlist=["x"]).wing_to_world(0.0, m.theta_f, m.theta_r)
+    up = np.einsum("nij,nj->ni", R_ow, raw[:, :3] @ rot.T)[:, 2]
+    assert np.mean(up) == pytest.approx(rig.wing_mass_properties().mass * 9.81, rel=2e-3)
+
+
+def test_tracking_meets_the_servo_specification(nominal_run):
+    assert nominal_run.tracking_rms_deg["flap"] < 0.5
+    assert nominal_run.tracking_rms_deg["rot"] < 1.0
+
+
+def test_divergence_stops_with_a_clear_error():
+    p = KinematicParams()
+    s = load_planform().strips()
+    f = 3.7
+    N = 20  # 13.5 ms steps: the servo loop (omega_n ~ 420 rad/s) is Euler-unstable
+    ref = reference_motion(p, f, N, 3)
+    rig = FlapperRig(0.0, 1.0 / (f * N))
+    with pytest.raises(SimulationError, match="diverged"):
+        rig.run(ref, get_model("paper"), s, 1.2, substeps=1)
