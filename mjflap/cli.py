@@ -56,6 +56,7 @@ def _add_run_args(p):
     p.add_argument("--physics", default=c.physics, help="aero model acting in the rig (default %(default)s)")
     p.add_argument("--model", default=c.model, help="aero model the measurements are compared with (default %(default)s)")
     p.add_argument("--truncated", action="store_true", help="analysis model C1 F1 only (same as --model paper-truncated)")
+    p.add_argument("--planform", default=c.planform, help="planform table r,c (m) (default models/flapper/wing.csv)")
     p.add_argument("--out", default=None, help="folder for run.json, encoder.csv, cycle.csv")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
@@ -73,7 +74,8 @@ def _cmd_run(a):
     from .runner import RunConfig, run_flapper
     params = _params_from(a)
     config = RunConfig(re=a.re, cycles=a.cycles, settle_cycles=a.settle_cycles, strips=a.strips, seed=a.seed,
-                       rho=a.rho, physics=a.physics, model="paper-truncated" if a.truncated else a.model)
+                       rho=a.rho, physics=a.physics, model="paper-truncated" if a.truncated else a.model,
+                       planform=a.planform)
     if a.out is not None and os.path.exists(a.out) and not os.path.isdir(a.out):
         raise InputError(f"--out {a.out!r} exists and is not a folder")
     result = run_flapper(params, config)
@@ -116,7 +118,7 @@ def _run_table(r) -> str:
 def _cmd_evaluate(a):
     from .evaluate import evaluate_log
     ev = evaluate_log(a.file, beta_deg=a.beta, rho=a.rho, model="paper-truncated" if a.truncated else a.model,
-                      strips=a.strips)
+                      strips=a.strips, planform=a.planform)
     obj = ev.to_dict()
     if a.json:
         print(json.dumps(obj, indent=2))
@@ -129,6 +131,7 @@ def _cmd_evaluate(a):
 
 
 def main(argv=None) -> int:
+    from .wing import DEFAULT_PLANFORM
     parser = _Parser(prog="mjflap", description="MuJoCo virtual robotic flapper (Optimal Hovering Kinematics of Flapping Wings).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p_run = sub.add_parser("run", help="one virtual experiment on the flapper")
@@ -140,6 +143,7 @@ def main(argv=None) -> int:
     p_ev.add_argument("--model", default="paper", help="analysis model (default paper)")
     p_ev.add_argument("--truncated", action="store_true", help="same as --model paper-truncated")
     p_ev.add_argument("--strips", type=_integer, default=40, help="blade elements (default 40)")
+    p_ev.add_argument("--planform", default=DEFAULT_PLANFORM, help="planform table r,c (m) (default models/flapper/wing.csv)")
     p_ev.add_argument("--json", action="store_true", help="print one JSON object")
     try:
         a = parser.parse_args(argv)

@@ -29,7 +29,7 @@ import numpy as np
 from .aero import AeroModel, PaperModel
 from .errors import InputError, SimulationError
 from .kinematics import WingMotion
-from .mass import MassProperties
+from .mass import MassProperties, lamina_mass_properties
 from .wing import DEFAULT_PLANFORM, MODELS_DIR, Planform, Strips, load_planform
 
 DEFAULT_MODEL = os.path.join(MODELS_DIR, "flapper", "scene.xml")
@@ -214,7 +214,8 @@ class FlapperRig:
         beta: rad, stroke-plane inclination (rotation of ``stroke_plane`` about y_o).
         timestep: s, physics step (and sensor sample interval).
         planform: the wing planform table (default ``models/flapper/wing.csv``); its segments
-            become the membrane geoms.
+            become the membrane geoms. Another planform also replaces the wing's inertial by
+            the uniform lamina of that planform, keeping the model's wing mass.
         model_path: the MJCF scene to load.
     """
 
@@ -227,6 +228,11 @@ class FlapperRig:
         spec.body(STROKE_PLANE_BODY).quat = [math.cos(beta / 2), 0.0, math.sin(beta / 2), 0.0]
         spec.option.timestep = float(timestep)
         wing = spec.body(WING_BODY)
+        if os.path.abspath(self.planform.source) != os.path.abspath(DEFAULT_PLANFORM):
+            lamina = lamina_mass_properties(self.planform, float(wing.mass))
+            I = lamina.inertia
+            wing.ipos = lamina.com
+            wing.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
         membrane = spec.find_default(MEMBRANE_CLASS)
         p = self.planform
         for k in range(p.r.size - 1):

@@ -67,7 +67,7 @@ BAD_RUNS = [
     ["--alpha-d", "95"], ["--alpha-u", "-1"], ["--phi-r", "31"], ["--phi-r", "-30.5"], ["--delta-t", "0"],
     ["--beta", "91"], ["--theta-f", "nan"], ["--alpha", "inf"], ["--re", "0"], ["--cycles", "0"],
     ["--cycles", "2.5"], ["--strips", "0"], ["--seed", "-3"], ["--bogus"], ["--physics", "nope"],
-    ["--theta-f", "abc"],
+    ["--theta-f", "abc"], ["--planform", "/nonexistent/wing.csv"],
 ]
 
 
@@ -98,6 +98,13 @@ def test_missing_files(tmp_path, capsys):
     assert code == 2 and "does not exist" in err
     code, _, err = _run(capsys, "evaluate", str(tmp_path / "none.csv"), "--beta", "100")
     assert code == 2 and "beta" in err or "does not exist" in err
+
+
+def test_missing_model_file():
+    from mjflap.errors import InputError
+    from mjflap.rig import FlapperRig
+    with pytest.raises(InputError, match="model file .* does not exist"):
+        FlapperRig(model_path="/nonexistent/scene.xml")
 
 
 def test_failed_write_leaves_the_old_folder_intact(tmp_path, monkeypatch):

@@ -54,3 +54,15 @@ def test_beta_tilts_the_stroke_plane():
     R = d.xmat[rig.model.body("stroke_plane").id].reshape(3, 3)
     c, s = np.cos(np.radians(30)), np.sin(np.radians(30))
     assert np.allclose(R, [[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def test_another_planform_brings_its_own_lamina(tmp_path):
+    from mjflap.wing import load_planform as lp
+    src = lp()
+    path = tmp_path / "wide.csv"
+    path.write_text("r,c\n" + "".join(f"{r!r},{1.3 * c!r}\n" for r, c in zip(src.r.tolist(), src.c.tolist())))
+    wide = lp(str(path))
+    q = FlapperRig(planform=wide).wing_mass_properties()
+    p = lamina_mass_properties(wide, 0.012)
+    assert np.allclose(q.com, p.com, rtol=1e-6) and np.allclose(q.inertia, p.inertia, rtol=1e-6, atol=1e-12)
+    assert q.com[2] == pytest.approx(1.3 * FlapperRig().wing_mass_properties().com[2], rel=1e-4)
