@@ -8,10 +8,13 @@ Python API (the CLI's verbs under the same names)::
     result.measured.CL, result.model.CL
 """
 from .errors import InputError, SimulationError
-from .evaluate import evaluate_log
+from .encoder_log import evaluate_log
 from .kinematics import KinematicParams, WingMotion, reference_motion
 from .runner import RunConfig, RunResult, run_flapper
 
+run = run_flapper        # the CLI's verb names
+evaluate = evaluate_log
+
 __version__ = "0.1.0"
 __all__ = ["InputError", "SimulationError", "KinematicParams", "WingMotion", "reference_motion",
-           "RunConfig", "RunResult", "run_flapper", "evaluate_log"]
+           "RunConfig", "RunResult", "run_flapper", "evaluate_log", "run", "evaluate"]

@@ -66,7 +66,8 @@ class CycleMetrics:
     D: float
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """Field values; an undefined ratio (nan) becomes None, i.e. JSON null."""
+        return {k: (v if math.isfinite(v) else None) for k, v in asdict(self).items()}
 
 
 def force_series(wrench: WingWrench, motion: WingMotion) -> ForceSeries:
@@ -88,10 +89,16 @@ def cycle_metrics(series: ForceSeries, strips: Strips, rho: float, f: float, the
     """Cycle averages of a ForceSeries holding whole beats; theta_f is Theta_f in rad."""
     q = force_scale(strips, rho, f, theta_f)
     L, D = float(np.mean(series.L)), float(np.mean(np.abs(series.D)))
+    # Ratios over a drag this small (an edge-on or still wing) are noise, not a result.
+    tiny = 1e-9 * max(float(np.max(np.abs(series.L))), float(np.max(np.abs(series.D))), 1e-300)
+    if D <= tiny:
+        D_ratio = math.nan
+    else:
+        D_ratio = D
     Fv, Fh = float(np.mean(series.Fv)), float(np.mean(series.Fh))
     Pr, Pf = float(np.mean(series.P_rot)), float(np.mean(series.P_flap))
-    return CycleMetrics(CL=L / q, CD=D / q, L_over_D=L / D if D else math.nan, Fv=Fv, Fh=Fh,
-                        Fv_over_D=Fv / D if D else math.nan, P_rot=Pr, P_flap=Pf, P_total=Pr + Pf,
+    return CycleMetrics(CL=L / q, CD=D / q, L_over_D=L / D_ratio, Fv=Fv, Fh=Fh,
+                        Fv_over_D=Fv / D_ratio, P_rot=Pr, P_flap=Pf, P_total=Pr + Pf,
                         L=L, D=D)
 
 

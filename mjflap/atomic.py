@@ -16,6 +16,7 @@ def write_text(path: str, text: str) -> None:
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; honour the user's umask
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -23,32 +24,69 @@ def write_text(path: str, text: str) -> None:
         raise
 
 
-def write_dir(path: str, files: dict) -> None:
-    """Make ``path`` a folder holding exactly ``files`` ({name: text}), all or nothing.
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
-    The files are written into a temporary sibling folder that replaces ``path`` by renames,
-    so a reader sees either the old folder or the complete new one."""
+
+STAMP = ".mjflap-output"
+"""Empty file that marks a folder as made by mjflap (so a later run may write into it again)."""
+
+
+def check_out_dir(path: str, marker: str) -> str:
+    """Validate an output folder before any work is done; return its absolute path.
+
+    It may be new (its first existing ancestor must be a writable folder), empty, or one that
+    mjflap made (holding STAMP or ``marker``). Any other existing folder is refused, so a typo
+    in ``--out`` can never overwrite a user's files."""
+    if not path:
+        raise InputError("--out '' is empty; give a folder name")
     path = os.path.abspath(path)
-    if os.path.exists(path) and not os.path.isdir(path):
-        raise InputError(f"--out {path!r} exists and is not a folder")
+    if os.path.exists(path):
+        if not os.path.isdir(path):
+            raise InputError(f"--out {path!r} exists and is not a folder")
+        ours = os.path.isfile(os.path.join(path, STAMP)) or os.path.isfile(os.path.join(path, marker))
+        if os.listdir(path) and not ours:
+            raise InputError(f"--out {path!r} is a non-empty folder that mjflap did not make; refusing to write into it")
+        return path
     parent = os.path.dirname(path)
-    os.makedirs(parent, exist_ok=True)
-    tmp = tempfile.mkdtemp(dir=parent, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
-    try:
-        for name, text in files.items():
-            with open(os.path.join(tmp, name), "w") as fh:
-                fh.write(text)
-        if os.path.isdir(path):
-            old = tempfile.mkdtemp(dir=parent, prefix=f".{os.path.basename(path)}.", suffix=".old")
-            os.rmdir(old)
-            os.replace(path, old)
+    while not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
+        raise InputError(f"--out {path!r} cannot be created: {parent!r} is not a writable folder")
+    return path
+
+
+def write_dir(path: str, files: dict, marker: str) -> None:
+    """Write ``files`` ({name: text}) into folder ``path`` with nothing ever half-written.
+
+    A new folder is built under a temporary name and renamed into place. Into an existing
+    output folder each file is written under a temporary name and renamed over the old one,
+    ``marker`` last, so the marker's presence means the set is complete. Other files in the
+    folder are left alone."""
+    path = check_out_dir(path, marker)
+    names = [n for n in files if n != marker] + [marker]
+    if not os.path.exists(path):
+        parent = os.path.dirname(path)
+        os.makedirs(parent, exist_ok=True)
+        tmp = tempfile.mkdtemp(dir=parent, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
+        try:
+            for name in names + [STAMP]:
+                with open(os.path.join(tmp, name), "w") as fh:
+                    fh.write(files.get(name, ""))
+            os.chmod(tmp, 0o777 & ~_umask())
             os.replace(tmp, path)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, path)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+        return
+    marker_path = os.path.join(path, marker)
+    if os.path.exists(marker_path):
+        os.unlink(marker_path)  # the set is incomplete until the marker is back
+    write_text(os.path.join(path, STAMP), "")
+    for name in names:
+        write_text(os.path.join(path, name), files[name])
 
 
 def csv_text(header, columns) -> str:

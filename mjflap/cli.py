@@ -70,28 +70,29 @@ def _params_from(a):
 
 
 def _cmd_run(a):
-    from .atomic import csv_text, write_dir
+    from .atomic import check_out_dir, csv_text, write_dir
     from .runner import RunConfig, run_flapper
     params = _params_from(a)
     config = RunConfig(re=a.re, cycles=a.cycles, settle_cycles=a.settle_cycles, strips=a.strips, seed=a.seed,
                        rho=a.rho, physics=a.physics, model="paper-truncated" if a.truncated else a.model,
                        planform=a.planform)
-    if a.out is not None and os.path.exists(a.out) and not os.path.isdir(a.out):
-        raise InputError(f"--out {a.out!r} exists and is not a folder")
+    if a.out is not None:
+        check_out_dir(a.out, "run.json")
     result = run_flapper(params, config)
     obj = result.to_dict()
     if a.out is not None:
         e, b = result.encoder, result.beat
         names = ("F_x", "F_z", "M_y", "M_z", "L", "D")
-        write_dir(a.out, {
-            "run.json": json.dumps(obj, indent=2) + "\n",
+        write_dir(a.out, marker="run.json", files={
+            "run.json": json.dumps(obj, indent=2, allow_nan=False) + "\n",
             "encoder.csv": csv_text(["t", "theta_f", "theta_r", "dtheta_f", "dtheta_r"],
-                                    [e.t, e.theta_f, e.theta_r, e.dtheta_f, e.dtheta_r]),
+                                    [e.t, result.encoder_angles[:, 0], result.encoder_angles[:, 1],
+                                     e.dtheta_f, e.dtheta_r]),
             "cycle.csv": csv_text(["t_over_T"] + [f"measured_{n}" for n in names] + [f"model_{n}" for n in names],
                                   [b.t_over_T] + [b.measured[n] for n in names] + [b.model[n] for n in names]),
         })
     if a.json:
-        print(json.dumps(obj, indent=2))
+        print(json.dumps(obj, indent=2, allow_nan=False))
     else:
         print(_run_table(result))
 
@@ -116,12 +117,12 @@ def _run_table(r) -> str:
 
 
 def _cmd_evaluate(a):
-    from .evaluate import evaluate_log
+    from .encoder_log import evaluate_log
     ev = evaluate_log(a.file, beta_deg=a.beta, rho=a.rho, model="paper-truncated" if a.truncated else a.model,
                       strips=a.strips, planform=a.planform)
     obj = ev.to_dict()
     if a.json:
-        print(json.dumps(obj, indent=2))
+        print(json.dumps(obj, indent=2, allow_nan=False))
         return
     print(f"mjflap evaluate {a.file}: model {ev.model}, {ev.cycles} beats")
     print(f"  f = {ev.f:.4f} Hz   Theta_f = {math.degrees(ev.theta_f):.3f} deg   Re = {ev.Re:.0f}   K = {ev.K:.4f}")

@@ -36,6 +36,8 @@ DEFAULT_MODEL = os.path.join(MODELS_DIR, "flapper", "scene.xml")
 SAMPLE_INTERVAL = 2e-4
 """s, target DAQ sample interval (~5 kHz): the run uses T / round(T / 2e-4 s), a whole
 number of samples per beat."""
+MIN_SAMPLES_PER_CYCLE = 200
+"""Fewest DAQ samples per beat: the 15 f and 40 f filters stay well below Nyquist."""
 PHYSICS_SUBSTEPS = 4
 """Physics steps per DAQ sample (~20 kHz physics). Semi-implicit Euler makes MuJoCo's
 velocities lag the positions by half a step, an O(dt) inconsistency the Newton-Euler
@@ -76,7 +78,7 @@ class Timing:
 
 def timing_for(f: float, sample_interval: float = SAMPLE_INTERVAL, substeps: int = PHYSICS_SUBSTEPS) -> Timing:
     """The run's time base for flapping frequency ``f`` Hz: whole samples and steps per beat."""
-    return Timing(f=float(f), samples_per_cycle=max(16, int(round(1.0 / (f * sample_interval)))),
+    return Timing(f=float(f), samples_per_cycle=max(MIN_SAMPLES_PER_CYCLE, int(round(1.0 / (f * sample_interval)))),
                   substeps=int(substeps))
 
 
@@ -336,10 +338,11 @@ class FlapperRig:
             done = _python_loop(m, d, model.kernel(), aero is not None, *args, *outs)
         warnings = {mujoco.mjtWarning(i).name: int(d.warning[i].number)
                     for i in range(len(d.warning)) if d.warning[i].number > 0}
-        if done < n or warnings:
-            what = f"MuJoCo warnings {warnings}" if warnings else "a non-finite state"
-            raise SimulationError(f"the simulation diverged at t = {done * dt:.6f} s "
-                                  f"(step {done} of {n}): {what}")
+        if done < n:
+            raise SimulationError(f"the simulation diverged at t = {done * dt:.6f} s (step {done} of {n}): "
+                                  "the state became non-finite")
+        if warnings:
+            raise SimulationError(f"the simulation diverged: MuJoCo warnings {warnings} during the run")
         return Recording(t=ref.t[::substeps].copy(), theta=out_theta, dtheta=out_dtheta,
                          reference=np.stack([ref.theta_f, ref.theta_r], axis=1)[::substeps],
                          sensor_force=out_sensor[:, :3], sensor_torque=out_sensor[:, 3:],

@@ -14,11 +14,18 @@ import numpy as np
 
 from . import analysis, sensor
 from .aero import get_model
-from .errors import InputError, require_range
+from .errors import InputError, SimulationError, require_range
 from .kinematics import KinematicParams, WingMotion, reference_motion
 from .rig import FlapperRig, timing_for
 from .wing import (AIR_DENSITY, AIR_VISCOSITY, DEFAULT_PLANFORM, DEFAULT_STRIPS, frequency_for_reynolds,
                    load_planform, reduced_frequency, reynolds)
+
+
+F_MIN_HZ, F_MAX_HZ = 0.05, 20.0
+"""Flapping frequencies the rig flies: the servos (natural frequencies ~420-490 rad/s) track the
+Eq. 18 flip (20 f rad/s) to spec up to ~20 Hz; below 0.05 Hz a run needs millions of steps."""
+TRACKING_LIMIT_DEG = {"flap": 0.5, "rot": 1.0}
+"""RMS servo tracking error beyond which a run is refused as not flying the commanded kinematics."""
 
 
 @dataclass(frozen=True)
@@ -91,7 +98,10 @@ class RunResult:
         measured: metrics from the simulated sensor.
         model: metrics of the analysis model on the encoder kinematics.
         beat: the averaged beat.
-        encoder: the encoder kinematics over the measured beats (rad, rad/s).
+        encoder: the encoder kinematics over the measured beats, smoothed at 40 f and
+            differentiated (rad, rad/s, rad/s^2).
+        encoder_angles: (n, 2) rad, the raw quantised encoder readings (flap, rotation) over the
+            measured beats.
         wall_s: s, wall time of the run.
     """
     params: KinematicParams
@@ -106,6 +116,7 @@ class RunResult:
     model: analysis.CycleMetrics
     beat: BeatAverage = field(repr=False)
     encoder: WingMotion = field(repr=False)
+    encoder_angles: np.ndarray = field(repr=False, default=None)
     wall_s: float = 0.0
 
     def to_dict(self) -> dict:
@@ -142,6 +153,9 @@ def run_flapper(params: KinematicParams = KinematicParams(), config: RunConfig =
     planform = load_planform(config.planform)
     strips = planform.strips(config.strips)
     f = frequency_for_reynolds(config.re, params.theta_f, strips, config.nu)
+    if not F_MIN_HZ <= f <= F_MAX_HZ:
+        raise InputError(f"re = {config.re:g} with theta_f = {params.theta_f_deg:g} deg needs f = {f:.4g} Hz, outside "
+                         f"the rig's range [{F_MIN_HZ:g}, {F_MAX_HZ:g}] Hz (f = Re nu / (4 Theta_f R cbar))")
     timing = timing_for(f)
     N, sub = timing.samples_per_cycle, timing.substeps
     beats = config.settle_cycles + config.cycles
@@ -165,6 +179,11 @@ def run_flapper(params: KinematicParams = KinematicParams(), config: RunConfig =
     model_w = analysis.model_wrench(get_model(config.model), strips, config.rho, motion)
     ms, mm = analysis.force_series(measured_w, motion), analysis.force_series(model_w, motion)
     track = np.rad2deg(enc[keep] - rec.reference[keep])
+    rms = np.sqrt(np.mean(track**2, axis=0))
+    if rms[0] > TRACKING_LIMIT_DEG["flap"] or rms[1] > TRACKING_LIMIT_DEG["rot"]:
+        raise SimulationError(f"the servos did not follow the reference (RMS error flap {rms[0]:.3g} deg, rotation "
+                              f"{rms[1]:.3g} deg; limits {TRACKING_LIMIT_DEG['flap']:g} and "
+                              f"{TRACKING_LIMIT_DEG['rot']:g} deg): the measurements would not be of these kinematics")
     beat = BeatAverage(
         t_over_T=np.arange(N) / N,
         measured={k: sensor.beat_average(v, N) for k, v in _beat_signals(measured_w, ms).items()},
@@ -172,8 +191,7 @@ def run_flapper(params: KinematicParams = KinematicParams(), config: RunConfig =
     return RunResult(
         params=params, config=config, f=f, Re=reynolds(f, params.theta_f, strips, config.nu),
         K=reduced_frequency(params.theta_f, strips), sample_rate=1.0 / dt, substeps=sub,
-        tracking_rms_deg={"flap": float(np.sqrt(np.mean(track[:, 0] ** 2))),
-                          "rot": float(np.sqrt(np.mean(track[:, 1] ** 2)))},
+        tracking_rms_deg={"flap": float(rms[0]), "rot": float(rms[1])},
         measured=analysis.cycle_metrics(ms, strips, config.rho, f, params.theta_f),
         model=analysis.cycle_metrics(mm, strips, config.rho, f, params.theta_f),
-        beat=beat, encoder=motion, wall_s=time.perf_counter() - start)
+        beat=beat, encoder=motion, encoder_angles=enc[keep].copy(), wall_s=time.perf_counter() - start)

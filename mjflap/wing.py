@@ -103,22 +103,27 @@ def load_planform(path: str = DEFAULT_PLANFORM) -> Planform:
     if not os.path.isfile(path):
         raise InputError(f"planform file {path!r} does not exist")
     rows = []
-    with open(path, newline="") as fh:
-        reader = csv.reader(line for line in fh if line.strip() and not line.lstrip().startswith("#"))
-        header = next(reader, None)
-        if header is None or [h.strip() for h in header[:2]] != ["r", "c"]:
-            raise InputError(f"planform file {path!r} must start with the header 'r,c'")
-        for k, row in enumerate(reader, start=2):
-            try:
-                rows.append((float(row[0]), float(row[1])))
-            except (ValueError, IndexError):
-                raise InputError(f"planform file {path!r}: row {k} {row!r} is not two numbers") from None
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            reader = csv.reader(line for line in fh if line.strip() and not line.lstrip().startswith("#"))
+            header = next(reader, None)
+            if header is None or [h.strip() for h in header[:2]] != ["r", "c"]:
+                raise InputError(f"planform file {path!r} must start with the header 'r,c'")
+            for k, row in enumerate(reader, start=2):
+                try:
+                    rows.append((float(row[0]), float(row[1])))
+                except (ValueError, IndexError):
+                    raise InputError(f"planform file {path!r}: row {k} {row!r} is not two numbers") from None
+    except (UnicodeDecodeError, OSError) as e:
+        raise InputError(f"planform file {path!r} cannot be read as UTF-8 text ({e.__class__.__name__})") from None
     a = np.array(rows, dtype=float)
     if a.shape[0] < 2 or not np.all(np.isfinite(a)):
         raise InputError(f"planform file {path!r} needs at least 2 finite rows")
     r, c = a[:, 0], a[:, 1]
     if r[0] != 0.0 or np.any(np.diff(r) <= 0) or np.any(c < 0):
         raise InputError(f"planform file {path!r}: r must start at 0 and increase, c must be >= 0")
+    if not np.any(c > 0):
+        raise InputError(f"planform file {path!r}: every chord is 0; the wing needs an area > 0")
     return Planform(r=r, c=c, source=path)
 
 

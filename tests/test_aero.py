@@ -35,6 +35,19 @@ def test_kernel_equals_the_closed_form(theta_r, dthf, dthr):
     assert w.moment[0] == pytest.approx([0, my, mz], rel=1e-12, abs=1e-15)
 
 
+def test_pitch_up_during_translation_adds_normal_force():
+    """Downstroke (dtheta_f < 0, theta_r > 0): pitching up (alpha rising, dtheta_r < 0) adds
+    rotational circulation, so |F_x| grows; pitching down removes it (docs/paper-notes)."""
+    s = load_planform().strips()
+    m = PaperModel()
+    still, up, down = (m.wrench(s, RHO, [0.96], [-25.0], [w]).force[0, 0] for w in (0.0, -20.0, 20.0))
+    assert abs(up) > abs(still) > abs(down)
+    assert still < 0  # normal force opposes the normal velocity: lift up on the downstroke
+    # Upstroke mirror: dtheta_f > 0, theta_r < 0, pitch-up is dtheta_r > 0.
+    still_u, up_u = (m.wrench(s, RHO, [-0.96], [25.0], [w]).force[0, 0] for w in (0.0, 20.0))
+    assert abs(up_u) > abs(still_u) and still_u > 0
+
+
 def test_truncated_model_is_c1_f1():
     s = load_planform().strips()
     theta_r, dthf, dthr = 0.96, -25.0, 30.0

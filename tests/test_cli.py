@@ -25,17 +25,22 @@ def test_run_json_and_out_files(tmp_path, capsys):
     assert set(obj["tracking_rms_deg"]) == {"flap", "rot"}
     for side in ("measured", "model"):
         assert {"CL", "CD", "L_over_D", "Fv", "Fh", "Fv_over_D", "P_rot", "P_flap", "P_total"} <= set(obj[side])
-    assert sorted(os.listdir(out)) == ["cycle.csv", "encoder.csv", "run.json"]
+    assert sorted(os.listdir(out)) == [".mjflap-output", "cycle.csv", "encoder.csv", "run.json"]
     assert json.loads((out / "run.json").read_text()) == obj
     assert (out / "encoder.csv").read_text().splitlines()[0] == "t,theta_f,theta_r,dtheta_f,dtheta_r"
     head = (out / "cycle.csv").read_text().splitlines()[0].split(",")
     assert head[0] == "t_over_T" and "measured_F_x" in head and "model_D" in head
 
-    # The encoder log feeds `evaluate`; with the run's rates the model's L/D is the run's.
+    # The encoder log (raw quantised angles + the run's rates) feeds `evaluate`: the model's L/D
+    # is the run's up to the encoder quantisation of theta_r (the run used smoothed angles).
     code, stdout, err = _run(capsys, "evaluate", str(out / "encoder.csv"), "--json")
     assert code == 0, err
     ev = json.loads(stdout)
-    assert ev["L_over_D"] == pytest.approx(obj["model"]["L_over_D"], rel=1e-9)
+    assert ev["L_over_D"] == pytest.approx(obj["model"]["L_over_D"], rel=1e-5)
+    import numpy as np
+    enc = np.loadtxt(out / "encoder.csv", delimiter=",", skiprows=1)
+    from mjflap.sensor import ENCODER_RESOLUTION
+    assert np.allclose(enc[:, 1:3] / ENCODER_RESOLUTION, np.round(enc[:, 1:3] / ENCODER_RESOLUTION), atol=1e-6)
     assert ev["f"] == pytest.approx(obj["f"], rel=1e-9)
     assert math.degrees(ev["Theta_f"]) == pytest.approx(70, abs=0.05)
     assert set(ev["wing"]) >= {"R", "mean_chord", "S2", "strips"} and len(ev["wing"]["strips"]["r"]) == 40
@@ -97,7 +102,7 @@ def test_missing_files(tmp_path, capsys):
     code, _, err = _run(capsys, "evaluate", str(tmp_path / "none.csv"))
     assert code == 2 and "does not exist" in err
     code, _, err = _run(capsys, "evaluate", str(tmp_path / "none.csv"), "--beta", "100")
-    assert code == 2 and "beta" in err or "does not exist" in err
+    assert code == 2 and ("beta" in err or "does not exist" in err)
 
 
 def test_missing_model_file():
@@ -107,23 +112,65 @@ def test_missing_model_file():
         FlapperRig(model_path="/nonexistent/scene.xml")
 
 
-def test_failed_write_leaves_the_old_folder_intact(tmp_path, monkeypatch):
+def test_out_never_overwrites_a_users_folder(tmp_path, capsys):
+    user = tmp_path / "thesis"
+    user.mkdir()
+    (user / "thesis.tex").write_text("precious\n")
+    code, _, err = _run(capsys, "run", "--cycles", "1", "--out", str(user))
+    assert code == 2 and "refusing" in err
+    assert (user / "thesis.tex").read_text() == "precious\n"
+    code, _, err = _run(capsys, "run", "--out", "")
+    assert code == 2 and "empty" in err
+    (tmp_path / "afile").write_text("x")
+    code, _, err = _run(capsys, "run", "--out", str(tmp_path / "afile" / "sub"))
+    assert code == 2 and "not a writable folder" in err
+
+
+def test_rewriting_an_output_folder_is_all_or_nothing(tmp_path, monkeypatch):
     from mjflap import atomic
     out = tmp_path / "run"
-    atomic.write_dir(str(out), {"a.txt": "old\n"})
+    atomic.write_dir(str(out), {"a.txt": "old\n", "run.json": "{}\n"}, marker="run.json")
+    (out / "notes.txt").write_text("mine\n")  # a user's file beside our outputs survives
+    real_replace = atomic.os.replace
 
-    class Boom(str):
-        pass
-
-    def bad_open(*a, **k):
-        raise OSError("disk full")
-    files = {"a.txt": "new\n", "b.txt": "x\n"}
-    monkeypatch.setattr("builtins.open", bad_open)
+    def failing_replace(src, dst):
+        if dst.endswith("a.txt"):
+            raise OSError("disk full")
+        return real_replace(src, dst)
+    monkeypatch.setattr(atomic.os, "replace", failing_replace)
     with pytest.raises(OSError):
-        atomic.write_dir(str(out), files)
+        atomic.write_dir(str(out), {"a.txt": "new\n", "run.json": "{}\n"}, marker="run.json")
     monkeypatch.undo()
-    assert (out / "a.txt").read_text() == "old\n"
-    assert sorted(os.listdir(tmp_path)) == ["run"]
+    # The marker is gone, so nobody mistakes the folder for a finished result; no temporaries left.
+    assert sorted(os.listdir(out)) == [".mjflap-output", "a.txt", "notes.txt"]
+    assert (out / "a.txt").read_text() == "old\n" and (out / "notes.txt").read_text() == "mine\n"
+    atomic.write_dir(str(out), {"a.txt": "new\n", "run.json": "{}\n"}, marker="run.json")
+    assert sorted(os.listdir(out)) == [".mjflap-output", "a.txt", "notes.txt", "run.json"]
+
+
+@pytest.mark.parametrize("argv, match", [(["--theta-f", "2"], "outside the rig's range"),
+                                         (["--re", "1e7"], "outside the rig's range"),
+                                         (["--theta-f", "1e-300"], "outside the rig's range")])
+def test_kinematics_the_rig_cannot_fly_are_refused_up_front(argv, match, capsys):
+    code, _, err = _run(capsys, "run", *argv)
+    assert code == 2 and match in err and len(err.strip().splitlines()) == 1
+
+
+def test_evaluate_refuses_out_of_range_and_unreadable_logs(tmp_path, capsys):
+    import numpy as np
+    t = np.arange(400) / 200.0
+    log = tmp_path / "big.csv"
+    log.write_text("t,theta_f,theta_r\n" + "".join(f"{a:.17g},{2.6 * np.sin(2 * np.pi * a):.17g},0.5\n" for a in t))
+    code, _, err = _run(capsys, "evaluate", str(log))
+    assert code == 2 and "Theta_f" in err and "(0, 90]" in err
+    binary = tmp_path / "bin.csv"
+    binary.write_bytes(b"\xff\xfe\x00garbage\x81")
+    code, _, err = _run(capsys, "evaluate", str(binary))
+    assert code == 2 and "UTF-8" in err
+    flat = tmp_path / "flat.csv"
+    flat.write_text("r,c\n0,0\n0.2,0\n")
+    code, _, err = _run(capsys, "run", "--planform", str(flat))
+    assert code == 2 and "area" in err
 
 
 def test_console_script_reports_bad_input_without_traceback():

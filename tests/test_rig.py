@@ -59,12 +59,20 @@ def test_vacuum_sensor_reads_only_gravity_and_inertia():
     assert np.mean(up) == pytest.approx(rig.wing_mass_properties().mass * 9.81, rel=2e-3)
 
 
+def test_a_flapping_run_raises_no_mujoco_warning():
+    """run() raises on any MuJoCo warning; a flapping, aero-loaded run must pass that check."""
+    rig, ref, s, tm = _setup(theta_f=90.0, cycles=1)
+    rig.run(ref, get_model("paper"), s, 1.2, substeps=tm.substeps)
+    assert all(rig.data.warning[i].number == 0 for i in range(len(rig.data.warning)))
+
+
 def test_tracking_meets_the_servo_specification(nominal_run):
     assert nominal_run.tracking_rms_deg["flap"] < 0.5
     assert nominal_run.tracking_rms_deg["rot"] < 1.0
 
 
-def test_divergence_stops_with_a_clear_error():
+def test_divergence_stops_with_a_clear_error(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
     p = KinematicParams()
     s = load_planform().strips()
     f = 3.7

@@ -82,23 +82,24 @@ class KnownWrench(AeroModel):
         return _known_kernel
 
 
-def test_pipeline_recovers_a_known_wrench_while_the_wing_flaps():
+@pytest.mark.parametrize("beta_deg", [0.0, 60.0])
+def test_pipeline_recovers_a_known_wrench_while_the_wing_flaps(beta_deg):
     """Encoders + noisy, quantised Nano17 -> Newton-Euler subtraction -> filters -> wing frame.
 
     The beat-averaged residual stays within 1 force resolution and 15 torque resolutions
     (0.23 N mm): the inertial loads it removes are ~1.2 N and ~0.18 N m."""
-    p = KinematicParams()
+    p = KinematicParams(beta_deg=beta_deg)
     s = load_planform().strips()
     f = frequency_for_reynolds(18326, p.theta_f, s)
     tm = timing_for(f)
     N, beats = tm.samples_per_cycle, 6
-    rig = FlapperRig(0.0, tm.timestep)
+    rig = FlapperRig(p.beta, tm.timestep)
     rec = rig.run(reference_motion(p, f, N * tm.substeps, beats), KnownWrench(), s, 1.2, substeps=tm.substeps)
     assert np.allclose(rec.aero_force, KNOWN[:3]) and np.allclose(rec.aero_moment, KNOWN[3:])
     enc = sensor.encoder_reading(rec.theta)
     raw = sensor.ft_sensor_reading(rec.sensor_force, rec.sensor_torque, np.random.default_rng(0))
     keep = slice(2 * N, beats * N)
-    m = sensor.encoder_motion(enc[keep, 0], enc[keep, 1], rec.timestep, f, 0.0)
+    m = sensor.encoder_motion(enc[keep, 0], enc[keep, 1], rec.timestep, f, p.beta)
     pos, rot = rig.sensor_mount()
     w = sensor.measured_aero_wrench(raw[keep], m, rig.wing_mass_properties(), pos, rot, rec.timestep, N)
     got = sensor.beat_average(np.concatenate([w.force, w.moment], 1), N)

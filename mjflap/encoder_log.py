@@ -58,8 +58,11 @@ def read_encoder_log(path: str) -> dict:
     """Columns of an encoder CSV: t (s), theta_f, theta_r (rad), optional dtheta_f, dtheta_r (rad/s)."""
     if not os.path.isfile(path):
         raise InputError(f"encoder log {path!r} does not exist")
-    with open(path, newline="") as fh:
-        rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = [r for r in csv.reader(fh) if r and not r[0].lstrip().startswith("#")]
+    except (UnicodeDecodeError, OSError) as e:
+        raise InputError(f"encoder log {path!r} cannot be read as UTF-8 text ({e.__class__.__name__})") from None
     if not rows:
         raise InputError(f"encoder log {path!r} is empty")
     header = [h.strip() for h in rows[0]]
@@ -99,6 +102,13 @@ def motion_from_log(cols: dict, beta: float, source: str = "log") -> tuple[WingM
                          f"{MIN_SAMPLES_PER_CYCLE} samples each (found {k0} beats, "
                          f"{100 * whole:.1f} % of the power at their harmonics; need >= {100 * WHOLE_CYCLE_POWER:g} %)")
     f = k0 / (n * dt)
+    amp = 2.0 * math.sqrt(power[k0]) / n
+    if not 0.0 < math.degrees(amp) <= 90.0:
+        raise InputError(f"encoder log {source!r}: Theta_f = {math.degrees(amp):.6g} deg is outside the allowed "
+                         "range (0, 90] deg (Eq. 23)")
+    if np.max(np.abs(thr)) >= math.pi / 2:
+        raise InputError(f"encoder log {source!r}: |theta_r| reaches {math.degrees(np.max(np.abs(thr))):.6g} deg; "
+                         "the allowed range is (-90, 90) deg (Eq. 24)")
     cut = sensor.KINEMATIC_CUTOFF_BEATS * f
     sf, sr = sensor.periodic_derivatives(thf, dt, cut), sensor.periodic_derivatives(thr, dt, cut)
     dthf = cols["dtheta_f"] if cols.get("dtheta_f") is not None else sf[1]
