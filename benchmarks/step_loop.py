@@ -9,7 +9,6 @@ import sys
 import time
 
 import mujoco
-import numpy as np
 
 from mjflap.aero import get_model
 from mjflap.kinematics import KinematicParams, reference_motion

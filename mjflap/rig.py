@@ -120,8 +120,10 @@ class Recording:
 
 def _load_libmujoco():
     pkg = os.path.dirname(mujoco.__file__)
-    names = sorted(n for n in os.listdir(pkg) if n.startswith("libmujoco.so") or n.startswith("libmujoco.")
-                   and n.endswith(".dylib") or n == "mujoco.dll")
+    # The shared library the mujoco wheel ships (libmujoco.so.X on Linux, .dylib on macOS).
+    names = sorted(n for n in os.listdir(pkg)
+                   if n.startswith("libmujoco.so") or (n.startswith("libmujoco.") and n.endswith(".dylib"))
+                   or n == "mujoco.dll")
     lib = ctypes.CDLL(os.path.join(pkg, names[0]))
     fns = []
     for name in ("mj_step1", "mj_step2", "mj_inverse"):

@@ -6,7 +6,6 @@ analysis model evaluated on the encoder kinematics, as in Figs. 6-11.
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import asdict, dataclass, field
 

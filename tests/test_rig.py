@@ -1,10 +1,10 @@
-import math
 
 import numpy as np
 import pytest
 
 from mjflap.aero import get_model
 from mjflap.errors import SimulationError
+from mjflap.frames import wing_to_world
 from mjflap.kinematics import KinematicParams, reference_motion
 from mjflap.rig import FlapperRig, timing_for
 from mjflap.wing import frequency_for_reynolds, load_planform
@@ -54,7 +54,7 @@ def test_vacuum_sensor_reads_only_gravity_and_inertia():
     assert np.max(np.abs(gi[:, :3] - raw[:, :3])) < 2e-3 * np.max(np.abs(raw[:, :3]))
     assert np.max(np.abs(gi[:, 3:] - raw[:, 3:])) < 2e-3 * np.max(np.abs(raw[:, 3:]))
     # The mean force along world z is the wing's weight.
-    R_ow = __import__("mjflap.frames", fromlist=["x"]).wing_to_world(0.0, m.theta_f, m.theta_r)
+    R_ow = wing_to_world(0.0, m.theta_f, m.theta_r)
     up = np.einsum("nij,nj->ni", R_ow, raw[:, :3] @ rot.T)[:, 2]
     assert np.mean(up) == pytest.approx(rig.wing_mass_properties().mass * 9.81, rel=2e-3)
 
