@@ -91,10 +91,7 @@ def cycle_metrics(series: ForceSeries, strips: Strips, rho: float, f: float, the
     L, D = float(np.mean(series.L)), float(np.mean(np.abs(series.D)))
     # Ratios over a drag this small (an edge-on or still wing) are noise, not a result.
     tiny = 1e-9 * max(float(np.max(np.abs(series.L))), float(np.max(np.abs(series.D))), 1e-300)
-    if D <= tiny:
-        D_ratio = math.nan
-    else:
-        D_ratio = D
+    D_ratio = D if D > tiny else math.nan
     Fv, Fh = float(np.mean(series.Fv)), float(np.mean(series.Fh))
     Pr, Pf = float(np.mean(series.P_rot)), float(np.mean(series.P_flap))
     return CycleMetrics(CL=L / q, CD=D / q, L_over_D=L / D_ratio, Fv=Fv, Fh=Fh,

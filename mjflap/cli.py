@@ -13,6 +13,16 @@ import sys
 from .errors import InputError, SimulationError
 
 
+METRIC_UNITS = {"CL": "-", "CD": "-", "L_over_D": "-", "Fv": "N", "Fh": "N", "Fv_over_D": "-",
+                "P_rot": "W", "P_flap": "W", "P_total": "W"}
+"""The cycle metrics the tables print, with their units."""
+
+
+def _num(v) -> float:
+    """A metric for the tables: JSON's null (an undefined ratio) prints as nan."""
+    return float("nan") if v is None else v
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         raise InputError(message)
@@ -105,12 +115,11 @@ def _run_table(r) -> str:
              f"  tracking RMS: flap {r.tracking_rms_deg['flap']:.4f} deg, rotation {r.tracking_rms_deg['rot']:.4f} deg",
              "",
              f"  {'metric':<12}{'unit':<6}{'measured':>14}{'model':>14}{'diff %':>9}"]
-    units = {"CL": "-", "CD": "-", "L_over_D": "-", "Fv": "N", "Fh": "N", "Fv_over_D": "-", "P_rot": "W",
-             "P_flap": "W", "P_total": "W"}
     m, q = r.measured.to_dict(), r.model.to_dict()
-    for k, u in units.items():
-        diff = 100 * (m[k] / q[k] - 1) if abs(q[k]) > 1e-6 else float("nan")
-        lines.append(f"  {k:<12}{u:<6}{m[k]:>14.6g}{q[k]:>14.6g}{diff:>9.2f}")
+    for k, u in METRIC_UNITS.items():
+        mk, qk = _num(m[k]), _num(q[k])
+        diff = 100 * (mk / qk - 1) if abs(qk) > 1e-6 else float("nan")
+        lines.append(f"  {k:<12}{u:<6}{mk:>14.6g}{qk:>14.6g}{diff:>9.2f}")
     lines.append(f"  wall time {r.wall_s:.2f} s")
     return "\n".join(lines)
 
@@ -125,9 +134,8 @@ def _cmd_evaluate(a):
         return
     print(f"mjflap evaluate {a.file}: model {ev.model}, {ev.cycles} beats")
     print(f"  f = {ev.f:.4f} Hz   Theta_f = {math.degrees(ev.theta_f):.3f} deg   Re = {ev.Re:.0f}   K = {ev.K:.4f}")
-    for k, u in (("CL", "-"), ("CD", "-"), ("L_over_D", "-"), ("Fv", "N"), ("Fh", "N"), ("Fv_over_D", "-"),
-                 ("P_rot", "W"), ("P_flap", "W"), ("P_total", "W")):
-        print(f"  {k:<12}{u:<4}{obj[k]:>14.6g}")
+    for k, u in METRIC_UNITS.items():
+        print(f"  {k:<12}{u:<4}{_num(obj[k]):>14.6g}")
 
 
 def main(argv=None) -> int:

@@ -102,7 +102,7 @@ def motion_from_log(cols: dict, beta: float, source: str = "log") -> tuple[WingM
                          f"{MIN_SAMPLES_PER_CYCLE} samples each (found {k0} beats, "
                          f"{100 * whole:.1f} % of the power at their harmonics; need >= {100 * WHOLE_CYCLE_POWER:g} %)")
     f = k0 / (n * dt)
-    amp = 2.0 * math.sqrt(power[k0]) / n
+    amp, _ = fundamental(thf, k0)
     if not 0.0 < math.degrees(amp) <= 90.0:
         raise InputError(f"encoder log {source!r}: Theta_f = {math.degrees(amp):.6g} deg is outside the allowed "
                          "range (0, 90] deg (Eq. 23)")
