@@ -139,8 +139,9 @@ _mj_step1, _mj_step2, _mj_inverse = _load_libmujoco()
 
 @numba.njit
 def _inverse_dynamics(maddr, daddr, ids, qpos, qvel, qacc, qfrc_inverse, th, dth, ddth, out):
-    """Rigid-body inverse dynamics along a trajectory: th, dth, ddth (n, 2) -> out (n, 2) N m."""
-    q_f, q_r, v_f, v_r = ids[2], ids[3], ids[4], ids[5]
+    """Rigid-body inverse dynamics along a trajectory: th, dth, ddth (n, 2) -> out (n, 2) N m.
+    ``ids`` = (qadr_flap, qadr_rot, dof_flap, dof_rot, wing_body)."""
+    q_f, q_r, v_f, v_r = ids[0], ids[1], ids[2], ids[3]
     for k in range(th.shape[0]):
         qpos[q_f] = th[k, 0]
         qpos[q_r] = th[k, 1]
@@ -157,15 +158,17 @@ def _inverse_dynamics(maddr, daddr, ids, qpos, qvel, qacc, qfrc_inverse, th, dth
 def _compiled_loop(maddr, daddr, kernel, use_aero, substeps, ctrl_cmd, ids, r, c, dr, rho, coeffs,
                    ctrl, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, sensordata, actforce,
                    out_theta, out_dtheta, out_sensor, out_aero, out_act):
-    """The step loop, compiled. ``ids`` = (act_flap, act_rot, qadr_flap, qadr_rot, dof_flap,
-    dof_rot, wing_body, force_adr, torque_adr). Returns the number of steps completed."""
-    a_f, a_r, q_f, q_r, v_f, v_r, wing, fadr, tadr = (ids[0], ids[1], ids[2], ids[3], ids[4],
-                                                       ids[5], ids[6], ids[7], ids[8])
+    """The step loop, compiled. ``ctrl_cmd`` (n, nu) is the whole ctrl vector per step;
+    ``ids`` = (qadr_flap, qadr_rot, dof_flap, dof_rot, wing_body). Every ``substeps``-th step
+    records the wing's joints, all of sensordata and all actuator forces. Returns the number
+    of steps completed."""
+    q_f, q_r, v_f, v_r, wing = ids[0], ids[1], ids[2], ids[3], ids[4]
+    nu = ctrl_cmd.shape[1]
     state = np.zeros(5)
     w = np.zeros(6)
     for k in range(ctrl_cmd.shape[0]):
-        ctrl[a_f] = ctrl_cmd[k, 0]
-        ctrl[a_r] = ctrl_cmd[k, 1]
+        for a in range(nu):
+            ctrl[a] = ctrl_cmd[k, a]
         _mj_step1(maddr, daddr)
         thf, thr, dthf, dthr = qpos[q_f], qpos[q_r], qvel[v_f], qvel[v_r]
         if not (math.isfinite(thf) and math.isfinite(thr) and math.isfinite(dthf) and math.isfinite(dthr)):
@@ -200,23 +203,150 @@ def _compiled_loop(maddr, daddr, kernel, use_aero, substeps, ctrl_cmd, ids, r, c
             out_theta[j, 1] = thr
             out_dtheta[j, 0] = dthf
             out_dtheta[j, 1] = dthr
-            for i in range(3):
-                out_sensor[j, i] = sensordata[fadr + i]
-                out_sensor[j, 3 + i] = sensordata[tadr + i]
+            for i in range(sensordata.shape[0]):
+                out_sensor[j, i] = sensordata[i]
             if use_aero:
                 for i in range(6):
                     out_aero[j, i] = w[i]
-            out_act[j, 0] = actforce[a_f]
-            out_act[j, 1] = actforce[a_r]
+            for a in range(nu):
+                out_act[j, a] = actforce[a]
     return ctrl_cmd.shape[0]
 
 
-class FlapperRig:
+def _python_loop(m, d, kernel, use_aero, substeps, ctrl_cmd, ids, r, c, dr, rho, coeffs,
+                 out_theta, out_dtheta, out_sensor, out_aero, out_act):
+    """The plain reference for ``_compiled_loop``: same steps through the Python bindings."""
+    q_f, q_r, v_f, v_r, wing = (int(i) for i in ids)
+    state, w = np.zeros(5), np.zeros(6)
+    for k in range(ctrl_cmd.shape[0]):
+        d.ctrl[:] = ctrl_cmd[k]
+        mujoco.mj_step1(m, d)
+        th = np.array([d.qpos[q_f], d.qpos[q_r]])
+        dth = np.array([d.qvel[v_f], d.qvel[v_r]])
+        if not (np.all(np.isfinite(th)) and np.all(np.isfinite(dth))):
+            return k
+        if use_aero:
+            state[:] = th[1], dth[0], dth[1], d.qacc[v_f], d.qacc[v_r]
+            kernel(state, r, c, dr, rho, coeffs, w)
+            R = d.xmat[wing].reshape(3, 3)
+            F, M = R @ w[:3], R @ w[3:]
+            d.xfrc_applied[wing, :3] = F
+            d.xfrc_applied[wing, 3:] = M + np.cross(d.xpos[wing] - d.xipos[wing], F)
+        mujoco.mj_step2(m, d)
+        if k % substeps == 0:
+            j = k // substeps
+            out_theta[j], out_dtheta[j] = th, dth
+            out_sensor[j] = d.sensordata
+            if use_aero:
+                out_aero[j] = w
+            out_act[j] = d.actuator_force
+    return ctrl_cmd.shape[0]
+
+
+@dataclass(frozen=True)
+class LoopRecord:
+    """What one stretch of the step loop recorded, every ``substeps``-th step; row k is the
+    state at that step, before it is integrated.
+
+    Attributes:
+        theta: (n, 2) rad, wing joint angles (flap, rotation).
+        dtheta: (n, 2) rad/s, wing joint rates.
+        sensordata: (n, nsensordata) the model's whole sensordata (read it by sensor name).
+        aero: (n, 6) aerodynamic wrench applied, wing frame: F (N), M about B (N m).
+        actuator_force: (n, nu) N m, every actuator's force.
+    """
+    theta: np.ndarray
+    dtheta: np.ndarray
+    sensordata: np.ndarray
+    aero: np.ndarray
+    actuator_force: np.ndarray
+
+
+class _MjRig:
+    """What every rig shares: the compiled MJCF, the wing's membrane geoms and the step loop.
+
+    The loop always continues from the current ``MjData``; subclasses set the initial state."""
+
+    def __init__(self, spec: mujoco.MjSpec, planform: Planform):
+        wing = spec.body(WING_BODY)
+        membrane = spec.find_default(MEMBRANE_CLASS)
+        p = planform
+        for k in range(p.r.size - 1):
+            half_span = 0.5 * (p.r[k + 1] - p.r[k])
+            chord = 0.5 * (p.c[k] + p.c[k + 1])
+            if chord <= 0:
+                continue
+            wing.add_geom(default=membrane, name=f"membrane_{k}",
+                          size=[MEMBRANE_HALF_THICKNESS, half_span, 0.5 * chord],
+                          pos=[0.0, p.r[k] + half_span, -0.5 * chord])
+        self.planform = planform
+        self.spec = spec
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        jf, jr = m.joint(FLAP_JOINT), m.joint(ROTATION_JOINT)
+        self._wing_ids = np.array([jf.qposadr[0], jr.qposadr[0], jf.dofadr[0], jr.dofadr[0],
+                                   m.body(WING_BODY).id], dtype=np.int64)
+
+    @property
+    def timestep(self) -> float:
+        """s, physics step."""
+        return float(self.model.opt.timestep)
+
+    def sensor(self, record: LoopRecord, name: str) -> np.ndarray:
+        """(n, dim) the named sensor's columns of ``record.sensordata``."""
+        s = self.model.sensor(name)
+        return record.sensordata[:, s.adr[0]:s.adr[0] + s.dim[0]]
+
+    def _set_wing_state(self, theta: tuple, dtheta: tuple):
+        ids = self._wing_ids
+        self.data.qpos[ids[0]], self.data.qpos[ids[1]] = theta
+        self.data.qvel[ids[2]], self.data.qvel[ids[3]] = dtheta
+
+    def _step(self, ctrl: np.ndarray, aero: AeroModel | None, strips: Strips, rho: float,
+              substeps: int, loop: str) -> LoopRecord:
+        """Run ``ctrl.shape[0]`` physics steps from the current state with ``ctrl`` (n, nu).
+        ``aero=None`` flies in vacuum. Raises SimulationError on a non-finite state or any
+        MuJoCo warning."""
+        if loop not in ("compiled", "python"):
+            raise InputError(f"loop = {loop!r} must be 'compiled' or 'python'")
+        m, d = self.model, self.data
+        n = ctrl.shape[0]
+        if n % substeps:
+            raise ValueError("the command must hold a whole number of recorded samples")
+        t0, steps0 = d.time, [int(d.warning[i].number) for i in range(len(d.warning))]
+        ns = n // substeps
+        out_theta, out_dtheta = np.zeros((ns, 2)), np.zeros((ns, 2))
+        out_sensor, out_aero = np.zeros((ns, m.nsensordata)), np.zeros((ns, 6))
+        out_act = np.zeros((ns, m.nu))
+        model = aero if aero is not None else PaperModel()
+        args = (int(substeps), np.ascontiguousarray(ctrl, dtype=float), self._wing_ids,
+                np.ascontiguousarray(strips.r), np.ascontiguousarray(strips.c),
+                np.ascontiguousarray(strips.dr), float(rho), model.coefficients())
+        outs = (out_theta, out_dtheta, out_sensor, out_aero, out_act)
+        if loop == "compiled":
+            done = _compiled_loop(m._address, d._address, model.kernel(), aero is not None, *args,
+                                  d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos,
+                                  d.xfrc_applied, d.sensordata, d.actuator_force, *outs)
+        else:
+            done = _python_loop(m, d, model.kernel(), aero is not None, *args, *outs)
+        warnings = {mujoco.mjtWarning(i).name: int(d.warning[i].number) - steps0[i]
+                    for i in range(len(d.warning)) if d.warning[i].number > steps0[i]}
+        if done < n:
+            raise SimulationError(f"the simulation diverged at t = {t0 + done * self.timestep:.6f} s "
+                                  f"(step {done} of {n}): the state became non-finite")
+        if warnings:
+            raise SimulationError(f"the simulation diverged: MuJoCo warnings {warnings} during the run")
+        return LoopRecord(theta=out_theta, dtheta=out_dtheta, sensordata=out_sensor, aero=out_aero,
+                          actuator_force=out_act)
+
+
+class FlapperRig(_MjRig):
     """The robotic flapper of Sec. III.A as a MuJoCo model.
 
     Args:
         beta: rad, stroke-plane inclination (rotation of ``stroke_plane`` about y_o).
-        timestep: s, physics step (and sensor sample interval).
+        timestep: s, physics step.
         planform: the wing planform table (default ``models/flapper/wing.csv``); its segments
             become the membrane geoms. Another planform also replaces the wing's inertial by
             the uniform lamina of that planform, keeping the model's wing mass.
@@ -227,40 +357,20 @@ class FlapperRig:
                  planform: Planform | None = None, model_path: str = DEFAULT_MODEL):
         if not os.path.isfile(model_path):
             raise InputError(f"model file {model_path!r} does not exist")
-        self.planform = planform if planform is not None else load_planform(DEFAULT_PLANFORM)
+        planform = planform if planform is not None else load_planform(DEFAULT_PLANFORM)
         spec = mujoco.MjSpec.from_file(model_path)
         spec.body(STROKE_PLANE_BODY).quat = [math.cos(beta / 2), 0.0, math.sin(beta / 2), 0.0]
         spec.option.timestep = float(timestep)
         wing = spec.body(WING_BODY)
-        if os.path.abspath(self.planform.source) != os.path.abspath(DEFAULT_PLANFORM):
-            lamina = lamina_mass_properties(self.planform, float(wing.mass))
+        if os.path.abspath(planform.source) != os.path.abspath(DEFAULT_PLANFORM):
+            lamina = lamina_mass_properties(planform, float(wing.mass))
             I = lamina.inertia
             wing.ipos = lamina.com
             wing.fullinertia = [I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]
-        membrane = spec.find_default(MEMBRANE_CLASS)
-        p = self.planform
-        for k in range(p.r.size - 1):
-            half_span = 0.5 * (p.r[k + 1] - p.r[k])
-            chord = 0.5 * (p.c[k] + p.c[k + 1])
-            if chord <= 0:
-                continue
-            wing.add_geom(default=membrane, name=f"membrane_{k}",
-                          size=[MEMBRANE_HALF_THICKNESS, half_span, 0.5 * chord],
-                          pos=[0.0, p.r[k] + half_span, -0.5 * chord])
-        self.spec = spec
-        self.model = spec.compile()
-        self.data = mujoco.MjData(self.model)
+        super().__init__(spec, planform)
         self.beta = float(beta)
         m = self.model
-        jf, jr = m.joint(FLAP_JOINT), m.joint(ROTATION_JOINT)
-        self._ids = np.array([m.actuator(FLAP_ACTUATOR).id, m.actuator(ROTATION_ACTUATOR).id,
-                              jf.qposadr[0], jr.qposadr[0], jf.dofadr[0], jr.dofadr[0],
-                              m.body(WING_BODY).id, m.sensor(FORCE_SENSOR).adr[0],
-                              m.sensor(TORQUE_SENSOR).adr[0]], dtype=np.int64)
-
-    @property
-    def timestep(self) -> float:
-        return float(self.model.opt.timestep)
+        self._act = (m.actuator(FLAP_ACTUATOR).id, m.actuator(ROTATION_ACTUATOR).id)
 
     def wing_mass_properties(self) -> MassProperties:
         """The wing's nominal mass properties as stated in the model, wing frame."""
@@ -286,21 +396,21 @@ class FlapperRig:
         return out
 
     def servo_commands(self, ref: WingMotion) -> np.ndarray:
-        """(n, 2) position commands that turn each position servo into PD + feedforward:
+        """(n, nu) position commands that turn each position servo into PD + feedforward:
         ctrl = theta_ref + (kv dtheta_ref + tau_ff) / kp, with tau_ff the rigid-body inverse
         dynamics of the reference (gravity, inertia, coupling; no aerodynamics)."""
         m = self.model
         d = mujoco.MjData(m)
         tau = np.empty((ref.t.size, 2))
-        _inverse_dynamics(m._address, d._address, self._ids, d.qpos, d.qvel, d.qacc, d.qfrc_inverse,
+        _inverse_dynamics(m._address, d._address, self._wing_ids, d.qpos, d.qvel, d.qacc, d.qfrc_inverse,
                           np.stack([ref.theta_f, ref.theta_r], 1), np.stack([ref.dtheta_f, ref.dtheta_r], 1),
                           np.stack([ref.ddtheta_f, ref.ddtheta_r], 1), tau)
         g = self.servo_gains()
-        cmd = np.empty((ref.t.size, 2))
+        cmd = np.zeros((ref.t.size, m.nu))
         for j, (name, th, dth) in enumerate(((FLAP_ACTUATOR, ref.theta_f, ref.dtheta_f),
                                              (ROTATION_ACTUATOR, ref.theta_r, ref.dtheta_r))):
             kp, kv = g[name]
-            cmd[:, j] = th + (kv * dth + tau[:, j]) / kp
+            cmd[:, self._act[j]] = th + (kv * dth + tau[:, j]) / kp
         return cmd
 
     def run(self, ref: WingMotion, aero: AeroModel | None, strips: Strips, rho: float,
@@ -309,76 +419,20 @@ class FlapperRig:
         and record every ``substeps``-th step. ``aero=None`` flies in vacuum.
 
         Raises SimulationError on a non-finite state or any MuJoCo warning."""
-        m = self.model
+        m, d = self.model, self.data
         dt = self.timestep
         if abs((ref.t[1] - ref.t[0]) - dt) > 1e-9 * dt:
             raise ValueError("the reference must be sampled at the rig's physics timestep")
-        if loop not in ("compiled", "python"):
-            raise InputError(f"loop = {loop!r} must be 'compiled' or 'python'")
-        n = ref.t.size
-        if n % substeps:
+        if ref.t.size % substeps:
             raise ValueError("the reference must hold a whole number of DAQ samples")
-        d = self.data
         mujoco.mj_resetData(m, d)
-        ids = self._ids
-        d.qpos[ids[2]], d.qpos[ids[3]] = ref.theta_f[0], ref.theta_r[0]
-        d.qvel[ids[4]], d.qvel[ids[5]] = ref.dtheta_f[0], ref.dtheta_r[0]
+        self._set_wing_state((ref.theta_f[0], ref.theta_r[0]), (ref.dtheta_f[0], ref.dtheta_r[0]))
         mujoco.mj_forward(m, d)
-        cmd = np.ascontiguousarray(self.servo_commands(ref))
-        ns = n // substeps
-        out_theta, out_dtheta = np.zeros((ns, 2)), np.zeros((ns, 2))
-        out_sensor, out_aero, out_act = np.zeros((ns, 6)), np.zeros((ns, 6)), np.zeros((ns, 2))
-        model = aero if aero is not None else PaperModel()
-        args = (int(substeps), cmd, ids, np.ascontiguousarray(strips.r), np.ascontiguousarray(strips.c),
-                np.ascontiguousarray(strips.dr), float(rho), model.coefficients())
-        outs = (out_theta, out_dtheta, out_sensor, out_aero, out_act)
-        if loop == "compiled":
-            done = _compiled_loop(m._address, d._address, model.kernel(), aero is not None, *args,
-                                  d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos,
-                                  d.xfrc_applied, d.sensordata, d.actuator_force, *outs)
-        else:
-            done = _python_loop(m, d, model.kernel(), aero is not None, *args, *outs)
-        warnings = {mujoco.mjtWarning(i).name: int(d.warning[i].number)
-                    for i in range(len(d.warning)) if d.warning[i].number > 0}
-        if done < n:
-            raise SimulationError(f"the simulation diverged at t = {done * dt:.6f} s (step {done} of {n}): "
-                                  "the state became non-finite")
-        if warnings:
-            raise SimulationError(f"the simulation diverged: MuJoCo warnings {warnings} during the run")
-        return Recording(t=ref.t[::substeps].copy(), theta=out_theta, dtheta=out_dtheta,
+        rec = self._step(self.servo_commands(ref), aero, strips, rho, substeps, loop)
+        return Recording(t=ref.t[::substeps].copy(), theta=rec.theta, dtheta=rec.dtheta,
                          reference=np.stack([ref.theta_f, ref.theta_r], axis=1)[::substeps],
-                         sensor_force=out_sensor[:, :3], sensor_torque=out_sensor[:, 3:],
-                         aero_force=out_aero[:, :3], aero_moment=out_aero[:, 3:],
-                         actuator_force=out_act, timestep=dt * substeps, substeps=int(substeps),
-                         f=ref.f, beta=self.beta, samples_per_cycle=ref.samples_per_cycle // substeps)
-
-
-def _python_loop(m, d, kernel, use_aero, substeps, ctrl_cmd, ids, r, c, dr, rho, coeffs,
-                 out_theta, out_dtheta, out_sensor, out_aero, out_act):
-    """The plain reference for ``_compiled_loop``: same steps through the Python bindings."""
-    a_f, a_r, q_f, q_r, v_f, v_r, wing, fadr, tadr = (int(i) for i in ids)
-    state, w = np.zeros(5), np.zeros(6)
-    for k in range(ctrl_cmd.shape[0]):
-        d.ctrl[a_f], d.ctrl[a_r] = ctrl_cmd[k]
-        mujoco.mj_step1(m, d)
-        th = np.array([d.qpos[q_f], d.qpos[q_r]])
-        dth = np.array([d.qvel[v_f], d.qvel[v_r]])
-        if not (np.all(np.isfinite(th)) and np.all(np.isfinite(dth))):
-            return k
-        if use_aero:
-            state[:] = th[1], dth[0], dth[1], d.qacc[v_f], d.qacc[v_r]
-            kernel(state, r, c, dr, rho, coeffs, w)
-            R = d.xmat[wing].reshape(3, 3)
-            F, M = R @ w[:3], R @ w[3:]
-            d.xfrc_applied[wing, :3] = F
-            d.xfrc_applied[wing, 3:] = M + np.cross(d.xpos[wing] - d.xipos[wing], F)
-        mujoco.mj_step2(m, d)
-        if k % substeps == 0:
-            j = k // substeps
-            out_theta[j], out_dtheta[j] = th, dth
-            out_sensor[j, :3] = d.sensordata[fadr:fadr + 3]
-            out_sensor[j, 3:] = d.sensordata[tadr:tadr + 3]
-            if use_aero:
-                out_aero[j] = w
-            out_act[j] = d.actuator_force[a_f], d.actuator_force[a_r]
-    return ctrl_cmd.shape[0]
+                         sensor_force=self.sensor(rec, FORCE_SENSOR), sensor_torque=self.sensor(rec, TORQUE_SENSOR),
+                         aero_force=rec.aero[:, :3], aero_moment=rec.aero[:, 3:],
+                         actuator_force=rec.actuator_force[:, list(self._act)], timestep=dt * substeps,
+                         substeps=int(substeps), f=ref.f, beta=self.beta,
+                         samples_per_cycle=ref.samples_per_cycle // substeps)
