@@ -6,6 +6,7 @@ code 2; a diverging simulation prints one line and exits with code 1.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -48,7 +49,10 @@ def _integer(text):
 def _add_run_args(p):
     from .kinematics import KinematicParams
     from .runner import RunConfig
-    k, c = KinematicParams(), RunConfig()
+    # The field defaults, not KinematicParams(): that would read the flap-harmonics file, which
+    # `mjflap thorax --write-harmonics` must be able to (re)create without it.
+    k = argparse.Namespace(**{f.name: f.default for f in dataclasses.fields(KinematicParams)})
+    c = RunConfig()
     p.add_argument("--theta-f", type=_finite, default=k.theta_f_deg, help="stroke amplitude Theta_f, deg, (0, 90] (default %(default)s)")
     p.add_argument("--alpha", type=_finite, default=None, help="alpha* = alpha_u = alpha_d, deg, (0, 90) (default 35)")
     p.add_argument("--alpha-d", type=_finite, default=None, help="downstroke angle of attack, deg (overrides --alpha)")
@@ -138,12 +142,111 @@ def _cmd_evaluate(a):
         print(f"  {k:<12}{u:<4}{_num(obj[k]):>14.6g}")
 
 
+THORAX_FLAGS = (("jx", "--jx"), ("jy", "--jy"), ("jz", "--jz"), ("jyz", "--jyz"), ("kf1", "--kf1"),
+                ("kf2", "--kf2"), ("kr1", "--kr1"), ("kr2", "--kr2"), ("kr3", "--kr3"), ("mu_r", "--mu-r"),
+                ("theta_e_deg", "--theta-e"), ("omega_e", "--omega-e"), ("theta_r_star_deg", "--theta-r-star"),
+                ("beta_deg", "--beta"), ("span", "--span"), ("clamp_timeconst", "--clamp-timeconst"),
+                ("steps_per_cycle", "--steps-per-cycle"))
+"""ThoraxParams field -> flag of ``mjflap thorax``."""
+
+
+def _add_thorax_args(p):
+    from .thorax import MAX_CYCLES, STEADY_TOLERANCE_DEG
+    from .thorax_params import PARAMETER_UNITS, ThoraxParams
+    d = ThoraxParams()
+    for name, flag in THORAX_FLAGS:
+        unit = PARAMETER_UNITS[name]
+        p.add_argument(flag, dest=name, type=_integer if name == "steps_per_cycle" else _finite, default=None,
+                       help=f"{name}{', ' + unit if unit else ''} (default {getattr(d, name):g})")
+    p.add_argument("--params", default=None, help="JSON file of parameters (flags override it)")
+    p.add_argument("--physics", default="paper", help="aero model acting on the wing, or 'none' (default %(default)s)")
+    p.add_argument("--strips", type=_integer, default=40, help="blade elements (default %(default)s)")
+    p.add_argument("--rho", type=_finite, default=1.2, help="air density, kg/m^3 (default %(default)s)")
+    p.add_argument("--tolerance", type=_finite, default=STEADY_TOLERANCE_DEG,
+                   help="steady once beats differ by less than this, deg (default %(default)s)")
+    p.add_argument("--max-cycles", type=_integer, default=MAX_CYCLES, help="beats before giving up (default %(default)s)")
+    p.add_argument("--write-harmonics", action="store_true",
+                   help="write the fitted flap shape as the flapper's default (models/flapper/flap_harmonics.json)")
+    p.add_argument("--out", default=None, help="folder for thorax.json and steady.csv")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+
+
+def _cmd_thorax(a):
+    from .atomic import check_out_dir, csv_text, write_dir
+    from .thorax import simulate_thorax, steady_columns, write_harmonics
+    from .thorax_params import ThoraxParams, load_thorax_params
+    params = load_thorax_params(a.params) if a.params else ThoraxParams()
+    changes = {name: getattr(a, name) for name, _ in THORAX_FLAGS if getattr(a, name) is not None}
+    if changes:
+        params = params.with_(**changes)
+    if a.out is not None:
+        check_out_dir(a.out, "thorax.json")
+    tty = sys.stderr.isatty()
+
+    def progress(cycle, change):
+        if tty:
+            print(f"\r  beat {cycle}: change {change:.3g} deg", end="", file=sys.stderr, flush=True)
+
+    try:
+        result = simulate_thorax(params, physics=a.physics, strips=a.strips, rho=a.rho, tolerance_deg=a.tolerance,
+                                 max_cycles=a.max_cycles, progress=progress)
+    finally:
+        if tty:
+            print(file=sys.stderr)
+    obj = result.to_dict()
+    if a.out is not None:
+        header, columns = steady_columns(result)
+        write_dir(a.out, marker="thorax.json", files={
+            "thorax.json": json.dumps(obj, indent=2, allow_nan=False) + "\n",
+            "steady.csv": csv_text(header, columns)})
+    if a.write_harmonics:
+        write_harmonics(result)
+    if a.json:
+        print(json.dumps(obj, indent=2, allow_nan=False))
+    else:
+        print(_thorax_table(result, a.write_harmonics))
+
+
+def _thorax_table(r, wrote) -> str:
+    from .kinematics import HARMONICS_FILE
+    p, h, rot, e = r.params, r.harmonics, r.rotation, r.energy
+    lines = [f"mjflap thorax: Theta_e {p.theta_e_deg:g} deg, omega_e {p.omega_e:g} rad/s, theta_r* {p.theta_r_star_deg:g} deg, "
+             f"physics {r.physics}",
+             f"  steady after {r.cycles} beats (change {r.change_deg:.2g} deg < {r.tolerance_deg:g} deg)",
+             f"  f = {r.f:.4f} Hz   Re = {r.Re:.0f}   K = {r.K:.4f}   wing span {r.strips.length:g} m",
+             f"  Theta_f (c_1)   {r.theta_f_deg:9.3f} deg    peak {obj_peak(r):.3f} deg",
+             f"  c_2/c_1, c_3/c_1 {h.c[1] / h.c[0]:9.4f} {h.c[2] / h.c[0]:9.4f}    fit residual {math.degrees(h.residual_rms):.3f} deg RMS"]
+    if rot is None:
+        lines.append("  rotation: no flip")
+    else:
+        lines += [f"  plateaus        theta_r^d {rot.theta_r_down_deg:8.3f} deg   theta_r^u {rot.theta_r_up_deg:8.3f} deg"
+                  f"   (flat to {rot.flatness_deg:.2f} deg)",
+                  f"  alpha_d, alpha_u {rot.alpha_d_deg:8.3f} {rot.alpha_u_deg:8.3f} deg",
+                  f"  flip Delta_T    {rot.flip_duration:9.4f} T      phi_r {rot.phi_r_deg:8.3f} deg"]
+    if r.metrics is not None:
+        m = r.metrics
+        lines.append(f"  C_L {m.CL:.4f}   C_D {m.CD:.4f}   L/D {_num(m.to_dict()['L_over_D']):.4f}   "
+                     f"P_aero {m.P_total:.5g} W (rot {m.P_rot:.4g}, flap {m.P_flap:.4g})")
+    lines.append(f"  energy: drive {e.drive:.5g} W = aero {e.aero:.5g} + damping {e.damping:.4g} + clamp {e.clamp:.4g} W"
+                 f"   mismatch {100 * e.mismatch:+.3f} %")
+    if wrote:
+        lines.append(f"  wrote the flapper's default flap shape to {HARMONICS_FILE}")
+    lines.append(f"  wall time {r.wall_s:.2f} s")
+    return "\n".join(lines)
+
+
+def obj_peak(r) -> float:
+    return math.degrees(0.5 * float(r.steady.theta[:, 0].max() - r.steady.theta[:, 0].min()))
+
+
 def main(argv=None) -> int:
     from .wing import DEFAULT_PLANFORM
     parser = _Parser(prog="mjflap", description="MuJoCo virtual robotic flapper (Optimal Hovering Kinematics of Flapping Wings).")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p_run = sub.add_parser("run", help="one virtual experiment on the flapper")
     _add_run_args(p_run)
+    p_th = sub.add_parser("thorax", help="the insect-thorax model to its periodic steady state (Fig. 4)")
+    _add_thorax_args(p_th)
     p_ev = sub.add_parser("evaluate", help="the analysis model on an encoder log")
     p_ev.add_argument("file", help="CSV with t, theta_f, theta_r [, dtheta_f, dtheta_r] (s, rad, rad/s)")
     p_ev.add_argument("--beta", type=_finite, default=0.0, help="stroke-plane inclination, deg (default 0)")
@@ -155,7 +258,7 @@ def main(argv=None) -> int:
     p_ev.add_argument("--json", action="store_true", help="print one JSON object")
     try:
         a = parser.parse_args(argv)
-        {"run": _cmd_run, "evaluate": _cmd_evaluate}[a.command](a)
+        {"run": _cmd_run, "thorax": _cmd_thorax, "evaluate": _cmd_evaluate}[a.command](a)
     except InputError as e:
         print(f"mjflap: error: {e}", file=sys.stderr)
         return 2

@@ -7,18 +7,46 @@ the zero crossings of F fall on the stroke reversals.
 """
 from __future__ import annotations
 
+import functools
+import json
 import math
+import os
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .errors import InputError, require_range
+from .wing import MODELS_DIR
 
-DEFAULT_HARMONICS = ((1.0, math.pi / 2), (0.0, 0.0), (0.0, 0.0))
-"""Flap shape of Eq. 17 as (c_n / c_1, theta_n rad), n = 1..3. The fundamental's phase pi/2
-puts mid-downstroke at t = 0 (theta_f = -Theta_f sin(2 pi f t)), which makes the zero
-crossings of F(t) fall on the stroke reversals for phi_r = 0. Until the thorax model supplies
-fitted harmonics, the flap reference is the first harmonic alone."""
+FIRST_HARMONIC = ((1.0, math.pi / 2), (0.0, 0.0), (0.0, 0.0))
+"""A pure sinusoidal flap, theta_f = -Theta_f sin(2 pi f t), as (c_n / c_1, theta_n rad). The
+fundamental's phase pi/2 puts mid-downstroke at t = 0, which makes the zero crossings of F(t)
+fall on the stroke reversals for phi_r = 0. Every flap shape uses this time origin."""
+HARMONICS_FILE = os.path.join(MODELS_DIR, "flapper", "flap_harmonics.json")
+"""The default flap shape: the thorax model's steady state fitted with Eq. 17 (Sec. III.A),
+written by ``mjflap thorax --write-harmonics``."""
+
+
+@functools.lru_cache(maxsize=None)
+def load_harmonics(path: str = HARMONICS_FILE) -> tuple:
+    """((c_n / c_1, theta_n rad), n = 1..3) from a flap-harmonics JSON file."""
+    regenerate = "regenerate it with `mjflap thorax --write-harmonics`"
+    try:
+        with open(path, encoding="utf-8") as fh:
+            rows = json.load(fh)["harmonics"]
+        h = tuple((float(r["c_over_c1"]), float(r["theta_n_rad"])) for r in rows)
+    except FileNotFoundError:
+        raise InputError(f"flap-harmonics file {path!r} does not exist; {regenerate}") from None
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise InputError(f"flap-harmonics file {path!r} is malformed ({e.__class__.__name__}); {regenerate}") from None
+    if len(h) != 3 or h[0] != (1.0, math.pi / 2) or not all(math.isfinite(a) and math.isfinite(p) for a, p in h):
+        raise InputError(f"flap-harmonics file {path!r} must hold 3 finite harmonics with the first (1, pi/2); {regenerate}")
+    return h
+
+
+def default_harmonics() -> tuple:
+    """The flapper's default flap shape (HARMONICS_FILE)."""
+    return load_harmonics(HARMONICS_FILE)
 
 FORCING_GRID = 8192
 """Samples per cycle on which the clipped forcing F(t) is Fourier-transformed (Eq. 18); its
@@ -36,7 +64,8 @@ class KinematicParams:
         phi_r_deg: phi_r, deg, phase of the rotation forcing (> 0: advanced flip); [-30, 30].
         delta_t: delta_T of Eq. 18 (dimensionless; 90 slow, 150 nominal, 3000 fast); > 0.
         beta_deg: beta, deg, stroke-plane inclination; [0, 90].
-        harmonics: ((c_n / c_1, theta_n rad), n = 1..3), the flap shape of Eq. 17.
+        harmonics: ((c_n / c_1, theta_n rad), n = 1..3), the flap shape of Eq. 17; default: the
+            thorax model's fitted shape (HARMONICS_FILE).
     """
     theta_f_deg: float = 70.0
     alpha_d_deg: float = 35.0
@@ -44,7 +73,7 @@ class KinematicParams:
     phi_r_deg: float = 0.0
     delta_t: float = 150.0
     beta_deg: float = 0.0
-    harmonics: tuple = field(default=DEFAULT_HARMONICS)
+    harmonics: tuple = field(default_factory=default_harmonics)
 
     def __post_init__(self):
         # Bounds of Eqs. 23-25. Theta_f = 90 deg and phi_r = +-30 deg are included because the

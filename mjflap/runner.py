@@ -146,9 +146,12 @@ def _beat_signals(wrench, series):
             "M_z": wrench.moment[:, 2], "L": series.L, "D": series.D}
 
 
-def run_flapper(params: KinematicParams = KinematicParams(), config: RunConfig = RunConfig()) -> RunResult:
-    """Fly ``params`` on the virtual flapper and measure it as the lab did."""
+def run_flapper(params: KinematicParams | None = None, config: RunConfig | None = None) -> RunResult:
+    """Fly ``params`` (default: the nominal kinematics) on the virtual flapper and measure it as
+    the lab did."""
     start = time.perf_counter()
+    params = params if params is not None else KinematicParams()
+    config = config if config is not None else RunConfig()
     planform = load_planform(config.planform)
     strips = planform.strips(config.strips)
     f = frequency_for_reynolds(config.re, params.theta_f, strips, config.nu)

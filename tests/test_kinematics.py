@@ -5,7 +5,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from mjflap.errors import InputError
-from mjflap.kinematics import (KinematicParams, flap_reference, reference_motion, rotation_forcing_deg,
+from mjflap.kinematics import (FIRST_HARMONIC, KinematicParams, flap_reference, reference_motion, rotation_forcing_deg,
                                rotation_reference_grid)
 
 
@@ -41,7 +41,9 @@ def test_forcing_is_in_degrees_and_sets_the_flip_duration():
 
 
 def test_nominal_phasing_puts_forcing_zeros_on_stroke_reversals_and_downstroke_positive():
-    p = KinematicParams()
+    # The convention is on the fundamental; the fitted shape's higher harmonics move the actual
+    # reversals slightly (test_default_flap_shape_*).
+    p = KinematicParams(harmonics=FIRST_HARMONIC)
     f, N = 1.0, 1000
     t = np.arange(N) / N
     thf, dthf, _ = flap_reference(t, f, p)

@@ -1,0 +1,223 @@
+"""The insect-thorax model flown to its periodic steady state (Sec. II.C, Fig. 4).
+
+rig (ThoraxRig step loop) -> one beat at a time until the beat stops changing -> the steady beat's
+kinematic parameters (kinematic_fit), aerodynamic metrics (analysis) and energy balance.
+
+The fitted flap harmonics are what the flapper's reference uses by default
+(``models/flapper/flap_harmonics.json``, written by ``mjflap thorax --write-harmonics``).
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import analysis
+from .aero import WingWrench, get_model
+from .atomic import write_text
+from .errors import InputError, SimulationError, require_range
+from .kinematic_fit import FlapHarmonics, RotationFeatures, fit_flap_harmonics, rotation_features
+from .kinematics import HARMONICS_FILE, WingMotion
+from .rig import ThoraxRecording, ThoraxRig
+from .thorax_params import PARAMETER_UNITS, ThoraxParams
+from .wing import AIR_DENSITY, AIR_VISCOSITY, DEFAULT_STRIPS, reduced_frequency, reynolds
+
+STEADY_TOLERANCE_DEG = 1e-3
+"""deg: the state is steady once theta_f and theta_r change by less than this, at every step of
+the beat, from one beat to the next."""
+MAX_CYCLES = 300
+"""Beats simulated before giving up on a steady state."""
+NO_AERO = "none"
+"""``physics`` name for a wing in vacuum."""
+
+
+@dataclass(frozen=True)
+class EnergyBalance:
+    """Cycle-mean power flows of the steady beat; every term is power leaving the drive or
+    being dissipated, so drive = aero + damping + clamp when the balance closes.
+
+    Attributes:
+        drive: W, mean drive power, actuator torque x dtheta_e.
+        aero: W, mean aerodynamic power required, -M . omega (Eq. 10, all three components).
+        damping: W, mean viscous rotational loss, mu_r dtheta_r^2.
+        clamp: W, mean loss in the clamp wall (its constraint torque against dtheta_r).
+        mismatch: (drive - aero - damping - clamp) / drive.
+    """
+    drive: float
+    aero: float
+    damping: float
+    clamp: float
+    mismatch: float
+
+
+@dataclass(frozen=True)
+class ThoraxResult:
+    """The thorax model's periodic steady state.
+
+    Attributes:
+        params: the model's parameters.
+        physics: aero model name acting on the wing (``none``: vacuum).
+        cycles: beats simulated, the steady one included.
+        change_deg: deg, the last beat-to-beat change (max over the beat of theta_f, theta_r).
+        tolerance_deg: deg, the change below which the state counts as steady.
+        f: Hz, flapping frequency.
+        Re: Reynolds number (Eq. 20) of the steady beat, with the thorax planform.
+        K: reduced frequency (Eq. 20).
+        harmonics: Eq. 17 fitted to the steady theta_f.
+        rotation: plateaus, flip duration and phi_r of the steady theta_r.
+        metrics: cycle-averaged aerodynamics of the steady beat (Eq. 21 with Theta_f = c_1).
+        energy: the steady beat's energy balance.
+        steady: the steady beat, every physics step.
+        strips: the blade elements of the thorax planform.
+        wall_s: s, wall-clock time of the simulation.
+    """
+    params: ThoraxParams
+    physics: str
+    cycles: int
+    change_deg: float
+    tolerance_deg: float
+    f: float
+    Re: float
+    K: float
+    harmonics: FlapHarmonics
+    rotation: RotationFeatures | None
+    metrics: analysis.CycleMetrics | None
+    energy: EnergyBalance
+    steady: ThoraxRecording
+    strips: object
+    wall_s: float
+
+    @property
+    def theta_f_deg(self) -> float:
+        """Theta_f = c_1, deg."""
+        return math.degrees(float(self.harmonics.c[0]))
+
+    def to_dict(self) -> dict:
+        rot = self.rotation
+        e = self.energy
+        return {
+            "params": self.params.to_dict(), "param_units": PARAMETER_UNITS, "physics": self.physics,
+            "cycles": self.cycles, "change_deg": self.change_deg, "tolerance_deg": self.tolerance_deg,
+            "f": self.f, "T": 1.0 / self.f, "Re": self.Re, "K": self.K,
+            "Theta_f_deg": self.theta_f_deg,
+            "stroke_peak_deg": math.degrees(0.5 * float(np.ptp(self.steady.theta[:, 0]))),
+            "harmonics": self.harmonics.to_dict(),
+            "flapper_harmonics": [{"n": n + 1, "c_over_c1": a, "theta_n_rad": p}
+                                  for n, (a, p) in enumerate(self.harmonics.normalised())],
+            "rotation": None if rot is None else {
+                "theta_r_down_deg": rot.theta_r_down_deg, "theta_r_up_deg": rot.theta_r_up_deg,
+                "alpha_d_deg": rot.alpha_d_deg, "alpha_u_deg": rot.alpha_u_deg,
+                "flatness_deg": rot.flatness_deg, "flip_duration_T": rot.flip_duration,
+                "phi_r_deg": rot.phi_r_deg},
+            "metrics": None if self.metrics is None else self.metrics.to_dict(),
+            "energy": {"drive_W": e.drive, "aero_W": e.aero, "damping_W": e.damping, "clamp_W": e.clamp,
+                       "mismatch": e.mismatch},
+            "wing": {"R": self.strips.length, "mean_chord": self.strips.mean_chord, "S2": self.strips.S2,
+                     "strips": self.strips.n},
+            "wall_s": self.wall_s,
+            "units": {"f": "Hz", "T": "s", "angles": "deg", "power": "W", "force": "N", "R": "m",
+                      "mean_chord": "m", "S2": "m^4", "flip_duration_T": "fraction of T"},
+        }
+
+
+def _motion(rec: ThoraxRecording) -> WingMotion:
+    z = np.zeros_like(rec.t)
+    return WingMotion(t=rec.t, theta_f=rec.theta[:, 0], dtheta_f=rec.dtheta[:, 0], ddtheta_f=z,
+                      theta_r=rec.theta[:, 1], dtheta_r=rec.dtheta[:, 1], ddtheta_r=z, f=rec.f, beta=0.0)
+
+
+def energy_balance(rec: ThoraxRecording, mu_r: float) -> EnergyBalance:
+    """Cycle means over a recording of whole beats; see EnergyBalance."""
+    thr, w = rec.theta[:, 1], rec.dtheta
+    omega = np.stack([-np.sin(thr) * w[:, 0], w[:, 1], np.cos(thr) * w[:, 0]], axis=1)  # wing frame
+    drive = float(np.mean(rec.drive_torque * rec.dtheta_e))
+    aero = float(np.mean(-np.sum(rec.aero_moment * omega, axis=1)))
+    damping = float(np.mean(mu_r * w[:, 1] ** 2))
+    clamp = float(np.mean(-rec.clamp_torque * w[:, 1]))
+    scale = abs(drive) if drive != 0 else 1.0
+    return EnergyBalance(drive=drive, aero=aero, damping=damping, clamp=clamp,
+                         mismatch=(drive - aero - damping - clamp) / scale)
+
+
+def simulate_thorax(params: ThoraxParams | None = None, physics: str = "paper", strips: int = DEFAULT_STRIPS,
+                    rho: float = AIR_DENSITY, nu: float = AIR_VISCOSITY,
+                    tolerance_deg: float = STEADY_TOLERANCE_DEG, max_cycles: int = MAX_CYCLES,
+                    loop: str = "compiled", progress=None) -> ThoraxResult:
+    """Fly the thorax model from rest, one beat at a time, until two successive beats differ by
+    less than ``tolerance_deg`` everywhere. Raises SimulationError, naming the last change, if
+    that does not happen within ``max_cycles`` beats. ``progress(cycle, change_deg)`` is called
+    after every beat when given."""
+    start = time.perf_counter()
+    params = params if params is not None else ThoraxParams()
+    require_range("rho", rho, 0.0, 1e4, "kg/m^3", lo_open=True)
+    require_range("nu", nu, 0.0, 1.0, "m^2/s", lo_open=True)
+    require_range("tolerance", tolerance_deg, 0.0, 90.0, "deg", lo_open=True)
+    if isinstance(max_cycles, bool) or not isinstance(max_cycles, int) or not 2 <= max_cycles <= 100000:
+        raise InputError(f"max_cycles = {max_cycles!r} is outside the allowed range [2, 100000]")
+    aero = None if physics == NO_AERO else get_model(physics)
+    rig = ThoraxRig(params)
+    st = rig.strips(strips)
+    prev, change, cycle = None, math.inf, 0
+    while cycle < max_cycles:
+        rec = rig.advance(1, aero, st, rho, loop=loop)
+        cycle += 1
+        if prev is not None:
+            change = float(np.degrees(np.max(np.abs(rec.theta - prev))))
+            if progress is not None:
+                progress(cycle, change)
+            if change < tolerance_deg:
+                break
+        prev = rec.theta
+    else:
+        raise SimulationError(f"the thorax model did not reach a periodic steady state in {max_cycles} beats: "
+                              f"the last beat-to-beat change was {change:.3g} deg (tolerance {tolerance_deg:g} deg)")
+    harmonics = fit_flap_harmonics(rec.theta[:, 0])
+    try:
+        rotation = rotation_features(rec.theta[:, 0], rec.theta[:, 1])
+    except InputError:
+        rotation = None     # no flip (e.g. in vacuum): nothing to parameterise
+    theta_f = float(harmonics.c[0])
+    metrics = None
+    if aero is not None and theta_f > 0:
+        series = analysis.force_series(WingWrench(rec.aero_force, rec.aero_moment), _motion(rec))
+        metrics = analysis.cycle_metrics(series, st, rho, rec.f, theta_f)
+    return ThoraxResult(params=params, physics=physics, cycles=cycle, change_deg=change, tolerance_deg=tolerance_deg,
+                        f=rec.f, Re=reynolds(rec.f, theta_f, st, nu), K=reduced_frequency(theta_f, st) if theta_f > 0 else math.inf,
+                        harmonics=harmonics, rotation=rotation, metrics=metrics,
+                        energy=energy_balance(rec, params.mu_r), steady=rec, strips=st,
+                        wall_s=time.perf_counter() - start)
+
+
+def steady_columns(result: ThoraxResult) -> tuple[list, list]:
+    """(header, columns) of steady.csv: one steady beat, angles in deg, aero in N and N m."""
+    r = result.steady
+    n = r.t.size
+    return (["t_over_T", "theta_e_deg", "theta_f_deg", "theta_r_deg", "aero_Fx_N", "aero_My_Nm", "aero_Mz_Nm"],
+            [np.arange(n) / n, np.degrees(r.theta_e), np.degrees(r.theta[:, 0]), np.degrees(r.theta[:, 1]),
+             r.aero_force[:, 0], r.aero_moment[:, 1], r.aero_moment[:, 2]])
+
+
+def harmonics_document(result: ThoraxResult) -> dict:
+    """The flapper's default flap shape, as written to models/flapper/flap_harmonics.json."""
+    return {
+        "description": ("Default flap shape of the robotic flapper's reference (Eq. 17): the thorax model's steady "
+                        "theta_f, fitted with three harmonics and put on the flapper's time origin (fundamental "
+                        "phase pi/2). Written by `mjflap thorax --write-harmonics`; do not edit by hand."),
+        "command": "mjflap thorax --write-harmonics",
+        "physics": result.physics,
+        "thorax_params": result.params.to_dict(),
+        "thorax_Theta_f_deg": result.theta_f_deg,
+        "fit_residual_rms_deg": math.degrees(result.harmonics.residual_rms),
+        "harmonics": [{"n": n + 1, "c_over_c1": a, "theta_n_rad": p}
+                      for n, (a, p) in enumerate(result.harmonics.normalised())],
+    }
+
+
+def write_harmonics(result: ThoraxResult, path: str = HARMONICS_FILE) -> None:
+    """Write the fitted flap shape where the flapper's reference reads its default (atomically)."""
+    if result.rotation is None:
+        raise SimulationError("the thorax beat has no flip; its flap shape is not insect-like and is not written")
+    write_text(path, json.dumps(harmonics_document(result), indent=2) + "\n")

@@ -1,0 +1,131 @@
+"""Parameters of the insect-thorax model (Sec. II.B-C, Eqs. 12-16, Fig. 4).
+
+Defaults are the Fig. 4 caption's (docs/paper-notes, "Thorax model"), plus the few things the
+paper leaves out, each stated with its reason: the wing span of the aerodynamic planform, the
+clamp wall's time constant and the physics step.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import asdict, dataclass, fields, replace
+
+from .errors import InputError, require_range
+
+THORAX_SPAN = 0.18
+"""m, span of the thorax wing's aerodynamic planform: the flapper's planform (cbar / R = 0.2419,
+so K is the experiments') scaled to this span. The paper does not give the wing it simulated;
+this is the span, to 5 mm, at which the Fig. 4 parameters come closest to its Theta_f ~ 90 deg
+(c_1: 0.17 m -> 97.4 deg, 0.175 -> 93.4, 0.18 -> 88.9, 0.185 -> 84.0; models/thorax/README.md)."""
+
+
+@dataclass(frozen=True)
+class ThoraxParams:
+    """One thorax model.
+
+    Attributes:
+        jx, jy, jz, jyz: kg m^2, Eq. 12's wing inertia about the base B, wing frame.
+        kf1: N m/rad, linear flapping-spring stiffness (Eq. 13).
+        kf2: N m/rad^3, cubic flapping-spring stiffness.
+        kr1: N m/rad, linear rotational-spring stiffness.
+        kr2: N m/rad^3, cubic rotational-spring stiffness.
+        kr3: N m/rad, clamp stiffness past theta_r^* (Eq. 14).
+        mu_r: N m s/rad, viscous rotational damping (Eq. 15).
+        theta_e_deg: Theta_e, deg, excitation amplitude.
+        omega_e: rad/s, excitation frequency (the flapping frequency is omega_e / 2 pi).
+        theta_r_star_deg: theta_r^*, deg, clamp angle (alpha^* = 90 - theta_r^*).
+        beta_deg: deg, stroke-plane inclination.
+        span: m, span of the aerodynamic planform (see THORAX_SPAN).
+        clamp_timeconst: s, time constant of the critically damped clamp wall; 0 removes the
+            wall and leaves only the K_r3 deadband spring.
+        steps_per_cycle: physics steps per excitation period.
+    """
+    jx: float = 1.12e-5
+    jy: float = 2.24e-7
+    jz: float = 1.1e-5
+    jyz: float = 8.82e-7
+    kf1: float = 0.016
+    kf2: float = 0.016
+    kr1: float = 1e-4
+    kr2: float = 1e-4
+    kr3: float = 0.15
+    mu_r: float = 1e-5
+    theta_e_deg: float = 30.0
+    omega_e: float = 57.0
+    theta_r_star_deg: float = 60.0
+    beta_deg: float = 0.0
+    span: float = THORAX_SPAN
+    clamp_timeconst: float = 1e-3
+    steps_per_cycle: int = 4000
+
+    def __post_init__(self):
+        for name in ("jx", "jy", "jz"):
+            require_range(name, getattr(self, name), 0.0, 1.0, "kg m^2", lo_open=True)
+        require_range("jyz", self.jyz, -1.0, 1.0, "kg m^2")
+        if self.jyz ** 2 >= self.jy * self.jz:
+            raise InputError(f"jyz = {self.jyz!r} kg m^2 must satisfy jyz^2 < jy jz = {self.jy * self.jz:g} "
+                             "(a positive-definite wing inertia)")
+        for name in ("kf1", "kf2", "kr1", "kr2", "kr3"):
+            require_range(name, getattr(self, name), 0.0, 1e3, "N m/rad")
+        require_range("mu_r", self.mu_r, 0.0, 1.0, "N m s/rad")
+        require_range("theta_e", self.theta_e_deg, 0.0, 90.0, "deg", lo_open=True)
+        require_range("omega_e", self.omega_e, 0.0, 2000.0, "rad/s", lo_open=True)
+        require_range("theta_r_star", self.theta_r_star_deg, 0.0, 90.0, "deg", lo_open=True, hi_open=True)
+        require_range("beta", self.beta_deg, 0.0, 90.0, "deg")
+        require_range("span", self.span, 0.0, 10.0, "m", lo_open=True)
+        steps = self.steps_per_cycle
+        if isinstance(steps, bool) or not isinstance(steps, int) or not 500 <= steps <= 200000:
+            raise InputError(f"steps_per_cycle = {steps!r} is outside the allowed range [500, 200000]")
+        dt = self.period / steps
+        if self.clamp_timeconst != 0:
+            # MuJoCo's own rule: a constraint time constant under 2 steps is silently stiffened.
+            require_range("clamp_timeconst", self.clamp_timeconst, 2.0 * dt, 1.0, "s")
+        for f in fields(self):
+            if f.name != "steps_per_cycle":
+                object.__setattr__(self, f.name, float(getattr(self, f.name)))
+
+    @property
+    def period(self) -> float:
+        """T, s, excitation period 2 pi / omega_e."""
+        return 2.0 * math.pi / self.omega_e
+
+    @property
+    def f(self) -> float:
+        """Hz, flapping frequency."""
+        return self.omega_e / (2.0 * math.pi)
+
+    @property
+    def timestep(self) -> float:
+        """s, physics step."""
+        return self.period / self.steps_per_cycle
+
+    def with_(self, **changes) -> "ThoraxParams":
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+PARAMETER_UNITS = {"jx": "kg m^2", "jy": "kg m^2", "jz": "kg m^2", "jyz": "kg m^2", "kf1": "N m/rad",
+                   "kf2": "N m/rad^3", "kr1": "N m/rad", "kr2": "N m/rad^3", "kr3": "N m/rad",
+                   "mu_r": "N m s/rad", "theta_e_deg": "deg", "omega_e": "rad/s", "theta_r_star_deg": "deg",
+                   "beta_deg": "deg", "span": "m", "clamp_timeconst": "s", "steps_per_cycle": ""}
+
+
+def load_thorax_params(path: str, base: ThoraxParams | None = None) -> ThoraxParams:
+    """Read a JSON object of ThoraxParams fields (any subset; the rest keep ``base``'s values)."""
+    if not os.path.isfile(path):
+        raise InputError(f"parameter file {path!r} does not exist")
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = json.load(fh)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise InputError(f"parameter file {path!r} is not a JSON object ({e.__class__.__name__})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"parameter file {path!r} must hold a JSON object of parameters")
+    unknown = sorted(set(data) - set(PARAMETER_UNITS))
+    if unknown:
+        raise InputError(f"parameter file {path!r}: unknown parameter(s) {', '.join(unknown)}; "
+                         f"allowed: {', '.join(PARAMETER_UNITS)}")
+    return replace(base or ThoraxParams(), **data)
