@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: test replay bench clean
+.PHONY: test replay bench harmonics clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,6 +20,11 @@ replay: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/step_loop.py
+	$(BIN)/python benchmarks/thorax.py
+
+# Regenerates the flapper's default flap shape (models/flapper/flap_harmonics.json) from the thorax.
+harmonics: $(STAMP)
+	$(BIN)/mjflap thorax --write-harmonics
 
 clean:
 	rm -rf $(VENV) runs build *.egg-info

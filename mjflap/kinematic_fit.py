@@ -158,6 +158,10 @@ def rotation_features(theta_f, theta_r) -> RotationFeatures:
     if theta_f.shape != theta_r.shape:
         raise InputError("theta_f and theta_r must have the same length")
     s, y = _on_phase(theta_f, np.degrees(theta_r))
+    downstroke = _window(s, -0.25, 0.25)
+    if not np.median(y[downstroke]) > 0 > np.median(y[~downstroke]):
+        raise InputError("theta_r does not have the paper's signs (theta_r > 0 on the downstroke, where "
+                         "dtheta_f < 0, and < 0 on the upstroke)")
     s_down = _crossing(s, y, 0.25, rising=False)   # end of downstroke: theta_r^d -> theta_r^u
     s_up = _crossing(s, y, 0.75, rising=True)
     up_len = (s_up - s_down) % 1.0                  # upstroke plateau between the two flips

@@ -13,3 +13,10 @@ def nominal_run():
 def wide_run():
     """Theta_f = 90 deg, the other nominal parameters."""
     return run_flapper(KinematicParams(theta_f_deg=90.0), RunConfig())
+
+
+@pytest.fixture(scope="session")
+def thorax_default():
+    """The thorax model at the Fig. 4 parameters, flown to its steady state once per session."""
+    from mjflap.thorax import simulate_thorax
+    return simulate_thorax()

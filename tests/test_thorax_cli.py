@@ -1,0 +1,68 @@
+"""`mjflap thorax` as a user runs it."""
+import csv
+import io
+import json
+import os
+
+import numpy as np
+import pytest
+
+from mjflap.cli import main
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_thorax_json_and_out_files(tmp_path, capsys):
+    out = tmp_path / "fig4"
+    code, stdout, err = _run(capsys, "thorax", "--json", "--out", str(out))
+    assert code == 0, err
+    obj = json.loads(stdout)
+    for key in ("Theta_f_deg", "harmonics", "flapper_harmonics", "rotation", "metrics", "energy", "Re", "K", "cycles"):
+        assert key in obj
+    assert {"theta_r_down_deg", "theta_r_up_deg", "alpha_d_deg", "alpha_u_deg", "flip_duration_T",
+            "phi_r_deg"} <= set(obj["rotation"])
+    assert {"CL", "L_over_D", "P_total"} <= set(obj["metrics"])
+    assert abs(obj["energy"]["mismatch"]) < 0.01
+    assert sorted(os.listdir(out)) == [".mjflap-output", "steady.csv", "thorax.json"]
+    assert json.loads((out / "thorax.json").read_text()) == obj
+    rows = list(csv.reader(io.StringIO((out / "steady.csv").read_text())))
+    assert rows[0] == ["t_over_T", "theta_e_deg", "theta_f_deg", "theta_r_deg", "aero_Fx_N", "aero_My_Nm", "aero_Mz_Nm"]
+    data = np.array(rows[1:], dtype=float)
+    assert data.shape == (obj["params"]["steps_per_cycle"], 7)
+    assert 0.5 * np.ptp(data[:, 2]) == pytest.approx(obj["stroke_peak_deg"], rel=1e-9)
+
+
+def test_thorax_table_and_parameter_file(tmp_path, capsys):
+    params = tmp_path / "p.json"
+    params.write_text('{"theta_e_deg": 25}')
+    code, stdout, err = _run(capsys, "thorax", "--params", str(params), "--kr3", "0.2")
+    assert code == 0, err
+    assert "Theta_e 25 deg" in stdout and "mismatch" in stdout and "wall time" in stdout
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--theta-e", "120"], "theta_e = 120"),
+    (["--omega-e", "-1"], "omega_e"),
+    (["--jyz", "1e-5"], "jyz"),
+    (["--steps-per-cycle", "10"], "steps_per_cycle"),
+    (["--physics", "warp-drive"], "aero model 'warp-drive' is unknown"),
+    (["--params", "/nonexistent.json"], "does not exist"),
+    (["--max-cycles", "1"], "max_cycles"),
+])
+def test_bad_thorax_input_is_one_line_exit_2(argv, match, tmp_path, capsys):
+    out = tmp_path / "o"
+    code, _, err = _run(capsys, "thorax", *argv, "--out", str(out))
+    assert code == 2 and len(err.strip().splitlines()) == 1 and match in err
+    assert not out.exists()
+
+
+def test_a_thorax_that_never_settles_is_exit_1_with_how_far_it_got(tmp_path, capsys):
+    out = tmp_path / "o"
+    code, _, err = _run(capsys, "thorax", "--physics", "none", "--mu-r", "0", "--clamp-timeconst", "0",
+                        "--max-cycles", "10", "--out", str(out))
+    assert code == 1 and "10 beats" in err and "deg" in err and len(err.strip().splitlines()) == 1
+    assert not out.exists() or os.listdir(out) == []
