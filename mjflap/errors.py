@@ -15,9 +15,11 @@ class SimulationError(RuntimeError):
 
 def require_finite(name, value):
     """Return ``float(value)``; raise InputError if it is not a finite number."""
+    if isinstance(value, (str, bool, bytes)) or value is None:
+        raise InputError(f"{name} = {value!r} is not a number")
     try:
         v = float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InputError(f"{name} = {value!r} is not a number") from None
     if v != v or v in (float("inf"), float("-inf")):
         raise InputError(f"{name} = {value!r} must be a finite number")

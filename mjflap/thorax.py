@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import analysis
-from .aero import WingWrench, get_model
+from .aero import WingWrench, get_model, model_names
 from .atomic import write_text
 from .errors import InputError, SimulationError, require_range
 from .kinematic_fit import FlapHarmonics, RotationFeatures, fit_flap_harmonics, rotation_features
@@ -155,8 +155,10 @@ def simulate_thorax(params: ThoraxParams | None = None, physics: str = "paper", 
     require_range("rho", rho, 0.0, 1e4, "kg/m^3", lo_open=True)
     require_range("nu", nu, 0.0, 1.0, "m^2/s", lo_open=True)
     require_range("tolerance", tolerance_deg, 0.0, 90.0, "deg", lo_open=True)
-    if isinstance(max_cycles, bool) or not isinstance(max_cycles, int) or not 2 <= max_cycles <= 100000:
-        raise InputError(f"max_cycles = {max_cycles!r} is outside the allowed range [2, 100000]")
+    if isinstance(max_cycles, bool) or not isinstance(max_cycles, int) or not 2 <= max_cycles <= 10000:
+        raise InputError(f"max_cycles = {max_cycles!r} is outside the allowed range [2, 10000]")
+    if physics != NO_AERO and physics not in model_names():
+        raise InputError(f"physics = {physics!r} is unknown; choose one of {', '.join(model_names())} or {NO_AERO}")
     aero = None if physics == NO_AERO else get_model(physics)
     rig = ThoraxRig(params)
     st = rig.strips(strips)

@@ -11,7 +11,7 @@ import math
 import os
 from dataclasses import asdict, dataclass, fields, replace
 
-from .errors import InputError, require_range
+from .errors import InputError, require_finite, require_range
 
 THORAX_SPAN = 0.18
 """m, span of the thorax wing's aerodynamic planform: the flapper's planform (cbar / R = 0.2419,
@@ -60,30 +60,41 @@ class ThoraxParams:
     steps_per_cycle: int = 4000
 
     def __post_init__(self):
+        steps = self.steps_per_cycle
+        if isinstance(steps, bool) or not isinstance(steps, int) or not 500 <= steps <= 200000:
+            raise InputError(f"steps_per_cycle = {steps!r} must be an integer in the allowed range [500, 200000]")
+        for f in fields(self):
+            if f.name != "steps_per_cycle":
+                object.__setattr__(self, f.name, require_finite(f.name, getattr(self, f.name)))
         for name in ("jx", "jy", "jz"):
             require_range(name, getattr(self, name), 0.0, 1.0, "kg m^2", lo_open=True)
         require_range("jyz", self.jyz, -1.0, 1.0, "kg m^2")
         if self.jyz ** 2 >= self.jy * self.jz:
             raise InputError(f"jyz = {self.jyz!r} kg m^2 must satisfy jyz^2 < jy jz = {self.jy * self.jz:g} "
                              "(a positive-definite wing inertia)")
+        if self.jx > self.jy + self.jz:
+            raise InputError(f"jx = {self.jx!r} kg m^2 must not exceed jy + jz = {self.jy + self.jz:g} kg m^2 "
+                             "(a physical rigid body; a thin wing has jx ~ jy + jz)")
         for name in ("kf1", "kf2", "kr1", "kr2", "kr3"):
             require_range(name, getattr(self, name), 0.0, 1e3, "N m/rad")
+        if self.kf1 + self.kf2 <= 0:
+            raise InputError("kf1 = kf2 = 0: the flapping spring must connect the drive to the wing (kf1 + kf2 > 0)")
         require_range("mu_r", self.mu_r, 0.0, 1.0, "N m s/rad")
         require_range("theta_e", self.theta_e_deg, 0.0, 90.0, "deg", lo_open=True)
         require_range("omega_e", self.omega_e, 0.0, 2000.0, "rad/s", lo_open=True)
         require_range("theta_r_star", self.theta_r_star_deg, 0.0, 90.0, "deg", lo_open=True, hi_open=True)
         require_range("beta", self.beta_deg, 0.0, 90.0, "deg")
         require_range("span", self.span, 0.0, 10.0, "m", lo_open=True)
-        steps = self.steps_per_cycle
-        if isinstance(steps, bool) or not isinstance(steps, int) or not 500 <= steps <= 200000:
-            raise InputError(f"steps_per_cycle = {steps!r} is outside the allowed range [500, 200000]")
         dt = self.period / steps
-        if self.clamp_timeconst != 0:
+        if self.clamp_timeconst != 0 and not 2.0 * dt <= self.clamp_timeconst <= 1.0:
             # MuJoCo's own rule: a constraint time constant under 2 steps is silently stiffened.
-            require_range("clamp_timeconst", self.clamp_timeconst, 2.0 * dt, 1.0, "s")
-        for f in fields(self):
-            if f.name != "steps_per_cycle":
-                object.__setattr__(self, f.name, float(getattr(self, f.name)))
+            raise InputError(f"clamp_timeconst = {self.clamp_timeconst!r} s must be 0 (no wall) or in "
+                             f"[{2 * dt:g}, 1] s (at least 2 physics steps of T / steps_per_cycle = {dt:g} s)")
+        # The rotation's damping is explicit: stable only while mu_r dt stays below its inertia.
+        j_rot = self.jy - self.jyz ** 2 / self.jz
+        if self.mu_r * dt >= j_rot:
+            raise InputError(f"mu_r = {self.mu_r!r} N m s/rad is too large for the physics step {dt:g} s: "
+                             f"needs mu_r < {j_rot / dt:.3g} N m s/rad (raise steps_per_cycle)")
 
     @property
     def period(self) -> float:
@@ -116,11 +127,11 @@ PARAMETER_UNITS = {"jx": "kg m^2", "jy": "kg m^2", "jz": "kg m^2", "jyz": "kg m^
 def load_thorax_params(path: str, base: ThoraxParams | None = None) -> ThoraxParams:
     """Read a JSON object of ThoraxParams fields (any subset; the rest keep ``base``'s values)."""
     if not os.path.isfile(path):
-        raise InputError(f"parameter file {path!r} does not exist")
+        raise InputError(f"parameter file {path!r} " + ("is a folder, not a file" if os.path.isdir(path) else "does not exist"))
     try:
         with open(path, encoding="utf-8") as fh:
             data = json.load(fh)
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+    except (OSError, UnicodeDecodeError, ValueError) as e:
         raise InputError(f"parameter file {path!r} is not a JSON object ({e.__class__.__name__})") from None
     if not isinstance(data, dict):
         raise InputError(f"parameter file {path!r} must hold a JSON object of parameters")

@@ -49,15 +49,36 @@ def test_thorax_table_and_parameter_file(tmp_path, capsys):
     (["--omega-e", "-1"], "omega_e"),
     (["--jyz", "1e-5"], "jyz"),
     (["--steps-per-cycle", "10"], "steps_per_cycle"),
-    (["--physics", "warp-drive"], "aero model 'warp-drive' is unknown"),
+    (["--physics", "warp-drive"], "physics = 'warp-drive' is unknown"),
     (["--params", "/nonexistent.json"], "does not exist"),
     (["--max-cycles", "1"], "max_cycles"),
+    (["--mu-r", "1"], "too large for the physics step"),
+    (["--kf1", "0", "--kf2", "0"], "flapping spring"),
+    (["--jy", "1e-12", "--jz", "1e-12", "--jyz", "0"], "must not exceed jy + jz"),
+    (["--clamp-timeconst", "-1"], "must be 0 (no wall) or in"),
 ])
 def test_bad_thorax_input_is_one_line_exit_2(argv, match, tmp_path, capsys):
     out = tmp_path / "o"
     code, _, err = _run(capsys, "thorax", *argv, "--out", str(out))
     assert code == 2 and len(err.strip().splitlines()) == 1 and match in err
     assert not out.exists()
+
+
+@pytest.mark.parametrize("content, match", [
+    ('{"omega_e": "57"}', "is not a number"),
+    ('{"kr3": true}', "is not a number"),
+    ('{"kr3": null}', "is not a number"),
+    ('{"kr3": 1' + '0' * 400 + '}', "is not a number"),
+    ('{"steps_per_cycle": 4000.0}', "must be an integer"),
+    ('{"stiffness": 1}', "unknown parameter"),
+    ('[1, 2]', "JSON object"),
+    ('{"kr3": ', "not a JSON object"),
+])
+def test_bad_parameter_files(content, match, tmp_path, capsys):
+    f = tmp_path / "p.json"
+    f.write_text(content)
+    code, _, err = _run(capsys, "thorax", "--params", str(f))
+    assert code == 2 and len(err.strip().splitlines()) == 1 and match in err, err
 
 
 def test_a_thorax_that_never_settles_is_exit_1_with_how_far_it_got(tmp_path, capsys):
