@@ -55,6 +55,11 @@ def check_out_dir(path: str, marker: str) -> str:
         parent = os.path.dirname(parent)
     if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
         raise InputError(f"--out {path!r} cannot be created: {parent!r} is not a writable folder")
+    try:
+        # os.access says yes to root everywhere; only creating something tells the truth.
+        os.rmdir(tempfile.mkdtemp(prefix=".mjflap-probe-", dir=parent))
+    except OSError as e:
+        raise InputError(f"--out {path!r} cannot be created in {parent!r} ({e.strerror})") from None
     return path
 
 

@@ -256,6 +256,12 @@ def main(argv=None) -> int:
     p_ev.add_argument("--strips", type=_integer, default=40, help="blade elements (default 40)")
     p_ev.add_argument("--planform", default=DEFAULT_PLANFORM, help="planform table r,c (m) (default models/flapper/wing.csv)")
     p_ev.add_argument("--json", action="store_true", help="print one JSON object")
+    import mujoco
+    # MuJoCo prints its warnings itself; keep them for the one-line error instead. The rig
+    # counts them through MjData.warning and raises SimulationError either way.
+    mujoco_warnings = []
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(mujoco_warnings.append)
     try:
         a = parser.parse_args(argv)
         {"run": _cmd_run, "thorax": _cmd_thorax, "evaluate": _cmd_evaluate}[a.command](a)
@@ -263,11 +269,14 @@ def main(argv=None) -> int:
         print(f"mjflap: error: {e}", file=sys.stderr)
         return 2
     except SimulationError as e:
-        print(f"mjflap: simulation error: {e}", file=sys.stderr)
+        said = f" (MuJoCo: {mujoco_warnings[0].strip()})" if mujoco_warnings else ""
+        print(f"mjflap: simulation error: {e}{said}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("mjflap: interrupted", file=sys.stderr)
         return 130
+    finally:
+        mujoco.set_mju_user_warning(previous)
     return 0
 
 

@@ -87,3 +87,16 @@ def test_a_thorax_that_never_settles_is_exit_1_with_how_far_it_got(tmp_path, cap
                         "--max-cycles", "10", "--out", str(out))
     assert code == 1 and "10 beats" in err and "deg" in err and len(err.strip().splitlines()) == 1
     assert not out.exists() or os.listdir(out) == []
+
+
+def test_a_diverging_thorax_is_one_line_exit_1(capsys):
+    # A 10 m wing in air at 57 rad/s: the aerodynamic load overwhelms the hinge springs.
+    code, out, err = _run(capsys, "thorax", "--span", "10", "--max-cycles", "5")
+    assert code == 1 and len(err.strip().splitlines()) == 1 and "diverged" in err and "MuJoCo:" in err
+
+
+def test_out_that_cannot_be_created_is_refused_before_the_run(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code, _, err = _run(capsys, "thorax", "--out", str(blocker / "sub"))
+    assert code == 2 and "cannot be created" in err
