@@ -1,5 +1,5 @@
 """Step-loop speed: steps per second of the bare MuJoCo step, the rig loop without aero, and the
-rig loop with the paper's blade-element model, all in one process on the same model. Also the
+rig loop with each registered aero model, all in one process on the same model. Also the
 wall time of one `mjflap run` at the defaults.
 
 Run: python benchmarks/step_loop.py    (last line: aero/bare step rate ratio: X)
@@ -10,7 +10,7 @@ import time
 
 import mujoco
 
-from mjflap.aero import get_model
+from mjflap.aero import get_model, model_names
 from mjflap.kinematics import KinematicParams, reference_motion
 from mjflap.rig import FlapperRig, timing_for
 from mjflap.wing import frequency_for_reynolds, load_planform
@@ -44,19 +44,23 @@ def main():
     # The loop alone (servo feedforward is computed once per run, outside the step loop).
     cmd = rig.servo_commands(ref)
     rig.servo_commands = lambda _ref: cmd
-    aero = get_model("paper")
-    rig.run(ref, aero, s, 1.2, substeps=tm.substeps)  # compile
-    rig.run(ref, None, s, 1.2, substeps=tm.substeps)
+    rig.run(ref, None, s, 1.2, substeps=tm.substeps)  # compile
     r_bare = best_rate(bare, n)
     r_off = best_rate(lambda: rig.run(ref, None, s, 1.2, substeps=tm.substeps), n)
-    r_on = best_rate(lambda: rig.run(ref, aero, s, 1.2, substeps=tm.substeps), n)
     print(f"model: models/flapper/scene.xml, {n} steps of {tm.timestep * 1e6:.2f} us, {s.n} strips, best of {REPEATS}")
     print(f"bare mj_step (Python loop):      {r_bare:12.0f} steps/s")
     print(f"rig loop, aero off:              {r_off:12.0f} steps/s")
-    print(f"rig loop, aero on (paper):       {r_on:12.0f} steps/s")
+    rates = {}
+    for name in model_names():
+        aero = get_model(name)
+        rig.run(ref, aero, s, 1.2, substeps=tm.substeps)  # compile this kernel
+        rates[name] = best_rate(lambda: rig.run(ref, aero, s, 1.2, substeps=tm.substeps), n)
+        print(f"rig loop, aero on ({name + '):':<17}{rates[name]:12.0f} steps/s   ratio to bare {rates[name] / r_bare:.2f}")
+    r_on = rates["paper"]
     t0 = time.perf_counter()
     subprocess.run([sys.executable, "-m", "mjflap", "run", "--json"], check=True, capture_output=True)
     print(f"mjflap run at the defaults:      {time.perf_counter() - t0:12.2f} s wall (fresh process, incl. JIT)")
+    print(f"slowest model/bare step rate ratio: {min(rates.values()) / r_bare:.2f} ({min(rates, key=rates.get)})")
     print(f"aero/bare step rate ratio: {r_on / r_bare:.2f}")
 
 

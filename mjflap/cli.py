@@ -66,9 +66,8 @@ def _add_run_args(p):
     p.add_argument("--strips", type=_integer, default=c.strips, help="blade elements (default %(default)s)")
     p.add_argument("--seed", type=_integer, default=c.seed, help="sensor-noise seed (default %(default)s)")
     p.add_argument("--rho", type=_finite, default=c.rho, help="air density, kg/m^3 (default %(default)s)")
-    p.add_argument("--physics", default=c.physics, help="aero model acting in the rig (default %(default)s)")
+    p.add_argument("--physics", default=c.physics, help="aero model acting in the rig (`mjflap models`; default %(default)s)")
     p.add_argument("--model", default=c.model, help="aero model the measurements are compared with (default %(default)s)")
-    p.add_argument("--truncated", action="store_true", help="analysis model C1 F1 only (same as --model paper-truncated)")
     p.add_argument("--planform", default=c.planform, help="planform table r,c (m) (default models/flapper/wing.csv)")
     p.add_argument("--out", default=None, help="folder for run.json, encoder.csv, cycle.csv")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -87,8 +86,7 @@ def _cmd_run(a):
     from .runner import RunConfig, run_flapper
     params = _params_from(a)
     config = RunConfig(re=a.re, cycles=a.cycles, settle_cycles=a.settle_cycles, strips=a.strips, seed=a.seed,
-                       rho=a.rho, physics=a.physics, model="paper-truncated" if a.truncated else a.model,
-                       planform=a.planform)
+                       rho=a.rho, physics=a.physics, model=a.model, planform=a.planform)
     if a.out is not None:
         check_out_dir(a.out, "run.json")
     result = run_flapper(params, config)
@@ -130,7 +128,7 @@ def _run_table(r) -> str:
 
 def _cmd_evaluate(a):
     from .encoder_log import evaluate_log
-    ev = evaluate_log(a.file, beta_deg=a.beta, rho=a.rho, model="paper-truncated" if a.truncated else a.model,
+    ev = evaluate_log(a.file, beta_deg=a.beta, rho=a.rho, model=a.model,
                       strips=a.strips, planform=a.planform)
     obj = ev.to_dict()
     if a.json:
@@ -235,6 +233,19 @@ def _thorax_table(r, wrote) -> str:
     return "\n".join(lines)
 
 
+def _cmd_models(a):
+    from .aero import get_model, model_names
+    described = [get_model(n).describe() for n in model_names()]
+    if a.json:
+        print(json.dumps(described, indent=2))
+        return
+    for d in described:
+        coeffs = ", ".join(f"{k} = {v:.6g}" for k, v in d["coefficients"].items())
+        print(f"{d['name']}\n  source: {d['source']}\n  coefficients: {coeffs}")
+        if d["notes"]:
+            print(f"  notes: {d['notes']}")
+
+
 def obj_peak(r) -> float:
     return math.degrees(0.5 * float(r.steady.theta[:, 0].max() - r.steady.theta[:, 0].min()))
 
@@ -245,6 +256,8 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p_run = sub.add_parser("run", help="one virtual experiment on the flapper")
     _add_run_args(p_run)
+    p_mo = sub.add_parser("models", help="list the aerodynamic models, their sources and coefficients")
+    p_mo.add_argument("--json", action="store_true", help="print a JSON list")
     p_th = sub.add_parser("thorax", help="the insect-thorax model to its periodic steady state (Fig. 4)")
     _add_thorax_args(p_th)
     p_ev = sub.add_parser("evaluate", help="the analysis model on an encoder log")
@@ -252,7 +265,6 @@ def main(argv=None) -> int:
     p_ev.add_argument("--beta", type=_finite, default=0.0, help="stroke-plane inclination, deg (default 0)")
     p_ev.add_argument("--rho", type=_finite, default=1.2, help="air density, kg/m^3 (default 1.2)")
     p_ev.add_argument("--model", default="paper", help="analysis model (default paper)")
-    p_ev.add_argument("--truncated", action="store_true", help="same as --model paper-truncated")
     p_ev.add_argument("--strips", type=_integer, default=40, help="blade elements (default 40)")
     p_ev.add_argument("--planform", default=DEFAULT_PLANFORM, help="planform table r,c (m) (default models/flapper/wing.csv)")
     p_ev.add_argument("--json", action="store_true", help="print one JSON object")
@@ -264,7 +276,7 @@ def main(argv=None) -> int:
     mujoco.set_mju_user_warning(mujoco_warnings.append)
     try:
         a = parser.parse_args(argv)
-        {"run": _cmd_run, "thorax": _cmd_thorax, "evaluate": _cmd_evaluate}[a.command](a)
+        {"run": _cmd_run, "thorax": _cmd_thorax, "evaluate": _cmd_evaluate, "models": _cmd_models}[a.command](a)
     except InputError as e:
         print(f"mjflap: error: {e}", file=sys.stderr)
         return 2

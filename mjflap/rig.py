@@ -323,7 +323,7 @@ class _MjRig:
         model = aero if aero is not None else PaperModel()
         args = (int(substeps), np.ascontiguousarray(ctrl, dtype=float), self._wing_ids,
                 np.ascontiguousarray(strips.r), np.ascontiguousarray(strips.c),
-                np.ascontiguousarray(strips.dr), float(rho), model.coefficients())
+                np.ascontiguousarray(strips.dr), float(rho), model.kernel_data(strips))
         outs = (out_theta, out_dtheta, out_sensor, out_aero, out_act)
         if loop == "compiled":
             done = _compiled_loop(m._address, d._address, model.kernel(), aero is not None, *args,

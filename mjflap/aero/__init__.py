@@ -1,11 +1,17 @@
 """Aerodynamic models behind one interface, chosen by name (``get_model``)."""
 from ..errors import InputError
 from .base import AeroModel, WingWrench
+from .mujoco_fluid import MujocoFluidModel
 from .paper import PaperModel
+from .sane_dickinson import SaneDickinsonModel
+from .whitney_wood import WhitneyWoodModel
 
 _REGISTRY = {
     "paper": lambda: PaperModel(),
     "paper-truncated": lambda: PaperModel(truncated=True),
+    "sane-dickinson": lambda: SaneDickinsonModel(),
+    "whitney-wood": lambda: WhitneyWoodModel(),
+    "mujoco-fluid": lambda: MujocoFluidModel(),
 }
 
 
@@ -22,4 +28,5 @@ def get_model(name: str) -> AeroModel:
         raise InputError(f"aero model {name!r} is unknown; choose one of {', '.join(model_names())}") from None
 
 
-__all__ = ["AeroModel", "WingWrench", "PaperModel", "get_model", "model_names"]
+__all__ = ["AeroModel", "WingWrench", "PaperModel", "SaneDickinsonModel", "WhitneyWoodModel", "MujocoFluidModel",
+           "get_model", "model_names"]

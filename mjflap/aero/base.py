@@ -11,7 +11,8 @@ Kernel signature (all float64)::
       state  (5,)  theta_r rad, dtheta_f rad/s, dtheta_r rad/s, ddtheta_f rad/s^2, ddtheta_r rad/s^2
       r, c, dr (N,) m, strip centres, chords and widths
       rho    kg/m^3
-      coeffs (k,)  the model's coefficients, in the order of ``coefficient_names``
+      coeffs (k,)  ``kernel_data(strips)``: the model's coefficients in the order of
+                   ``coefficient_names``, then any per-strip constants the model needs
       out    (6,)  written: F_x, F_y, F_z (N) and M_x, M_y, M_z (N m, about B), wing frame
 """
 from __future__ import annotations
@@ -51,9 +52,16 @@ class AeroModel(ABC):
     def kernel():
         """The numba-compiled kernel (see module docstring)."""
 
+    def kernel_data(self, strips) -> np.ndarray:
+        """(k,) what the kernel receives as ``coeffs`` for these strips (default: the coefficients)."""
+        return np.ascontiguousarray(self.coefficients(), dtype=float)
+
     def describe(self) -> dict:
-        return {"name": self.name, "source": self.source,
+        """Name, source and named coefficients (what ``mjflap models`` lists)."""
+        return {"name": self.name, "source": self.source, "notes": self.notes,
                 "coefficients": dict(zip(self.coefficient_names, self.coefficients().tolist()))}
+
+    notes: str = ""
 
     def wrench(self, strips, rho, theta_r, dtheta_f, dtheta_r, ddtheta_f=None, ddtheta_r=None) -> WingWrench:
         """Evaluate the kernel over a time series; every angle argument is (n,) in rad, rad/s, rad/s^2."""
@@ -64,7 +72,7 @@ class AeroModel(ABC):
             zeros if ddtheta_f is None else np.asarray(ddtheta_f, float),
             zeros if ddtheta_r is None else np.asarray(ddtheta_r, float)], axis=-1))
         out = _batch(self.kernel(), state, np.ascontiguousarray(strips.r), np.ascontiguousarray(strips.c),
-                     np.ascontiguousarray(strips.dr), float(rho), self.coefficients())
+                     np.ascontiguousarray(strips.dr), float(rho), self.kernel_data(strips))
         return WingWrench(force=out[:, :3], moment=out[:, 3:])
 
 

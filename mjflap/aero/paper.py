@@ -65,6 +65,9 @@ class PaperModel(AeroModel):
         self.c_my = float(c_my)
         self.truncated = bool(truncated)
         self.name = "paper-truncated" if truncated else "paper"
+        self.notes = ("Truncated form: C2 = 0, so F_x = C1 F1 (no rotational term)." if truncated else
+                      "Normal force only, at C_my of the chord; the velocity point p1 at C2 of the chord carries "
+                      "the rotational term F2.")
 
     def coefficients(self):
         return np.array([self.dc1_dalpha, self.c2, self.c_my])

@@ -1,0 +1,103 @@
+"""Blade-element model after Dickinson, Lehmann & Sane (1999) and Sane & Dickinson (2002).
+
+Per strip, with the wing's velocity V at the leading edge (aero.blade), U = |V| and the angle of
+attack alpha = atan2(|Vx|, |Vz|) in [0, pi/2]:
+- translational lift and drag, perpendicular and parallel to the inflow (not normal-only):
+  C_L = 0.225 + 1.58 sin(2.13 alpha - 7.20 deg), C_D = 1.92 - 1.55 cos(2.04 alpha - 9.82 deg)
+  (alpha in degrees; Dickinson et al. 1999, Fig. 3), dL = C_L q, dD = C_D q, q = rho/2 U^2 c dr;
+  drag opposes V, lift is perpendicular to V on the side of the wing's normal force;
+- rotational circulation (Sane & Dickinson 2002, Eq. 3): dF_rot = C_rot rho U c^2 dr dalpha/dt
+  along the normal, C_rot = pi (3/4 - x_0) with the rotation axis at the leading edge (x_0 = 0),
+  dalpha/dt the pitch-up rate (a pitch-up during translation adds normal force);
+- added mass (Sane & Dickinson 2002, Eq. 5, 2-D flat plate): -m_a d(Vx)/dt of the quarter-chord
+  point, m_a = rho pi c^2 dr / 4, acting at mid-chord;
+- chordwise centre of pressure of the translational and rotational forces:
+  x_cp / c = 0.05 + 0.82 alpha / pi, the fit of Whitney & Wood (2010) to the Dickinson et al.
+  (1999) robofly data, from which Sane & Dickinson also take it.
+Moments about B follow aero.blade. The added-mass term uses the accelerations of the state; in
+the step loop they are the previous step's (rig.py).
+"""
+import math
+
+import numba
+import numpy as np
+
+from .base import AeroModel
+from .blade import add_strip_load, added_mass_normal_force, clear, normal_direction, pitch_up_rate
+
+CL_OFFSET = math.radians(7.20)
+CD_OFFSET = math.radians(9.82)
+
+
+@numba.njit(cache=True)
+def sane_dickinson_cl(alpha):
+    """Dickinson et al. (1999) lift coefficient; alpha in rad (the fit's 2.13 multiplies the
+    angle itself, so it carries over from degrees unchanged)."""
+    return 0.225 + 1.58 * math.sin(2.13 * alpha - CL_OFFSET)
+
+
+@numba.njit(cache=True)
+def sane_dickinson_cd(alpha):
+    """Dickinson et al. (1999) drag coefficient; alpha in rad."""
+    return 1.92 - 1.55 * math.cos(2.04 * alpha - CD_OFFSET)
+
+
+@numba.njit(cache=True)
+def sane_dickinson_kernel(state, r, c, dr, rho, coeffs, out):
+    theta_r, dthf, dthr, ddthf, ddthr = state[0], state[1], state[2], state[3], state[4]
+    c_rot, xi_am = coeffs[0], coeffs[1]
+    ct, st = math.cos(theta_r), math.sin(theta_r)
+    alpha_rate = pitch_up_rate(theta_r, dthr)
+    clear(out)
+    # The leading-edge velocity is r times one direction, so alpha, the coefficients and the
+    # force directions are the same on every strip; only the magnitudes scale with r.
+    ex, ez = -dthf * ct, -dthf * st          # V / r
+    e = math.sqrt(ex * ex + ez * ez)
+    moving = e > 0.0
+    if moving:
+        alpha = math.atan2(abs(ex), abs(ez))
+        cl, cd = sane_dickinson_cl(alpha), sane_dickinson_cd(alpha)
+        n = normal_direction(ex)
+        # lift direction: perpendicular to V in the x-z plane, on the normal force's side
+        s = 0.0 if ez == 0.0 else (1.0 if n * ez > 0.0 else -1.0)
+        dir_x = cl * s * ez / e - cd * ex / e
+        dir_z = -cl * s * ex / e - cd * ez / e
+        x_cp_frac = 0.05 + 0.82 * alpha / math.pi
+        rot = n * c_rot * rho * e * alpha_rate
+    for i in range(r.shape[0]):
+        if moving:
+            q = 0.5 * rho * (r[i] * e) ** 2 * c[i] * dr[i]
+            fx = q * dir_x + rot * r[i] * c[i] * c[i] * dr[i]
+            add_strip_load(out, r[i], x_cp_frac * c[i], fx, q * dir_z)
+        fam = added_mass_normal_force(rho, r[i], c[i], dr[i], ct, st, dthf, dthr, ddthf, ddthr, xi_am)
+        add_strip_load(out, r[i], 0.5 * c[i], fam, 0.0)
+
+
+class SaneDickinsonModel(AeroModel):
+    """Dickinson et al. (1999) force coefficients with Sane & Dickinson (2002) rotational
+    circulation and added mass (module docstring).
+
+    Args:
+        c_rot: rotational-circulation coefficient (pi (3/4 - x_0), x_0 = 0: 3 pi / 4).
+        xi_added_mass: chord fraction whose normal acceleration drives the added mass (1/4).
+    """
+
+    name = "sane-dickinson"
+    source = ("Dickinson, Lehmann & Sane, Science 284 (1999): C_L = 0.225 + 1.58 sin(2.13 a - 7.20), "
+              "C_D = 1.92 - 1.55 cos(2.04 a - 9.82) (a in deg); Sane & Dickinson, J. Exp. Biol. 205 (2002): "
+              "rotational circulation C_rot = pi (3/4 - x0), added mass of a 2-D plate")
+    notes = ("Lift and drag perpendicular/parallel to each strip's inflow at the leading edge; rotation axis at "
+             "the leading edge (x0 = 0); centre of pressure 0.05 + 0.82 alpha/pi of the chord (Whitney & Wood's "
+             "fit to the same robofly data); added mass from the quarter-chord normal acceleration, at mid-chord.")
+    coefficient_names = ("C_rot", "xi_added_mass")
+
+    def __init__(self, c_rot=0.75 * math.pi, xi_added_mass=0.25):
+        self.c_rot = float(c_rot)
+        self.xi_added_mass = float(xi_added_mass)
+
+    def coefficients(self):
+        return np.array([self.c_rot, self.xi_added_mass])
+
+    @staticmethod
+    def kernel():
+        return sane_dickinson_kernel

@@ -1,0 +1,81 @@
+"""The quasi-steady model of Whitney & Wood (2010), "Aeromechanics of passive rotation in
+flapping flight", J. Fluid Mech. 660.
+
+Per strip, with the leading-edge velocity V of aero.blade, U = |V| and alpha = atan2(|Vx|, |Vz|):
+- translational force normal to the wing (W&W's assumption that the resultant of lift and drag is
+  normal to the plate): |dF| = rho/2 U^2 c dr sqrt(C_L^2 + C_D^2), C_L = 1.8 sin 2 alpha,
+  C_D = 1.9 - 1.5 cos 2 alpha, at the centre of pressure x_cp / c = 0.82 |alpha| / pi + 0.05;
+- rotational damping of the pitching plate: normal drag on each chord element of the velocity
+  x dtheta_r, dF_rd = (1/6) C_rd rho dtheta_r |dtheta_r| c^3 dr, moment about the leading edge
+  (1/8) C_rd rho dtheta_r |dtheta_r| c^4 dr, opposing the rotation;
+- added mass: -m_a d(Vx)/dt of the mid-chord point, m_a = rho pi c^2 dr / 4, at mid-chord.
+
+Constant chosen where implementations differ: W&W write the rotational damping as C_rd times
+an integral whose normalisation varies (some codes use 1/2 C_rd on the mid-chord velocity, some
+fold the 1/6 into C_rd). Here C_rd multiplies the local dynamic pressure rho/2 (x dtheta_r)^2 of
+each chord element, and C_rd = C_D(90 deg) = 3.4, the broadside drag of the same fit, so a plate
+pitching in still air sees the drag coefficient it would see translating broadside.
+"""
+import math
+
+import numba
+import numpy as np
+
+from .base import AeroModel
+from .blade import add_strip_load, added_mass_normal_force, clear, normal_direction
+
+
+@numba.njit(cache=True)
+def whitney_wood_kernel(state, r, c, dr, rho, coeffs, out):
+    theta_r, dthf, dthr, ddthf, ddthr = state[0], state[1], state[2], state[3], state[4]
+    c_rd, xi_am = coeffs[0], coeffs[1]
+    ct, st = math.cos(theta_r), math.sin(theta_r)
+    clear(out)
+    # alpha and the coefficient are the same on every strip (the velocity is r times one vector)
+    ex, ez = -dthf * ct, -dthf * st
+    e2 = ex * ex + ez * ez
+    k_tr, x_cp_frac = 0.0, 0.5
+    if e2 > 0.0:
+        alpha = math.atan2(abs(ex), abs(ez))
+        cl, cd = 1.8 * math.sin(2.0 * alpha), 1.9 - 1.5 * math.cos(2.0 * alpha)
+        k_tr = normal_direction(ex) * 0.5 * rho * e2 * math.sqrt(cl * cl + cd * cd)
+        x_cp_frac = 0.82 * alpha / math.pi + 0.05
+    for i in range(r.shape[0]):
+        if e2 > 0.0:
+            add_strip_load(out, r[i], x_cp_frac * c[i], k_tr * r[i] * r[i] * c[i] * dr[i], 0.0)
+        if dthr != 0.0:
+            k = c_rd * rho * dthr * abs(dthr) * dr[i]
+            f_rd = k * c[i] ** 3 / 6.0
+            out[0] += f_rd
+            out[4] -= k * c[i] ** 4 / 8.0
+            out[5] -= r[i] * f_rd
+        fam = added_mass_normal_force(rho, r[i], c[i], dr[i], ct, st, dthf, dthr, ddthf, ddthr, xi_am)
+        add_strip_load(out, r[i], 0.5 * c[i], fam, 0.0)
+
+
+class WhitneyWoodModel(AeroModel):
+    """Whitney & Wood (2010) quasi-steady model (module docstring).
+
+    Args:
+        c_rd: rotational damping coefficient (C_D(90 deg) = 3.4).
+        xi_added_mass: chord fraction whose normal acceleration drives the added mass (1/2).
+    """
+
+    name = "whitney-wood"
+    source = ("Whitney & Wood, J. Fluid Mech. 660 (2010): C_L = 1.8 sin 2a, C_D = 1.9 - 1.5 cos 2a, "
+              "x_cp/c = 0.82 |a|/pi + 0.05, rotational damping, added mass")
+    notes = ("Translational force normal to the wing with |C| = sqrt(C_L^2 + C_D^2); rotational damping "
+             "normalised on each chord element's dynamic pressure with C_rd = C_D(90 deg) = 3.4 (implementations "
+             "differ); added mass from the mid-chord normal acceleration.")
+    coefficient_names = ("C_rd", "xi_added_mass")
+
+    def __init__(self, c_rd=3.4, xi_added_mass=0.5):
+        self.c_rd = float(c_rd)
+        self.xi_added_mass = float(xi_added_mass)
+
+    def coefficients(self):
+        return np.array([self.c_rd, self.xi_added_mass])
+
+    @staticmethod
+    def kernel():
+        return whitney_wood_kernel
