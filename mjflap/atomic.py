@@ -8,13 +8,14 @@ import tempfile
 from .errors import InputError
 
 
-def write_text(path: str, text: str) -> None:
-    """Write ``text`` to ``path`` atomically (temporary file in the same folder, then rename)."""
+def write_text(path: str, text) -> None:
+    """Write ``text`` (str, or bytes for binary files) to ``path`` atomically (temporary file in
+    the same folder, then rename)."""
     folder = os.path.dirname(os.path.abspath(path))
     os.makedirs(folder, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w") as fh:
+        with os.fdopen(fd, "wb" if isinstance(text, bytes) else "w") as fh:
             fh.write(text)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; honour the user's umask
         os.replace(tmp, path)
@@ -64,7 +65,7 @@ def check_out_dir(path: str, marker: str) -> str:
 
 
 def write_dir(path: str, files: dict, marker: str) -> None:
-    """Write ``files`` ({name: text}) into folder ``path`` with nothing ever half-written.
+    """Write ``files`` ({name: str or bytes}) into folder ``path`` with nothing ever half-written.
 
     A new folder is built under a temporary name and renamed into place. Into an existing
     output folder each file is written under a temporary name and renamed over the old one,
@@ -78,8 +79,9 @@ def write_dir(path: str, files: dict, marker: str) -> None:
         tmp = tempfile.mkdtemp(dir=parent, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
         try:
             for name in names + [STAMP]:
-                with open(os.path.join(tmp, name), "w") as fh:
-                    fh.write(files.get(name, ""))
+                content = files.get(name, "")
+                with open(os.path.join(tmp, name), "wb" if isinstance(content, bytes) else "w") as fh:
+                    fh.write(content)
             os.chmod(tmp, 0o777 & ~_umask())
             os.replace(tmp, path)
         except BaseException:

@@ -233,6 +233,61 @@ def _thorax_table(r, wrote) -> str:
     return "\n".join(lines)
 
 
+def _progress_printer(stream=None):
+    """Per-step progress: a rewritten line on a terminal, plain lines otherwise."""
+    stream = stream or sys.stderr
+    tty = stream.isatty()
+
+    def report(done, total, label):
+        if tty:
+            bar = "#" * int(30 * done / total)
+            print(f"\r  [{bar:<30}] {done}/{total} {label:<50}", end="", file=stream, flush=True)
+            if done == total and label.endswith("calibrated"):
+                print(file=stream)
+        else:
+            print(f"  {done}/{total} {label}", file=stream, flush=True)
+    return report
+
+
+def _cmd_compare(a):
+    from .atomic import check_out_dir, write_dir
+    from .compare import calibration_rows, compare_models, compare_rows, rows_text
+    from .figures import compare_figure
+    physics = [n.strip() for n in a.physics.split(",") if n.strip()] if a.physics else None
+    if a.cycles < 1 or a.cycles > 100:
+        raise InputError(f"cycles = {a.cycles} is outside the allowed range [1, 100]")
+    check_out_dir(a.out, "compare.json")
+    result = compare_models(physics, model=a.model, cycles=a.cycles, with_calibration=not a.no_calibration,
+                            progress=_progress_printer())
+    obj = result.to_dict()
+    files = {"compare.json": json.dumps(obj, indent=2, allow_nan=True) + "\n",
+             "compare.csv": rows_text(*compare_rows(result)),
+             "compare.png": compare_figure(result)}
+    if result.calibrations:
+        files["calibration.csv"] = rows_text(*calibration_rows(result.calibrations))
+    write_dir(a.out, files, marker="compare.json")
+    if a.json:
+        print(json.dumps(obj, indent=2, allow_nan=True))
+        return
+    print(f"mjflap compare: analysis model {result.model}, {result.cycles} beats per flight, Re {result.re:.0f}; "
+          f"wrote {a.out}")
+    print(f"  {'physics':<16}{'nominal C_L':>12}{'model':>9}{'err %':>8}{'L/D':>8}{'model':>8}{'err %':>8}"
+          f"{'Exp.3 max|err| C_L %':>22}{'L/D %':>8}")
+    for name in result.physics:
+        nom = next(p for p in result.points if p.physics == name and p.case == "nominal")
+        sweep = [p for p in result.points if p.physics == name and p.case == "exp3"]
+        e_cl = 100 * max(abs(p.error("CL")) for p in sweep)
+        e_ld = 100 * max(abs(p.error("L_over_D")) for p in sweep)
+        print(f"  {name:<16}{nom.measured['CL']:>12.4f}{nom.model['CL']:>9.4f}{100 * nom.error('CL'):>8.2f}"
+              f"{nom.measured['L_over_D']:>8.3f}{nom.model['L_over_D']:>8.3f}{100 * nom.error('L_over_D'):>8.2f}"
+              f"{e_cl:>22.2f}{e_ld:>8.2f}")
+    if result.calibrations:
+        print(f"  calibration (Sec. III.C) per physics model: {'dC1/dalpha':>11}{'C2':>8}{'C_my':>8}")
+        for c in result.calibrations:
+            print(f"    {c.physics:<41}{c.dC1_dalpha:>11.4f}{c.C2:>8.4f}{c.C_my:>8.4f}")
+    print(f"  wall time {result.wall_s:.1f} s")
+
+
 def _cmd_models(a):
     from .aero import get_model, model_names
     described = [get_model(n).describe() for n in model_names()]
@@ -258,6 +313,13 @@ def main(argv=None) -> int:
     _add_run_args(p_run)
     p_mo = sub.add_parser("models", help="list the aerodynamic models, their sources and coefficients")
     p_mo.add_argument("--json", action="store_true", help="print a JSON list")
+    p_cmp = sub.add_parser("compare", help="every physics model flown, analysed with one model (and calibrated)")
+    p_cmp.add_argument("--physics", default=None, help="comma-separated physics models (default: all registered)")
+    p_cmp.add_argument("--model", default="paper", help="analysis model (default %(default)s)")
+    p_cmp.add_argument("--cycles", type=_integer, default=3, help="measured beats per flight (default %(default)s)")
+    p_cmp.add_argument("--no-calibration", action="store_true", help="skip the Sec. III.C calibration per model")
+    p_cmp.add_argument("--out", default="results/compare", help="output folder (default %(default)s)")
+    p_cmp.add_argument("--json", action="store_true", help="print compare.json")
     p_th = sub.add_parser("thorax", help="the insect-thorax model to its periodic steady state (Fig. 4)")
     _add_thorax_args(p_th)
     p_ev = sub.add_parser("evaluate", help="the analysis model on an encoder log")
@@ -276,7 +338,8 @@ def main(argv=None) -> int:
     mujoco.set_mju_user_warning(mujoco_warnings.append)
     try:
         a = parser.parse_args(argv)
-        {"run": _cmd_run, "thorax": _cmd_thorax, "evaluate": _cmd_evaluate, "models": _cmd_models}[a.command](a)
+        {"run": _cmd_run, "thorax": _cmd_thorax, "evaluate": _cmd_evaluate, "models": _cmd_models,
+         "compare": _cmd_compare}[a.command](a)
     except InputError as e:
         print(f"mjflap: error: {e}", file=sys.stderr)
         return 2

@@ -1,0 +1,140 @@
+"""How much the choice of aerodynamics matters: fly the same kinematics with every physics model
+and analyse each "measurement" with one analysis model, as the lab analysed real air with the
+paper's model (``mjflap compare``).
+
+Cases: the nominal kinematics, and the Exp. 3 alpha* sweep (Theta_f = 90 deg, alpha* 10..70 by 5,
+phi_r = 0, Re = 18,326). For each physics model also the Sec. III.C calibration
+(``calibration.calibrate``): the paper-model coefficients that physics would have led the lab to.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from .aero import model_names
+from .calibration import calibrate
+from .errors import InputError
+from .kinematics import KinematicParams
+from .runner import RunConfig, run_flapper
+
+EXP3_ALPHAS_DEG = tuple(float(a) for a in range(10, 75, 5))
+EXP3_THETA_F_DEG = 90.0
+METRICS = ("CL", "CD", "L_over_D", "P_total")
+
+
+@dataclass(frozen=True)
+class ComparePoint:
+    """One flight.
+
+    Attributes:
+        physics: aero model acting in the rig.
+        case: "nominal" or "exp3".
+        alpha_deg: deg, alpha* of the kinematics.
+        theta_f_deg: deg, Theta_f.
+        measured: {CL, CD, L_over_D, P_total (W)} from the simulated sensor.
+        model: the same from the analysis model on the encoder kinematics.
+    """
+    physics: str
+    case: str
+    alpha_deg: float
+    theta_f_deg: float
+    measured: dict
+    model: dict
+
+    def error(self, key: str) -> float:
+        """Relative error of the analysis model against the measurement (model / measured - 1)."""
+        m = self.measured[key]
+        return self.model[key] / m - 1.0 if m else float("nan")
+
+
+@dataclass(frozen=True)
+class CompareResult:
+    """Every physics model flown and analysed.
+
+    Attributes:
+        physics: physics model names, in order.
+        model: analysis model name.
+        re: Reynolds number of every flight.
+        cycles: measured beats per flight.
+        points: the flights.
+        calibrations: Sec. III.C coefficients identified per physics model (may be empty).
+        wall_s: s, wall time.
+    """
+    physics: tuple
+    model: str
+    re: float
+    cycles: int
+    points: tuple
+    calibrations: tuple = field(default=())
+    wall_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {"physics": list(self.physics), "model_name": self.model, "Re": self.re, "cycles": self.cycles,
+                "points": [{"physics": p.physics, "case": p.case, "alpha_deg": p.alpha_deg,
+                            "theta_f_deg": p.theta_f_deg, "measured": p.measured, "model": p.model,
+                            "model_error": {k: p.error(k) for k in METRICS}} for p in self.points],
+                "calibration": [c.to_dict() for c in self.calibrations],
+                "units": {"P_total": "W", "alpha_deg": "deg", "theta_f_deg": "deg",
+                          "model_error": "model / measured - 1"},
+                "wall_s": self.wall_s}
+
+
+def _metrics(m) -> dict:
+    d = m.to_dict()
+    return {k: (float("nan") if d[k] is None else d[k]) for k in METRICS}
+
+
+def compare_models(physics=None, model: str = "paper", cycles: int = 3, with_calibration: bool = True,
+                   alphas_deg=EXP3_ALPHAS_DEG, progress=None) -> CompareResult:
+    """Fly the nominal case and the Exp. 3 sweep with each physics model (default: all) and
+    analyse every flight with ``model``. ``progress(done, total, label)`` after each flight."""
+    start = time.perf_counter()
+    names = tuple(physics) if physics else tuple(model_names())
+    for n in names + (model,):
+        if n not in model_names():
+            raise InputError(f"aero model {n!r} is unknown; choose from {', '.join(model_names())}")
+    cases = [("nominal", KinematicParams())] + [
+        ("exp3", KinematicParams(theta_f_deg=EXP3_THETA_F_DEG, alpha_d_deg=a, alpha_u_deg=a)) for a in alphas_deg]
+    total = len(names) * len(cases)
+    points, calibrations = [], []
+    done = 0
+    for name in names:
+        config = RunConfig(cycles=int(cycles), physics=name, model=model)
+        for case, params in cases:
+            r = run_flapper(params, config)
+            points.append(ComparePoint(physics=name, case=case, alpha_deg=params.alpha_d_deg,
+                                       theta_f_deg=params.theta_f_deg, measured=_metrics(r.measured),
+                                       model=_metrics(r.model)))
+            done += 1
+            if progress is not None:
+                progress(done, total, f"{name} {case} alpha* {params.alpha_d_deg:g} deg")
+        if with_calibration:
+            calibrations.append(calibrate(name, cycles=cycles))
+            if progress is not None:
+                progress(done, total, f"{name} calibrated")
+    return CompareResult(physics=names, model=model, re=RunConfig().re, cycles=int(cycles), points=tuple(points),
+                         calibrations=tuple(calibrations), wall_s=time.perf_counter() - start)
+
+
+def compare_rows(result: CompareResult) -> tuple[list, list]:
+    """(header, rows) of compare.csv: one row per flight."""
+    header = ["physics", "case", "alpha_deg", "theta_f_deg"]
+    for k in METRICS:
+        header += [f"measured_{k}", f"model_{k}", f"error_{k}"]
+    rows = []
+    for p in result.points:
+        row = [p.physics, p.case, repr(p.alpha_deg), repr(p.theta_f_deg)]
+        for k in METRICS:
+            row += [repr(p.measured[k]), repr(p.model[k]), repr(p.error(k))]
+        rows.append(row)
+    return header, rows
+
+
+def calibration_rows(calibrations) -> tuple[list, list]:
+    header = ["physics", "dC1_dalpha_per_rad", "C2", "C_my", "fx_residual_rms_N"]
+    return header, [[c.physics, repr(c.dC1_dalpha), repr(c.C2), repr(c.C_my), repr(c.fx_residual_rms)]
+                    for c in calibrations]
+
+
+def rows_text(header, rows) -> str:
+    return "\n".join([",".join(header)] + [",".join(r) for r in rows]) + "\n"
