@@ -253,7 +253,11 @@ def _cmd_compare(a):
     from .atomic import check_out_dir, write_dir
     from .compare import calibration_rows, compare_models, compare_rows, rows_text
     from .figures import compare_figure
-    physics = [n.strip() for n in a.physics.split(",") if n.strip()] if a.physics else None
+    physics = None
+    if a.physics is not None:
+        physics = [n.strip() for n in a.physics.split(",") if n.strip()]
+        if not physics:
+            raise InputError(f"--physics {a.physics!r} names no model; give a comma-separated list, or leave it out for all")
     if a.cycles < 1 or a.cycles > 100:
         raise InputError(f"cycles = {a.cycles} is outside the allowed range [1, 100]")
     check_out_dir(a.out, "compare.json")

@@ -50,3 +50,6 @@ def test_compare_writes_table_figure_and_calibration(tmp_path, capsys):
 def test_compare_refuses_unknown_models(tmp_path, capsys):
     assert main(["compare", "--physics", "paper,warp", "--out", str(tmp_path / "x")]) == 2
     assert "warp" in capsys.readouterr().err
+    assert main(["compare", "--physics", ",", "--out", str(tmp_path / "x")]) == 2
+    assert "names no model" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()

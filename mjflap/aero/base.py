@@ -65,18 +65,21 @@ class AeroModel(ABC):
 
     def wrench(self, strips, rho, theta_r, dtheta_f, dtheta_r, ddtheta_f=None, ddtheta_r=None) -> WingWrench:
         """Evaluate the kernel over a time series; every angle argument is (n,) in rad, rad/s, rad/s^2."""
-        theta_r = np.asarray(theta_r, dtype=float)
+        theta_r = np.atleast_1d(np.asarray(theta_r, dtype=float))
         zeros = np.zeros_like(theta_r)
         state = np.ascontiguousarray(np.stack([
-            theta_r, np.asarray(dtheta_f, float), np.asarray(dtheta_r, float),
-            zeros if ddtheta_f is None else np.asarray(ddtheta_f, float),
-            zeros if ddtheta_r is None else np.asarray(ddtheta_r, float)], axis=-1))
+            theta_r, np.atleast_1d(np.asarray(dtheta_f, float)), np.atleast_1d(np.asarray(dtheta_r, float)),
+            zeros if ddtheta_f is None else np.atleast_1d(np.asarray(ddtheta_f, float)),
+            zeros if ddtheta_r is None else np.atleast_1d(np.asarray(ddtheta_r, float))], axis=-1))
         out = _batch(self.kernel(), state, np.ascontiguousarray(strips.r), np.ascontiguousarray(strips.c),
                      np.ascontiguousarray(strips.dr), float(rho), self.kernel_data(strips))
         return WingWrench(force=out[:, :3], moment=out[:, 3:])
 
 
-@numba.njit(cache=True)
+# Not cached on disk: numba's cache index for a function taking a kernel as an argument holds
+# one entry per kernel type ever compiled, and re-saving it in a process that has not imported
+# all those kernels fails ("underlying object has vanished").
+@numba.njit
 def _batch(kernel, state, r, c, dr, rho, coeffs):
     out = np.empty((state.shape[0], 6))
     for k in range(state.shape[0]):

@@ -11,9 +11,15 @@ attack alpha = atan2(|Vx|, |Vz|) in [0, pi/2]:
   dalpha/dt the pitch-up rate (a pitch-up during translation adds normal force);
 - added mass (Sane & Dickinson 2002, Eq. 5, 2-D flat plate): -m_a d(Vx)/dt of the quarter-chord
   point, m_a = rho pi c^2 dr / 4, acting at mid-chord;
-- chordwise centre of pressure of the translational and rotational forces:
-  x_cp / c = 0.05 + 0.82 alpha / pi, the fit of Whitney & Wood (2010) to the Dickinson et al.
-  (1999) robofly data, from which Sane & Dickinson also take it.
+- chordwise centre of pressure of the translational and rotational forces, from whichever edge
+  leads into the flow: x_cp / c = 0.05 + 0.82 alpha / pi. Sane & Dickinson give no formula; this
+  is the fit Whitney & Wood (2010) later made to the same Dickinson et al. (1999) robofly data.
+  With the trailing edge leading (Vz < 0, e.g. around the flips) the rotation axis lies a chord
+  behind the leading edge of the flow, x_0 = 1, so C_rot = pi (3/4 - 1).
+Properties of the published fits kept as they are: C_L(90 deg) = 0.10, not 0, so the lift flips
+direction as the inflow passes broadside (a step of ~3 % of F_x in F_z once per reversal); and
+the rotational term can exceed the translational force during a fast pitch-down, so the model
+can momentarily put power into the wing.
 Moments about B follow aero.blade. The added-mass term uses the accelerations of the state; in
 the step loop they are the previous step's (rig.py).
 """
@@ -63,7 +69,13 @@ def sane_dickinson_kernel(state, r, c, dr, rho, coeffs, out):
         dir_x = cl * s * ez / e - cd * ex / e
         dir_z = -cl * s * ex / e - cd * ez / e
         x_cp_frac = 0.05 + 0.82 * alpha / math.pi
-        rot = n * c_rot * rho * e * alpha_rate
+        c_rot_here = c_rot
+        if ez < 0.0:
+            # Trailing edge first: the centre of pressure is measured from the edge that leads,
+            # and the rotation axis (our leading edge) sits a whole chord behind it (x0 = 1).
+            x_cp_frac = 1.0 - x_cp_frac
+            c_rot_here = c_rot - math.pi
+        rot = n * c_rot_here * rho * e * alpha_rate
     for i in range(r.shape[0]):
         if moving:
             q = 0.5 * rho * (r[i] * e) ** 2 * c[i] * dr[i]

@@ -4,7 +4,8 @@ flapping flight", J. Fluid Mech. 660.
 Per strip, with the leading-edge velocity V of aero.blade, U = |V| and alpha = atan2(|Vx|, |Vz|):
 - translational force normal to the wing (W&W's assumption that the resultant of lift and drag is
   normal to the plate): |dF| = rho/2 U^2 c dr sqrt(C_L^2 + C_D^2), C_L = 1.8 sin 2 alpha,
-  C_D = 1.9 - 1.5 cos 2 alpha, at the centre of pressure x_cp / c = 0.82 |alpha| / pi + 0.05;
+  C_D = 1.9 - 1.5 cos 2 alpha, at the centre of pressure x_cp / c = 0.82 |alpha| / pi + 0.05
+  from whichever edge leads into the flow;
 - rotational damping of the pitching plate: normal drag on each chord element of the velocity
   x dtheta_r, dF_rd = (1/6) C_rd rho dtheta_r |dtheta_r| c^3 dr, moment about the leading edge
   (1/8) C_rd rho dtheta_r |dtheta_r| c^4 dr, opposing the rotation;
@@ -40,6 +41,8 @@ def whitney_wood_kernel(state, r, c, dr, rho, coeffs, out):
         cl, cd = 1.8 * math.sin(2.0 * alpha), 1.9 - 1.5 * math.cos(2.0 * alpha)
         k_tr = normal_direction(ex) * 0.5 * rho * e2 * math.sqrt(cl * cl + cd * cd)
         x_cp_frac = 0.82 * alpha / math.pi + 0.05
+        if ez < 0.0:
+            x_cp_frac = 1.0 - x_cp_frac      # trailing edge first: measured from the edge that leads
     for i in range(r.shape[0]):
         if e2 > 0.0:
             add_strip_load(out, r[i], x_cp_frac * c[i], k_tr * r[i] * r[i] * c[i] * dr[i], 0.0)

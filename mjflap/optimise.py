@@ -1,0 +1,159 @@
+"""Experiment 4's optimisation (Sec. IV.E): SQP on the analysis model.
+
+For each stroke-plane inclination beta, minimise Eq. 22
+
+    J = w1 (1 / Fv)^2 + w2 (D / Fv)^2,   w2 / w1 = 3000,
+
+over x = (Theta_f, alpha_d, alpha_u, phi_r) within the bounds of Eqs. 23-25, subject to the hovering
+constraint mean F_h = 0 (Eq. 26); delta_T nominal and f Theta_f held by the Reynolds number. The
+model evaluation is the Eq. 17-18 references as an exact periodic steady state (frequency domain)
+and the aero kernel over one beat, so J is smooth in x, as SLSQP needs. w1 = 1 N^2.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from . import analysis
+from .aero import get_model
+from .kinematics import KinematicParams, reference_motion
+from .wing import AIR_DENSITY, AIR_VISCOSITY, DEFAULT_STRIPS, frequency_for_reynolds, load_planform
+
+EVAL_SAMPLES = 256
+"""Samples per beat of the model evaluation (the Eq. 18 forcing itself is solved on 8192)."""
+W2_OVER_W1 = 3000.0
+# Bounds of Eqs. 23-25 in deg; the open ends are kept a hair inside so every iterate is valid.
+BOUNDS_DEG = ((1.0, 90.0), (1e-3, 90.0 - 1e-3), (1e-3, 90.0 - 1e-3), (-30.0, 30.0))
+SCALE = np.array([90.0, 90.0, 90.0, 30.0])
+STARTS_DEG = ((80.0, 30.0, 30.0, 5.0), (60.0, 45.0, 30.0, 0.0), (45.0, 60.0, 20.0, -10.0))
+
+
+@dataclass(frozen=True)
+class ModelMetrics:
+    """Cycle means of the analysis model on one kinematic set.
+
+    Attributes:
+        Fv: N, mean vertical force.  Fh: N, mean horizontal force.  D: N, mean |drag|.
+        L: N, mean lift.  P_total: W, mean power required.
+    """
+    Fv: float
+    Fh: float
+    D: float
+    L: float
+    P_total: float
+
+
+class ModelEvaluator:
+    """The analysis model on the flapper's reference kinematics (no rig, no sensor)."""
+
+    def __init__(self, model: str = "paper", re: float = 18326.0, delta_t: float = 150.0, strips: int = DEFAULT_STRIPS,
+                 rho: float = AIR_DENSITY, nu: float = AIR_VISCOSITY, samples: int = EVAL_SAMPLES):
+        self.model = get_model(model)
+        self.strips = load_planform().strips(strips)
+        self.re, self.delta_t, self.rho, self.nu, self.samples = float(re), float(delta_t), rho, nu, int(samples)
+
+    def params(self, x_deg, beta_deg) -> KinematicParams:
+        tf, ad, au, phi = (float(v) for v in x_deg)
+        return KinematicParams(theta_f_deg=tf, alpha_d_deg=ad, alpha_u_deg=au, phi_r_deg=phi,
+                               delta_t=self.delta_t, beta_deg=beta_deg)
+
+    def __call__(self, x_deg, beta_deg: float) -> ModelMetrics:
+        p = self.params(x_deg, beta_deg)
+        f = frequency_for_reynolds(self.re, p.theta_f, self.strips, self.nu)
+        motion = reference_motion(p, f, self.samples, 1)
+        w = analysis.model_wrench(self.model, self.strips, self.rho, motion)
+        s = analysis.force_series(w, motion)
+        return ModelMetrics(Fv=float(np.mean(s.Fv)), Fh=float(np.mean(s.Fh)), D=float(np.mean(np.abs(s.D))),
+                            L=float(np.mean(s.L)), P_total=float(np.mean(s.P_rot + s.P_flap)))
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """The optimisation at one beta.
+
+    Attributes:
+        beta_deg: deg.
+        x_deg: (Theta_f, alpha_d, alpha_u, phi_r), deg.
+        cost: Eq. 22 at the optimum (w1 = 1 N^2).
+        metrics: the model at the optimum.
+        iterations: SLSQP iterations of the accepted run.
+        evaluations: model evaluations over all starts.
+        converged: SLSQP's success flag.
+        fh_residual: |Fh| / Fv at the optimum.
+        message: SLSQP's message.
+        wall_s: s.
+    """
+    beta_deg: float
+    x_deg: tuple
+    cost: float
+    metrics: ModelMetrics
+    iterations: int
+    evaluations: int
+    converged: bool
+    fh_residual: float
+    message: str
+    wall_s: float
+
+    def to_dict(self) -> dict:
+        tf, ad, au, phi = self.x_deg
+        return {"beta_deg": self.beta_deg, "Theta_f_deg": tf, "alpha_d_deg": ad, "alpha_u_deg": au, "phi_r_deg": phi,
+                "cost": self.cost, "Fv": self.metrics.Fv, "Fh": self.metrics.Fh, "D": self.metrics.D,
+                "Fv_over_D": self.metrics.Fv / self.metrics.D, "P_total": self.metrics.P_total,
+                "iterations": self.iterations, "evaluations": self.evaluations, "converged": self.converged,
+                "fh_residual": self.fh_residual, "message": self.message, "wall_s": self.wall_s}
+
+
+def cost(m: ModelMetrics, w2_over_w1: float = W2_OVER_W1) -> float:
+    """Eq. 22 with w1 = 1 N^2."""
+    if m.Fv <= 0:
+        return 1e12 * (1.0 - m.Fv)      # no vertical force: far worse than any feasible point
+    return (1.0 / m.Fv) ** 2 + w2_over_w1 * (m.D / m.Fv) ** 2
+
+
+def optimise_beta(evaluator: ModelEvaluator, beta_deg: float, starts=STARTS_DEG, w2_over_w1: float = W2_OVER_W1,
+                  tol: float = 1e-10) -> Optimum:
+    """SLSQP from each start; the converged result with the lowest cost wins."""
+    t0 = time.perf_counter()
+    cache = {}
+
+    def metrics(z):
+        key = tuple(np.round(z, 12))
+        if key not in cache:
+            cache[key] = evaluator(z * SCALE, beta_deg)
+        return cache[key]
+
+    bounds = [(lo / s, hi / s) for (lo, hi), s in zip(BOUNDS_DEG, SCALE)]
+    best = None
+    for start in starts:
+        z0 = np.array(start, dtype=float) / SCALE
+        res = minimize(lambda z: cost(metrics(z), w2_over_w1), z0, method="SLSQP", bounds=bounds,
+                       constraints=[{"type": "eq", "fun": lambda z: metrics(z).Fh / max(abs(metrics(z).Fv), 1e-9)}],
+                       options={"maxiter": 300, "ftol": tol})
+        m = metrics(res.x)
+        cand = (bool(res.success), -cost(m, w2_over_w1), res)
+        if best is None or (cand[0], cand[1]) > (best[0], best[1]):
+            best = cand
+    ok, _, res = best
+    m = metrics(res.x)
+    return Optimum(beta_deg=float(beta_deg), x_deg=tuple(float(v) for v in res.x * SCALE), cost=cost(m, w2_over_w1),
+                   metrics=m, iterations=int(res.nit), evaluations=len(cache), converged=ok,
+                   fh_residual=abs(m.Fh) / m.Fv if m.Fv > 0 else math.inf, message=str(res.message),
+                   wall_s=time.perf_counter() - t0)
+
+
+def optimise_all(betas_deg, model: str = "paper", re: float = 18326.0, delta_t: float = 150.0,
+                 w2_over_w1: float = W2_OVER_W1, progress=None) -> list:
+    """Exp. 4 for every beta; each beta also starts from the previous beta's optimum."""
+    ev = ModelEvaluator(model=model, re=re, delta_t=delta_t)
+    out, prev = [], None
+    for i, b in enumerate(betas_deg):
+        starts = STARTS_DEG if prev is None else (tuple(prev.x_deg),) + STARTS_DEG
+        prev = optimise_beta(ev, b, starts=starts, w2_over_w1=w2_over_w1)
+        out.append(prev)
+        if progress is not None:
+            progress(i + 1, len(betas_deg), f"exp4 optimised beta {b:g} deg")
+    return out

@@ -1,0 +1,144 @@
+"""Flying many points: in parallel on local cores, each finished point written as it finishes.
+
+Every point is an independent, seeded flight, so results do not depend on the worker count or
+the order points finish in. Each finished point goes to ``DIR/ID.json`` by write-then-rename,
+so a point file is either complete or absent; ``resume`` reads the finished ones back and flies
+only the rest (an interrupted or killed sweep loses nothing and repeats nothing).
+"""
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import multiprocessing
+import os
+import sys
+import time
+
+import numpy as np
+
+from .atomic import write_text
+from .errors import InputError, SimulationError
+
+BEAT_SIGNALS = ("F_x", "F_z", "M_y", "M_z", "L", "D")
+
+
+def default_workers() -> int:
+    return max(1, os.cpu_count() or 1)
+
+
+def fly_point(task: dict) -> dict:
+    """One flight (runs in a worker): task = {id, params, re, cycles, physics, model, beats}."""
+    from .experiments import kinematics
+    from .runner import RunConfig, run_flapper
+    from . import sensor
+    params = kinematics(task["params"])
+    config = RunConfig(re=task["re"], cycles=task["cycles"], physics=task["physics"], model=task["model"])
+    r = run_flapper(params, config)
+    out = {"id": task["id"], "params": task["params"], "kinematics": params.to_dict(),
+           "physics": config.physics, "model_name": config.model, "cycles": config.cycles,
+           "f": r.f, "Re": r.Re, "K": r.K, "tracking_rms_deg": r.tracking_rms_deg,
+           "measured": r.measured.to_dict(), "model": r.model.to_dict(), "wall_s": r.wall_s}
+    if task.get("beats"):
+        N = r.beat.t_over_T.size
+        e = r.encoder
+        out["beat"] = {"t_over_T": r.beat.t_over_T.tolist(),
+                       "measured": {k: r.beat.measured[k].tolist() for k in BEAT_SIGNALS},
+                       "model": {k: r.beat.model[k].tolist() for k in BEAT_SIGNALS},
+                       "theta_f": sensor.beat_average(e.theta_f, N).tolist(),
+                       "theta_r": sensor.beat_average(e.theta_r, N).tolist(),
+                       "dtheta_f": sensor.beat_average(e.dtheta_f, N).tolist(),
+                       "dtheta_r": sensor.beat_average(e.dtheta_r, N).tolist()}
+    return out
+
+
+def _read_point(path: str):
+    try:
+        with open(path, encoding="utf-8") as fh:
+            d = json.load(fh)
+        return d if isinstance(d, dict) and "measured" in d else None
+    except (OSError, ValueError):
+        return None
+
+
+def run_points(tasks: list, directory: str, workers: int | None = None, resume: bool = False,
+               progress=None, label: str = "") -> dict:
+    """Fly ``tasks`` (dicts with a unique ``id``) and return {id: result}. Finished points are
+    written to ``directory/ID.json`` as they finish. With ``resume`` the ones already there are
+    read back instead of flown. ``progress(done, total, text)`` after each point."""
+    workers = default_workers() if workers is None else int(workers)
+    if workers < 1 or workers > 256:
+        raise InputError(f"workers = {workers} is outside the allowed range [1, 256]")
+    ids = [t["id"] for t in tasks]
+    if len(set(ids)) != len(ids):
+        raise ValueError("point ids must be unique")
+    os.makedirs(directory, exist_ok=True)
+    results, todo = {}, []
+    for t in tasks:
+        path = os.path.join(directory, f"{t['id']}.json")
+        if os.path.exists(path):
+            if not resume:
+                raise InputError(f"{directory!r} already holds finished points of an earlier run; "
+                                 "use --resume to continue it, or another --out")
+            d = _read_point(path)
+            if d is not None and d.get("physics") == t["physics"] and d.get("cycles") == t["cycles"]:
+                results[t["id"]] = d
+                continue
+        todo.append(t)
+    total, done = len(tasks), len(results)
+    if progress is not None and done:
+        progress(done, total, f"{label}: {done} finished points read back")
+
+    def finish(t, d):
+        nonlocal done
+        write_text(os.path.join(directory, f"{t['id']}.json"), json.dumps(d) + "\n")
+        results[t["id"]] = d
+        done += 1
+        if progress is not None:
+            progress(done, total, f"{label} {t['id']}")
+
+    if workers == 1 or len(todo) <= 1:
+        for t in todo:
+            finish(t, fly_point(t))
+        return results
+    ctx = multiprocessing.get_context("spawn")
+    with cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx) as pool:
+        futures = {pool.submit(fly_point, t): t for t in todo}
+        try:
+            for fut in cf.as_completed(futures):
+                t = futures[fut]
+                try:
+                    d = fut.result()
+                except (InputError, SimulationError) as e:
+                    raise type(e)(f"point {t['id']}: {e}") from None
+                finish(t, d)
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
+    return results
+
+
+def results_in_order(tasks: list, results: dict) -> list:
+    return [results[t["id"]] for t in tasks]
+
+
+def as_array(points: list, side: str, key: str) -> np.ndarray:
+    """(n,) metric ``key`` of ``side`` ('measured' or 'model') over points (None -> nan)."""
+    return np.array([np.nan if p[side][key] is None else p[side][key] for p in points], dtype=float)
+
+
+def stderr_progress():
+    """A progress reporter: a bar on a terminal, one line per point otherwise."""
+    tty = sys.stderr.isatty()
+    start = time.perf_counter()
+
+    def report(done, total, text):
+        el = time.perf_counter() - start
+        if tty:
+            bar = "#" * int(30 * done / max(total, 1))
+            print(f"\r  [{bar:<30}] {done}/{total} {el:6.1f} s {text[:48]:<48}", end="", file=sys.stderr, flush=True)
+            if done >= total:
+                print(file=sys.stderr)
+        else:
+            print(f"  {done}/{total} {el:.1f} s {text}", file=sys.stderr, flush=True)
+    return report
