@@ -68,12 +68,40 @@ class Calibration:
                 "units": {"dC1_dalpha": "1/rad", "alphas_deg": "deg", "fx_residual_rms_N": "N"}}
 
 
-def _beat_motion(run: RunResult):
-    """(theta_r, dtheta_f, dtheta_r) of the averaged beat, each (N,)."""
-    N = run.beat.t_over_T.size
-    e = run.encoder
-    return (sensor.beat_average(e.theta_r, N), sensor.beat_average(e.dtheta_f, N),
-            sensor.beat_average(e.dtheta_r, N))
+@dataclass(frozen=True)
+class Beat:
+    """One flight's averaged beat, as the calibration needs it.
+
+    Attributes:
+        t_over_T: (N,) phase.
+        F_x: (N,) N, measured normal force, wing frame.
+        M_y: (N,) N m, measured moment about y_w at B.
+        theta_r: (N,) rad; dtheta_f, dtheta_r: (N,) rad/s, encoder kinematics averaged the same way.
+        f: Hz.
+    """
+    t_over_T: np.ndarray
+    F_x: np.ndarray
+    M_y: np.ndarray
+    theta_r: np.ndarray
+    dtheta_f: np.ndarray
+    dtheta_r: np.ndarray
+    f: float
+
+    @classmethod
+    def from_run(cls, run: RunResult) -> "Beat":
+        N = run.beat.t_over_T.size
+        e = run.encoder
+        return cls(t_over_T=run.beat.t_over_T, F_x=run.beat.measured["F_x"], M_y=run.beat.measured["M_y"],
+                   theta_r=sensor.beat_average(e.theta_r, N), dtheta_f=sensor.beat_average(e.dtheta_f, N),
+                   dtheta_r=sensor.beat_average(e.dtheta_r, N), f=run.f)
+
+    @classmethod
+    def from_point(cls, point: dict) -> "Beat":
+        """From a sweep point file with a stored beat (sweep.fly_point with beats=True)."""
+        b = point["beat"]
+        return cls(t_over_T=np.array(b["t_over_T"]), F_x=np.array(b["measured"]["F_x"]),
+                   M_y=np.array(b["measured"]["M_y"]), theta_r=np.array(b["theta_r"]),
+                   dtheta_f=np.array(b["dtheta_f"]), dtheta_r=np.array(b["dtheta_r"]), f=point["f"])
 
 
 def _window(t_over_T, centres, half):
@@ -81,41 +109,38 @@ def _window(t_over_T, centres, half):
     return np.any(d <= half, axis=1)
 
 
-def _filtered(x, run: RunResult):
+def _filtered(x, beat: Beat):
     """The lab's online and offline filters applied to a model signal over one beat."""
-    N = run.beat.t_over_T.size
-    dt = 1.0 / (run.f * N)
+    N = beat.t_over_T.size
+    dt = 1.0 / (beat.f * N)
     x = sensor.first_order_lowpass(x, dt, sensor.ONLINE_CUTOFF_HZ, N)
-    return sensor.zero_phase_lowpass(x, dt, sensor.OFFLINE_CUTOFF_BEATS * run.f, N)
+    return sensor.zero_phase_lowpass(x, dt, sensor.OFFLINE_CUTOFF_BEATS * beat.f, N)
 
 
-def _model_wrench(model: PaperModel, run: RunResult, strips, rho):
-    thr, dthf, dthr = _beat_motion(run)
-    return model.wrench(strips, rho, thr, dthf, dthr)
+def _model_wrench(model: PaperModel, beat: Beat, strips, rho):
+    return model.wrench(strips, rho, beat.theta_r, beat.dtheta_f, beat.dtheta_r)
 
 
-def identify(runs: list, physics: str, strips, rho: float) -> Calibration:
-    """The three steps on finished runs of the alpha* sweep (module docstring)."""
+def identify(beats: list, physics: str, strips, rho: float, cycles: int) -> Calibration:
+    """The three steps on the averaged beats of the alpha* sweep (module docstring)."""
     s2 = float(np.sum(strips.r ** 2 * strips.c * strips.dr))
     alphas, c1 = [], []
-    for run in runs:
-        t = run.beat.t_over_T
-        thr, dthf, _ = _beat_motion(run)
-        mid = _window(t, (0.0, 0.5), MID_STROKE_WINDOW)
-        F1 = 0.5 * rho * dthf * np.abs(dthf) * s2
-        fx = run.beat.measured["F_x"]
+    for beat in beats:
+        mid = _window(beat.t_over_T, (0.0, 0.5), MID_STROKE_WINDOW)
+        F1 = 0.5 * rho * beat.dtheta_f * np.abs(beat.dtheta_f) * s2
+        fx = beat.F_x
         c1.append(float(np.sum(fx[mid] * F1[mid]) / np.sum(F1[mid] ** 2)))
-        alphas.append(float(np.mean(math.pi / 2 - np.abs(thr[mid]))))
+        alphas.append(float(np.mean(math.pi / 2 - np.abs(beat.theta_r[mid]))))
     a, c = np.array(alphas), np.array(c1)
     slope = float(np.sum(a * c) / np.sum(a * a))
 
     def end_residual(c2):
         model = PaperModel(dc1_dalpha=slope, c2=c2, c_my=1.0)
         err = 0.0
-        for run in runs:
-            end = _window(run.beat.t_over_T, (0.25, 0.75), END_STROKE_WINDOW)
-            fx = _filtered(_model_wrench(model, run, strips, rho).force[:, 0], run)
-            err += float(np.sum((run.beat.measured["F_x"][end] - fx[end]) ** 2))
+        for beat in beats:
+            end = _window(beat.t_over_T, (0.25, 0.75), END_STROKE_WINDOW)
+            fx = _filtered(_model_wrench(model, beat, strips, rho).force[:, 0], beat)
+            err += float(np.sum((beat.F_x[end] - fx[end]) ** 2))
         return err
 
     c2 = float(minimize_scalar(end_residual, bounds=C2_BOUNDS, method="bounded",
@@ -123,16 +148,16 @@ def identify(runs: list, physics: str, strips, rho: float) -> Calibration:
     unit = PaperModel(dc1_dalpha=slope, c2=c2, c_my=1.0)
     num = den = 0.0
     fx_res = []
-    for run in runs:
-        w = _model_wrench(unit, run, strips, rho)
-        my1 = _filtered(w.moment[:, 1], run)
-        num += float(np.sum(run.beat.measured["M_y"] * my1))
+    for beat in beats:
+        w = _model_wrench(unit, beat, strips, rho)
+        my1 = _filtered(w.moment[:, 1], beat)
+        num += float(np.sum(beat.M_y * my1))
         den += float(np.sum(my1 * my1))
-        fx_res.append(run.beat.measured["F_x"] - _filtered(w.force[:, 0], run))
+        fx_res.append(beat.F_x - _filtered(w.force[:, 0], beat))
     return Calibration(physics=physics, dC1_dalpha=slope, C2=c2, C_my=num / den,
                        alphas_deg=tuple(np.degrees(a).tolist()), C1=tuple(c.tolist()),
                        fx_residual_rms=float(np.sqrt(np.mean(np.concatenate(fx_res) ** 2))),
-                       cycles=runs[0].config.cycles)
+                       cycles=int(cycles))
 
 
 def calibrate(physics: str = "paper", cycles: int = 3, alphas_deg=CALIBRATION_ALPHAS_DEG,
@@ -147,4 +172,4 @@ def calibrate(physics: str = "paper", cycles: int = 3, alphas_deg=CALIBRATION_AL
         if progress is not None:
             progress(i + 1, len(alphas_deg))
     strips = load_planform(config.planform).strips(config.strips)
-    return identify(runs, physics, strips, config.rho)
+    return identify([Beat.from_run(r) for r in runs], physics, strips, config.rho, config.cycles)

@@ -292,6 +292,51 @@ def _cmd_compare(a):
     print(f"  wall time {result.wall_s:.1f} s")
 
 
+def _add_replay_args(p, default_out):
+    p.add_argument("--out", default=default_out, help="output folder (default %(default)s)")
+    p.add_argument("--workers", type=_integer, default=None, help="parallel flights (default: all local cores)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted run in --out; finished points are kept")
+    p.add_argument("--quick", action="store_true", help="coarse grids and few beats (the regression-test mode)")
+    p.add_argument("--physics", default="paper", help="aero model acting in the rig (default %(default)s)")
+    p.add_argument("--model", default="paper", help="analysis model (default %(default)s)")
+    p.add_argument("--json", action="store_true", help="print summary.json")
+
+
+def _run_replay(a, names):
+    from .replay import replay
+    summary = replay(names, out=a.out, physics=a.physics, model=a.model, workers=a.workers, resume=a.resume,
+                     quick=a.quick, progress=_sweep_progress())
+    if a.json:
+        print(json.dumps(summary, indent=2, allow_nan=True))
+        return
+    counts = {}
+    for c in summary["claims"]:
+        counts[c["verdict"]] = counts.get(c["verdict"], 0) + 1
+    print(f"mjflap replay: {', '.join(summary['experiments'])} -> {a.out} (physics {a.physics}, model {a.model}"
+          f"{', quick' if a.quick else ''})")
+    for c in summary["claims"]:
+        print(f"  {c['verdict']:<15} {c['id']}")
+    print("  " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
+    print("  time per experiment: " + ", ".join(f"{k} {v:.1f} s" for k, v in summary["timings_s"].items()) +
+          f"; total {summary['wall_s']:.1f} s")
+
+
+def _sweep_progress():
+    from .sweep import stderr_progress
+    return stderr_progress()
+
+
+def _cmd_replay(a):
+    _run_replay(a, None)
+
+
+def _cmd_experiment(a):
+    from .experiments import experiment_names
+    if a.name not in experiment_names():
+        raise InputError(f"experiment {a.name!r} is unknown; choose one of {', '.join(experiment_names())}")
+    _run_replay(a, [a.name])
+
+
 def _cmd_models(a):
     from .aero import get_model, model_names
     described = [get_model(n).describe() for n in model_names()]
@@ -324,6 +369,11 @@ def main(argv=None) -> int:
     p_cmp.add_argument("--no-calibration", action="store_true", help="skip the Sec. III.C calibration per model")
     p_cmp.add_argument("--out", default="results/compare", help="output folder (default %(default)s)")
     p_cmp.add_argument("--json", action="store_true", help="print compare.json")
+    p_rp = sub.add_parser("replay", help="every experiment of the paper on the virtual flapper, with the report")
+    _add_replay_args(p_rp, "results")
+    p_ex = sub.add_parser("experiment", help="one experiment alone (experiments/NAME.json)")
+    p_ex.add_argument("name", help="calibration, exp1, exp2, exp3, power, exp4 or thorax")
+    _add_replay_args(p_ex, "results")
     p_th = sub.add_parser("thorax", help="the insect-thorax model to its periodic steady state (Fig. 4)")
     _add_thorax_args(p_th)
     p_ev = sub.add_parser("evaluate", help="the analysis model on an encoder log")
@@ -343,7 +393,7 @@ def main(argv=None) -> int:
     try:
         a = parser.parse_args(argv)
         {"run": _cmd_run, "thorax": _cmd_thorax, "evaluate": _cmd_evaluate, "models": _cmd_models,
-         "compare": _cmd_compare}[a.command](a)
+         "compare": _cmd_compare, "replay": _cmd_replay, "experiment": _cmd_experiment}[a.command](a)
     except InputError as e:
         print(f"mjflap: error: {e}", file=sys.stderr)
         return 2

@@ -1,0 +1,210 @@
+"""Replaying the paper: every experiment on the virtual flapper, then tables, figures, claims.
+
+Layout of an output folder (default results/):
+    points/NAME/ID.json   one file per finished flight, written as it finishes (resume reads them)
+    points/exp4/optimum.json   Exp. 4's optimisation (model only)
+    NAME.csv, NAME.json   one table per experiment
+    figN.png              figures in the manner of the paper's
+    report.md, summary.json   verdicts on the paper's claims (summary.json last: it marks a
+                              complete replay)
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+
+import numpy as np
+
+from . import claims as claims_mod
+from .aero import model_names
+from .atomic import STAMP, check_out_dir, write_text
+from .calibration import Beat, identify
+from .errors import InputError
+from .experiments import Experiment, experiment_names, load_experiment
+from .optimise import W2_OVER_W1, Optimum, optimise_all
+from .sweep import results_in_order, run_points
+from .wing import AIR_DENSITY, DEFAULT_STRIPS, load_planform
+
+METRIC_KEYS = ("CL", "CD", "L_over_D", "Fv", "Fh", "Fv_over_D", "P_rot", "P_flap", "P_total")
+MARKER = "summary.json"
+
+
+def _tasks(exp: Experiment, physics: str, model: str, beats: bool):
+    return [{"id": pid, "params": p, "re": exp.re, "cycles": exp.cycles, "physics": physics, "model": model,
+             "beats": beats} for pid, p in exp.points()]
+
+
+def _table(points: list) -> dict:
+    """The JSON table of a sweep: every point's parameters, Re, K and both metric sets."""
+    return {"points": [{k: p[k] for k in ("id", "params", "kinematics", "physics", "model_name", "f", "Re", "K",
+                                          "tracking_rms_deg", "measured", "model")} for p in points],
+            "units": {"f": "Hz", "Fv": "N", "Fh": "N", "P_rot": "W", "P_flap": "W", "P_total": "W",
+                      "angles": "deg"}}
+
+
+def _table_csv(points: list) -> str:
+    keys = sorted({k for p in points for k in p["params"]})
+    header = ["id", *keys, "f_Hz", "Re", "K", *[f"measured_{k}" for k in METRIC_KEYS], *[f"model_{k}" for k in METRIC_KEYS]]
+    lines = [",".join(header)]
+
+    def num(v):
+        return "nan" if v is None else repr(float(v))
+    for p in points:
+        row = [p["id"], *[num(p["params"].get(k)) for k in keys], num(p["f"]), num(p["Re"]), num(p["K"]),
+               *[num(p["measured"][k]) for k in METRIC_KEYS], *[num(p["model"][k]) for k in METRIC_KEYS]]
+        lines.append(",".join(row))
+    return "\n".join(lines) + "\n"
+
+
+def run_thorax(exp: Experiment, out: str, resume: bool, **_) -> dict:
+    path = os.path.join(out, "points", "thorax", "result.json")
+    if resume and os.path.isfile(path):
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    from .thorax import simulate_thorax
+    r = simulate_thorax()
+    n = r.steady.t.size
+    d = r.to_dict()
+    d["steady"] = {"t_over_T": (np.arange(n) / n)[::4].tolist(), "theta_f_deg": np.degrees(r.steady.theta[::4, 0]).tolist(),
+                   "theta_r_deg": np.degrees(r.steady.theta[::4, 1]).tolist(),
+                   "theta_e_deg": np.degrees(r.steady.theta_e[::4]).tolist()}
+    write_text(path, json.dumps(d) + "\n")
+    return d
+
+
+def run_calibration(exp: Experiment, out: str, physics: str, model: str, workers, resume, progress, **_) -> dict:
+    names = exp.extra.get("physics", "all")
+    names = model_names() if names == "all" else list(names)
+    tasks = []
+    for name in names:
+        for t in _tasks(exp, name, "paper", beats=True):
+            tasks.append({**t, "id": f"{name}_{t['id']}"})
+    res = run_points(tasks, os.path.join(out, "points", exp.name), workers, resume, progress, exp.name)
+    strips = load_planform().strips(DEFAULT_STRIPS)
+    cal = []
+    for name in names:
+        pts = [res[t["id"]] for t in tasks if t["physics"] == name]
+        cal.append(identify([Beat.from_point(p) for p in pts], name, strips, AIR_DENSITY, exp.cycles).to_dict())
+    return {"calibration": cal, "points": [{k: v for k, v in res[t["id"]].items() if k != "beat"} for t in tasks]}
+
+
+def run_sweep(exp: Experiment, out: str, physics: str, model: str, workers, resume, progress, **_) -> dict:
+    tasks = _tasks(exp, physics, model, beats=bool(exp.extra.get("beats")))
+    res = run_points(tasks, os.path.join(out, "points", exp.name), workers, resume, progress, exp.name)
+    return {"points": results_in_order(tasks, res)}
+
+
+def run_power(exp: Experiment, out: str, context: dict, **_) -> dict:
+    uses = exp.extra.get("uses", [])
+    missing = [u for u in uses if u not in context]
+    if missing:
+        raise InputError(f"experiment {exp.name!r} analyses {', '.join(missing)}: run them first "
+                         f"(mjflap replay, or mjflap experiment {' then '.join(missing + [exp.name])} into one --out)")
+    return {"points": [p for u in uses for p in context[u]["points"]], "uses": uses}
+
+
+def run_optimisation(exp: Experiment, out: str, physics: str, model: str, workers, resume, progress, **_) -> dict:
+    betas = [float(b) for b in exp.extra.get("betas_deg", range(0, 100, 10))]
+    w = float(exp.extra.get("w2_over_w1", W2_OVER_W1))
+    path = os.path.join(out, "points", exp.name, "optimum.json")
+    t0 = time.perf_counter()
+    opt = None
+    if resume and os.path.isfile(path):
+        with open(path, encoding="utf-8") as fh:
+            saved = json.load(fh)
+        if saved.get("betas_deg") == betas and saved.get("model") == model:
+            opt = saved["optima"]
+    if opt is None:
+        optima = optimise_all(betas, model=model, re=exp.re, delta_t=exp.fixed.get("delta_t", 150.0), w2_over_w1=w,
+                              progress=progress)
+        opt = [o.to_dict() for o in optima]
+        write_text(path, json.dumps({"betas_deg": betas, "model": model, "optima": opt}) + "\n")
+    opt_wall = time.perf_counter() - t0
+    tasks = []
+    for o in opt:
+        p = {"theta_f_deg": o["Theta_f_deg"], "alpha_d_deg": o["alpha_d_deg"], "alpha_u_deg": o["alpha_u_deg"],
+             "phi_r_deg": o["phi_r_deg"], "delta_t": exp.fixed.get("delta_t", 150.0), "beta_deg": o["beta_deg"]}
+        tasks.append({"id": f"beta{o['beta_deg']:g}", "params": p, "re": exp.re, "cycles": exp.cycles,
+                      "physics": physics, "model": model, "beats": False})
+    res = run_points(tasks, os.path.join(out, "points", exp.name), workers, resume, progress, exp.name)
+    flights = results_in_order(tasks, res)
+    table = []
+    for o, fl in zip(opt, flights):
+        row = {"beta_deg": o["beta_deg"], "Theta_f_deg": o["Theta_f_deg"], "alpha_d_deg": o["alpha_d_deg"],
+               "alpha_u_deg": o["alpha_u_deg"], "phi_r_deg": o["phi_r_deg"],
+               "iterations": o["iterations"], "converged": o["converged"], "fh_residual": o["fh_residual"]}
+        for side in ("model", "measured"):
+            row[side] = {k: fl[side][k] for k in ("Fv", "Fh", "Fv_over_D")}
+        row["optimiser"] = {"Fv": o["Fv"], "Fh": o["Fh"], "Fv_over_D": o["Fv_over_D"]}
+        table.append(row)
+    return {"optima": opt, "exp4": table, "points": flights, "optimisation_wall_s": opt_wall}
+
+
+RUNNERS = {"thorax": run_thorax, "calibration": run_calibration, "sweep": run_sweep, "power": run_power,
+           "optimisation": run_optimisation}
+
+
+def run_experiments(names, out: str, physics: str = "paper", model: str = "paper", workers=None, resume=False,
+                    quick=False, progress=None) -> dict:
+    """Run ``names`` in order into ``out``; returns {name: result} plus timings."""
+    for n in (physics, model):
+        if n not in model_names():
+            raise InputError(f"aero model {n!r} is unknown; choose one of {', '.join(model_names())}")
+    exps = [load_experiment(n, quick=quick) for n in names]
+    out = check_out_dir(out, MARKER)
+    os.makedirs(out, exist_ok=True)
+    write_text(os.path.join(out, STAMP), "")      # an mjflap folder from now on (resume may write into it)
+    if not resume and os.path.isfile(os.path.join(out, MARKER)):
+        raise InputError(f"--out {out!r} holds a finished replay; use --resume to rebuild its outputs from its "
+                         "points, or choose another folder")
+    context, timings = {}, {}
+    for exp in exps:
+        t0 = time.perf_counter()
+        runner = RUNNERS[exp.kind]
+        context[exp.name] = runner(exp, out=out, physics=physics, model=model, workers=workers, resume=resume,
+                                   progress=progress, context=context)
+        timings[exp.name] = time.perf_counter() - t0
+        if progress is not None:
+            progress(1, 1, f"{exp.name} done in {timings[exp.name]:.1f} s")
+    return {"experiments": exps, "results": context, "timings": timings}
+
+
+def write_outputs(run: dict, out: str, physics: str, model: str, quick: bool) -> dict:
+    """Tables, figures, report.md and summary.json (last) for the experiments that ran."""
+    from . import figures
+    results, exps = run["results"], run["experiments"]
+    for exp in exps:
+        r = results[exp.name]
+        if "points" in r and exp.kind in ("sweep", "calibration", "optimisation"):
+            write_text(os.path.join(out, f"{exp.name}.json"), json.dumps({**_table(r["points"]),
+                       **({"calibration": r["calibration"]} if "calibration" in r else {}),
+                       **({"exp4": r["exp4"], "optima": r["optima"]} if "exp4" in r else {})}, indent=1) + "\n")
+            write_text(os.path.join(out, f"{exp.name}.csv"), _table_csv(r["points"]))
+    for name, png in figures.replay_figures(results).items():
+        write_text(os.path.join(out, name), png)
+    verdicts = claims_mod.evaluate(results, [c for e in exps for c in e.claims])
+    summary = {
+        "physics": physics, "model_name": model, "quick": quick,
+        "experiments": [e.name for e in exps],
+        "timings_s": run["timings"],
+        "claims": [c.to_dict() for c in verdicts],
+        "exp4": results.get("exp4", {}).get("exp4", []),
+        "calibration": results.get("calibration", {}).get("calibration", []),
+    }
+    write_text(os.path.join(out, "report.md"), claims_mod.report_markdown(verdicts, exps, run["timings"], physics,
+                                                                           model, quick))
+    write_text(os.path.join(out, MARKER), json.dumps(summary, indent=2, allow_nan=True) + "\n")
+    return summary
+
+
+def replay(names=None, out: str = "results", physics="paper", model="paper", workers=None, resume=False,
+           quick=False, progress=None) -> dict:
+    """Everything (or ``names``) end to end; returns summary.json's content."""
+    names = list(names) if names else experiment_names()
+    start = time.perf_counter()
+    run = run_experiments(names, out, physics, model, workers, resume, quick, progress)
+    summary = write_outputs(run, os.path.abspath(out), physics, model, quick)
+    summary["wall_s"] = time.perf_counter() - start
+    return summary
