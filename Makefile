@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: test replay bench harmonics clean
+.PHONY: test replay bench harmonics golden clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,16 +15,22 @@ $(STAMP): pyproject.toml
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+# The whole replay into results/ (continues an interrupted one; `rm -rf results` for a fresh one).
 replay: $(STAMP)
-	$(BIN)/mjflap run --out runs/nominal
+	$(BIN)/mjflap replay --out results --resume
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/step_loop.py
 	$(BIN)/python benchmarks/thorax.py
+	$(BIN)/python benchmarks/model_eval.py
 
 # Regenerates the flapper's default flap shape (models/flapper/flap_harmonics.json) from the thorax.
 harmonics: $(STAMP)
 	$(BIN)/mjflap thorax --write-harmonics
+
+# Regenerates tests/golden/quick_replay.json from a fresh quick replay (never edit it by hand).
+golden: $(STAMP)
+	$(BIN)/python -m mjflap.golden
 
 clean:
 	rm -rf $(VENV) runs build *.egg-info

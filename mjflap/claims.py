@@ -111,17 +111,15 @@ def _c2(results):
 
 
 def _beat_excess(point):
-    """End-of-stroke force not explained by C1 F1, relative to the beat's peak force."""
+    """The largest measured normal force C1 F1 does not explain (the rotational peaks, which sit at
+    the flips), relative to the beat's peak force."""
     from .aero import PaperModel
     from .wing import AIR_DENSITY, load_planform
     b = point["beat"]
-    t = np.array(b["t_over_T"])
     fx = np.array(b["measured"]["F_x"])
     s = load_planform().strips()
     trunc = PaperModel(truncated=True).wrench(s, AIR_DENSITY, b["theta_r"], b["dtheta_f"], b["dtheta_r"]).force[:, 0]
-    d = np.abs(((t[:, None] - np.array([0.25, 0.75])[None, :]) + 0.5) % 1.0 - 0.5)
-    end = np.any(d <= 0.1, axis=1)
-    return float(np.max(np.abs(fx[end] - trunc[end])) / np.max(np.abs(fx)))
+    return float(np.max(np.abs(fx - trunc)) / np.max(np.abs(fx)))
 
 
 @claim("exp1-peaks-grow", "Rotational force peaks grow as Theta_f falls (K rises).", "Sec. IV.B, Fig. 8", ["exp1"])
@@ -134,7 +132,7 @@ def _exp1_peaks(results):
     falling = int(np.sum(np.diff(ex) < 0))
     n = ex.size - 1
     verdict = REPRODUCED if falling == n else (PARTLY if ex[0] > ex[-1] else NOT)
-    return verdict, (f"end-of-stroke |F_x - C1 F1| / max |F_x| (measured) at Theta_f = {_fmt(tf)} deg: {_fmt(ex)} "
+    return verdict, (f"max |F_x - C1 F1| / max |F_x| (measured F_x) at Theta_f = {_fmt(tf)} deg: {_fmt(ex)} "
                      f"({falling}/{n} steps fall as Theta_f rises; K = {_fmt([p['K'] for p in pts])})")
 
 
@@ -147,7 +145,7 @@ def _exp1_trunc(results):
     ex = [_beat_excess(p) for p in pts]
     lo, hi = pts[0]["params"]["theta_f_deg"], pts[-1]["params"]["theta_f_deg"]
     verdict = REPRODUCED if ex[-1] < 0.1 and ex[-1] < ex[0] else (PARTLY if ex[-1] < ex[0] else NOT)
-    return verdict, (f"the part of the end-of-stroke force C1 F1 misses is {100 * ex[-1]:.1f} % of the peak force at "
+    return verdict, (f"the largest part of the measured force C1 F1 misses is {100 * ex[-1]:.1f} % of the peak force at "
                      f"Theta_f = {hi:g} deg against {100 * ex[0]:.1f} % at {lo:g} deg")
 
 

@@ -133,7 +133,7 @@ def _family(points, x_key, group_key, keys, xlabel, title_fmt, split_key=None):
             for ax, (key, label) in zip(row, keys):
                 ax.plot(x, [_val(p, "measured", key) for p in grp], "o", color=c, ms=4, label=title_fmt(g))
                 ax.plot(x, [_val(p, "model", key) for p in grp], "-", color=c, lw=1)
-                ax.set_ylabel(label + ("" if sv is None else f"  ({split_key.split('_')[0]} {sv:g})"))
+                ax.set_ylabel(label + ("" if sv is None else rf"  ($\Theta_f$ = {sv:g} deg)"))
                 ax.set_xlabel(xlabel)
                 ax.grid(alpha=0.3)
         row[0].legend(fontsize=7, title="markers: experiment, lines: model", title_fontsize=7)

@@ -1,0 +1,160 @@
+"""The replay: experiment files, sweep invariants, determinism, resume after a kill, Exp. 4's
+optimisation, and the quick replay against its golden results."""
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from mjflap import golden
+from mjflap.errors import InputError
+from mjflap.experiments import experiment_names, kinematics, load_experiment
+from mjflap.optimise import ModelEvaluator, optimise_beta
+from mjflap.sweep import fly_point, run_points
+from mjflap.wing import frequency_for_reynolds, load_planform, reduced_frequency
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.mark.parametrize("quick", [False, True])
+def test_every_experiment_file_loads(quick):
+    names = experiment_names()
+    assert names == ["thorax", "calibration", "exp1", "exp2", "exp3", "power", "exp4"]
+    for n in names:
+        e = load_experiment(n, quick=quick)
+        assert e.claims
+        ids = [pid for pid, _ in e.points()]
+        assert len(set(ids)) == len(ids)
+
+
+def test_paper_grids_and_scaling():
+    """The grids are the paper's; f Theta_f is constant across Exp. 1; Re and K as stated."""
+    s = load_planform().strips()
+    e1 = load_experiment("exp1")
+    assert [p["theta_f_deg"] for _, p in e1.points()] == [30, 40, 50, 60, 70, 80, 90] and e1.re == 10263
+    fth = [frequency_for_reynolds(e1.re, kinematics(p).theta_f, s) * kinematics(p).theta_f for _, p in e1.points()]
+    assert np.ptp(fth) < 1e-12 * fth[0]
+    k = {p["theta_f_deg"]: reduced_frequency(kinematics(p).theta_f, s) for _, p in e1.points()}
+    assert k[30] == pytest.approx(0.1154, abs=5e-4) and k[90] == pytest.approx(0.0385, abs=5e-4)
+    assert reduced_frequency(math.radians(40), s) == pytest.approx(0.0865, abs=5e-4)
+    assert len(load_experiment("exp2").points()) == 2 * 3 * 13
+    assert len(load_experiment("exp3").points()) == 5 * 13
+    assert load_experiment("exp2").re == load_experiment("exp3").re == load_experiment("exp4").re == 18326
+
+
+def test_bad_experiment_files_are_refused(tmp_path):
+    (tmp_path / "bad.json").write_text('{"kind": "sweep", "grid": {"theta_f_deg": [120]}}')
+    with pytest.raises(InputError, match="theta_f = 120"):
+        load_experiment("bad", directory=str(tmp_path))
+    (tmp_path / "odd.json").write_text('{"kind": "sweep", "grid": {"wingspan": [1]}}')
+    with pytest.raises(InputError, match="unknown parameter 'wingspan'"):
+        load_experiment("odd", directory=str(tmp_path))
+    with pytest.raises(InputError, match="unknown"):
+        load_experiment("exp9")
+
+
+def _tasks(n=3):
+    return [{"id": f"p{i}", "params": {"theta_f_deg": 60.0 + 10 * i, "alpha_deg": 35.0}, "re": 18326.0,
+             "cycles": 1, "physics": "paper", "model": "paper", "beats": False} for i in range(n)]
+
+
+def test_results_do_not_depend_on_the_worker_count(tmp_path):
+    a = run_points(_tasks(), str(tmp_path / "a"), workers=1)
+    b = run_points(_tasks(), str(tmp_path / "b"), workers=2)
+    for k in a:
+        assert a[k]["measured"] == b[k]["measured"] and a[k]["model"] == b[k]["model"]
+    assert sorted(os.listdir(tmp_path / "a")) == ["p0.json", "p1.json", "p2.json"]
+    with pytest.raises(InputError, match="--resume"):
+        run_points(_tasks(), str(tmp_path / "a"), workers=1)
+    again = run_points(_tasks(), str(tmp_path / "a"), workers=1, resume=True)   # nothing flown twice
+    assert again == a
+
+
+def test_a_killed_sweep_resumes_losing_and_repeating_nothing(tmp_path):
+    out = tmp_path / "r"
+    cmd = [sys.executable, "-m", "mjflap", "experiment", "exp1", "--quick", "--workers", "1", "--out", str(out)]
+    env = {**os.environ, "PYTHONPATH": ROOT}
+    proc = subprocess.Popen(cmd, cwd=str(tmp_path), env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    pdir = out / "points" / "exp1"
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        if pdir.is_dir() and len([f for f in os.listdir(pdir) if f.endswith(".json") and not f.startswith(".")]) >= 1:
+            break
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    finished = {f: (pdir / f).read_text() for f in os.listdir(pdir) if f.endswith(".json") and not f.startswith(".")}
+    assert 1 <= len(finished) < 3, "the kill should land mid-sweep"
+    for text in finished.values():
+        json.loads(text)                       # complete, never half-written
+    assert not (out / "summary.json").exists()
+    mtimes = {f: os.path.getmtime(pdir / f) for f in finished}
+    code = subprocess.run(cmd + ["--resume"], cwd=str(tmp_path), env=env, capture_output=True, text=True)
+    assert code.returncode == 0, code.stderr
+    after = sorted(f for f in os.listdir(pdir) if f.endswith(".json") and not f.startswith("."))
+    assert len(after) == 3 and set(finished) <= set(after)
+    for f in finished:                         # finished points were read back, not flown again
+        assert os.path.getmtime(pdir / f) == mtimes[f] and (pdir / f).read_text() == finished[f]
+    table = json.loads((out / "exp1.json").read_text())
+    assert sorted(p["id"] for p in table["points"]) == sorted(a[:-5] for a in after)
+
+
+def test_exp4_optimum_at_beta_0_is_smooth_and_converges():
+    ev = ModelEvaluator()
+    o = optimise_beta(ev, 0.0)
+    assert o.converged and o.fh_residual < 1e-3
+    assert o.x_deg[0] > 85 and 0 < o.x_deg[3] < 20 and 15 < o.x_deg[1] < 35
+    # smooth: the cost's central second difference along a coordinate is O(h^2)
+    from mjflap.optimise import cost
+    x = np.array([70.0, 35.0, 30.0, 5.0])
+    for h in (1e-2, 1e-3):
+        c = [cost(ev(x + s * np.array([0, 0, 0, h]), 10.0)) for s in (-1, 0, 1)]
+        assert abs(c[0] - 2 * c[1] + c[2]) < 1e-3 * h * abs(c[1])
+
+
+def test_replay_refuses_unknown_names_and_protects_finished_results(tmp_path, capsys):
+    from mjflap.cli import main
+    assert main(["experiment", "exp9", "--out", str(tmp_path / "x")]) == 2
+    assert "unknown" in capsys.readouterr().err
+    assert main(["replay", "--physics", "warp", "--out", str(tmp_path / "y")]) == 2
+    assert main(["experiment", "exp1", "--workers", "0", "--quick", "--out", str(tmp_path / "z")]) == 2
+    assert "workers" in capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def quick_replay(tmp_path_factory):
+    from mjflap.replay import replay
+    out = tmp_path_factory.mktemp("quick") / "replay"
+    summary = replay(out=str(out), quick=True, workers=2)
+    return out, summary
+
+
+def test_quick_replay_matches_its_golden_results(quick_replay):
+    out, summary = quick_replay
+    with open(golden.GOLDEN_FILE, encoding="utf-8") as fh:
+        expected = json.load(fh)
+    diffs = golden.compare(expected, golden.extract(str(out)))
+    assert not diffs, "quick replay differs from tests/golden (regenerate with `python -m mjflap.golden` only if "\
+                      "the change is intended):\n" + "\n".join(diffs[:30])
+
+
+def test_quick_replay_outputs(quick_replay):
+    out, summary = quick_replay
+    names = set(os.listdir(out))
+    for f in ("report.md", "summary.json", "exp1.csv", "exp2.json", "exp4.json", "calibration.json", "fig4.png",
+              "fig6.png", "fig7.png", "fig8.png", "fig10.png", "fig11.png", "fig12.png", "fig13.png"):
+        assert f in names, f
+    s = json.loads((out / "summary.json").read_text())
+    assert {c["verdict"] for c in s["claims"]} <= {"reproduced", "partly", "not reproduced"}
+    assert {f"conclusion-{i}" for i in range(1, 10)} <= {c["id"] for c in s["claims"]}
+    for row in s["exp4"]:
+        assert {"beta_deg", "Theta_f_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg"} <= set(row)
+        assert set(row["model"]) == set(row["measured"]) == {"Fv", "Fh", "Fv_over_D"}
+    assert {c["physics"] for c in s["calibration"]} >= {"paper"}
+    report = (out / "report.md").read_text()
+    assert "Conclusions of Sec. VI" in report and "Time per experiment" in report
