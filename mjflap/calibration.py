@@ -13,8 +13,8 @@ The model predictions in steps 2-3 are passed through the same online and offlin
 measurements, so the fit compares like with like.
 
 The sweep flies the nominal kinematics (Theta_f = 70 deg, phi_r = 0, delta_T = 150, Re 18,326)
-with alpha* = 10..80 deg by 10; the paper swept 10..90, but alpha* = 90 is outside the bounds of
-Eqs. 23-25 the flapper accepts.
+with alpha* = 10..80 deg by 10 and 89; the paper swept 10..90, but alpha* = 90 is outside the
+open bounds of Eqs. 23-25 the flapper accepts.
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ from .kinematics import KinematicParams
 from .runner import RunConfig, RunResult, run_flapper
 from .wing import load_planform
 
-CALIBRATION_ALPHAS_DEG = (10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
+CALIBRATION_ALPHAS_DEG = (10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 89.0)
 MID_STROKE_WINDOW = 0.05
 """Fraction of the beat on each side of mid-stroke used for C1."""
 END_STROKE_WINDOW = 0.1

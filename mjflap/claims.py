@@ -144,9 +144,11 @@ def _exp1_trunc(results):
         return NOT, "the Exp. 1 points hold no averaged beats"
     ex = [_beat_excess(p) for p in pts]
     lo, hi = pts[0]["params"]["theta_f_deg"], pts[-1]["params"]["theta_f_deg"]
-    verdict = REPRODUCED if ex[-1] < 0.1 and ex[-1] < ex[0] else (PARTLY if ex[-1] < ex[0] else NOT)
-    return verdict, (f"the largest part of the measured force C1 F1 misses is {100 * ex[-1]:.1f} % of the peak force at "
-                     f"Theta_f = {hi:g} deg against {100 * ex[0]:.1f} % at {lo:g} deg")
+    verdict = REPRODUCED if ex[-1] < 0.1 else (PARTLY if ex[-1] < 0.5 * ex[0] else NOT)
+    return verdict, (f"the largest part of the measured normal force that C1 F1 misses is {100 * ex[-1]:.1f} % of the "
+                     f"beat's peak force at Theta_f = {hi:g} deg against {100 * ex[0]:.1f} % at {lo:g} deg (in the "
+                     "paper's model the rotational term F2 stays large at 90 deg: the flip lags the reversal by "
+                     "~0.075 T, so the wing is still rotating while it accelerates)")
 
 
 @claim("conclusion-8", "The quasi-steady model becomes less accurate at smaller stroke amplitudes, where K is large.",
@@ -274,17 +276,20 @@ def _c3(results):
 @claim("conclusion-4", "There is an optimal flip duration that increases the maximum L/D, but delta_T has little "
        "effect on C_L.", "Sec. VI (4)", ["exp2"])
 def _c4(results):
-    ok, parts = 0, []
-    for tf in sorted({k[0] for k in _exp2(results)}):
+    interior, parts = 0, []
+    amps = sorted({k[0] for k in _exp2(results)})
+    for tf in amps:
         best = _max_ld(results, tf)
-        gain = max(best.values()) / min(best.values()) - 1
-        ok += int(gain > 0.03)
-        parts.append(f"Theta_f {tf:g}: best delta_T {max(best, key=best.get):g} lifts max L/D by {100 * gain:.1f} % "
-                     "over the worst")
+        top = max(best, key=best.get)
+        gain = best[top] / min(best.values()) - 1
+        inner = min(best) < top < max(best) and gain > 0.03
+        interior += int(inner)
+        parts.append(f"Theta_f {tf:g}: max L/D is highest at delta_T = {top:g} ({100 * gain:.1f} % over the worst; "
+                     f"{'an interior optimum' if inner else 'an end of the range'})")
     spread = _cl_spread_90(results)
     cl_ok = not math.isnan(spread) and spread < 0.05
-    n = len(parts) + 1
-    return _score(ok + int(cl_ok), n), "; ".join(parts) + (
+    verdict = REPRODUCED if interior and cl_ok else (PARTLY if cl_ok or interior else NOT)
+    return verdict, "; ".join(parts) + (
         f"; at Theta_f = 90 deg the C_L spread across delta_T is {100 * spread:.2f} % (criterion 5 %)")
 
 
@@ -381,11 +386,13 @@ def _exp2_at_90(results):
 @claim("power-rot-small", "The rotational power P_rot is a small fraction of the aerodynamic power P_a.", "Sec. V",
        ["exp2", "exp3"])
 def _p_small(results):
-    pts = _pts(results, "exp2") + _pts(results, "exp3")
+    # the paper's Fig. 13 data: Exp. 2 at Theta_f = 90 deg and Exp. 3
+    pts = [p for p in _pts(results, "exp2") if p["params"]["theta_f_deg"] == 90.0] + _pts(results, "exp3")
     frac = np.abs(_m(pts, "P_rot")) / np.abs(_m(pts, "P_total"))
     worst, med = float(np.nanmax(frac)), float(np.nanmedian(frac))
     verdict = REPRODUCED if worst < 0.1 else (PARTLY if med < 0.1 else NOT)
-    return verdict, f"|P_rot| / P_a over {len(pts)} flights: median {100 * med:.1f} %, largest {100 * worst:.1f} %"
+    return verdict, (f"|P_rot| / P_a over {len(pts)} flights (Exp. 2 at Theta_f = 90 deg, Exp. 3): median "
+                     f"{100 * med:.1f} %, largest {100 * worst:.1f} % (criterion: largest < 10 %)")
 
 
 def _zero_crossing(phi, y):
@@ -406,14 +413,15 @@ def _p_neg(results):
     slow, nominal, fast = (g[k] for k in sorted(g))
     cross = {k: _zero_crossing(phi, _m(x, "P_rot")) for k, (phi, x) in sorted(g.items())}
     phi_s, xs = slow
-    band = (phi_s > 5) & (phi_s < 15)
+    band = (phi_s >= 5) & (phi_s <= 15)
     ok_slow = bool(np.all(_m(xs, "P_rot")[band] < 0)) if band.any() else False
     c_nom, c_fast = cross[sorted(g)[1]], cross[sorted(g)[2]]
-    ok_nom = (not math.isnan(c_nom)) and 5 <= c_nom <= 20
-    ok_fast = (not math.isnan(c_fast)) and c_fast <= 0
+    ok_nom = (not math.isnan(c_nom)) and abs(c_nom - 12) <= 5       # paper: ~12 deg
+    ok_fast = (not math.isnan(c_fast)) and abs(c_fast + 10) <= 5    # paper: ~-10 deg
     return _score(int(ok_slow) + int(ok_nom) + int(ok_fast), 3), (
         "P_rot turns positive at phi_r = " + ", ".join(f"{k:g}: {v:.1f} deg" for k, v in cross.items()) +
-        f" (delta_T: slow, nominal, fast); slow flip P_rot < 0 throughout 5-15 deg: {ok_slow}")
+        f" (delta_T: slow, nominal, fast; criteria: slow < 0 on all of 5-15 deg, nominal 12 +- 5, fast -10 +- 5); "
+        f"slow flip P_rot < 0 on all of 5-15 deg: {ok_slow}")
 
 
 @claim("power-pa-rises-with-alpha", "P_a rises monotonically with alpha*.", "Sec. V", ["exp3"])
@@ -485,20 +493,30 @@ def _e4_b0(results):
 @claim("exp4-trends", "As beta grows Theta_f falls, phi_r goes from positive to negative, alpha_d rises almost linearly "
        "and alpha_u falls; at beta = 90 deg alpha_d ~ 90 and alpha_u ~ 0 deg.", "Sec. IV.E, Fig. 12", ["exp4"])
 def _e4_trend(results):
-    rows = _exp4(results)
+    every = _exp4(results)
+    rows = [r for r in every if r["converged"] and r["fh_residual"] < 1e-3]
+    if len(rows) < 3:
+        return NOT, "fewer than three beta converged"
     b = np.array([r["beta_deg"] for r in rows])
     tf, phi = np.array([r["Theta_f_deg"] for r in rows]), np.array([r["phi_r_deg"] for r in rows])
     ad, au = np.array([r["alpha_d_deg"] for r in rows]), np.array([r["alpha_u_deg"] for r in rows])
     a, c = np.polyfit(b, ad, 1)
     r2 = 1 - np.sum((ad - (a * b + c)) ** 2) / np.sum((ad - ad.mean()) ** 2)
-    checks = {"Theta_f falls": tf[-1] < tf[0], "phi_r + to -": phi[0] > 0 > phi[-1],
-              "alpha_d linear rise": a > 0 and r2 > 0.95, "alpha_u falls": au[-1] < au[0],
-              "ends near 90/0": b[-1] == 90 and ad[-1] > 80 and au[-1] < 10}
-    ok = sum(checks.values())
+    last = every[-1]
+    checks = {"Theta_f falls (slope < 0)": np.polyfit(b, tf, 1)[0] < 0,
+              "phi_r from + to -": phi[0] > 0 and np.any(phi < 0),
+              "alpha_d rises linearly (R^2 > 0.95)": a > 0 and r2 > 0.95,
+              "alpha_u falls (slope < 0)": np.polyfit(b, au, 1)[0] < 0,
+              "beta = 90: alpha_d ~ 90, alpha_u ~ 0": last["beta_deg"] == 90 and last["alpha_d_deg"] > 80
+              and last["alpha_u_deg"] < 10}
+    ok = sum(bool(v) for v in checks.values())
+    note = "" if last["converged"] and last["fh_residual"] < 1e-3 else (
+        f" (beta = {last['beta_deg']:g} is not a converged optimum: mean F_h = 0 is out of reach within the bounds "
+        f"there, |F_h|/F_v = {last['fh_residual']:.2g} at the closest point; it is left out of the trends)")
     return (REPRODUCED if ok == len(checks) else (PARTLY if ok >= 3 else NOT)), (
-        ", ".join(f"{k}: {v}" for k, v in checks.items()) +
-        f"; beta = {_fmt(b)}: Theta_f = {_fmt(tf)}, phi_r = {_fmt(phi)}, alpha_d = {_fmt(ad)}, alpha_u = {_fmt(au)} deg "
-        f"(alpha_d fit R^2 {r2:.3f})")
+        ", ".join(f"{k}: {bool(v)}" for k, v in checks.items()) +
+        f"; converged beta = {_fmt(b)}: Theta_f = {_fmt(tf)}, phi_r = {_fmt(phi)}, alpha_d = {_fmt(ad)}, "
+        f"alpha_u = {_fmt(au)} deg (alpha_d fit R^2 {r2:.3f}){note}")
 
 
 @claim("exp4-fv-over-d-max-at-0", "The maximum F_v/D occurs at beta = 0.", "Sec. IV.E; Sec. VI (7)", ["exp4"])

@@ -142,8 +142,9 @@ def _family(points, x_key, group_key, keys, xlabel, title_fmt, split_key=None):
 
 def fig10(points) -> bytes:
     """Fig. 10: C_L, C_D and L/D against phi_r for three delta_T, at each Theta_f."""
+    names = {90.0: "slow", 150.0: "nominal", 3000.0: "fast"}
     return _family(points, "phi_r_deg", "delta_t", (("CL", "$C_L$"), ("CD", "$C_D$"), ("L_over_D", "$L/D$")),
-                   r"$\phi_r$ (deg)", lambda g: rf"$\delta_T$ = {g:g}", split_key="theta_f_deg")
+                   r"$\phi_r$ (deg)", lambda g: rf"$\delta_T$ = {g:g} ({names.get(g, '')})", split_key="theta_f_deg")
 
 
 def fig11(points) -> bytes:
@@ -157,9 +158,12 @@ def fig12(exp4) -> bytes:
     rows = sorted(exp4, key=lambda r: r["beta_deg"])
     b = [r["beta_deg"] for r in rows]
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    bad = [r for r in rows if not (r["converged"] and r["fh_residual"] < 1e-3)]
     for key, label in (("Theta_f_deg", r"$\Theta_f$"), ("alpha_d_deg", r"$\alpha_d$"), ("alpha_u_deg", r"$\alpha_u$"),
                        ("phi_r_deg", r"$\phi_r$")):
         axes[0].plot(b, [r[key] for r in rows], "-o", ms=3, label=label)
+        axes[0].plot([r["beta_deg"] for r in bad], [r[key] for r in bad], "kx", ms=9,
+                     label=r"not converged (mean $F_h$ = 0 out of reach)" if key == "Theta_f_deg" and bad else "_nolegend_")
     axes[0].set_ylabel("optimal value (deg)")
     axes[0].legend(fontsize=8)
     for key, label, m in (("Fv", "$F_v$", "o"), ("Fh", "$F_h$", "s")):
@@ -179,7 +183,7 @@ def fig12(exp4) -> bytes:
 
 def fig13(exp2, exp3) -> bytes:
     """Fig. 13: P_a, P_rot and P_flap against phi_r (Exp. 2, Theta_f = 90) and alpha* (Exp. 3)."""
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7))
+    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), constrained_layout=True)
     keys = (("P_total", r"$\bar P_a$ (W)"), ("P_rot", r"$\bar P_{rot}$ (W)"), ("P_flap", r"$\bar P_{flap}$ (W)"))
     pts2 = [p for p in exp2 if p["params"]["theta_f_deg"] == 90.0]
     for row, pts, x_key, g_key, xl, lab in ((axes[0], pts2, "phi_r_deg", "delta_t", r"$\phi_r$ (deg)", r"$\delta_T$"),
@@ -196,6 +200,12 @@ def fig13(exp2, exp3) -> bytes:
                 ax.axhline(0, color="0.6", lw=0.5)
                 ax.grid(alpha=0.3)
         row[0].legend(fontsize=7)
+    for ax in axes[0]:
+        ax.axvspan(5, 15, color="0.85", zorder=0)       # the optimal phase range of Sec. IV.C
+        ax.set_title(r"Exp. 2, $\Theta_f$ = 90 deg, $\alpha^*$ = 35 deg (shaded: 5 < $\phi_r$ < 15)", fontsize=8)
+    for ax in axes[1]:
+        ax.axvspan(25, 40, color="0.85", zorder=0)      # the compromise range of Sec. IV.D
+        ax.set_title(r"Exp. 3, $\Theta_f$ = 90 deg (shaded: 25 < $\alpha^*$ < 40)", fontsize=8)
     return _png(fig)
 
 

@@ -24,7 +24,7 @@ from .calibration import Beat, identify
 from .errors import InputError
 from .experiments import Experiment, experiment_names, load_experiment
 from .optimise import W2_OVER_W1, Optimum, optimise_all
-from .sweep import results_in_order, run_points
+from .sweep import check_workers, results_in_order, run_points
 from .wing import AIR_DENSITY, DEFAULT_STRIPS, load_planform
 
 METRIC_KEYS = ("CL", "CD", "L_over_D", "Fv", "Fh", "Fv_over_D", "P_rot", "P_flap", "P_total")
@@ -96,13 +96,34 @@ def run_sweep(exp: Experiment, out: str, physics: str, model: str, workers, resu
     return {"points": results_in_order(tasks, res)}
 
 
+def _summary_on_disk(out: str):
+    path = os.path.join(out, MARKER)
+    if not os.path.isfile(path):
+        return None
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return None
+
+
+def _table_on_disk(out: str, name: str):
+    path = os.path.join(out, f"{name}.json")
+    if not os.path.isfile(path):
+        return None
+    with open(path, encoding="utf-8") as fh:
+        return json.load(fh)
+
+
 def run_power(exp: Experiment, out: str, context: dict, **_) -> dict:
+    """The power analysis of Sec. V on the Exp. 2 and 3 flights (this run's, or tables in --out)."""
     uses = exp.extra.get("uses", [])
-    missing = [u for u in uses if u not in context]
-    if missing:
-        raise InputError(f"experiment {exp.name!r} analyses {', '.join(missing)}: run them first "
-                         f"(mjflap replay, or mjflap experiment {' then '.join(missing + [exp.name])} into one --out)")
-    return {"points": [p for u in uses for p in context[u]["points"]], "uses": uses}
+    points = []
+    for u in uses:
+        table = context.get(u) or _table_on_disk(out, u)
+        points += table["points"]
+        context.setdefault(u, {"points": table["points"]})
+    return {"points": points, "uses": uses}
 
 
 def run_optimisation(exp: Experiment, out: str, physics: str, model: str, workers, resume, progress, **_) -> dict:
@@ -153,12 +174,21 @@ def run_experiments(names, out: str, physics: str = "paper", model: str = "paper
         if n not in model_names():
             raise InputError(f"aero model {n!r} is unknown; choose one of {', '.join(model_names())}")
     exps = [load_experiment(n, quick=quick) for n in names]
+    check_workers(workers)
     out = check_out_dir(out, MARKER)
+    for exp in exps:
+        for u in exp.extra.get("uses", []):
+            if u not in names and _table_on_disk(out, u) is None:
+                raise InputError(f"experiment {exp.name!r} analyses {u!r}, which is neither in this run nor in "
+                                 f"--out {out!r}: run `mjflap experiment {u}` into the same --out first")
     os.makedirs(out, exist_ok=True)
     write_text(os.path.join(out, STAMP), "")      # an mjflap folder from now on (resume may write into it)
-    if not resume and os.path.isfile(os.path.join(out, MARKER)):
-        raise InputError(f"--out {out!r} holds a finished replay; use --resume to rebuild its outputs from its "
-                         "points, or choose another folder")
+    earlier = _summary_on_disk(out)
+    if not resume and earlier is not None:
+        again = sorted(set(names) & set(earlier.get("experiments", [])))
+        if again:
+            raise InputError(f"--out {out!r} already holds finished {', '.join(again)}; use --resume to rebuild "
+                             "their outputs from the finished points, or choose another folder")
     context, timings = {}, {}
     for exp in exps:
         t0 = time.perf_counter()
@@ -185,15 +215,26 @@ def write_outputs(run: dict, out: str, physics: str, model: str, quick: bool) ->
     for name, png in figures.replay_figures(results).items():
         write_text(os.path.join(out, name), png)
     verdicts = claims_mod.evaluate(results, [c for e in exps for c in e.claims])
+    names = [e.name for e in exps]
+    timings = dict(run["timings"])
+    earlier = _summary_on_disk(out) or {}
+    # Experiments run earlier into this folder (by `mjflap experiment`) keep their verdicts.
+    fresh = {v.id for v in verdicts}
+    kept = [claims_mod.Verdict(**c) for c in earlier.get("claims", []) if c["id"] not in fresh]
+    all_names = [n for n in earlier.get("experiments", []) if n not in names] + names
+    for n, t in earlier.get("timings_s", {}).items():
+        timings.setdefault(n, t)
+    verdicts = kept + verdicts
     summary = {
         "physics": physics, "model_name": model, "quick": quick,
-        "experiments": [e.name for e in exps],
-        "timings_s": run["timings"],
+        "experiments": all_names,
+        "timings_s": timings,
         "claims": [c.to_dict() for c in verdicts],
-        "exp4": results.get("exp4", {}).get("exp4", []),
-        "calibration": results.get("calibration", {}).get("calibration", []),
+        "exp4": results.get("exp4", {}).get("exp4", earlier.get("exp4", [])),
+        "calibration": results.get("calibration", {}).get("calibration", earlier.get("calibration", [])),
     }
-    write_text(os.path.join(out, "report.md"), claims_mod.report_markdown(verdicts, exps, run["timings"], physics,
+    all_exps = [load_experiment(n, quick=quick) for n in all_names]
+    write_text(os.path.join(out, "report.md"), claims_mod.report_markdown(verdicts, all_exps, timings, physics,
                                                                            model, quick))
     write_text(os.path.join(out, MARKER), json.dumps(summary, indent=2, allow_nan=True) + "\n")
     return summary

@@ -12,7 +12,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from . import analysis, sensor
-from .aero import get_model
+from .aero import WingWrench, get_model
 from .errors import InputError, SimulationError, require_range
 from .kinematics import KinematicParams, WingMotion, reference_motion
 from .rig import FlapperRig, timing_for
@@ -82,6 +82,36 @@ class BeatAverage:
 
 
 @dataclass(frozen=True)
+class RunTrace:
+    """A run's measured beats, sample by sample.
+
+    Attributes:
+        t: (n,) s, simulation time.
+        theta: (n, 2) rad, true joint angles (flap, rotation).
+        reference: (n, 2) rad, servo references.
+        raw_sensor: (n, 6) N, N m, the F/T reading (noise, quantisation), sensor-site frame.
+        measured: the processed aerodynamic wrench, wing frame, about B.
+        model: the analysis model's wrench on the encoder kinematics.
+        truth: the aerodynamic wrench the rig applied, wing frame, about B.
+        series_measured, series_model: L, D, F_v, F_h, powers of the two.
+        sensor_pos: (3,) m, sensor site in the wing frame; sensor_rot: (3, 3) site to wing.
+        strips: the blade elements.
+    """
+    t: np.ndarray
+    theta: np.ndarray
+    reference: np.ndarray
+    raw_sensor: np.ndarray
+    measured: object
+    model: object
+    truth: object
+    series_measured: object
+    series_model: object
+    sensor_pos: np.ndarray
+    sensor_rot: np.ndarray
+    strips: object
+
+
+@dataclass(frozen=True)
 class RunResult:
     """A finished run.
 
@@ -102,6 +132,8 @@ class RunResult:
         encoder_angles: (n, 2) rad, the raw quantised encoder readings (flap, rotation) over the
             measured beats.
         wall_s: s, wall time of the run.
+        trace: the measured beats sample by sample (for recordings and plots): the rig's own
+            record, the raw sensor reading and the processed and model wrenches.
     """
     params: KinematicParams
     config: RunConfig
@@ -117,6 +149,7 @@ class RunResult:
     encoder: WingMotion = field(repr=False)
     encoder_angles: np.ndarray = field(repr=False, default=None)
     wall_s: float = 0.0
+    trace: "RunTrace" = field(repr=False, default=None)
 
     def to_dict(self) -> dict:
         """The JSON object of ``mjflap run --json`` (SI units; angles in deg where named _deg)."""
@@ -196,4 +229,8 @@ def run_flapper(params: KinematicParams | None = None, config: RunConfig | None 
         tracking_rms_deg={"flap": float(rms[0]), "rot": float(rms[1])},
         measured=analysis.cycle_metrics(ms, strips, config.rho, f, params.theta_f),
         model=analysis.cycle_metrics(mm, strips, config.rho, f, params.theta_f),
-        beat=beat, encoder=motion, encoder_angles=enc[keep].copy(), wall_s=time.perf_counter() - start)
+        beat=beat, encoder=motion, encoder_angles=enc[keep].copy(), wall_s=time.perf_counter() - start,
+        trace=RunTrace(t=rec.t[keep], theta=rec.theta[keep], reference=rec.reference[keep], raw_sensor=raw[keep],
+                       measured=measured_w, model=model_w,
+                       truth=WingWrench(rec.aero_force[keep], rec.aero_moment[keep]),
+                       series_measured=ms, series_model=mm, sensor_pos=pos, sensor_rot=rot, strips=strips))

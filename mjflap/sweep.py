@@ -26,6 +26,14 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
+def check_workers(workers) -> int:
+    """The worker count to use (None: all local cores); InputError outside [1, 256]."""
+    workers = default_workers() if workers is None else int(workers)
+    if workers < 1 or workers > 256:
+        raise InputError(f"workers = {workers} is outside the allowed range [1, 256]")
+    return workers
+
+
 def fly_point(task: dict) -> dict:
     """One flight (runs in a worker): task = {id, params, re, cycles, physics, model, beats}."""
     from .experiments import kinematics
@@ -65,9 +73,7 @@ def run_points(tasks: list, directory: str, workers: int | None = None, resume: 
     """Fly ``tasks`` (dicts with a unique ``id``) and return {id: result}. Finished points are
     written to ``directory/ID.json`` as they finish. With ``resume`` the ones already there are
     read back instead of flown. ``progress(done, total, text)`` after each point."""
-    workers = default_workers() if workers is None else int(workers)
-    if workers < 1 or workers > 256:
-        raise InputError(f"workers = {workers} is outside the allowed range [1, 256]")
+    workers = check_workers(workers)
     ids = [t["id"] for t in tasks]
     if len(set(ids)) != len(ids):
         raise ValueError("point ids must be unique")
@@ -80,7 +86,12 @@ def run_points(tasks: list, directory: str, workers: int | None = None, resume: 
                 raise InputError(f"{directory!r} already holds finished points of an earlier run; "
                                  "use --resume to continue it, or another --out")
             d = _read_point(path)
-            if d is not None and d.get("physics") == t["physics"] and d.get("cycles") == t["cycles"]:
+            if d is not None:
+                if (d.get("physics"), d.get("model_name"), d.get("cycles")) != (t["physics"], t["model"], t["cycles"]):
+                    raise InputError(f"{path!r} was flown with physics {d.get('physics')!r}, model "
+                                     f"{d.get('model_name')!r}, {d.get('cycles')} beats; this run asks for "
+                                     f"{t['physics']!r}, {t['model']!r}, {t['cycles']}: resume with the same settings "
+                                     "or use another --out")
                 results[t["id"]] = d
                 continue
         todo.append(t)

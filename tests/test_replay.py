@@ -158,3 +158,20 @@ def test_quick_replay_outputs(quick_replay):
     assert {c["physics"] for c in s["calibration"]} >= {"paper"}
     report = (out / "report.md").read_text()
     assert "Conclusions of Sec. VI" in report and "Time per experiment" in report
+
+
+def test_resume_with_other_settings_is_refused(tmp_path):
+    run_points(_tasks(1), str(tmp_path / "a"), workers=1)
+    other = [{**t, "physics": "whitney-wood"} for t in _tasks(1)]
+    with pytest.raises(InputError, match="flown with physics 'paper'"):
+        run_points(other, str(tmp_path / "a"), workers=1, resume=True)
+
+
+def test_bad_input_leaves_no_folder_behind(tmp_path, capsys):
+    from mjflap.cli import main
+    for argv in (["experiment", "power", "--quick"], ["replay", "--quick", "--workers", "-3"]):
+        out = tmp_path / argv[1]
+        assert main(argv + ["--out", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert len(err.strip().splitlines()) == 1, err
+        assert not out.exists()

@@ -1,0 +1,312 @@
+"""Recordings for the rerun viewer (rerun-sdk 0.41): runs, the thorax and the replay's sweeps.
+
+Everything is sent in batched columns (``send_columns``), never one ``log`` call per sample, and
+in strict mode, so a malformed call raises instead of being dropped with a warning. A recording
+only reads finished results: it cannot change a run's numbers.
+
+Entities (world frame z up, SI units, angles in deg in the plots):
+    world/stroke_plane            static: the stroke plane (circle of radius R) and flap axis z_s
+    world/wing                    the wing's pose (Transform3D per frame, 3D_FRAMES_PER_BEAT a beat)
+    world/wing/planform           static mesh of the planform, wing frame
+    world/wing/leading_edge       static: the leading edge = rotation axis y_w
+    world/wing/blade_forces       per-strip aerodynamic force arrows (physics model, true state)
+    world/wing/aero_resultant     the resultant aerodynamic force at its centre of pressure
+    world/wing/sensor             static: the F/T sensor site; .../sensor/wrench the measured force
+    plots/angles/{flap,rotation}/{reference,encoder}             deg, sim_time
+    plots/{F_x,M_y,M_z}/{raw,processed,model}                    N or N m, wing frame, sim_time
+    plots/{lift,drag,power}/{measured,model}                     N, W, sim_time
+    beat/{F_x,F_z,M_y,M_z,L,D}/{measured,model}                  the averaged beat, beat_phase
+    sweeps/NAME/{CL,CD,L_over_D}/{measured,model}                one row per point, sweep_index
+    sweeps/NAME/points                                           the points' parameters (text)
+Timelines: ``sim_time`` (duration, s of simulated time), ``beat_phase`` (duration in which
+1 s stands for one beat, i.e. t/T), ``sweep_index`` (sequence).
+"""
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import subprocess
+import sys
+
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+from scipy.spatial.transform import Rotation
+
+from . import sensor
+from .errors import InputError
+from .frames import rot_y, wing_to_world
+
+APP_ID = "mjflap"
+FRAMES_PER_BEAT = 100
+"""3D frames per beat (the time series keep every DAQ sample)."""
+ARROW_LENGTH = 0.15
+"""m, drawn length of the largest resultant aerodynamic force of a recording."""
+MOUNT = np.array([0.0, 0.0, 0.6])
+"""m, the flapper's wing base B in the world (models/flapper: body mount)."""
+SIM_TIME, BEAT_PHASE, SWEEP_INDEX = "sim_time", "beat_phase", "sweep_index"
+
+
+def _scalars(rec, path, timeline, t, values):
+    values = np.asarray(values, dtype=float)
+    if values.shape != np.shape(t):
+        raise ValueError(f"{path}: {values.shape} values for {np.shape(t)} times")
+    rec.send_columns(path, indexes=[rr.TimeColumn(timeline, duration=np.asarray(t, dtype=float))],
+                     columns=rr.Scalars.columns(scalars=values), strict=True)
+
+
+def _sequence_scalars(rec, path, index, values):
+    rec.send_columns(path, indexes=[rr.TimeColumn(SWEEP_INDEX, sequence=np.asarray(index, dtype=np.int64))],
+                     columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)), strict=True)
+
+
+def open_recording(path: str) -> rr.RecordingStream:
+    """A recording stream saving to ``path`` (the folder must exist; the file is replaced)."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise InputError(f"--rerun {path!r}: folder {folder!r} does not exist")
+    if not path.endswith(".rrd"):
+        raise InputError(f"--rerun {path!r} must name a .rrd file")
+    rec = rr.RecordingStream(APP_ID)
+    rec.save(path)
+    return rec
+
+
+def close_recording(rec: rr.RecordingStream, blueprint) -> None:
+    """Send the default blueprint and write the file's footer (rerun writes it on disconnect)."""
+    rec.send_blueprint(blueprint)
+    rec.disconnect()
+
+
+def _quaternions(R):
+    return Rotation.from_matrix(R).as_quat()        # (n, 4) x, y, z, w, as rerun expects
+
+
+def _static_geometry(rec, planform, beta, sensor_pos=None):
+    Rs = rot_y(np.array(beta))
+    rec.log("world/stroke_plane", rr.Transform3D(translation=MOUNT, quaternion=_quaternions(Rs[None])[0]),
+            static=True, strict=True)
+    R = planform.length
+    a = np.linspace(0, 2 * math.pi, 97)
+    rec.log("world/stroke_plane/circle", rr.LineStrips3D([np.stack([R * np.cos(a), R * np.sin(a), 0 * a], 1)],
+                                                         colors=[[120, 120, 120]]), static=True, strict=True)
+    rec.log("world/stroke_plane/flap_axis", rr.Arrows3D(origins=[[0, 0, -0.05]], vectors=[[0, 0, 0.15]],
+                                                        colors=[[60, 60, 200]]), static=True, strict=True)
+    r, c = planform.r, planform.c
+    verts = np.concatenate([np.stack([0 * r, r, 0 * r], 1), np.stack([0 * r, r, -c], 1)])
+    n = r.size
+    tris = [[i, i + 1, n + i] for i in range(n - 1)] + [[i + 1, n + i + 1, n + i] for i in range(n - 1)]
+    rec.log("world/wing/planform", rr.Mesh3D(vertex_positions=verts, triangle_indices=tris,
+                                             vertex_colors=np.tile([190, 215, 240], (2 * n, 1))),
+            static=True, strict=True)
+    rec.log("world/wing/leading_edge", rr.LineStrips3D([[[0, 0, 0], [0, R, 0]]], colors=[[20, 20, 20]], radii=0.002),
+            static=True, strict=True)
+    if sensor_pos is not None:
+        rec.log("world/wing/sensor", rr.Points3D([sensor_pos], radii=0.008, colors=[[200, 150, 50]]),
+                static=True, strict=True)
+
+
+def _pose_columns(rec, t, beta, theta_f, theta_r):
+    R = wing_to_world(beta, theta_f, theta_r)
+    rec.send_columns("world/wing", indexes=[rr.TimeColumn(SIM_TIME, duration=t)],
+                     columns=rr.Transform3D.columns(translation=np.tile(MOUNT, (t.size, 1)), quaternion=_quaternions(R)),
+                     strict=True)
+
+
+def _strip_forces(model, strips, rho, theta_r, dthf, dthr, ddthf, ddthr):
+    """(frames, N, 3) N per-strip aerodynamic force, wing frame, and (N, 3) their application points."""
+    from .wing import Strips
+    out = np.zeros((theta_r.size, strips.n, 3))
+    for i in range(strips.n):
+        one = Strips(r=strips.r[i:i + 1].copy(), c=strips.c[i:i + 1].copy(), dr=strips.dr[i:i + 1].copy())
+        out[:, i, :] = model.wrench(one, rho, theta_r, dthf, dthr, ddthf, ddthr).force
+    return out
+
+
+def _arrows(rec, path, t, origins, vectors, color):
+    """Arrows3D per frame: origins/vectors (frames, k, 3)."""
+    k = origins.shape[1]
+    cols = rr.Arrows3D.columns(origins=origins.reshape(-1, 3), vectors=vectors.reshape(-1, 3),
+                               colors=np.tile(color, (origins.shape[0] * k, 1))).partition([k] * origins.shape[0])
+    rec.send_columns(path, indexes=[rr.TimeColumn(SIM_TIME, duration=t)], columns=cols, strict=True)
+
+
+def _centre_of_pressure(force, moment, length, chord):
+    """(frames, 3) wing-frame point where the resultant normal force gives the moment about B."""
+    fx = force[:, 0]
+    safe = np.where(np.abs(fx) > 1e-12, fx, np.inf)
+    r_cp = np.clip(-moment[:, 2] / safe, 0.0, length)
+    x_cp = np.clip(-moment[:, 1] / safe, 0.0, chord)
+    return np.stack([0 * fx, r_cp, -x_cp], 1)
+
+
+def record_run(result, rec: rr.RecordingStream, prefix: str = "") -> None:
+    """A flapper run (RunResult) into ``rec``; entity paths under ``prefix`` when given."""
+    from .aero import get_model
+    from .wing import load_planform
+    p = prefix.rstrip("/") + "/" if prefix else ""
+    tr = result.trace
+    if tr is None:
+        raise ValueError("the run holds no trace to record")
+    planform = load_planform(result.config.planform)
+    beta = result.params.beta
+    t = tr.t - tr.t[0]
+    _static_geometry(_Prefixed(rec, p), planform, beta, tr.sensor_pos)
+    # 3D frames, decimated
+    N = result.beat.t_over_T.size
+    step = max(1, N // FRAMES_PER_BEAT)
+    k = np.arange(0, t.size, step)
+    e = result.encoder
+    _pose_columns(_Prefixed(rec, p), t[k], beta, tr.theta[k, 0], tr.theta[k, 1])
+    model = get_model(result.config.physics)
+    strips = tr.strips
+    dF = _strip_forces(model, strips, result.config.rho, tr.theta[k, 1], e.dtheta_f[k], e.dtheta_r[k],
+                       e.ddtheta_f[k], e.ddtheta_r[k])
+    F, M = tr.truth.force[k], tr.truth.moment[k]
+    scale = ARROW_LENGTH / max(float(np.max(np.linalg.norm(F, axis=1))), 1e-12)
+    c_my = 0.5
+    pts = np.stack([0 * strips.r, strips.r, -c_my * strips.c], 1)
+    _arrows(rec, p + "world/wing/blade_forces", t[k], np.broadcast_to(pts, dF.shape), dF * scale, [230, 80, 40])
+    cop = _centre_of_pressure(F, M, strips.length, float(np.max(strips.c)))
+    _arrows(rec, p + "world/wing/aero_resultant", t[k], cop[:, None, :], (F * scale)[:, None, :], [200, 0, 0])
+    meas = tr.measured.force[k]
+    _arrows(rec, p + "world/wing/sensor/wrench", t[k], np.broadcast_to(tr.sensor_pos, meas.shape)[:, None, :],
+            (meas * scale)[:, None, :], [200, 150, 50])
+    rec.log(p + "world/legend", rr.TextDocument(
+        f"Arrows: {scale:.3g} m per N. Blade forces and resultant: the '{result.config.physics}' air on the true "
+        f"state; sensor arrow: the processed measurement."), static=True, strict=True)
+    # time series, every DAQ sample
+    deg = np.degrees
+    for j, name in enumerate(("flap", "rotation")):
+        _scalars(rec, p + f"plots/angles/{name}/reference", SIM_TIME, t, deg(tr.reference[:, j]))
+        _scalars(rec, p + f"plots/angles/{name}/encoder", SIM_TIME, t, deg(result.encoder_angles[:, j]))
+    raw = sensor.site_to_wing(tr.raw_sensor, tr.sensor_pos, tr.sensor_rot)
+    for name, idx, kind in (("F_x", 0, "force"), ("M_y", 1, "moment"), ("M_z", 2, "moment")):
+        get = (lambda w: w.force[:, idx]) if kind == "force" else (lambda w: w.moment[:, idx])
+        _scalars(rec, p + f"plots/{name}/raw", SIM_TIME, t, get(raw))
+        _scalars(rec, p + f"plots/{name}/processed", SIM_TIME, t, get(tr.measured))
+        _scalars(rec, p + f"plots/{name}/model", SIM_TIME, t, get(tr.model))
+    for side, s in (("measured", tr.series_measured), ("model", tr.series_model)):
+        _scalars(rec, p + f"plots/lift/{side}", SIM_TIME, t, s.L)
+        _scalars(rec, p + f"plots/drag/{side}", SIM_TIME, t, s.D)
+        _scalars(rec, p + f"plots/power/{side}", SIM_TIME, t, s.P_rot + s.P_flap)
+    ph = result.beat.t_over_T
+    for name in result.beat.measured:
+        for side in ("measured", "model"):
+            _scalars(rec, p + f"beat/{name}/{side}", BEAT_PHASE, ph, getattr(result.beat, side)[name])
+
+
+class _Prefixed:
+    """A RecordingStream view that puts every entity under a prefix (for several runs in one file)."""
+
+    def __init__(self, rec, prefix):
+        self._rec, self._p = rec, prefix
+
+    def log(self, path, *a, **k):
+        return self._rec.log(self._p + path, *a, **k)
+
+    def send_columns(self, path, *a, **k):
+        return self._rec.send_columns(self._p + path, *a, **k)
+
+
+def run_blueprint(prefix: str = "") -> rrb.Blueprint:
+    p = "/" + prefix.strip("/") if prefix else ""
+    return rrb.Blueprint(rrb.Horizontal(
+        rrb.Spatial3DView(origin=f"{p}/world", name="wing"),
+        rrb.Vertical(rrb.TimeSeriesView(origin=f"{p}/plots/angles", name="angles (deg)"),
+                     rrb.TimeSeriesView(origin=f"{p}/plots/F_x", name="F_x (N): raw, processed, model"),
+                     rrb.TimeSeriesView(origin=f"{p}/plots/lift", name="lift (N)"),
+                     rrb.TimeSeriesView(origin=f"{p}/beat", name="averaged beat (t/T)")),
+        column_shares=[1, 1]))
+
+
+def record_thorax(result, rec: rr.RecordingStream) -> None:
+    """The thorax model's steady beat (ThoraxResult) into ``rec``."""
+    s = result.steady
+    t = s.t - s.t[0]
+    _static_geometry(rec, result.strips_planform if hasattr(result, "strips_planform") else _planform_of(result),
+                     math.radians(result.params.beta_deg))
+    step = max(1, s.t.size // FRAMES_PER_BEAT)
+    k = np.arange(0, t.size, step)
+    _pose_columns(rec, t[k], math.radians(result.params.beta_deg), s.theta[k, 0], s.theta[k, 1])
+    F, M = s.aero_force[k], s.aero_moment[k]
+    scale = ARROW_LENGTH / max(float(np.max(np.linalg.norm(F, axis=1))), 1e-12)
+    cop = _centre_of_pressure(F, M, result.strips.length, float(np.max(result.strips.c)))
+    _arrows(rec, "world/wing/aero_resultant", t[k], cop[:, None, :], (F * scale)[:, None, :], [200, 0, 0])
+    for name, v in (("theta_e", s.theta_e), ("theta_f", s.theta[:, 0]), ("theta_r", s.theta[:, 1])):
+        _scalars(rec, f"plots/angles/{name}", SIM_TIME, t, np.degrees(v))
+    _scalars(rec, "plots/F_x/aero", SIM_TIME, t, s.aero_force[:, 0])
+    _scalars(rec, "plots/M_y/aero", SIM_TIME, t, s.aero_moment[:, 1])
+    _scalars(rec, "plots/M_z/aero", SIM_TIME, t, s.aero_moment[:, 2])
+    _scalars(rec, "plots/power/drive", SIM_TIME, t, s.drive_torque * s.dtheta_e)
+
+
+def _planform_of(result):
+    from .wing import Planform
+    st = result.strips
+    edges = np.concatenate([[0.0], np.cumsum(st.dr)])
+    c = np.concatenate([[st.c[0]], 0.5 * (st.c[1:] + st.c[:-1]), [st.c[-1]]])
+    return Planform(r=edges, c=c, source="thorax strips")
+
+
+def thorax_blueprint() -> rrb.Blueprint:
+    return rrb.Blueprint(rrb.Horizontal(rrb.Spatial3DView(origin="/world", name="thorax wing"),
+                                        rrb.Vertical(rrb.TimeSeriesView(origin="/plots/angles", name="angles (deg)"),
+                                                     rrb.TimeSeriesView(origin="/plots/F_x", name="F_x (N)"),
+                                                     rrb.TimeSeriesView(origin="/plots/power", name="drive power (W)"))))
+
+
+def record_replay(results: dict, rec: rr.RecordingStream) -> list:
+    """The sweeps of a replay (replay.run_experiments' results) into ``rec``; returns the names."""
+    names = []
+    for name, r in results.items():
+        pts = r.get("points")
+        if not pts:
+            continue
+        names.append(name)
+        idx = np.arange(len(pts))
+        for key in ("CL", "CD", "L_over_D"):
+            for side in ("measured", "model"):
+                vals = [np.nan if pt[side][key] is None else pt[side][key] for pt in pts]
+                _sequence_scalars(rec, f"sweeps/{name}/{key}/{side}", idx, vals)
+        text = [f"{i}: {pt['id']} (physics {pt['physics']})" for i, pt in enumerate(pts)]
+        rec.log(f"sweeps/{name}/points", rr.TextDocument("\n".join(text)), static=True, strict=True)
+        for i, pt in enumerate(pts):
+            b = pt.get("beat")
+            if b is None:
+                continue
+            for side in ("measured", "model"):
+                for sig in ("L", "D", "F_x"):
+                    _scalars(rec, f"sweeps/{name}/beats/{pt['id']}/{sig}/{side}", BEAT_PHASE, b["t_over_T"],
+                             b[side][sig])
+    if "thorax" in results:
+        names.append("thorax")
+        th = results["thorax"]
+        st = th["steady"]
+        for key in ("theta_f_deg", "theta_r_deg", "theta_e_deg"):
+            _scalars(rec, f"sweeps/thorax/{key}", BEAT_PHASE, st["t_over_T"], st[key])
+    return names
+
+
+def replay_blueprint(names) -> rrb.Blueprint:
+    views = [rrb.TimeSeriesView(origin=f"/sweeps/{n}", name=n) for n in names]
+    return rrb.Blueprint(rrb.Grid(*views))
+
+
+def has_display() -> bool:
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+def view(path: str) -> None:
+    """Open ``path`` in the rerun viewer, or explain why not. Never starts a viewer headless."""
+    if not os.path.isfile(path):
+        raise InputError(f"recording {path!r} does not exist")
+    if not has_display():
+        raise InputError(f"no display here (DISPLAY and WAYLAND_DISPLAY are unset): copy {path!r} to a machine with "
+                         "one and open it there with `rerun FILE.rrd` (rerun-sdk 0.41.0)")
+    exe = shutil.which("rerun")
+    cmd = [exe, path] if exe else [sys.executable, "-m", "rerun", path]
+    subprocess.Popen(cmd)
