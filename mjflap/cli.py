@@ -11,7 +11,7 @@ import json
 import math
 import sys
 
-from .errors import InputError, SimulationError
+from .errors import InputError, SimulationError, UnavailableError
 
 
 METRIC_UNITS = {"CL": "-", "CD": "-", "L_over_D": "-", "Fv": "N", "Fh": "N", "Fv_over_D": "-",
@@ -70,7 +70,20 @@ def _add_run_args(p):
     p.add_argument("--model", default=c.model, help="aero model the measurements are compared with (default %(default)s)")
     p.add_argument("--planform", default=c.planform, help="planform table r,c (m) (default models/flapper/wing.csv)")
     p.add_argument("--out", default=None, help="folder for run.json, encoder.csv, cycle.csv")
+    p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also save a rerun recording of the run")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+
+
+def _check_rerun(path):
+    """Validate --rerun before any work (the folder must exist, the name end in .rrd)."""
+    import os
+    if path is None:
+        return
+    if not path.endswith(".rrd"):
+        raise InputError(f"--rerun {path!r} must name a .rrd file")
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise InputError(f"--rerun {path!r}: folder {folder!r} does not exist")
 
 
 def _params_from(a):
@@ -89,7 +102,13 @@ def _cmd_run(a):
                        rho=a.rho, physics=a.physics, model=a.model, planform=a.planform)
     if a.out is not None:
         check_out_dir(a.out, "run.json")
+    _check_rerun(a.rerun)
     result = run_flapper(params, config)
+    if a.rerun is not None:
+        from .viewer import close_recording, open_recording, record_run, run_blueprint
+        rec = open_recording(a.rerun)
+        record_run(result, rec)
+        close_recording(rec, run_blueprint())
     obj = result.to_dict()
     if a.out is not None:
         e, b = result.encoder, result.beat
@@ -166,6 +185,7 @@ def _add_thorax_args(p):
     p.add_argument("--write-harmonics", action="store_true",
                    help="write the fitted flap shape as the flapper's default (models/flapper/flap_harmonics.json)")
     p.add_argument("--out", default=None, help="folder for thorax.json and steady.csv")
+    p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also save a rerun recording of the steady beat")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
 
 
@@ -179,6 +199,7 @@ def _cmd_thorax(a):
         params = params.with_(**changes)
     if a.out is not None:
         check_out_dir(a.out, "thorax.json")
+    _check_rerun(a.rerun)
     tty = sys.stderr.isatty()
 
     def progress(cycle, change):
@@ -199,6 +220,11 @@ def _cmd_thorax(a):
             "steady.csv": csv_text(header, columns)})
     if a.write_harmonics:
         write_harmonics(result)
+    if a.rerun is not None:
+        from .viewer import close_recording, open_recording, record_thorax, thorax_blueprint
+        rec = open_recording(a.rerun)
+        record_thorax(result, rec)
+        close_recording(rec, thorax_blueprint())
     if a.json:
         print(json.dumps(obj, indent=2, allow_nan=False))
     else:
@@ -299,13 +325,15 @@ def _add_replay_args(p, default_out):
     p.add_argument("--quick", action="store_true", help="coarse grids and few beats (the regression-test mode)")
     p.add_argument("--physics", default="paper", help="aero model acting in the rig (default %(default)s)")
     p.add_argument("--model", default="paper", help="analysis model (default %(default)s)")
+    p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also save a rerun recording of the sweeps")
     p.add_argument("--json", action="store_true", help="print summary.json")
 
 
 def _run_replay(a, names):
     from .replay import replay
+    _check_rerun(a.rerun)
     summary = replay(names, out=a.out, physics=a.physics, model=a.model, workers=a.workers, resume=a.resume,
-                     quick=a.quick, progress=_sweep_progress())
+                     quick=a.quick, progress=_sweep_progress(), rerun=a.rerun)
     if a.json:
         print(json.dumps(summary, indent=2, allow_nan=True))
         return
@@ -337,6 +365,12 @@ def _cmd_experiment(a):
     _run_replay(a, [a.name])
 
 
+def _cmd_view(a):
+    from .viewer import view
+    view(a.file)
+    print(f"mjflap view: opened {a.file} in the rerun viewer")
+
+
 def _cmd_models(a):
     from .aero import get_model, model_names
     described = [get_model(n).describe() for n in model_names()]
@@ -360,6 +394,8 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p_run = sub.add_parser("run", help="one virtual experiment on the flapper")
     _add_run_args(p_run)
+    p_vw = sub.add_parser("view", help="open a .rrd recording in the rerun viewer (needs a display)")
+    p_vw.add_argument("file", help="a recording made with --rerun")
     p_mo = sub.add_parser("models", help="list the aerodynamic models, their sources and coefficients")
     p_mo.add_argument("--json", action="store_true", help="print a JSON list")
     p_cmp = sub.add_parser("compare", help="every physics model flown, analysed with one model (and calibrated)")
@@ -393,13 +429,17 @@ def main(argv=None) -> int:
     try:
         a = parser.parse_args(argv)
         {"run": _cmd_run, "thorax": _cmd_thorax, "evaluate": _cmd_evaluate, "models": _cmd_models,
-         "compare": _cmd_compare, "replay": _cmd_replay, "experiment": _cmd_experiment}[a.command](a)
+         "compare": _cmd_compare, "replay": _cmd_replay, "experiment": _cmd_experiment,
+         "view": _cmd_view}[a.command](a)
     except InputError as e:
         print(f"mjflap: error: {e}", file=sys.stderr)
         return 2
     except SimulationError as e:
         said = f" (MuJoCo: {mujoco_warnings[0].strip()})" if mujoco_warnings else ""
         print(f"mjflap: simulation error: {e}{said}", file=sys.stderr)
+        return 1
+    except UnavailableError as e:
+        print(f"mjflap: {e}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("mjflap: interrupted", file=sys.stderr)

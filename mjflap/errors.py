@@ -37,3 +37,7 @@ def require_range(name, value, lo, hi, unit="", lo_open=False, hi_open=False):
         u = f" {unit}" if unit else ""
         raise InputError(f"{name} = {value!r}{u} is outside the allowed range {left}{lo:g}, {hi:g}{right}{u}")
     return v
+
+
+class UnavailableError(RuntimeError):
+    """Something the command needs is not available here (e.g. a display for the viewer)."""

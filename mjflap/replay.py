@@ -241,11 +241,17 @@ def write_outputs(run: dict, out: str, physics: str, model: str, quick: bool) ->
 
 
 def replay(names=None, out: str = "results", physics="paper", model="paper", workers=None, resume=False,
-           quick=False, progress=None) -> dict:
-    """Everything (or ``names``) end to end; returns summary.json's content."""
+           quick=False, progress=None, rerun: str | None = None) -> dict:
+    """Everything (or ``names``) end to end; returns summary.json's content. ``rerun``: also save
+    a rerun recording of every experiment's sweep there."""
     names = list(names) if names else experiment_names()
     start = time.perf_counter()
     run = run_experiments(names, out, physics, model, workers, resume, quick, progress)
     summary = write_outputs(run, os.path.abspath(out), physics, model, quick)
+    if rerun is not None:
+        from .viewer import close_recording, open_recording, record_replay, replay_blueprint
+        rec = open_recording(rerun)
+        recorded = record_replay(run["results"], rec)
+        close_recording(rec, replay_blueprint(recorded))
     summary["wall_s"] = time.perf_counter() - start
     return summary

@@ -35,7 +35,7 @@ import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
 from . import sensor
-from .errors import InputError
+from .errors import InputError, UnavailableError
 from .frames import rot_y, wing_to_world
 
 APP_ID = "mjflap"
@@ -68,6 +68,8 @@ def open_recording(path: str) -> rr.RecordingStream:
         raise InputError(f"--rerun {path!r}: folder {folder!r} does not exist")
     if not path.endswith(".rrd"):
         raise InputError(f"--rerun {path!r} must name a .rrd file")
+    # Strict mode: a malformed archetype or log call raises instead of warning and dropping data.
+    rr.set_strict_mode(True)
     rec = rr.RecordingStream(APP_ID)
     rec.save(path)
     return rec
@@ -225,8 +227,7 @@ def record_thorax(result, rec: rr.RecordingStream) -> None:
     """The thorax model's steady beat (ThoraxResult) into ``rec``."""
     s = result.steady
     t = s.t - s.t[0]
-    _static_geometry(rec, result.strips_planform if hasattr(result, "strips_planform") else _planform_of(result),
-                     math.radians(result.params.beta_deg))
+    _static_geometry(rec, _planform_of(result), math.radians(result.params.beta_deg))
     step = max(1, s.t.size // FRAMES_PER_BEAT)
     k = np.arange(0, t.size, step)
     _pose_columns(rec, t[k], math.radians(result.params.beta_deg), s.theta[k, 0], s.theta[k, 1])
@@ -243,6 +244,7 @@ def record_thorax(result, rec: rr.RecordingStream) -> None:
 
 
 def _planform_of(result):
+    """The thorax wing's outline from its strips (the scaled planform)."""
     from .wing import Planform
     st = result.strips
     edges = np.concatenate([[0.0], np.cumsum(st.dr)])
@@ -305,7 +307,7 @@ def view(path: str) -> None:
     if not os.path.isfile(path):
         raise InputError(f"recording {path!r} does not exist")
     if not has_display():
-        raise InputError(f"no display here (DISPLAY and WAYLAND_DISPLAY are unset): copy {path!r} to a machine with "
+        raise UnavailableError(f"no display here (DISPLAY and WAYLAND_DISPLAY are unset): copy {path!r} to a machine with "
                          "one and open it there with `rerun FILE.rrd` (rerun-sdk 0.41.0)")
     exe = shutil.which("rerun")
     cmd = [exe, path] if exe else [sys.executable, "-m", "rerun", path]

@@ -130,8 +130,22 @@ def test_replay_refuses_unknown_names_and_protects_finished_results(tmp_path, ca
 def quick_replay(tmp_path_factory):
     from mjflap.replay import replay
     out = tmp_path_factory.mktemp("quick") / "replay"
-    summary = replay(out=str(out), quick=True, workers=2)
+    summary = replay(out=str(out), quick=True, workers=2, rerun=str(out.parent / "replay.rrd"))
     return out, summary
+
+
+def test_replay_recording_holds_every_experiment(quick_replay):
+    from rerun.chunk import RrdReader
+    out, summary = quick_replay
+    reader = RrdReader(str(out.parent / "replay.rrd"))
+    assert reader.blueprints()
+    rows = {}
+    for ch in reader.stream():
+        rows[ch.entity_path] = rows.get(ch.entity_path, 0) + ch.num_rows
+    for name in summary["experiments"]:
+        assert any(e.startswith(f"/sweeps/{name}") for e in rows), name
+    exp2 = json.loads((out / "exp2.json").read_text())["points"]
+    assert rows["/sweeps/exp2/CL/measured"] == len(exp2)           # one row per sweep point
 
 
 def test_quick_replay_matches_its_golden_results(quick_replay):

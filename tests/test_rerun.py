@@ -1,0 +1,114 @@
+"""rerun recordings, read back headless with rerun.chunk.RrdReader (no viewer is ever spawned)."""
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
+
+from mjflap.cli import main
+
+
+def _columns(path):
+    """{entity: (times (n,), values (n,))} of every Scalars entity, and {entity: rows} of all."""
+    series, rows = {}, {}
+    for ch in RrdReader(str(path)).stream():
+        e = ch.entity_path
+        rows[e] = rows.get(e, 0) + ch.num_rows
+        b = ch.to_record_batch()
+        names = b.schema.names
+        if "Scalars:scalars" not in names:
+            continue
+        tl = [n for n in names if n in ("sim_time", "beat_phase", "sweep_index")][0]
+        t = np.array(b.column(tl).cast("int64").to_pylist(), dtype=float)
+        v = np.array([x[0] for x in b.column("Scalars:scalars").to_pylist()])
+        if e in series:
+            t, v = np.concatenate([series[e][0], t]), np.concatenate([series[e][1], v])
+        order = np.argsort(t, kind="stable")
+        series[e] = (t[order], v[order])
+    return series, rows
+
+
+def _csv(path):
+    rows = list(csv.reader(io.StringIO(path.read_text())))
+    return rows[0], np.array(rows[1:], dtype=float)
+
+
+@pytest.fixture(scope="module")
+def recorded_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("rr")
+    assert main(["run", "--cycles", "2", "--out", str(d / "run"), "--rerun", str(d / "run.rrd"), "--json"]) == 0
+    assert main(["run", "--cycles", "2", "--out", str(d / "plain"), "--json"]) == 0
+    return d
+
+
+def test_run_recording_holds_the_runs_own_numbers(recorded_run):
+    d = recorded_run
+    series, rows = _columns(d / "run.rrd")
+    head, enc = _csv(d / "run" / "encoder.csv")
+    t, flap = series["/plots/angles/flap/encoder"]
+    assert flap.size == enc.shape[0]
+    np.testing.assert_allclose(flap, np.degrees(enc[:, head.index("theta_f")]), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(series["/plots/angles/rotation/encoder"][1], np.degrees(enc[:, head.index("theta_r")]),
+                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(t / 1e9, enc[:, 0] - enc[0, 0], rtol=0, atol=1e-9)     # sim_time in s
+    head, beat = _csv(d / "run" / "cycle.csv")
+    for name in ("F_x", "M_y", "L", "D"):
+        np.testing.assert_allclose(series[f"/beat/{name}/measured"][1], beat[:, head.index(f"measured_{name}")],
+                                   rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(series[f"/beat/{name}/model"][1], beat[:, head.index(f"model_{name}")],
+                                   rtol=1e-12, atol=1e-15)
+    for e in ("/world/stroke_plane", "/world/stroke_plane/circle", "/world/wing", "/world/wing/planform",
+              "/world/wing/leading_edge", "/world/wing/blade_forces", "/world/wing/aero_resultant",
+              "/world/wing/sensor", "/world/wing/sensor/wrench", "/plots/F_x/raw", "/plots/F_x/processed",
+              "/plots/F_x/model", "/plots/lift/measured", "/plots/drag/model", "/plots/power/measured"):
+        assert e in rows, e
+    assert rows["/world/wing"] == rows["/world/wing/blade_forces"] >= 200      # ~100 3D frames per beat
+    assert rows["/plots/F_x/raw"] == enc.shape[0]
+
+
+def test_recording_holds_its_blueprint_and_never_changes_a_run(recorded_run):
+    d = recorded_run
+    assert RrdReader(str(d / "run.rrd")).blueprints()
+    a = json.loads((d / "run" / "run.json").read_text())
+    b = json.loads((d / "plain" / "run.json").read_text())
+    a.pop("wall_s"), b.pop("wall_s")
+    assert a == b
+
+
+def test_thorax_recording(tmp_path):
+    assert main(["thorax", "--out", str(tmp_path / "th"), "--rerun", str(tmp_path / "th.rrd")]) == 0
+    series, rows = _columns(tmp_path / "th.rrd")
+    head, steady = _csv(tmp_path / "th" / "steady.csv")
+    np.testing.assert_allclose(series["/plots/angles/theta_f"][1], steady[:, head.index("theta_f_deg")], atol=1e-9)
+    np.testing.assert_allclose(series["/plots/M_y/aero"][1], steady[:, head.index("aero_My_Nm")], rtol=1e-12)
+    assert "/world/wing/aero_resultant" in rows and RrdReader(str(tmp_path / "th.rrd")).blueprints()
+
+
+def test_strict_mode_raises_on_malformed_logging(tmp_path):
+    from mjflap.viewer import _scalars, open_recording
+    rec = open_recording(str(tmp_path / "x.rrd"))
+    assert rr.strict_mode()
+    with pytest.raises(ValueError):
+        rec.log("bad", rr.Points3D([[0, 0]]), strict=True)           # 2-D points for a 3-D archetype
+    with pytest.raises(ValueError, match="values for"):
+        _scalars(rec, "p", "sim_time", np.arange(3.0), np.arange(4.0))
+    rec.disconnect()
+
+
+def test_bad_rerun_paths_and_view_without_display(tmp_path, capsys, monkeypatch):
+    assert main(["run", "--rerun", str(tmp_path / "nope" / "x.rrd")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    assert main(["run", "--rerun", str(tmp_path / "x.txt")]) == 2
+    assert ".rrd" in capsys.readouterr().err
+    assert main(["view", str(tmp_path / "missing.rrd")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    f = tmp_path / "r.rrd"
+    f.write_bytes(b"")
+    assert main(["view", str(f)]) == 1
+    err = capsys.readouterr().err
+    assert "no display" in err and len(err.strip().splitlines()) == 1
