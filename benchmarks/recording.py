@@ -10,7 +10,7 @@ import tempfile
 import time
 
 from mjflap import KinematicParams, RunConfig, run_flapper
-from mjflap.viewer import close_recording, open_recording, record_run, run_blueprint
+from mjflap.viewer import record_run, run_blueprint, save
 
 REPEATS = 3
 
@@ -26,9 +26,7 @@ def main():
             t0 = time.perf_counter()
             r = run_flapper(KinematicParams(), RunConfig())
             path = os.path.join(tmp, f"r{i}.rrd")
-            rec = open_recording(path)
-            record_run(r, rec)
-            close_recording(rec, run_blueprint())
+            save(path, lambda rec: record_run(r, rec), run_blueprint())
             recorded.append(time.perf_counter() - t0)
             size = os.path.getsize(path)
     a, b = min(plain), min(recorded)

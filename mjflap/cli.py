@@ -105,10 +105,8 @@ def _cmd_run(a):
     _check_rerun(a.rerun)
     result = run_flapper(params, config)
     if a.rerun is not None:
-        from .viewer import close_recording, open_recording, record_run, run_blueprint
-        rec = open_recording(a.rerun)
-        record_run(result, rec)
-        close_recording(rec, run_blueprint())
+        from .viewer import record_run, run_blueprint, save
+        save(a.rerun, lambda rec: record_run(result, rec), run_blueprint())
     obj = result.to_dict()
     if a.out is not None:
         e, b = result.encoder, result.beat
@@ -221,10 +219,8 @@ def _cmd_thorax(a):
     if a.write_harmonics:
         write_harmonics(result)
     if a.rerun is not None:
-        from .viewer import close_recording, open_recording, record_thorax, thorax_blueprint
-        rec = open_recording(a.rerun)
-        record_thorax(result, rec)
-        close_recording(rec, thorax_blueprint())
+        from .viewer import record_thorax, save, thorax_blueprint
+        save(a.rerun, lambda rec: record_thorax(result, rec), thorax_blueprint())
     if a.json:
         print(json.dumps(obj, indent=2, allow_nan=False))
     else:

@@ -249,9 +249,8 @@ def replay(names=None, out: str = "results", physics="paper", model="paper", wor
     run = run_experiments(names, out, physics, model, workers, resume, quick, progress)
     summary = write_outputs(run, os.path.abspath(out), physics, model, quick)
     if rerun is not None:
-        from .viewer import close_recording, open_recording, record_replay, replay_blueprint
-        rec = open_recording(rerun)
-        recorded = record_replay(run["results"], rec)
-        close_recording(rec, replay_blueprint(recorded))
+        from .viewer import record_replay, replay_blueprint, save
+        names = [n for n in run["results"] if run["results"][n].get("points") or n == "thorax"]
+        save(rerun, lambda rec: record_replay(run["results"], rec), replay_blueprint(names))
     summary["wall_s"] = time.perf_counter() - start
     return summary

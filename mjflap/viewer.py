@@ -61,24 +61,56 @@ def _sequence_scalars(rec, path, index, values):
                      columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)), strict=True)
 
 
+_PENDING = {}
+"""recording id -> (temporary file, final path): a recording is written under a temporary name
+and renamed when closed, so a .rrd is either complete or absent."""
+
+
 def open_recording(path: str) -> rr.RecordingStream:
-    """A recording stream saving to ``path`` (the folder must exist; the file is replaced)."""
+    """A recording stream for ``path`` (the folder must exist; an existing file is replaced only
+    when the recording closes)."""
     folder = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(folder):
         raise InputError(f"--rerun {path!r}: folder {folder!r} does not exist")
     if not path.endswith(".rrd"):
         raise InputError(f"--rerun {path!r} must name a .rrd file")
+    if not os.access(folder, os.W_OK):
+        raise InputError(f"--rerun {path!r}: folder {folder!r} is not writable")
     # Strict mode: a malformed archetype or log call raises instead of warning and dropping data.
     rr.set_strict_mode(True)
     rec = rr.RecordingStream(APP_ID)
-    rec.save(path)
+    tmp = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}.tmp")
+    rec.save(tmp)
+    _PENDING[rec.get_recording_id()] = (tmp, os.path.abspath(path))
     return rec
 
 
 def close_recording(rec: rr.RecordingStream, blueprint) -> None:
-    """Send the default blueprint and write the file's footer (rerun writes it on disconnect)."""
+    """Send the default blueprint, write the file's footer (rerun writes it on disconnect) and
+    move the finished file into place."""
     rec.send_blueprint(blueprint)
     rec.disconnect()
+    tmp, final = _PENDING.pop(rec.get_recording_id())
+    os.replace(tmp, final)
+
+
+def abort_recording(rec: rr.RecordingStream) -> None:
+    """Drop an unfinished recording (its temporary file)."""
+    rec.disconnect()
+    tmp, _ = _PENDING.pop(rec.get_recording_id(), (None, None))
+    if tmp and os.path.exists(tmp):
+        os.unlink(tmp)
+
+
+def save(path: str, write, blueprint) -> None:
+    """Open ``path``, call ``write(rec)``, close; on any failure nothing is left behind."""
+    rec = open_recording(path)
+    try:
+        write(rec)
+    except BaseException:
+        abort_recording(rec)
+        raise
+    close_recording(rec, blueprint)
 
 
 def _quaternions(R):

@@ -88,14 +88,25 @@ def test_thorax_recording(tmp_path):
 
 
 def test_strict_mode_raises_on_malformed_logging(tmp_path):
-    from mjflap.viewer import _scalars, open_recording
+    from mjflap.viewer import _scalars, abort_recording, open_recording
     rec = open_recording(str(tmp_path / "x.rrd"))
     assert rr.strict_mode()
     with pytest.raises(ValueError):
         rec.log("bad", rr.Points3D([[0, 0]]), strict=True)           # 2-D points for a 3-D archetype
     with pytest.raises(ValueError, match="values for"):
         _scalars(rec, "p", "sim_time", np.arange(3.0), np.arange(4.0))
-    rec.disconnect()
+    abort_recording(rec)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_failed_recording_leaves_nothing_behind(tmp_path):
+    from mjflap.viewer import run_blueprint, save
+
+    def broken(rec):
+        raise RuntimeError("simulated failure while recording")
+    with pytest.raises(RuntimeError):
+        save(str(tmp_path / "r.rrd"), broken, run_blueprint())
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_bad_rerun_paths_and_view_without_display(tmp_path, capsys, monkeypatch):
