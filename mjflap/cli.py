@@ -75,15 +75,10 @@ def _add_run_args(p):
 
 
 def _check_rerun(path):
-    """Validate --rerun before any work (the folder must exist, the name end in .rrd)."""
-    import os
-    if path is None:
-        return
-    if not path.endswith(".rrd"):
-        raise InputError(f"--rerun {path!r} must name a .rrd file")
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise InputError(f"--rerun {path!r}: folder {folder!r} does not exist")
+    """Validate --rerun before any work."""
+    if path is not None:
+        from .viewer import check_rrd_path
+        check_rrd_path(path)
 
 
 def _params_from(a):
@@ -104,9 +99,6 @@ def _cmd_run(a):
         check_out_dir(a.out, "run.json")
     _check_rerun(a.rerun)
     result = run_flapper(params, config)
-    if a.rerun is not None:
-        from .viewer import record_run, run_blueprint, save
-        save(a.rerun, lambda rec: record_run(result, rec), run_blueprint())
     obj = result.to_dict()
     if a.out is not None:
         e, b = result.encoder, result.beat
@@ -119,6 +111,9 @@ def _cmd_run(a):
             "cycle.csv": csv_text(["t_over_T"] + [f"measured_{n}" for n in names] + [f"model_{n}" for n in names],
                                   [b.t_over_T] + [b.measured[n] for n in names] + [b.model[n] for n in names]),
         })
+    if a.rerun is not None:       # after --out: a recording failure never costs the run's files
+        from .viewer import record_run, run_blueprint, save
+        save(a.rerun, lambda rec: record_run(result, rec), run_blueprint())
     if a.json:
         print(json.dumps(obj, indent=2, allow_nan=False))
     else:
@@ -364,7 +359,7 @@ def _cmd_experiment(a):
 def _cmd_view(a):
     from .viewer import view
     view(a.file)
-    print(f"mjflap view: opened {a.file} in the rerun viewer")
+    print(f"mjflap view: started the rerun viewer on {a.file}")
 
 
 def _cmd_models(a):

@@ -88,6 +88,7 @@ class RunTrace:
     Attributes:
         t: (n,) s, simulation time.
         theta: (n, 2) rad, true joint angles (flap, rotation).
+        dtheta: (n, 2) rad/s, true joint rates.
         reference: (n, 2) rad, servo references.
         raw_sensor: (n, 6) N, N m, the F/T reading (noise, quantisation), sensor-site frame.
         measured: the processed aerodynamic wrench, wing frame, about B.
@@ -99,6 +100,7 @@ class RunTrace:
     """
     t: np.ndarray
     theta: np.ndarray
+    dtheta: np.ndarray
     reference: np.ndarray
     raw_sensor: np.ndarray
     measured: object
@@ -230,7 +232,7 @@ def run_flapper(params: KinematicParams | None = None, config: RunConfig | None 
         measured=analysis.cycle_metrics(ms, strips, config.rho, f, params.theta_f),
         model=analysis.cycle_metrics(mm, strips, config.rho, f, params.theta_f),
         beat=beat, encoder=motion, encoder_angles=enc[keep].copy(), wall_s=time.perf_counter() - start,
-        trace=RunTrace(t=rec.t[keep], theta=rec.theta[keep], reference=rec.reference[keep], raw_sensor=raw[keep],
+        trace=RunTrace(t=rec.t[keep], theta=rec.theta[keep], dtheta=rec.dtheta[keep], reference=rec.reference[keep], raw_sensor=raw[keep],
                        measured=measured_w, model=model_w,
                        truth=WingWrench(rec.aero_force[keep], rec.aero_moment[keep]),
                        series_measured=ms, series_model=mm, sensor_pos=pos, sensor_rot=rot, strips=strips))

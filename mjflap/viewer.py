@@ -9,8 +9,9 @@ Entities (world frame z up, SI units, angles in deg in the plots):
     world/wing                    the wing's pose (Transform3D per frame, 3D_FRAMES_PER_BEAT a beat)
     world/wing/planform           static mesh of the planform, wing frame
     world/wing/leading_edge       static: the leading edge = rotation axis y_w
-    world/wing/blade_forces       per-strip aerodynamic force arrows (physics model, true state)
-    world/wing/aero_resultant     the resultant aerodynamic force at its centre of pressure
+    world/wing/blade_forces       per-strip aerodynamic force arrows at each strip's own load point
+                                  (the physics model on the true angles and rates)
+    world/wing/aero_resultant     the applied resultant at the force-weighted centroid of the strip loads
     world/wing/sensor             static: the F/T sensor site; .../sensor/wrench the measured force
     plots/angles/{flap,rotation}/{reference,encoder}             deg, sim_time
     plots/{F_x,M_y,M_z}/{raw,processed,model}                    N or N m, wing frame, sim_time
@@ -18,8 +19,14 @@ Entities (world frame z up, SI units, angles in deg in the plots):
     beat/{F_x,F_z,M_y,M_z,L,D}/{measured,model}                  the averaged beat, beat_phase
     sweeps/NAME/{CL,CD,L_over_D}/{measured,model}                one row per point, sweep_index
     sweeps/NAME/points                                           the points' parameters (text)
-Timelines: ``sim_time`` (duration, s of simulated time), ``beat_phase`` (duration in which
-1 s stands for one beat, i.e. t/T), ``sweep_index`` (sequence).
+    sweeps/NAME/beats/ID/{L,D,F_x}/{measured,model}              stored beats, beat_phase
+    sweeps/thorax/{theta_f,theta_r,theta_e}_deg                  the thorax's steady beat, beat_phase
+The thorax recording uses world/... as above and plots/angles/{theta_e,theta_f,theta_r} (deg),
+plots/{F_x,M_y,M_z}/aero (N, N m) and plots/power/drive (W) on sim_time.
+Timelines: ``sim_time`` (duration, s of simulated time, as in the CSV outputs), ``beat_phase``
+(duration in which 1 s stands for one beat, i.e. t/T), ``sweep_index`` (sequence).
+Blueprints: runs and the thorax open with a 3D view beside the time series; a replay with a
+grid of its sweeps.
 """
 from __future__ import annotations
 
@@ -28,6 +35,7 @@ import os
 import shutil
 import subprocess
 import sys
+import tempfile
 
 import numpy as np
 import rerun as rr
@@ -66,38 +74,66 @@ _PENDING = {}
 and renamed when closed, so a .rrd is either complete or absent."""
 
 
-def open_recording(path: str) -> rr.RecordingStream:
-    """A recording stream for ``path`` (the folder must exist; an existing file is replaced only
-    when the recording closes)."""
-    folder = os.path.dirname(os.path.abspath(path))
+def check_rrd_path(path: str) -> str:
+    """Validate a --rerun target before any work: a .rrd name with a stem, in an existing folder
+    where a file can really be created, and not a folder itself. Returns the absolute path."""
+    name = os.path.basename(path)
+    if not name.endswith(".rrd") or name == ".rrd":
+        raise InputError(f"--rerun {path!r} must name a .rrd file (e.g. run.rrd)")
+    full = os.path.abspath(path)
+    folder = os.path.dirname(full)
     if not os.path.isdir(folder):
         raise InputError(f"--rerun {path!r}: folder {folder!r} does not exist")
-    if not path.endswith(".rrd"):
-        raise InputError(f"--rerun {path!r} must name a .rrd file")
-    if not os.access(folder, os.W_OK):
-        raise InputError(f"--rerun {path!r}: folder {folder!r} is not writable")
+    if os.path.isdir(full):
+        raise InputError(f"--rerun {path!r} is a folder")
+    try:
+        # os.access says yes to root everywhere; only creating a file tells the truth.
+        fd, probe = tempfile.mkstemp(dir=folder, prefix=".mjflap-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as e:
+        raise InputError(f"--rerun {path!r}: cannot create files in {folder!r} ({e.strerror})") from None
+    return full
+
+
+def open_recording(path: str) -> rr.RecordingStream:
+    """A recording stream for ``path``, written under a temporary name until it closes."""
+    final = check_rrd_path(path)
+    previous = rr.strict_mode()
     # Strict mode: a malformed archetype or log call raises instead of warning and dropping data.
     rr.set_strict_mode(True)
     rec = rr.RecordingStream(APP_ID)
-    tmp = os.path.join(folder, f".{os.path.basename(path)}.{os.getpid()}.tmp")
-    rec.save(tmp)
-    _PENDING[rec.get_recording_id()] = (tmp, os.path.abspath(path))
+    tmp = os.path.join(os.path.dirname(final), f".{os.path.basename(final)}.{os.getpid()}.tmp")
+    try:
+        rec.save(tmp)
+    except RuntimeError as e:
+        rr.set_strict_mode(previous)
+        raise InputError(f"--rerun {path!r}: {str(e).splitlines()[0]}") from None
+    _PENDING[rec.get_recording_id()] = (tmp, final, previous)
     return rec
 
 
 def close_recording(rec: rr.RecordingStream, blueprint) -> None:
     """Send the default blueprint, write the file's footer (rerun writes it on disconnect) and
-    move the finished file into place."""
-    rec.send_blueprint(blueprint)
-    rec.disconnect()
-    tmp, final = _PENDING.pop(rec.get_recording_id())
-    os.replace(tmp, final)
+    move the finished file into place; on failure the temporary file is removed."""
+    tmp, final, previous = _PENDING.pop(rec.get_recording_id())
+    try:
+        rec.send_blueprint(blueprint)
+        rec.disconnect()
+        os.replace(tmp, final)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    finally:
+        rr.set_strict_mode(previous)
 
 
 def abort_recording(rec: rr.RecordingStream) -> None:
     """Drop an unfinished recording (its temporary file)."""
     rec.disconnect()
-    tmp, _ = _PENDING.pop(rec.get_recording_id(), (None, None))
+    tmp, _, previous = _PENDING.pop(rec.get_recording_id(), (None, None, rr.strict_mode()))
+    rr.set_strict_mode(previous)
     if tmp and os.path.exists(tmp):
         os.unlink(tmp)
 
@@ -148,14 +184,23 @@ def _pose_columns(rec, t, beta, theta_f, theta_r):
                      strict=True)
 
 
-def _strip_forces(model, strips, rho, theta_r, dthf, dthr, ddthf, ddthr):
-    """(frames, N, 3) N per-strip aerodynamic force, wing frame, and (N, 3) their application points."""
+def _strip_loads(model, strips, rho, theta_r, dthf, dthr, ddthf, ddthr):
+    """Per-strip loads of ``model``: (frames, N, 3) N force and (frames, N, 3) m application
+    points, wing frame. A strip's point is where its own force gives its own moment about B:
+    (0, r_i, -x_i) with x_i = -M_y / F_x (every model's strip force has F_y = 0 and acts on the
+    chord line x_w = 0, so M_y = -x_i F_x whatever F_z is)."""
     from .wing import Strips
-    out = np.zeros((theta_r.size, strips.n, 3))
+    n = theta_r.size
+    force, point = np.zeros((n, strips.n, 3)), np.zeros((n, strips.n, 3))
     for i in range(strips.n):
         one = Strips(r=strips.r[i:i + 1].copy(), c=strips.c[i:i + 1].copy(), dr=strips.dr[i:i + 1].copy())
-        out[:, i, :] = model.wrench(one, rho, theta_r, dthf, dthr, ddthf, ddthr).force
-    return out
+        w = model.wrench(one, rho, theta_r, dthf, dthr, ddthf, ddthr)
+        force[:, i, :] = w.force
+        fx = w.force[:, 0]
+        x = np.where(np.abs(fx) > 1e-15, -w.moment[:, 1] / np.where(fx == 0, 1.0, fx), 0.5 * strips.c[i])
+        point[:, i, 1] = strips.r[i]
+        point[:, i, 2] = -np.clip(x, 0.0, strips.c[i])
+    return force, point
 
 
 def _arrows(rec, path, t, origins, vectors, color):
@@ -166,13 +211,13 @@ def _arrows(rec, path, t, origins, vectors, color):
     rec.send_columns(path, indexes=[rr.TimeColumn(SIM_TIME, duration=t)], columns=cols, strict=True)
 
 
-def _centre_of_pressure(force, moment, length, chord):
-    """(frames, 3) wing-frame point where the resultant normal force gives the moment about B."""
-    fx = force[:, 0]
-    safe = np.where(np.abs(fx) > 1e-12, fx, np.inf)
-    r_cp = np.clip(-moment[:, 2] / safe, 0.0, length)
-    x_cp = np.clip(-moment[:, 1] / safe, 0.0, chord)
-    return np.stack([0 * fx, r_cp, -x_cp], 1)
+def _centre_of_pressure(strip_force, strip_point):
+    """(frames, 3) the centre of pressure drawn for the resultant: the centroid of the strips'
+    load points weighted by their force magnitudes (defined even when the resultant's normal
+    component passes through zero, where -M/F_x is not)."""
+    w = np.linalg.norm(strip_force, axis=2)
+    tot = np.sum(w, axis=1, keepdims=True)
+    return np.sum(strip_point * w[:, :, None], axis=1) / np.where(tot > 0, tot, 1.0)
 
 
 def record_run(result, rec: rr.RecordingStream, prefix: str = "") -> None:
@@ -185,7 +230,7 @@ def record_run(result, rec: rr.RecordingStream, prefix: str = "") -> None:
         raise ValueError("the run holds no trace to record")
     planform = load_planform(result.config.planform)
     beta = result.params.beta
-    t = tr.t - tr.t[0]
+    t = tr.t                                   # simulation time, as in encoder.csv
     _static_geometry(_Prefixed(rec, p), planform, beta, tr.sensor_pos)
     # 3D frames, decimated
     N = result.beat.t_over_T.size
@@ -195,14 +240,13 @@ def record_run(result, rec: rr.RecordingStream, prefix: str = "") -> None:
     _pose_columns(_Prefixed(rec, p), t[k], beta, tr.theta[k, 0], tr.theta[k, 1])
     model = get_model(result.config.physics)
     strips = tr.strips
-    dF = _strip_forces(model, strips, result.config.rho, tr.theta[k, 1], e.dtheta_f[k], e.dtheta_r[k],
-                       e.ddtheta_f[k], e.ddtheta_r[k])
-    F, M = tr.truth.force[k], tr.truth.moment[k]
+    # true angles and rates; accelerations (added mass only) from the encoder pipeline
+    dF, pts = _strip_loads(model, strips, result.config.rho, tr.theta[k, 1], tr.dtheta[k, 0], tr.dtheta[k, 1],
+                           e.ddtheta_f[k], e.ddtheta_r[k])
+    F = tr.truth.force[k]
     scale = ARROW_LENGTH / max(float(np.max(np.linalg.norm(F, axis=1))), 1e-12)
-    c_my = 0.5
-    pts = np.stack([0 * strips.r, strips.r, -c_my * strips.c], 1)
-    _arrows(rec, p + "world/wing/blade_forces", t[k], np.broadcast_to(pts, dF.shape), dF * scale, [230, 80, 40])
-    cop = _centre_of_pressure(F, M, strips.length, float(np.max(strips.c)))
+    _arrows(rec, p + "world/wing/blade_forces", t[k], pts, dF * scale, [230, 80, 40])
+    cop = _centre_of_pressure(dF, pts)
     _arrows(rec, p + "world/wing/aero_resultant", t[k], cop[:, None, :], (F * scale)[:, None, :], [200, 0, 0])
     meas = tr.measured.force[k]
     _arrows(rec, p + "world/wing/sensor/wrench", t[k], np.broadcast_to(tr.sensor_pos, meas.shape)[:, None, :],
@@ -257,15 +301,22 @@ def run_blueprint(prefix: str = "") -> rrb.Blueprint:
 
 def record_thorax(result, rec: rr.RecordingStream) -> None:
     """The thorax model's steady beat (ThoraxResult) into ``rec``."""
+    from .aero import get_model
     s = result.steady
-    t = s.t - s.t[0]
+    t = s.t                                    # simulation time of the steady beat
     _static_geometry(rec, _planform_of(result), math.radians(result.params.beta_deg))
     step = max(1, s.t.size // FRAMES_PER_BEAT)
     k = np.arange(0, t.size, step)
     _pose_columns(rec, t[k], math.radians(result.params.beta_deg), s.theta[k, 0], s.theta[k, 1])
-    F, M = s.aero_force[k], s.aero_moment[k]
+    F = s.aero_force[k]
     scale = ARROW_LENGTH / max(float(np.max(np.linalg.norm(F, axis=1))), 1e-12)
-    cop = _centre_of_pressure(F, M, result.strips.length, float(np.max(result.strips.c)))
+    if result.physics == "none":
+        cop = np.zeros((k.size, 3))
+    else:
+        z = np.zeros(k.size)
+        dF, pts = _strip_loads(get_model(result.physics), result.strips, 1.2, s.theta[k, 1], s.dtheta[k, 0],
+                               s.dtheta[k, 1], z, z)
+        cop = _centre_of_pressure(dF, pts)
     _arrows(rec, "world/wing/aero_resultant", t[k], cop[:, None, :], (F * scale)[:, None, :], [200, 0, 0])
     for name, v in (("theta_e", s.theta_e), ("theta_f", s.theta[:, 0]), ("theta_r", s.theta[:, 1])):
         _scalars(rec, f"plots/angles/{name}", SIM_TIME, t, np.degrees(v))
@@ -336,8 +387,16 @@ def has_display() -> bool:
 
 def view(path: str) -> None:
     """Open ``path`` in the rerun viewer, or explain why not. Never starts a viewer headless."""
+    if os.path.isdir(path):
+        raise InputError(f"recording {path!r} is a folder, not a .rrd file")
     if not os.path.isfile(path):
         raise InputError(f"recording {path!r} does not exist")
+    try:
+        from rerun.chunk import RrdReader
+        if not RrdReader(path).recordings():
+            raise ValueError("no recording")
+    except Exception:
+        raise InputError(f"{path!r} is not a rerun recording (.rrd written by rerun-sdk 0.41)") from None
     if not has_display():
         raise UnavailableError(f"no display here (DISPLAY and WAYLAND_DISPLAY are unset): copy {path!r} to a machine with "
                          "one and open it there with `rerun FILE.rrd` (rerun-sdk 0.41.0)")

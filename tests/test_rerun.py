@@ -53,7 +53,7 @@ def test_run_recording_holds_the_runs_own_numbers(recorded_run):
     np.testing.assert_allclose(flap, np.degrees(enc[:, head.index("theta_f")]), rtol=0, atol=1e-9)
     np.testing.assert_allclose(series["/plots/angles/rotation/encoder"][1], np.degrees(enc[:, head.index("theta_r")]),
                                rtol=0, atol=1e-9)
-    np.testing.assert_allclose(t / 1e9, enc[:, 0] - enc[0, 0], rtol=0, atol=1e-9)     # sim_time in s
+    np.testing.assert_allclose(t / 1e9, enc[:, 0], rtol=0, atol=1e-9)     # sim_time: the CSV's own clock
     head, beat = _csv(d / "run" / "cycle.csv")
     for name in ("F_x", "M_y", "L", "D"):
         np.testing.assert_allclose(series[f"/beat/{name}/measured"][1], beat[:, head.index(f"measured_{name}")],
@@ -114,12 +114,22 @@ def test_bad_rerun_paths_and_view_without_display(tmp_path, capsys, monkeypatch)
     assert "does not exist" in capsys.readouterr().err
     assert main(["run", "--rerun", str(tmp_path / "x.txt")]) == 2
     assert ".rrd" in capsys.readouterr().err
+    assert main(["run", "--rerun", str(tmp_path / ".rrd")]) == 2
+    (tmp_path / "d.rrd").mkdir()
+    assert main(["run", "--rerun", str(tmp_path / "d.rrd")]) == 2
+    assert "is a folder" in capsys.readouterr().err
+    assert main(["run", "--rerun", "/proc/x.rrd"]) == 2
+    assert "cannot create" in capsys.readouterr().err
+    (tmp_path / "junk.rrd").write_bytes(b"not a recording")
+    assert main(["view", str(tmp_path / "junk.rrd")]) == 2
+    assert "not a rerun recording" in capsys.readouterr().err
     assert main(["view", str(tmp_path / "missing.rrd")]) == 2
     assert "does not exist" in capsys.readouterr().err
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    from mjflap.viewer import run_blueprint, save
     f = tmp_path / "r.rrd"
-    f.write_bytes(b"")
+    save(str(f), lambda rec: rec.log("x", rr.Points3D([[0, 0, 0]]), static=True), run_blueprint())
     assert main(["view", str(f)]) == 1
     err = capsys.readouterr().err
     assert "no display" in err and len(err.strip().splitlines()) == 1
