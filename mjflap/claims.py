@@ -318,22 +318,25 @@ def _argmax_alpha(g, key):
     return _par(g, "alpha_deg")[int(np.nanargmax(_m(g, key)))]
 
 
+def _peak_alpha(results, key, lo, hi, margin):
+    """Verdict on where ``key`` peaks over alpha*, for every phi_r: within [lo, hi] deg, or within
+    ``margin`` of it for "partly"."""
+    at = {phi: _argmax_alpha(g, key) for phi, g in sorted(_exp3(results).items())}
+    ok = sum(lo <= a <= hi for a in at.values())
+    near = sum(lo - margin <= a <= hi + margin for a in at.values())
+    verdict = REPRODUCED if ok == len(at) else (PARTLY if near > 0 else NOT)
+    label = "L/D" if key == "L_over_D" else "C_L"
+    return verdict, f"alpha* of max measured {label} by phi_r: " + ", ".join(f"{k:g}: {v:g} deg" for k, v in at.items())
+
+
 @claim("exp3-ld-max", "The maximum L/D occurs between alpha* = 15 and 20 deg.", "Sec. IV.D, Fig. 11", ["exp3"])
 def _exp3_ld(results):
-    at = {phi: _argmax_alpha(g, "L_over_D") for phi, g in sorted(_exp3(results).items())}
-    ok = sum(15 <= a <= 20 for a in at.values())
-    near = sum(10 <= a <= 25 for a in at.values())
-    verdict = REPRODUCED if ok == len(at) else (PARTLY if near > 0 else NOT)
-    return verdict, "alpha* of max measured L/D by phi_r: " + ", ".join(f"{k:g}: {v:g} deg" for k, v in at.items())
+    return _peak_alpha(results, "L_over_D", 15, 20, 5)
 
 
 @claim("exp3-cl-max", "The maximum C_L occurs at alpha* = 55 deg.", "Sec. IV.D, Fig. 11", ["exp3"])
 def _exp3_cl(results):
-    at = {phi: _argmax_alpha(g, "CL") for phi, g in sorted(_exp3(results).items())}
-    ok = sum(50 <= a <= 60 for a in at.values())
-    near = sum(45 <= a <= 65 for a in at.values())
-    verdict = REPRODUCED if ok == len(at) else (PARTLY if near > 0 else NOT)
-    return verdict, "alpha* of max measured C_L by phi_r: " + ", ".join(f"{k:g}: {v:g} deg" for k, v in at.items())
+    return _peak_alpha(results, "CL", 50, 60, 5)
 
 
 @claim("exp3-delayed-flip", "A delayed flip (phi_r < 0) lowers both L/D and C_L.", "Sec. IV.D", ["exp3"])
