@@ -229,7 +229,7 @@ def _thorax_table(r, wrote) -> str:
              f"physics {r.physics}",
              f"  steady after {r.cycles} beats (change {r.change_deg:.2g} deg < {r.tolerance_deg:g} deg)",
              f"  f = {r.f:.4f} Hz   Re = {r.Re:.0f}   K = {r.K:.4f}   wing span {r.strips.length:g} m",
-             f"  Theta_f (c_1)   {r.theta_f_deg:9.3f} deg    peak {obj_peak(r):.3f} deg",
+             f"  Theta_f (c_1)   {r.theta_f_deg:9.3f} deg    peak {r.stroke_peak_deg:.3f} deg",
              f"  c_2/c_1, c_3/c_1 {h.c[1] / h.c[0]:9.4f} {h.c[2] / h.c[0]:9.4f}    fit residual {math.degrees(h.residual_rms):.3f} deg RMS"]
     if rot is None:
         lines.append("  rotation: no flip")
@@ -250,22 +250,6 @@ def _thorax_table(r, wrote) -> str:
     return "\n".join(lines)
 
 
-def _progress_printer(stream=None):
-    """Per-step progress: a rewritten line on a terminal, plain lines otherwise."""
-    stream = stream or sys.stderr
-    tty = stream.isatty()
-
-    def report(done, total, label):
-        if tty:
-            bar = "#" * int(30 * done / total)
-            print(f"\r  [{bar:<30}] {done}/{total} {label:<50}", end="", file=stream, flush=True)
-            if done == total and label.endswith("calibrated"):
-                print(file=stream)
-        else:
-            print(f"  {done}/{total} {label}", file=stream, flush=True)
-    return report
-
-
 def _cmd_compare(a):
     from .atomic import check_out_dir, write_dir
     from .compare import calibration_rows, compare_models, compare_rows, rows_text
@@ -279,7 +263,7 @@ def _cmd_compare(a):
         raise InputError(f"cycles = {a.cycles} is outside the allowed range [1, 100]")
     check_out_dir(a.out, "compare.json")
     result = compare_models(physics, model=a.model, cycles=a.cycles, with_calibration=not a.no_calibration,
-                            progress=_progress_printer())
+                            progress=_sweep_progress())
     obj = result.to_dict()
     files = {"compare.json": json.dumps(obj, indent=2, allow_nan=True) + "\n",
              "compare.csv": rows_text(*compare_rows(result)),
@@ -373,10 +357,6 @@ def _cmd_models(a):
         print(f"{d['name']}\n  source: {d['source']}\n  coefficients: {coeffs}")
         if d["notes"]:
             print(f"  notes: {d['notes']}")
-
-
-def obj_peak(r) -> float:
-    return math.degrees(0.5 * float(r.steady.theta[:, 0].max() - r.steady.theta[:, 0].min()))
 
 
 def main(argv=None) -> int:

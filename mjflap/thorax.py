@@ -95,6 +95,11 @@ class ThoraxResult:
         """Theta_f = c_1, deg."""
         return math.degrees(float(self.harmonics.c[0]))
 
+    @property
+    def stroke_peak_deg(self) -> float:
+        """deg, half the peak-to-peak flap angle of the steady beat."""
+        return math.degrees(0.5 * float(np.ptp(self.steady.theta[:, 0])))
+
     def to_dict(self) -> dict:
         rot = self.rotation
         e = self.energy
@@ -103,7 +108,7 @@ class ThoraxResult:
             "cycles": self.cycles, "change_deg": self.change_deg, "tolerance_deg": self.tolerance_deg,
             "f": self.f, "T": 1.0 / self.f, "Re": self.Re, "K": self.K,
             "Theta_f_deg": self.theta_f_deg,
-            "stroke_peak_deg": math.degrees(0.5 * float(np.ptp(self.steady.theta[:, 0]))),
+            "stroke_peak_deg": self.stroke_peak_deg,
             "harmonics": self.harmonics.to_dict(),
             "flapper_harmonics": [{"n": n + 1, "c_over_c1": a, "theta_n_rad": p}
                                   for n, (a, p) in enumerate(self.harmonics.normalised())],
