@@ -20,6 +20,8 @@ from .atomic import write_text
 from .errors import InputError, SimulationError
 
 BEAT_SIGNALS = ("F_x", "F_z", "M_y", "M_z", "L", "D")
+COARSE_BEAT_SAMPLES = 100
+"""Samples of the coarse averaged beat every point file keeps (L, D, F_x; for recordings)."""
 
 
 def default_workers() -> int:
@@ -46,8 +48,12 @@ def fly_point(task: dict) -> dict:
            "physics": config.physics, "model_name": config.model, "cycles": config.cycles,
            "f": r.f, "Re": r.Re, "K": r.K, "tracking_rms_deg": r.tracking_rms_deg,
            "measured": r.measured.to_dict(), "model": r.model.to_dict(), "wall_s": r.wall_s}
+    N = r.beat.t_over_T.size
+    idx = np.linspace(0, N, min(N, COARSE_BEAT_SAMPLES), endpoint=False).astype(int)
+    out["beat_coarse"] = {"t_over_T": r.beat.t_over_T[idx].tolist(),
+                          **{side: {k: getattr(r.beat, side)[k][idx].tolist() for k in ("F_x", "L", "D")}
+                             for side in ("measured", "model")}}
     if task.get("beats"):
-        N = r.beat.t_over_T.size
         e = r.encoder
         out["beat"] = {"t_over_T": r.beat.t_over_T.tolist(),
                        "measured": {k: r.beat.measured[k].tolist() for k in BEAT_SIGNALS},

@@ -19,7 +19,7 @@ Entities (world frame z up, SI units, angles in deg in the plots):
     beat/{F_x,F_z,M_y,M_z,L,D}/{measured,model}                  the averaged beat, beat_phase
     sweeps/NAME/{CL,CD,L_over_D}/{measured,model}                one row per point, sweep_index
     sweeps/NAME/points                                           the points' parameters (text)
-    sweeps/NAME/beats/ID/{L,D,F_x}/{measured,model}              stored beats, beat_phase
+    sweeps/NAME/beats/ID/{L,D,F_x}/{measured,model}              each point's averaged beat, beat_phase
     sweeps/thorax/{theta_f,theta_r,theta_e}_deg                  the thorax's steady beat, beat_phase
 The thorax recording uses world/... as above and plots/angles/{theta_e,theta_f,theta_r} (deg),
 plots/{F_x,M_y,M_z}/aero (N, N m) and plots/power/drive (W) on sim_time.
@@ -358,7 +358,7 @@ def record_replay(results: dict, rec: rr.RecordingStream) -> list:
         text = [f"{i}: {pt['id']} (physics {pt['physics']})" for i, pt in enumerate(pts)]
         rec.log(f"sweeps/{name}/points", rr.TextDocument("\n".join(text)), static=True, strict=True)
         for i, pt in enumerate(pts):
-            b = pt.get("beat")
+            b = pt.get("beat") or pt.get("beat_coarse")
             if b is None:
                 continue
             for side in ("measured", "model"):

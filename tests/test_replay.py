@@ -146,6 +146,9 @@ def test_replay_recording_holds_every_experiment(quick_replay):
         assert any(e.startswith(f"/sweeps/{name}") for e in rows), name
     exp2 = json.loads((out / "exp2.json").read_text())["points"]
     assert rows["/sweeps/exp2/CL/measured"] == len(exp2)           # one row per sweep point
+    # every point's (coarse) averaged beat is selectable as its own entity
+    for p in exp2:
+        assert rows[f"/sweeps/exp2/beats/{p['id']}/L/measured"] == 100
 
 
 def test_quick_replay_matches_its_golden_results(quick_replay):
