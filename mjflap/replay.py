@@ -11,7 +11,6 @@ Layout of an output folder (default results/):
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 
@@ -23,7 +22,7 @@ from .atomic import STAMP, check_out_dir, write_text
 from .calibration import Beat, identify
 from .errors import InputError
 from .experiments import Experiment, experiment_names, load_experiment
-from .optimise import W2_OVER_W1, Optimum, optimise_all
+from .optimise import W2_OVER_W1, optimise_all
 from .sweep import check_workers, results_in_order, run_points
 from .wing import AIR_DENSITY, DEFAULT_STRIPS, load_planform
 

@@ -139,11 +139,6 @@ def results_in_order(tasks: list, results: dict) -> list:
     return [results[t["id"]] for t in tasks]
 
 
-def as_array(points: list, side: str, key: str) -> np.ndarray:
-    """(n,) metric ``key`` of ``side`` ('measured' or 'model') over points (None -> nan)."""
-    return np.array([np.nan if p[side][key] is None else p[side][key] for p in points], dtype=float)
-
-
 def stderr_progress():
     """A progress reporter: a bar on a terminal, one line per point otherwise."""
     tty = sys.stderr.isatty()

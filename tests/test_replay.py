@@ -15,7 +15,7 @@ from mjflap import golden
 from mjflap.errors import InputError
 from mjflap.experiments import experiment_names, kinematics, load_experiment
 from mjflap.optimise import ModelEvaluator, optimise_beta
-from mjflap.sweep import fly_point, run_points
+from mjflap.sweep import run_points
 from mjflap.wing import frequency_for_reynolds, load_planform, reduced_frequency
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
