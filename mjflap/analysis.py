@@ -1,7 +1,10 @@
 """Cycle metrics of a wrench history (Eqs. 8, 10, 20, 21) and the analysis model's evaluation.
 
 Power follows docs/paper-notes: Section V's "power required" is the negative of Eq. 10's
-M . omega, so P_rot = -M_y dtheta_r and P_flap = -M_z dtheta_f cos theta_r (W).
+M . omega, so P_rot = -M_y dtheta_r and P_flap = -(M_z cos theta_r - M_x sin theta_r) dtheta_f (W),
+omega = (-dtheta_f sin theta_r, dtheta_r, dtheta_f cos theta_r) in the wing frame (Eq. 2). The
+paper's Eq. 10 drops the M_x term because its model has M_x = 0; models with chordwise forces
+(Sane & Dickinson, MuJoCo's fluid) do not, and the measured M_x is not exactly zero either.
 """
 from __future__ import annotations
 
@@ -26,7 +29,7 @@ class ForceSeries:
         Fv: (n,) N, vertical force: z_o component of R_o^s R_s^1 R_1^w F (z_o up).
         Fh: (n,) N, horizontal force: x_o component.
         P_rot: (n,) W, power required to rotate, -M_y dtheta_r.
-        P_flap: (n,) W, power required to flap, -M_z dtheta_f cos theta_r.
+        P_flap: (n,) W, power required to flap, -(M_z cos theta_r - M_x sin theta_r) dtheta_f.
     """
     L: np.ndarray
     D: np.ndarray
@@ -77,7 +80,7 @@ def force_series(wrench: WingWrench, motion: WingMotion) -> ForceSeries:
     inertial = np.einsum("ij,nj->ni", rot_y(motion.beta), np.einsum("nij,nj->ni", rot_z(motion.theta_f), frame1))
     return ForceSeries(L=frame1[:, 2], D=frame1[:, 0], Fv=inertial[:, 2], Fh=inertial[:, 0],
                        P_rot=-M[:, 1] * motion.dtheta_r,
-                       P_flap=-M[:, 2] * motion.dtheta_f * np.cos(motion.theta_r))
+                       P_flap=-(M[:, 2] * np.cos(motion.theta_r) - M[:, 0] * np.sin(motion.theta_r)) * motion.dtheta_f)
 
 
 def force_scale(strips: Strips, rho: float, f: float, theta_f: float) -> float:

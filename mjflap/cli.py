@@ -130,10 +130,16 @@ def _run_table(r) -> str:
              "",
              f"  {'metric':<12}{'unit':<6}{'measured':>14}{'model':>14}{'diff %':>9}"]
     m, q = r.measured.to_dict(), r.model.to_dict()
+    # A relative difference means nothing where the model value is ~0 on its own scale (e.g.
+    # F_h of a symmetric stroke): those rows print n/a.
+    scale = {"N": abs(_num(q["D"])), "W": abs(_num(q["P_total"])), "-": 1.0}
     for k, u in METRIC_UNITS.items():
         mk, qk = _num(m[k]), _num(q[k])
-        diff = 100 * (mk / qk - 1) if abs(qk) > 1e-6 else float("nan")
-        lines.append(f"  {k:<12}{u:<6}{mk:>14.6g}{qk:>14.6g}{diff:>9.2f}")
+        if abs(qk) > 1e-3 * scale[u] and abs(qk) > 0:
+            diff = f"{100 * (mk / qk - 1):>9.2f}"
+        else:
+            diff = f"{'n/a':>9}"
+        lines.append(f"  {k:<12}{u:<6}{mk:>14.6g}{qk:>14.6g}{diff}")
     lines.append(f"  wall time {r.wall_s:.2f} s")
     return "\n".join(lines)
 

@@ -211,6 +211,8 @@ def write_outputs(run: dict, out: str, physics: str, model: str, quick: bool) ->
                        **({"calibration": r["calibration"]} if "calibration" in r else {}),
                        **({"exp4": r["exp4"], "optima": r["optima"]} if "exp4" in r else {})}, indent=1) + "\n")
             write_text(os.path.join(out, f"{exp.name}.csv"), _table_csv(r["points"]))
+    if "thorax" in results:
+        write_text(os.path.join(out, "thorax.json"), json.dumps(results["thorax"], indent=1) + "\n")
     for name, png in figures.replay_figures(results).items():
         write_text(os.path.join(out, name), png)
     verdicts = claims_mod.evaluate(results, [c for e in exps for c in e.claims])

@@ -137,3 +137,12 @@ def test_bad_parameters_are_refused(tmp_path):
     good = tmp_path / "q.json"
     good.write_text('{"kr3": 0.2, "theta_e_deg": 25}')
     assert load_thorax_params(str(good)) == ThoraxParams(kr3=0.2, theta_e_deg=25)
+
+
+@pytest.mark.parametrize("physics", ["sane-dickinson", "mujoco-fluid"])
+def test_power_required_is_the_full_minus_m_dot_omega(physics):
+    """Models with chordwise forces have M_x != 0: the cycle power of analysis.force_series must
+    still equal the energy balance's -M . omega (a review found P_flap missing the M_x term)."""
+    r = simulate_thorax(physics=physics)
+    assert r.metrics.P_total == pytest.approx(r.energy.aero, rel=1e-9)
+    assert abs(r.energy.mismatch) < 0.01

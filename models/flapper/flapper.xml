@@ -22,7 +22,8 @@
        xfrc_applied, and MuJoCo's own fluid forces would count the air twice. Euler keeps the
        accelerations seen by the force/torque sensor consistent with the integrated motion
        (actuator kv is integrated explicitly; there is no joint damping). The timestep is
-       replaced at load time by T / round(T / 2e-4 s), a whole number of steps per beat. -->
+       replaced at load time by T / (4 round(T / 2e-4 s)): 4 physics steps per ~5 kHz DAQ sample,
+       a whole number of both per beat. -->
   <option timestep="2e-4" integrator="Euler" gravity="0 0 -9.81" density="0" viscosity="0"/>
 
   <default>
@@ -39,9 +40,10 @@
       <default class="servo">
         <!-- Position servos: force = kp (ctrl - q) - kv dq. mjflap.rig shapes ctrl with velocity
              and computed-torque feedforward, so the loop acts as PD + feedforward:
-             tau = kp e + kv de + tau_ff. Gains give natural frequencies of about 340 rad/s
-             (flap) and 930 rad/s (rotation), far above the 20 f = 75 rad/s of the rotation
-             reference filter, and Euler-stable at the 2e-4 s step (omega_n dt < 0.2). -->
+             tau = kp e + kv de + tau_ff. Gains give natural frequencies of about 420 rad/s
+             (flap) and 490 rad/s (rotation), far above the 20 f = 75 rad/s of the rotation
+             reference filter, and Euler-stable even at a 2e-4 s step (omega_n dt < 0.1; the rig
+             steps at ~5e-5 s). -->
         <position ctrlrange="-10 10" forcerange="-1000 1000"/>
       </default>
     </default>
@@ -80,8 +82,9 @@
   </worldbody>
 
   <actuator>
-    <!-- kp N m/rad, kv N m s/rad. Flap: J ~ 3.5e-4 kg m^2 about z_s -> omega_n ~ 340 rad/s,
-         damping ratio ~ 1. Rotation: J_y(B) ~ 1.7e-5 kg m^2 -> omega_n ~ 490 rad/s. -->
+    <!-- kp N m/rad, kv N m s/rad. Flap: J ~ 2.3e-4 kg m^2 about z_s (mj_fullM at theta_r = 0)
+         -> omega_n ~ 420 rad/s, damping ratio ~ 1.25. Rotation: J_y(B) ~ 1.7e-5 kg m^2
+         -> omega_n ~ 490 rad/s, damping ratio ~ 1. -->
     <position name="flap" class="servo" joint="flap" kp="40" kv="0.24"/>
     <position name="rotation" class="servo" joint="rotation" kp="4" kv="0.016"/>
   </actuator>
