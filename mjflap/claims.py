@@ -244,7 +244,7 @@ def _exp2_40(results):
 
 def _cl_spread_90(results):
     """Mean over phi_r of the C_L spread across delta_T at Theta_f = 90 deg (nan if not flown)."""
-    groups = {dt: _by_phi(g) for (tf, dt), g in _exp2(results).items() if tf == 90.0}
+    groups = _exp2_at_90(results)
     if len(groups) < 2:
         return math.nan
     cl = np.array([_m(g, "CL") for _, (phi, g) in sorted(groups.items())])

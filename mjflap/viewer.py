@@ -220,24 +220,23 @@ def _centre_of_pressure(strip_force, strip_point):
     return np.sum(strip_point * w[:, :, None], axis=1) / np.where(tot > 0, tot, 1.0)
 
 
-def record_run(result, rec: rr.RecordingStream, prefix: str = "") -> None:
-    """A flapper run (RunResult) into ``rec``; entity paths under ``prefix`` when given."""
+def record_run(result, rec: rr.RecordingStream) -> None:
+    """A flapper run (RunResult) into ``rec``."""
     from .aero import get_model
     from .wing import load_planform
-    p = prefix.rstrip("/") + "/" if prefix else ""
     tr = result.trace
     if tr is None:
         raise ValueError("the run holds no trace to record")
     planform = load_planform(result.config.planform)
     beta = result.params.beta
     t = tr.t                                   # simulation time, as in encoder.csv
-    _static_geometry(_Prefixed(rec, p), planform, beta, tr.sensor_pos)
+    _static_geometry(rec, planform, beta, tr.sensor_pos)
     # 3D frames, decimated
     N = result.beat.t_over_T.size
     step = max(1, N // FRAMES_PER_BEAT)
     k = np.arange(0, t.size, step)
     e = result.encoder
-    _pose_columns(_Prefixed(rec, p), t[k], beta, tr.theta[k, 0], tr.theta[k, 1])
+    _pose_columns(rec, t[k], beta, tr.theta[k, 0], tr.theta[k, 1])
     model = get_model(result.config.physics)
     strips = tr.strips
     # true angles and rates; accelerations (added mass only) from the encoder pipeline
@@ -245,57 +244,43 @@ def record_run(result, rec: rr.RecordingStream, prefix: str = "") -> None:
                            e.ddtheta_f[k], e.ddtheta_r[k])
     F = tr.truth.force[k]
     scale = ARROW_LENGTH / max(float(np.max(np.linalg.norm(F, axis=1))), 1e-12)
-    _arrows(rec, p + "world/wing/blade_forces", t[k], pts, dF * scale, [230, 80, 40])
+    _arrows(rec, "world/wing/blade_forces", t[k], pts, dF * scale, [230, 80, 40])
     cop = _centre_of_pressure(dF, pts)
-    _arrows(rec, p + "world/wing/aero_resultant", t[k], cop[:, None, :], (F * scale)[:, None, :], [200, 0, 0])
+    _arrows(rec, "world/wing/aero_resultant", t[k], cop[:, None, :], (F * scale)[:, None, :], [200, 0, 0])
     meas = tr.measured.force[k]
-    _arrows(rec, p + "world/wing/sensor/wrench", t[k], np.broadcast_to(tr.sensor_pos, meas.shape)[:, None, :],
+    _arrows(rec, "world/wing/sensor/wrench", t[k], np.broadcast_to(tr.sensor_pos, meas.shape)[:, None, :],
             (meas * scale)[:, None, :], [200, 150, 50])
-    rec.log(p + "world/legend", rr.TextDocument(
+    rec.log("world/legend", rr.TextDocument(
         f"Arrows: {scale:.3g} m per N. Blade forces and resultant: the '{result.config.physics}' air on the true "
         f"state; sensor arrow: the processed measurement."), static=True, strict=True)
     # time series, every DAQ sample
     deg = np.degrees
     for j, name in enumerate(("flap", "rotation")):
-        _scalars(rec, p + f"plots/angles/{name}/reference", SIM_TIME, t, deg(tr.reference[:, j]))
-        _scalars(rec, p + f"plots/angles/{name}/encoder", SIM_TIME, t, deg(result.encoder_angles[:, j]))
+        _scalars(rec, f"plots/angles/{name}/reference", SIM_TIME, t, deg(tr.reference[:, j]))
+        _scalars(rec, f"plots/angles/{name}/encoder", SIM_TIME, t, deg(result.encoder_angles[:, j]))
     raw = sensor.site_to_wing(tr.raw_sensor, tr.sensor_pos, tr.sensor_rot)
     for name, idx, kind in (("F_x", 0, "force"), ("M_y", 1, "moment"), ("M_z", 2, "moment")):
         get = (lambda w: w.force[:, idx]) if kind == "force" else (lambda w: w.moment[:, idx])
-        _scalars(rec, p + f"plots/{name}/raw", SIM_TIME, t, get(raw))
-        _scalars(rec, p + f"plots/{name}/processed", SIM_TIME, t, get(tr.measured))
-        _scalars(rec, p + f"plots/{name}/model", SIM_TIME, t, get(tr.model))
+        _scalars(rec, f"plots/{name}/raw", SIM_TIME, t, get(raw))
+        _scalars(rec, f"plots/{name}/processed", SIM_TIME, t, get(tr.measured))
+        _scalars(rec, f"plots/{name}/model", SIM_TIME, t, get(tr.model))
     for side, s in (("measured", tr.series_measured), ("model", tr.series_model)):
-        _scalars(rec, p + f"plots/lift/{side}", SIM_TIME, t, s.L)
-        _scalars(rec, p + f"plots/drag/{side}", SIM_TIME, t, s.D)
-        _scalars(rec, p + f"plots/power/{side}", SIM_TIME, t, s.P_rot + s.P_flap)
+        _scalars(rec, f"plots/lift/{side}", SIM_TIME, t, s.L)
+        _scalars(rec, f"plots/drag/{side}", SIM_TIME, t, s.D)
+        _scalars(rec, f"plots/power/{side}", SIM_TIME, t, s.P_rot + s.P_flap)
     ph = result.beat.t_over_T
     for name in result.beat.measured:
         for side in ("measured", "model"):
-            _scalars(rec, p + f"beat/{name}/{side}", BEAT_PHASE, ph, getattr(result.beat, side)[name])
+            _scalars(rec, f"beat/{name}/{side}", BEAT_PHASE, ph, getattr(result.beat, side)[name])
 
 
-class _Prefixed:
-    """A RecordingStream view that puts every entity under a prefix (for several runs in one file)."""
-
-    def __init__(self, rec, prefix):
-        self._rec, self._p = rec, prefix
-
-    def log(self, path, *a, **k):
-        return self._rec.log(self._p + path, *a, **k)
-
-    def send_columns(self, path, *a, **k):
-        return self._rec.send_columns(self._p + path, *a, **k)
-
-
-def run_blueprint(prefix: str = "") -> rrb.Blueprint:
-    p = "/" + prefix.strip("/") if prefix else ""
+def run_blueprint() -> rrb.Blueprint:
     return rrb.Blueprint(rrb.Horizontal(
-        rrb.Spatial3DView(origin=f"{p}/world", name="wing"),
-        rrb.Vertical(rrb.TimeSeriesView(origin=f"{p}/plots/angles", name="angles (deg)"),
-                     rrb.TimeSeriesView(origin=f"{p}/plots/F_x", name="F_x (N): raw, processed, model"),
-                     rrb.TimeSeriesView(origin=f"{p}/plots/lift", name="lift (N)"),
-                     rrb.TimeSeriesView(origin=f"{p}/beat", name="averaged beat (t/T)")),
+        rrb.Spatial3DView(origin="/world", name="wing"),
+        rrb.Vertical(rrb.TimeSeriesView(origin="/plots/angles", name="angles (deg)"),
+                     rrb.TimeSeriesView(origin="/plots/F_x", name="F_x (N): raw, processed, model"),
+                     rrb.TimeSeriesView(origin="/plots/lift", name="lift (N)"),
+                     rrb.TimeSeriesView(origin="/beat", name="averaged beat (t/T)")),
         column_shares=[1, 1]))
 
 
