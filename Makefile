@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: test replay bench harmonics golden clean
+.PHONY: test replay bench harmonics golden designed clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,10 @@ harmonics: $(STAMP)
 # Regenerates tests/golden/quick_replay.json from a fresh quick replay (never edit it by hand).
 golden: $(STAMP)
 	$(BIN)/python tests/golden_replay.py
+
+# Regenerates models/thorax/designed.json and designed.png from the default design search (never by hand).
+designed: $(STAMP)
+	$(BIN)/python models/thorax/make_designed.py build/designed
 
 clean:
 	rm -rf $(VENV) runs build *.egg-info

@@ -320,7 +320,7 @@ def _thorax_table(r, wrote) -> str:
 
 
 def _add_design_args(p):
-    from mjflap.paper.design import DESIGN_MAX_CYCLES, OBJECTIVES, SEARCH_SPACE, VERIFY_WEIGHT
+    from mjflap.paper.design import DESIGN_MAX_CYCLES, ELITIST, OBJECTIVES, SEARCH_SPACE, VERIFY_WEIGHT
     p.add_argument("--budget", type=_integer, default=200, help="evaluations (whole generations; default %(default)s)")
     p.add_argument("--popsize", type=_integer, default=None,
                    help="candidates per generation (default cma's 4 + 3 ln n)")
@@ -341,6 +341,8 @@ def _add_design_args(p):
                    help="steer the search towards verifiable designs: CMA-ES is told the objective plus W x the "
                         "baseline's |objective| x the carry-over error beyond TOL (default %(default)s; 'none' or 0: "
                         "a selection rule only)")
+    p.add_argument("--elitist", action=argparse.BooleanOptionalAction, default=ELITIST,
+                   help="cma's CMA_elitist: the best candidate so far joins every generation (default: on)")
     p.add_argument("--max-cycles", type=_integer, default=DESIGN_MAX_CYCLES,
                    help="beats a candidate may take to settle (default %(default)s)")
     p.add_argument("--out", default=None, help="folder for design.json, history.csv, design.png and the evaluations")
@@ -370,8 +372,8 @@ def _cmd_design(a):
     result = design(budget=a.budget, popsize=a.popsize, seed=a.seed, workers=a.workers, engine=engine, notice=_notice,
                     physics=a.physics,
                     beta_deg=a.beta, fix=fix, objective=a.objective, min_fv=a.min_fv, max_cycles=a.max_cycles,
-                    carry_over=a.carry_over, verify_weight=a.verify_weight, lab_config=_lab_config(a),
-                    directory=a.out, resume=a.resume, progress=stderr_progress())
+                    carry_over=a.carry_over, verify_weight=a.verify_weight, elitist=a.elitist,
+                    lab_config=_lab_config(a), directory=a.out, resume=a.resume, progress=stderr_progress())
     if a.out is not None:
         result.save(a.out)
     if a.rerun is not None:       # after --out: a recording failure never costs the search's files

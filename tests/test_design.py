@@ -189,6 +189,34 @@ def test_carry_over_selects_what_the_flapper_can_verify():
     assert fc["kinematics"]["theta_f_deg"] == pytest.approx(r.theta_f_deg, rel=1e-9)
 
 
+SHARP_FLIP = ThoraxParams(kf1=0.19951769348866222, kf2=0.0011626550700545482, kr1=0.000510184834492576,
+                          kr2=6.453481676138716e-05, kr3=0.16784535244443233, mu_r=9.512140997179237e-06,
+                          theta_e_deg=38.52145865853522, omega_e=98.96972302813998, jyz=9.763895594394481e-07,
+                          theta_r_star_deg=59.19308290035512)
+"""A verifiable design whose passive flip is sharp: the best of a seed-3 search with --verify-weight 3
+(F_v/D 1.402). With delta_T up to 1e5 allowed, its fit was a near square-wave forcing, and the flapper
+measured -11 % where the model on the fit said -0.2 %."""
+
+
+def test_fitted_flips_stay_where_the_flapper_can_measure_them():
+    """The fit keeps delta_T within the paper's range (FIT_DELTA_T_MAX = 3000, Exp. 3's fastest), so the
+    flapper, measuring through the honest lab, reproduces the model on the fitted kinematics (within 1.5 %);
+    beyond it (delta_T = 1e5) even a perfect lab (true mass properties, no F/T offset, no noise) cannot:
+    the reference's jump in angular acceleration falls between samples."""
+    from mjflap.lab.runner import RunConfig, run_flapper
+    from mjflap.paper.design import FIT_DELTA_T_MAX, _carry_over, fitted_kinematics
+    r = simulate_thorax(SHARP_FLIP, physics="paper")
+    kin, _ = fitted_kinematics(r)
+    assert 20.0 <= kin.delta_t <= FIT_DELTA_T_MAX
+    fc = flapper_check(r, beta_deg=0.0, physics="paper")
+    carry = _carry_over(r, 0.0, "paper")
+    assert abs(carry) <= 0.01 and abs(fc["error"] - carry) <= 0.015, (carry, fc["error"])
+    perfect = dict(lab_truth=True, ft_bias=False, ft_noise=False)
+    square = run_flapper(kin.with_(delta_t=1e5), config=RunConfig(re=r.Re, cycles=4, physics="paper",
+                                                                   model="paper", **perfect))
+    assert square.measured.Fv_over_D / square.model.Fv_over_D - 1.0 < -0.05
+
+
 def test_parse_fix_and_bad_input(capsys):
     assert parse_fix(["kr3=0.2", "theta_r_star=65"]) == {"kr3": 0.2, "theta_r_star_deg": 65.0}
     for bad in (["kr3"], ["span=0.2"], ["kr3=abc"], ["kr3=nan"]):

@@ -96,11 +96,24 @@ EVALUATIONS = "evaluations"
 VERIFY_WEIGHT = 10.0
 """Carry-over penalty of the fitness told to CMA-ES, per unit of |carry-over error| beyond the
 tolerance, in units of the baseline's |objective| (module docstring)."""
+ELITIST = True
+"""cma's ``CMA_elitist``: the best candidate told so far joins every generation, so the search
+stays near the best design it has found instead of drifting off the thin verifiable set (README:
+Designing the thorax, where seeds 1-5 are measured with and without it)."""
 SIGMA0 = 0.1
 """Initial CMA-ES step size on the scaled variables. The search starts from Fig. 4's parameters,
 a working design on the Theta_f = 90 deg boundary, so it explores locally: a tenth of each range
 (a factor of ~1.5-2 in the log-scaled stiffnesses). With 0.2 a 200-evaluation search spent its
 budget on far-off candidates (a fifth of them never settling) and did not improve."""
+FIT_DELTA_T_MAX = 3000.0
+"""Upper bound of the fitted Eq. 18 delta_T: the fastest flip the paper flew (Exp. 3's 3000).
+Beyond it Eq. 18's forcing is nearly a square wave, so the reference's angular acceleration
+jumps at each flip, and the flapper cannot measure it: the jump falls between samples of the
+F/T sensor and the encoders, and the Newton-Euler subtraction leaves an aliased residual. For
+the best design of a seed-3 search (README: Designing the thorax), with a perfect lab (true mass
+properties, no F/T offset or noise), measured/model F_v/D was -11.9 % at delta_T = 1e5 (the old
+bound), -3.4 % at 3e4, and -0.17 to -0.9 % at 1000-3000 over phi_r = -10..10 deg; the model's F_v/D
+on the fit changed by 0.01 % between 3000 and 1e5."""
 DESIGN_MAX_CYCLES = 150
 """Beats a candidate may take to settle (``max_cycles``). Half the thorax command's 300: in a
 200-evaluation search no candidate that settled needed more than 87 beats, and each one that
@@ -432,7 +445,8 @@ def fitted_kinematics(result, *, beta_deg: float = 0.0):
     harmonics, and (phi_r, delta_T, alpha_d, alpha_u) by least squares of Eq. 18's reference
     against the beat's theta_r on the flapper's cycle phase, weighted by |dtheta_f|, from the
     measured plateaus and three delta_T starts (Eq. 18's filter overshoots a clipped forcing, so
-    the best plateau parameters sit a little off the thorax's own plateaus).
+    the best plateau parameters sit a little off the thorax's own plateaus). delta_T stays within
+    [20, FIT_DELTA_T_MAX], the flips the flapper can measure.
 
     Args:
         result: a ThoraxResult with a passive flip.
@@ -472,10 +486,10 @@ def fitted_kinematics(result, *, beta_deg: float = 0.0):
         return weight * (np.degrees(rotation_reference_grid(1.0, kin(x), n)[0]) - target)
 
     best = None
-    for dt0 in (90.0, 300.0, 3000.0):
+    for dt0 in (90.0, 300.0, 0.9 * FIT_DELTA_T_MAX):
         sol = least_squares(resid, [min(max(rot.phi_r_deg, -29.0), 29.0), math.log(dt0), base.alpha_d_deg,
                                     base.alpha_u_deg],
-                            bounds=([-30.0, math.log(20.0), 0.5, 0.5], [30.0, math.log(1e5), 89.5, 89.5]))
+                            bounds=([-30.0, math.log(20.0), 0.5, 0.5], [30.0, math.log(FIT_DELTA_T_MAX), 89.5, 89.5]))
         if best is None or sol.cost < best.cost:
             best = sol
     x = kin(best.x)
@@ -554,7 +568,8 @@ def _stored_search(directory: str, resume: bool) -> dict | None:
 def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, workers: int | None = None,
            physics: str = "paper", beta_deg: float = 0.0, fix: dict | None = None, objective: str = "cost",
            min_fv: float | str | None = "baseline", carry_over: float | None = CARRY_OVER_TOLERANCE,
-           verify_weight: float | None = VERIFY_WEIGHT, sigma0: float = SIGMA0, base: ThoraxParams | None = None,
+           verify_weight: float | None = VERIFY_WEIGHT, elitist: bool = ELITIST, sigma0: float = SIGMA0,
+           base: ThoraxParams | None = None,
            max_cycles: int = DESIGN_MAX_CYCLES, lab_config: dict | None = None, directory: str | None = None,
            resume: bool = False, progress=None, check_flapper: bool = True, exp4: bool = True,
            engine=None, notice=None) -> DesignResult:
@@ -577,6 +592,7 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
         verify_weight: carry-over penalty of the fitness told to CMA-ES, per unit of carry-over
             error beyond ``carry_over``, in units of the baseline's |objective| (module docstring);
             None or 0: the carry-over rule only selects. Never changes ``objective`` or ``best``'s rule.
+        elitist: cma's ``CMA_elitist`` (ELITIST): the best candidate told so far joins every generation.
         sigma0: initial step size on the scaled [0, 1] variables.
         base: parameters of everything not searched, the start point and the baseline
             (default: Fig. 4's).
@@ -616,6 +632,8 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
         raise InputError(f"seed = {seed!r} is outside the allowed range [1, 2147483647] (an integer)")
     require_range("beta", beta_deg, 0.0, 90.0, "deg")
     require_range("sigma0", sigma0, 0.0, 1.0, lo_open=True)
+    if not isinstance(elitist, bool):
+        raise InputError(f"elitist = {elitist!r} must be True or False")
     if min_fv is not None and min_fv != "baseline":
         require_range("min_fv", min_fv, 0.0, 1e6, "N", lo_open=True)
     if carry_over is not None:
@@ -660,7 +678,7 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
         z0.append(0.5)   # cma samples in two or more dimensions: one free parameter gets an inert partner
     config = {"budget": budget, "popsize": popsize, "seed": seed, "physics": physics, "beta_deg": float(beta_deg),
               "objective": objective, "min_fv": min_fv, "carry_over": carry_over, "fixed": fix, "searched": names,
-              "verify_weight": verify_weight, "sigma0": sigma0,
+              "verify_weight": verify_weight, "elitist": elitist, "sigma0": sigma0,
               "max_cycles": max_cycles, "base": base.to_dict(), "cma": cma.__version__,
               "bounds": {k: {"lo": SEARCH_SPACE[k].lo, "hi": SEARCH_SPACE[k].hi, "log": SEARCH_SPACE[k].log}
                          for k in names}}
@@ -682,7 +700,8 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
         write_text(search_path, json.dumps({**config, "versions": versions()}, indent=2) + "\n")
 
     rng = np.random.default_rng(seed)
-    opts = {"bounds": [0.0, 1.0], "popsize": popsize, "seed": seed, "verbose": -9, "verb_disp": 0,
+    opts = {"bounds": [0.0, 1.0], "popsize": popsize, "seed": seed, "CMA_elitist": elitist, "verbose": -9,
+            "verb_disp": 0,
             "verb_log": 0, "verb_filenameprefix": os.path.join(directory, ".cma-"),
             "randn": lambda *shape: rng.standard_normal(shape), "maxfevals": generations * popsize}
     es = cma.CMAEvolutionStrategy(z0, sigma0, opts)
