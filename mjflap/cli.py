@@ -135,8 +135,13 @@ def _params_from(a):
 def _cmd_run(a):
     from mjflap.lab.rig import WAKE_FRAMES_PER_BEAT
     from mjflap.lab.runner import RUN_MARKER, RunConfig, run_flapper
+    from mjflap.lab.sensor import MEASURABLE_DELTA_T_MAX
     from mjflap.output.atomic import check_out_dir
     params = _params_from(a)
+    if params.delta_t > MEASURABLE_DELTA_T_MAX:
+        _notice(f"delta_T = {params.delta_t:g} is beyond the sharpest flip the lab's measurement is validated for "
+                f"({MEASURABLE_DELTA_T_MAX:g}, the paper's fastest): the measured forces may be off by several % "
+                "(README: Measurement chain)")
     config = RunConfig(re=a.re, cycles=a.cycles, settle_cycles=a.settle_cycles, strips=a.strips, seed=a.seed,
                        rho=a.rho, physics=a.physics, model=a.model, planform=a.planform, max_memory_gb=a.max_memory,
                        **_lab_config(a))

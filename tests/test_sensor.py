@@ -109,3 +109,24 @@ def test_pipeline_recovers_a_known_wrench_while_the_wing_flaps(beta_deg):
     # Without the subtraction the answer would be wrong by the inertial load, far beyond that.
     naive = sensor.beat_average(sensor.site_to_wing(-raw[keep], pos, rot).force, N)
     assert np.max(np.abs(naive - KNOWN[:3])) > 100 * sensor.FORCE_RESOLUTION
+
+
+def test_the_chain_holds_up_to_the_papers_sharpest_flip_and_says_where_it_stops(capsys):
+    """Through a perfect lab (true mass properties, no F/T offset or noise) the measured F_v/D stays
+    within 0.5 % of the model on the encoder kinematics up to delta_T = 3000 (Exp. 3's fastest flip);
+    at 1e5 (a near square-wave forcing) the reference's jump in angular acceleration falls between
+    samples and the Newton-Euler subtraction misses by > 3 %, and `mjflap run` says so in one line."""
+    from mjflap.cli import main
+    from mjflap.lab.runner import RunConfig, run_flapper
+    perfect = dict(lab_truth=True, ft_bias=False, ft_noise=False)
+    err = {}
+    for dt in (sensor.MEASURABLE_DELTA_T_MAX, 1e5):
+        r = run_flapper(KinematicParams(delta_t=dt, phi_r_deg=-7.0),
+                        config=RunConfig(cycles=4, physics="paper", model="paper", **perfect))
+        err[dt] = r.measured.Fv_over_D / r.model.Fv_over_D - 1.0
+    assert abs(err[sensor.MEASURABLE_DELTA_T_MAX]) < 0.005 and err[1e5] < -0.03, err
+    assert main(["run", "--cycles", "1", "--settle-cycles", "1", "--delta-t", "3000", "--json"]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["run", "--cycles", "1", "--settle-cycles", "1", "--delta-t", "1e5", "--json"]) == 0
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "delta_T = 100000" in lines[0] and "3000" in lines[0]

@@ -46,6 +46,14 @@ being differentiated: well above the 15 f of the force channels, so the inertial
 the content that the force filter passes, but it stops the double differentiation of encoder
 quantisation steps."""
 
+MEASURABLE_DELTA_T_MAX = 3000.0
+"""The sharpest Eq. 18 flip the measurement chain is validated for: the paper's fastest (Exp. 3's
+delta_T = 3000). Sharper, the forcing is nearly a square wave and the reference's angular
+acceleration jumps at each flip; the jump falls between samples of the F/T sensor and the
+encoders, and the Newton-Euler subtraction leaves an aliased residual. Measured with a perfect lab
+(true mass properties, no F/T offset or noise), nominal kinematics, 4 beats: measured/model F_v/D
+-0.2 to -0.3 % at 3000 and -0.7 to -5.9 % at 1e5 (phi_r = -7, 2.31, 5 deg); README: Measurement chain."""
+
 
 # ---------------------------------------------------------------- instrument (hardware model)
 def quantise(x, step):

@@ -73,6 +73,7 @@ import numpy as np
 from mjflap.engine.sweep import check_engine, open_engine, run_points
 from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.wing import AIR_DENSITY
+from mjflap.lab.sensor import MEASURABLE_DELTA_T_MAX
 from mjflap.output.atomic import STAMP, check_out_dir, write_dir, write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
 from mjflap.thorax.params import PARAMETER_UNITS, ThoraxParams
@@ -105,7 +106,7 @@ SIGMA0 = 0.1
 a working design on the Theta_f = 90 deg boundary, so it explores locally: a tenth of each range
 (a factor of ~1.5-2 in the log-scaled stiffnesses). With 0.2 a 200-evaluation search spent its
 budget on far-off candidates (a fifth of them never settling) and did not improve."""
-FIT_DELTA_T_MAX = 3000.0
+FIT_DELTA_T_MAX = MEASURABLE_DELTA_T_MAX
 """Upper bound of the fitted Eq. 18 delta_T: the fastest flip the paper flew (Exp. 3's 3000).
 Beyond it Eq. 18's forcing is nearly a square wave, so the reference's angular acceleration
 jumps at each flip, and the flapper cannot measure it: the jump falls between samples of the
