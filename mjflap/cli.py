@@ -416,6 +416,7 @@ def _design_table(r, out) -> str:
             e = r.exp4_optimum
             lines.append(f"  Exp. 4 optimum (analysis model, same beta): F_v/D {e['Fv_over_D']:.4f}; the design "
                          f"reaches {100 * b['metrics']['Fv_over_D'] / e['Fv_over_D']:.1f} % of it")
+            lines.append(f"  what limits it: {r.gap_to_exp4()['limit']}")
         if r.flapper_check is not None:
             f = r.flapper_check
             lines.append(f"  flapper check (fitted Eq. 17-18 kinematics on the flapper): F_v/D measured "

@@ -235,3 +235,19 @@ def test_parse_fix_and_bad_input(capsys):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("mjflap: error:"), (argv, err)
+
+
+def test_gap_to_exp4_is_computed_from_the_results():
+    """design.json's gap_to_exp4 is arithmetic on made-up results, and its sentence names what limits it."""
+    from mjflap.paper.design import DesignResult
+    m = dict(Fv=0.15, Fh=0.0, D=0.1, Fv_over_D=1.5, alpha_d_deg=20.0, alpha_u_deg=22.0, phi_r_deg=-1.0)
+    best = {"metrics": m, "carry_over_error": 0.002}
+    other = {"metrics": {**m, "Fv_over_D": 2.4}, "carry_over_error": -0.2}
+    e4 = dict(Fv_over_D=2.0, alpha_d_deg=13.0, alpha_u_deg=13.0, phi_r_deg=4.0)
+    r = DesignResult(config={"carry_over": 0.01}, best=best, best_unverified=other, baseline={"metrics": m},
+                     exp4_optimum=e4, flapper_check=None, evaluations=(), generations=0, converged=False, stop={},
+                     infeasible=0, wall_s=0.0, best_steady=None, baseline_steady={})
+    g = r.gap_to_exp4()
+    assert g["Fv_over_D"] == pytest.approx(-0.25) and g["alpha_deg"] == {"design": 21.0, "optimum": 13.0}
+    assert "75.0 %" in g["limit"] and "-20.0 %" in g["limit"] and "2.400" in g["limit"]
+    assert DesignResult(**{**r.__dict__, "exp4_optimum": None}).gap_to_exp4() is None

@@ -362,7 +362,8 @@ class DesignResult:
                 "flapper_check": self.flapper_check, "evaluations": len(self.evaluations),
                 "infeasible": self.infeasible, "generations": self.generations, "converged": self.converged,
                 "stop": self.stop, "wall_s": self.wall_s, "config": self.config,
-                "improvement_over_baseline": self.improvement(), "versions": versions(),
+                "improvement_over_baseline": self.improvement(), "gap_to_exp4": self.gap_to_exp4(),
+                "versions": versions(),
                 "units": {**METRIC_UNITS, "params": PARAMETER_UNITS, "wall_s": "s"}}
 
     def improvement(self) -> dict | None:
@@ -371,6 +372,32 @@ class DesignResult:
             return None
         b, o = self.best["metrics"], self.baseline["metrics"]
         return {"Fv_over_D": b["Fv_over_D"] / o["Fv_over_D"] - 1.0, "Fv": b["Fv"] / o["Fv"] - 1.0}
+
+    def gap_to_exp4(self) -> dict | None:
+        """How far the best design is from the Exp. 4 optimum, and what the search found in between.
+
+        Returns {Fv_over_D (best / optimum - 1), alpha_deg {design, optimum}, phi_r_deg {design,
+        optimum}, best_of_all_Fv_over_D, best_of_all_carry_over, limit (a sentence computed from
+        these numbers)}, or None without a best design or an optimum."""
+        if self.best is None or self.exp4_optimum is None:
+            return None
+        b, e, u = self.best["metrics"], self.exp4_optimum, self.best_unverified
+        out = {"Fv_over_D": b["Fv_over_D"] / e["Fv_over_D"] - 1.0,
+               "alpha_deg": {"design": 0.5 * (b["alpha_d_deg"] + b["alpha_u_deg"]),
+                             "optimum": 0.5 * (e["alpha_d_deg"] + e["alpha_u_deg"])},
+               "phi_r_deg": {"design": b["phi_r_deg"], "optimum": e["phi_r_deg"]},
+               "best_of_all_Fv_over_D": None if u is None else u["metrics"]["Fv_over_D"],
+               "best_of_all_carry_over": None if u is None else u.get("carry_over_error")}
+        tol = self.config.get("carry_over")
+        text = (f"the best verifiable design reaches {100 * (1 + out['Fv_over_D']):.1f} % of the optimum's F_v/D, "
+                f"at alpha {out['alpha_deg']['design']:.1f} deg against {out['alpha_deg']['optimum']:.1f} deg")
+        co = out["best_of_all_carry_over"]
+        if u is not None and co is not None and math.isfinite(co) and tol is not None:
+            text += (f"; the best design of all (F_v/D {u['metrics']['Fv_over_D']:.3f}) is not verifiable: its "
+                     f"fitted Eq. 17-18 kinematics change F_v/D by {100 * co:+.1f} % (tolerance {100 * tol:g} %), "
+                     "so the limit is how close a passive beat stays to Eq. 17-18, which the flapper can fly")
+        out["limit"] = text
+        return out
 
     def history_csv(self) -> str:
         """history.csv: one row per evaluation."""
