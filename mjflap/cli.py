@@ -400,18 +400,20 @@ def _design_table(r, out) -> str:
                      f"  no verifiable design found (carry-over tolerance {c['carry_over']:g})")
     else:
         b, o = r.best, r.baseline
-        lines.append(f"  {'parameter':<18}{'design':>12}{'Fig. 4':>12}")
+        base = "Fig. 4" if not c["fixed"] else "baseline"
+        lines.append(f"  {'parameter':<18}{'design':>12}{base:>12}"
+                     + ("   (baseline: Fig. 4 with the --fix values)" if c["fixed"] else ""))
         for k in c["searched"] + sorted(c["fixed"]):
             lines.append(f"  {k:<18}{b['params'][k]:>12.4g}{o['params'][k]:>12.4g}"
                          + ("  (fixed)" if k in c["fixed"] else ""))
-        lines.append(f"  {'metric':<18}{'design':>12}{'Fig. 4':>12}")
+        lines.append(f"  {'metric':<18}{'design':>12}{base:>12}")
         for k in ("Fv", "D", "Fv_over_D", "P_total", "Theta_f_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg",
                   "flip_duration_T"):
             bv, ov = b["metrics"][k], o["metrics"][k]
             lines.append(f"  {k:<18}{_num(bv):>12.4f}{_num(ov):>12.4f}")
         imp = r.improvement()
         if imp is not None:
-            lines.append(f"  F_v/D {100 * imp['Fv_over_D']:+.1f} % and F_v {100 * imp['Fv']:+.1f} % against Fig. 4")
+            lines.append(f"  F_v/D {100 * imp['Fv_over_D']:+.1f} % and F_v {100 * imp['Fv']:+.1f} % against {base}")
         if r.exp4_optimum is not None:
             e = r.exp4_optimum
             lines.append(f"  Exp. 4 optimum (analysis model, same beta): F_v/D {e['Fv_over_D']:.4f}; the design "

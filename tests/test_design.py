@@ -90,7 +90,7 @@ def test_search_counts_infeasible_and_never_picks_them(tmp_path):
     assert set(saved["best"]["metrics"]) >= {"Fv", "Fh", "D", "Fv_over_D", "P_total", "Theta_f_deg", "alpha_d_deg",
                                              "alpha_u_deg", "phi_r_deg", "flip_duration_T"}
     rows = (tmp_path / "d" / "history.csv").read_text().splitlines()
-    assert len(rows) == 13 and "feasible" in rows[0]
+    assert len(rows) == 13 and {"feasible", "carry_over_error", "verifiable"} <= set(rows[0].split(","))
     assert (tmp_path / "d" / "design.png").read_bytes()[:4] == b"\x89PNG"
 
 
@@ -224,14 +224,14 @@ def test_fitted_flips_stay_where_the_flapper_can_measure_them():
 
 def test_parse_fix_and_bad_input(capsys):
     assert parse_fix(["kr3=0.2", "theta_r_star=65"]) == {"kr3": 0.2, "theta_r_star_deg": 65.0}
-    for bad in (["kr3"], ["span=0.2"], ["kr3=abc"], ["kr3=nan"]):
+    for bad in (["kr3"], ["span=0.2"], ["kr3=abc"], ["kr3=nan"], ["kr3=0.2", "kr3=0.3"]):
         with pytest.raises(InputError):
             parse_fix(bad)
     for argv in (["design", "--budget", "0"], ["design", "--objective", "lift"], ["design", "--fix", "nope=1"],
                  ["design", "--beta", "120"], ["design", "--seed", "0"], ["design", "--resume"],
                  ["design", "--min-fv", "-1"], ["design", "--fix", "kr3=-1"], ["design", "--engine", "spark"],
                  ["design", "--scheduler", "tcp://x:1"], ["design", "--workers", "0"],
-                 ["design", "--verify-weight", "-1"]):
+                 ["design", "--verify-weight", "-1"], ["design", "--beta", "10"]):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and err[0].startswith("mjflap: error:"), (argv, err)
@@ -250,4 +250,33 @@ def test_gap_to_exp4_is_computed_from_the_results():
     g = r.gap_to_exp4()
     assert g["Fv_over_D"] == pytest.approx(-0.25) and g["alpha_deg"] == {"design": 21.0, "optimum": 13.0}
     assert "75.0 %" in g["limit"] and "-20.0 %" in g["limit"] and "2.400" in g["limit"]
+    assert "how close a passive beat stays to Eq. 17-18" in g["limit"]
+    # a best of all hardly better than the best: the search, not the carry-over rule, is the limit
+    near = DesignResult(**{**r.__dict__, "best_unverified": {"metrics": {**m, "Fv_over_D": 1.52},
+                                                              "carry_over_error": -0.03}})
+    assert "the search itself" in near.gap_to_exp4()["limit"] and "Eq. 17-18" not in near.gap_to_exp4()["limit"]
+    # no carry-over rule: nothing is called verifiable
+    off = DesignResult(**{**r.__dict__, "config": {"carry_over": None}, "best_unverified": None})
+    assert "verifiable" not in off.gap_to_exp4()["limit"] and "the search itself" in off.gap_to_exp4()["limit"]
     assert DesignResult(**{**r.__dict__, "exp4_optimum": None}).gap_to_exp4() is None
+
+
+def test_refusals_come_before_anything_flies(tmp_path, monkeypatch):
+    """A beta no symmetric thorax can hover at, and a resume with other settings, are refused before the
+    baseline flies; a baseline that fails says it was the baseline."""
+    import mjflap.paper.design as dmod
+    from mjflap.errors import SimulationError
+    fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
+    design(budget=2, popsize=2, seed=1, fix=fix, max_cycles=60, directory=str(tmp_path / "d"), **FAST_KW)
+
+    def no_flight(*a, **k):
+        raise AssertionError("flew before refusing")
+    monkeypatch.setattr(dmod, "simulate_thorax", no_flight)
+    with pytest.raises(InputError, match="beta = 10 deg"):
+        design(budget=2, popsize=2, beta_deg=10.0, **FAST_KW)
+    with pytest.raises(InputError, match="other settings .*seed"):
+        design(budget=2, popsize=2, seed=2, fix=fix, max_cycles=60, directory=str(tmp_path / "d"), resume=True,
+               **FAST_KW)
+    monkeypatch.undo()
+    with pytest.raises(SimulationError, match="the baseline"):
+        design(budget=2, popsize=2, seed=1, fix=fix, max_cycles=3, **FAST_KW)

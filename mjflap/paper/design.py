@@ -189,6 +189,8 @@ def parse_fix(items) -> dict:
             raise InputError(f"--fix {item!r}: {text!r} is not a number") from None
         if not math.isfinite(value):
             raise InputError(f"--fix {item!r}: {text!r} is not a finite number")
+        if name in out:
+            raise InputError(f"--fix {item!r}: {name} is already fixed (at {out[name]:g}); give each parameter once")
         out[name] = value
     return out
 
@@ -328,7 +330,8 @@ class DesignResult:
             ``flapper_check``, when it is not ``best`` (None otherwise).
         baseline: the same for the base (Fig. 4) parameters at the same beta.
         exp4_optimum: Optimum.to_dict() of the analysis model's Exp. 4 optimum at the same beta
-            and the best design's Re (None when the physics is ``none``).
+            and the best design's Re, the baseline's when there is no best (None when the physics is
+            ``none`` or it was not asked for).
         flapper_check: the best design's fitted Eq. 17-18 kinematics (``kinematics``) flown on
             the flapper: ``measured`` and ``model`` F_v (N) and Fv_over_D, ``thorax_Fv_over_D`` and
             ``error`` = measured / thorax - 1 (None when skipped).
@@ -389,13 +392,22 @@ class DesignResult:
                "best_of_all_Fv_over_D": None if u is None else u["metrics"]["Fv_over_D"],
                "best_of_all_carry_over": None if u is None else u.get("carry_over_error")}
         tol = self.config.get("carry_over")
-        text = (f"the best verifiable design reaches {100 * (1 + out['Fv_over_D']):.1f} % of the optimum's F_v/D, "
-                f"at alpha {out['alpha_deg']['design']:.1f} deg against {out['alpha_deg']['optimum']:.1f} deg")
-        co = out["best_of_all_carry_over"]
-        if u is not None and co is not None and math.isfinite(co) and tol is not None:
-            text += (f"; the best design of all (F_v/D {u['metrics']['Fv_over_D']:.3f}) is not verifiable: its "
-                     f"fitted Eq. 17-18 kinematics change F_v/D by {100 * co:+.1f} % (tolerance {100 * tol:g} %), "
-                     "so the limit is how close a passive beat stays to Eq. 17-18, which the flapper can fly")
+        what = "the best design" if tol is None else "the best verifiable design"
+        text = (f"{what} reaches {100 * (1 + out['Fv_over_D']):.1f} % of the optimum's F_v/D, at alpha "
+                f"{out['alpha_deg']['design']:.1f} deg against {out['alpha_deg']['optimum']:.1f} deg; ")
+        co, fu = out["best_of_all_carry_over"], out["best_of_all_Fv_over_D"]
+        if out["Fv_over_D"] >= 0.0:
+            text += "it reaches the optimum"
+        elif fu is not None and co is not None and math.isfinite(co) and fu >= 1.05 * b["Fv_over_D"]:
+            # the search found a much better beat, and the carry-over rule set it aside
+            text += (f"the best design of all (F_v/D {fu:.3f}, {100 * (fu / e['Fv_over_D'] - 1):+.1f} % on the "
+                     f"optimum) is not verifiable: its fitted Eq. 17-18 kinematics change F_v/D by {100 * co:+.1f} % "
+                     f"(tolerance {100 * tol:g} %), so the limit is how close a passive beat stays to Eq. 17-18, "
+                     "which the flapper can fly")
+        else:
+            best_all = b["Fv_over_D"] if fu is None else max(fu, b["Fv_over_D"])
+            text += (f"no feasible candidate of the search did much better (best of all F_v/D {best_all:.3f}), so the "
+                     "limit here is the search itself: a larger --budget (resume) or another --seed may go further")
         out["limit"] = text
         return out
 
@@ -406,13 +418,15 @@ class DesignResult:
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(["id", "generation", "index", *names, "feasible", "reason", "violation", "objective", "fitness",
-                    *mkeys, "cycles_run", "wall_s"])
+                    "carry_over_error", "verifiable", *mkeys, "cycles_run", "wall_s"])
         for e in self.evaluations:
             g, k = _gen_index(e["id"])
             met = _metrics_of(e)
             w.writerow([e["id"], g, k, *[repr(e["params"][n]) for n in names], int(e["feasible"]), e["reason"],
                         repr(e["violation"]), "" if e["objective"] is None else repr(e["objective"]),
                         repr(e["fitness"]),
+                        "" if e.get("carry_over_error") is None else repr(float(e["carry_over_error"])),
+                        "" if e.get("verifiable") is None else int(e["verifiable"]),
                         *["" if met[k2] is None else repr(float(met[k2])) for k2 in mkeys],
                         "" if e["cycles_run"] is None else e["cycles_run"], repr(e["wall_s"])])
         return buf.getvalue()
@@ -594,6 +608,27 @@ def _stored_search(directory: str, resume: bool) -> dict | None:
     return stored
 
 
+def _search_config(*, budget, popsize, seed, physics, beta_deg, objective, min_fv, carry_over, fix, names,
+                   verify_weight, elitist, sigma0, max_cycles, base, cma) -> dict:
+    """search.json's settings (without versions)."""
+    return {"budget": budget, "popsize": popsize, "seed": seed, "physics": physics, "beta_deg": float(beta_deg),
+            "objective": objective, "min_fv": min_fv, "carry_over": carry_over, "fixed": fix, "searched": names,
+            "verify_weight": verify_weight, "elitist": elitist, "sigma0": sigma0,
+            "max_cycles": max_cycles, "base": base.to_dict(), "cma": cma.__version__,
+            "bounds": {k: {"lo": SEARCH_SPACE[k].lo, "hi": SEARCH_SPACE[k].hi, "log": SEARCH_SPACE[k].log}
+                       for k in names}}
+
+
+def _check_same_search(stored: dict, config: dict, directory: str, skip=()) -> None:
+    """InputError (one line) unless the stored search has these settings. The budget may grow on
+    resume: the generations before it are the same search."""
+    ignore = {"budget", "versions", *skip}
+    diff = sorted(k for k in {*config, *stored} if k not in ignore and stored.get(k) != config.get(k))
+    if diff:
+        raise InputError(f"{directory!r} holds a search with other settings ({', '.join(diff)}); resume with the "
+                         "same settings or use another --out")
+
+
 def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, workers: int | None = None,
            physics: str = "paper", beta_deg: float = 0.0, fix: dict | None = None, objective: str = "cost",
            min_fv: float | str | None = "baseline", carry_over: float | None = CARRY_OVER_TOLERANCE,
@@ -660,6 +695,13 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
     if isinstance(seed, bool) or not isinstance(seed, int) or not 1 <= seed <= 2**31 - 1:
         raise InputError(f"seed = {seed!r} is outside the allowed range [1, 2147483647] (an integer)")
     require_range("beta", beta_deg, 0.0, 90.0, "deg")
+    if math.tan(math.radians(beta_deg)) > FH_TOLERANCE:
+        # One theta_r* for both half-strokes makes every beat symmetric: its mean force is normal
+        # to the stroke plane, so |F_h| / F_v = tan(beta) for every candidate (tested).
+        raise InputError(f"beta = {beta_deg:g} deg: the thorax's beat is symmetric, so |F_h| / F_v = tan(beta) = "
+                         f"{math.tan(math.radians(beta_deg)):.3g} > {FH_TOLERANCE:g} for every design and none can "
+                         f"hover; the allowed range is [0, {math.degrees(math.atan(FH_TOLERANCE)):.3g}] deg (balancing "
+                         "F_h needs an asymmetric clamp, which the thorax does not have)")
     require_range("sigma0", sigma0, 0.0, 1.0, lo_open=True)
     if not isinstance(elitist, bool):
         raise InputError(f"elitist = {elitist!r} must be True or False")
@@ -691,7 +733,17 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
     if directory is not None:
         directory = check_out_dir(directory, MARKER)
         stored = _stored_search(directory, resume)
-    base_run = simulate_thorax(base, physics=physics, max_cycles=max_cycles)
+    config = _search_config(budget=budget, popsize=popsize, seed=seed, physics=physics, beta_deg=beta_deg,
+                            objective=objective, min_fv=min_fv, carry_over=carry_over, fix=fix, names=names,
+                            verify_weight=verify_weight, elitist=elitist, sigma0=sigma0, max_cycles=max_cycles,
+                            base=base, cma=cma)
+    if stored is not None:   # judged before the baseline flies; min_fv is judged again once known
+        _check_same_search(stored, config, directory, skip=("min_fv",) if min_fv == "baseline" else ())
+    try:
+        base_run = simulate_thorax(base, physics=physics, max_cycles=max_cycles)
+    except SimulationError as e:
+        raise SimulationError(f"the baseline ({baseline_label({'fixed': fix})} parameters, physics {physics}) "
+                              f"failed, so there is nothing to design against: {e}") from None
     if min_fv == "baseline":
         if base_run.metrics is None or not base_run.metrics.Fv > 0:
             raise InputError("the baseline has no vertical force to require of the design; give --min-fv N or none")
@@ -705,24 +757,13 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
     z0 = [min(max(_encode(k, getattr(base, k)), 0.0), 1.0) for k in names]
     if n == 1:
         z0.append(0.5)   # cma samples in two or more dimensions: one free parameter gets an inert partner
-    config = {"budget": budget, "popsize": popsize, "seed": seed, "physics": physics, "beta_deg": float(beta_deg),
-              "objective": objective, "min_fv": min_fv, "carry_over": carry_over, "fixed": fix, "searched": names,
-              "verify_weight": verify_weight, "elitist": elitist, "sigma0": sigma0,
-              "max_cycles": max_cycles, "base": base.to_dict(), "cma": cma.__version__,
-              "bounds": {k: {"lo": SEARCH_SPACE[k].lo, "hi": SEARCH_SPACE[k].hi, "log": SEARCH_SPACE[k].log}
-                         for k in names}}
-
+    config["min_fv"] = min_fv
     own_tmp = directory is None
     directory = tempfile.mkdtemp(prefix="mjflap-design-") if own_tmp else directory
     evdir = os.path.join(directory, EVALUATIONS)
     search_path = os.path.join(directory, SEARCH_FILE)
     if stored is not None:
-        # The budget may grow on resume: the generations before it are the same search.
-        same = {k: v for k, v in stored.items() if k not in ("budget", "versions")}
-        if same != {k: v for k, v in config.items() if k != "budget"}:
-            diff = sorted(k for k in {*config, *same} if stored.get(k) != config.get(k) and k != "budget")
-            raise InputError(f"{directory!r} holds a search with other settings ({', '.join(diff)}); resume with the "
-                             "same settings or use another --out")
+        _check_same_search(stored, config, directory)
     else:
         if not own_tmp:
             write_text(os.path.join(directory, STAMP), "")   # marks the folder as mjflap's for save()
@@ -796,10 +837,12 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
         best_steady = _steady_dict(br)
         if check_flapper and physics != NO_AERO:
             fc = flapper_check(br, beta_deg=beta_deg, physics=physics, lab_config=lab_config, key=best["id"])
-        if exp4 and physics != NO_AERO:
-            from mjflap.paper.optimise import ModelEvaluator, optimise_beta
-            e4 = optimise_beta(ModelEvaluator(model=physics, re=br.Re), beta_deg).to_dict()
-            e4["Re"] = br.Re
+    if exp4 and physics != NO_AERO:
+        # at the best design's Reynolds number (the baseline's when there is no best)
+        from mjflap.paper.optimise import ModelEvaluator, optimise_beta
+        re = base_run.Re if best_out is None else best_out["Re"]
+        e4 = optimise_beta(ModelEvaluator(model=physics, re=re), beta_deg).to_dict()
+        e4["Re"] = re
     unverified = None
     if best_any is not None and best_any is not best:
         up = ThoraxParams(**best_any["params"])
@@ -841,6 +884,11 @@ def stderr_progress():
 
 
 # ----------------------------------------------------------------------------- figure
+def baseline_label(config: dict) -> str:
+    """What the baseline is: Fig. 4's parameters, or the base with the search's fixed values."""
+    return "baseline (Fig. 4 with --fix)" if config.get("fixed") else "Fig. 4"
+
+
 def design_figure(result: DesignResult) -> bytes:
     """design.png: convergence; the best steady beat against the baseline's (Fig. 4); the best's
     fitted kinematics against the Exp. 4 optimum's."""
@@ -870,8 +918,9 @@ def design_figure(result: DesignResult) -> bytes:
         ax.legend(fontsize=7)
     ax = axes[1]
     b = result.baseline_steady
-    ax.plot(b["t_over_T"], b["theta_f_deg"], "--", color="C0", label=r"Fig. 4 $\theta_f$")
-    ax.plot(b["t_over_T"], b["theta_r_deg"], "--", color="C1", label=r"Fig. 4 $\theta_r$")
+    base = baseline_label(result.config)
+    ax.plot(b["t_over_T"], b["theta_f_deg"], "--", color="C0", label=base + r" $\theta_f$")
+    ax.plot(b["t_over_T"], b["theta_r_deg"], "--", color="C1", label=base + r" $\theta_r$")
     if result.best_steady is not None:
         s = result.best_steady
         ax.plot(s["t_over_T"], s["theta_f_deg"], "-", color="C0", label=r"design $\theta_f$")
@@ -881,7 +930,7 @@ def design_figure(result: DesignResult) -> bytes:
     title = "steady beat"
     if result.best is not None:
         title += (f": design F_v/D {result.best['metrics']['Fv_over_D']:.3f}, "
-                  f"Fig. 4 {result.baseline['metrics']['Fv_over_D']:.3f}")
+                  f"{base} {result.baseline['metrics']['Fv_over_D']:.3f}")
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=7, ncol=2)
     ax = axes[2]
@@ -909,6 +958,7 @@ def design_figure(result: DesignResult) -> bytes:
         ax.legend(fontsize=7, ncol=2)
     fig.suptitle(f"mjflap design: {len(ev)} evaluations, {result.generations} generations, "
                  f"physics {result.config['physics']}, beta {result.config['beta_deg']:g} deg", fontsize=10)
+    fig.tight_layout()    # keeps each panel's axis labels clear of its neighbour
     return _png(fig)
 
 
@@ -924,7 +974,8 @@ GENERATION = "generation"
 
 def record_design(result: DesignResult, rec) -> None:
     """The search on the ``generation`` timeline: design/objective/{best_so_far, generation_best}
-    (the objective), design/feasible (feasible candidates per generation), design/params/NAME
+    (the objective of the best candidate chosen as design.json's ``best`` is: verifiable when the
+    carry-over rule is on), design/feasible (feasible candidates per generation), design/params/NAME
     (the best-so-far design's searched parameters, scaled to [0, 1] within their bounds) and
     design/candidates/K/objective (each candidate's objective, feasible ones only)."""
     import rerun as rr
@@ -939,9 +990,12 @@ def record_design(result: DesignResult, rec) -> None:
     gens = sorted(by_gen)
     names = result.config["searched"]
     best, rows = None, []
+    carry = result.config.get("carry_over") is not None
     for g in gens:
         feas = [e for e in by_gen[g] if e["feasible"]]
-        gbest = min(feas, key=lambda e: e["objective"]) if feas else None
+        # the best so far is chosen as design.json's best is: among the verifiable when carry-over is on
+        pick = [e for e in feas if e.get("verifiable")] if carry else feas
+        gbest = min(pick, key=lambda e: e["objective"]) if pick else None
         if gbest is not None and (best is None or gbest["objective"] < best["objective"]):
             best = gbest
         rows.append((g, len(feas), gbest, best))
