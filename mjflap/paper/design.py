@@ -33,7 +33,7 @@ a 200-evaluation search only 7 of 102 feasible candidates were verifiable, the b
 better than Fig. 4. So the rule also grades the fitness told to CMA-ES (``verify_weight``,
 default VERIFY_WEIGHT): a feasible candidate is told its objective plus verify_weight x |the
 baseline's objective| x (|carry-over error| - tolerance) where that is positive. The penalty is
-continuous (a candidate 1 % beyond the tolerance costs 3 % of the baseline's objective), so a
+continuous (a candidate 1 % beyond the tolerance costs 5 % of the baseline's objective), so a
 much better beat still ranks above a slightly less verifiable one and the search follows the
 objective along the verifiable set instead of falling off it; the objective, feasibility and the
 selection of ``best`` are unchanged (README: Designing the thorax).
@@ -94,10 +94,11 @@ OBJECTIVES = ("cost", "fv-over-d", "power-per-lift")
 MARKER = "design.json"
 SEARCH_FILE = "search.json"
 EVALUATIONS = "evaluations"
-VERIFY_WEIGHT = 3.0
+VERIFY_WEIGHT = 5.0
 """Carry-over penalty of the fitness told to CMA-ES, per unit of |carry-over error| beyond the
 tolerance, in units of the baseline's |objective| (module docstring). Measured over seeds 1-5
-(README: Designing the thorax): 10 met the target on one seed, 3 on three, 1 lost 13.6 % on seed 1."""
+(README: Designing the thorax): elitist, 5 met the target on three seeds and lost on none, 3 met it
+on three and lost 1.7 % on one, 1 lost 13.6 % on seed 1; not elitist, 10 met it on one seed."""
 ELITIST = True
 """cma's ``CMA_elitist``: the best candidate told so far joins every generation, so the search
 stays near the best design it has found instead of drifting off the thin verifiable set (README:
