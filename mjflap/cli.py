@@ -135,8 +135,13 @@ def _params_from(a):
 def _cmd_run(a):
     from mjflap.lab.rig import WAKE_FRAMES_PER_BEAT
     from mjflap.lab.runner import RUN_MARKER, RunConfig, run_flapper
+    from mjflap.lab.sensor import MEASURABLE_DELTA_T_MAX
     from mjflap.output.atomic import check_out_dir
     params = _params_from(a)
+    if params.delta_t > MEASURABLE_DELTA_T_MAX:
+        _notice(f"delta_T = {params.delta_t:g} is beyond the sharpest flip the lab's measurement is validated for "
+                f"({MEASURABLE_DELTA_T_MAX:g}, the paper's fastest): the measured forces may be off by several % "
+                "(README: Measurement chain)")
     config = RunConfig(re=a.re, cycles=a.cycles, settle_cycles=a.settle_cycles, strips=a.strips, seed=a.seed,
                        rho=a.rho, physics=a.physics, model=a.model, planform=a.planform, max_memory_gb=a.max_memory,
                        **_lab_config(a))
@@ -320,7 +325,7 @@ def _thorax_table(r, wrote) -> str:
 
 
 def _add_design_args(p):
-    from mjflap.paper.design import DESIGN_MAX_CYCLES, OBJECTIVES, SEARCH_SPACE, VERIFY_WEIGHT
+    from mjflap.paper.design import DESIGN_MAX_CYCLES, ELITIST, OBJECTIVES, SEARCH_SPACE, VERIFY_WEIGHT
     p.add_argument("--budget", type=_integer, default=200, help="evaluations (whole generations; default %(default)s)")
     p.add_argument("--popsize", type=_integer, default=None,
                    help="candidates per generation (default cma's 4 + 3 ln n)")
@@ -341,6 +346,8 @@ def _add_design_args(p):
                    help="steer the search towards verifiable designs: CMA-ES is told the objective plus W x the "
                         "baseline's |objective| x the carry-over error beyond TOL (default %(default)s; 'none' or 0: "
                         "a selection rule only)")
+    p.add_argument("--elitist", action=argparse.BooleanOptionalAction, default=ELITIST,
+                   help="cma's CMA_elitist: the best candidate so far joins every generation (default: on)")
     p.add_argument("--max-cycles", type=_integer, default=DESIGN_MAX_CYCLES,
                    help="beats a candidate may take to settle (default %(default)s)")
     p.add_argument("--out", default=None, help="folder for design.json, history.csv, design.png and the evaluations")
@@ -370,8 +377,8 @@ def _cmd_design(a):
     result = design(budget=a.budget, popsize=a.popsize, seed=a.seed, workers=a.workers, engine=engine, notice=_notice,
                     physics=a.physics,
                     beta_deg=a.beta, fix=fix, objective=a.objective, min_fv=a.min_fv, max_cycles=a.max_cycles,
-                    carry_over=a.carry_over, verify_weight=a.verify_weight, lab_config=_lab_config(a),
-                    directory=a.out, resume=a.resume, progress=stderr_progress())
+                    carry_over=a.carry_over, verify_weight=a.verify_weight, elitist=a.elitist,
+                    lab_config=_lab_config(a), directory=a.out, resume=a.resume, progress=stderr_progress())
     if a.out is not None:
         result.save(a.out)
     if a.rerun is not None:       # after --out: a recording failure never costs the search's files
@@ -393,22 +400,25 @@ def _design_table(r, out) -> str:
                      f"  no verifiable design found (carry-over tolerance {c['carry_over']:g})")
     else:
         b, o = r.best, r.baseline
-        lines.append(f"  {'parameter':<18}{'design':>12}{'Fig. 4':>12}")
+        base = "Fig. 4" if not c["fixed"] else "baseline"
+        lines.append(f"  {'parameter':<18}{'design':>12}{base:>12}"
+                     + ("   (baseline: Fig. 4 with the --fix values)" if c["fixed"] else ""))
         for k in c["searched"] + sorted(c["fixed"]):
             lines.append(f"  {k:<18}{b['params'][k]:>12.4g}{o['params'][k]:>12.4g}"
                          + ("  (fixed)" if k in c["fixed"] else ""))
-        lines.append(f"  {'metric':<18}{'design':>12}{'Fig. 4':>12}")
+        lines.append(f"  {'metric':<18}{'design':>12}{base:>12}")
         for k in ("Fv", "D", "Fv_over_D", "P_total", "Theta_f_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg",
                   "flip_duration_T"):
             bv, ov = b["metrics"][k], o["metrics"][k]
             lines.append(f"  {k:<18}{_num(bv):>12.4f}{_num(ov):>12.4f}")
         imp = r.improvement()
         if imp is not None:
-            lines.append(f"  F_v/D {100 * imp['Fv_over_D']:+.1f} % and F_v {100 * imp['Fv']:+.1f} % against Fig. 4")
+            lines.append(f"  F_v/D {100 * imp['Fv_over_D']:+.1f} % and F_v {100 * imp['Fv']:+.1f} % against {base}")
         if r.exp4_optimum is not None:
             e = r.exp4_optimum
             lines.append(f"  Exp. 4 optimum (analysis model, same beta): F_v/D {e['Fv_over_D']:.4f}; the design "
                          f"reaches {100 * b['metrics']['Fv_over_D'] / e['Fv_over_D']:.1f} % of it")
+            lines.append(f"  what limits it: {r.gap_to_exp4()['limit']}")
         if r.flapper_check is not None:
             f = r.flapper_check
             lines.append(f"  flapper check (fitted Eq. 17-18 kinematics on the flapper): F_v/D measured "
