@@ -28,7 +28,7 @@ def model_names():
 
 def get_model(name: str) -> AeroModel:
     """A fresh instance of the model registered as ``name``. The vortex-lattice models take
-    options after a colon, e.g. ``vortex-lattice:M=8,N=16,core=0.05,wake_step=0.25,wake_chords=24``
+    options after a colon, e.g. ``vortex-lattice:M=8,N=16,core=0.2,wake_step=0.25,wake_chords=24``
     (the result's name is the registered one)."""
     base, _, opts = str(name).partition(":")
     if base not in _REGISTRY:

@@ -25,9 +25,18 @@ and wraps it as an ``AeroModel``. The leading edge:
 
 Choices:
 - M = 4 chordwise x N = 8 spanwise panels, uniform, quarter-panel rule;
-- vortex cores: Scully (Vatistas n = 1) regularisation, denominator |r1 x r2|^2 + r_c^2 |r0|^2, core
-  radius r_c = ``core`` = 0.05 mean chords on every wake segment; the lattice's own influence and
-  the sheet's edge row (which cancels the lattice's edge) are unregularised (1e-6 segment lengths);
+- vortex cores: Scully (Vatistas n = 1) regularisation, denominator |r1 x r2|^2 + r_c^2 |r0|^2 (a core
+  of radius r_c whatever the segment's length: both terms scale with |r0|^2), core radius
+  r_c = ``core`` = 0.2 mean chords on every wake segment; the lattice's own influence and the
+  sheet's edge row (which cancels the lattice's edge) are unregularised (1e-6 segment lengths).
+  The radius is set by the wake's filament spacing h (``wake_step`` = 0.5 mean chords between rows,
+  about the same spanwise at N = 8), not by the physical core: a vortex sheet cut into filaments is
+  unstable at the grid scale (Kelvin-Helmholtz, growth ~ k), and the regularisation damps a
+  wavenumber k only for k r_c >~ 1 (Krasny, J. Comput. Phys. 65, 1986); the grid-scale mode has
+  k = pi / h, so r_c >~ h / pi = 0.16 mean chords. With 0.05 (k r_c = 0.3) the wake of a short
+  stroke (Theta_f = 40 deg) turns chaotic within 3 beats (shed circulation growing from ~0.4 to
+  2-6 m^2/s, wake points 1-3 m out) and a filament passing within a core radius of a wake point
+  trips the blow-up bound (README); 0.15 showed a late excursion, 0.2 none;
 - wake clock: a wake step whenever any lattice corner has moved ``wake_step`` = 0.5 mean chords since
   the last one (about 42 per beat of the nominal flight, one per ~130 physics steps), so the wake
   panels keep their size whatever the speed; at a wake step every free wake point moves with the
@@ -64,7 +73,7 @@ from .lattice import build_lattice, check_sizes, ring_influence, segment_tables,
 
 NEAR_ROWS = 2
 """Wake rows next to the edges recomputed every physics step (the rest is interpolated between wake steps)."""
-DEFAULTS = dict(M=4, N=8, core=0.05, wake_step=0.5, wake_chords=24.0, blowup_factor=20.0)
+DEFAULTS = dict(M=4, N=8, core=0.2, wake_step=0.5, wake_chords=24.0, blowup_factor=20.0)
 RANGES = dict(core=(1e-3, 1.0, "mean chords"), wake_step=(0.02, 4.0, "mean chords"),
               wake_chords=(0.5, 200.0, "mean chords"), blowup_factor=(0.01, 1e6, ""))
 
@@ -206,7 +215,7 @@ class VortexLatticeModel(AeroModel):
                       f"corner, wake kept {self.wake_chords:g} mean chords; loads by Kutta-Joukowski per bound "
                       f"segment + rho dGamma/dt A (unsteady Bernoulli); stateful: flown from rest, reset per "
                       f"flight; blow-up bound {self.blowup_factor:g} x the fastest wing speed. Options: "
-                      f"{self.name}:M=4,N=8,core=0.05,wake_step=0.5,wake_chords=24,blowup_factor=20.")
+                      f"{self.name}:M=4,N=8,core=0.2,wake_step=0.5,wake_chords=24,blowup_factor=20.")
         self._buf = None
         self._key = None
 
