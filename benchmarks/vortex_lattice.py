@@ -27,7 +27,7 @@ from mjflap.aero import uvlm_core as core
 
 def _flight(physics, cycles=10):
     t0 = time.perf_counter()
-    r = run_flapper(KinematicParams(), RunConfig(physics=physics, cycles=cycles))
+    r = run_flapper(KinematicParams(), config=RunConfig(physics=physics, cycles=cycles))
     return time.perf_counter() - t0, r
 
 
@@ -72,7 +72,7 @@ def convergence():
     base = None
     for label, opts in (("defaults", ""), ("M x 2", ":M=8"), ("N x 2", ":N=16"), ("wake step / 2", ":wake_step=0.25")):
         t0 = time.perf_counter()
-        r = run_flapper(KinematicParams(), RunConfig(physics="vortex-lattice" + opts, model="paper"))
+        r = run_flapper(KinematicParams(), config=RunConfig(physics="vortex-lattice" + opts, model="paper"))
         m = r.measured
         row = np.array([m.CL, m.CD, m.L_over_D])
         if base is None:

@@ -212,7 +212,7 @@ def test_revolve_lift_peaks_between_35_and_55_deg(revolve_sweep):
     assert 35.0 <= alphas[int(np.argmax([r.CL for r in res]))] <= 55.0
 
 
-@pytest.mark.xfail(strict=True, reason="inviscid lattice with Polhamus' analogy overpredicts C_L by 19-70 % "
+@pytest.mark.xfail(strict=True, reason="inviscid lattice with Polhamus' analogy overpredicts C_L by 25-72 % "
                                        "for alpha 15-60 deg after 3 chords (README: vortex-lattice)")
 def test_revolve_within_20_percent_of_dickinson(revolve_sweep):
     alphas, res = revolve_sweep
@@ -224,8 +224,8 @@ def test_revolve_within_20_percent_of_dickinson(revolve_sweep):
 def test_revolve_no_suction_lattice_against_dickinson(monkeypatch):
     """The experimental ``separation="no-suction"`` lattice (not registered): the sharp edge keeps no
     suction and gets none back, so the force is the attached lattice's normal force. After 3 chords,
-    measured against Dickinson et al. (1999): C_L within 5 % for alpha = 15-60 deg (tested at 20 %),
-    peak at 45 deg; C_D within 15 % for alpha >= 30 deg (tested at 20 %) but -52, -34, -22 % at 15,
+    measured against Dickinson et al. (1999): C_L within 6 % for alpha = 15-60 deg (tested at 20 %),
+    peak at 45 deg; C_D within 17 % for alpha >= 30 deg (tested at 20 %) but -50, -32, -19 % at 15,
     20, 25 deg: the fit's C_D(0) = 0.39 is a viscous drag that no inviscid model has."""
     from mjflap import aero
     monkeypatch.setitem(aero._REGISTRY, "vortex-lattice-no-suction",
