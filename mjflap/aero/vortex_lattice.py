@@ -13,14 +13,15 @@ and wraps it as an ``AeroModel``. The leading edge:
   edge (Roccia, Preidikman, Massa & Mook, AIAA J. 51, 2013), with the Kutta condition at the leading
   edge at every step exactly as at the trailing edge: the sheet's near ring (edge to its last shed
   row, released where the edge was) takes -Gamma_0j in the same Woodbury solve (rank 2N), so the
-  lattice's leading segment carries nothing. Kelvin holds (tested). It is not usable: on the
-  revolving wing it blows up at the default wake step within 3 chords (alpha 15-45 deg), and at
-  wake steps of 0.1 or 0.05 chords its coefficients saw-tooth at the wake clock (standard deviation
-  of C_L 2-16 over the last half chord) and do not converge (README);
+  lattice's leading segment carries nothing. Kelvin holds (tested). It is not usable (measured with
+  the earlier default core 0.05): on the revolving wing it blows up at the default wake step within
+  3 chords (alpha 15-45 deg), and at wake steps of 0.1 or 0.05 chords its coefficients saw-tooth at
+  the wake clock (standard deviation of C_L 2-16 over the last half chord) and do not converge
+  (README);
 - ``separation="no-suction"`` (experimental, not registered): the leading segment keeps only its
   normal force (the sharp edge holds no suction and the separated flow gives none back: Polhamus'
-  vortex-lift term dropped). On the revolving wing its C_L is within 5 % of Dickinson et al. (1999)
-  for alpha 15-60 deg, its C_D within 15 % for alpha >= 30 deg and 22-52 % low below (the fit's
+  vortex-lift term dropped). On the revolving wing its C_L is within 6 % of Dickinson et al. (1999)
+  for alpha 15-60 deg, its C_D within 17 % for alpha >= 30 deg and 19-50 % low below (the fit's
   viscous C_D(0) = 0.39).
 
 Choices:
