@@ -36,7 +36,8 @@ def compare_figure(result) -> bytes:
             ax.set_ylabel(label)
     for ax in axes[1]:
         ax.set_xlabel(r"$\alpha^*$ (deg)")
-    axes[0, 0].legend(fontsize=7, ncol=1)
+    if axes[0, 0].get_legend_handles_labels()[0]:   # a result without Exp. 3 points has nothing to label
+        axes[0, 0].legend(fontsize=7, ncol=1)
     fig.suptitle(f"Exp. 3 sweep ($\\Theta_f$ = 90 deg, $\\phi_r$ = 0, Re = {result.re:.0f}) flown with each physics "
                  f"model, analysed with '{result.model}'", fontsize=10)
     return _png(fig)
