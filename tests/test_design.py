@@ -65,6 +65,8 @@ def test_infeasible_candidates_are_flagged_never_raised(params, cycles, beta, mi
     d = evaluate_candidate(task)
     assert not d["feasible"] and reason in d["reason"] and d["objective"] is None and d["violation"] > 0
     _penalised(d)
+    if reason == "F_h":   # why design() refuses beta > atan(1e-3) up front
+        assert abs(d["measured"]["Fh"]) / d["measured"]["Fv"] == pytest.approx(math.tan(math.radians(beta)), rel=1e-3)
 
 
 def _penalised(e):
