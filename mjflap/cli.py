@@ -504,6 +504,8 @@ def _add_replay_args(p, default_out):
     p.add_argument("--physics", default="paper", help="aero model acting in the rig (default %(default)s)")
     p.add_argument("--model", default="paper", help="analysis model (default %(default)s)")
     p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also save a rerun recording of the sweeps")
+    p.add_argument("--against", default=None, metavar="DIR",
+                   help="the --out folder of another finished replay: mark, claim by claim, where the verdicts differ")
     _add_lab_args(p)
     p.add_argument("--json", action="store_true", help="print summary.json")
 
@@ -514,7 +516,7 @@ def _run_replay(a, names):
     engine = _engine_from(a)
     summary = replay(names, out=a.out, physics=a.physics, model=a.model, workers=a.workers, resume=a.resume,
                      quick=a.quick, progress=_sweep_progress(), rerun=a.rerun, lab_config=_lab_config(a),
-                     engine=engine, notice=_notice)
+                     engine=engine, notice=_notice, against=a.against)
     if a.json:
         print(json.dumps(summary, indent=2, allow_nan=True))
         return
@@ -526,6 +528,10 @@ def _run_replay(a, names):
     for c in summary["claims"]:
         print(f"  {c['verdict']:<15} {c['id']}")
     print("  " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
+    if "against" in summary:
+        d = summary["against"]["differs"]
+        print(f"  against {summary['against']['folder']} (physics {summary['against']['physics']}): "
+              + (f"{len(d)} verdicts differ: {', '.join(d)}" if d else "no verdict differs"))
     print("  time per experiment: " + ", ".join(f"{k} {v:.1f} s" for k, v in summary["timings_s"].items()) +
           f"; total {summary['wall_s']:.1f} s")
 

@@ -248,3 +248,29 @@ def test_resume_refuses_points_of_another_version_or_other_inputs(tmp_path, caps
     assert main(["experiment", "exp1", "--quick", "--workers", "1", "--out", str(out), "--resume"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and said in err[0], err
+
+
+def test_against_marks_claim_by_claim_where_verdicts_differ(tmp_path, capsys):
+    """replay --against DIR: report.md and summary.json name the claims whose verdict differs from another
+    replay's (here a made-up summary that says the opposite of the thorax claim), with both evidences."""
+    from mjflap.cli import main
+    from mjflap.paper.claims import compare_verdicts
+    rows = compare_verdicts([{"id": "a", "verdict": "reproduced", "evidence": "x"},
+                             {"id": "b", "verdict": "partly", "evidence": "y"}],
+                            [{"id": "a", "verdict": "reproduced", "evidence": "x2"}])
+    assert [r["differs"] for r in rows] == [False, True] and rows[1]["other_verdict"] is None
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "summary.json").write_text(json.dumps({"physics": "made-up", "model_name": "paper", "quick": True,
+                                                    "claims": [{"id": "thorax-fig4", "verdict": "not reproduced",
+                                                                "evidence": "made up for this test"}]}))
+    assert main(["experiment", "thorax", "--out", str(tmp_path / "a"), "--against", str(other)]) == 0
+    out = capsys.readouterr().out
+    s = json.loads((tmp_path / "a" / "summary.json").read_text())
+    assert s["against"]["differs"] == ["thorax-fig4"] and s["against"]["physics"] == "made-up"
+    assert s["claims"][0]["verdict"] == "reproduced" and "1 verdicts differ: thorax-fig4" in out
+    report = (tmp_path / "a" / "report.md").read_text()
+    assert "1 of 1 verdicts differ" in report and "made up for this test" in report
+    assert main(["experiment", "thorax", "--out", str(tmp_path / "b"), "--against", str(tmp_path / "none")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--against" in err[0] and not (tmp_path / "b").exists()

@@ -720,6 +720,36 @@ def evaluate(results: dict, ids) -> list:
     return out
 
 
+def compare_verdicts(mine: list, other: list) -> list:
+    """Claim by claim, this replay's verdict beside another replay's (summary.json ``claims`` lists).
+
+    Returns [{id, verdict, other_verdict (None where the other replay has no such claim), differs,
+    evidence, other_evidence}], in this replay's order."""
+    theirs = {c["id"]: c for c in other}
+    rows = []
+    for c in mine:
+        o = theirs.get(c["id"])
+        rows.append({"id": c["id"], "verdict": c["verdict"], "other_verdict": None if o is None else o["verdict"],
+                     "differs": o is None or o["verdict"] != c["verdict"], "evidence": c["evidence"],
+                     "other_evidence": None if o is None else o["evidence"]})
+    return rows
+
+
+def comparison_markdown(rows: list, label: str, other_label: str) -> str:
+    """report.md's section of ``compare_verdicts``: the claims whose verdict differs, with both evidences."""
+    differ = [r for r in rows if r["differs"]]
+    lines = [f"## Against {other_label}", "",
+             f"{len(differ)} of {len(rows)} verdicts differ between {label} and {other_label}"
+             + (":" if differ else "."), ""]
+    for r in differ:
+        lines += [f"- `{r['id']}`: **{r['verdict']}** here, **{r['other_verdict'] or 'absent'}** there",
+                  f"  - here: {r['evidence']}"]
+        if r["other_evidence"] is not None:
+            lines.append(f"  - there: {r['other_evidence']}")
+    lines.append("")
+    return "\n".join(lines)
+
+
 def report_markdown(verdicts, exps, timings, physics, model, quick) -> str:
     """report.md: every claim with its evidence and verdict, then the time each experiment took."""
     lines = ["# mjflap replay: the paper's claims against the virtual flapper", "",

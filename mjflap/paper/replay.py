@@ -369,11 +369,25 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
     return {"experiments": exps, "results": context, "timings": timings}
 
 
+def read_against(folder: str) -> dict:
+    """The summary.json of another replay folder, to compare verdicts with (``replay(against=)``).
+    InputError (one line) when it holds none."""
+    path = os.path.join(folder, MARKER)
+    doc = _json_or_none(path) if os.path.isfile(path) else None
+    if not isinstance(doc, dict) or not isinstance(doc.get("claims"), list) or not all(
+            isinstance(c, dict) and {"id", "verdict", "evidence"} <= set(c) for c in doc["claims"]):
+        raise InputError(f"--against {folder!r} holds no replay summary ({MARKER} with claims); give the --out "
+                         "folder of a finished replay")
+    return {"folder": os.path.abspath(folder), "physics": doc.get("physics"), "model_name": doc.get("model_name"),
+            "quick": doc.get("quick"), "versions": doc.get("versions"), "claims": doc["claims"]}
+
+
 def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
-                  lab_config: dict | None = None) -> dict:
+                  lab_config: dict | None = None, against: dict | None = None) -> dict:
     """Tables, figures, report.md and summary.json (last) for the experiments that ran; each table
     and the summary record the replay's lab (``lab``), so no later run carries them over into
-    another lab's."""
+    another lab's. ``against``: another replay's summary (``read_against``); report.md and
+    summary.json then say, claim by claim, where the verdicts differ (``against.differs``)."""
     from mjflap.paper import figures
     results, exps = run["results"], run["experiments"]
     lab = _lab_entry(lab_config)
@@ -412,6 +426,14 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
     all_exps = [load_experiment(n, quick=quick) for n in all_names]
     made_by = ", ".join(f"{k} {v}" for k, v in versions().items())
     report = claims_mod.report_markdown(verdicts, all_exps, timings, physics, model, quick)
+    if against is not None:
+        rows = claims_mod.compare_verdicts(summary["claims"], against["claims"])
+        other = (f"the replay in {against['folder']} (physics {against['physics']}, model {against['model_name']}"
+                 + (", quick" if against["quick"] else "") + ")")
+        report += "\n" + claims_mod.comparison_markdown(rows, f"this replay (physics {physics})", other)
+        summary["against"] = {k: against[k] for k in ("folder", "physics", "model_name", "quick", "versions")}
+        summary["against"]["differs"] = [r["id"] for r in rows if r["differs"]]
+        summary["against"]["claims"] = rows
     if summary["lab_budget"]:
         report += "\n" + lab_budget.markdown(summary["lab_budget"])
     write_text(os.path.join(out, "report.md"), report + f"\nMade by {made_by}.\n")
@@ -423,9 +445,11 @@ def replay(names: Sequence[str] | None = None, *, out: str = "results", physics:
            model: str = "paper", workers: int | None = None, resume: bool = False, quick: bool = False,
            progress: Callable[[int, int, str], None] | None = None, rerun: str | None = None,
            lab_config: dict | None = None, engine: str | EngineConfig | None = None,
-           notice: Callable[[str], None] | None = None) -> dict:
+           notice: Callable[[str], None] | None = None, against: str | None = None) -> dict:
     """Everything (or ``names``) end to end into the folder ``out``: exactly the files of
-    ``mjflap replay --out OUT`` (the CLI calls this). ``rerun``: also save a rerun recording of
+    ``mjflap replay --out OUT`` (the CLI calls this). ``against``: the folder of another finished
+    replay (e.g. the paper air's); report.md and summary.json then mark, claim by claim, where the
+    verdicts differ (read before any work). ``rerun``: also save a rerun recording of
     every experiment's sweep there. ``lab_config``: the lab of every flight (RunConfig keywords;
     default the lab file with its tare). ``engine``: where the flights run ("local", "dask" or an
     EngineConfig; results do not depend on it); ``notice(text)``: its one-line messages.
@@ -442,6 +466,7 @@ def replay(names: Sequence[str] | None = None, *, out: str = "results", physics:
     """
     names = list(names) if names else experiment_names()
     start = time.perf_counter()
+    other = None if against is None else read_against(against)
     if rerun is not None:
         from mjflap.output.recorder import check_rrd_path
         check_rrd_path(rerun)                # probed with its temporary name before any work
@@ -451,7 +476,7 @@ def replay(names: Sequence[str] | None = None, *, out: str = "results", physics:
                               quick=quick, progress=progress, lab_config=lab_config, engine=engine,
                               notice=notice)
         summary = write_outputs(run, os.path.abspath(out), physics=physics, model=model, quick=quick,
-                                lab_config=lab_config)
+                                lab_config=lab_config, against=other)
     if rerun is not None:
         from mjflap.output.recorder import record_replay, replay_blueprint, save
         names = [n for n in run["results"] if run["results"][n].get("points") or n == "thorax"]
