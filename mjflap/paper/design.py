@@ -109,14 +109,11 @@ a working design on the Theta_f = 90 deg boundary, so it explores locally: a ten
 (a factor of ~1.5-2 in the log-scaled stiffnesses). With 0.2 a 200-evaluation search spent its
 budget on far-off candidates (a fifth of them never settling) and did not improve."""
 FIT_DELTA_T_MAX = MEASURABLE_DELTA_T_MAX
-"""Upper bound of the fitted Eq. 18 delta_T: the fastest flip the paper flew (Exp. 3's 3000).
-Beyond it Eq. 18's forcing is nearly a square wave, so the reference's angular acceleration
-jumps at each flip, and the flapper cannot measure it: the jump falls between samples of the
-F/T sensor and the encoders, and the Newton-Euler subtraction leaves an aliased residual. For
-the best design of a seed-3 search (README: Designing the thorax), with a perfect lab (true mass
-properties, no F/T offset or noise), measured/model F_v/D was -11.9 % at delta_T = 1e5 (the old
-bound), -3.4 % at 3e4, and -0.17 to -0.9 % at 1000-3000 over phi_r = -10..10 deg; the model's F_v/D
-on the fit changed by 0.01 % between 3000 and 1e5."""
+"""Upper bound of the fitted Eq. 18 delta_T: the sharpest flip the flapper can measure
+(``lab.sensor.MEASURABLE_DELTA_T_MAX``, why there). For the best design of a seed-3 search (README:
+Designing the thorax), through a perfect lab, measured/model F_v/D was -11.9 % at delta_T = 1e5 (the
+old bound), -3.4 % at 3e4, and -0.17 to -0.9 % at 1000-3000 over phi_r = -10..10 deg; the model's
+F_v/D on the fit changed by 0.01 % between 3000 and 1e5."""
 DESIGN_MAX_CYCLES = 150
 """Beats a candidate may take to settle (``max_cycles``). Half the thorax command's 300: in a
 200-evaluation search no candidate that settled needed more than 87 beats, and each one that
@@ -300,6 +297,12 @@ def evaluate_candidate(task: dict) -> dict:
     out["versions"] = versions()
     out["input_hash"] = input_hash(task)
     return out
+
+
+def eligible_as_best(e: dict, carry_over) -> bool:
+    """Whether an evaluation may become design.json's ``best``: feasible, and verifiable when the
+    carry-over rule is on (``carry_over`` is its tolerance, None when off)."""
+    return bool(e["feasible"] and (carry_over is None or e.get("verifiable")))
 
 
 def _metrics_of(d: dict) -> dict:
@@ -743,7 +746,7 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
     try:
         base_run = simulate_thorax(base, physics=physics, max_cycles=max_cycles)
     except SimulationError as e:
-        raise SimulationError(f"the baseline ({baseline_label({'fixed': fix})} parameters, physics {physics}) "
+        raise SimulationError(f"the baseline ({baseline_label(config)} parameters, physics {physics}) "
                               f"failed, so there is nothing to design against: {e}") from None
     if min_fv == "baseline":
         if base_run.metrics is None or not base_run.metrics.Fv > 0:
@@ -812,8 +815,7 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
                 for e in gen:
                     if e["feasible"] and (best_any is None or e["objective"] < best_any["objective"]):
                         best_any = e
-                    if e["feasible"] and (carry_over is None or e.get("verifiable")) and \
-                            (best is None or e["objective"] < best["objective"]):
+                    if eligible_as_best(e, carry_over) and (best is None or e["objective"] < best["objective"]):
                         best = e
                 if progress is not None:
                     progress(g, generations, popsize, popsize, best_text(), finished=True)
@@ -903,8 +905,9 @@ def design_figure(result: DesignResult) -> bytes:
         i, v = zip(*feas)
         ax.plot(i, v, ".", ms=4, color="0.6", label="feasible candidates")
         ax.plot(i, np.minimum.accumulate(v), "-", color="C0", label="best so far, any feasible")
-    ver = [(i, e["objective"]) for i, e in enumerate(ev) if e["feasible"] and e.get("verifiable")]
-    if ver and result.config.get("carry_over") is not None:
+    carry = result.config.get("carry_over")
+    ver = [(i, e["objective"]) for i, e in enumerate(ev) if eligible_as_best(e, carry)]
+    if ver and carry is not None:
         i2, v2 = zip(*ver)
         ax.plot(i2, np.minimum.accumulate(v2), "-", color="C2", label="best so far, verifiable (design.json best)")
     bad = [i for i, e in enumerate(ev) if not e["feasible"]]
@@ -991,11 +994,10 @@ def record_design(result: DesignResult, rec) -> None:
     gens = sorted(by_gen)
     names = result.config["searched"]
     best, rows = None, []
-    carry = result.config.get("carry_over") is not None
+    carry = result.config.get("carry_over")
     for g in gens:
         feas = [e for e in by_gen[g] if e["feasible"]]
-        # the best so far is chosen as design.json's best is: among the verifiable when carry-over is on
-        pick = [e for e in feas if e.get("verifiable")] if carry else feas
+        pick = [e for e in feas if eligible_as_best(e, carry)]   # chosen as design.json's best is
         gbest = min(pick, key=lambda e: e["objective"]) if pick else None
         if gbest is not None and (best is None or gbest["objective"] < best["objective"]):
             best = gbest

@@ -8,24 +8,12 @@ temporary name. Never edit those two files by hand.
 """
 import json
 import os
-import shutil
 import sys
-import tempfile
 
+from mjflap.output.atomic import write_text
 from mjflap.paper.design import design
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-
-
-def _replace(path, write):
-    fd, tmp = tempfile.mkstemp(dir=HERE, prefix=".tmp-")
-    os.close(fd)
-    try:
-        write(tmp)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def main(out="build/designed"):
@@ -34,13 +22,9 @@ def main(out="build/designed"):
     result.save(out)
     if result.best is None:
         raise SystemExit("the default search found no verifiable design; designed.json left as it was")
-
-    def params(tmp):
-        with open(tmp, "w", encoding="utf-8") as fh:
-            json.dump(result.best["params"], fh, indent=2)
-            fh.write("\n")
-    _replace(os.path.join(HERE, "designed.json"), params)
-    _replace(os.path.join(HERE, "designed.png"), lambda tmp: shutil.copyfile(os.path.join(out, "design.png"), tmp))
+    write_text(os.path.join(HERE, "designed.json"), json.dumps(result.best["params"], indent=2) + "\n")
+    with open(os.path.join(out, "design.png"), "rb") as fh:
+        write_text(os.path.join(HERE, "designed.png"), fh.read())
     m = result.best["metrics"]
     print(f"designed.json: {result.best['id']}, F_v/D {m['Fv_over_D']:.4f}, F_v {m['Fv']:.4f} N")
 
