@@ -4,30 +4,17 @@ Sources and tolerances:
 - steady rectangular flat plate, lift-curve slope vs Helmbold-Diederich a = 2 pi A / (2 + sqrt(A^2 + 4))
   (exact for no planform): within 5 %; this lattice (M x N = 8 x 32, uniform) gives -5.0 % (AR 4) and
   -4.8 % (AR 8), converged in M (16 x 32 changes it by < 0.02 %);
-- impulsive start of an AR 100 plate at 2 deg vs Wagner's function, R. T. Jones' approximation
-  phi(s) = 1 - 0.165 exp(-0.0455 s) - 0.335 exp(-0.3 s): within 5 % for s = 10-20 semichords
-  (+4.1, +3.4, +2.9 % at s = 10, 15, 20 against C_L(inf), the lattice's steady value, which the run itself
-  reaches: 0.996 of it at s = 100 with N = 10). The issue's s = 2-20 is NOT met (strict xfail): +21 % at
-  s = 2, +9.5 % at 4, +6.4 % at 6. Diagnosis, measured:
-  * it is quasi-2D and the scheme's, not a slip in the compiled code: an independent 2D version of the same
-    discretisation (``_ring_scheme_2d``) gives +19 % at s = 2 and matches the compiled C_L / (2 pi alpha)
-    within -2.2/+1.0 % for s = 1-20; against 2 pi alpha the compiled run is +17.6 % at s = 2 and 0.0 % at
-    s = 20 (the +2.9 % there is AR 100's own C_L(inf) = 0.972 x 2 pi alpha: the tips, 50 chords away, have
-    not acted yet);
-  * the loads are right: rho U Gamma + rho sum dGamma/dt A is Katz & Plotkin's pressure jump summed over
-    the chord (planar wake), and the dGamma/dt low-pass moves s = 2 by 0.15 %;
-  * the classical discrete-vortex method (``_discrete_vortex_2d``, Katz & Plotkin Sec. 13.7-13.8) gives
-    +8 % at s = 2 at M = 4 and converges on Wagner (+5.4, +3.7, +2.7 % at M = 8, 16, 32; within 1.6 % for
-    s = 2-20 at M = 32): that part of the lattice's +19 % is the lumped-vortex chord at M = 4;
-  * the rest (+11 % at s = 2, M = 4) is where the newest wake vorticity sits: the wake leaves from the last
-    ring's rear segment, a quarter panel behind the trailing edge, and the vorticity shed since the last
-    wake step is held on the last released row, up to one wake step behind. Early lift is very sensitive to
-    vorticity just behind the edge, so both push C_L up; the errors scale with the panel and the wake step
-    and shrink only when both do (2D, M / wake step 4 / 0.25, 8 / 0.125, 16 / 0.0625, 32 / 0.031 chords:
-    +16, +12, +9, +7 % at s = 2, averaged over a wake interval; the compiled lattice at AR 100, N = 10:
-    +17, +14, +11 % for the first three). Refining one alone leaves the other;
-  * before the first wake step there is no wake and no lift (closed rings carry none); that only matters
-    for s < 1;
+- impulsive start of a plate at 2 deg, attached flow, vs Wagner's function, R. T. Jones' approximation
+  phi(s) = 1 - 0.165 exp(-0.0455 s) - 0.335 exp(-0.3 s): within 5 % for s = 2-20 semichords at AR 1000 with
+  the chord resolved (M = 32; measured -0.7 to +4.1 %), C_L(inf) the lattice's steady value. It converges
+  in M (+10.3, +6.0, +5.5, +3.9 % at s = 2 for M = 4, 8, 16, 32), like the classical discrete-vortex method
+  (``_discrete_vortex_2d``, Katz & Plotkin Sec. 13.7-13.8: +8.5, +5.4, +3.7, +2.7 %). What made it converge
+  (measured, 2D and compiled): the wake leaves from the trailing edge itself, a row is released at the
+  first step, and the row forming since the last wake step lies halfway along the edge's path, where the
+  vorticity it carries was shed (``uvlm_core.FORMING_FRACTION``). Held where it was released, a quarter
+  panel behind the edge, the lattice was +21 % at s = 2 (M = 4) and still +11 % at M = 16. At the flight's
+  M = 4 the compiled lattice matches an independent 2D version of its scheme (``_ring_scheme_2d``) within
+  3 % for s = 1-20;
 - Dickinson, Lehmann & Sane (1999) revolving-wing fits: see test_revolve_*.
 """
 import json
@@ -58,8 +45,8 @@ def test_steady_lift_slope_within_5_percent_of_helmbold(aspect):
     assert a < hd          # lattice values for rectangular plates sit below the formula
 
 
-def _translate(strips, M, N, alpha, wake_step, s_max, steps_per_wake=8.3):
-    buf = build_buffer(strips, M, N, 0.05, wake_step, 200.0, 20.0, "none")
+def _translate(strips, M, N, alpha, wake_step, s_max, steps_per_wake=8.3, core_c=0.05):
+    buf = build_buffer(strips, M, N, core_c, wake_step, 200.0, 20.0, "none")
     dt = wake_step / steps_per_wake
     t = np.arange(int(s_max / 2 / dt) + 1) * dt
     n = t.size
@@ -111,37 +98,40 @@ def _discrete_vortex_2d(M, dt, s_max):
 
 def _ring_scheme_2d(M, wake_step, dt, s_max):
     """The lattice's own discretisation in 2D, linearised, written independently of uvlm_core: ring
-    strengths G (front on the panel's quarter chord, the last ring's rear a quarter panel behind the
-    trailing edge), no wake before the first wake step, then a row released where that rear segment is at
-    every wake step (the wake at rest in the air), the ring between it and the last released row taking
-    the trailing-edge ring's strength at every step (Kutta), loads rho U G_{M-1} + rho sum dG/dt dx, dG/dt
-    low-passed as in the model (time constant UNSTEADY_TAU_CHORDS of travel, none on the first step).
-    Returns s (semichords) and C_L / (2 pi alpha)."""
+    strengths G (front on the panel's quarter chord, the last ring's rear on the trailing edge), a row
+    released at the trailing edge at t = 0 and at every wake step (the wake at rest in the air), the row
+    released last lying halfway between its release point and the edge (FORMING_FRACTION), the ring
+    between it and the edge taking the trailing-edge ring's strength at every step (Kutta), loads
+    rho U G_{M-1} + rho sum dG/dt dx, dG/dt low-passed as in the model (time constant
+    UNSTEADY_TAU_CHORDS of travel, none on the first step). Returns s (semichords) and C_L / (2 pi alpha)."""
     dx = 1.0 / M
-    xv, xc = (np.arange(M + 1) + 0.25) * dx, (np.arange(M) + 0.75) * dx
+    xv, xc = np.minimum((np.arange(M + 1) + 0.25) * dx, 1.0), (np.arange(M) + 0.75) * dx
     A = np.stack([_induced_2d(xv[m:m + 2], np.array([1.0, -1.0]), xc) for m in range(M)], axis=1)
+    f = core.FORMING_FRACTION
     n = int(s_max / 2 / dt) + 1
-    shed, gw, t_shed, G_prev, out = [], [], 0.0, None, np.zeros(n)
+    shed, gw, t_shed, G_prev, out = [0.0], [0.0], 0.0, None, np.zeros(n)
     a_f, gd = dt / (core.UNSTEADY_TAU_CHORDS + dt), np.zeros(M)
     for k in range(n):
         t = k * dt
         if t - t_shed >= wake_step - 1e-12:
             shed.insert(0, t)
-            gw.insert(0, gw[0] if gw else 0.0)
+            gw.insert(0, gw[0])
             t_shed = t
+        ts = np.array(shed)
+        # distance behind the edge: the forming row (1 - f) of the travel since its release, each
+        # released row (1 - f) of its own interval plus the travel since that interval ended
+        rows = xv[M] + (1 - f) * (t - ts)
+        rows[1:] = xv[M] + (1 - f) * (ts[:-1] - ts[1:]) + (t - ts[:-1])
         Am, rhs = A.copy(), -np.ones(M)
-        if shed:
-            rows = xv[M] + (t - np.array(shed))
-            Am[:, M - 1] += _induced_2d(np.array([xv[M], rows[0]]), np.array([1.0, -1.0]), xc)
-            for j in range(1, len(shed)):
-                rhs -= _induced_2d(rows[j - 1:j + 1], np.array([gw[j], -gw[j]]), xc)
+        Am[:, M - 1] += _induced_2d(np.array([xv[M], rows[0]]), np.array([1.0, -1.0]), xc)
+        for j in range(1, len(shed)):
+            rhs -= _induced_2d(rows[j - 1:j + 1], np.array([gw[j], -gw[j]]), xc)
         G = np.linalg.solve(Am, rhs)
-        if shed:
-            gw[0] = G[M - 1]
+        gw[0] = G[M - 1]
         if G_prev is not None:
             gd += a_f * ((G - G_prev) / dt - gd)
         G_prev = G
-        out[k] = ((G[M - 1] if shed else 0.0) + np.sum(gd) * dx) / np.pi
+        out[k] = (G[M - 1] + np.sum(gd) * dx) / np.pi
     return 2 * dt * np.arange(n), out
 
 
@@ -157,40 +147,43 @@ def test_plain_2d_discrete_vortex_reference_follows_wagner():
     assert cl4[k] / _wagner(s4[k]) - 1 == pytest.approx(0.085, abs=0.02)
 
 
-def test_impulsive_start_follows_wagner():
-    """C_L(s) / C_L(inf) of the AR 100 plate within 5 % of Wagner at s = 10-20 semichords, C_L(inf) the
-    lattice's steady value, which the run itself reaches (0.996 of it at s = 100, 0.9997 at s = 400, measured
-    with N = 10); at s = 100 semichords Wagner is 0.998. Early on the plate is quasi-2D (the tips are 50
-    chords away) and its C_L is the 2D discrete scheme's: the independent 2D version of the lattice's
-    scheme (``_ring_scheme_2d``) matches the compiled one within 3 % for s = 1-20, and both overshoot
-    Wagner early (below)."""
+def test_impulsive_start_follows_wagner_from_s_2():
+    """The issue's case: C_L(s) / C_L(inf) within 5 % of Wagner's function for s = 2-20 semichords, at
+    small alpha (2 deg), attached flow, on a plate of AR 1000 with the chord resolved: M x N = 32 x 4, one
+    panel per wake step (1/32 chord), core 0.01 chords (the README's rule r_c >~ h / pi for a filament
+    spacing h = 1/32). Measured -0.7 to +4.1 % (+3.9 % at s = 2). C_L(inf) is the lattice's steady value.
+    Converged in M, not tuned: at one panel per wake step the error at s = 2 is +10.3, +6.0, +5.5, +3.9 %
+    at M = 4, 8, 16, 32 (the classical discrete-vortex method: +8.5, +5.4, +3.7, +2.7 %). AR 1000 rather
+    than 100: early on the plate is 2D (its tips are far away) while C_L(inf) is the finite wing's, 0.972 x
+    2 pi alpha at AR 100 against 0.998 here, which would put 2.9 % of finite span into the comparison."""
+    alpha = math.radians(2.0)
+    st = _rect(1000)
+    s, CL, _ = _translate(st, 32, 4, alpha, 1 / 32, 20.5, core_c=0.01)
+    CL_inf = steady_lift_slope(st, 32, 4, alpha=alpha) * alpha
+    m = (s >= 2.0) & (s <= 20.0)
+    np.testing.assert_allclose(CL[m] / CL_inf, _wagner(s[m]), rtol=0.05)
+
+
+def test_impulsive_start_at_the_flight_lattice_is_the_2d_ring_scheme():
+    """At the flight's M = 4 (AR 100, N = 40, a quarter chord per wake step) the compiled lattice is the
+    independent 2D version of its scheme (``_ring_scheme_2d``) within 3 % for s = 1-20: the early lift is
+    quasi-2D and the scheme's. Both overshoot Wagner early at this coarse chord (measured at s = 2: the
+    compiled lattice +13.1 % against its C_L(inf), the 2D scheme +10.5 % against 2 pi alpha; the classical
+    method is +8.5 % at M = 4, above; before this scheme the lattice was +21 %) and meet it within 5 % from
+    s = 6 on (AR 100's C_L(inf) = 0.972 x 2 pi alpha puts +2.9 % of finite span into the ratio)."""
     alpha = math.radians(2.0)
     st = _rect(100)
     s, CL, _ = _translate(st, 4, 40, alpha, 0.25, 21.0)
     CL_inf = steady_lift_slope(st, 4, 40, alpha=alpha) * alpha
-    for sv in (10, 15, 20):
-        k = int(np.argmin(np.abs(s - sv)))
-        assert CL[k] / CL_inf == pytest.approx(_wagner(s[k]), rel=0.05), sv
     s2, cl2 = _ring_scheme_2d(4, 0.25, 0.25 / 8.3, 21.0)
     np.testing.assert_allclose(s2, s, rtol=0, atol=1e-12)
     m = (s >= 1.0) & (s <= 20.0)
     np.testing.assert_allclose(CL[m] / (2 * math.pi * alpha), cl2[m], rtol=0.03)
-    # the ring scheme's own early overshoot, the same in 2D: +19 % at s = 2 against the classical method's +8 %
+    late = (s >= 6.0) & (s <= 20.0)
+    np.testing.assert_allclose(CL[late] / CL_inf, _wagner(s[late]), rtol=0.05)
     k = int(np.argmin(np.abs(s - 2.0)))
-    assert cl2[k] / _wagner(s[k]) - 1 == pytest.approx(0.19, abs=0.03)
-
-
-@pytest.mark.xfail(strict=True, reason="s = 2-9 semichords: the lattice overshoots Wagner (+21 % at s = 2, "
-                   "+9.5 % at 4, +6.4 % at 6 against C_L(inf)): M = 4 lumped vortices and the newest wake "
-                   "vorticity too far behind the trailing edge (module docstring); it converges only as M "
-                   "and the wake step shrink together")
-def test_impulsive_start_follows_wagner_from_s_2():
-    alpha = math.radians(2.0)
-    st = _rect(100)
-    s, CL, _ = _translate(st, 4, 40, alpha, 0.25, 9.0)
-    CL_inf = steady_lift_slope(st, 4, 40, alpha=alpha) * alpha
-    m = (s >= 2.0) & (s <= 9.0)
-    np.testing.assert_allclose(CL[m] / CL_inf, _wagner(s[m]), rtol=0.05)
+    print(f"M = 4 at s = 2: compiled {CL[k] / CL_inf / _wagner(s[k]) - 1:+.3f}, "
+          f"2D scheme {cl2[k] / _wagner(s[k]) - 1:+.3f} against Wagner")
 
 
 def test_kelvin_the_wake_holds_the_bound_circulation_history():

@@ -10,8 +10,12 @@ rig's own planform table (a rounded tip ends in a chord near 0).
 
 Quarter-panel rule (Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 12.3): each panel's
 ring vortex has its leading segment on the panel's quarter chord and its trailing segment on the
-next panel's quarter chord (the last ring's a quarter panel behind the trailing edge); the
-collocation point is at the panel's three-quarter chord, mid-span. Ring (i, j) runs
+next panel's quarter chord; the collocation point is at the panel's three-quarter chord, mid-span.
+The last ring's trailing segment lies on the trailing edge itself, where the wake leaves (as the
+discrete-vortex method sheds it, Sec. 13.7): a quarter panel behind it, the newest wake vorticity sat
+too far from the last collocation point and the impulsive start overshot Wagner's function (tests).
+The steady solution does not see the change (that segment carries nothing once the wake takes the
+trailing-edge rings' strength; the Helmbold test's slopes moved by < 0.01 %). Ring (i, j) runs
 A(i, j) -> A(i+1, j) -> A(i+1, j+1) -> A(i, j+1) over the ring-vertex grid A (M+1, N+1, 3),
 so its right-hand normal is +x_w.
 
@@ -38,7 +42,7 @@ class Lattice:
 
     Attributes:
         M, N: chordwise and spanwise panel counts.
-        vertices: (M+1, N+1, 3) m, ring-vortex corner grid (quarter-panel rule).
+        vertices: (M+1, N+1, 3) m, ring-vortex corner grid (quarter-panel rule; last row on the trailing edge).
         panel_corners: (M+1, N+1, 3) m, the panels' own corner grid (leading to trailing edge).
         collocation: (M N, 3) m, ring (i, j) at row i * N + j.
         area: (M N,) m^2, panel areas.
@@ -88,7 +92,7 @@ def build_lattice(strips, M: int, N: int) -> Lattice:
     # A zero chord makes a degenerate ring; keep a sliver so every panel has an area.
     c = np.maximum(c, 1e-4 * c.max())
     xi = np.arange(M + 1) / M
-    xr = np.minimum(xi + 0.25 / M, 1.0 + 0.25 / M)
+    xr = np.minimum(xi + 0.25 / M, 1.0)
     corners = np.zeros((M + 1, N + 1, 3))
     corners[:, :, 1] = y[None, :]
     corners[:, :, 2] = -xi[:, None] * c[None, :]

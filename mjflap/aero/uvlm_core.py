@@ -7,7 +7,8 @@ sheets, the held far-wake velocity). ``step`` updates it in place, so the compil
 carry the model through the generic kernel interface.
 
 Per physics step (time t, wing pose R, origin X0, wing-frame velocity V0 and angular velocity w):
-  1. the sheets' attachment rows follow the trailing (and leading) edge;
+  1. the sheets' attachment rows follow the trailing (and leading) edge, and each sheet's forming row
+     (released at the last wake step) follows it at FORMING_FRACTION of its motion;
   2. if any lattice corner has moved ``ds`` since the last wake step: a wake step (below);
   3. normal wash at the collocation points = kinematics + interpolated far wake + near rows
      (recomputed every step); the ring between each shedding edge and its last shed row carries
@@ -22,9 +23,11 @@ Per physics step (time t, wing pose R, origin X0, wing-frame velocity V0 and ang
 Wake step (every ``ds`` of travel of the fastest lattice corner): every free sheet point moves with
 the local velocity (bound + both sheets, regularised cores) for the time since the last wake step
 (explicit Euler); the rows shift by one; the new row 0 ring starts with zero area at the edge
-(both edges: its free row is left where the edge was and the edge moves on, so the ring
-stretches along the edge's path through the air, then follows the edge ring every step);
-beyond ``Kmax`` rows the oldest row is dropped (truncation).
+(both edges: its free row is released where the edge is and moves on at half the edge's motion, so
+the ring stretches along the edge's path through the air, its free row at the centroid of what was
+shed since, and takes the edge ring's strength every step); beyond ``Kmax`` rows the oldest row is
+dropped (truncation). The first step after a reset releases the first row (a ring of zero area), so
+the Kutta condition holds from the start and the starting vortex leaves the edge then.
 """
 import math
 
@@ -42,6 +45,14 @@ STATUS_OK, STATUS_NONFINITE, STATUS_FAST = 0, 1, 2
 UNSTEADY_TAU_CHORDS = 0.05
 """Time constant of the dGamma/dt low-pass: the time the fastest wing corner takes to travel 0.05 mean
 chords (0.4 ms, 8 physics steps, on the nominal flapper; 5 steps on the thorax)."""
+FORMING_FRACTION = 0.5
+"""The forming wake row (released at the edge at the last wake step) moves on with its edge at this fraction
+of the edge's motion, so it lies halfway along the edge's path since then: the centroid of vorticity shed at
+a steady rate along that path, where the vorticity it carries was shed. (Held where it was released, the
+wake sat half a wake step too far behind the edge, and early lift is very sensitive to vorticity just behind
+it: the impulsive start overshot Wagner's function by 21 % at s = 2 and did not converge with M; the
+classical discrete-vortex method puts its newest wake vortex 0.2-0.3 of the last step's travel behind the
+trailing edge, Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 13.7.)"""
 FOLD_GAIN = 10.0
 """An every-step Kutta solve whose edge circulation exceeds 10 times the last one is refused."""
 # The Kutta condition holds at every physics step (the ring next to each shedding edge takes the
@@ -367,7 +378,17 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     np1 = N + 1
     core2 = buf[I_CORE2]
     col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
-    # 1. the edges carry the sheets' attachment rows
+    # 1. the edges carry the sheets' attachment rows; each sheet's forming row (row 1, released at
+    # the last wake step) moves with its edge at FORMING_FRACTION of the edge's speed, so it stays
+    # where the centroid of the vorticity shed since then lies (te[0] still holds the last step's edge)
+    if buf[I_INIT] > 0.5 and buf[I_K] >= 1:
+        for j in range(np1):
+            for a in range(3):
+                e = X0[a] + Rm[a, 0] * verts[M, j, 0] + Rm[a, 1] * verts[M, j, 1] + Rm[a, 2] * verts[M, j, 2]
+                te[1, j, a] += FORMING_FRACTION * (e - te[0, j, a])
+                if use_le:
+                    e = X0[a] + Rm[a, 0] * verts[0, j, 0] + Rm[a, 1] * verts[0, j, 1] + Rm[a, 2] * verts[0, j, 2]
+                    le[1, j, a] += FORMING_FRACTION * (e - le[0, j, a])
     for j in range(np1):
         for a in range(3):
             te[0, j, a] = X0[a] + Rm[a, 0] * verts[M, j, 0] + Rm[a, 1] * verts[M, j, 1] + Rm[a, 2] * verts[M, j, 2]
@@ -391,6 +412,9 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         for q in range(4):
             for a in range(3):
                 buf[I_CORN + 3 * q + a] = corners[q, a]
+        # the impulsive start sheds at once: a ring of zero area at each edge, so the Kutta
+        # condition holds from the first step and the starting vortex leaves the edge then
+        _wake_step(buf, Rm, X0, V0, om, 0.0)
     else:
         moved = 0.0
         for q in range(4):

@@ -40,6 +40,11 @@ STEPS_PER_CHORD = 100
 """Time samples per mean chord of travel at r2."""
 RE = 18326.0
 """Reynolds number of Eq. 20 that sets the rate (the paper's nominal one; inviscid models do not feel it)."""
+REVOLVE_WAKE_STEP = 0.25
+"""mean chords: the vortex-lattice wake clock of the revolving wing where ``physics`` sets no ``wake_step``.
+The impulsive start's reading after 3 chords rests on the young wake, which the flapping default (0.5) does
+not resolve: C_L at alpha 60 deg is 24.6 / 11.9 / 9.6 % below Dickinson's fit at wake steps 0.5 / 0.25 /
+0.125 mean chords (45 deg: -10.1 / -1.7 / +0.3 %; README: vortex-lattice)."""
 REVOLVE_MARKER = "revolve.json"
 """The file whose presence marks a complete ``mjflap revolve --out`` folder (written last)."""
 
@@ -47,7 +52,7 @@ REVOLVE_MARKER = "revolve.json"
 @dataclass(frozen=True)
 class RevolveResult(SavedAsFolder):
     """Attributes:
-        physics: aero model name.
+        physics: the aero model spec flown (``revolve_physics`` of the one asked for).
         alpha_deg: deg, angle of attack.
         travel_chords: mean chords of travel at r2 at which CL, CD are read.
         CL, CD: coefficients at that travel (interpolated).
@@ -94,7 +99,8 @@ def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str = "vor
     Args:
         alpha_deg: angle of attack, deg, (0, 90).
         chords: travel at r2 at which C_L, C_D are read, mean chords, (0, 100].
-        physics: aero model name (``mjflap models``; vortex-lattice options after a colon).
+        physics: aero model name (``mjflap models``; vortex-lattice options after a colon; a
+            vortex-lattice spec without ``wake_step`` flies ``REVOLVE_WAKE_STEP``).
         strips: blade elements; planform: the planform table (r, c m); rho: kg/m^3.
         steps_per_chord: time samples per mean chord of travel, [10, 10000].
 
@@ -114,6 +120,7 @@ def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str = "vor
     if isinstance(steps_per_chord, bool) or not isinstance(steps_per_chord, int) or not 10 <= steps_per_chord <= 10000:
         raise InputError(f"steps_per_chord = {steps_per_chord!r} is outside the allowed range [10, 10000]")
     require_range("rho", rho, RHO_MIN, RHO_MAX, "kg/m^3")
+    physics = revolve_physics(physics)
     model = get_model(physics)
     st = load_planform(planform).strips(strips)
     cbar = st.mean_chord
@@ -137,6 +144,19 @@ def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str = "vor
     return RevolveResult(physics=physics, alpha_deg=float(alpha_deg), travel_chords=float(chords),
                          CL=float(np.interp(chords, s, CL_t)), CD=float(np.interp(chords, s, CD_t)), s=s,
                          CL_t=CL_t, CD_t=CD_t, omega=omega, wall_s=time.perf_counter() - start)
+
+
+def revolve_physics(physics: str) -> str:
+    """The model spec the revolving wing flies: a vortex-lattice spec without ``wake_step`` gets
+    ``REVOLVE_WAKE_STEP``; any other spec is returned as given."""
+    physics = str(physics)
+    base, _, opts = physics.partition(":")
+    if base not in ("vortex-lattice", "vortex-lattice-attached"):
+        return physics
+    keys = [item.partition("=")[0].strip() for item in opts.split(",")] if opts else []
+    if "wake_step" in keys:
+        return physics
+    return f"{physics}{',' if opts else ':'}wake_step={REVOLVE_WAKE_STEP:g}"
 
 
 def dickinson_1999(alpha_deg):
