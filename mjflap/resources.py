@@ -48,23 +48,46 @@ def model_file(*parts: str) -> str:
     return os.path.join(MODELS_DIR, *parts)
 
 
-def numba_cache_dir() -> str | None:
-    """Where numba's on-disk cache of the compiled kernels goes: None in a checkout (numba's own
-    ``__pycache__`` beside the sources), else a per-user folder (``$XDG_CACHE_HOME/mjflap/numba``,
-    ``~/.cache/mjflap/numba``), so that nothing writes into an installed package."""
+KERNEL_SOURCES = os.path.join(PACKAGE_DIR, "aero")
+"""The folder of the compiled (numba, on-disk cached) kernels' sources."""
+
+
+def kernel_digest(folder: str = KERNEL_SOURCES) -> str:
+    """16 hex digits of a SHA-256 over the ``.py`` files in ``folder`` (names and contents), which
+    names the numba cache folder. Numba checks a cached function against its own source file only, so
+    a cached kernel that calls a jitted function of another module (the vortex-lattice flight loop
+    calling ``uvlm_core.step``, the blade-element kernels calling ``blade.py``) kept running a stale
+    copy of the callee after that module alone changed: it was found when a changed ``uvlm_core``
+    flew unchanged through ``vortex_lattice``'s cached loop. A folder per digest cannot go stale."""
+    import hashlib
+    h = hashlib.sha256()
+    for name in sorted(os.listdir(folder)):
+        if name.endswith(".py"):
+            h.update(name.encode() + b"\0")
+            with open(os.path.join(folder, name), "rb") as f:
+                h.update(f.read() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def numba_cache_dir() -> str:
+    """Where numba's on-disk cache of the compiled kernels goes: a folder named by ``kernel_digest``,
+    under ``.numba_cache`` in a checkout (git-ignored), else under a per-user folder
+    (``$XDG_CACHE_HOME/mjflap/numba``, ``~/.cache/mjflap/numba``), so that nothing writes into an
+    installed package. Folders of older kernels are left in place (a few MB each)."""
     if checkout_root() is not None:
-        return None
+        return os.path.join(checkout_root(), ".numba_cache", kernel_digest())
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return os.path.join(base, "mjflap", "numba")
+    return os.path.join(base, "mjflap", "numba", kernel_digest())
 
 
 def use_user_numba_cache() -> None:
-    """Point numba's cache at ``numba_cache_dir()`` unless the user chose one (NUMBA_CACHE_DIR).
-    Called by ``import mjflap`` before any kernel is compiled; numba reads the setting when a
-    cached function first compiles, so this works even when numba was imported first."""
-    folder = numba_cache_dir()
-    if folder is None or os.environ.get("NUMBA_CACHE_DIR"):
+    """Point numba's cache at ``numba_cache_dir()`` unless the user chose one (NUMBA_CACHE_DIR: then
+    the user owns its staleness). Called by ``import mjflap`` before any kernel is compiled; numba
+    reads the setting when a cached function first compiles, so this works even when numba was
+    imported first."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
         return
+    folder = numba_cache_dir()
     os.environ["NUMBA_CACHE_DIR"] = folder
     import sys
     if "numba" in sys.modules:

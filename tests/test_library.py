@@ -57,12 +57,32 @@ def test_write_harmonics_takes_a_path_and_never_writes_the_installed_package(tmp
 
 def test_an_installed_package_keeps_numbas_cache_out_of_its_folder(tmp_path, monkeypatch):
     from mjflap import resources
-    assert resources.numba_cache_dir() is None                  # a checkout: numba's own __pycache__
+    digest = resources.kernel_digest()
+    root = resources.checkout_root()
+    assert resources.numba_cache_dir() == os.path.join(root, ".numba_cache", digest)    # a checkout
     monkeypatch.setattr(resources, "checkout_root", lambda: None)     # as from an installed wheel
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
-    assert resources.numba_cache_dir() == str(tmp_path / "mjflap" / "numba")
+    assert resources.numba_cache_dir() == str(tmp_path / "mjflap" / "numba" / digest)
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     import numba
     monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)
     resources.use_user_numba_cache()
-    assert os.environ["NUMBA_CACHE_DIR"] == numba.config.CACHE_DIR == str(tmp_path / "mjflap" / "numba")
+    assert os.environ["NUMBA_CACHE_DIR"] == numba.config.CACHE_DIR == str(tmp_path / "mjflap" / "numba" / digest)
+
+
+def test_the_numba_cache_folder_follows_every_kernel_source(tmp_path):
+    """Numba checks a cached function against its own file only: a change to any kernel source must
+    name a new cache folder, or a cached caller keeps a stale callee."""
+    from mjflap import resources
+    (tmp_path / "a.py").write_text("x = 1\n")
+    (tmp_path / "b.py").write_text("y = 2\n")
+    (tmp_path / "notes.txt").write_text("not a source\n")
+    d0 = resources.kernel_digest(str(tmp_path))
+    (tmp_path / "notes.txt").write_text("changed\n")
+    assert resources.kernel_digest(str(tmp_path)) == d0
+    (tmp_path / "b.py").write_text("y = 3\n")
+    d1 = resources.kernel_digest(str(tmp_path))
+    assert d1 != d0 and len(d1) == 16
+    (tmp_path / "c.py").write_text("")
+    assert resources.kernel_digest(str(tmp_path)) != d1
+    assert resources.kernel_digest() == resources.kernel_digest(os.path.join(resources.PACKAGE_DIR, "aero"))
