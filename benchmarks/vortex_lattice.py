@@ -15,6 +15,7 @@ the wake step halved, and prints the change of mean C_L, C_D and L/D (the issue'
 
 Run: python benchmarks/vortex_lattice.py [--convergence] [--thorax]
 """
+import os
 import sys
 import time
 
@@ -47,19 +48,21 @@ def speed():
     sheds = m.wake()["sheds"]
     buf = m.kernel_data(st)
     ds = buf[core.I_DS]
-    buf[core.I_DS] = 1e9                     # no wake steps: the per-step part alone
+    buf[core.I_DS] = 1e9                     # no wake steps: the per-step part and the forming ring alone
     t0 = time.perf_counter()
     m.wrench(st, 1.2, tr.theta[:, 1], tr.dtheta[:, 0], tr.dtheta[:, 1], theta_f=tr.theta[:, 0], t=tr.t)
     k_step = time.perf_counter() - t0
     buf[core.I_DS] = ds
     n = tr.t.size
-    print("machine: 2 shared cores, loaded by other jobs (numbers vary by ~2x)")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"machine: {os.cpu_count()} cores, 1-minute load average {load:.2f} at the end (other jobs slow "
+          f"every figure here)")
     print(f"nominal flight: 2 settling + 10 measured beats, {n * r.substeps * 12 // 10} physics steps "
           f"({r.sample_rate * r.substeps:.0f} Hz)")
     print(f"paper flight wall: {wall_p:.2f} s")
     print(f"kernel alone over the 10 measured beats at the DAQ rate ({n} samples): {k_all:.2f} s, "
           f"{sheds} wake steps")
-    print(f"  per-step part without a wake (solve + loads): {k_step:.2f} s")
+    print(f"  per-step part without wake steps (solve, loads, the forming ring): {k_step:.2f} s")
     print(f"  wake steps and the near wake: {k_all - k_step:.2f} s "
           f"({1e3 * (k_all - k_step) / max(sheds, 1):.1f} ms per wake step, near wake included)")
     print("cost grows with (M N)^2 per step (solve, loads), with N per step and near row, and with "

@@ -338,9 +338,9 @@ def test_revolve_lift_peaks_between_35_and_55_deg(revolve_sweep):
 
 def test_revolve_within_20_percent_of_dickinson(revolve_sweep):
     """``vortex-lattice`` (the separated sharp edge: pressure alone, normal to the plate) after 3
-    chords against Dickinson, Lehmann & Sane (1999): C_L within 20 % at every alpha = 15-60 deg
-    (measured +4.8 % at 15 deg to -19.3 % at 60 deg), C_D within 20 % from 25 deg up (measured
-    within 13.4 %). Not a blind validation: the leading-edge closure was chosen between two (this
+    chords (its wake clock, ``REVOLVE_WAKE_STEP`` = 0.25 mean chords) against Dickinson, Lehmann &
+    Sane (1999): C_L within 20 % at every alpha = 15-60 deg (measured +6.3 % at 15 deg to -11.9 % at
+    60 deg), C_D within 20 % from 25 deg up (measured within 11.4 %). Not a blind validation: the leading-edge closure was chosen between two (this
     one and Polhamus', which overshoots C_L by 25-72 %) after both were compared with this fit
     (README: vortex-lattice)."""
     alphas, res = revolve_sweep
@@ -350,7 +350,7 @@ def test_revolve_within_20_percent_of_dickinson(revolve_sweep):
     np.testing.assert_allclose(np.array([r.CD for r in res])[high], cd[high], rtol=0.2)
 
 
-@pytest.mark.xfail(strict=True, reason="C_D at alpha 15 and 20 deg is 47 and 27 % below Dickinson's fit, whose "
+@pytest.mark.xfail(strict=True, reason="C_D at alpha 15 and 20 deg is 46 and 26 % below Dickinson's fit, whose "
                                        "C_D(0) = 0.39 is a viscous drag no inviscid model has (README: vortex-lattice)")
 def test_revolve_drag_within_20_percent_of_dickinson_at_low_alpha(revolve_sweep):
     alphas, res = revolve_sweep
@@ -374,7 +374,7 @@ def test_revolve_force_is_normal_to_the_plate_so_low_alpha_drag_is_out_of_reach(
 
 def test_revolve_polhamus_edge_overshoots_dickinson():
     """The experimental ``edge=polhamus`` (leading-edge suction turned into normal force) overshoots
-    Dickinson's C_L at 45 deg by more than 20 % (measured +58 %): why it is not the default."""
+    Dickinson's C_L at 45 deg by more than 20 % (measured +63 %): why it is not the default."""
     r = revolve(alpha_deg=45.0, chords=3.0, physics="vortex-lattice:edge=polhamus")
     assert r.CL > 1.2 * float(dickinson_1999(45.0)[0])
 
@@ -412,6 +412,24 @@ def test_revolve_cli_writes_json_and_csv(tmp_path, capsys):
     assert {"CL", "CD", "CL_t", "CD_t", "travel_chords", "alpha_deg", "physics"} <= set(obj)
     assert obj == json.loads((out / "revolve.json").read_text())
     assert (out / "revolve.csv").read_text().splitlines()[0] == "s_chords,CL,CD"
+    assert obj["physics"] == "vortex-lattice:wake_step=0.25"      # the spec flown, with the revolve's clock
+
+
+def test_revolve_flies_its_own_wake_clock_unless_the_spec_sets_one():
+    """A vortex-lattice spec without wake_step gets REVOLVE_WAKE_STEP (the impulsive start's reading is
+    not converged at the flapping default: README); a spec with one, and every other model, is flown
+    as given, and the wake clock really changes the answer."""
+    from mjflap.lab.revolve import REVOLVE_WAKE_STEP, revolve_physics
+    assert REVOLVE_WAKE_STEP == 0.25
+    assert revolve_physics("vortex-lattice") == "vortex-lattice:wake_step=0.25"
+    assert revolve_physics("vortex-lattice-attached:M=8") == "vortex-lattice-attached:M=8,wake_step=0.25"
+    assert revolve_physics("vortex-lattice:wake_step=0.5,M=8") == "vortex-lattice:wake_step=0.5,M=8"
+    assert revolve_physics("paper") == "paper"
+    a = revolve(alpha_deg=60.0, chords=3.0, physics="vortex-lattice")
+    b = revolve(alpha_deg=60.0, chords=3.0, physics="vortex-lattice:wake_step=0.25")
+    c = revolve(alpha_deg=60.0, chords=3.0, physics="vortex-lattice:wake_step=0.5")
+    assert a.CL == b.CL and a.physics == b.physics
+    assert abs(c.CL / a.CL - 1) > 0.05
 
 
 def test_evaluate_flies_a_stateful_model_from_rest_and_skips_the_first_beat(tmp_path, capsys):

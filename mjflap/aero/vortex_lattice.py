@@ -20,7 +20,7 @@ and wraps it as an ``AeroModel``. The leading edge (``vortex-lattice:edge=...``)
 - ``edge=sheet`` (experimental): a second free sheet shed from the leading edge (Roccia,
   Preidikman, Massa & Mook, AIAA J. 51, 2013), with the Kutta condition at the leading edge at
   every step exactly as at the trailing edge: the sheet's near ring (edge to its last shed row,
-  released where the edge was) takes -Gamma_0j in the same Woodbury solve (rank 2N), so the
+  released at the edge and following it at half its motion) takes -Gamma_0j in the same Woodbury solve (rank 2N), so the
   lattice's leading segment carries nothing. Kelvin holds (tested). It is not usable (measured with
   the earlier default core 0.05): on the revolving wing it blows up at the default wake step within
   3 chords (alpha 15-45 deg), and at wake steps of 0.1 or 0.05 chords its coefficients saw-tooth at
@@ -28,7 +28,8 @@ and wraps it as an ``AeroModel``. The leading edge (``vortex-lattice:edge=...``)
   (README).
 
 Choices:
-- M = 4 chordwise x N = 8 spanwise panels, uniform, quarter-panel rule;
+- M = 4 chordwise x N = 8 spanwise panels, uniform, quarter-panel rule, the last ring's rear on the
+  trailing edge (the wake leaves from the edge itself);
 - vortex cores: Scully (Vatistas n = 1) regularisation, denominator |r1 x r2|^2 + r_c^2 |r0|^2 (a core
   of radius r_c whatever the segment's length: both terms scale with |r0|^2), core radius
   r_c = ``core`` = 0.2 mean chords on every wake segment; the lattice's own influence and the
@@ -44,14 +45,20 @@ Choices:
 - wake clock: a wake step whenever any lattice corner has moved ``wake_step`` = 0.5 mean chords since
   the last one (about 42 per beat of the nominal flight, one per ~130 physics steps), so the wake
   panels keep their size whatever the speed; at a wake step every free wake point moves with the
-  local velocity (bound + wake, explicit Euler over the interval) and a new row is shed;
+  local velocity (bound + wake, explicit Euler over the interval) and a new row is released at the
+  edge; until the next wake step it follows the edge at half its motion (``uvlm_core.FORMING_FRACTION``),
+  the centroid of the vorticity it carries. The first row is released on the first step. With both,
+  the impulsive start converges on Wagner's function with M (tests); the revolving wing flies a
+  wake step of 0.25 (``revolve.REVOLVE_WAKE_STEP``), which its impulsive start needs;
 - Kutta condition at every physics step: the wake ring between the trailing edge and the last shed
   row takes the edge rings' current circulation (its influence, recomputed every step as it
   stretches, joins the solve through a rank-N Woodbury update of the constant inverse); the next
   NEAR_ROWS - 1 = 1 row is recomputed every step too, the rest (the far wake) is evaluated at each
   wake step at the lattice's present position and one interval ahead, and interpolated in time;
 - wake age: ``wake_chords`` / ``wake_step`` rows (default 24 chords of travel of the fastest corner,
-  about 1.1 beats of the nominal flight); older rows are dropped (truncation);
+  about 1.1 beats of the nominal flight); older rows are dropped (truncation). Not converged: twice
+  and four times the age take 2.9 and 8.2 % off the nominal flight's C_L, 4.5 and 7.5 % off its C_D,
+  while L/D moves by < 2 % (README);
 - blow-up bound: a wake point faster than ``blowup_factor`` = 20 times the fastest lattice-corner
   speed so far, or anything non-finite, stops the flight (SimulationError, exit 1);
 - loads: Kutta-Joukowski on every bound segment with the local relative velocity (kinematic + wake
@@ -217,7 +224,8 @@ class VortexLatticeModel(AeroModel):
                 "no-suction": "separated sharp leading edge: no suction, the plate carries its pressure "
                               "jump alone, normal to it"}[separation]
         self.notes = (f"Flat ring-vortex lattice M x N = {self.M} x {self.N} (quarter-panel rule) on the planform; "
-                      f"free trailing-edge wake (Kutta condition at every step); {edge}; Scully cores of "
+                      f"free wake leaving the trailing edge (Kutta condition at every step; the forming row at the "
+                      f"centroid of what it carries, the first row released on the first step); {edge}; Scully cores of "
                       f"{self.core:g} mean chords on every "
                       f"wake segment; a wake step each {self.wake_step:g} mean chords of travel of the fastest wing "
                       f"corner, wake kept {self.wake_chords:g} mean chords; loads by Kutta-Joukowski per bound "
