@@ -340,9 +340,9 @@ def test_revolve_within_20_percent_of_dickinson(revolve_sweep):
     """``vortex-lattice`` (the separated sharp edge: pressure alone, normal to the plate) after 3
     chords (its wake clock, ``REVOLVE_WAKE_STEP`` = 0.25 mean chords) against Dickinson, Lehmann &
     Sane (1999): C_L within 20 % at every alpha = 15-60 deg (measured +6.3 % at 15 deg to -11.9 % at
-    60 deg), C_D within 20 % from 25 deg up (measured within 11.4 %). Not a blind validation: the leading-edge closure was chosen between two (this
-    one and Polhamus', which overshoots C_L by 25-72 %) after both were compared with this fit
-    (README: vortex-lattice)."""
+    60 deg), C_D within 20 % from 25 deg up (measured within 11.4 %). Not a blind validation: the
+    leading-edge closure was chosen between two (this one and Polhamus', which overshoots C_L by
+    25-72 %) after both were compared with this fit (README: vortex-lattice)."""
     alphas, res = revolve_sweep
     cl, cd = dickinson_1999(alphas)
     np.testing.assert_allclose([r.CL for r in res], cl, rtol=0.2)
@@ -425,6 +425,9 @@ def test_revolve_flies_its_own_wake_clock_unless_the_spec_sets_one():
     assert revolve_physics("vortex-lattice-attached:M=8") == "vortex-lattice-attached:M=8,wake_step=0.25"
     assert revolve_physics("vortex-lattice:wake_step=0.5,M=8") == "vortex-lattice:wake_step=0.5,M=8"
     assert revolve_physics("paper") == "paper"
+    assert revolve_physics("vortex-lattice:") == "vortex-lattice:wake_step=0.25"
+    with pytest.raises(InputError, match=r"given twice in 'vortex-lattice:M=8,M=9'$"):
+        revolve_physics("vortex-lattice:M=8,M=9")             # refused as the user wrote it
     a = revolve(alpha_deg=60.0, chords=3.0, physics="vortex-lattice")
     b = revolve(alpha_deg=60.0, chords=3.0, physics="vortex-lattice:wake_step=0.25")
     c = revolve(alpha_deg=60.0, chords=3.0, physics="vortex-lattice:wake_step=0.5")

@@ -24,10 +24,12 @@ Wake step (every ``ds`` of travel of the fastest lattice corner): every free she
 the local velocity (bound + both sheets, regularised cores) for the time since the last wake step
 (explicit Euler); the rows shift by one; the new row 0 ring starts with zero area at the edge
 (both edges: its free row is released where the edge is and moves on at half the edge's motion, so
-the ring stretches along the edge's path through the air, its free row at the centroid of what was
-shed since, and takes the edge ring's strength every step); beyond ``Kmax`` rows the oldest row is
-dropped (truncation). The first step after a reset releases the first row (a ring of zero area), so
-the Kutta condition holds from the start and the starting vortex leaves the edge then.
+the ring stretches along the edge's path through the air with its free row halfway along it, where
+what was shed since was shed on average, and takes the edge ring's strength every step; at the next
+wake step that row convects for half the interval, the mean age of what it carries); beyond
+``Kmax`` rows the oldest row is dropped (truncation). The first step after a reset releases the
+first row (a ring of zero area), so the Kutta condition holds from the start and the starting
+vortex leaves the edge then.
 """
 import math
 
@@ -56,9 +58,10 @@ trailing edge, Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 13.7.)"""
 FOLD_GAIN = 10.0
 """An every-step Kutta solve whose edge circulation exceeds 10 times the last one is refused."""
 # The Kutta condition holds at every physics step (the ring next to each shedding edge takes the
-# edge ring's current circulation). Measured on the nominal flapping motion, doubling M / halving
-# the wake step changes the mean lift by -1.5 % / -6.5 % with it, -15 % / +24 % with the explicit
-# scheme (the ring keeps its strength of the wake step) and -12 % / +11 % halfway between.
+# edge ring's current circulation). Measured on the nominal flapping motion when that was chosen
+# (issue 11's second pass, an earlier wake and edge), doubling M / halving the wake step changed
+# the mean lift by -1.5 % / -6.5 % with it, -15 % / +24 % with the explicit scheme (the ring
+# keeps its strength of the wake step) and -12 % / +11 % halfway between.
 
 
 @numba.njit(cache=True)
@@ -265,10 +268,13 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
                 return
         hmin = math.sqrt(core2)
         for k in range(K):
+            # the forming row carries vorticity shed over the interval, on average (1 - FORMING_FRACTION)
+            # of it ago (it already lies where that vorticity was shed): it convects for that long only
+            dt_k = (1.0 - FORMING_FRACTION) * dtw if k == 0 else dtw
             for j in range(np1):
-                _move_off_plate(te[k + 1, j], vel[k * np1 + j], dtw, Rm, X0, verts, N, hmin)
+                _move_off_plate(te[k + 1, j], vel[k * np1 + j], dt_k, Rm, X0, verts, N, hmin)
                 if use_le:
-                    _move_off_plate(le[k + 1, j], vel[n + k * np1 + j], dtw, Rm, X0, verts, N, hmin)
+                    _move_off_plate(le[k + 1, j], vel[n + k * np1 + j], dt_k, Rm, X0, verts, N, hmin)
     newK = min(K + 1, Kmax)
     for p in range(newK, 1, -1):
         for j in range(np1):
@@ -380,7 +386,7 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
     # 1. the edges carry the sheets' attachment rows; each sheet's forming row (row 1, released at
     # the last wake step) moves with its edge at FORMING_FRACTION of the edge's speed, so it stays
-    # where the centroid of the vorticity shed since then lies (te[0] still holds the last step's edge)
+    # halfway along the edge's path since then (te[0] still holds the last step's edge)
     if buf[I_INIT] > 0.5 and buf[I_K] >= 1:
         for j in range(np1):
             for a in range(3):

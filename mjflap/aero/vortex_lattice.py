@@ -20,12 +20,11 @@ and wraps it as an ``AeroModel``. The leading edge (``vortex-lattice:edge=...``)
 - ``edge=sheet`` (experimental): a second free sheet shed from the leading edge (Roccia,
   Preidikman, Massa & Mook, AIAA J. 51, 2013), with the Kutta condition at the leading edge at
   every step exactly as at the trailing edge: the sheet's near ring (edge to its last shed row,
-  released at the edge and following it at half its motion) takes -Gamma_0j in the same Woodbury solve (rank 2N), so the
-  lattice's leading segment carries nothing. Kelvin holds (tested). It is not usable (measured with
-  the earlier default core 0.05): on the revolving wing it blows up at the default wake step within
-  3 chords (alpha 15-45 deg), and at wake steps of 0.1 or 0.05 chords its coefficients saw-tooth at
-  the wake clock (standard deviation of C_L 2-16 over the last half chord) and do not converge
-  (README).
+  released at the edge and following it at half its motion) takes -Gamma_0j in the same Woodbury
+  solve (rank 2N), so the lattice's leading segment carries nothing. Kelvin holds (tested). It is
+  not usable: on the revolving wing its coefficients saw-tooth at the wake clock (standard deviation
+  of C_L 0.6-8 over the last half chord at wake steps 0.1-0.5) and do not converge; with the earlier
+  core 0.05 it blew up within 3 chords at the flapping wake step (README).
 
 Choices:
 - M = 4 chordwise x N = 8 spanwise panels, uniform, quarter-panel rule, the last ring's rear on the
@@ -47,7 +46,8 @@ Choices:
   panels keep their size whatever the speed; at a wake step every free wake point moves with the
   local velocity (bound + wake, explicit Euler over the interval) and a new row is released at the
   edge; until the next wake step it follows the edge at half its motion (``uvlm_core.FORMING_FRACTION``),
-  the centroid of the vorticity it carries. The first row is released on the first step. With both,
+  halfway along the edge's path, and at the next wake step it convects for half the interval, the
+  mean age of what it carries. The first row is released on the first step. With both,
   the impulsive start converges on Wagner's function with M (tests); the revolving wing flies a
   wake step of 0.25 (``revolve.REVOLVE_WAKE_STEP``), which its impulsive start needs;
 - Kutta condition at every physics step: the wake ring between the trailing edge and the last shed
@@ -84,7 +84,9 @@ from .base import AeroModel
 from .lattice import build_lattice, check_sizes, ring_influence, segment_tables, segment_velocity
 
 NEAR_ROWS = 2
-"""Wake rows next to the edges recomputed every physics step (the rest is interpolated between wake steps)."""
+"""Wake rows next to the edges recomputed every physics step (the rest is interpolated between wake steps).
+At least 2: the forming row (vertex row 1) moves at every step, so no held ring may use it."""
+assert NEAR_ROWS >= 2
 DEFAULTS = dict(M=4, N=8, core=0.2, wake_step=0.5, wake_chords=24.0, blowup_factor=20.0)
 RANGES = dict(core=(1e-3, 1.0, "mean chords"), wake_step=(0.02, 4.0, "mean chords"),
               wake_chords=(0.5, 200.0, "mean chords"), blowup_factor=(0.01, 1e6, ""))
@@ -224,8 +226,8 @@ class VortexLatticeModel(AeroModel):
                 "no-suction": "separated sharp leading edge: no suction, the plate carries its pressure "
                               "jump alone, normal to it"}[separation]
         self.notes = (f"Flat ring-vortex lattice M x N = {self.M} x {self.N} (quarter-panel rule) on the planform; "
-                      f"free wake leaving the trailing edge (Kutta condition at every step; the forming row at the "
-                      f"centroid of what it carries, the first row released on the first step); {edge}; Scully cores of "
+                      f"free wake leaving the trailing edge (Kutta condition at every step; the forming row halfway "
+                      f"along the edge's path, the first row released on the first step); {edge}; Scully cores of "
                       f"{self.core:g} mean chords on every "
                       f"wake segment; a wake step each {self.wake_step:g} mean chords of travel of the fastest wing "
                       f"corner, wake kept {self.wake_chords:g} mean chords; loads by Kutta-Joukowski per bound "

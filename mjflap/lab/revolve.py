@@ -150,13 +150,14 @@ def revolve_physics(physics: str) -> str:
     """The model spec the revolving wing flies: a vortex-lattice spec without ``wake_step`` gets
     ``REVOLVE_WAKE_STEP``; any other spec is returned as given."""
     physics = str(physics)
+    get_model(physics)             # a bad spec is refused as the user wrote it
     base, _, opts = physics.partition(":")
     if base not in ("vortex-lattice", "vortex-lattice-attached"):
         return physics
-    keys = [item.partition("=")[0].strip() for item in opts.split(",")] if opts else []
+    keys = [item.partition("=")[0].strip() for item in opts.split(",")] if opts.strip() else []
     if "wake_step" in keys:
         return physics
-    return f"{physics}{',' if opts else ':'}wake_step={REVOLVE_WAKE_STEP:g}"
+    return f"{base}:{opts + ',' if opts.strip() else ''}wake_step={REVOLVE_WAKE_STEP:g}"
 
 
 def dickinson_1999(alpha_deg):
