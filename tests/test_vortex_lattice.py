@@ -339,8 +339,8 @@ def test_revolve_lift_peaks_between_35_and_55_deg(revolve_sweep):
 def test_revolve_within_20_percent_of_dickinson(revolve_sweep):
     """``vortex-lattice`` (the separated sharp edge: pressure alone, normal to the plate) after 3
     chords (its wake clock, ``REVOLVE_WAKE_STEP`` = 0.25 mean chords) against Dickinson, Lehmann &
-    Sane (1999): C_L within 20 % at every alpha = 15-60 deg (measured +6.3 % at 15 deg to -11.9 % at
-    60 deg), C_D within 20 % from 25 deg up (measured within 11.4 %). Not a blind validation: the
+    Sane (1999): C_L within 20 % at every alpha = 15-60 deg (measured +6.5 % at 15 deg to -10.2 % at
+    60 deg), C_D within 20 % from 25 deg up (measured within 10.9 %). Not a blind validation: the
     leading-edge closure was chosen between two (this one and Polhamus', which overshoots C_L by
     25-72 %) after both were compared with this fit (README: vortex-lattice)."""
     alphas, res = revolve_sweep
@@ -350,7 +350,7 @@ def test_revolve_within_20_percent_of_dickinson(revolve_sweep):
     np.testing.assert_allclose(np.array([r.CD for r in res])[high], cd[high], rtol=0.2)
 
 
-@pytest.mark.xfail(strict=True, reason="C_D at alpha 15 and 20 deg is 46 and 26 % below Dickinson's fit, whose "
+@pytest.mark.xfail(strict=True, reason="C_D at alpha 15 and 20 deg is 46 and 25 % below Dickinson's fit, whose "
                                        "C_D(0) = 0.39 is a viscous drag no inviscid model has (README: vortex-lattice)")
 def test_revolve_drag_within_20_percent_of_dickinson_at_low_alpha(revolve_sweep):
     alphas, res = revolve_sweep
@@ -374,7 +374,7 @@ def test_revolve_force_is_normal_to_the_plate_so_low_alpha_drag_is_out_of_reach(
 
 def test_revolve_polhamus_edge_overshoots_dickinson():
     """The experimental ``edge=polhamus`` (leading-edge suction turned into normal force) overshoots
-    Dickinson's C_L at 45 deg by more than 20 % (measured +63 %): why it is not the default."""
+    Dickinson's C_L at 45 deg by more than 20 % (measured +65 %): why it is not the default."""
     r = revolve(alpha_deg=45.0, chords=3.0, physics="vortex-lattice:edge=polhamus")
     assert r.CL > 1.2 * float(dickinson_1999(45.0)[0])
 
@@ -468,8 +468,9 @@ def _nominal_coefficients(physics):
 
 def test_nominal_flight_converged_in_m_n_and_wake_step():
     """Issue 11's convergence study: doubling M, doubling N and halving the wake step each move the
-    nominal flight's mean C_L, C_D and L/D by less than 3 % (measured: M x 2 -0.2, -2.1, +2.0 %;
-    N x 2 +1.3, +0.5, +0.8 %; wake step / 2 -0.9, -1.5, +0.6 %)."""
+    nominal flight's mean C_L, C_D and L/D by less than 3 % (measured: M x 2 -1.6, -2.9, +1.3 %;
+    N x 2 +0.3, -0.1, +0.4 %; wake step / 2 -0.2, -0.5, +0.3 %; C_D with M doubled is close to the
+    bound: on the rig's 10-beat flight the benchmark measures -2.0 % there)."""
     base = _nominal_coefficients("vortex-lattice")
     for opts in (":M=8", ":N=16", ":wake_step=0.25"):
         np.testing.assert_allclose(_nominal_coefficients("vortex-lattice" + opts), base, rtol=0.03, err_msg=opts)

@@ -57,8 +57,8 @@ Choices:
   wake step at the lattice's present position and one interval ahead, and interpolated in time;
 - wake age: ``wake_chords`` / ``wake_step`` rows (default 24 chords of travel of the fastest corner,
   about 1.1 beats of the nominal flight); older rows are dropped (truncation). Not converged: twice
-  and four times the age take 2.9 and 8.2 % off the nominal flight's C_L, 4.5 and 7.5 % off its C_D,
-  while L/D moves by < 2 % (README);
+  and four times the age take 1.6 and 3.9 % off the nominal flight's C_L, 3.1 and 6.7 % off its C_D,
+  and add 1.6 and 3.0 % to its L/D (README);
 - blow-up bound: a wake point faster than ``blowup_factor`` = 20 times the fastest lattice-corner
   speed so far, or anything non-finite, stops the flight (SimulationError, exit 1);
 - loads: Kutta-Joukowski on every bound segment with the local relative velocity (kinematic + wake

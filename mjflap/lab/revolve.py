@@ -43,8 +43,8 @@ RE = 18326.0
 REVOLVE_WAKE_STEP = 0.25
 """mean chords: the vortex-lattice wake clock of the revolving wing where ``physics`` sets no ``wake_step``.
 The impulsive start's reading after 3 chords rests on the young wake, which the flapping default (0.5) does
-not resolve: C_L at alpha 60 deg is 24.6 / 11.9 / 9.6 % below Dickinson's fit at wake steps 0.5 / 0.25 /
-0.125 mean chords (45 deg: -10.1 / -1.7 / +0.3 %; README: vortex-lattice)."""
+not resolve: C_L at alpha 60 deg is 19.2 / 10.2 / 8.7 % below Dickinson's fit at wake steps 0.5 / 0.25 /
+0.125 mean chords (45 deg: -6.4 / -0.4 / +0.9 %; README: vortex-lattice)."""
 REVOLVE_MARKER = "revolve.json"
 """The file whose presence marks a complete ``mjflap revolve --out`` folder (written last)."""
 
