@@ -2,9 +2,9 @@
 
 Default: the nominal 10-beat flight (2 settling beats first) with --physics vortex-lattice and with
 --physics paper, in one process after a warm-up flight (numba compiled), and where the time goes:
-the aero kernel alone along the same motion, split into the per-step part (solve, loads, near wake)
-and the wake steps (free-wake convection, far-wake velocity), the latter found by flying the
-kernel with the wake clock stopped. Prints, last lines:
+the aero kernel alone along the same motion, split into the per-step part (solve, loads, the forming
+ring), found by flying the kernel with the wake clock stopped, and the rest: the wake steps (free-wake
+convection, far-wake velocity) with the near rows. Prints, last lines:
 
     vortex-lattice flight wall: X s
     vortex-lattice/paper flight wall ratio: X

@@ -653,8 +653,8 @@ def main(argv=None) -> int:
                       help="travel (mean chords at r2) at which C_L, C_D are read, (0, 100] (default 3)")
     p_rv.add_argument("--physics", default="vortex-lattice",
                       help="aero model (default vortex-lattice; a vortex-lattice spec without wake_step= flies "
-                           "wake_step=0.25 mean chords, the impulsive start's converged clock, and the "
-                           "output's physics names the spec flown)")
+                           "wake_step=0.25 mean chords, the finer clock the impulsive start needs, and "
+                           "the output's physics names the spec flown)")
     p_rv.add_argument("--out", default=None, help="writes revolve.json and revolve.csv there")
     p_rv.add_argument("--json", action="store_true", help="print revolve.json")
     p_ds = sub.add_parser("design", help="CMA-ES search of the thorax's parameters for the best passive hover")

@@ -12,7 +12,8 @@ Sources and tolerances:
   (measured, 2D and compiled): the wake leaves from the trailing edge itself, a row is released at the
   first step, and the row forming since the last wake step lies halfway along the edge's path, where the
   vorticity it carries was shed (``uvlm_core.FORMING_FRACTION``). Held where it was released, a quarter
-  panel behind the edge, the lattice was +21 % at s = 2 (M = 4) and still +11 % at M = 16. At the flight's
+  panel behind the edge, the lattice was +21 % at s = 2 on the AR 100, M = 4 plate (now +13 % there) and
+  still +11 % at M = 16 (AR 100, N = 10, against 2 pi alpha). At the flight's
   M = 4 the compiled lattice matches an independent 2D version of its scheme (``_ring_scheme_2d``) within
   3 % for s = 1-20;
 - Dickinson, Lehmann & Sane (1999) revolving-wing fits: see test_revolve_*.
@@ -137,8 +138,9 @@ def _ring_scheme_2d(M, wake_step, dt, s_max):
 
 def test_plain_2d_discrete_vortex_reference_follows_wagner():
     """The classical discrete-vortex method converges on Wagner's function: at M = 32 it is within 5 % for
-    s = 2-20 (+2.8 % at s = 2, < 1 % from s = 6), so the tolerance is reachable by a lumped-vortex method
-    once the chord is resolved; at M = 4 it is +8 % at s = 2 (the lattice's M = 4 shares that part)."""
+    s = 2-20 (+2.8 % at s = 2 at this dt = 0.02, < 1 % from s = 6), so the tolerance is reachable by a
+    lumped-vortex method once the chord is resolved; at M = 4 it is +8.5 % at s = 2 (the lattice's M = 4
+    shares that part)."""
     s, cl = _discrete_vortex_2d(32, 0.02, 21.0)
     m = (s >= 2.0) & (s <= 20.0)
     np.testing.assert_allclose(cl[m], _wagner(s[m]), rtol=0.05)
@@ -341,8 +343,8 @@ def test_revolve_within_20_percent_of_dickinson(revolve_sweep):
     chords (its wake clock, ``REVOLVE_WAKE_STEP`` = 0.25 mean chords) against Dickinson, Lehmann &
     Sane (1999): C_L within 20 % at every alpha = 15-60 deg (measured +6.5 % at 15 deg to -10.2 % at
     60 deg), C_D within 20 % from 25 deg up (measured within 10.9 %). Not a blind validation: the
-    leading-edge closure was chosen between two (this one and Polhamus', which overshoots C_L by
-    25-72 %) after both were compared with this fit (README: vortex-lattice)."""
+    leading-edge closure was chosen between two (this one and Polhamus', which overshot C_L by
+    25-72 % then) after both were compared with this fit (README: vortex-lattice)."""
     alphas, res = revolve_sweep
     cl, cd = dickinson_1999(alphas)
     np.testing.assert_allclose([r.CL for r in res], cl, rtol=0.2)

@@ -50,8 +50,9 @@ chords (0.4 ms, 8 physics steps, on the nominal flapper; 5 steps on the thorax).
 FORMING_FRACTION = 0.5
 """The forming wake row (released at the edge at the last wake step) moves on with its edge at this fraction
 of the edge's motion, so it lies halfway along the edge's path since then: the centroid of vorticity shed at
-a steady rate along that path, where the vorticity it carries was shed. (Held where it was released, the
-wake sat half a wake step too far behind the edge, and early lift is very sensitive to vorticity just behind
+a steady rate along that path, where the vorticity it carries was shed. (Held where it was released, with
+the last ring's rear a quarter panel behind the edge, the newest wake vorticity sat on average half a wake
+step, up to a whole one, too far behind the edge, and early lift is very sensitive to vorticity just behind
 it: the impulsive start overshot Wagner's function by 21 % at s = 2 and did not converge with M; the
 classical discrete-vortex method puts its newest wake vortex 0.2-0.3 of the last step's travel behind the
 trailing edge, Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 13.7.)"""

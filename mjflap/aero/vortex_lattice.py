@@ -16,14 +16,15 @@ and wraps it as an ``AeroModel``. The leading edge (``vortex-lattice:edge=...``)
 - ``edge=polhamus`` (experimental): Polhamus' leading-edge-suction analogy (NASA TN D-3767, 1966;
   for flapping and revolving wings, Nabawy & Crowther, J. R. Soc. Interface 11, 2014): the suction
   that Kutta-Joukowski puts on the leading-edge segment acts normal to the plate instead. Its C_L
-  on the revolving wing is 25-72 % above Dickinson's;
+  on the revolving wing was 25-72 % above Dickinson's with the fourth pass's wake (+65 % at 45 deg
+  now);
 - ``edge=sheet`` (experimental): a second free sheet shed from the leading edge (Roccia,
   Preidikman, Massa & Mook, AIAA J. 51, 2013), with the Kutta condition at the leading edge at
   every step exactly as at the trailing edge: the sheet's near ring (edge to its last shed row,
   released at the edge and following it at half its motion) takes -Gamma_0j in the same Woodbury
   solve (rank 2N), so the lattice's leading segment carries nothing. Kelvin holds (tested). It is
   not usable: on the revolving wing its coefficients saw-tooth at the wake clock (standard deviation
-  of C_L 0.6-8 over the last half chord at wake steps 0.1-0.5) and do not converge; with the earlier
+  of C_L 0.6-9.6 over the last half chord at wake steps 0.1-0.5) and do not converge; with the earlier
   core 0.05 it blew up within 3 chords at the flapping wake step (README).
 
 Choices:
@@ -47,7 +48,8 @@ Choices:
   local velocity (bound + wake, explicit Euler over the interval) and a new row is released at the
   edge; until the next wake step it follows the edge at half its motion (``uvlm_core.FORMING_FRACTION``),
   halfway along the edge's path, and at the next wake step it convects for half the interval, the
-  mean age of what it carries. The first row is released on the first step. With both,
+  mean age of what it carries. The first row is released on the first step. With these and the last
+  ring's rear on the edge,
   the impulsive start converges on Wagner's function with M (tests); the revolving wing flies a
   wake step of 0.25 (``revolve.REVOLVE_WAKE_STEP``), which its impulsive start needs;
 - Kutta condition at every physics step: the wake ring between the trailing edge and the last shed

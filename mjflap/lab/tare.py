@@ -115,8 +115,9 @@ def run_tare(rig, physics, strips, rho, substeps, bias: imperfections.FTBias, se
     stateful model (a vortex-lattice wake) to rest first, so no wake of the flight or of another
     pose reaches a reading; the flight's own ``rig.run`` resets it as well. A still wing releases
     only the lattice's first wake row, which stays at the edge, so the vortex lattice costs the tare
-    little (measured 0.28 s against 0.08 s with the paper's model, nominal run: the first row's
-    Kutta solve runs at every step) and identified the same mass, 0.0120073 kg, with both."""
+    little (measured 0.28 s against 0.08 s with the paper's model, nominal run; 0.12 s before the
+    first row was released on the first step, whose Kutta solve now runs at every held step) and
+    identified the same mass, 0.0120073 kg, with both."""
     dt = rig.timestep
     n_hold = substeps * hold_samples(dt * substeps)
     n_settle = int(round(SETTLE_S / (dt * substeps)))
