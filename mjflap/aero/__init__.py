@@ -28,29 +28,26 @@ def model_names():
     return sorted(_REGISTRY)
 
 
-def get_model(name: str) -> AeroModel:
-    """A fresh instance of the model registered as ``name``. The vortex-lattice models take
-    options after a colon, e.g. ``vortex-lattice:M=8,N=16,core=0.2,wake_step=0.25,wake_chords=24``;
-    ``vortex-lattice`` also takes ``edge=`` one of ``EDGES`` (its separated leading edge)."""
+def parse_model_spec(name: str) -> tuple[str, dict]:
+    """``name`` checked and split into the registered model and its options: ``(base, options)``,
+    options the vortex-lattice keywords given after the colon (M, N ints; ``edge`` its separation;
+    the rest floats), in the order given. Raises InputError naming ``name`` as written."""
     base, _, opts = str(name).partition(":")
     if base not in _REGISTRY:
         raise InputError(f"aero model {name!r} is unknown; choose one of {', '.join(model_names())}")
     if not opts:
-        return _REGISTRY[base]()
+        return base, {}
     if not base.startswith("vortex-lattice"):
         raise InputError(f"aero model {base!r} takes no options (only the vortex-lattice models do)")
     kw = {}
-    separation = "none" if base == "vortex-lattice-attached" else "no-suction"
-    seen = set()
     for item in opts.split(","):
         key, eq, val = item.partition("=")
         key = key.strip()
         if not eq or key not in VORTEX_LATTICE_OPTIONS:
             raise InputError(f"vortex-lattice option {item!r} must be KEY=VALUE with KEY one of "
                              f"{', '.join(VORTEX_LATTICE_OPTIONS)}")
-        if key in seen:
+        if key in kw:
             raise InputError(f"vortex-lattice option {key} is given twice in {name!r}")
-        seen.add(key)
         if key == "edge":
             val = val.strip()
             if base != "vortex-lattice":
@@ -58,15 +55,26 @@ def get_model(name: str) -> AeroModel:
                                  f"edge= belongs to vortex-lattice")
             if val not in EDGES:
                 raise InputError(f"vortex-lattice option edge = {val!r} must be one of {', '.join(EDGES)}")
-            separation = val
+            kw[key] = val
             continue
         try:
             kw[key] = int(val) if key in ("M", "N") else float(val)
         except ValueError:
             raise InputError(f"vortex-lattice option {key} = {val!r} is not a number") from None
+    return base, kw
+
+
+def get_model(name: str) -> AeroModel:
+    """A fresh instance of the model registered as ``name``. The vortex-lattice models take
+    options after a colon, e.g. ``vortex-lattice:M=8,N=16,core=0.2,wake_step=0.25,wake_chords=24``;
+    ``vortex-lattice`` also takes ``edge=`` one of ``EDGES`` (its separated leading edge)."""
+    base, kw = parse_model_spec(name)
+    if not kw:
+        return _REGISTRY[base]()
+    separation = kw.pop("edge", "none" if base == "vortex-lattice-attached" else "no-suction")
     return VortexLatticeModel(separation=separation, **kw)
 
 
 __all__ = ["AeroModel", "WingWrench", "PaperModel", "SaneDickinsonModel", "WhitneyWoodModel", "MujocoFluidModel",
            "VortexLatticeModel",
-           "get_model", "model_names"]
+           "get_model", "model_names", "parse_model_spec"]

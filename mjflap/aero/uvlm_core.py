@@ -388,18 +388,17 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     # 1. the edges carry the sheets' attachment rows; each sheet's forming row (row 1, released at
     # the last wake step) moves with its edge at FORMING_FRACTION of the edge's speed, so it stays
     # halfway along the edge's path since then (te[0] still holds the last step's edge)
-    if buf[I_INIT] > 0.5 and buf[I_K] >= 1:
-        for j in range(np1):
-            for a in range(3):
-                e = X0[a] + Rm[a, 0] * verts[M, j, 0] + Rm[a, 1] * verts[M, j, 1] + Rm[a, 2] * verts[M, j, 2]
-                te[1, j, a] += FORMING_FRACTION * (e - te[0, j, a])
-                if use_le:
-                    e = X0[a] + Rm[a, 0] * verts[0, j, 0] + Rm[a, 1] * verts[0, j, 1] + Rm[a, 2] * verts[0, j, 2]
-                    le[1, j, a] += FORMING_FRACTION * (e - le[0, j, a])
+    forming = buf[I_INIT] > 0.5 and buf[I_K] >= 1
     for j in range(np1):
         for a in range(3):
-            te[0, j, a] = X0[a] + Rm[a, 0] * verts[M, j, 0] + Rm[a, 1] * verts[M, j, 1] + Rm[a, 2] * verts[M, j, 2]
-            le[0, j, a] = X0[a] + Rm[a, 0] * verts[0, j, 0] + Rm[a, 1] * verts[0, j, 1] + Rm[a, 2] * verts[0, j, 2]
+            e = X0[a] + Rm[a, 0] * verts[M, j, 0] + Rm[a, 1] * verts[M, j, 1] + Rm[a, 2] * verts[M, j, 2]
+            if forming:
+                te[1, j, a] += FORMING_FRACTION * (e - te[0, j, a])
+            te[0, j, a] = e
+            e = X0[a] + Rm[a, 0] * verts[0, j, 0] + Rm[a, 1] * verts[0, j, 1] + Rm[a, 2] * verts[0, j, 2]
+            if forming and use_le:
+                le[1, j, a] += FORMING_FRACTION * (e - le[0, j, a])
+            le[0, j, a] = e
     corners = np.empty((4, 3))
     _corners(buf, Rm, X0, corners)
     # fastest lattice-corner speed so far: the scale of the blow-up bound

@@ -22,7 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from mjflap.aero import get_model
+from mjflap.aero import get_model, parse_model_spec
 from mjflap.errors import InputError, require_range
 from mjflap.geometry.wing import (
     AIR_DENSITY,
@@ -150,13 +150,10 @@ def revolve_physics(physics: str) -> str:
     """The model spec the revolving wing flies: a vortex-lattice spec without ``wake_step`` gets
     ``REVOLVE_WAKE_STEP``; any other spec is returned as given."""
     physics = str(physics)
-    get_model(physics)             # a bad spec is refused as the user wrote it
-    base, _, opts = physics.partition(":")
-    if base not in ("vortex-lattice", "vortex-lattice-attached"):
+    base, options = parse_model_spec(physics)      # a bad spec is refused as the user wrote it
+    if base not in ("vortex-lattice", "vortex-lattice-attached") or "wake_step" in options:
         return physics
-    keys = [item.partition("=")[0].strip() for item in opts.split(",")] if opts.strip() else []
-    if "wake_step" in keys:
-        return physics
+    opts = physics.partition(":")[2]
     return f"{base}:{opts + ',' if opts.strip() else ''}wake_step={REVOLVE_WAKE_STEP:g}"
 
 
