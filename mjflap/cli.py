@@ -583,14 +583,14 @@ def _cmd_revolve(a):
     from mjflap.output.atomic import check_out_dir
     if a.out is not None:
         check_out_dir(a.out, REVOLVE_MARKER)
-    r = revolve(alpha_deg=a.alpha, chords=a.chords, physics=a.physics)
+    r = revolve(alpha_deg=a.alpha, chords=a.chords, physics=a.physics, re=a.re)
     if a.out is not None:
         r.save(a.out)
     if a.json:
         print(json.dumps(r.to_dict(), allow_nan=False))
         return
     print(f"mjflap revolve: {r.physics}, alpha = {r.alpha_deg:g} deg, impulsive start, constant revolution "
-          f"({r.omega:.4g} rad/s)")
+          f"({r.omega:.4g} rad/s, Re {r.re:g})")
     print(f"  after {r.travel_chords:g} chords of travel at r2:  C_L = {r.CL:.4f}   C_D = {r.CD:.4f}")
 
 
@@ -655,6 +655,10 @@ def main(argv=None) -> int:
                       help="aero model (default vortex-lattice; a vortex-lattice spec without wake_step= flies "
                            "wake_step=0.25 mean chords, the finer clock the impulsive start needs, and "
                            "the output's physics names the spec flown)")
+    p_rv.add_argument("--re", type=_finite, default=18326.0,
+                      help="Reynolds number (Eq. 20 of the flap with the same mean-square rate), (0, 1e7]; sets "
+                           "the rate; only the vortex-lattice skin friction feels it (default %(default)g, the "
+                           "paper's; Dickinson's fits were measured at 100-200)")
     p_rv.add_argument("--out", default=None, help="writes revolve.json and revolve.csv there")
     p_rv.add_argument("--json", action="store_true", help="print revolve.json")
     p_ds = sub.add_parser("design", help="CMA-ES search of the thorax's parameters for the best passive hover")

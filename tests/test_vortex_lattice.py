@@ -30,7 +30,7 @@ from mjflap.aero.vortex_lattice import VortexLatticeModel, build_buffer, fly_rig
 from mjflap.cli import main
 from mjflap.errors import InputError, SimulationError
 from mjflap.geometry.wing import Strips, load_planform
-from mjflap.lab.revolve import dickinson_1999, revolve
+from mjflap.lab.revolve import RE, ROBOFLY_RE, dickinson_1999, revolve
 
 
 def _rect(aspect, n=40):
@@ -329,49 +329,101 @@ def test_revolve_paper_gives_c1_cos_alpha_exactly():
 
 @pytest.fixture(scope="module")
 def revolve_sweep():
+    """alpha 15-60 deg: the rig's air at the paper's Re (the CLI's default), Robofly's Re 100 and 200
+    (``ROBOFLY_RE``, where Dickinson's fits were measured), and the rig's Re without friction."""
     alphas = np.arange(15.0, 61.0, 5.0)
-    return alphas, [revolve(alpha_deg=float(a), chords=3.0, physics="vortex-lattice") for a in alphas]
+    runs = {key: [revolve(alpha_deg=float(a), chords=3.0, physics=phys, re=re) for a in alphas]
+            for key, phys, re in (("rig", "vortex-lattice", RE), ("re100", "vortex-lattice", ROBOFLY_RE[0]),
+                                  ("re200", "vortex-lattice", ROBOFLY_RE[1]),
+                                  ("inviscid", "vortex-lattice:friction=none", RE))}
+    return alphas, runs
 
 
 def test_revolve_lift_peaks_between_35_and_55_deg(revolve_sweep):
-    alphas, res = revolve_sweep
-    assert 35.0 <= alphas[int(np.argmax([r.CL for r in res]))] <= 55.0
+    alphas, runs = revolve_sweep
+    for key in ("rig", "re100", "re200"):
+        assert 35.0 <= alphas[int(np.argmax([r.CL for r in runs[key]]))] <= 55.0, key
 
 
-def test_revolve_within_20_percent_of_dickinson(revolve_sweep):
-    """``vortex-lattice`` (the separated sharp edge: pressure alone, normal to the plate) after 3
-    chords (its wake clock, ``REVOLVE_WAKE_STEP`` = 0.25 mean chords) against Dickinson, Lehmann &
-    Sane (1999): C_L within 20 % at every alpha = 15-60 deg (measured +6.5 % at 15 deg to -10.2 % at
-    60 deg), C_D within 20 % from 25 deg up (measured within 10.9 %). Not a blind validation: the
-    leading-edge closure was chosen between two (this one and Polhamus', which overshot C_L by
-    25-72 % then) after both were compared with this fit (README: vortex-lattice)."""
-    alphas, res = revolve_sweep
+def test_revolve_within_20_percent_of_dickinson_at_robofly_re_200(revolve_sweep):
+    """``vortex-lattice`` (the separated sharp edge: pressure normal to the plate, plus Blasius' laminar
+    skin friction) after 3 chords (its wake clock, ``REVOLVE_WAKE_STEP`` = 0.25 mean chords) at Re 200,
+    the top of Robofly's range, against Dickinson, Lehmann & Sane (1999): C_L and C_D within 20 % at
+    every alpha = 15-60 deg (measured: C_L +0.0 % at 15 deg to -14.7 % at 60 deg, C_D -0.5 to +15.2 %).
+    Not a blind validation: the leading-edge closure was chosen between two after both were compared
+    with this fit, and the friction's velocity (the chordwise component, not the full speed) after a
+    hand estimate put C_L at 60 deg below the band with the full speed (README: vortex-lattice)."""
+    alphas, runs = revolve_sweep
     cl, cd = dickinson_1999(alphas)
-    np.testing.assert_allclose([r.CL for r in res], cl, rtol=0.2)
+    np.testing.assert_allclose([r.CL for r in runs["re200"]], cl, rtol=0.2)
+    np.testing.assert_allclose([r.CD for r in runs["re200"]], cd, rtol=0.2)
+
+
+def test_revolve_lift_within_20_percent_of_dickinson_at_re_100_and_the_rigs(revolve_sweep):
+    """C_L within 20 % at every alpha at Re 100 (measured -2.7 to -16.6 %) and at the paper's
+    Re 18,326 (+5.8 to -10.7 %); C_D at the paper's Re from 25 deg up (within 8.4 %)."""
+    alphas, runs = revolve_sweep
+    cl, cd = dickinson_1999(alphas)
+    for key in ("re100", "rig"):
+        np.testing.assert_allclose([r.CL for r in runs[key]], cl, rtol=0.2, err_msg=key)
     high = alphas >= 25.0
-    np.testing.assert_allclose(np.array([r.CD for r in res])[high], cd[high], rtol=0.2)
+    np.testing.assert_allclose(np.array([r.CD for r in runs["rig"]])[high], cd[high], rtol=0.2)
 
 
-@pytest.mark.xfail(strict=True, reason="C_D at alpha 15 and 20 deg is 46 and 25 % below Dickinson's fit, whose "
-                                       "C_D(0) = 0.39 is a viscous drag no inviscid model has (README: vortex-lattice)")
-def test_revolve_drag_within_20_percent_of_dickinson_at_low_alpha(revolve_sweep):
-    alphas, res = revolve_sweep
-    low = alphas < 25.0
-    cd = dickinson_1999(alphas)[1]
-    np.testing.assert_allclose(np.array([r.CD for r in res])[low], cd[low], rtol=0.2)
+@pytest.mark.xfail(strict=True, reason="at Re 100, the bottom of Robofly's range, C_D is 20.1-23.5 % above "
+                                       "Dickinson's fit at alpha 20-35 deg (the friction on both faces at full "
+                                       "attached-flow shear is an upper bound; README: vortex-lattice)")
+def test_revolve_drag_within_20_percent_of_dickinson_at_robofly_re_100(revolve_sweep):
+    alphas, runs = revolve_sweep
+    np.testing.assert_allclose([r.CD for r in runs["re100"]], dickinson_1999(alphas)[1], rtol=0.2)
 
 
-def test_revolve_force_is_normal_to_the_plate_so_low_alpha_drag_is_out_of_reach(revolve_sweep):
-    """Why the strict xfail above cannot pass for an inviscid plate whose sharp edge separates: its
-    force is the pressure jump, normal to the plate, so C_D = C_L tan(alpha) to round-off (a
-    property of the closure, checked here). With C_L within 20 % of Dickinson's, the drag at 15 deg
-    can then reach at most 1.2 x 0.886 x tan 15 deg = 0.285, below the 0.377 that the 20 % band
-    needs: the missing drag is the fit's viscous C_D(0) = 0.39."""
-    alphas, res = revolve_sweep
-    for a, r in zip(alphas, res):
+def test_revolve_low_alpha_drag_is_viscous(revolve_sweep):
+    """Without friction the force is the pressure jump, normal to the plate, so C_D = C_L tan(alpha)
+    to round-off (a property of the closure, checked here): with C_L within 20 % of Dickinson's, the
+    drag at 15 deg could reach at most 1.2 x 0.886 x tan 15 deg = 0.285, below the 0.377 that the
+    20 % band needs. The missing drag is the fit's viscous C_D(0) = 0.39 at Robofly's Reynolds
+    number: the friction supplies it there, and at the paper's Re (a hundred times higher) it is
+    small, so C_D at 15 deg stays below the band (measured -41.5 %)."""
+    alphas, runs = revolve_sweep
+    for a, r in zip(alphas, runs["inviscid"]):
         assert r.CD == pytest.approx(r.CL * math.tan(math.radians(a)), rel=1e-9), a
     cl, cd = dickinson_1999(alphas)
     assert 1.2 * cl[0] * math.tan(math.radians(15.0)) < 0.8 * cd[0]
+    assert runs["rig"][0].CD < 0.8 * cd[0] < runs["re200"][0].CD
+    # friction adds drag and takes lift (it lies along the chord), more at the lower Re
+    for k in range(len(alphas)):
+        inv, rig, r200, r100 = (runs[key][k] for key in ("inviscid", "rig", "re200", "re100"))
+        assert inv.CD < rig.CD < r200.CD < r100.CD and inv.CL > rig.CL > r200.CL > r100.CL
+
+
+def test_skin_friction_equals_a_plain_reference_on_a_flapping_flight():
+    """The compiled friction against a numpy transcription of Blasius' law per blade element
+    (``skin_friction``: 1.328 rho sqrt(nu c) |u|^1.5 dr along z_w, u the chordwise air speed). It does
+    not feed back on the lattice, so the laminar and frictionless flights differ by it alone, at
+    every sample: F_z and M_x (= sum r dF); the other four components are equal bit for bit. This
+    checks the kernel's plumbing (units, signs, strips); the physics is checked against Dickinson's
+    fits above."""
+    from mjflap.geometry.wing import AIR_VISCOSITY
+    st = load_planform().strips(20)
+    f, n = 3.72, 600                                   # the nominal flight's frequency, Hz
+    t = np.arange(n) / (n / 2) / f                     # two beats
+    thf = math.radians(70) * np.cos(2 * math.pi * f * t)
+    dthf = -2 * math.pi * f * math.radians(70) * np.sin(2 * math.pi * f * t)
+    thr = math.radians(55) * np.tanh(4 * np.sin(2 * math.pi * f * t))
+    dthr = np.gradient(thr, t)
+    rho = 1.2
+    on = get_model("vortex-lattice").wrench(st, rho, thr, dthf, dthr, theta_f=thf, t=t)
+    off = get_model("vortex-lattice:friction=none").wrench(st, rho, thr, dthf, dthr, theta_f=thf, t=t)
+    # om_x = -dtheta_f sin(theta_r) in the wing frame; the plate's chordwise speed at r is om_x r
+    u = (dthf * np.sin(thr))[:, None] * st.r[None, :]
+    dF = 1.328 * rho * np.sqrt(AIR_VISCOSITY * st.c)[None, :] * np.abs(u) ** 1.5 * np.sign(u) * st.dr[None, :]
+    np.testing.assert_allclose(on.force[:, 2] - off.force[:, 2], dF.sum(axis=1), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(on.moment[:, 0] - off.moment[:, 0], (dF * st.r[None, :]).sum(axis=1),
+                               rtol=1e-9, atol=1e-12)
+    for F_on, F_off in ((on.force[:, :2], off.force[:, :2]), (on.moment[:, 1:], off.moment[:, 1:])):
+        assert np.array_equal(F_on, F_off)
+    assert np.max(np.abs(dF.sum(axis=1))) > 1e-3 * np.max(np.abs(on.force[:, 0]))
 
 
 def test_revolve_polhamus_edge_overshoots_dickinson():
@@ -391,7 +443,9 @@ def test_bad_lattice_and_revolve_input_exit_2(capsys, tmp_path):
                  ["revolve", "--physics", "vortex-lattice:edge=sharp"],
                  ["revolve", "--physics", "vortex-lattice-attached:edge=polhamus"],
                  ["revolve", "--physics", "vortex-lattice:edge=sheet,edge=polhamus"],
-                 ["revolve", "--physics", "vortex-lattice:M=4,M=8"]):
+                 ["revolve", "--physics", "vortex-lattice:M=4,M=8"],
+                 ["revolve", "--physics", "vortex-lattice:friction=turbulent"], ["revolve", "--re", "0"],
+                 ["revolve", "--re", "-5"], ["revolve", "--re", "inf"]):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith("mjflap: error:"), (argv, err)

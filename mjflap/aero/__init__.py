@@ -5,10 +5,10 @@ from .base import AeroModel, WingWrench
 from .mujoco_fluid import MujocoFluidModel
 from .paper import PaperModel
 from .sane_dickinson import SaneDickinsonModel
-from .vortex_lattice import VortexLatticeModel
+from .vortex_lattice import FRICTION, VortexLatticeModel
 from .whitney_wood import WhitneyWoodModel
 
-VORTEX_LATTICE_OPTIONS = ("M", "N", "core", "wake_step", "wake_chords", "blowup_factor", "edge")
+VORTEX_LATTICE_OPTIONS = ("M", "N", "core", "wake_step", "wake_chords", "blowup_factor", "friction", "edge")
 EDGES = ("no-suction", "polhamus", "sheet")
 """``vortex-lattice:edge=...``: the separated leading edge (default no-suction; the others are experimental)."""
 
@@ -31,7 +31,8 @@ def model_names():
 def parse_model_spec(name: str) -> tuple[str, dict]:
     """``name`` checked and split into the registered model and its options: ``(base, options)``,
     options the vortex-lattice keywords given after the colon (M, N ints; ``edge`` its separation;
-    the rest floats), in the order given. Raises InputError naming ``name`` as written."""
+    ``friction`` one of ``FRICTION``; the rest floats), in the order given. Raises InputError naming
+    ``name`` as written."""
     base, _, opts = str(name).partition(":")
     if base not in _REGISTRY:
         raise InputError(f"aero model {name!r} is unknown; choose one of {', '.join(model_names())}")
@@ -55,6 +56,12 @@ def parse_model_spec(name: str) -> tuple[str, dict]:
                                  f"edge= belongs to vortex-lattice")
             if val not in EDGES:
                 raise InputError(f"vortex-lattice option edge = {val!r} must be one of {', '.join(EDGES)}")
+            kw[key] = val
+            continue
+        if key == "friction":
+            val = val.strip()
+            if val not in FRICTION:
+                raise InputError(f"vortex-lattice option friction = {val!r} must be one of {', '.join(FRICTION)}")
             kw[key] = val
             continue
         try:

@@ -19,7 +19,8 @@ Per physics step (time t, wing pose R, origin X0, wing-frame velocity V0 and ang
   4. loads: Kutta-Joukowski on every bound segment, F = rho s (V x l), V the local air velocity
      relative to the wing (kinematic + wake + bound, at the segment midpoint), plus the unsteady
      term F = -rho dGamma/dt A n per panel (the dphi/dt part of the unsteady Bernoulli pressure
-     jump); moments about B.
+     jump), plus the laminar skin friction of the blade elements (``skin_friction``, when the
+     buffer's viscosity is positive); moments about B.
 Wake step (every ``ds`` of travel of the fastest lattice corner): every free sheet point moves with
 the local velocity (bound + both sheets, regularised cores) for the time since the last wake step
 (explicit Euler); the rows shift by one; the new row 0 ring starts with zero area at the edge
@@ -36,13 +37,16 @@ import math
 import numba
 import numpy as np
 
+from .skin_friction import add_laminar_friction
+
 H = 64
 # header slots
 I_M, I_N, I_KMAX, I_LE, I_K, I_TPREV, I_TSHED, I_INIT, I_CORE2, I_DS, I_STATUS, I_VMAX, I_VFAC, I_S = range(14)
-I_NSTEP, I_NSHED, I_NEAR, I_DTW, I_CBAR = 14, 15, 17, 18, 19
+I_NSTEP, I_NSHED, I_NU, I_NEAR, I_DTW, I_CBAR = 14, 15, 16, 17, 18, 19
 I_CORN = 20          # 12 slots: the 4 lattice corners (inertial) at the last wake step
 I_OFF = 32           # offsets start here
-N_OFF = 17
+N_OFF = 18
+I_NSTRIP = I_OFF + N_OFF   # blade elements of the skin friction
 STATUS_OK, STATUS_NONFINITE, STATUS_FAST = 0, 1, 2
 UNSTEADY_TAU_CHORDS = 0.05
 """Time constant of the dGamma/dt low-pass: the time the fastest wing corner takes to travel 0.05 mean
@@ -173,6 +177,14 @@ def far_next(buf):
     M, N, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_S])
     o = int(buf[I_OFF + 16])
     return buf[o:o + (M * N + S) * 3].reshape((M * N + S, 3))
+
+
+@numba.njit(cache=True)
+def strip_table(buf):
+    """(3, n) the blade elements' r, c, dr (m) of the skin friction."""
+    o = int(buf[I_OFF + 17])
+    n = int(buf[I_NSTRIP])
+    return buf[o:o + 3 * n].reshape((3, n))
 
 
 @numba.njit(cache=True)
@@ -606,6 +618,9 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         buf[I_TPREV] = t
     buf[I_NSTEP] += 1
     out[0], out[1], out[2], out[3], out[4], out[5] = fx, fy, fz, mx, my, mz
+    if buf[I_NU] > 0.0:
+        rcd = strip_table(buf)
+        add_laminar_friction(rcd[0], rcd[1], rcd[2], buf[I_NU], rho, V0, om, out)
     for i in range(6):
         if not math.isfinite(out[i]):
             buf[I_STATUS] = STATUS_NONFINITE

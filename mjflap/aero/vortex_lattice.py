@@ -80,6 +80,7 @@ import math
 import numpy as np
 
 from mjflap.errors import InputError, SimulationError
+from mjflap.geometry.wing import AIR_VISCOSITY
 
 from . import uvlm_core as core
 from .base import AeroModel
@@ -112,8 +113,14 @@ SEPARATION = {"none": 0.0, "sheet": 1.0, "polhamus": 2.0, "no-suction": 3.0}
 no suction and none given back (experimental)."""
 
 
-def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, separation):
-    """The model's flat float64 buffer (layout in ``uvlm_core.views``), reset to rest."""
+FRICTION = ("laminar", "none")
+"""Viscous shear on the plate: Blasius' laminar skin friction per blade element (``skin_friction``), or none
+(the inviscid lattice alone)."""
+
+
+def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, separation, nu=0.0):
+    """The model's flat float64 buffer (layout in ``uvlm_core.views``), reset to rest. ``nu`` m^2/s: the
+    kinematic viscosity of the skin friction on the strips' blade elements (0: none)."""
     lat = build_lattice(strips, M, N)
     cbar = float(strips.mean_chord)
     MN = M * N
@@ -126,7 +133,7 @@ def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, se
     B = ring_influence(lat, mid, 0.0)              # (S, 3, MN)
     sizes = [MN * 3, MN, MN * 3, (M + 1) * (N + 1) * 3, MN * MN, S * 3, S * 3, S * MN, S * 3 * MN, 4 * MN,
              (Kmax + 1) * (N + 1) * 3, Kmax * N, (Kmax + 1) * (N + 1) * 3, Kmax * N, (MN + S) * 3,
-             core.work_rows(M, N, Kmax, S) * 3, (MN + S) * 3]
+             core.work_rows(M, N, Kmax, S) * 3, (MN + S) * 3, 3 * len(strips.r)]
     offs = core.H + np.concatenate([[0], np.cumsum(sizes)[:-1]])
     buf = np.zeros(core.H + int(np.sum(sizes)))
     buf[core.I_M], buf[core.I_N], buf[core.I_KMAX], buf[core.I_LE] = M, N, Kmax, SEPARATION[separation]
@@ -136,7 +143,10 @@ def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, se
     buf[core.I_S] = S
     buf[core.I_NEAR] = NEAR_ROWS
     buf[core.I_CBAR] = cbar
+    buf[core.I_NU] = nu
+    buf[core.I_NSTRIP] = len(strips.r)
     buf[core.I_OFF:core.I_OFF + core.N_OFF] = offs
+    core.strip_table(buf)[...] = np.array([strips.r, strips.c, strips.dr], float)
     for k, arr in enumerate((lat.collocation, lat.area, lat.centre, lat.vertices, ainv, mid, end - start, coef,
                              B.reshape(S * 3, MN))):
         buf[offs[k]:offs[k] + arr.size] = np.ascontiguousarray(arr).reshape(-1)
@@ -194,17 +204,25 @@ class VortexLatticeModel(AeroModel):
         wake_step: travel of the fastest lattice corner between wake steps, mean chords.
         wake_chords: wake age kept, in the same travel, mean chords.
         blowup_factor: wake speeds above this many times the fastest wing-point speed are a blow-up.
+        friction: ``"laminar"`` (Blasius' skin friction per blade element, ``skin_friction``) or ``"none"``.
+        nu: m^2/s, kinematic viscosity of that friction (the rig's air, ``AIR_VISCOSITY``).
     """
 
     stateful = True
-    coefficient_names = ("M", "N", "core_chords", "wake_step_chords", "wake_age_chords", "blowup_factor")
+    coefficient_names = ("M", "N", "core_chords", "wake_step_chords", "wake_age_chords", "blowup_factor",
+                         "friction_nu_m2_s")
 
     def __init__(self, separation="no-suction", M=DEFAULTS["M"], N=DEFAULTS["N"], core=DEFAULTS["core"],
                  wake_step=DEFAULTS["wake_step"], wake_chords=DEFAULTS["wake_chords"],
-                 blowup_factor=DEFAULTS["blowup_factor"]):
+                 blowup_factor=DEFAULTS["blowup_factor"], friction="laminar", nu=AIR_VISCOSITY):
         if separation not in SEPARATION:
             raise InputError(f"vortex-lattice separation = {separation!r} must be one of {', '.join(SEPARATION)}")
+        if friction not in FRICTION:
+            raise InputError(f"vortex-lattice friction = {friction!r} must be one of {', '.join(FRICTION)}")
+        if isinstance(nu, bool) or not isinstance(nu, (int, float)) or not math.isfinite(nu) or not 0.0 < nu <= 1.0:
+            raise InputError(f"vortex-lattice nu = {nu!r} is outside the allowed range (0, 1] m^2/s")
         check_params(M, N, core, wake_step, wake_chords, blowup_factor)
+        self.friction, self.nu = friction, float(nu)
         self.separation = separation
         self.M, self.N = int(M), int(N)
         self.core, self.wake_step, self.wake_chords = float(core), float(wake_step), float(wake_chords)
@@ -221,7 +239,9 @@ class VortexLatticeModel(AeroModel):
             "no-suction": "; leading-edge separation at the sharp edge: no suction, none given back "
                           "(Polhamus' K_v = 0), pressure-jump loads normal to the plate (Katz & Plotkin Sec. 13.8); "
                           "the resultant normal to the wing as on revolving plates (Dickinson, Lehmann & Sane, "
-                          "Science 284, 1999; Usherwood & Ellington, J. Exp. Biol. 205, 2002)"}[separation]
+                          "Science 284, 1999; Usherwood & Ellington, J. Exp. Biol. 205, 2002)"}[separation] + (
+            "; laminar skin friction per blade element (Blasius, Z. Math. Phys. 56, 1908)"
+            if friction == "laminar" else "")
         edge = {"polhamus": "leading-edge suction turned into normal force (Polhamus, experimental)",
                 "none": "attached leading edge (full suction)",
                 "sheet": "a free leading-edge sheet (experimental)",
@@ -233,17 +253,23 @@ class VortexLatticeModel(AeroModel):
                       f"{self.core:g} mean chords on every "
                       f"wake segment; a wake step each {self.wake_step:g} mean chords of travel of the fastest wing "
                       f"corner, wake kept {self.wake_chords:g} mean chords; loads by Kutta-Joukowski per bound "
-                      f"segment + rho dGamma/dt A (unsteady Bernoulli); stateful: flown from rest, reset per "
+                      f"segment + rho dGamma/dt A (unsteady Bernoulli)"
+                      + (f" + Blasius' laminar skin friction on both faces of every blade element (nu = {self.nu:g} "
+                         f"m^2/s)" if friction == "laminar" else ", no skin friction")
+                      + f"; stateful: flown from rest, reset per "
                       f"flight; blow-up bound {self.blowup_factor:g} x the fastest wing speed. Options: "
-                      + ("vortex-lattice-attached:M=4,N=8,core=0.2,wake_step=0.5,wake_chords=24,blowup_factor=20."
+                      + ("vortex-lattice-attached:M=4,N=8,core=0.2,wake_step=0.5,wake_chords=24,blowup_factor=20,"
+                         "friction=laminar (or friction=none)."
                          if separation == "none" else
                          "vortex-lattice:M=4,N=8,core=0.2,wake_step=0.5,wake_chords=24,blowup_factor=20,"
-                         "edge=no-suction (or edge=polhamus, edge=sheet: experimental)."))
+                         "friction=laminar (or friction=none), edge=no-suction (or edge=polhamus, edge=sheet: "
+                         "experimental)."))
         self._buf = None
         self._key = None
 
     def coefficients(self):
-        return np.array([self.M, self.N, self.core, self.wake_step, self.wake_chords, self.blowup_factor], float)
+        return np.array([self.M, self.N, self.core, self.wake_step, self.wake_chords, self.blowup_factor,
+                         self.nu if self.friction == "laminar" else 0.0], float)
 
     @staticmethod
     def kernel():
@@ -255,7 +281,8 @@ class VortexLatticeModel(AeroModel):
         key = (np.asarray(strips.r).tobytes(), np.asarray(strips.c).tobytes(), np.asarray(strips.dr).tobytes())
         if self._buf is None or key != self._key:
             self._buf = build_buffer(strips, self.M, self.N, self.core, self.wake_step, self.wake_chords,
-                                     self.blowup_factor, self.separation)
+                                     self.blowup_factor, self.separation,
+                                     self.nu if self.friction == "laminar" else 0.0)
             self._key = key
         return self._buf
 

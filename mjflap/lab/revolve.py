@@ -39,7 +39,11 @@ from mjflap.output.versions import versions
 STEPS_PER_CHORD = 100
 """Time samples per mean chord of travel at r2."""
 RE = 18326.0
-"""Reynolds number of Eq. 20 that sets the rate (the paper's nominal one; inviscid models do not feel it)."""
+"""Reynolds number of Eq. 20 that sets the rate by default (the paper's nominal one). Only a model with
+viscous terms feels it: the vortex-lattice models' skin friction (their coefficients scale as Re^-1/2)."""
+ROBOFLY_RE = (100.0, 200.0)
+"""The Reynolds-number range of Robofly, where Dickinson et al. (1999) measured the fits of ``dickinson_1999``
+(Sane & Dickinson, as the paper's Sec. I puts it: "a Reynolds number range of 100-200")."""
 REVOLVE_WAKE_STEP = 0.25
 """mean chords: the vortex-lattice wake clock of the revolving wing where ``physics`` sets no ``wake_step``.
 The impulsive start's reading after 3 chords rests on the young wake, which the flapping default (0.5) does
@@ -59,6 +63,7 @@ class RevolveResult(SavedAsFolder):
         s: (n,) mean chords of travel at r2 of each sample.
         CL_t, CD_t: (n,) the coefficient histories.
         omega: rad/s, revolution rate.
+        re: Reynolds number (Eq. 20) that set it.
         wall_s: s.
     """
 
@@ -72,17 +77,18 @@ class RevolveResult(SavedAsFolder):
     CL_t: np.ndarray
     CD_t: np.ndarray
     omega: float
+    re: float
     wall_s: float
 
     def to_dict(self) -> dict:
         """revolve.json: the attributes (``omega`` as ``omega_rad_s``, ``s`` as ``s_chords``), the
         code's ``versions`` and the units."""
         return {"physics": self.physics, "alpha_deg": self.alpha_deg, "travel_chords": self.travel_chords,
-                "CL": self.CL, "CD": self.CD, "omega_rad_s": self.omega, "s_chords": self.s.tolist(),
+                "CL": self.CL, "CD": self.CD, "omega_rad_s": self.omega, "re": self.re, "s_chords": self.s.tolist(),
                 "CL_t": self.CL_t.tolist(), "CD_t": self.CD_t.tolist(), "wall_s": self.wall_s,
                 "versions": versions(),
                 "units": {"alpha_deg": "deg", "travel_chords": "mean chords at r2", "s_chords": "mean chords at r2",
-                          "CL": "-", "CD": "-", "omega_rad_s": "rad/s", "wall_s": "s"}}
+                          "CL": "-", "CD": "-", "omega_rad_s": "rad/s", "re": "-", "wall_s": "s"}}
 
     def files(self) -> dict:
         """{name: text} of the output folder: revolve.json (``to_dict``) and revolve.csv (s chords, C_L, C_D)."""
@@ -93,7 +99,7 @@ class RevolveResult(SavedAsFolder):
 
 def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str = "vortex-lattice",
             strips: int = DEFAULT_STRIPS, planform: str = DEFAULT_PLANFORM, rho: float = AIR_DENSITY,
-            steps_per_chord: int = STEPS_PER_CHORD) -> RevolveResult:
+            steps_per_chord: int = STEPS_PER_CHORD, re: float = RE) -> RevolveResult:
     """Fly the revolving-wing experiment; see the module docstring. Configuration is keyword-only.
 
     Args:
@@ -103,6 +109,8 @@ def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str = "vor
             vortex-lattice spec without ``wake_step`` flies ``REVOLVE_WAKE_STEP``).
         strips: blade elements; planform: the planform table (r, c m); rho: kg/m^3.
         steps_per_chord: time samples per mean chord of travel, [10, 10000].
+        re: Reynolds number (Eq. 20, 4 f Theta_f R cbar / nu, of the sinusoidal flap with the same
+            mean-square rate), (0, 1e7]; it sets the rate in the rig's air (``AIR_VISCOSITY``).
 
     Returns:
         RevolveResult.
@@ -120,13 +128,14 @@ def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str = "vor
     if isinstance(steps_per_chord, bool) or not isinstance(steps_per_chord, int) or not 10 <= steps_per_chord <= 10000:
         raise InputError(f"steps_per_chord = {steps_per_chord!r} is outside the allowed range [10, 10000]")
     require_range("rho", rho, RHO_MIN, RHO_MAX, "kg/m^3")
+    require_range("re", re, 0.0, 1e7, lo_open=True)
     physics = revolve_physics(physics)
     model = get_model(physics)
     st = load_planform(planform).strips(strips)
     cbar = st.mean_chord
     r2 = math.sqrt(float(np.sum(st.r**2 * st.c * st.dr)) / st.area)
-    # f Theta_f of the nominal Reynolds number, and the constant rate with the same mean square
-    f_theta = RE * AIR_VISCOSITY / (4.0 * st.length * cbar)
+    # f Theta_f of the Reynolds number, and the constant rate with the same mean square
+    f_theta = re * AIR_VISCOSITY / (4.0 * st.length * cbar)
     omega = math.sqrt(2.0) * math.pi * f_theta
     n = int(math.ceil(chords * steps_per_chord)) + 1
     s = np.arange(n) / steps_per_chord                         # chords travelled at r2
@@ -143,7 +152,7 @@ def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str = "vor
     CL_t, CD_t = L / q, np.abs(D) / q
     return RevolveResult(physics=physics, alpha_deg=float(alpha_deg), travel_chords=float(chords),
                          CL=float(np.interp(chords, s, CL_t)), CD=float(np.interp(chords, s, CD_t)), s=s,
-                         CL_t=CL_t, CD_t=CD_t, omega=omega, wall_s=time.perf_counter() - start)
+                         CL_t=CL_t, CD_t=CD_t, omega=omega, re=float(re), wall_s=time.perf_counter() - start)
 
 
 def revolve_physics(physics: str) -> str:
