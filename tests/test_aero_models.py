@@ -117,7 +117,7 @@ def test_every_model_flies_the_rig_and_the_pipeline_recovers_it(name):
     assert r.measured.CL == pytest.approx(r.model.CL, rel=tol)
     # The vortex lattice's loads carry content above the lab's 15 f low-pass (the jumps of its
     # wake steps), which mean |D| and the power feel and the measurement does not: measured
-    # L/D +2.5 % / +5.4 %, P_total -1.0 % / -0.7 %, C_L -1.4 % / -0.8 % (vortex-lattice / -attached).
+    # L/D +1.0 % / +4.2 %, P_total -0.5 % / -0.7 %, C_L +0.1 % / -0.9 % (vortex-lattice / -attached).
     tol = 0.1 if get_model(name).stateful else tol
     assert r.measured.L_over_D == pytest.approx(r.model.L_over_D, rel=tol)
     assert r.measured.P_total == pytest.approx(r.model.P_total, rel=tol)

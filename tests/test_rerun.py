@@ -193,8 +193,8 @@ def test_vortex_lattice_run_recording_draws_the_wake(tmp_path):
 def test_thorax_in_a_wake_reaches_a_statistical_steady_state_and_records_it(tmp_path, capsys):
     """The thorax in vortex-lattice air: its beats jitter without end (the wake never repeats), so it
     settles statistically (the drift between two 10-beat phase averages within its bound; measured:
-    23 beats, 14.3 s, drift 0.74 deg RMS against 0.99, jitter 0.83 deg, energy balance closed to
-    0.01 %), its steady beat is the phase average, and the recording draws the last beat's wake."""
+    22 beats, 14.7 s, drift 0.74 deg RMS against 1.19, jitter 1.06 deg, energy balance closed to
+    0.02 %), its steady beat is the phase average, and the recording draws the last beat's wake."""
     from mjflap.thorax.steady_state import DRIFT_SIGMAS, STATEFUL_TOLERANCE_DEG, STATEFUL_WINDOW_BEATS
     path = tmp_path / "th.rrd"
     assert main(["thorax", "--physics", "vortex-lattice", "--json", "--out", str(tmp_path / "th"),

@@ -428,7 +428,7 @@ def test_skin_friction_equals_a_plain_reference_on_a_flapping_flight():
 
 def test_revolve_polhamus_edge_overshoots_dickinson():
     """The experimental ``edge=polhamus`` (leading-edge suction turned into normal force) overshoots
-    Dickinson's C_L at 45 deg by more than 20 % (measured +65 %): why it is not the default."""
+    Dickinson's C_L at 45 deg by more than 20 % (measured +64 %): why it is not the default."""
     r = revolve(alpha_deg=45.0, chords=3.0, physics="vortex-lattice:edge=polhamus")
     assert r.CL > 1.2 * float(dickinson_1999(45.0)[0])
 

@@ -7,16 +7,16 @@ and wraps it as an ``AeroModel``. The leading edge (``vortex-lattice:edge=...``)
   gets none back (Polhamus' vortex-lift factor K_v = 0): the plate carries its pressure jump alone,
   normal to it on every bound segment (Katz & Plotkin's pressure-jump load on a flat plate without
   the leading-edge suction; the resultant of revolving plates stays normal to the wing, Dickinson
-  et al. 1999, Usherwood & Ellington 2002). On the revolving wing its C_L is within 20 % of
-  Dickinson et al. (1999) for alpha 15-60 deg and its C_D from 25 deg up; below, C_D = C_L tan(alpha)
-  falls short of the fit's viscous C_D(0) = 0.39 (README). Dropping the suction on the leading
-  segment alone left the share the discrete lattice spreads behind it, which falls with M
-  (doubling M moved C_D -3.2 %);
+  et al. 1999, Usherwood & Ellington 2002). On the revolving wing at Re 200 (Robofly's range is
+  100-200) its C_L and C_D are within 20 % of Dickinson et al. (1999) for alpha 15-60 deg, with the
+  skin friction (below); without it C_D = C_L tan(alpha) falls short of the fit's viscous
+  C_D(0) = 0.39 at small angles (README). Dropping the suction on the leading segment alone left the
+  share the discrete lattice spreads behind it, which falls with M (doubling M moved C_D -3.2 %);
 - ``vortex-lattice-attached`` (``separation="none"``): attached flow, full leading-edge suction;
 - ``edge=polhamus`` (experimental): Polhamus' leading-edge-suction analogy (NASA TN D-3767, 1966;
   for flapping and revolving wings, Nabawy & Crowther, J. R. Soc. Interface 11, 2014): the suction
   that Kutta-Joukowski puts on the leading-edge segment acts normal to the plate instead. Its C_L
-  on the revolving wing was 25-72 % above Dickinson's with the fourth pass's wake (+65 % at 45 deg
+  on the revolving wing was 25-72 % above Dickinson's with the fourth pass's wake (+64 % at 45 deg
   now);
 - ``edge=sheet`` (experimental): a second free sheet shed from the leading edge (Roccia,
   Preidikman, Massa & Mook, AIAA J. 51, 2013), with the Kutta condition at the leading edge at
@@ -59,8 +59,8 @@ Choices:
   wake step at the lattice's present position and one interval ahead, and interpolated in time;
 - wake age: ``wake_chords`` / ``wake_step`` rows (default 24 chords of travel of the fastest corner,
   about 1.1 beats of the nominal flight); older rows are dropped (truncation). Not converged: twice
-  and four times the age take 1.6 and 3.9 % off the nominal flight's C_L, 3.1 and 6.7 % off its C_D,
-  and add 1.6 and 3.0 % to its L/D (README);
+  the age moves the nominal flight's C_L, C_D and L/D by -2.0, -4.8 and +3.0 %, four times by +1.6,
+  +3.2 and -1.5 % (not monotone: the aperiodic wake scatters by 1-2 % with any change; README);
 - blow-up bound: a wake point faster than ``blowup_factor`` = 20 times the fastest lattice-corner
   speed so far, or anything non-finite, stops the flight (SimulationError, exit 1);
 - loads: Kutta-Joukowski on every bound segment with the local relative velocity (kinematic + wake
@@ -69,7 +69,10 @@ Choices:
   unsteady Bernoulli pressure jump. dGamma/dt is low-passed with the time the fastest corner
   takes to travel 0.05 mean chords (stability of the explicit added-mass coupling, see uvlm_core;
   it also spreads the jump of a wake step), and is absent on the first step after a reset (the
-  impulsive start's added-mass impulse is left out).
+  impulsive start's added-mass impulse is left out);
+- skin friction (``friction="laminar"``, default): Blasius' laminar flat-plate shear on both faces of
+  every blade element at its chordwise speed (``skin_friction``), along the chord; the lattice does
+  not feel it, so ``friction="none"`` flies the inviscid lattice alone.
 Cost per physics step grows with (M N)^2 (solve, loads) and with N (M N + S) for the near rows
 (S ~ 2 M N segments); per wake step with (K N)^2, K the wake rows.
 """
