@@ -62,7 +62,7 @@ def speed():
     print(f"paper flight wall: {wall_p:.2f} s")
     print(f"kernel alone over the 10 measured beats at the DAQ rate ({n} samples): {k_all:.2f} s, "
           f"{sheds} wake steps")
-    print(f"  per-step part without wake steps (solve, loads, the forming ring): {k_step:.2f} s")
+    print(f"  per-step part without wake steps (solve, loads, the forming ring, the skin friction): {k_step:.2f} s")
     print(f"  wake steps and the near wake: {k_all - k_step:.2f} s "
           f"({1e3 * (k_all - k_step) / max(sheds, 1):.1f} ms per wake step, near wake included)")
     print("cost grows with (M N)^2 per step (solve, loads), with N per step and near row, and with "

@@ -646,6 +646,7 @@ def main(argv=None) -> int:
     _add_replay_args(p_ex, "results")
     p_th = sub.add_parser("thorax", help="the insect-thorax model to its periodic steady state (Fig. 4)")
     _add_thorax_args(p_th)
+    from mjflap.lab.revolve import RE as REVOLVE_RE
     p_rv = sub.add_parser("revolve", help="the revolving-wing experiment: impulsive start, constant revolution, "
                                           "fixed angle of attack")
     p_rv.add_argument("--alpha", type=_finite, default=45.0, help="angle of attack, deg, (0, 90) (default 45)")
@@ -655,10 +656,12 @@ def main(argv=None) -> int:
                       help="aero model (default vortex-lattice; a vortex-lattice spec without wake_step= flies "
                            "wake_step=0.25 mean chords, the finer clock the impulsive start needs, and "
                            "the output's physics names the spec flown)")
-    p_rv.add_argument("--re", type=_finite, default=18326.0,
-                      help="Reynolds number (Eq. 20 of the flap with the same mean-square rate), (0, 1e7]; sets "
-                           "the rate; only the vortex-lattice skin friction feels it (default %(default)g, the "
-                           "paper's; Dickinson's fits were measured at 100-200)")
+    p_rv.add_argument("--re", type=_finite, default=REVOLVE_RE,
+                      help="Reynolds number (Eq. 20 of the flap with the same mean-square rate), (0, 1e+07]; "
+                           "sets the rate; only the models with viscous terms feel it: the vortex-lattice skin "
+                           "friction (Blasius' laminar law: a thin-layer asymptote, marginal at Re ~100) and "
+                           "mujoco-fluid's Stokes term (default %(default)g, the paper's; Dickinson's fits were "
+                           "measured at 100-200)")
     p_rv.add_argument("--out", default=None, help="writes revolve.json and revolve.csv there")
     p_rv.add_argument("--json", action="store_true", help="print revolve.json")
     p_ds = sub.add_parser("design", help="CMA-ES search of the thorax's parameters for the best passive hover")

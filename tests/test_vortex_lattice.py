@@ -371,8 +371,8 @@ def test_revolve_lift_within_20_percent_of_dickinson_at_re_100_and_the_rigs(revo
 
 
 @pytest.mark.xfail(strict=True, reason="at Re 100, the bottom of Robofly's range, C_D is 20.1-23.5 % above "
-                                       "Dickinson's fit at alpha 20-35 deg (the friction on both faces at full "
-                                       "attached-flow shear is an upper bound; README: vortex-lattice)")
+                                       "Dickinson's fit at alpha 20-35 deg (the friction assumes attached-flow "
+                                       "shear on both faces; README: vortex-lattice)")
 def test_revolve_drag_within_20_percent_of_dickinson_at_robofly_re_100(revolve_sweep):
     alphas, runs = revolve_sweep
     np.testing.assert_allclose([r.CD for r in runs["re100"]], dickinson_1999(alphas)[1], rtol=0.2)
@@ -469,6 +469,12 @@ def test_revolve_cli_writes_json_and_csv(tmp_path, capsys):
     assert obj == json.loads((out / "revolve.json").read_text())
     assert (out / "revolve.csv").read_text().splitlines()[0] == "s_chords,CL,CD"
     assert obj["physics"] == "vortex-lattice:wake_step=0.25"      # the spec flown, with the revolve's clock
+    assert obj["re"] == RE
+    # --re sets the rate (omega ~ Re in the rig's air) and the friction feels it (more drag at low Re)
+    assert main(["revolve", "--alpha", "30", "--chords", "2", "--re", "200", "--json"]) == 0
+    low = json.loads(capsys.readouterr().out)
+    assert low["re"] == 200.0 and low["omega_rad_s"] == pytest.approx(obj["omega_rad_s"] * 200.0 / RE, rel=1e-12)
+    assert low["CD"] > 1.1 * obj["CD"]
 
 
 def test_revolve_flies_its_own_wake_clock_unless_the_spec_sets_one():
@@ -525,8 +531,8 @@ def _nominal_coefficients(physics):
 def test_nominal_flight_converged_in_m_n_and_wake_step():
     """Issue 11's convergence study: doubling M, doubling N and halving the wake step each move the
     nominal flight's mean C_L, C_D and L/D by less than 3 % (measured: M x 2 -1.6, -2.9, +1.3 %;
-    N x 2 +0.3, -0.1, +0.4 %; wake step / 2 -0.2, -0.5, +0.3 %; C_D with M doubled is close to the
-    bound: on the rig's 10-beat flight the benchmark measures -2.0 % there)."""
+    N x 2 +0.3, -0.1, +0.4 %; wake step / 2 -0.2, -0.4, +0.3 %; C_D with M doubled is close to the
+    bound: on the rig's 10-beat flight the benchmark measures -3.0 % there, just outside it)."""
     base = _nominal_coefficients("vortex-lattice")
     for opts in (":M=8", ":N=16", ":wake_step=0.25"):
         np.testing.assert_allclose(_nominal_coefficients("vortex-lattice" + opts), base, rtol=0.03, err_msg=opts)

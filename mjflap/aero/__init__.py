@@ -73,7 +73,8 @@ def parse_model_spec(name: str) -> tuple[str, dict]:
 
 def get_model(name: str) -> AeroModel:
     """A fresh instance of the model registered as ``name``. The vortex-lattice models take
-    options after a colon, e.g. ``vortex-lattice:M=8,N=16,core=0.2,wake_step=0.25,wake_chords=24``;
+    options after a colon, e.g. ``vortex-lattice:M=8,N=16,core=0.2,wake_step=0.25,wake_chords=24``
+    and ``friction=`` one of ``FRICTION`` (Blasius' laminar skin friction, default, or none);
     ``vortex-lattice`` also takes ``edge=`` one of ``EDGES`` (its separated leading edge)."""
     base, kw = parse_model_spec(name)
     if not kw:

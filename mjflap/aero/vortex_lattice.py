@@ -60,12 +60,13 @@ Choices:
 - wake age: ``wake_chords`` / ``wake_step`` rows (default 24 chords of travel of the fastest corner,
   about 1.1 beats of the nominal flight); older rows are dropped (truncation). Not converged: twice
   the age moves the nominal flight's C_L, C_D and L/D by -2.0, -4.8 and +3.0 %, four times by +1.6,
-  +3.2 and -1.5 % (not monotone: the aperiodic wake scatters by 1-2 % with any change; README);
+  +3.2 and -1.5 % (not monotone: the aperiodic wake's scatter is of that size; README);
 - blow-up bound: a wake point faster than ``blowup_factor`` = 20 times the fastest lattice-corner
   speed so far, or anything non-finite, stops the flight (SimulationError, exit 1);
 - loads: Kutta-Joukowski on every bound segment with the local relative velocity (kinematic + wake
-  + bound; ``vortex-lattice`` keeps its component normal to the plate, so its F_y, F_z and M_x
-  vanish; in ``vortex-lattice-attached`` they need not), plus the unsteady term -rho dGamma/dt A n of the
+  + bound; ``vortex-lattice`` keeps its component normal to the plate, so its pressure loads have
+  no F_y, F_z or M_x, and only the skin friction below adds F_z and M_x; in
+  ``vortex-lattice-attached`` they need not vanish), plus the unsteady term -rho dGamma/dt A n of the
   unsteady Bernoulli pressure jump. dGamma/dt is low-passed with the time the fastest corner
   takes to travel 0.05 mean chords (stability of the explicit added-mass coupling, see uvlm_core;
   it also spreads the jump of a wake step), and is absent on the first step after a reset (the

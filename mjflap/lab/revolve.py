@@ -39,11 +39,14 @@ from mjflap.output.versions import versions
 STEPS_PER_CHORD = 100
 """Time samples per mean chord of travel at r2."""
 RE = 18326.0
-"""Reynolds number of Eq. 20 that sets the rate by default (the paper's nominal one). Only a model with
-viscous terms feels it: the vortex-lattice models' skin friction (their coefficients scale as Re^-1/2)."""
+"""Reynolds number of Eq. 20 that sets the rate by default (the paper's nominal one). Only the models with
+viscous terms feel it: the vortex-lattice skin friction (coefficients ~ Re^-1/2) and mujoco-fluid's Stokes
+term. It is Eq. 20's number of the sinusoidal flap with the revolve's mean-square rate: the revolving
+tip's own Omega R cbar / nu is sqrt(2) pi / 4 = 1.11 times it."""
 ROBOFLY_RE = (100.0, 200.0)
 """The Reynolds-number range of Robofly, where Dickinson et al. (1999) measured the fits of ``dickinson_1999``
-(Sane & Dickinson, as the paper's Sec. I puts it: "a Reynolds number range of 100-200")."""
+(Sane & Dickinson, as the paper's Sec. I puts it: "a Reynolds number range of 100-200"), read as ``re``
+(the definitions may differ by the 1.11 above)."""
 REVOLVE_WAKE_STEP = 0.25
 """mean chords: the vortex-lattice wake clock of the revolving wing where ``physics`` sets no ``wake_step``.
 The impulsive start's reading after 3 chords rests on the young wake, which the flapping default (0.5) does
