@@ -12,8 +12,11 @@ convection, far-wake velocity) with the near rows. Prints, last lines:
 --convergence flies the nominal case (10 beats) at the defaults and with M doubled, N doubled and
 the wake step halved, and prints the change of mean C_L, C_D and L/D (the issue's < 3 %).
 --thorax times `simulate_thorax(physics="vortex-lattice")` to steady state.
+--sheet flies the kernel alone along the recorded motion of the nominal 10-beat flight (paper air), with
+the default air and with the experimental leading-edge sheet (`edge=sheet`), and prints the cost per wake
+step and where the sheet's flight stopped (the README's "free leading-edge sheet").
 
-Run: python benchmarks/vortex_lattice.py [--convergence] [--thorax]
+Run: python benchmarks/vortex_lattice.py [--convergence] [--thorax] [--sheet]
 """
 import os
 import sys
@@ -24,6 +27,7 @@ import numpy as np
 from mjflap import KinematicParams, RunConfig, run_flapper
 from mjflap.aero import get_model
 from mjflap.aero import uvlm_core as core
+from mjflap.errors import SimulationError
 
 
 def _flight(physics, cycles=10):
@@ -93,10 +97,43 @@ def thorax():
           f"wall {time.perf_counter() - t0:.1f} s")
 
 
+def sheet():
+    tr = run_flapper(KinematicParams(), config=RunConfig(physics="paper", cycles=10)).trace
+    st = tr.strips
+    for spec in ("vortex-lattice", "vortex-lattice:edge=sheet"):
+        m = get_model(spec)
+
+        def fly(n=tr.t.size, m=m):
+            m.wrench(st, 1.2, tr.theta[:n, 1], tr.dtheta[:n, 0], tr.dtheta[:n, 1], theta_f=tr.theta[:n, 0],
+                     t=tr.t[:n])
+        fly(50)                                    # compile
+        t0 = time.perf_counter()
+        try:
+            fly()
+            note = ""
+        except SimulationError as e:
+            note = f"; stopped: {e}"
+        wall = time.perf_counter() - t0
+        w = m.wake()
+        line = f"{spec}: {w['steps']} of {tr.t.size} samples flown, {w['sheds']} wake steps, {wall:.2f} s"
+        if not note:
+            buf = m.kernel_data(st)
+            ds = buf[core.I_DS]
+            buf[core.I_DS] = 1e9                   # no wake steps: the per-step part alone
+            t0 = time.perf_counter()
+            fly()
+            per_step = time.perf_counter() - t0
+            buf[core.I_DS] = ds
+            line += f" ({1e3 * (wall - per_step) / max(w['sheds'], 1):.1f} ms per wake step)"
+        print(line + note)
+
+
 if __name__ == "__main__":
     if "--convergence" in sys.argv:
         convergence()
     elif "--thorax" in sys.argv:
         thorax()
+    elif "--sheet" in sys.argv:
+        sheet()
     else:
         speed()
