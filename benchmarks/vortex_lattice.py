@@ -30,6 +30,32 @@ from mjflap.aero import uvlm_core as core
 from mjflap.errors import SimulationError
 
 
+def _fly_kernel(m, tr, n=None):
+    """Fly model ``m`` alone along the first ``n`` samples of the trace ``tr`` (all by default)."""
+    n = tr.t.size if n is None else n
+    m.wrench(tr.strips, 1.2, tr.theta[:n, 1], tr.dtheta[:n, 0], tr.dtheta[:n, 1], theta_f=tr.theta[:n, 0],
+             t=tr.t[:n])
+
+
+def _timed_kernel(m, tr):
+    """s: the kernel along the whole trace."""
+    t0 = time.perf_counter()
+    _fly_kernel(m, tr)
+    return time.perf_counter() - t0
+
+
+def _wall_without_wake_steps(m, tr):
+    """s: the kernel along the whole trace with the wake clock stopped: the per-step part alone (solve,
+    loads, the forming ring, the skin friction)."""
+    buf = m.kernel_data(tr.strips)
+    ds = buf[core.I_DS]
+    buf[core.I_DS] = 1e9
+    try:
+        return _timed_kernel(m, tr)
+    finally:
+        buf[core.I_DS] = ds
+
+
 def _flight(physics, cycles=10):
     t0 = time.perf_counter()
     r = run_flapper(KinematicParams(), config=RunConfig(physics=physics, cycles=cycles))
@@ -41,22 +67,13 @@ def speed():
     _flight("paper", cycles=1)
     wall_vl, r = _flight("vortex-lattice")
     wall_p, _ = _flight("paper")
-    # the kernel alone along the recorded (true) motion of the whole flight
+    # the kernel alone along the recorded (true) motion of the whole flight; the flight's physics ran
+    # 4 steps per sample, the kernel here runs once per sample
     tr = r.trace
     m = get_model("vortex-lattice")
-    st = tr.strips
-    # the flight's physics ran 4 steps per sample; the kernel here runs once per sample
-    t0 = time.perf_counter()
-    m.wrench(st, 1.2, tr.theta[:, 1], tr.dtheta[:, 0], tr.dtheta[:, 1], theta_f=tr.theta[:, 0], t=tr.t)
-    k_all = time.perf_counter() - t0
+    k_all = _timed_kernel(m, tr)
     sheds = m.wake()["sheds"]
-    buf = m.kernel_data(st)
-    ds = buf[core.I_DS]
-    buf[core.I_DS] = 1e9                     # no wake steps: the per-step part and the forming ring alone
-    t0 = time.perf_counter()
-    m.wrench(st, 1.2, tr.theta[:, 1], tr.dtheta[:, 0], tr.dtheta[:, 1], theta_f=tr.theta[:, 0], t=tr.t)
-    k_step = time.perf_counter() - t0
-    buf[core.I_DS] = ds
+    k_step = _wall_without_wake_steps(m, tr)
     n = tr.t.size
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"machine: {os.cpu_count()} cores, 1-minute load average {load:.2f} at the end (other jobs slow "
@@ -99,33 +116,22 @@ def thorax():
 
 def sheet():
     tr = run_flapper(KinematicParams(), config=RunConfig(physics="paper", cycles=10)).trace
-    st = tr.strips
     for spec in ("vortex-lattice", "vortex-lattice:edge=sheet"):
         m = get_model(spec)
-
-        def fly(n=tr.t.size, m=m):
-            m.wrench(st, 1.2, tr.theta[:n, 1], tr.dtheta[:n, 0], tr.dtheta[:n, 1], theta_f=tr.theta[:n, 0],
-                     t=tr.t[:n])
-        fly(50)                                    # compile
+        _fly_kernel(m, tr, 50)                     # compile
         t0 = time.perf_counter()
         try:
-            fly()
-            note = ""
+            _fly_kernel(m, tr)
+            stopped = None
         except SimulationError as e:
-            note = f"; stopped: {e}"
+            stopped = e
         wall = time.perf_counter() - t0
         w = m.wake()
-        line = f"{spec}: {w['steps']} of {tr.t.size} samples flown, {w['sheds']} wake steps, {wall:.2f} s"
-        if not note:
-            buf = m.kernel_data(st)
-            ds = buf[core.I_DS]
-            buf[core.I_DS] = 1e9                   # no wake steps: the per-step part alone
-            t0 = time.perf_counter()
-            fly()
-            per_step = time.perf_counter() - t0
-            buf[core.I_DS] = ds
-            line += f" ({1e3 * (wall - per_step) / max(w['sheds'], 1):.1f} ms per wake step)"
-        print(line + note)
+        if stopped is None:
+            cost = f" ({1e3 * (wall - _wall_without_wake_steps(m, tr)) / max(w['sheds'], 1):.1f} ms per wake step)"
+        else:
+            cost = f"; stopped: {stopped}"
+        print(f"{spec}: {w['steps']} of {tr.t.size} samples flown, {w['sheds']} wake steps, {wall:.2f} s{cost}")
 
 
 if __name__ == "__main__":

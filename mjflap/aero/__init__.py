@@ -11,6 +11,8 @@ from .whitney_wood import WhitneyWoodModel
 VORTEX_LATTICE_OPTIONS = ("M", "N", "core", "wake_step", "wake_chords", "blowup_factor", "friction", "edge")
 EDGES = ("no-suction", "polhamus", "sheet")
 """``vortex-lattice:edge=...``: the separated leading edge (default no-suction; the others are experimental)."""
+_CHOICES = {"edge": EDGES, "friction": FRICTION}
+"""The vortex-lattice options whose value is a name, with the names allowed."""
 
 _REGISTRY = {
     "paper": lambda: PaperModel(),
@@ -49,19 +51,13 @@ def parse_model_spec(name: str) -> tuple[str, dict]:
                              f"{', '.join(VORTEX_LATTICE_OPTIONS)}")
         if key in kw:
             raise InputError(f"vortex-lattice option {key} is given twice in {name!r}")
-        if key == "edge":
+        if key == "edge" and base != "vortex-lattice":
+            raise InputError(f"{base} takes no edge= option (its leading edge is attached); "
+                             f"edge= belongs to vortex-lattice")
+        if key in _CHOICES:
             val = val.strip()
-            if base != "vortex-lattice":
-                raise InputError(f"{base} takes no edge= option (its leading edge is attached); "
-                                 f"edge= belongs to vortex-lattice")
-            if val not in EDGES:
-                raise InputError(f"vortex-lattice option edge = {val!r} must be one of {', '.join(EDGES)}")
-            kw[key] = val
-            continue
-        if key == "friction":
-            val = val.strip()
-            if val not in FRICTION:
-                raise InputError(f"vortex-lattice option friction = {val!r} must be one of {', '.join(FRICTION)}")
+            if val not in _CHOICES[key]:
+                raise InputError(f"vortex-lattice option {key} = {val!r} must be one of {', '.join(_CHOICES[key])}")
             kw[key] = val
             continue
         try:

@@ -83,7 +83,7 @@ import math
 
 import numpy as np
 
-from mjflap.errors import InputError, SimulationError
+from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.wing import AIR_VISCOSITY
 
 from . import uvlm_core as core
@@ -223,10 +223,9 @@ class VortexLatticeModel(AeroModel):
             raise InputError(f"vortex-lattice separation = {separation!r} must be one of {', '.join(SEPARATION)}")
         if friction not in FRICTION:
             raise InputError(f"vortex-lattice friction = {friction!r} must be one of {', '.join(FRICTION)}")
-        if isinstance(nu, bool) or not isinstance(nu, (int, float)) or not math.isfinite(nu) or not 0.0 < nu <= 1.0:
-            raise InputError(f"vortex-lattice nu = {nu!r} is outside the allowed range (0, 1] m^2/s")
+        nu = require_range("vortex-lattice nu", nu, 0.0, 1.0, "m^2/s", lo_open=True)
         check_params(M, N, core, wake_step, wake_chords, blowup_factor)
-        self.friction, self.nu = friction, float(nu)
+        self.friction, self.nu = friction, nu
         self.separation = separation
         self.M, self.N = int(M), int(N)
         self.core, self.wake_step, self.wake_chords = float(core), float(wake_step), float(wake_chords)
@@ -271,9 +270,14 @@ class VortexLatticeModel(AeroModel):
         self._buf = None
         self._key = None
 
+    @property
+    def friction_nu(self) -> float:
+        """m^2/s, the skin friction's viscosity: ``nu``, or 0 without friction."""
+        return self.nu if self.friction == "laminar" else 0.0
+
     def coefficients(self):
         return np.array([self.M, self.N, self.core, self.wake_step, self.wake_chords, self.blowup_factor,
-                         self.nu if self.friction == "laminar" else 0.0], float)
+                         self.friction_nu], float)
 
     @staticmethod
     def kernel():
@@ -285,8 +289,7 @@ class VortexLatticeModel(AeroModel):
         key = (np.asarray(strips.r).tobytes(), np.asarray(strips.c).tobytes(), np.asarray(strips.dr).tobytes())
         if self._buf is None or key != self._key:
             self._buf = build_buffer(strips, self.M, self.N, self.core, self.wake_step, self.wake_chords,
-                                     self.blowup_factor, self.separation,
-                                     self.nu if self.friction == "laminar" else 0.0)
+                                     self.blowup_factor, self.separation, self.friction_nu)
             self._key = key
         return self._buf
 
