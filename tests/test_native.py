@@ -6,15 +6,13 @@ import mujoco
 import numpy as np
 
 from mjflap.lab import mujoco_native
-from mjflap.lab import rig as rig_mod
 from mjflap.lab.rig import FlapperRig
 
 
 def test_importing_mjflap_loads_no_native_library():
     code = ("import mjflap, mjflap.cli, mjflap.lab.rig, mjflap.paper.replay\n"
             "from mjflap.lab import mujoco_native\n"
-            "assert mujoco_native._loaded is None and mujoco_native._failure is None\n"
-            "assert mjflap.lab.rig._mj_step1 is None\n")
+            "assert mujoco_native._loaded is None and mujoco_native._failure is None\n")
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
@@ -48,7 +46,6 @@ def test_compiled_falls_back_to_the_python_loop(monkeypatch):
     rig, ref, s, tm = _setup(cycles=1)
     from mjflap.aero import get_model
     a = rig.run(ref, get_model("paper"), s, 1.2, substeps=tm.substeps, loop="compiled")
-    monkeypatch.setattr(rig_mod, "_mj_step1", None)
     monkeypatch.setattr(mujoco_native, "available", lambda: False)
     b = rig.run(ref, get_model("paper"), s, 1.2, substeps=tm.substeps, loop="compiled")
     assert isinstance(rig, FlapperRig)

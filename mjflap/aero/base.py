@@ -27,7 +27,9 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numba
+import numba.experimental.function_type  # noqa: F401 (registers the numba type of first-class functions)
 import numpy as np
+from numba.core.dispatcher import Dispatcher
 
 from mjflap.errors import SimulationError
 
@@ -94,20 +96,49 @@ class AeroModel(ABC):
             return zeros if x is None else np.broadcast_to(np.atleast_1d(np.asarray(x, float)), theta_r.shape)
         state = np.ascontiguousarray(np.stack([
             theta_r, col(dtheta_f), col(dtheta_r), col(ddtheta_f), col(ddtheta_r), col(theta_f), col(t)], axis=-1))
-        data = self.kernel_data(strips)
+        data = kernel_coeffs(self, strips)
         self.reset()
-        out = _batch(self.kernel(), state, np.ascontiguousarray(strips.r), np.ascontiguousarray(strips.c),
-                     np.ascontiguousarray(strips.dr), float(rho), data)
+        args = (self.kernel(), state, np.ascontiguousarray(strips.r, dtype=float),
+                np.ascontiguousarray(strips.c, dtype=float), np.ascontiguousarray(strips.dr, dtype=float),
+                float(rho), data)
+        out = compiled_for(_batch, args)(*args)
         msg = self.failure()
         if msg is not None:
             raise SimulationError(msg)
         return WingWrench(force=out[:, :3], moment=out[:, 3:])
 
 
-# Not cached on disk: numba's cache index for a function taking a kernel as an argument holds
-# one entry per kernel type ever compiled, and re-saving it in a process that has not imported
-# all those kernels fails ("underlying object has vanished").
-@numba.njit
+_F64 = numba.types.float64[::1]
+KERNEL_SIGNATURE = numba.types.void(_F64, _F64, _F64, _F64, numba.types.float64, _F64, _F64)
+"""Every kernel's numba signature (see the module docstring): the loops that call a kernel take it
+as a first-class function of this signature."""
+KERNEL_TYPE = numba.types.FunctionType(KERNEL_SIGNATURE)
+
+
+def kernel_coeffs(model: AeroModel, strips) -> np.ndarray:
+    """``model.kernel_data(strips)``, checked to be what the kernel signature takes: a 1-D,
+    C-contiguous float64 array (never copied: a stateful model's kernel updates it in place)."""
+    data = model.kernel_data(strips)
+    if not (isinstance(data, np.ndarray) and data.dtype == np.float64 and data.ndim == 1
+            and data.flags.c_contiguous):
+        raise TypeError(f"aero model {model.name!r}: kernel_data() must return a 1-D C-contiguous float64 array, "
+                        f"not {type(data).__name__}")
+    return data
+
+
+def compiled_for(dispatcher, args: tuple):
+    """The machine code of ``dispatcher`` (a ``numba.njit(cache=True)`` function) for ``args``, with
+    every numba-compiled argument typed as a first-class function (``KERNEL_TYPE`` for a kernel;
+    ``signature()`` for a ``numba.types.WrapperAddressProtocol``) rather than as that very function.
+    The code then holds no address of this process, so numba keeps it in its on-disk cache and a
+    new process (a sweep worker, the next command) loads it instead of compiling it; a loop that
+    takes a kernel as a plain argument would be compiled afresh in every process, for every kernel."""
+    types = tuple(KERNEL_TYPE if isinstance(a, Dispatcher) else numba.typeof(a)
+                  for a in args)
+    return dispatcher.compile(types)
+
+
+@numba.njit(cache=True)
 def _batch(kernel, state, r, c, dr, rho, coeffs):
     out = np.empty((state.shape[0], 6))
     for k in range(state.shape[0]):

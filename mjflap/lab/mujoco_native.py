@@ -31,6 +31,7 @@ import sys
 from typing import NamedTuple
 
 import mujoco
+import numba
 
 WRITTEN_FOR = (4, 0)
 """The mujoco (major, minor) this module was written and tested against."""
@@ -40,11 +41,34 @@ class NativeUnavailable(RuntimeError):
     """The compiled loop's MuJoCo entry points cannot be used here (the reason is the message)."""
 
 
+STEP_SIGNATURE = numba.types.void(numba.types.intp, numba.types.intp)
+"""``void f(const mjModel*, mjData*)`` as numba sees it (the pointers as addresses)."""
+
+
+class CFunction(numba.types.WrapperAddressProtocol):
+    """One of MuJoCo's C functions ``f(mjModel*, mjData*)`` as a numba first-class function: the
+    compiled loops take it as an argument, so its address (another in every process) is not baked
+    into their machine code and numba can cache that code on disk. Callable from Python too."""
+
+    def __init__(self, fn: ctypes._CFuncPtr):
+        self._fn = fn
+        self._address = ctypes.cast(fn, ctypes.c_void_p).value
+
+    def __wrapper_address__(self) -> int:
+        return self._address
+
+    def signature(self):
+        return STEP_SIGNATURE
+
+    def __call__(self, model_address: int, data_address: int) -> None:
+        self._fn(model_address, data_address)
+
+
 class NativeFunctions(NamedTuple):
-    """MuJoCo's C functions, each ``f(mjModel*, mjData*) -> None``, callable from numba."""
-    mj_step1: object
-    mj_step2: object
-    mj_inverse: object
+    """MuJoCo's C functions, each ``f(mjModel*, mjData*) -> None`` (``CFunction``)."""
+    mj_step1: CFunction
+    mj_step2: CFunction
+    mj_inverse: CFunction
 
 
 _loaded: NativeFunctions | None = None
@@ -99,7 +123,7 @@ def _load() -> NativeFunctions:
             fn = getattr(lib, name)
             fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
             fn.restype = None
-            fns.append(fn)
+            fns.append(CFunction(fn))
     except (OSError, AttributeError) as e:
         raise NativeUnavailable(f"{path}: {e}") from None
     # The bindings' pointer attribute must exist and be an address (its name is private).

@@ -28,6 +28,7 @@ import numba
 import numpy as np
 
 from mjflap.aero import AeroModel, PaperModel
+from mjflap.aero.base import compiled_for, kernel_coeffs
 from mjflap.errors import InputError, SimulationError
 from mjflap.geometry.kinematics import WingMotion
 from mjflap.geometry.mass import MassProperties, lamina_mass_properties
@@ -125,20 +126,9 @@ class Recording:
     wake: tuple = ()
 
 
-_mj_step1 = _mj_step2 = _mj_inverse = None
-"""MuJoCo's C entry points for the compiled loops (mjflap/lab/mujoco_native.py), bound by
-``_native()`` on first use: numba reads a global's value when it compiles, so they must be set
-before the first compiled call and never change afterwards."""
-
-
-def _native() -> bool:
-    """Bind the compiled loops' C functions; False (after a one-line notice) where they cannot load."""
-    global _mj_step1, _mj_step2, _mj_inverse
-    if _mj_step1 is None:
-        if not mujoco_native.available():
-            return False
-        _mj_step1, _mj_step2, _mj_inverse = mujoco_native.load()
-    return True
+def _native() -> mujoco_native.NativeFunctions | None:
+    """MuJoCo's C functions for the compiled loops; None (after a one-line notice) where they cannot load."""
+    return mujoco_native.load() if mujoco_native.available() else None
 
 
 def _python_inverse_dynamics(m, d, ids, th, dth, ddth, out):
@@ -152,8 +142,8 @@ def _python_inverse_dynamics(m, d, ids, th, dth, ddth, out):
         out[k, 0], out[k, 1] = d.qfrc_inverse[v_f], d.qfrc_inverse[v_r]
 
 
-@numba.njit
-def _inverse_dynamics(maddr, daddr, ids, qpos, qvel, qacc, qfrc_inverse, th, dth, ddth, out):
+@numba.njit(cache=True)
+def _inverse_dynamics(mj_inverse, maddr, daddr, ids, qpos, qvel, qacc, qfrc_inverse, th, dth, ddth, out):
     """Rigid-body inverse dynamics along a trajectory: th, dth, ddth (n, 2) -> out (n, 2) N m.
     ``ids`` = (qadr_flap, qadr_rot, dof_flap, dof_rot, wing_body)."""
     q_f, q_r, v_f, v_r = ids[0], ids[1], ids[2], ids[3]
@@ -164,16 +154,18 @@ def _inverse_dynamics(maddr, daddr, ids, qpos, qvel, qacc, qfrc_inverse, th, dth
         qvel[v_r] = dth[k, 1]
         qacc[v_f] = ddth[k, 0]
         qacc[v_r] = ddth[k, 1]
-        _mj_inverse(maddr, daddr)
+        mj_inverse(maddr, daddr)
         out[k, 0] = qfrc_inverse[v_f]
         out[k, 1] = qfrc_inverse[v_r]
 
 
-@numba.njit
-def _compiled_loop(maddr, daddr, kernel, use_aero, substeps, ctrl_cmd, ids, r, c, dr, rho, coeffs, k0, dt,
-                   ctrl, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, sensordata, actforce,
+@numba.njit(cache=True)
+def _compiled_loop(mj_step1, mj_step2, maddr, daddr, kernel, use_aero, substeps, ctrl_cmd, ids, r, c, dr, rho,
+                   coeffs, k0, dt, ctrl, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, sensordata, actforce,
                    out_theta, out_dtheta, out_sensor, out_aero, out_act):
-    """The step loop, compiled. ``ctrl_cmd`` (n, nu) is the whole ctrl vector per step;
+    """The step loop, compiled. ``mj_step1``, ``mj_step2``: MuJoCo's (``mujoco_native.CFunction``);
+    ``kernel``: the aero model's (a first-class function of ``KERNEL_SIGNATURE``; ``compiled_for``
+    types both so the loop is cached on disk). ``ctrl_cmd`` (n, nu) is the whole ctrl vector per step;
     ``ids`` = (qadr_flap, qadr_rot, dof_flap, dof_rot, wing_body). Every ``substeps``-th step
     records the wing's joints, all of sensordata and all actuator forces. Returns the number
     of steps completed (fewer when the state or the aerodynamic wrench became non-finite).
@@ -187,7 +179,7 @@ def _compiled_loop(maddr, daddr, kernel, use_aero, substeps, ctrl_cmd, ids, r, c
     for k in range(ctrl_cmd.shape[0]):
         for a in range(nu):
             ctrl[a] = ctrl_cmd[k, a]
-        _mj_step1(maddr, daddr)
+        mj_step1(maddr, daddr)
         thf, thr, dthf, dthr = qpos[q_f], qpos[q_r], qvel[v_f], qvel[v_r]
         if not (math.isfinite(thf) and math.isfinite(thr) and math.isfinite(dthf) and math.isfinite(dthr)):
             return k
@@ -221,7 +213,7 @@ def _compiled_loop(maddr, daddr, kernel, use_aero, substeps, ctrl_cmd, ids, r, c
             xfrc[wing, 3] = mx + ay * fz - az * fy
             xfrc[wing, 4] = my + az * fx - ax * fz
             xfrc[wing, 5] = mz + ax * fy - ay * fx
-        _mj_step2(maddr, daddr)
+        mj_step2(maddr, daddr)
         if k % substeps == 0:
             j = k // substeps
             out_theta[j, 0] = thf
@@ -420,15 +412,16 @@ class _MjRig:
         out_act = np.zeros((ns, m.nu))
         model = aero if aero is not None else PaperModel()
         args = (int(substeps), np.ascontiguousarray(ctrl, dtype=float), self._wing_ids,
-                np.ascontiguousarray(strips.r), np.ascontiguousarray(strips.c),
-                np.ascontiguousarray(strips.dr), float(rho), model.kernel_data(strips),
+                np.ascontiguousarray(strips.r, dtype=float), np.ascontiguousarray(strips.c, dtype=float),
+                np.ascontiguousarray(strips.dr, dtype=float), float(rho), kernel_coeffs(model, strips),
                 float(round(t0 / self.timestep)), float(self.timestep))
         outs = (out_theta, out_dtheta, out_sensor, out_aero, out_act)
-        if loop == "compiled" and _native():
-            maddr, daddr = mujoco_native.addresses(m, d)
-            done = _compiled_loop(maddr, daddr, model.kernel(), aero is not None, *args,
-                                  d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos,
-                                  d.xfrc_applied, d.sensordata, d.actuator_force, *outs)
+        native = _native() if loop == "compiled" else None
+        if native is not None:
+            call = (native.mj_step1, native.mj_step2, *mujoco_native.addresses(m, d), model.kernel(),
+                    aero is not None, *args, d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos,
+                    d.xfrc_applied, d.sensordata, d.actuator_force, *outs)
+            done = compiled_for(_compiled_loop, call)(*call)
         else:
             done = _python_loop(m, d, model.kernel(), aero is not None, *args, *outs)
         warnings = {mujoco.mjtWarning(i).name: int(d.warning[i].number) - steps0[i]
@@ -511,9 +504,11 @@ class FlapperRig(_MjRig):
         tau = np.empty((ref.t.size, 2))
         traj = (np.stack([ref.theta_f, ref.theta_r], 1), np.stack([ref.dtheta_f, ref.dtheta_r], 1),
                 np.stack([ref.ddtheta_f, ref.ddtheta_r], 1), tau)
-        if _native():
-            _inverse_dynamics(*mujoco_native.addresses(m, d), self._wing_ids, d.qpos, d.qvel, d.qacc,
-                              d.qfrc_inverse, *traj)
+        native = _native()
+        if native is not None:
+            call = (native.mj_inverse, *mujoco_native.addresses(m, d), self._wing_ids, d.qpos, d.qvel, d.qacc,
+                    d.qfrc_inverse, *traj)
+            compiled_for(_inverse_dynamics, call)(*call)
         else:
             _python_inverse_dynamics(m, d, self._wing_ids, *traj)
         g = self.servo_gains()
