@@ -83,3 +83,21 @@ def test_models_are_chosen_by_name():
     assert {"paper", "paper-truncated"} <= set(model_names())
     with pytest.raises(InputError, match="unknown"):
         get_model("nope")
+
+
+def test_periodic_mean_abs_is_the_exact_mean_of_the_interpolant():
+    """periodic_mean_abs equals the mean |y| of the periodic piecewise-linear interpolant (here integrated
+    on a dense grid), where mean(abs(samples)) does not; with no sign change the two agree; and unlike
+    mean(abs(samples)) it has no kink where a sample changes sign."""
+    rng = np.random.default_rng(3)
+    n = 40
+    y = rng.normal(size=n)
+    dense = np.interp(np.linspace(0, n, 400001)[:-1], np.arange(n + 1), np.append(y, y[0]))
+    assert analysis.periodic_mean_abs(y) == pytest.approx(np.mean(np.abs(dense)), rel=1e-8)
+    assert abs(np.mean(np.abs(y)) - analysis.periodic_mean_abs(y)) > 1e-3
+    pos = 1.5 + np.sin(2 * np.pi * np.arange(n) / n)
+    assert analysis.periodic_mean_abs(pos) == pytest.approx(np.mean(pos), rel=1e-14)
+    shifts = np.linspace(-1e-3, 1e-3, 21)             # samples 0 and 20 of the sine change sign at 0
+    for mean_abs, smooth in ((analysis.periodic_mean_abs, True), (lambda v: np.mean(np.abs(v)), False)):
+        d2 = np.diff([mean_abs(np.sin(2 * np.pi * np.arange(n) / n) + e) for e in shifts], 2)
+        assert (np.max(np.abs(d2)) < 1e-6) == smooth

@@ -11,6 +11,7 @@ from mjflap.geometry.kinematics import (
     flap_reference,
     reference_motion,
     rotation_forcing_deg,
+    rotation_forcing_spectrum,
     rotation_reference_grid,
 )
 
@@ -87,3 +88,25 @@ def test_reference_motion_holds_whole_beats():
 def test_out_of_range_kinematics_are_refused(kw, match):
     with pytest.raises(InputError, match=match):
         KinematicParams(**kw)
+
+
+@pytest.mark.parametrize("delta_t, phi_r, alpha_d, alpha_u", [(150, 0.0, 35, 35), (90, 10.0, 30, 40),
+                                                               (3000, -20.0, 35, 35), (30, 5.0, 80, 5)])
+def test_forcing_spectrum_is_the_transform_of_the_clipped_cosine(delta_t, phi_r, alpha_d, alpha_u):
+    """The closed-form Fourier coefficients of Eq. 18's clipped forcing equal the discrete transform of
+    the clip sampled 2^17 times per beat (whose own aliasing is ~1e-9 rad at the sharpest flip), the
+    unclipped case (delta_T = 30 < 85 deg) included."""
+    p = KinematicParams(delta_t=delta_t, phi_r_deg=phi_r, alpha_d_deg=alpha_d, alpha_u_deg=alpha_u)
+    M = 1 << 17
+    sampled = np.fft.rfft(np.deg2rad(rotation_forcing_deg(np.arange(M) / M, p)))[:65] / M
+    assert np.max(np.abs(rotation_forcing_spectrum(p, 64) - sampled)) < 3e-9
+
+
+def test_rotation_reference_is_smooth_in_phi_r():
+    """A transform of the sampled clip has a kink wherever a sample crosses a clip level; the closed-form
+    spectrum has none: second differences of mean theta_r^2 along phi_r follow a smooth curve."""
+    f, N = 1.0, 64
+    phis = np.arange(41) * 0.01
+    y = [np.mean(rotation_reference_grid(f, KinematicParams(phi_r_deg=phi, delta_t=3000), N)[0] ** 2) for phi in phis]
+    d2 = np.diff(y, 2)
+    assert np.max(np.abs(np.diff(d2, 2))) <= 0.05 * np.max(np.abs(d2))

@@ -49,8 +49,8 @@ def default_harmonics() -> tuple:
     return load_harmonics(HARMONICS_FILE)
 
 FORCING_GRID = 8192
-"""Samples per cycle on which the clipped forcing F(t) is Fourier-transformed (Eq. 18); its
-harmonics fall as 1/n^2, so aliasing at this size is below 1e-8 of F."""
+"""Samples per cycle of the grid on which Eq. 18's steady state is synthesised: the forcing's
+harmonics up to half this many (they fall as 1/n^2, and the filter's response as 1/n^2 too)."""
 
 
 @dataclass(frozen=True)
@@ -185,18 +185,46 @@ def rotation_filter_response(n):
     return 400.0 / (400.0 - w * w + 1j * 30.0 * w)
 
 
+def rotation_forcing_spectrum(params: KinematicParams, harmonics: int) -> np.ndarray:
+    """(harmonics + 1,) complex c_n, rad, of Eq. 18's forcing F(t) = sum_n c_n e^(2 pi i n f t) (n >= 0;
+    c_-n = conj(c_n)), from the clipped cosine's Fourier integrals in closed form.
+
+    Exact, unlike a transform of sampled values, so the rotation reference is a smooth function
+    of alpha_d, alpha_u, phi_r and delta_T (a sampled clip has a kink wherever a sample crosses a
+    clip level, which the optimiser of Exp. 4 would see)."""
+    A = float(params.delta_t)
+    hi, lo = params.theta_r_down_deg, params.theta_r_up_deg
+    u1 = math.acos(min(1.0, hi / A))          # A cos u >= hi on [0, u1]: F = hi
+    u2 = math.acos(max(-1.0, lo / A))         # A cos u <= lo on [u2, pi]: F = lo
+    n = np.arange(harmonics + 1, dtype=float)
+    a = np.empty(harmonics + 1)
+    a[0] = hi * u1 + A * (math.sin(u2) - math.sin(u1)) + lo * (math.pi - u2)
+    k = n[1:]
+    # integral of A cos u cos(n u) over [u1, u2]: (A/2) [sin((n-1) u)/(n-1) + sin((n+1) u)/(n+1)],
+    # with u for n = 1 in the first term
+    def prod(u):
+        first = np.where(k == 1.0, u, np.sin((k - 1.0) * u) / np.where(k == 1.0, 1.0, k - 1.0))
+        return 0.5 * A * (first + np.sin((k + 1.0) * u) / (k + 1.0))
+    a[1:] = (hi * np.sin(k * u1) - lo * np.sin(k * u2)) / k + prod(u2) - prod(u1)
+    a *= 2.0 / math.pi                         # G(u) = a_0 / 2 + sum a_n cos(n u), u = 2 pi f t + phi_r
+    c = 0.5 * a * np.exp(1j * n * math.radians(params.phi_r_deg))
+    c[0] = 0.5 * a[0]
+    return c * (math.pi / 180.0)
+
+
 def rotation_reference_grid(f, params: KinematicParams, samples_per_cycle: int):
     """Periodic steady state of Eq. 18 on the grid t_k = k / (f N), k = 0..N-1.
 
-    Solved in the frequency domain (exactly periodic, no start-up transient, smooth in the
-    parameters, which the optimiser needs). Returns (theta_r, dtheta_r, ddtheta_r), each (N,),
-    rad, rad/s, rad/s^2.
+    Solved in the frequency domain from the forcing's exact spectrum (``rotation_forcing_spectrum``):
+    exactly periodic, no start-up transient, smooth in the parameters, which the optimiser needs.
+    Returns (theta_r, dtheta_r, ddtheta_r), each (N,), rad, rad/s, rad/s^2.
     """
     N = int(samples_per_cycle)
     q = max(1, -(-FORCING_GRID // N))
     M = N * q
-    F = np.deg2rad(rotation_forcing_deg(np.arange(M) / M, params))
-    X = np.fft.rfft(F) * rotation_filter_response(np.arange(M // 2 + 1))
+    X = M * rotation_forcing_spectrum(params, M // 2) * rotation_filter_response(np.arange(M // 2 + 1))
+    if M % 2 == 0:
+        X[-1] = 0.0                            # the Nyquist bin of a real signal holds no phase
     w = 2.0 * math.pi * f * np.arange(M // 2 + 1)
     th = np.fft.irfft(X, M)[::q]
     dth = np.fft.irfft(1j * w * X, M)[::q]

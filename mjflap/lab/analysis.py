@@ -83,6 +83,19 @@ def force_series(wrench: WingWrench, motion: WingMotion) -> ForceSeries:
                        P_flap=-(M[:, 2] * np.cos(motion.theta_r) - M[:, 0] * np.sin(motion.theta_r)) * motion.dtheta_f)
 
 
+def periodic_mean_abs(y) -> float:
+    """Mean of |y(t)| over one period sampled uniformly by ``y`` (n,): the exact mean of the
+    periodic piecewise-linear interpolant's absolute value, which splits every interval where y
+    changes sign at its zero. Unlike ``mean(abs(y))`` it is smooth in the samples, so a cost built
+    on it has no kink wherever one sample changes sign (Exp. 4's optimiser needs that)."""
+    a = np.asarray(y, dtype=float)
+    b = np.roll(a, -1)
+    aa, bb = np.abs(a), np.abs(b)
+    crossing = a * b < 0
+    seg = np.where(crossing, (a * a + b * b) / (2.0 * np.where(crossing, aa + bb, 1.0)), 0.5 * (aa + bb))
+    return float(np.mean(seg))
+
+
 def force_scale(strips: Strips, rho: float, f: float, theta_f: float) -> float:
     """N, the denominator of Eq. 21: 0.5 rho S2 pi^2 (f Theta_f)^2 (theta_f in rad)."""
     return 0.5 * rho * strips.S2 * math.pi**2 * (f * theta_f) ** 2

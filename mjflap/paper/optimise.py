@@ -6,8 +6,11 @@ For each stroke-plane inclination beta, minimise Eq. 22
 
 over x = (Theta_f, alpha_d, alpha_u, phi_r) within the bounds of Eqs. 23-25, subject to the hovering
 constraint mean F_h = 0 (Eq. 26); delta_T nominal and f Theta_f held by the Reynolds number. The
-model evaluation is the Eq. 17-18 references as an exact periodic steady state (frequency domain)
-and the aero kernel over one beat, so J is smooth in x, as SLSQP needs. w1 = 1 N^2.
+model evaluation is the Eq. 17-18 references as an exact periodic steady state (frequency domain,
+from the forcing's closed-form spectrum) and the aero kernel over one beat, with mean |D| the
+exact mean of the interpolated |D(t)| (``analysis.periodic_mean_abs``), so J and the constraint are
+smooth in x, as SLSQP needs. Their gradients are central differences of step ``FD_STEP`` taken here
+rather than by SciPy, so every SciPy release is given the same derivatives. w1 = 1 N^2.
 """
 from __future__ import annotations
 
@@ -31,6 +34,12 @@ W2_OVER_W1 = 3000.0
 BOUNDS_DEG = ((1.0, 90.0), (1e-3, 90.0 - 1e-3), (1e-3, 90.0 - 1e-3), (-30.0, 30.0))
 SCALE = np.array([90.0, 90.0, 90.0, 30.0])
 STARTS_DEG = ((80.0, 30.0, 30.0, 5.0), (60.0, 45.0, 30.0, 0.0), (45.0, 60.0, 20.0, -10.0))
+FD_STEP = 1e-5
+"""Step of the central differences, in the scaled variables x / SCALE (~1e-3 deg); one-sided at a bound.
+The evaluation is smooth to ~1e-15 relative, so the derivatives are good to ~1e-9 relative."""
+FTOL = 1e-12
+"""SLSQP's goal for the cost's change between iterations (the cost is ~1e3-1e4 N^-2)."""
+MAXITER = 300
 
 
 @dataclass(frozen=True)
@@ -68,7 +77,7 @@ class ModelEvaluator:
         motion = reference_motion(p, f, self.samples, 1)
         w = analysis.model_wrench(self.model, self.strips, self.rho, motion)
         s = analysis.force_series(w, motion)
-        return ModelMetrics(Fv=float(np.mean(s.Fv)), Fh=float(np.mean(s.Fh)), D=float(np.mean(np.abs(s.D))),
+        return ModelMetrics(Fv=float(np.mean(s.Fv)), Fh=float(np.mean(s.Fh)), D=analysis.periodic_mean_abs(s.D),
                             L=float(np.mean(s.L)), P_total=float(np.mean(s.P_rot + s.P_flap)))
 
 
@@ -116,31 +125,48 @@ def cost(m: ModelMetrics, w2_over_w1: float = W2_OVER_W1) -> float:
 
 
 def optimise_beta(evaluator: ModelEvaluator, beta_deg: float, starts=STARTS_DEG, w2_over_w1: float = W2_OVER_W1,
-                  tol: float = 1e-10) -> Optimum:
+                  tol: float = FTOL) -> Optimum:
     """SLSQP from each start; the converged result with the lowest cost wins."""
     t0 = time.perf_counter()
     cache = {}
+    lo = np.array([b[0] for b in BOUNDS_DEG]) / SCALE
+    hi = np.array([b[1] for b in BOUNDS_DEG]) / SCALE
 
     def metrics(z):
-        key = tuple(np.round(z, 12))
+        key = tuple(np.round(z, 13))
         if key not in cache:
-            cache[key] = evaluator(z * SCALE, beta_deg)
+            cache[key] = evaluator(np.clip(z, lo, hi) * SCALE, beta_deg)
         return cache[key]
 
-    bounds = [(lo / s, hi / s) for (lo, hi), s in zip(BOUNDS_DEG, SCALE)]
+    def cost_and_constraint(z) -> np.ndarray:
+        m = metrics(z)
+        return np.array([cost(m, w2_over_w1), m.Fh / max(abs(m.Fv), 1e-9)])
+
+    def gradients(z) -> np.ndarray:
+        """(2, 4): d(cost)/dz and d(constraint)/dz by central differences (one-sided at a bound)."""
+        g = np.empty((2, 4))
+        for i in range(4):
+            up, down = z.copy(), z.copy()
+            up[i] = min(z[i] + FD_STEP, hi[i])
+            down[i] = max(z[i] - FD_STEP, lo[i])
+            g[:, i] = (cost_and_constraint(up) - cost_and_constraint(down)) / (up[i] - down[i])
+        return g
+
     best = None
     for start in starts:
-        z0 = np.array(start, dtype=float) / SCALE
-        res = minimize(lambda z: cost(metrics(z), w2_over_w1), z0, method="SLSQP", bounds=bounds,
-                       constraints=[{"type": "eq", "fun": lambda z: metrics(z).Fh / max(abs(metrics(z).Fv), 1e-9)}],
-                       options={"maxiter": 300, "ftol": tol})
-        m = metrics(res.x)
-        cand = (bool(res.success), -cost(m, w2_over_w1), res)
+        z0 = np.clip(np.array(start, dtype=float) / SCALE, lo, hi)
+        res = minimize(lambda z: cost_and_constraint(z)[0], z0, jac=lambda z: gradients(z)[0], method="SLSQP",
+                       bounds=list(zip(lo, hi)),
+                       constraints=[{"type": "eq", "fun": lambda z: cost_and_constraint(z)[1],
+                                     "jac": lambda z: gradients(z)[1]}],
+                       options={"maxiter": MAXITER, "ftol": tol})
+        z = np.clip(res.x, lo, hi)
+        cand = (bool(res.success), -cost(metrics(z), w2_over_w1), res, z)
         if best is None or (cand[0], cand[1]) > (best[0], best[1]):
             best = cand
-    ok, _, res = best
-    m = metrics(res.x)
-    return Optimum(beta_deg=float(beta_deg), x_deg=tuple(float(v) for v in res.x * SCALE), cost=cost(m, w2_over_w1),
+    ok, _, res, z = best
+    m = metrics(z)
+    return Optimum(beta_deg=float(beta_deg), x_deg=tuple(float(v) for v in z * SCALE), cost=cost(m, w2_over_w1),
                    metrics=m, iterations=int(res.nit), evaluations=len(cache), converged=ok,
                    fh_residual=abs(m.Fh) / m.Fv if m.Fv > 0 else math.inf, message=str(res.message),
                    wall_s=time.perf_counter() - t0)
