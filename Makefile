@@ -1,24 +1,45 @@
-# Set-up is these two targets: each creates .venv, installs mjflap into it and runs.
+# Set-up is these targets: each creates .venv from the lock, installs mjflap into it and runs.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+LOCK := requirements/test.lock
+PYTEST := $(BIN)/python -m pytest -n auto --dist loadfile
 
-.PHONY: test replay bench harmonics golden designed clean
+.PHONY: test test-fast replay lock bench harmonics golden designed clean
 
-$(STAMP): pyproject.toml
+# The test environment: exactly the lock (every package pinned with its hashes), then mjflap itself
+# as an editable install with the locked setuptools; `pip check` proves the set is consistent.
+$(STAMP): pyproject.toml $(LOCK)
+	rm -rf $(VENV)
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet --require-hashes --no-deps -r $(LOCK)
+	$(BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e . > $(VENV)/install.log 2>&1 \
+		|| { cat $(VENV)/install.log; exit 1; }
+	$(BIN)/python -m pip check
 	touch $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check .
-	$(BIN)/python -m pytest -q
+	$(PYTEST)
+
+# The suite without the long validations (tests marked slow): a contributor's quick check.
+test-fast: $(STAMP)
+	$(BIN)/ruff check .
+	$(PYTEST) -m "not slow"
 
 # The whole replay into results/ (continues an interrupted one; `rm -rf results` for a fresh one).
 replay: $(STAMP)
 	$(BIN)/mjflap replay --out results --resume
+
+# Regenerates requirements/test.lock: the newest versions pyproject.toml's ranges allow today, for
+# CPython 3.11 on Linux, with the hashes of every file of each. Commit it with the golden files it
+# was tested against (make golden).
+lock:
+	$(PYTHON) -m venv build/lock-venv
+	build/lock-venv/bin/python -m pip install --quiet pip-tools==7.7.0
+	build/lock-venv/bin/pip-compile --quiet --generate-hashes --unsafe-package mjflap --no-emit-index-url \
+		--no-emit-find-links --strip-extras --extra test --output-file $(LOCK) pyproject.toml requirements/build.in
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/step_loop.py
@@ -29,7 +50,7 @@ bench: $(STAMP)
 harmonics: $(STAMP)
 	$(BIN)/mjflap thorax --write-harmonics models/flapper/flap_harmonics.json
 
-# Regenerates tests/golden/quick_replay.json from a fresh quick replay (never edit it by hand).
+# Regenerates tests/golden/quick_replay.json and its README from a fresh quick replay (never edit them by hand).
 golden: $(STAMP)
 	$(BIN)/python tests/golden_replay.py
 

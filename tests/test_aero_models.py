@@ -105,7 +105,8 @@ def test_mujoco_fluid_port_equals_qfrc_fluid():
             np.testing.assert_allclose(q, d.qfrc_fluid, rtol=1e-9, atol=1e-9 * np.abs(d.qfrc_fluid).max())
 
 
-@pytest.mark.parametrize("name", model_names())
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if get_model(n).stateful else n
+                                  for n in model_names()])
 def test_every_model_flies_the_rig_and_the_pipeline_recovers_it(name):
     """Swapping the physics changes no other code path: the same rig, sensor and analysis;
     measured against the same model as the analysis within 2.5 % (the paper's model within

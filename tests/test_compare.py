@@ -33,6 +33,7 @@ def test_calibration_finds_no_rotational_term_in_the_truncated_air():
     assert c.dC1_dalpha == pytest.approx(6 / math.pi, rel=0.03)
 
 
+@pytest.mark.slow
 def test_compare_writes_table_figure_and_calibration(tmp_path, capsys):
     out = tmp_path / "cmp"
     code = main(["compare", "--physics", "paper,whitney-wood", "--cycles", "1", "--out", str(out), "--no-calibration"])

@@ -74,6 +74,7 @@ def _penalised(e):
     assert e["fitness"] == INFEASIBLE_BASE + e["violation"]
 
 
+@pytest.mark.slow
 def test_search_counts_infeasible_and_never_picks_them(tmp_path):
     # theta_r* alone, started wide: above ~61 deg Theta_f exceeds 90 deg.
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
@@ -100,6 +101,7 @@ def _strip(evals):
     return [{k: v for k, v in e.items() if k != "wall_s"} for e in evals]
 
 
+@pytest.mark.slow
 def test_resumed_search_equals_uninterrupted(tmp_path):
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k not in ("theta_r_star_deg", "kr3", "theta_e_deg")}
     kw = dict(budget=9, popsize=3, seed=7, fix=fix, **FAST_KW)
@@ -141,6 +143,7 @@ def test_resume_of_another_mjflap_version_is_refused(tmp_path, capsys):
     assert len(err) == 1 and "made by mjflap 0.0.1" in err[0], err
 
 
+@pytest.mark.slow
 def test_known_answer_theta_r_star_matches_a_1d_scan(tmp_path):
     """K_r3 and theta_r* free: the search's theta_r* is within 2 deg of the best of a plain scan
     of theta_r* at the search's K_r3 (the best lies where Theta_f reaches 90 deg)."""

@@ -63,6 +63,7 @@ def replays(tmp_path_factory):
     return outs
 
 
+@pytest.mark.slow
 def test_every_engine_and_worker_count_gives_identical_results(replays):
     ref = _numbers(replays["local1"])
     assert ref["summary"]["claims"] and len(ref["tables"]["exp1"]) == 3
@@ -70,6 +71,7 @@ def test_every_engine_and_worker_count_gives_identical_results(replays):
         assert _numbers(replays[key]) == ref, key
 
 
+@pytest.mark.slow
 def test_a_killed_dask_worker_is_retried_and_changes_nothing(tmp_path, capfd):
     reference = run_points(_tasks(), None, fly_point, workers=1)
     killed = []
@@ -94,6 +96,7 @@ def test_a_killed_dask_worker_is_retried_and_changes_nothing(tmp_path, capfd):
     assert "distributed" not in err and "Traceback" not in err, err
 
 
+@pytest.mark.slow
 def test_the_local_cluster_sets_its_allowed_failures_itself():
     # Dask's own default (3) equals ALLOWED_FAILURES: another value in the user's configuration
     # shows that the engine sets it explicitly, as the issue asks, rather than inheriting it.
@@ -163,6 +166,7 @@ def test_a_point_from_a_worker_with_other_code_is_refused(tmp_path):
     assert not os.listdir(tmp_path / "q")
 
 
+@pytest.mark.slow
 def test_compare_through_the_engine_keeps_each_flights_seed_and_lab():
     # compare's flights on a 2-worker pool equal run_flapper with the seed named by the flight and
     # the lab given: neither the worker nor the engine chooses a seed or a lab.
@@ -182,6 +186,7 @@ def test_compare_through_the_engine_keeps_each_flights_seed_and_lab():
         assert p.model["CL"] == r.model.CL
 
 
+@pytest.mark.slow
 def test_a_design_search_on_the_dask_engine_equals_the_local_one():
     # mjflap design evaluates its generations on the engine (one cluster for the whole search)
     from mjflap.paper.design import SEARCH_SPACE, design
@@ -288,6 +293,7 @@ def _no_orphans(kids):
     ("dask", signal.SIGTERM, 143, "mjflap: terminated"),
     ("dask", signal.SIGINT, 130, "mjflap: interrupted"),
 ])
+@pytest.mark.slow
 def test_signals_give_one_line_and_leave_no_worker_behind(tmp_path, engine, sig, code, line):
     cmd, proc = _start_mid_sweep(tmp_path / "r", engine, name="exp3")      # 24 points: the signal lands mid-sweep
     kids = _children(proc.pid)
@@ -315,6 +321,7 @@ def _cmdline(pid) -> str:
         return ""
 
 
+@pytest.mark.slow
 def test_a_killed_local_worker_stops_the_sweep_in_one_line_and_keeps_the_finished_points(tmp_path):
     # The local pool does not reschedule (that is Dask's): the sweep stops, exit 1, and --resume continues.
     out = tmp_path / "r"
@@ -335,6 +342,7 @@ def test_a_killed_local_worker_stops_the_sweep_in_one_line_and_keeps_the_finishe
     assert all("measured" in json.loads(text) for text in after.values())
 
 
+@pytest.mark.slow
 def test_a_killed_dask_driver_leaves_no_worker_and_resumes_on_the_local_engine(tmp_path, replays):
     from mjflap.paper.replay import replay
     out = tmp_path / "r"

@@ -27,7 +27,7 @@ def test_rotation_reference_is_the_periodic_steady_state_of_eq18(delta_t, phi_r)
         F = math.radians(float(rotation_forcing_deg(f * t, p)))
         return [y[1], 400 * f**2 * (F - y[0]) - 30 * f * y[1]]
 
-    cycles = 12  # decay e^{-15 f t}: after 11 beats the transient is ~1e-70
+    cycles = 3  # the transient decays as e^{-15 f t}: after 2 beats it is ~1e-13 rad
     t_eval = (cycles - 1 + np.arange(N) / N) / f
     sol = solve_ivp(rhs, (0, cycles / f), [0, 0], t_eval=t_eval, rtol=1e-10, atol=1e-12, max_step=1 / (f * 2000))
     assert np.max(np.abs(sol.y[0] - th)) < 2e-5          # rad

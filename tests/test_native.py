@@ -4,6 +4,7 @@ import sys
 
 import mujoco
 import numpy as np
+import pytest
 
 from mjflap.lab import mujoco_native
 from mjflap.lab.rig import FlapperRig
@@ -29,15 +30,21 @@ def test_the_loaded_library_is_the_bindings_own():
     assert np.array_equal(d1.qpos, d2.qpos)
 
 
-def test_another_major_version_is_refused_with_a_notice(monkeypatch, capsys):
+@pytest.mark.parametrize("version", ["5.0.0", "4.3.0", "3.17.0"])
+def test_a_release_outside_the_tested_range_is_refused_with_a_notice(monkeypatch, capsys, version):
     monkeypatch.setattr(mujoco_native, "_loaded", None)
     monkeypatch.setattr(mujoco_native, "_failure", None)
     monkeypatch.setattr(mujoco_native, "_notified", False)
-    monkeypatch.setattr(mujoco_native.mujoco, "__version__", "5.0.0")
+    monkeypatch.setattr(mujoco_native.mujoco, "__version__", version)
     assert not mujoco_native.available()
     assert not mujoco_native.available()
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "mujoco 5.0.0" in err[0] and "plain Python loop" in err[0]
+    assert len(err) == 1 and f"mujoco {version} is outside" in err[0] and "4.0 to 4.2" in err[0], err
+    assert "plain Python loop" in err[0]
+
+
+def test_the_installed_mujoco_is_in_the_tested_range():
+    assert mujoco_native.available(), "the lock's mujoco must be one the compiled loop was tested with"
 
 
 def test_compiled_falls_back_to_the_python_loop(monkeypatch):

@@ -65,6 +65,7 @@ def _tasks(n=3):
              "cycles": 1, "physics": "paper", "model": "paper", "beats": False} for i in range(n)]
 
 
+@pytest.mark.slow
 def test_results_do_not_depend_on_the_worker_count(tmp_path):
     a = run_points(_tasks(), str(tmp_path / "a"), fly_point, workers=1)
     b = run_points(_tasks(), str(tmp_path / "b"), fly_point, workers=2)
@@ -77,6 +78,7 @@ def test_results_do_not_depend_on_the_worker_count(tmp_path):
     assert again == a
 
 
+@pytest.mark.slow
 def test_a_killed_sweep_resumes_losing_and_repeating_nothing(tmp_path):
     out = tmp_path / "r"
     cmd = [sys.executable, "-m", "mjflap", "experiment", "exp1", "--quick", "--workers", "1", "--out", str(out)]
@@ -106,17 +108,42 @@ def test_a_killed_sweep_resumes_losing_and_repeating_nothing(tmp_path):
     assert sorted(p["id"] for p in table["points"]) == sorted(a[:-5] for a in after)
 
 
-def test_exp4_optimum_at_beta_0_is_smooth_and_converges():
+def test_exp4_optimum_at_beta_0_converges():
     ev = ModelEvaluator()
     o = optimise_beta(ev, 0.0)
-    assert o.converged and o.fh_residual < 1e-3
+    assert o.converged and o.fh_residual < 1e-12
     assert o.x_deg[0] > 85 and 0 < o.x_deg[3] < 20 and 15 < o.x_deg[1] < 35
-    # smooth: the cost's central second difference along a coordinate is O(h^2)
+
+
+def test_exp4_optimum_does_not_depend_on_where_slsqp_starts():
+    """Started 1-1.5 deg apart, SLSQP reaches the same optimum at beta = 30 deg within the golden file's
+    tolerances (the same cost to COST_REL, the same x to X_DEG): the optimum is a property of the
+    problem, not of the optimiser's path, so another SciPy release finds it too."""
+    ev = ModelEvaluator()
+    a = optimise_beta(ev, 30.0, starts=((61.0, 44.0, 8.5, -4.5),))
+    b = optimise_beta(ev, 30.0, starts=((62.5, 45.5, 7.0, -2.5),))
+    assert a.converged and b.converged
+    assert b.cost == pytest.approx(a.cost, rel=golden.COST_REL, abs=0)
+    assert np.max(np.abs(np.subtract(a.x_deg, b.x_deg))) < golden.X_DEG
+
+
+@pytest.mark.parametrize("coordinate", [0, 1, 2])
+def test_exp4_cost_and_constraint_have_no_kinks_in_the_amplitude_and_the_angles(coordinate):
+    """Along Theta_f, alpha_d and alpha_u the cost, mean |D| and mean F_h are continuously
+    differentiable: on a 0.005 deg grid the fourth difference stays within 20 % of the median second
+    difference (a kink gives a spike there that grows as the grid shrinks: 505 times the median along
+    Theta_f when mean |D| was a mean of sampled |D|, whose every sign change of a sample is a kink,
+    and the sampled clip of Eq. 18 added kinks wherever a sample crossed a clip level). Along phi_r
+    the paper kernel's own kink at alpha_i = 90 deg (C1 = k alpha, mirrored beyond) moves across the
+    samples, so that coordinate is not held to this."""
     from mjflap.paper.optimise import cost
-    x = np.array([70.0, 35.0, 30.0, 5.0])
-    for h in (1e-2, 1e-3):
-        c = [cost(ev(x + s * np.array([0, 0, 0, h]), 10.0)) for s in (-1, 0, 1)]
-        assert abs(c[0] - 2 * c[1] + c[2]) < 1e-3 * h * abs(c[1])
+    ev = ModelEvaluator()
+    x0 = np.array([61.75, 44.9, 7.78, -3.7])
+    steps = np.arange(-20, 21) * 0.005
+    m = [ev(x0 + s * np.eye(4)[coordinate], 30.0) for s in steps]
+    for name, y in (("cost", [cost(v) for v in m]), ("D", [v.D for v in m]), ("Fh", [v.Fh for v in m])):
+        d2 = np.diff(np.asarray(y), 2)
+        assert np.max(np.abs(np.diff(d2, 2))) <= 0.2 * abs(np.median(d2)), name
 
 
 def test_replay_refuses_unknown_names_and_protects_finished_results(tmp_path, capsys):
@@ -136,6 +163,7 @@ def quick_replay(tmp_path_factory):
     return out, summary
 
 
+@pytest.mark.slow
 def test_replay_recording_holds_every_experiment(quick_replay):
     from rerun.chunk import RrdReader
     out, summary = quick_replay
@@ -153,15 +181,79 @@ def test_replay_recording_holds_every_experiment(quick_replay):
         assert rows[f"/sweeps/exp2/beats/{p['id']}/L/measured"] == 100
 
 
+@pytest.mark.slow
+@pytest.mark.golden
 def test_quick_replay_matches_its_golden_results(quick_replay):
     out, summary = quick_replay
-    with open(golden.GOLDEN_FILE, encoding="utf-8") as fh:
-        expected = json.load(fh)
-    diffs = golden.compare(expected, golden.extract(str(out)))
+    diffs = golden.compare(golden.load(), golden.extract(str(out)))
     assert not diffs, "quick replay differs from tests/golden (regenerate with `make golden` only if "\
                       "the change is intended):\n" + "\n".join(diffs[:30])
 
 
+@pytest.mark.golden
+def test_exp4_flights_at_the_golden_optima_match_to_the_flight_tolerance():
+    """Exp. 4's flights are flights of given kinematics: flown again at the golden optima, through the
+    replay's own task builder, they match the golden flights to FLIGHT_REL (the replay's own flights
+    follow its own optima, so the golden comparison holds them only to EXP4_FLIGHT_REL)."""
+    from mjflap.paper.replay import _optimum_tasks
+    expected = golden.load()["exp4"]
+    optima = [{"beta_deg": g["beta_deg"], **g["x_deg"]} for g in expected]
+    tasks = _optimum_tasks(load_experiment("exp4", quick=True), optima, "paper", "paper")
+    flown = {t["id"]: fly_point(t) for t in tasks}
+    diffs = golden.compare_flights(expected, flown)
+    assert not diffs, "\n".join(diffs[:30])
+
+
+@pytest.mark.golden
+def test_the_golden_comparison_catches_small_changes():
+    """compare() finds a flight number moved by 1e-6 relative, a verdict flipped, a converged optimum's
+    cost or position moved just past its tolerance, and a non-converged optimum leaving its bound;
+    and nothing in the golden file compared with itself (which proves only that compare() accepts
+    equal inputs)."""
+    import copy
+    g = golden.load()
+    assert golden.compare(g, copy.deepcopy(g)) == []
+
+    def changed(edit):
+        c = copy.deepcopy(g)
+        edit(c)
+        return golden.compare(g, c)
+    table = next(iter(g["flights"]))
+    pid = next(iter(g["flights"][table]))
+    for metric in ("CL", "P_rot"):
+        diffs = changed(lambda c, m=metric: c["flights"][table][pid]["measured"].update(
+            {m: c["flights"][table][pid]["measured"][m] * (1 + 1e-6)}))
+        assert len(diffs) == 1 and metric in diffs[0], diffs
+    cid = next(iter(g["claims"]))
+    assert len(changed(lambda c: c["claims"].update({cid: "made up"}))) == 1
+    conv = next(r for r in g["exp4"] if r["converged"])
+    i = g["exp4"].index(conv)
+    assert changed(lambda c: c["exp4"][i].update(cost=conv["cost"] * (1 + 3 * golden.COST_REL)))
+    assert not changed(lambda c: c["exp4"][i].update(cost=conv["cost"] * (1 + 0.3 * golden.COST_REL)))
+    assert changed(lambda c: c["exp4"][i]["x_deg"].update(phi_r_deg=conv["x_deg"]["phi_r_deg"] + 3 * golden.X_DEG))
+    assert changed(lambda c: c["exp4"][i].update(fh_residual=10 * golden.CONSTRAINT_MAX))
+    assert changed(lambda c: c["exp4"][i].update(converged=False))
+    stuck = [r for r in g["exp4"] if not r["converged"]]
+    if stuck:
+        j = g["exp4"].index(stuck[0])
+        key = next(k for k, (lo, hi) in golden._bounds_deg().items()
+                   if min(abs(stuck[0]["x_deg"][k] - lo), abs(stuck[0]["x_deg"][k] - hi)) <= golden.BOUND_DEG)
+        lo, hi = golden._bounds_deg()[key]
+        inward = 1.0 if abs(stuck[0]["x_deg"][key] - lo) <= golden.BOUND_DEG else -1.0
+        assert changed(lambda c: c["exp4"][j]["x_deg"].update(
+            {key: stuck[0]["x_deg"][key] + inward * 2 * golden.NEAR_BOUND_DEG}))
+        assert not changed(lambda c: c["exp4"][j]["x_deg"].update(
+            {key: stuck[0]["x_deg"][key] + inward * 0.5 * golden.NEAR_BOUND_DEG,
+             "phi_r_deg": stuck[0]["x_deg"]["phi_r_deg"] + 3.0}))
+
+
+@pytest.mark.golden
+def test_the_golden_readme_states_the_tolerances_in_use():
+    with open(golden.README_FILE, encoding="utf-8") as fh:
+        assert fh.read() == golden.readme(), "tests/golden/README.md is stale: regenerate it with `make golden`"
+
+
+@pytest.mark.slow
 def test_quick_replay_outputs(quick_replay):
     out, summary = quick_replay
     names = set(os.listdir(out))
@@ -207,7 +299,7 @@ def test_every_point_records_versions_and_its_input_hash(tmp_path):
     from mjflap.output.versions import input_hash, versions
     t = _tasks(1)
     d = run_points(t, str(tmp_path / "a"), fly_point, workers=1)["p0"]
-    assert d["versions"] == versions() and set(versions()) >= {"mjflap", "mujoco", "numba", "numpy"}
+    assert d["versions"] == versions() and set(versions()) >= {"mjflap", "mujoco", "numba", "numpy", "scipy"}
     assert d["input_hash"] == input_hash(t[0])
     assert input_hash({**t[0], "re": 20000.0}) != d["input_hash"]
     # Other inputs: the same id flown with another Re is refused, never mixed in.

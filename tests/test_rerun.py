@@ -169,6 +169,7 @@ def test_a_stateful_air_records_its_wake_without_changing_the_flight():
     np.testing.assert_allclose(P[0], edge, rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow
 def test_vortex_lattice_run_recording_draws_the_wake(tmp_path):
     from mjflap.lab.rig import WAKE_FRAMES_PER_BEAT
     from mjflap.lab.runner import RunConfig, run_flapper
@@ -190,6 +191,7 @@ def test_vortex_lattice_run_recording_draws_the_wake(tmp_path):
     np.testing.assert_allclose(np.array(last), centre.reshape(-1, 3), rtol=0, atol=1e-6)   # float32 in the file
 
 
+@pytest.mark.slow
 def test_thorax_in_a_wake_reaches_a_statistical_steady_state_and_records_it(tmp_path, capsys):
     """The thorax in vortex-lattice air: its beats jitter without end (the wake never repeats), so it
     settles statistically (the drift between two 10-beat phase averages within its bound; measured:

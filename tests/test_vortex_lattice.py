@@ -149,6 +149,7 @@ def test_plain_2d_discrete_vortex_reference_follows_wagner():
     assert cl4[k] / _wagner(s4[k]) - 1 == pytest.approx(0.085, abs=0.02)
 
 
+@pytest.mark.slow
 def test_impulsive_start_follows_wagner_from_s_2():
     """The issue's case: C_L(s) / C_L(inf) within 5 % of Wagner's function for s = 2-20 semichords, at
     small alpha (2 deg), attached flow, on a plate of AR 1000 with the chord resolved: M x N = 32 x 4, one
@@ -166,6 +167,7 @@ def test_impulsive_start_follows_wagner_from_s_2():
     np.testing.assert_allclose(CL[m] / CL_inf, _wagner(s[m]), rtol=0.05)
 
 
+@pytest.mark.slow
 def test_impulsive_start_at_the_flight_lattice_is_the_2d_ring_scheme():
     """At the flight's M = 4 (AR 100, N = 40, a quarter chord per wake step) the compiled lattice is the
     independent 2D version of its scheme (``_ring_scheme_2d``) within 3 % for s = 1-20: the early lift is
@@ -295,6 +297,7 @@ def test_compiled_loop_equals_the_python_reference_with_a_wake():
     assert np.max(np.abs(a.aero_force[:, 0])) > 0.05
 
 
+@pytest.mark.slow
 def test_a_flight_cut_into_beats_is_one_flight_bit_for_bit_with_a_wake():
     """run_beats (the run's settling beats flown unrecorded) calls the step loop once per beat; the
     wake must see the clock of one call, bit for bit (the step loop counts whole steps: with
@@ -339,12 +342,14 @@ def revolve_sweep():
     return alphas, runs
 
 
+@pytest.mark.slow
 def test_revolve_lift_peaks_between_35_and_55_deg(revolve_sweep):
     alphas, runs = revolve_sweep
     for key in ("rig", "re100", "re200"):
         assert 35.0 <= alphas[int(np.argmax([r.CL for r in runs[key]]))] <= 55.0, key
 
 
+@pytest.mark.slow
 def test_revolve_within_20_percent_of_dickinson_at_robofly_re_200(revolve_sweep):
     """``vortex-lattice`` (the separated sharp edge: pressure normal to the plate, plus Blasius' laminar
     skin friction) after 3 chords (its wake clock, ``REVOLVE_WAKE_STEP`` = 0.25 mean chords) at Re 200,
@@ -359,6 +364,7 @@ def test_revolve_within_20_percent_of_dickinson_at_robofly_re_200(revolve_sweep)
     np.testing.assert_allclose([r.CD for r in runs["re200"]], cd, rtol=0.2)
 
 
+@pytest.mark.slow
 def test_revolve_lift_within_20_percent_of_dickinson_at_re_100_and_the_rigs(revolve_sweep):
     """C_L within 20 % at every alpha at Re 100 (measured -2.7 to -16.6 %) and at the paper's
     Re 18,326 (+5.8 to -10.7 %); C_D at the paper's Re from 25 deg up (within 8.4 %)."""
@@ -373,11 +379,13 @@ def test_revolve_lift_within_20_percent_of_dickinson_at_re_100_and_the_rigs(revo
 @pytest.mark.xfail(strict=True, reason="at Re 100, the bottom of Robofly's range, C_D is 20.1-23.5 % above "
                                        "Dickinson's fit at alpha 20-35 deg (the friction assumes attached-flow "
                                        "shear on both faces; README: vortex-lattice)")
+@pytest.mark.slow
 def test_revolve_drag_within_20_percent_of_dickinson_at_robofly_re_100(revolve_sweep):
     alphas, runs = revolve_sweep
     np.testing.assert_allclose([r.CD for r in runs["re100"]], dickinson_1999(alphas)[1], rtol=0.2)
 
 
+@pytest.mark.slow
 def test_revolve_low_alpha_drag_is_viscous(revolve_sweep):
     """Without friction the force is the pressure jump, normal to the plate, so C_D = C_L tan(alpha)
     to round-off (a property of the closure, checked here): with C_L within 20 % of Dickinson's, the
@@ -528,6 +536,7 @@ def _nominal_coefficients(physics):
     return np.array([m.CL, m.CD, m.L_over_D])
 
 
+@pytest.mark.slow
 def test_nominal_flight_converged_in_m_n_and_wake_step():
     """Issue 11's convergence study: doubling M, doubling N and halving the wake step each move the
     nominal flight's mean C_L, C_D and L/D by less than 3 % (measured: M x 2 -1.6, -2.9, +1.3 %;

@@ -10,8 +10,9 @@ that depends on that lives here, and nowhere else:
   bindings loaded), else the one the ``mujoco`` wheel ships beside its modules. Whichever it is,
   its ``mj_version()`` must equal the bindings' ``mujoco.mj_version()``, so the raw calls and the
   bindings share one library (one set of globals, one struct layout).
-- **Version-checked**: written for mujoco 4.0.x (``mj_step1``/``mj_step2``/``mj_inverse`` taking
-  ``(const mjModel*, mjData*)``; ``_address`` the struct pointer). Another major version is refused.
+- **Version-checked**: ``mj_step1``/``mj_step2``/``mj_inverse`` taking ``(const mjModel*, mjData*)``
+  and ``_address`` the struct pointer, as in the mujoco releases ``TESTED_MUJOCO`` spans; any other
+  release is refused (the plain loop then runs, after the notice).
 - **Falling back**: when any of that fails, ``load()`` raises ``NativeUnavailable`` and the rig runs
   the plain Python loop (same results, ~1/30 of the step rate) after a one-line notice on stderr.
 
@@ -33,8 +34,9 @@ from typing import NamedTuple
 import mujoco
 import numba
 
-WRITTEN_FOR = (4, 0)
-"""The mujoco (major, minor) this module was written and tested against."""
+TESTED_MUJOCO = ((4, 0), (4, 2))
+"""The mujoco (major, minor) releases, first and last, that the compiled loop was tested with (the
+README's "Tested versions"): outside them it is not used."""
 
 
 class NativeUnavailable(RuntimeError):
@@ -107,8 +109,10 @@ def _packaged_library() -> str | None:
 
 def _load() -> NativeFunctions:
     major_minor = _version_tuple(mujoco.__version__)
-    if not major_minor or major_minor[0] != WRITTEN_FOR[0]:
-        raise NativeUnavailable(f"mujoco {mujoco.__version__} is not the {WRITTEN_FOR[0]}.x this loop was written for")
+    (lo, hi) = TESTED_MUJOCO
+    if not major_minor or not lo <= major_minor <= hi:
+        raise NativeUnavailable(f"mujoco {mujoco.__version__} is outside the releases it was tested with, "
+                                f"{lo[0]}.{lo[1]} to {hi[0]}.{hi[1]}")
     path = _mapped_library() or _packaged_library()
     if path is None:
         raise NativeUnavailable("the libmujoco the bindings use was not found")

@@ -46,8 +46,9 @@ def _versions() -> tuple:
     import mujoco
     import numba
     import numpy
+    import scipy
     v = {"mjflap": _version("mjflap"), "mujoco": mujoco.__version__, "numba": numba.__version__,
-         "numpy": numpy.__version__}
+         "numpy": numpy.__version__, "scipy": scipy.__version__}
     commit = _git_commit()
     if commit is not None:
         v["git_commit"] = commit
@@ -55,7 +56,7 @@ def _versions() -> tuple:
 
 
 def versions() -> dict:
-    """{mjflap, mujoco, numba, numpy[, git_commit]}: the code a result was made with (cached; the
+    """{mjflap, mujoco, numba, numpy, scipy[, git_commit]}: the code a result was made with (cached; the
     git commit only when mjflap runs from a checkout)."""
     return dict(_versions())
 
@@ -83,14 +84,14 @@ def input_hash(task: dict) -> str:
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
 
 
-CODE_KEYS = ("mjflap", "mujoco", "numba", "numpy", "git_commit")
+CODE_KEYS = ("mjflap", "mujoco", "numba", "numpy", "scipy", "git_commit")
 """The ``versions`` entries that must match for stored results to be reused (``git_commit`` only
 where both the stored result and this process run from a checkout)."""
 
 
 def check_same_mjflap(stored: dict, path: str) -> None:
     """InputError (one line) unless the result read from ``path`` was made by this code: the same
-    mjflap, mujoco, numba and numpy versions, and the same git commit where both sides were run
+    mjflap, mujoco, numba, numpy and scipy versions, and the same git commit where both sides were run
     from a checkout. ``--resume`` never mixes results of different code."""
     made = (stored.get("versions") or {}) if isinstance(stored, dict) else {}
     made = made if isinstance(made, dict) else {}

@@ -281,7 +281,8 @@ def run_optimisation(exp: Experiment, out: str, physics: str, model: str, worker
     for o, fl in zip(opt, flights):
         row = {"beta_deg": o["beta_deg"], "Theta_f_deg": o["Theta_f_deg"], "alpha_d_deg": o["alpha_d_deg"],
                "alpha_u_deg": o["alpha_u_deg"], "phi_r_deg": o["phi_r_deg"],
-               "iterations": o["iterations"], "converged": o["converged"], "fh_residual": o["fh_residual"]}
+               "cost": o["cost"], "iterations": o["iterations"], "converged": o["converged"],
+               "fh_residual": o["fh_residual"]}
         for side in ("model", "measured"):
             row[side] = {k: fl[side][k] for k in ("Fv", "Fh", "Fv_over_D")}
         row["optimiser"] = {"Fv": o["Fv"], "Fh": o["Fh"], "Fv_over_D": o["Fv_over_D"]}
