@@ -1,5 +1,14 @@
-"""Module-level fly functions for the engine tests (worker processes import them by name)."""
+"""Helpers of the engine tests: module-level fly functions (worker processes import them by name), and
+the process tree of a sweep started as a command."""
+import os
+import subprocess
+import sys
+import time
+
 from mjflap.errors import SimulationError
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ENV = {**os.environ, "PYTHONPATH": ROOT}
 
 
 def fly_logged_failure(task: dict) -> dict:
@@ -25,3 +34,53 @@ def fly_other_models(task: dict) -> dict:
     """A point from a worker with the same versions but other model files: its input_hash differs."""
     from mjflap.output.versions import versions
     return {"id": task["id"], "measured": {}, "versions": versions(), "input_hash": "f" * 64}
+
+
+def children(pid) -> set:
+    """Every descendant of ``pid`` (from /proc)."""
+    parents = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as fh:
+                    parents[int(d)] = int(fh.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                pass
+    found, frontier = set(), {pid}
+    while frontier:
+        frontier = {p for p, pp in parents.items() if pp in frontier} - found
+        found |= frontier
+    return found
+
+
+def alive(pids) -> set:
+    """Those of ``pids`` still running (not zombies)."""
+    running = set()
+    for p in pids:
+        try:
+            with open(f"/proc/{p}/stat") as fh:
+                if fh.read().rsplit(")", 1)[1].split()[0] != "Z":
+                    running.add(p)
+        except OSError:
+            pass
+    return running
+
+
+def start_mid_sweep(out, engine, name="exp1", workers=2):
+    """An `experiment NAME --quick` in its own process group, returned once its first point is done."""
+    cmd = [sys.executable, "-m", "mjflap", "experiment", name, "--quick", "--workers", str(workers), "--engine",
+           engine, "--out", str(out)]
+    proc = subprocess.Popen(cmd, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    for line in proc.stderr:
+        if line.startswith("  1/") or time.time() > deadline:
+            break
+    return cmd, proc
+
+
+def no_orphans(kids):
+    deadline = time.time() + 15
+    while alive(kids) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not alive(kids), f"worker processes outlived their driver: {sorted(alive(kids))}"

@@ -1,12 +1,9 @@
-"""The sweep engines (issue 13), and workers that never outlive their driver (issue 12, item 5).
-
-Identical results on the local pool (1 and 2 workers) and a Dask LocalCluster of 2; a Dask
-worker killed mid-sweep, retried; a local pool worker killed, the sweep stopped in one line with
-its finished points kept; a Dask driver killed (SIGKILL) mid-sweep, resumed on the local engine; a
-deterministic failure reported once and not retried; SIGKILL, SIGTERM and Ctrl-C of the driver with
-their one line and exit code, and no worker left behind on either engine. Tasks carry no path of
+"""The sweep engines: identical results on the local pool (1 and 2 workers) and a Dask LocalCluster
+of 2; a Dask worker killed mid-sweep, retried; a Dask driver killed (SIGKILL) mid-sweep, resumed on
+the local engine; a deterministic failure reported once and not retried. Tasks carry no path of
 the driver's (the lab file as content); a point stamped with other code is refused; bad engine
-flags are refused before any output folder exists.
+flags are refused before any output folder exists. (Signals and killed pool workers:
+tests/test_engine_processes.py.)
 
 The identity test runs the calibration and exp1 of the quick replay (11 flights, and their
 claims) under each engine rather than the whole quick replay three times, to keep the suite fast;
@@ -15,20 +12,20 @@ benchmarks/engines.py compares the whole quick replay on both engines.
 import json
 import os
 import signal
-import subprocess
 import sys
 import time
 
 import pytest
 import sweep_helpers
+from sweep_helpers import children as _children
+from sweep_helpers import no_orphans as _no_orphans
+from sweep_helpers import start_mid_sweep as _start_mid_sweep
 
 from mjflap.engine.sweep import EngineConfig, open_engine, run_points
 from mjflap.errors import SimulationError
 from mjflap.lab.imperfections import point_seed
 from mjflap.paper.points import fly_point
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-ENV = {**os.environ, "PYTHONPATH": ROOT}
 NAMES = ["calibration", "exp1"]
 
 
@@ -99,8 +96,9 @@ def test_a_killed_dask_worker_is_retried_and_changes_nothing(tmp_path, capfd):
 @pytest.mark.slow
 def test_the_local_cluster_sets_its_allowed_failures_itself():
     # Dask's own default (3) equals ALLOWED_FAILURES: another value in the user's configuration
-    # shows that the engine sets it explicitly, as the issue asks, rather than inheriting it.
+    # shows that the engine sets it explicitly rather than inheriting it.
     import dask
+    import distributed  # noqa: F401  (first: dask.config.set below would otherwise drop its defaults on exit)
 
     from mjflap.engine.dask import ALLOWED_FAILURES
     with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES + 4}):
@@ -205,6 +203,8 @@ def test_a_design_search_on_the_dask_engine_equals_the_local_one():
 
 
 def test_dask_without_its_packages_names_what_to_install(tmp_path, capsys, monkeypatch):
+    import distributed  # noqa: F401  (imported first, so that undo() restores it whole for the tests after)
+
     from mjflap.cli import main
     monkeypatch.setitem(sys.modules, "distributed", None)      # as if not installed
     out = tmp_path / "x"
@@ -235,111 +235,6 @@ def test_cluster_script_prints_a_slurm_batch_script(capsys):
     script = capsys.readouterr().out
     assert script.startswith("#!") and "#SBATCH" in script and "dask_worker" in script and "--nthreads 1" in script
     assert main(["cluster-script", "--jobqueue", "condor"]) == 2
-
-
-def _children(pid) -> set:
-    """Every descendant of ``pid`` (from /proc)."""
-    parents = {}
-    for d in os.listdir("/proc"):
-        if d.isdigit():
-            try:
-                with open(f"/proc/{d}/stat") as fh:
-                    parents[int(d)] = int(fh.read().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                pass
-    found, frontier = set(), {pid}
-    while frontier:
-        frontier = {p for p, pp in parents.items() if pp in frontier} - found
-        found |= frontier
-    return found
-
-
-def _alive(pids) -> set:
-    alive = set()
-    for p in pids:
-        try:
-            with open(f"/proc/{p}/stat") as fh:
-                if fh.read().rsplit(")", 1)[1].split()[0] != "Z":
-                    alive.add(p)
-        except OSError:
-            pass
-    return alive
-
-
-def _start_mid_sweep(out, engine, name="exp1", workers=2):
-    """An `experiment NAME --quick` in its own process group, returned once its first point is done."""
-    cmd = [sys.executable, "-m", "mjflap", "experiment", name, "--quick", "--workers", str(workers), "--engine",
-           engine, "--out", str(out)]
-    proc = subprocess.Popen(cmd, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
-    deadline = time.time() + 120
-    for line in proc.stderr:
-        if line.startswith("  1/") or time.time() > deadline:
-            break
-    return cmd, proc
-
-
-def _no_orphans(kids):
-    deadline = time.time() + 15
-    while _alive(kids) and time.time() < deadline:
-        time.sleep(0.1)
-    assert not _alive(kids), f"worker processes outlived their driver: {sorted(_alive(kids))}"
-
-
-@pytest.mark.parametrize("engine,sig,code,line", [
-    ("local", signal.SIGTERM, 143, "mjflap: terminated"),
-    ("local", signal.SIGINT, 130, "mjflap: interrupted"),
-    ("local", signal.SIGKILL, -9, None),            # the Dask engine's SIGKILL: the resume test below
-    ("dask", signal.SIGTERM, 143, "mjflap: terminated"),
-    ("dask", signal.SIGINT, 130, "mjflap: interrupted"),
-])
-@pytest.mark.slow
-def test_signals_give_one_line_and_leave_no_worker_behind(tmp_path, engine, sig, code, line):
-    cmd, proc = _start_mid_sweep(tmp_path / "r", engine, name="exp3")      # 24 points: the signal lands mid-sweep
-    kids = _children(proc.pid)
-    assert len(kids) >= 2, "the sweep should run in worker processes"
-    if sig == signal.SIGINT:
-        os.killpg(proc.pid, sig)                    # Ctrl-C: the whole process group
-    else:
-        proc.send_signal(sig)
-    # Progress lines still in the pipe start with two spaces; strip() on the whole text would eat the
-    # first one's indent and make it look like a message.
-    rest = [r for r in proc.stderr.read().splitlines() if r.strip() and not r.startswith("  ")]
-    if sig == signal.SIGKILL:
-        # Python's resource tracker outlives a killed driver by design, to free the pool's
-        # semaphores, and says so; nothing of mjflap's may print.
-        rest = [r for r in rest if "resource_tracker" not in r]
-    assert (proc.wait(timeout=60), rest) == (code, [line] if line else [])
-    _no_orphans(kids)
-
-
-def _cmdline(pid) -> str:
-    try:
-        with open(f"/proc/{pid}/cmdline", "rb") as fh:
-            return fh.read().replace(b"\0", b" ").decode(errors="replace")
-    except OSError:
-        return ""
-
-
-@pytest.mark.slow
-def test_a_killed_local_worker_stops_the_sweep_in_one_line_and_keeps_the_finished_points(tmp_path):
-    # The local pool does not reschedule (that is Dask's): the sweep stops, exit 1, and --resume continues.
-    out = tmp_path / "r"
-    pdir = out / "points" / "exp3"
-    cmd, proc = _start_mid_sweep(out, "local", name="exp3")
-    kids = _children(proc.pid)
-    pool = sorted(k for k in kids if "spawn_main" in _cmdline(k))
-    assert len(pool) == 2, [(k, _cmdline(k)) for k in kids]
-    finished = {f: (pdir / f).read_text() for f in os.listdir(pdir) if f.endswith(".json") and f[0] != "."}
-    os.kill(pool[0], signal.SIGKILL)
-    rest = [r for r in proc.stderr.read().splitlines() if r.strip() and not r.startswith("  ")]
-    assert proc.wait(timeout=60) == 1
-    assert len(rest) == 1 and "worker process died" in rest[0] and "--resume" in rest[0], rest
-    _no_orphans(kids)
-    after = {f: (pdir / f).read_text() for f in os.listdir(pdir) if f[0] != "."}
-    assert 1 <= len(after) < 24 and not (out / "summary.json").exists(), sorted(after)
-    assert all(after[f] == text for f, text in finished.items())       # finished points untouched
-    assert all("measured" in json.loads(text) for text in after.values())
 
 
 @pytest.mark.slow
