@@ -36,9 +36,10 @@ replay: $(STAMP)
 # CPython 3.11 on Linux, with the hashes of every file of each. Commit it with the golden files it
 # was tested against (make golden).
 lock:
+	$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else "make lock: the lock is for CPython 3.11; give PYTHON=python3.11")'
 	$(PYTHON) -m venv build/lock-venv
 	build/lock-venv/bin/python -m pip install --quiet pip-tools==7.7.0
-	build/lock-venv/bin/pip-compile --quiet --generate-hashes --unsafe-package mjflap --no-emit-index-url \
+	build/lock-venv/bin/pip-compile --quiet --upgrade --generate-hashes --unsafe-package mjflap --no-emit-index-url \
 		--no-emit-find-links --strip-extras --extra test --output-file $(LOCK) pyproject.toml requirements/build.in
 
 bench: $(STAMP)

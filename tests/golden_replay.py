@@ -32,7 +32,7 @@ METRICS = ("CL", "CD", "L_over_D", "Fv", "Fh", "Fv_over_D", "P_rot", "P_flap", "
 X_KEYS = ("Theta_f_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg")
 
 FLIGHT_REL = 1e-8
-FLIGHT_ABS = 1e-12
+FLIGHT_ABS = 2e-13
 COST_REL = 1e-8
 X_DEG = 1e-4
 CONSTRAINT_MAX = 1e-8
@@ -43,11 +43,12 @@ EXP4_FLIGHT_REL = 1e-3
 TOLERANCES = (
     ("FLIGHT_REL", FLIGHT_REL, "relative", "every flight's measured and model metrics, the calibration's results",
      "a flight of given kinematics is deterministic: the quick replay's flights were identical bit for bit under "
-     "mujoco 4.0.1-4.2.0, numpy 2.2.6-2.4.6, numba 0.61.2-0.68.1 and SciPy 1.15.3-1.17.1 (four sets), and the "
-     "previous golden file's, made with older versions, differed from them by at most 1.4e-10; 1e-8 leaves a margin "
-     "and still catches a change of 1e-6"),
+     "mujoco 4.0.1-4.2.0, numpy 2.2.6-2.4.6, numba 0.61.2-0.68.1 and SciPy 1.15.3-1.17.1 (four sets), and under the "
+     "code before the closed-form Eq. 18 spectrum its golden file, made with older versions, and a fresh replay "
+     "differed by at most 1.4e-10; 1e-8 leaves a margin and still catches a change of 1e-6"),
     ("FLIGHT_ABS", FLIGHT_ABS, "N, W or 1", "the same numbers, where they are near zero (a mean F_h)",
-     "floating-point noise on a mean near zero was at most 8e-14 in those comparisons"),
+     "floating-point noise on a mean near zero was at most 8e-14 in that comparison; a change of 1e-6 is caught in "
+     "every number above 2e-7 (tests/test_replay.py tries each one)"),
     ("COST_REL", COST_REL, "relative", "Exp. 4's cost at each converged optimum",
      "SLSQP converges the smooth cost to ~1e-13 relative: the optima of SciPy 1.15.3 and 1.17.1 agree to 3e-14, "
      "those from starts 1 deg apart to 1e-12"),
@@ -61,10 +62,13 @@ TOLERANCES = (
      "flights are not compared (they moved 0.8 % between the two SciPy releases)"),
     ("NEAR_BOUND_DEG", NEAR_BOUND_DEG, "deg", "the same",
      "SciPy 1.15.3 has stopped with alpha_u 0.04 deg from its bound where 1.17.1 stopped on it"),
-    ("EXP4_FLIGHT_REL", EXP4_FLIGHT_REL, "relative", "the replay's flights at its own converged Exp. 4 optima",
+    ("EXP4_FLIGHT_REL", EXP4_FLIGHT_REL, "relative to the flight's own scale",
+     "the replay's flights at its own converged Exp. 4 optima",
      "they move with the optimum (X_DEG), and the sensor's quantisation makes a flight's mean jump by ~4e-5 "
-     "for each reading that crosses a level (2.5e-5 was seen between the SciPy releases); the flights at the "
-     "golden optima are flown again and compared to FLIGHT_REL (tests/test_replay.py)"),
+     "for each reading that crosses a level (2.5e-5 was seen between the SciPy releases); a force is held to this "
+     "share of the flight's F_v, a power to this share of its P_total, so a mean F_h near zero is not held to "
+     "its own digits; the flights at the golden optima are flown again and compared to FLIGHT_REL "
+     "(tests/test_replay.py)"),
 )
 """(name, value, unit, what it applies to, why): written to tests/golden/README.md by ``make golden``."""
 
@@ -117,9 +121,10 @@ def _numbers(prefix, a, b, out, rel, abs_):
             _numbers(f"{prefix}[{i}]", x, y, out, rel, abs_)
     elif isinstance(a, (int, float)) and isinstance(b, (int, float)) and not isinstance(a, bool) \
             and not isinstance(b, bool):
-        if math.isnan(a) != math.isnan(b):
-            out.append(f"{prefix}: golden {a!r}, now {b!r}")
-        elif not math.isnan(a) and abs(a - b) > max(abs_, rel * max(abs(a), abs(b))):
+        if not (math.isfinite(a) and math.isfinite(b)):
+            if not (a == b or (math.isnan(a) and math.isnan(b))):
+                out.append(f"{prefix}: golden {a!r}, now {b!r}")
+        elif abs(a - b) > max(abs_, rel * max(abs(a), abs(b))):
             out.append(f"{prefix}: golden {a!r}, now {b!r} (tolerance {rel:g} relative)")
     elif a != b:
         out.append(f"{prefix}: golden {a!r}, now {b!r}")
@@ -166,8 +171,18 @@ def compare(golden: dict, current: dict) -> list:
         compare_optimum(g, c, out)
         if g["converged"] and c["converged"]:
             for side in ("measured", "model"):
-                _numbers(f"exp4.{g['id']}.{side}", g[side], c[side], out, EXP4_FLIGHT_REL, FLIGHT_ABS)
+                _exp4_flight(f"exp4.{g['id']}.{side}", g[side], c[side], out)
     return out
+
+
+FORCES, POWERS = ("Fv", "Fh"), ("P_rot", "P_flap", "P_total")
+
+
+def _exp4_flight(prefix: str, g: dict, c: dict, out: list) -> None:
+    """One side of a flight at the replay's own optimum, to EXP4_FLIGHT_REL of the flight's own scale."""
+    for k in sorted(set(g) | set(c)):
+        scale = abs(g.get("Fv", 0.0)) if k in FORCES else abs(g.get("P_total", 0.0)) if k in POWERS else 0.0
+        _numbers(f"{prefix}.{k}", g.get(k), c.get(k), out, EXP4_FLIGHT_REL, EXP4_FLIGHT_REL * scale)
 
 
 def compare_flights(golden_exp4: list, flown: dict) -> list:

@@ -21,7 +21,7 @@ def test_rotation_reference_is_the_periodic_steady_state_of_eq18(delta_t, phi_r)
     """Frequency-domain solution vs plain time integration of Eq. 18 from rest."""
     p = KinematicParams(delta_t=delta_t, phi_r_deg=phi_r, alpha_d_deg=30, alpha_u_deg=40)
     f, N = 2.0, 400
-    th, dth, _ = rotation_reference_grid(f, p, N)
+    th, dth, ddth = rotation_reference_grid(f, p, N)
 
     def rhs(t, y):
         F = math.radians(float(rotation_forcing_deg(f * t, p)))
@@ -32,6 +32,8 @@ def test_rotation_reference_is_the_periodic_steady_state_of_eq18(delta_t, phi_r)
     sol = solve_ivp(rhs, (0, cycles / f), [0, 0], t_eval=t_eval, rtol=1e-10, atol=1e-12, max_step=1 / (f * 2000))
     assert np.max(np.abs(sol.y[0] - th)) < 2e-5          # rad
     assert np.max(np.abs(sol.y[1] - dth)) < 2e-5 * 2 * math.pi * f * 40
+    acc = np.array([rhs(t, y)[1] for t, y in zip(sol.t, sol.y.T)])
+    assert np.max(np.abs(acc - ddth)) < 1e-4 * np.max(np.abs(acc))   # (a truncated series: 4e-4 to 1.4e-3)
 
 
 def test_forcing_is_in_degrees_and_sets_the_flip_duration():

@@ -17,6 +17,20 @@ def test_importing_mjflap_loads_no_native_library():
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+def _locked_mujoco() -> str:
+    import os
+    import re
+    lock = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "requirements", "test.lock")
+    with open(lock, encoding="utf-8") as fh:
+        return re.search(r"^mujoco==(\S+)", fh.read(), re.M).group(1)
+
+
+TESTED = mujoco_native.TESTED_MUJOCO[0] <= tuple(int(x) for x in mujoco.__version__.split(".")[:2]) \
+    <= mujoco_native.TESTED_MUJOCO[1]
+
+
+@pytest.mark.skipif(not TESTED, reason=f"mujoco {mujoco.__version__} is outside the compiled loop's tested releases: "
+                                       "the plain loop runs instead")
 def test_the_loaded_library_is_the_bindings_own():
     fns = mujoco_native.load()
     assert set(fns._fields) == {"mj_step1", "mj_step2", "mj_inverse"}
@@ -43,7 +57,10 @@ def test_a_release_outside_the_tested_range_is_refused_with_a_notice(monkeypatch
     assert "plain Python loop" in err[0]
 
 
-def test_the_installed_mujoco_is_in_the_tested_range():
+@pytest.mark.skipif(mujoco.__version__ != _locked_mujoco(),
+                    reason="not the lock's mujoco (CI's newest-versions stage): outside the tested releases the plain "
+                           "loop runs, after its notice")
+def test_the_locked_mujoco_runs_the_compiled_loop():
     assert mujoco_native.available(), "the lock's mujoco must be one the compiled loop was tested with"
 
 

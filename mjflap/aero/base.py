@@ -121,15 +121,18 @@ def kernel_coeffs(model: AeroModel, strips) -> np.ndarray:
     data = model.kernel_data(strips)
     if not (isinstance(data, np.ndarray) and data.dtype == np.float64 and data.ndim == 1
             and data.flags.c_contiguous):
+        got = (f"a {data.ndim}-D {data.dtype} array{'' if data.flags.c_contiguous else ', not C-contiguous'}"
+               if isinstance(data, np.ndarray) else f"a {type(data).__name__}")
         raise TypeError(f"aero model {model.name!r}: kernel_data() must return a 1-D C-contiguous float64 array, "
-                        f"not {type(data).__name__}")
+                        f"not {got}")
     return data
 
 
 def compiled_for(dispatcher, args: tuple):
     """The machine code of ``dispatcher`` (a ``numba.njit(cache=True)`` function) for ``args``, with
-    every numba-compiled argument typed as a first-class function (``KERNEL_TYPE`` for a kernel;
-    ``signature()`` for a ``numba.types.WrapperAddressProtocol``) rather than as that very function.
+    every numba-compiled argument typed as a first-class function rather than as that very function:
+    a numba dispatcher argument must be an aero kernel (it is typed ``KERNEL_TYPE``, and must compile
+    for ``KERNEL_SIGNATURE``), a ``numba.types.WrapperAddressProtocol`` gets its own ``signature()``.
     The code then holds no address of this process, so numba keeps it in its on-disk cache and a
     new process (a sweep worker, the next command) loads it instead of compiling it; a loop that
     takes a kernel as a plain argument would be compiled afresh in every process, for every kernel."""

@@ -35,11 +35,15 @@ BOUNDS_DEG = ((1.0, 90.0), (1e-3, 90.0 - 1e-3), (1e-3, 90.0 - 1e-3), (-30.0, 30.
 SCALE = np.array([90.0, 90.0, 90.0, 30.0])
 STARTS_DEG = ((80.0, 30.0, 30.0, 5.0), (60.0, 45.0, 30.0, 0.0), (45.0, 60.0, 20.0, -10.0))
 FD_STEP = 1e-5
-"""Step of the central differences, in the scaled variables x / SCALE (~1e-3 deg); one-sided at a bound.
-The evaluation is smooth to ~1e-15 relative, so the derivatives are good to ~1e-9 relative."""
+"""Step of the differences, in the scaled variables x / SCALE (~1e-3 deg). The evaluation is smooth
+to ~1e-15 relative, so central differences are good to ~1e-9 relative; at a bound the difference is
+one-sided, good to O(FD_STEP) (~1e-5) in the coordinate that sits there."""
 FTOL = 1e-12
 """SLSQP's goal for the cost's change between iterations (the cost is ~1e3-1e4 N^-2)."""
 MAXITER = 300
+TIE = 1e-10
+"""Relative cost difference under which two starts' optima count as the same (SLSQP converges the
+cost to ~1e-13)."""
 
 
 @dataclass(frozen=True)
@@ -161,9 +165,11 @@ def optimise_beta(evaluator: ModelEvaluator, beta_deg: float, starts=STARTS_DEG,
                                      "jac": lambda z: gradients(z)[1]}],
                        options={"maxiter": MAXITER, "ftol": tol})
         z = np.clip(res.x, lo, hi)
-        cand = (bool(res.success), -cost(metrics(z), w2_over_w1), res, z)
-        if best is None or (cand[0], cand[1]) > (best[0], best[1]):
-            best = cand
+        c = cost(metrics(z), w2_over_w1)
+        # A later start wins only by more than the precision SLSQP reaches (TIE): starts that found the
+        # same optimum are a tie, and the earlier one is kept, whatever the last digits of each say.
+        if best is None or (bool(res.success), -c) > (best[0], -best[1] * (1 - TIE)):
+            best = (bool(res.success), c, res, z)
     ok, _, res, z = best
     m = metrics(z)
     return Optimum(beta_deg=float(beta_deg), x_deg=tuple(float(v) for v in z * SCALE), cost=cost(m, w2_over_w1),
