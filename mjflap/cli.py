@@ -392,8 +392,6 @@ def _cmd_design(a):
                     beta_deg=a.beta, fix=fix, objective=a.objective, min_fv=a.min_fv, max_cycles=a.max_cycles,
                     carry_over=a.carry_over, verify_weight=a.verify_weight, elitist=a.elitist,
                     lab_config=_lab_config(a), directory=a.out, resume=a.resume, progress=stderr_progress())
-    if a.out is not None:
-        result.save(a.out)
     if a.rerun is not None:       # after --out: a recording failure never costs the search's files
         result.save_recording(a.rerun)
     if a.json:

@@ -43,6 +43,11 @@ def checkout_root() -> str | None:
     return _CHECKOUT_ROOT if MODELS_DIR == os.path.join(_CHECKOUT_ROOT, "models") else None
 
 
+def protected_folders() -> tuple:
+    """The shipped data's folders (models/, experiments/): read-only, wherever they live."""
+    return (MODELS_DIR, EXPERIMENTS_DIR)
+
+
 def model_file(*parts: str) -> str:
     """Path of a shipped model file, e.g. ``model_file("flapper", "wing.csv")``."""
     return os.path.join(MODELS_DIR, *parts)

@@ -285,3 +285,48 @@ def test_refusals_come_before_anything_flies(tmp_path, monkeypatch):
     monkeypatch.undo()
     with pytest.raises(SimulationError, match="the baseline"):
         design(budget=2, popsize=2, seed=1, fix=fix, max_cycles=3, **FAST_KW)
+
+
+def _hold_lock(folder):
+    """Another mjflap process holding ``folder``'s lock (as a running search does) until killed."""
+    import subprocess
+    import sys
+    code = ("import sys, time\nfrom mjflap.output.locking import folder_lock\n"
+            f"with folder_lock({str(folder)!r}):\n    print('held', flush=True)\n    time.sleep(60)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "held"
+    return proc
+
+
+def test_a_second_search_of_a_busy_folder_is_refused_at_once(tmp_path):
+    """design() holds its folder's lock for the whole search: a second search of the same folder (here
+    another process holding that lock) is refused before anything flies or is written."""
+    from mjflap.errors import OutputError
+    from mjflap.output.atomic import claim_dir
+    out = tmp_path / "d"
+    claim_dir(str(out), "design.json")
+    holder = _hold_lock(out)
+    try:
+        fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
+        with pytest.raises(OutputError, match="being written by another mjflap process"):
+            design(budget=2, popsize=2, seed=5, fix=fix, directory=str(out), **FAST_KW)
+        assert sorted(os.listdir(out)) == [".mjflap-output"]
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_design_writes_its_result_into_its_folder_and_a_resume_never_shortens_it(tmp_path, capsys):
+    fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
+    out = tmp_path / "d"
+    r = design(budget=4, popsize=2, seed=5, fix=fix, directory=str(out), **FAST_KW)
+    names = {"design.json", "history.csv", "design.png", "search.json", "evaluations"}
+    assert names <= set(os.listdir(out)) and len(os.listdir(out / "evaluations")) == len(r.evaluations) == 4
+    before = {n: (out / n).read_bytes() for n in ("design.json", "history.csv", "search.json")}
+    with pytest.raises(InputError, match=r"--budget 2 is smaller than the 4 of the search stored"):
+        design(budget=2, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)
+    assert {n: (out / n).read_bytes() for n in before} == before
+    longer = design(budget=6, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)
+    assert len(longer.evaluations) == 6 and json.loads((out / "search.json").read_text())["budget"] == 6
+    with pytest.raises(InputError, match="smaller than the 6"):
+        design(budget=4, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)

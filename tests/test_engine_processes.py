@@ -65,3 +65,30 @@ def test_a_killed_local_worker_stops_the_sweep_in_one_line_and_keeps_the_finishe
     assert 1 <= len(after) < 24 and not (out / "summary.json").exists(), sorted(after)
     assert all(after[f] == text for f, text in finished.items())       # finished points untouched
     assert all("measured" in json.loads(text) for text in after.values())
+
+
+def test_workers_of_a_driver_killed_while_they_start_do_not_outlive_it(tmp_path):
+    """SIGKILL of the driver while its pool's workers are still starting (importing, before their
+    initializer ran): they learn the driver's PID from it, not from getppid() once it is gone, so they
+    exit instead of living on under PID 1."""
+    import subprocess
+    import sys
+    import time
+
+    from sweep_helpers import ENV
+    from sweep_helpers import alive as _alive
+    cmd = [sys.executable, "-m", "mjflap", "experiment", "exp1", "--quick", "--workers", "2", "--out",
+           str(tmp_path / "r")]
+    proc = subprocess.Popen(cmd, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline, kids = time.time() + 60, set()
+    while time.time() < deadline and not kids:
+        kids = {k for k in _children(proc.pid) if "spawn_main" in _cmdline(k)}
+        time.sleep(0.01)
+    assert kids, "the pool's workers never started"
+    proc.kill()
+    proc.wait()
+    deadline = time.time() + 15
+    while _alive(kids) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not _alive(kids), f"workers outlived their killed driver: {sorted(_alive(kids))}"

@@ -168,14 +168,14 @@ def test_evaluate_accepts_whole_beats_of_uneven_length(tmp_path, capsys):
 
 def test_evaluate_takes_the_rotation_acceleration_from_the_logged_rate(tmp_path):
     from mjflap.lab.encoder_log import motion_from_log, read_encoder_log
-    # A logged rate twice the angle's derivative (e.g. a tachometer in other units): the
-    # acceleration must follow the logged rate, not the angle.
-    path = _sine_log(tmp_path / "log.csv", 4, header="t,theta_f,theta_r,dtheta_r",
-                     extra=lambda t, T: [2 * 0.5 * (2 * np.pi / T) * np.cos(2 * np.pi * t / T)])
-    motion, beats = motion_from_log(read_encoder_log(path), 0.0, path)
+    # A logged rate that is the angle's derivative plus a 3 % third harmonic (a rate sensor sees what
+    # the encoder's angle does not resolve): the acceleration must follow the logged rate, not the angle.
     w = 2 * np.pi / 0.4
+    path = _sine_log(tmp_path / "log.csv", 4, header="t,theta_f,theta_r,dtheta_r",
+                     extra=lambda t, T: [0.5 * w * (np.cos(w * t) + 0.03 * np.cos(3 * w * t))])
+    motion, beats = motion_from_log(read_encoder_log(path), 0.0, path)
     assert beats == 4
-    expect = -2 * 0.5 * w**2 * np.sin(w * motion.t)
+    expect = -0.5 * w**2 * (np.sin(w * motion.t) + 0.09 * np.sin(3 * w * motion.t))
     assert np.max(np.abs(motion.ddtheta_r - expect)) < 2e-3 * np.max(np.abs(expect))
 
 
@@ -280,7 +280,11 @@ class _FullDisk:
 
 def _fill_disk(monkeypatch):
     real_open, real_fdopen = open, os.fdopen
-    monkeypatch.setattr(atomic, "open", lambda *a, **k: _FullDisk(real_open(*a, **k)), raising=False)
+
+    def full_open(*a, **k):           # reads still work on a full disk; writes fail part-way
+        mode = a[1] if len(a) > 1 else k.get("mode", "r")
+        return _FullDisk(real_open(*a, **k)) if any(c in mode for c in "wax+") else real_open(*a, **k)
+    monkeypatch.setattr(atomic, "open", full_open, raising=False)
     monkeypatch.setattr(atomic.os, "fdopen", lambda *a, **k: _FullDisk(real_fdopen(*a, **k)))
 
 
@@ -747,7 +751,7 @@ def test_stale_temporaries_are_removed_on_the_next_write(tmp_path):
 
 def test_a_killed_recordings_temporary_is_removed(tmp_path, thorax_default):
     from mjflap.output.recorder import record_thorax, save, thorax_blueprint
-    stale = tmp_path / f".t.rrd.{DEAD_PID}.tmp"
+    stale = tmp_path / f".t.rrd.{DEAD_PID}.k1ll3d_x.tmp"
     stale.write_bytes(b"partial")
     save(str(tmp_path / "t.rrd"), lambda rec: record_thorax(thorax_default, rec), thorax_blueprint())
     assert sorted(os.listdir(tmp_path)) == ["t.rrd"]

@@ -115,6 +115,18 @@ def test_exp4_optimum_at_beta_0_converges():
     assert o.x_deg[0] > 85 and 0 < o.x_deg[3] < 20 and 15 < o.x_deg[1] < 35
 
 
+def test_exp4_cost_along_phi_r_is_smooth_at_the_scale_slsqp_steps():
+    """Along phi_r, where the paper kernel's own kink moves across the samples, the cost's central
+    second difference still shrinks with the step as a smooth function's does (well below the
+    1e-3 h J that one kink per step would give)."""
+    from mjflap.paper.optimise import cost
+    ev = ModelEvaluator()
+    x = np.array([70.0, 35.0, 30.0, 5.0])
+    for h in (1e-2, 1e-3):
+        c = [cost(ev(x + s * np.array([0, 0, 0, h]), 10.0)) for s in (-1, 0, 1)]
+        assert abs(c[0] - 2 * c[1] + c[2]) < 1e-3 * h * abs(c[1])
+
+
 def test_exp4_optimum_does_not_depend_on_where_slsqp_starts():
     """Started 1-1.5 deg apart, SLSQP reaches the same optimum at beta = 30 deg within the golden file's
     tolerances (the same cost to COST_REL, the same x to X_DEG): the optimum is a property of the
@@ -206,10 +218,10 @@ def test_exp4_flights_at_the_golden_optima_match_to_the_flight_tolerance():
 
 @pytest.mark.golden
 def test_the_golden_comparison_catches_small_changes():
-    """compare() finds a flight number moved by 1e-6 relative, a verdict flipped, a converged optimum's
-    cost or position moved just past its tolerance, and a non-converged optimum leaving its bound;
-    and nothing in the golden file compared with itself (which proves only that compare() accepts
-    equal inputs)."""
+    """compare() finds any flight number moved by 1e-6 relative (each one tried; only those too close to
+    zero for FLIGHT_ABS are not), an infinity, a verdict flipped, a converged optimum's cost or position
+    moved just past its tolerance, and a non-converged optimum leaving its bound; and nothing in the
+    golden file compared with itself (which proves only that compare() accepts equal inputs)."""
     import copy
     g = golden.load()
     assert golden.compare(g, copy.deepcopy(g)) == []
@@ -218,12 +230,25 @@ def test_the_golden_comparison_catches_small_changes():
         c = copy.deepcopy(g)
         edit(c)
         return golden.compare(g, c)
-    table = next(iter(g["flights"]))
-    pid = next(iter(g["flights"][table]))
-    for metric in ("CL", "P_rot"):
-        diffs = changed(lambda c, m=metric: c["flights"][table][pid]["measured"].update(
-            {m: c["flights"][table][pid]["measured"][m] * (1 + 1e-6)}))
-        assert len(diffs) == 1 and metric in diffs[0], diffs
+    caught = missed = 0
+    c = copy.deepcopy(g)
+    for table, points in c["flights"].items():             # every flight number, one at a time
+        for pid, sides in points.items():
+            for side, metrics in sides.items():
+                for metric, value in metrics.items():
+                    if value is None or abs(value) * 1e-6 <= golden.FLIGHT_ABS:
+                        missed += 1
+                        continue
+                    metrics[metric] = value * (1 + 1e-6)
+                    diffs = golden.compare(g, c)
+                    metrics[metric] = value
+                    assert len(diffs) == 1 and metric in diffs[0], (table, pid, side, metric, diffs)
+                    caught += 1
+    assert caught > 1000 and missed <= 0.01 * caught, (caught, missed)
+    c = copy.deepcopy(g)
+    some = next(iter(c["flights"]["exp1"].values()))["measured"]
+    some["CL"] = math.inf
+    assert golden.compare(g, c)                            # an infinity is never within a tolerance
     cid = next(iter(g["claims"]))
     assert len(changed(lambda c: c["claims"].update({cid: "made up"}))) == 1
     conv = next(r for r in g["exp4"] if r["converged"])
@@ -366,3 +391,20 @@ def test_against_marks_claim_by_claim_where_verdicts_differ(tmp_path, capsys):
     assert main(["experiment", "thorax", "--out", str(tmp_path / "b"), "--against", str(tmp_path / "none")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--against" in err[0] and not (tmp_path / "b").exists()
+
+
+@pytest.mark.parametrize("argv", [["experiment", "exp1", "--quick", "--physics", "vortex-lattice:M=0"],
+                                  ["experiment", "exp1", "--quick", "--model", "vortex-lattice:N=0"],
+                                  ["replay", "--quick", "--physics", "vortex-lattice:core=-1"],
+                                  ["replay", "--quick", "--model", "paper:M=4"],
+                                  ["experiment", "calibration", "--quick", "--physics", "vortex-lattice:edge=x"],
+                                  ["compare", "--physics", "paper,vortex-lattice:wake_step=0"]])
+def test_a_bad_model_spec_in_a_sweep_is_refused_before_anything_is_written(tmp_path, capsys, argv):
+    """A spec's options are judged when the command starts, not when its first point flies (which
+    left .mjflap-output, points/ and the thorax result behind)."""
+    from mjflap.cli import main
+    out = tmp_path / "r"
+    assert main([*argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and any(said in err[0] for said in ("allowed range", "takes no", "must be one of")), err
+    assert not out.exists()

@@ -59,7 +59,7 @@ def test_thorax_table_and_parameter_file(tmp_path, capsys):
     (["--omega-e", "-1"], "omega_e"),
     (["--jyz", "1e-5"], "jyz"),
     (["--steps-per-cycle", "10"], "steps_per_cycle"),
-    (["--physics", "warp-drive"], "physics = 'warp-drive' is unknown"),
+    (["--physics", "warp-drive"], "physics 'warp-drive': aero model 'warp-drive' is unknown"),
     (["--params", "/nonexistent.json"], "does not exist"),
     (["--max-cycles", "1"], "max_cycles"),
     (["--mu-r", "1"], "too large for the physics step"),

@@ -67,6 +67,20 @@ def parse_model_spec(name: str) -> tuple[str, dict]:
     return base, kw
 
 
+def check_model(name: str, what: str = "aero model") -> str:
+    """``name`` if it names a registered model with valid options (``get_model`` builds one, which
+    checks every option's range); else InputError, one line (prefixed by ``what`` unless it is the
+    default). For the checks made before any work: a bad spec in a sweep is refused before anything
+    flies or is written."""
+    try:
+        get_model(name)
+    except InputError as e:
+        if what == "aero model":
+            raise
+        raise InputError(f"{what} {name!r}: {e}") from None
+    return name
+
+
 def get_model(name: str) -> AeroModel:
     """A fresh instance of the model registered as ``name``. The vortex-lattice models take
     options after a colon, e.g. ``vortex-lattice:M=8,N=16,core=0.2,wake_step=0.25,wake_chords=24``
@@ -81,4 +95,4 @@ def get_model(name: str) -> AeroModel:
 
 __all__ = ["AeroModel", "WingWrench", "PaperModel", "SaneDickinsonModel", "WhitneyWoodModel", "MujocoFluidModel",
            "VortexLatticeModel",
-           "get_model", "model_names", "parse_model_spec"]
+           "check_model", "get_model", "model_names", "parse_model_spec"]

@@ -22,10 +22,12 @@ PARENT_POLL_S = 0.5
 """How often a worker without the Linux parent-death signal checks that its parent lives, s."""
 
 
-def tie_to_parent() -> None:
+def tie_to_parent(parent: int | None = None) -> None:
     """Make this (worker) process die with its parent: the Linux parent-death signal, and a
-    watcher thread for other systems (and for a parent already gone when this runs)."""
-    parent = os.getppid()
+    watcher thread for other systems. ``parent``: the PID of the process that started this one
+    (default: the current parent). Given by the driver, it also catches a driver killed before this
+    runs (a worker still importing): its parent is then already another process, and it exits now."""
+    parent = os.getppid() if parent is None else int(parent)
     try:
         import ctypes
         libc = ctypes.CDLL(None, use_errno=True)
@@ -33,6 +35,8 @@ def tie_to_parent() -> None:
         libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
     except (OSError, AttributeError):
         pass
+    if os.getppid() != parent:          # orphaned before the death signal was armed
+        os._exit(1)
 
     def watch():
         while True:
@@ -42,10 +46,10 @@ def tie_to_parent() -> None:
     threading.Thread(target=watch, name="mjflap-parent-watch", daemon=True).start()
 
 
-def _worker_init() -> None:
+def _worker_init(driver: int) -> None:
     # Ctrl-C reaches the whole process group; the driver answers it for everyone.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    tie_to_parent()
+    tie_to_parent(driver)
 
 
 class SigintIgnored:
@@ -80,6 +84,7 @@ class LocalEngine:
             return
         if self._pool is None:
             self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, initializer=_worker_init,
+                                                initargs=(os.getpid(),),
                                                 mp_context=multiprocessing.get_context("spawn"))
         with SigintIgnored():   # the pool spawns its processes inside submit()
             futures = {self._pool.submit(run_task, fly, t): t for t in tasks}

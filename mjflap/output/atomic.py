@@ -10,16 +10,22 @@ OutputError with one line and leaves nothing half-written.
 from __future__ import annotations
 
 import errno
+import json
 import os
+import re
 import shutil
 import tempfile
 import time
 
 from mjflap.errors import InputError, OutputError
+from mjflap.resources import PACKAGE_DIR, protected_folders
 
 STAMP = ".mjflap-output"
-"""Empty file that marks a folder as made by mjflap (so a later run may write into it again).
-Only this marker counts: a folder that merely holds a ``run.json`` is the user's."""
+"""File that marks a folder as made by mjflap (so a later run of the same command may write into it
+again); it holds ``{"made_for": MARKER}``, the result file of the command that made it (run.json,
+thorax.json, summary.json, ...), and no other command writes into that folder. Only this file counts:
+a folder that merely holds a ``run.json`` is the user's. (An empty one, of an older mjflap, is
+claimed by the next command that writes there.)"""
 STALE_AGE_S = 24 * 3600.0
 """s, age after which a temporary file is stale even when its writer's PID is alive (PIDs are
 reused, and a writer on another machine sharing the folder has a PID this one cannot see)."""
@@ -28,6 +34,52 @@ reused, and a writer on another machine sharing the folder has a PID this one ca
 def temp_prefix(name: str) -> str:
     """The temporary-name prefix for target ``name`` (a file or folder name): ``.NAME.PID.``."""
     return f".{name}.{os.getpid()}."
+
+
+_RANDOM = re.compile(r"[a-z0-9_]{8}")
+"""The random part ``tempfile.mkstemp`` and ``mkdtemp`` put in a name."""
+
+
+def stamp_text(marker: str) -> str:
+    """The content of STAMP for a folder made for ``marker`` (a command's result file)."""
+    return json.dumps({"made_for": marker}) + "\n"
+
+
+def folder_owner(path: str) -> str | None:
+    """The result file (``made_for``) the mjflap folder ``path`` was made for; None for a folder
+    without STAMP, or with an empty or unreadable one (an older mjflap's)."""
+    try:
+        with open(os.path.join(path, STAMP), encoding="utf-8") as fh:
+            made = json.loads(fh.read(4096) or "null")
+    except (OSError, ValueError):
+        return None
+    owner = made.get("made_for") if isinstance(made, dict) else None
+    return owner if isinstance(owner, str) else None
+
+
+def check_not_package(path: str, what: str, data_ok: bool = False) -> None:
+    """InputError unless ``path`` lies outside mjflap's own files (the package, its models and its
+    experiments): nothing mjflap does writes into the installed package, or into a checkout's data.
+    ``data_ok``: a regeneration command (``make harmonics``) may write a checkout's models/ (in an
+    installed wheel they lie inside the package and stay refused)."""
+    full = os.path.realpath(os.path.abspath(path))
+    for folder in (PACKAGE_DIR, *(() if data_ok else protected_folders())):
+        root = os.path.realpath(folder)
+        if full == root or full.startswith(root + os.sep):
+            raise InputError(f"{what} {path!r} lies inside mjflap's own files ({root}), which are read-only: "
+                             "choose a folder of your own")
+
+
+def check_no_links(path: str, what: str = "--out") -> None:
+    """InputError if the existing mjflap folder ``path`` holds a symbolic link anywhere in its tree:
+    a write through it would land outside the folder (mjflap never makes links)."""
+    for folder, dirs, files in os.walk(path):
+        for name in dirs + files:
+            p = os.path.join(folder, name)
+            if os.path.islink(p):
+                raise InputError(f"{what} {path!r} holds a symbolic link, {os.path.relpath(p, path)!r} -> "
+                                 f"{os.readlink(p)!r}: mjflap writes only inside its own folders and never through "
+                                 "a link; remove it or choose another folder")
 
 
 def _pid_alive(pid: int) -> bool:
@@ -56,12 +108,18 @@ def remove_stale(folder: str, name: str) -> list:
         if not (e.startswith(start) and e.endswith(".tmp")):
             continue
         middle = e[len(start):-len(".tmp")].split(".")
-        pid = int(middle[0]) if middle and middle[0].isdigit() and len(middle) <= 2 else None
         p = os.path.join(folder, e)
         try:
-            age = now - os.lstat(p).st_mtime
+            st = os.lstat(p)
         except OSError:
             continue
+        if len(middle) == 2 and middle[0].isdigit() and _RANDOM.fullmatch(middle[1]):
+            pid = int(middle[0])                     # .NAME.PID.XXXXXXXX.tmp
+        elif len(middle) == 1 and _RANDOM.fullmatch(middle[0]):
+            pid = None                               # an older mjflap's .NAME.XXXXXXXX.tmp: by age alone
+        else:
+            continue
+        age = now - st.st_mtime
         if pid == os.getpid():
             continue
         if (pid is not None and not _pid_alive(pid)) or age > STALE_AGE_S:
@@ -150,10 +208,12 @@ def check_out_dir(path: str, marker: str = "", names=()) -> str:
     folder can really be created), empty, or one that mjflap made (holding STAMP). Any other
     existing folder is refused, so a typo in ``--out`` can never overwrite a user's files; so is
     a dangling symlink. ``names``: the files that will be written into it (each is probed with
-    the temporary name it will get). ``marker`` is kept for the callers' symmetry with
-    write_dir; it no longer marks a folder as mjflap's."""
+    the temporary name it will get). ``marker``: the command's result file; a folder that mjflap
+    made for another command's (STAMP's ``made_for``) is refused, so commands never mix their
+    results. A folder inside mjflap's own files, and one holding a symbolic link, are refused too."""
     if not path:
         raise InputError("--out '' is empty; give a folder name")
+    check_not_package(path, "--out")
     path = os.path.abspath(path)
     names = [n for n in names] or ([marker] if marker else [])
     if os.path.islink(path) and not os.path.exists(path):
@@ -168,6 +228,12 @@ def check_out_dir(path: str, marker: str = "", names=()) -> str:
         if entries and not os.path.isfile(os.path.join(path, STAMP)):
             raise InputError(f"--out {path!r} is a non-empty folder that mjflap did not make (no {STAMP} marker); "
                              "refusing to write into it")
+        owner = folder_owner(path) if entries else None
+        if marker and owner is not None and owner != marker:
+            raise InputError(f"--out {path!r} holds another command's results (it was made for {owner}; this "
+                             f"command writes {marker}): commands never write into each other's folders; choose "
+                             "another --out")
+        check_no_links(path)
         for n in names + [STAMP]:
             _probe(path, n, "--out", path, inside=None)
         return path
@@ -187,13 +253,15 @@ def check_out_dir(path: str, marker: str = "", names=()) -> str:
     return path
 
 
-def check_out_file(path: str, what: str) -> str:
+def check_out_file(path: str, what: str, data_ok: bool = False) -> str:
     """Validate a file output target (``what``: the flag or function, for the message) before any
     work is done; return its absolute path. Its folder (or, for folders ``write_text`` will make,
     their first existing ancestor) is probed with the temporary name ``write_text`` will use, so a
-    read-only folder or a name too long for its temporary is refused up front (InputError)."""
+    read-only folder or a name too long for its temporary is refused up front (InputError), and so
+    is a target inside mjflap's own files (``check_not_package``; ``data_ok`` as there)."""
     if not path:
         raise InputError(f"{what} '' is empty; give a file name")
+    check_not_package(path, what, data_ok)
     full = os.path.abspath(path)
     if os.path.isdir(full):
         raise InputError(f"{what} {path!r} is a folder, not a file")
@@ -235,7 +303,7 @@ def write_dir(path: str, files: dict, marker: str) -> str:
             remove_stale(parent, os.path.basename(path))
             tmp = tempfile.mkdtemp(dir=parent, prefix=temp_prefix(os.path.basename(path)), suffix=".tmp")
             for name in names + [STAMP]:
-                content = files.get(name, "")
+                content = stamp_text(marker) if name == STAMP else files[name]
                 os.makedirs(os.path.dirname(os.path.join(tmp, name)), exist_ok=True)
                 with open(os.path.join(tmp, name), "wb" if isinstance(content, bytes) else "w",
                           encoding=None if isinstance(content, bytes) else "utf-8") as fh:
@@ -253,15 +321,13 @@ def write_dir(path: str, files: dict, marker: str) -> str:
                 shutil.rmtree(tmp, ignore_errors=True)
             raise
     with folder_lock(path, wait_s=WRITE_WAIT_S):
-        if not os.path.isfile(os.path.join(path, STAMP)) and os.listdir(path):
-            raise InputError(f"--out {path!r} is a non-empty folder that mjflap did not make; "
-                             "refusing to write into it")
+        check_out_dir(path, marker, names=list(files))     # again under the lock: another writer may have been first
         remove_stale(os.path.dirname(path), os.path.basename(path))
         marker_path = os.path.join(path, marker)
         temps = []
         try:
             # the stamp first, so nothing that can fail sits between the marker's removal and the renames
-            for name, content in [(STAMP, "")] + [(n, files[n]) for n in names]:
+            for name, content in [(STAMP, stamp_text(marker))] + [(n, files[n]) for n in names]:
                 temps.append((_temporary_copy(os.path.join(path, name), content), name))
         except BaseException:
             for tmp, _ in temps:
@@ -311,3 +377,11 @@ class SavedAsFolder:
                 too long; nothing was half-written.
         """
         return write_dir(directory, self.files(), marker=self.MARKER)
+
+
+def claim_dir(path: str, marker: str) -> None:
+    """Make the checked output folder ``path`` (``check_out_dir``) an mjflap folder made for
+    ``marker``, for a command that writes into it as it goes (a replay, a compare, a design search):
+    the folder is created if new and STAMP written, before the first result lands there."""
+    os.makedirs(path, exist_ok=True)
+    write_text(os.path.join(path, STAMP), stamp_text(marker))

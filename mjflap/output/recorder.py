@@ -52,7 +52,7 @@ from scipy.spatial.transform import Rotation
 from mjflap.errors import InputError, OutputError, UnavailableError
 from mjflap.geometry.frames import rot_y, wing_to_world
 from mjflap.input_files import check_input_file
-from mjflap.output.atomic import remove_stale
+from mjflap.output.atomic import remove_stale, temp_prefix
 from mjflap.output.versions import versions
 
 APP_ID = "mjflap"
@@ -113,8 +113,13 @@ def check_rrd_path(path: str) -> str:
 
 
 def _temporary_name(final: str) -> str:
+    """``.NAME.PID.XXXXXXXX.tmp`` beside ``final``, the pattern of every mjflap temporary
+    (``atomic.remove_stale``); a fresh random part at each call."""
+    import secrets
+    import string
     folder, name = os.path.split(final)
-    return os.path.join(folder, f".{name}.{os.getpid()}.tmp")
+    letters = string.ascii_lowercase + string.digits + "_"
+    return os.path.join(folder, f"{temp_prefix(name)}{''.join(secrets.choice(letters) for _ in range(8))}.tmp")
 
 
 def open_recording(path: str) -> rr.RecordingStream:

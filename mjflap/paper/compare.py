@@ -15,14 +15,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from mjflap.aero import model_names
+from mjflap.aero import check_model, model_names
 from mjflap.engine.sweep import EngineConfig, check_engine, finished_points, open_engine, run_points
 from mjflap.errors import InputError
 from mjflap.geometry.kinematics import KinematicParams
 from mjflap.geometry.wing import load_planform
 from mjflap.lab.imperfections import point_seed
 from mjflap.lab.runner import RunConfig
-from mjflap.output.atomic import STAMP, SavedAsFolder, check_out_dir, write_text
+from mjflap.output.atomic import SavedAsFolder, check_out_dir, claim_dir
 from mjflap.output.versions import versions
 from mjflap.paper.calibration import CALIBRATION_ALPHAS_DEG, Beat, identify
 from mjflap.paper.points import check_point_lab, fly_point, lab_task
@@ -151,8 +151,7 @@ def compare_models(physics: Sequence[str] | None = None, *, model: str = "paper"
         raise InputError(f"cycles = {cycles!r} is outside the allowed range [1, 100]")
     names = tuple(physics) if physics else tuple(model_names())
     for n in names + (model,):
-        if n.partition(":")[0] not in model_names():
-            raise InputError(f"aero model {n!r} is unknown; choose from {', '.join(model_names())}")
+        check_model(n)
     engine = check_engine(engine, workers)
     base = RunConfig()
     cases = [("nominal", KinematicParams())] + [
@@ -199,8 +198,7 @@ def _fly_into(out: str, tasks: list, resume: bool, progress, engine, notice) -> 
     out = check_out_dir(out, COMPARE_MARKER)
     directory = os.path.join(out, POINTS_DIR)
     finished_points(tasks, directory, resume=resume, check=check_point_lab)    # every refusal before any write
-    os.makedirs(out, exist_ok=True)
-    write_text(os.path.join(out, STAMP), "")       # an mjflap folder from now on (resume may write into it)
+    claim_dir(out, COMPARE_MARKER)       # an mjflap folder from now on (resume may write into it)
     with folder_lock(out, wait_s=0.0), open_engine(engine, notice=notice) as eng:
         return run_points(tasks, directory, fly_point, resume=resume, progress=progress, label="compare",
                           check=check_point_lab, engine=eng)

@@ -74,7 +74,7 @@ from mjflap.engine.sweep import check_engine, open_engine, run_points
 from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.wing import AIR_DENSITY
 from mjflap.lab.sensor import MEASURABLE_DELTA_T_MAX
-from mjflap.output.atomic import STAMP, check_out_dir, write_dir, write_text
+from mjflap.output.atomic import check_out_dir, claim_dir, write_dir, write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
 from mjflap.thorax.params import PARAMETER_UNITS, ThoraxParams
 from mjflap.thorax.steady_state import NO_AERO, simulate_thorax
@@ -625,12 +625,18 @@ def _search_config(*, budget, popsize, seed, physics, beta_deg, objective, min_f
 
 def _check_same_search(stored: dict, config: dict, directory: str, skip=()) -> None:
     """InputError (one line) unless the stored search has these settings. The budget may grow on
-    resume: the generations before it are the same search."""
+    resume (the generations before it are the same search), never shrink: a resume continues a
+    search and never drops evaluations it holds."""
     ignore = {"budget", "versions", *skip}
     diff = sorted(k for k in {*config, *stored} if k not in ignore and stored.get(k) != config.get(k))
     if diff:
         raise InputError(f"{directory!r} holds a search with other settings ({', '.join(diff)}); resume with the "
                          "same settings or use another --out")
+    held = stored.get("budget")
+    if isinstance(held, int) and config["budget"] < held:
+        raise InputError(f"--budget {config['budget']} is smaller than the {held} of the search stored in "
+                         f"{directory!r}: a resume continues a search, it never shortens one; give --budget {held} or "
+                         "more, or another --out")
 
 
 def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, workers: int | None = None,
@@ -669,8 +675,12 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
             default the honest lab: the lab file's CAD belief, the tare, F/T offset, drift and noise).
             It never changes the search; design.json's ``config.flapper_lab`` and
             ``flapper_check.lab`` say which lab it was.
-        directory: where every evaluation is written (DIR/evaluations/gGGGG-KK.json) with the
-            search's settings (DIR/search.json); default a temporary folder, removed afterwards.
+        directory: the search's folder: every evaluation is written there as it finishes
+            (DIR/evaluations/gGGGG-KK.json) with the search's settings (DIR/search.json), and the
+            result (``DesignResult.save``: design.json, history.csv, design.png) at the end. The
+            folder is claimed for the search (``.mjflap-output``, made for design.json) and locked
+            for the whole run: a second search of it is refused at once (one line), and a refused
+            search leaves no folder behind. Default: a temporary folder, removed afterwards.
         resume: continue the search stored in ``directory``.
         progress: ``progress(generation, generations, done, popsize, best_text, finished=False)``
             after each evaluation of a generation (0-based), and with ``finished=True`` once the
@@ -687,9 +697,37 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
     Raises:
         InputError: a setting outside its range; ``directory`` holds a search and ``resume`` is
             off, or holds one of other settings, of another mjflap version, or evaluations that
-            do not belong to it.
+            do not belong to it; ``resume`` with a smaller ``budget`` than the stored search's.
+        OutputError: another mjflap process is writing ``directory``, or a write failed.
         SimulationError: the baseline or a flapper check diverges.
     """
+    settings = {k: v for k, v in locals().items() if k != "directory"}    # first: the arguments only
+    if directory is None:
+        return _search(directory=None, **settings)
+    from mjflap.output.locking import folder_lock
+    path = check_out_dir(directory, MARKER)
+    created = not os.path.isdir(path)
+    os.makedirs(path, exist_ok=True)
+    try:
+        with folder_lock(path, wait_s=0.0):
+            result = _search(directory=path, **settings)
+            result.save(path)
+            return result
+    except BaseException:
+        if created and os.path.isdir(path) and not os.listdir(path):
+            os.rmdir(path)              # refused or failed before writing anything: leave no empty folder
+        raise
+
+
+def _search(*, budget: int = 200, popsize: int | None = None, seed: int = 1, workers: int | None = None,
+           physics: str = "paper", beta_deg: float = 0.0, fix: dict | None = None, objective: str = "cost",
+           min_fv: float | str | None = "baseline", carry_over: float | None = CARRY_OVER_TOLERANCE,
+           verify_weight: float | None = VERIFY_WEIGHT, elitist: bool = ELITIST, sigma0: float = SIGMA0,
+           base: ThoraxParams | None = None,
+           max_cycles: int = DESIGN_MAX_CYCLES, lab_config: dict | None = None, directory: str | None = None,
+           resume: bool = False, progress=None, check_flapper: bool = True, exp4: bool = True,
+           engine=None, notice=None) -> DesignResult:
+    """``design`` itself, into ``directory`` as given (``design`` claims and locks it)."""
     import cma
     t0 = time.perf_counter()
     if isinstance(budget, bool) or not isinstance(budget, int) or not 1 <= budget <= 100000:
@@ -715,9 +753,9 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
         require_range("carry_over", carry_over, 0.0, 1.0, lo_open=True)
     if verify_weight is not None:
         require_range("verify_weight", verify_weight, 0.0, 1e6)
-    from mjflap.aero import model_names
-    if physics != NO_AERO and physics.partition(":")[0] not in model_names():
-        raise InputError(f"physics = {physics!r} is unknown; choose one of {', '.join(model_names())} or {NO_AERO}")
+    from mjflap.aero import check_model
+    if physics != NO_AERO:
+        check_model(physics, "physics")
     from mjflap.paper.points import lab_task
     flapper_lab = lab_task(lab_config)      # validates the lab keywords before any work
     engine = check_engine(engine, workers)  # and the engine (Dask installed where asked for)
@@ -768,9 +806,11 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
     search_path = os.path.join(directory, SEARCH_FILE)
     if stored is not None:
         _check_same_search(stored, config, directory)
+        if config["budget"] > stored.get("budget", 0):      # a longer search from here on
+            write_text(search_path, json.dumps({**config, "versions": versions()}, indent=2) + "\n")
     else:
         if not own_tmp:
-            write_text(os.path.join(directory, STAMP), "")   # marks the folder as mjflap's for save()
+            claim_dir(directory, MARKER)   # marks the folder as mjflap's design folder
         write_text(search_path, json.dumps({**config, "versions": versions()}, indent=2) + "\n")
 
     rng = np.random.default_rng(seed)

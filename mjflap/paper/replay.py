@@ -18,12 +18,12 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from mjflap.aero import model_names
+from mjflap.aero import check_model, model_names
 from mjflap.engine.sweep import EngineConfig, check_engine, check_workers, open_engine, results_in_order, run_points
 from mjflap.errors import InputError
 from mjflap.geometry.wing import AIR_DENSITY, DEFAULT_STRIPS, load_planform
 from mjflap.lab.imperfections import point_seed
-from mjflap.output.atomic import STAMP, check_out_dir, write_text
+from mjflap.output.atomic import check_out_dir, claim_dir, write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
 from mjflap.paper import claims as claims_mod
 from mjflap.paper import lab_budget
@@ -331,8 +331,7 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
         SimulationError: a flight diverged.
     """
     for n in (physics, model):
-        if n.partition(":")[0] not in model_names():
-            raise InputError(f"aero model {n!r} is unknown; choose one of {', '.join(model_names())}")
+        check_model(n)
     exps = [load_experiment(n, quick=quick) for n in names]
     check_workers(workers)
     engine = check_engine(engine, workers)
@@ -355,8 +354,7 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
             raise InputError(f"--out {out!r} already holds finished {', '.join(again)}; use --resume to rebuild "
                              "their outputs from the finished points, or choose another folder")
     _preflight(exps, out, physics, model, resume, lab_config)      # every refusal before any work or write
-    os.makedirs(out, exist_ok=True)
-    write_text(os.path.join(out, STAMP), "")      # an mjflap folder from now on (resume may write into it)
+    claim_dir(out, MARKER)      # an mjflap folder from now on (resume may write into it)
     context, timings = {}, {}
     with open_engine(engine, notice=notice) as eng:    # one pool or cluster for every experiment
         for exp in exps:
@@ -493,8 +491,7 @@ def replay_lock(names, out, *, physics, model, workers, resume, quick, lab_confi
     refusals that need no lock have passed (run_experiments checks them again under the lock)."""
     from mjflap.output.locking import folder_lock
     for n in (physics, model):
-        if n.partition(":")[0] not in model_names():
-            raise InputError(f"aero model {n!r} is unknown; choose one of {', '.join(model_names())}")
+        check_model(n)
     exps = [load_experiment(n, quick=quick) for n in names]
     check_workers(workers)
     check_engine(engine, workers)

@@ -20,7 +20,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from mjflap.aero import WingWrench, get_model, model_names
+from mjflap.aero import WingWrench, check_model, get_model
 from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.kinematic_fit import (
     FlapHarmonics,
@@ -42,7 +42,7 @@ from mjflap.geometry.wing import (
 from mjflap.lab import analysis
 from mjflap.output.atomic import SavedAsFolder, check_out_file, csv_text, write_text
 from mjflap.output.versions import versions
-from mjflap.resources import MODELS_DIR, PACKAGE_DIR, checkout_root
+from mjflap.resources import checkout_root
 from mjflap.thorax.params import PARAMETER_UNITS, ThoraxParams
 from mjflap.thorax.rig import ThoraxRecording, ThoraxRig
 
@@ -271,8 +271,8 @@ def simulate_thorax(params: ThoraxParams | None = None, *, physics: str = "paper
         raise InputError(f"max_cycles = {max_cycles!r} is outside the allowed range [2, 10000]")
     if isinstance(wake_frames, bool) or not isinstance(wake_frames, int) or not 0 <= wake_frames <= 1000:
         raise InputError(f"wake_frames = {wake_frames!r} is outside the allowed range [0, 1000] (an integer, per beat)")
-    if physics != NO_AERO and physics.partition(":")[0] not in model_names():
-        raise InputError(f"physics = {physics!r} is unknown; choose one of {', '.join(model_names())} or {NO_AERO}")
+    if physics != NO_AERO:
+        check_model(physics, "physics")
     aero = None if physics == NO_AERO else get_model(physics)
     window = STATEFUL_WINDOW_BEATS if aero is not None and aero.stateful else 1
     if tolerance_deg is None:
@@ -407,11 +407,8 @@ def check_harmonics_path(path: str) -> str:
         InputError: ``path`` lies inside the installed package's data (read-only by contract), is a
             folder, or cannot be written (probed with the temporary name ``write_text`` uses).
     """
-    full = os.path.abspath(path)
-    if checkout_root() is None and any(os.path.commonpath([full, d]) == d for d in (PACKAGE_DIR, MODELS_DIR)):
-        raise InputError(f"--write-harmonics {path!r} lies inside the installed mjflap package, which is read-only; "
-                         "write it elsewhere and pass it to KinematicParams(harmonics=load_harmonics(FILE))")
-    return check_out_file(full, "--write-harmonics")
+    # A checkout's models/ may be regenerated (make harmonics); an installed wheel's never.
+    return check_out_file(os.path.abspath(path), "--write-harmonics", data_ok=checkout_root() is not None)
 
 
 def write_harmonics(result: ThoraxResult, path: str) -> str:
