@@ -135,7 +135,7 @@ def test_a_task_needs_no_file_of_the_drivers(tmp_path):
     from mjflap.paper.points import lab_task
     lab_dir = tmp_path / "mylab"
     lab_dir.mkdir()
-    text = open(DEFAULT_LAB, encoding="utf-8").read().replace("2.369e-4", "2.5e-4")   # a lab of its own
+    text = open(DEFAULT_LAB, encoding="utf-8").read().replace("2.3107e-4", "2.3e-4")   # a lab of its own
     (lab_dir / "lab.json").write_text(text)
     shutil.copy(os.path.join(os.path.dirname(DEFAULT_LAB), "wing.csv"), lab_dir / "wing.csv")
     tasks = [{**t, **lab_task({"lab": str(lab_dir / "lab.json")})} for t in _tasks(1)]

@@ -27,7 +27,7 @@ def test_the_default_lab_believes_cad_not_the_truth_and_its_tare_recovers_mass_a
     assert t["com_error_norm_m"] < 0.3e-3                    # and 0.3 mm
     assert d["mass_properties"]["mass_kg"] == t["mass_kg"]   # the identified values replace CAD ...
     assert np.allclose(d["mass_properties"]["inertia_about_B_kg_m2"], d["cad"]["inertia_about_B_kg_m2"])  # not I
-    assert d["inertia_error"] == pytest.approx([0.05, -0.05, 0.03], abs=2e-3)
+    assert d["inertia_error"] == pytest.approx([0.024, -0.05, 0.03], abs=2e-3)
     # the offset the tare removed is the sensor's own, to within its drift and noise
     est, b0 = np.array(d["bias_estimate"]), np.array(d["ft_bias"]["b0"])
     assert np.all(np.abs(est - b0) < 2 * imperfections.RESOLUTION)
@@ -189,3 +189,52 @@ def test_the_run_reports_forcing_and_measured_flip_phase(nominal_run):
 def test_mass_properties_dict_is_about_b(nominal_run):
     d = mass_properties_dict(nominal_run.lab.truth)
     assert np.allclose(d["inertia_about_B_kg_m2"], nominal_run.lab.truth.inertia_about_origin())
+
+
+def _lab_file(tmp_path, **wing):
+    """The default lab file with some of its wing's values replaced, its planform beside it."""
+    import json as _json
+    import shutil
+
+    from mjflap.lab.belief import DEFAULT_LAB
+    d = _json.load(open(DEFAULT_LAB, encoding="utf-8"))
+    d["wing"].update(wing)
+    shutil.copy(os.path.join(os.path.dirname(DEFAULT_LAB), "wing.csv"), tmp_path / "wing.csv")
+    (tmp_path / "lab.json").write_text(_json.dumps(d))
+    return str(tmp_path / "lab.json")
+
+
+@pytest.mark.parametrize("wing, said", [
+    ({"inertia_about_B_kg_m2": [[1e300, 0, 0], [0, 1e300, 0], [0, 0, 1e300]]}, "more than the"),
+    ({"inertia_about_B_kg_m2": [[1.0, 0, 0], [0, 1e-3, 0], [0, 0, 1e-3]]}, "triangle inequality"),
+    ({"inertia_about_B_kg_m2": [[1.0, 0, 0], [0, 1e-6, 0], [0, 0, 1e-6]]}, "principal moment"),
+    ({"inertia_about_B_kg_m2": [[2.369e-4, 0, 0], [0, 1.602e-5, 4.3e-5], [0, 4.3e-5, 2.151e-4]]},
+     "triangle inequality"),                       # this package's own CAD file before it was made physical
+    ({"inertia_about_B_kg_m2": [[2e-4, 0, 0], [0, 1e-5, 5e-5], [0, 4e-5, 2e-4]]}, "symmetric"),
+    ({"inertia_about_B_kg_m2": [[-2e-4, 0, 0], [0, -1e-5, 0], [0, 0, -2e-4]]}, "principal moment"),
+    ({"com_m": [1e300, 0.1, -0.03]}, "lies outside the wing"),
+    ({"com_m": [0.0, 0.5, -0.03]}, "lies outside the wing"),
+    ({"mass_kg": "0.01236"}, "not JSON numbers"),
+    ({"mass_kg": True}, "not JSON numbers"),
+    ({"com_m": ["0", 0.1, -0.03]}, "not JSON numbers"),
+    ({"mass_kg": 1e3}, "allowed range (0, 10] kg"),
+])
+def test_a_lab_file_with_unphysical_mass_properties_is_refused_before_flying(tmp_path, capsys, wing, said):
+    from mjflap.cli import main
+    lab = _lab_file(tmp_path, **wing)
+    assert main(["run", "--lab", lab, "--cycles", "1", "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and said in err[0] and len(err[0]) < 400, err
+    assert not (tmp_path / "r").exists()
+
+
+def test_the_shipped_lab_and_a_lamina_on_the_triangle_bound_are_physical():
+    """The default CAD belief is a possible body; so is the truth, a lamina whose normal moment equals
+    the sum of the other two (the bound itself)."""
+    from mjflap.geometry.wing import load_planform
+    from mjflap.lab.belief import check_physical, load_lab
+    from mjflap.lab.rig import FlapperRig
+    lab = load_lab()
+    truth = FlapperRig().wing_mass_properties()
+    for m in (lab.cad, truth):
+        check_physical(m.mass, m.com, m.inertia_about_origin(), load_planform(), "test")

@@ -79,14 +79,62 @@ class LabBelief:
         return from_origin(mass, com, scale @ about_origin(new) @ scale)
 
 
+TRIANGLE_TOLERANCE = 1e-3
+"""Relative slack of the triangle inequality on the principal moments: a thin wing lies on its
+bound (I_xx = I_yy + I_zz), and a file's rounded digits may cross it by that much."""
+
+
+def _numbers(v) -> bool:
+    """Whether ``v`` is a JSON number or a nest of lists of them (strings and booleans are not)."""
+    if isinstance(v, list):
+        return all(_numbers(x) for x in v)
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
 def _vector(d, key, shape, path):
+    if key not in d or not _numbers(d[key]):
+        raise InputError(f"lab file {path!r}: wing.{key} is missing or not JSON numbers")
     try:
         v = np.array(d[key], dtype=float)
-    except (KeyError, TypeError, ValueError):
-        raise InputError(f"lab file {path!r}: wing.{key} is missing or not numbers") from None
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(f"lab file {path!r}: wing.{key} is not numbers of shape {shape}") from None
     if v.shape != shape or not np.all(np.isfinite(v)):
         raise InputError(f"lab file {path!r}: wing.{key} must be finite numbers of shape {shape}")
     return v
+
+
+def check_physical(mass: float, com, inertia_B, table: Planform, where: str) -> None:
+    """InputError (one line) unless mass (kg), COM (3,) m and inertia about B (3, 3) kg m^2, wing
+    frame, can be those of a real wing on ``table``: the COM within the planform's bounding box
+    grown by half its span on every side; the inertia about the COM symmetric with positive
+    principal moments that obey the triangle inequality (each at most the sum of the other two,
+    within TRIANGLE_TOLERANCE), and none above what the mass could have at the box's farthest
+    corner."""
+    com = np.asarray(com, dtype=float)
+    span = float(np.max(table.r) - np.min(table.r))
+    grow = 0.5 * span
+    lo = np.array([-grow, float(np.min(table.r)) - grow, -float(np.max(table.c)) - grow])
+    hi = np.array([grow, float(np.max(table.r)) + grow, grow])
+    if np.any(com < lo) or np.any(com > hi):
+        raise InputError(f"{where}: com_m = [{', '.join(f'{v:.4g}' for v in com)}] m lies outside the wing: it must be "
+                         f"within x [{lo[0]:.4g}, {hi[0]:.4g}], y [{lo[1]:.4g}, {hi[1]:.4g}], "
+                         f"z [{lo[2]:.4g}, {hi[2]:.4g}] m (the planform's box grown by half its span)")
+    I_B = np.asarray(inertia_B, dtype=float)
+    if not np.allclose(I_B, I_B.T, rtol=1e-9, atol=0.0):
+        raise InputError(f"{where}: inertia_about_B_kg_m2 must be symmetric")
+    I_c = I_B - mass * (np.dot(com, com) * np.eye(3) - np.outer(com, com))
+    moments = np.linalg.eigvalsh(0.5 * (I_c + I_c.T))
+    most = mass * float(np.sum(np.maximum(np.abs(lo), np.abs(hi)) ** 2))
+    if moments[0] <= 0:
+        raise InputError(f"{where}: the inertia about the COM has a principal moment {moments[0]:.4g} kg m^2; "
+                         "a real body's are all positive")
+    if moments[2] > (moments[0] + moments[1]) * (1 + TRIANGLE_TOLERANCE):
+        raise InputError(f"{where}: the principal moments about the COM, {', '.join(f'{v:.4g}' for v in moments)} "
+                         "kg m^2, break the triangle inequality (the largest must be at most the sum of the other "
+                         f"two, within {100 * TRIANGLE_TOLERANCE:g} %): no real body has them")
+    if moments[2] > most:
+        raise InputError(f"{where}: the largest principal moment about the COM, {moments[2]:.4g} kg m^2, is more than "
+                         f"the {mass:g} kg mass could have within the wing's box ({most:.4g} kg m^2)")
 
 
 def load_lab(path=DEFAULT_LAB) -> LabBelief:
@@ -103,12 +151,15 @@ def _read_lab(path):
     # The same rules as every input file (mjflap/input_files.py): a folder or device named as
     # such, UTF-8 with or without a BOM, duplicate keys and absurd nesting refused in one line.
     d = read_json_object(path, "lab file")
-    wing = _wing(d, path)
+    if not isinstance(d, dict) or not isinstance(d.get("wing"), dict):
+        raise InputError(f"lab file {path!r} must be a JSON object with a 'wing' object")
     planform = d.get("planform", "wing.csv")
     if not isinstance(planform, str) or not planform:
         raise InputError(f"lab file {path!r}: planform must be the name of a planform table")
     planform = planform if os.path.isabs(planform) else os.path.join(os.path.dirname(os.path.abspath(path)), planform)
+    wing = _wing(d, path)
     table = load_planform(planform)      # its planform read now (InputError), not after a flight
+    check_physical(float(wing[0]), wing[1], wing[2], table, f"lab file {path!r}: wing")
     return d, wing, planform, table
 
 
@@ -117,12 +168,10 @@ def _wing(d, path):
         raise InputError(f"lab file {path!r} must be a JSON object with a 'wing' object")
     w = d["wing"]
     mass = _vector(w, "mass_kg", (), path)
-    if not 0 < float(mass) < 10:
-        raise InputError(f"lab file {path!r}: wing.mass_kg = {float(mass):g} is outside the allowed range (0, 10) kg")
+    if not 0 < float(mass) <= 10:
+        raise InputError(f"lab file {path!r}: wing.mass_kg = {float(mass):g} is outside the allowed range (0, 10] kg")
     com = _vector(w, "com_m", (3,), path)
     I_B = _vector(w, "inertia_about_B_kg_m2", (3, 3), path)
-    if not np.allclose(I_B, I_B.T) or np.min(np.linalg.eigvalsh(0.5 * (I_B + I_B.T))) <= 0:
-        raise InputError(f"lab file {path!r}: wing.inertia_about_B_kg_m2 must be symmetric positive definite")
     return mass, com, I_B
 
 
@@ -144,10 +193,11 @@ def content_label(d: dict) -> str:
 
 def _lab_from_content(d: dict) -> LabBelief:
     label = content_label(d)
-    mass, com, I_B = _wing(d, label)
     p = d.get("planform")
     if not isinstance(p, dict):
         raise InputError(f"lab file {label!r}: planform must be a table {{r, c}}")
+    mass, com, I_B = _wing(d, label)
     table = planform_from_table(p.get("r"), p.get("c"), f"planform of {label!r}", source=label)
+    check_physical(float(mass), com, I_B, table, f"lab file {label!r}: wing")
     return LabBelief(path=label, planform=label, cad=from_origin(float(mass), com, I_B),
                      description=str(d.get("description", "")), table=table)

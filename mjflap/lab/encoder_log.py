@@ -104,6 +104,10 @@ PERIODIC_RESIDUAL = 0.05
 """Largest RMS of theta_f(t + T) - theta_f(t), as a share of theta_f's RMS about its mean, for a
 log to count as whole beats of a periodic motion (the shift by one found period T compares each
 beat with the next; a record of 1.5 beats, a ramp or noise fails it by far)."""
+RATE_TOLERANCE = 0.05
+"""Largest RMS difference between a logged rate and the derivative of its logged angle, as a share
+of that derivative's RMS: a rate in other units (deg/s), of the other sign, or empty is refused
+(5 % leaves room for a rate sensor's own noise and filtering)."""
 MIN_BEATS = 2
 LOG_F_RANGE_HZ = (1e-3, 1e4)
 """Hz, flapping frequencies a log may show: from a slow scaled wing to the fastest insects."""
@@ -141,6 +145,23 @@ def whole_beats(theta_f: np.ndarray, source: str = "log") -> int:
     return k0
 
 
+def check_rate(rate: np.ndarray, derivative: np.ndarray, name: str, source: str = "log") -> None:
+    """InputError (one line) unless the logged ``rate`` (n,) rad/s matches ``derivative`` (n,) rad/s,
+    its angle's derivative, within RATE_TOLERANCE RMS; the message says how it differs."""
+    scale = float(np.sqrt(np.mean(derivative * derivative)))
+    if not scale > 0:
+        return
+    error = float(np.sqrt(np.mean((rate - derivative) ** 2))) / scale
+    if error <= RATE_TOLERANCE:
+        return
+    gain = float(np.dot(rate, derivative) / np.dot(derivative, derivative))
+    looks = (" (it looks like deg/s)" if abs(gain - 180.0 / math.pi) < 0.05 * 180.0 / math.pi else
+             " (it has the opposite sign)" if gain < -0.5 else " (it is about zero)" if abs(gain) < 0.05 else "")
+    raise InputError(f"encoder log {source!r}: {name} differs from the derivative of its angle by {100 * error:.3g} % "
+                     f"RMS (allowed {100 * RATE_TOLERANCE:g} %): it must be the same motion's rate in rad/s{looks}; "
+                     "leave the column out to have it differentiated from the angle")
+
+
 def motion_from_log(cols: dict, beta: float, source: str = "log") -> tuple[WingMotion, int]:
     """(WingMotion, beats) from log columns; f from theta_f's fundamental. Rates missing from the
     log, and all accelerations, are differentiated spectrally (periodic record)."""
@@ -168,9 +189,9 @@ def motion_from_log(cols: dict, beta: float, source: str = "log") -> tuple[WingM
     cut = sensor.KINEMATIC_CUTOFF_BEATS * f
     rates = []
     for angle, rate in ((thf, cols.get("dtheta_f")), (thr, cols.get("dtheta_r"))):
-        if rate is None:
-            _, d1, d2 = sensor.periodic_derivatives(angle, dt, cut)
-        else:
+        _, d1, d2 = sensor.periodic_derivatives(angle, dt, cut)
+        if rate is not None:
+            check_rate(rate, d1, "dtheta_f" if angle is thf else "dtheta_r", source)
             # A logged rate is the better record of the motion: its acceleration comes from it,
             # not from differentiating the angle twice.
             d1, d2 = rate, sensor.periodic_derivatives(rate, dt, cut)[1]

@@ -1,0 +1,52 @@
+"""mjflap.lab.encoder_log: a log's rates are held to its angles."""
+import math
+
+import numpy as np
+import pytest
+
+from mjflap.cli import main
+
+
+def _log(path, rate_f=None, rate_r=None, beats=4, n=400):
+    """theta_f = 1 rad cos(w t), theta_r = 0.5 rad sin(w t); optional logged rates f(t, w)."""
+    t = np.arange(beats * n) * 1e-3
+    w = 2 * np.pi / (n * 1e-3)
+    cols, names = [t, np.cos(w * t), 0.5 * np.sin(w * t)], ["t", "theta_f", "theta_r"]
+    for name, rate in (("dtheta_f", rate_f), ("dtheta_r", rate_r)):
+        if rate is not None:
+            cols.append(rate(t, w))
+            names.append(name)
+    path.write_text(",".join(names) + "\n" + "\n".join(",".join(repr(float(v)) for v in row)
+                                                       for row in np.column_stack(cols)) + "\n")
+    return str(path)
+
+
+def _true_f(t, w):
+    return -w * np.sin(w * t)
+
+
+def _true_r(t, w):
+    return 0.5 * w * np.cos(w * t)
+
+
+@pytest.mark.parametrize("rate_f, rate_r, said", [
+    (lambda t, w: np.degrees(_true_f(t, w)), _true_r, "dtheta_f differs"),
+    (_true_f, lambda t, w: np.degrees(_true_r(t, w)), "looks like deg/s"),
+    (_true_f, lambda t, w: 0 * t, "about zero"),
+    (_true_f, lambda t, w: -_true_r(t, w), "opposite sign"),
+])
+def test_logged_rates_that_are_not_the_angles_rates_are_refused(tmp_path, capsys, rate_f, rate_r, said):
+    """Rates in deg/s, all zero or negated gave C_L 3402, 0 and -1.036 (truth 1.036) with exit 0."""
+    assert main(["evaluate", _log(tmp_path / "log.csv", rate_f, rate_r), "--json"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and said in err[0] and "rad/s" in err[0], err
+
+
+def test_logged_rates_of_the_same_motion_give_the_angles_numbers(tmp_path, capsys):
+    import json
+    assert main(["evaluate", _log(tmp_path / "a.csv"), "--json"]) == 0
+    without = json.loads(capsys.readouterr().out)
+    assert main(["evaluate", _log(tmp_path / "b.csv", _true_f, _true_r), "--json"]) == 0
+    with_rates = json.loads(capsys.readouterr().out)
+    assert with_rates["CL"] == pytest.approx(without["CL"], rel=1e-6) and without["CL"] > 0
+    assert math.isfinite(with_rates["P_total"])
