@@ -174,9 +174,10 @@ def test_vortex_lattice_run_recording_draws_the_wake(tmp_path):
     from mjflap.lab.rig import WAKE_FRAMES_PER_BEAT
     from mjflap.lab.runner import RunConfig, run_flapper
     path = tmp_path / "vl.rrd"
-    argv = ["run", "--physics", "vortex-lattice", "--cycles", "1", "--settle-cycles", "1", "--json"]
+    air = "vortex-lattice:M=2,N=4"          # a coarse lattice: the recording is under test, not the air
+    argv = ["run", "--physics", air, "--cycles", "1", "--settle-cycles", "1", "--json"]
     assert main(argv + ["--rerun", str(path)]) == 0
-    result = run_flapper(config=RunConfig(physics="vortex-lattice", cycles=1, settle_cycles=1),
+    result = run_flapper(config=RunConfig(physics=air, cycles=1, settle_cycles=1),
                          wake_frames=WAKE_FRAMES_PER_BEAT)
     frames = result.trace.wake
     assert len(frames) == WAKE_FRAMES_PER_BEAT
@@ -194,12 +195,13 @@ def test_vortex_lattice_run_recording_draws_the_wake(tmp_path):
 @pytest.mark.slow
 def test_thorax_in_a_wake_reaches_a_statistical_steady_state_and_records_it(tmp_path, capsys):
     """The thorax in vortex-lattice air: its beats jitter without end (the wake never repeats), so it
-    settles statistically (the drift between two 10-beat phase averages within its bound; measured:
-    22 beats, 14.7 s, drift 0.74 deg RMS against 1.19, jitter 1.06 deg, energy balance closed to
-    0.02 %), its steady beat is the phase average, and the recording draws the last beat's wake."""
+    settles statistically (the drift between two 10-beat phase averages within its bound), its
+    steady beat is the phase average, and the recording draws the last beat's wake. On a coarse
+    lattice (M = 2, N = 4): what is tested is the stopping rule and the recording, which behave at
+    the default lattice as here, in about three times the time."""
     from mjflap.thorax.steady_state import DRIFT_SIGMAS, STATEFUL_TOLERANCE_DEG, STATEFUL_WINDOW_BEATS
     path = tmp_path / "th.rrd"
-    assert main(["thorax", "--physics", "vortex-lattice", "--json", "--out", str(tmp_path / "th"),
+    assert main(["thorax", "--physics", "vortex-lattice:M=2,N=4", "--json", "--out", str(tmp_path / "th"),
                  "--rerun", str(path)]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["averaged_beats"] == STATEFUL_WINDOW_BEATS and d["tolerance_deg"] == STATEFUL_TOLERANCE_DEG
