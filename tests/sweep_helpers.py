@@ -84,3 +84,34 @@ def no_orphans(kids):
     while alive(kids) and time.time() < deadline:
         time.sleep(0.1)
     assert not alive(kids), f"worker processes outlived their driver: {sorted(alive(kids))}"
+
+
+def fake_point(task: dict, **changes) -> dict:
+    """A point file of ``task`` shaped as ``fly_point`` writes it (``points.is_point`` accepts it), with
+    made-up numbers and this code's stamps, then ``changes``: nothing is flown."""
+    from mjflap.output.versions import input_hash, versions
+    from mjflap.paper.points import POINT_METRICS
+    metrics = {k: 1.0 for k in POINT_METRICS}
+    d = {"id": task["id"], "params": task["params"], "physics": task["physics"], "model_name": task["model"],
+         "cycles": task["cycles"], "seed": task.get("seed", 0), "f": 1.0, "Re": 1.0, "K": 0.1,
+         "measured": dict(metrics), "model": dict(metrics), "lab": {}, "lab_config": task.get("lab", {}),
+         "versions": versions(), "input_hash": input_hash(task), "inertial": {}, "beat_coarse": {},
+         "rotation_phase": {}, "tracking_rms_deg": {}, **({"beat": {}} if task.get("beats") else {})}
+    d.update(changes)
+    return d
+
+
+def wait_for_handler(pid: int, signum: int, timeout: float = 60.0) -> None:
+    """Block until process ``pid`` has installed a handler for ``signum`` (/proc's SigCgt mask): from
+    then on mjflap's command answers that signal itself, rather than dying of it unhandled."""
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        try:
+            with open(f"/proc/{pid}/status") as fh:
+                caught = next(int(line.split()[1], 16) for line in fh if line.startswith("SigCgt:"))
+            if caught >> (signum - 1) & 1:
+                return
+        except (OSError, StopIteration):
+            pass
+        time.sleep(0.02)
+    raise AssertionError(f"process {pid} never installed a handler for signal {signum}")

@@ -50,3 +50,24 @@ def test_logged_rates_of_the_same_motion_give_the_angles_numbers(tmp_path, capsy
     with_rates = json.loads(capsys.readouterr().out)
     assert with_rates["CL"] == pytest.approx(without["CL"], rel=1e-6) and without["CL"] > 0
     assert math.isfinite(with_rates["P_total"])
+
+
+@pytest.mark.slow
+def test_evaluate_answers_a_signal_within_a_second_on_a_long_log(tmp_path):
+    """The analysis model's batch over a long log (a stateful air) runs in pieces of ~0.2 s: SIGTERM took
+    37 s to be answered on a 200k-row log."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    path = _log(tmp_path / "long.csv", beats=4, n=20000)
+    proc = subprocess.Popen([sys.executable, "-m", "mjflap", "evaluate", path, "--model", "vortex-lattice", "--json"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    from sweep_helpers import wait_for_handler
+    wait_for_handler(proc.pid, signal.SIGTERM)        # the command runs
+    time.sleep(1.5)                                   # the log read, the batch under way (~6 s)
+    assert proc.poll() is None, proc.stderr.read()
+    t = time.perf_counter()
+    proc.send_signal(signal.SIGTERM)
+    rc = proc.wait(timeout=60)
+    assert (rc, proc.stderr.read().strip()) == (143, "mjflap: terminated") and time.perf_counter() - t < 1.5

@@ -809,17 +809,14 @@ def test_every_save_path_keeps_the_output_guarantees(tmp_path, monkeypatch, thor
 def _stamped_exp1_points(out, name="exp1", **changes):
     """``name``'s quick points in ``out`` as mjflap writes them (versions, input_hash, seed and
     lab_config of the default lab), with ``changes``."""
-    from mjflap.output.versions import input_hash, versions
     from mjflap.paper.experiments import load_experiment
     from mjflap.paper.replay import planned_tasks
     exp = load_experiment(name, quick=True)
     d = out / "points" / name
     d.mkdir(parents=True)
+    from sweep_helpers import fake_point
     for pid, task in planned_tasks(exp, str(out), physics="paper", model="paper", resume=True).items():
-        p = {"id": pid, "measured": {}, "physics": "paper", "model_name": "paper", "cycles": exp.cycles,
-             "seed": task["seed"], "lab_config": task["lab"],
-             "versions": versions(), "input_hash": input_hash(task), **changes}
-        (d / f"{pid}.json").write_text(json.dumps(p))
+        (d / f"{pid}.json").write_text(json.dumps(fake_point(task, **changes)))
 
 
 @pytest.mark.parametrize("name", ["exp1", "lab_budget"])
@@ -993,7 +990,7 @@ def test_an_earlier_summary_of_other_code_or_settings_is_never_carried_over(tmp_
     from mjflap.paper.replay import replay
     out = _stamped(tmp_path / "res")
     summary = {"physics": "paper", "model_name": "paper", "quick": True, "versions": versions(),
-               "experiments": ["exp1"], "claims": [{"id": "exp1-fake-claim"}], **earlier}
+               "experiments": ["exp1"], "claims": [{"id": "exp1-fake-claim", "verdict": "n/a"}], **earlier}
     (out / "summary.json").write_text(json.dumps(summary))
     with pytest.raises(InputError, match=said):
         replay(["thorax"], out=str(out), quick=True, workers=1)

@@ -11,6 +11,7 @@ import time
 import golden_replay as golden
 import numpy as np
 import pytest
+import sweep_helpers
 
 from mjflap.engine.sweep import run_points
 from mjflap.errors import InputError
@@ -335,7 +336,6 @@ def test_every_point_records_versions_and_its_input_hash(tmp_path):
 def _fake_points(out, **changes):
     """A replay folder whose quick exp1 points claim ``changes`` (nothing is flown)."""
     from mjflap.output.atomic import STAMP
-    from mjflap.output.versions import input_hash, versions
     from mjflap.paper.experiments import load_experiment
     from mjflap.paper.replay import _tasks
     exp = load_experiment("exp1", quick=True)
@@ -343,10 +343,7 @@ def _fake_points(out, **changes):
     pdir.mkdir(parents=True)
     (out / STAMP).write_text("")
     for task in _tasks(exp, "paper", "paper", beats=False):      # the tasks of the default lab, seeds included
-        d = {"id": task["id"], "measured": {}, "physics": "paper", "model_name": "paper", "cycles": exp.cycles,
-             "seed": task["seed"], "lab_config": task["lab"], "versions": versions(),
-             "input_hash": input_hash(task), **changes}
-        (pdir / f"{task['id']}.json").write_text(json.dumps(d))
+        (pdir / f"{task['id']}.json").write_text(json.dumps(sweep_helpers.fake_point(task, **changes)))
 
 
 @pytest.mark.parametrize("changes, said", [({"versions": {"mjflap": "0.0.1"}}, "made by mjflap 0.0.1"),
@@ -408,3 +405,68 @@ def test_a_bad_model_spec_in_a_sweep_is_refused_before_anything_is_written(tmp_p
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and any(said in err[0] for said in ("allowed range", "takes no", "must be one of")), err
     assert not out.exists()
+
+
+@pytest.fixture(scope="module")
+def finished_exp1(tmp_path_factory):
+    """A finished `experiment exp1 --quick` folder (copied by each test that damages it)."""
+    from mjflap.cli import main
+    out = tmp_path_factory.mktemp("exp1") / "r"
+    assert main(["experiment", "exp1", "--quick", "--workers", "1", "--out", str(out)]) == 0
+    return out
+
+
+def _copy(src, dst):
+    import shutil
+    shutil.copytree(src, dst, symlinks=True)
+    return dst
+
+
+def _as_list(d):
+    return [d]
+
+
+@pytest.mark.parametrize("damages", [
+    (lambda d: d.pop("model"), lambda d: d.pop("params"), lambda d: d.update(measured={})),
+    (lambda d: d["measured"].update(CL="x"), lambda d: d.update(f=None), lambda d: d.update(id="other")),
+    (_as_list,)])
+def test_a_point_file_of_valid_json_but_the_wrong_shape_is_flown_again(finished_exp1, tmp_path, capsys, damages):
+    """Such a file gave a KeyError, TypeError or ValueError traceback on --resume (and with CL 'x',
+    exp1.json was rewritten before the crash); it is a corrupted point, flown again like one that
+    does not parse, and the tables are whole. (Each damage on a point file of its own.)"""
+    from mjflap.cli import main
+    out = _copy(finished_exp1, tmp_path / "r")
+    pdir = out / "points" / "exp1"
+    names = sorted(f for f in os.listdir(pdir) if f.endswith(".json"))
+    for name, damage in zip(names, damages):
+        d = json.loads((pdir / name).read_text())
+        d = damage(d) if damage is _as_list else (damage(d), d)[1]
+        (pdir / name).write_text(json.dumps(d))
+    assert main(["experiment", "exp1", "--quick", "--workers", "1", "--resume", "--out", str(out)]) == 0, \
+        capsys.readouterr().err
+    for name in names:
+        again = json.loads((pdir / name).read_text())
+        first = json.loads((finished_exp1 / "points" / "exp1" / name).read_text())
+        assert again == {**first, "wall_s": again["wall_s"]}, name
+    table = json.loads((out / "exp1.json").read_text())
+    assert [p["measured"] for p in table["points"]] == \
+        [p["measured"] for p in json.loads((finished_exp1 / "exp1.json").read_text())["points"]]
+
+
+def test_a_truncated_summary_is_refused_before_its_verdicts_are_lost(finished_exp1, tmp_path, capsys):
+    """After a truncated summary.json, `experiment exp2` exited 0 with a summary of exp2 alone: exp1's
+    verdicts were gone while its tables and figures stayed."""
+    from mjflap.cli import main
+    out = _copy(finished_exp1, tmp_path / "r")
+    text = (out / "summary.json").read_text()
+    (out / "summary.json").write_text(text[:len(text) // 2])
+    before = {f: (out / f).read_bytes() for f in os.listdir(out) if os.path.isfile(out / f)}
+    assert main(["experiment", "exp2", "--quick", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "summary.json" in err[0] and "corrupted" in err[0] and "--resume" in err[0], err
+    assert {f: (out / f).read_bytes() for f in os.listdir(out) if os.path.isfile(out / f)} == before
+    assert not (out / "points" / "exp2").exists()
+    (out / "summary.json").unlink()                  # the remedy the message gives, for the experiment it held
+    assert main(["experiment", "exp1", "--quick", "--resume", "--out", str(out)]) == 0
+    rebuilt, first = (json.loads(p.read_text()) for p in (out / "summary.json", finished_exp1 / "summary.json"))
+    assert [(c["id"], c["verdict"]) for c in rebuilt["claims"]] == [(c["id"], c["verdict"]) for c in first["claims"]]

@@ -81,3 +81,49 @@ def test_divergence_stops_with_a_clear_error(tmp_path, monkeypatch):
     rig = FlapperRig(0.0, timestep=1.0 / (f * N))
     with pytest.raises(SimulationError, match="diverged"):
         rig.run(ref, get_model("paper"), s, 1.2, substeps=1)
+
+
+def _whole(total, run):
+    """mjflap.aero.base.in_chunks as one piece: the loop as a single compiled call."""
+    done = run(0, total)
+    return done
+
+
+@pytest.mark.parametrize("air", ["paper", "vortex-lattice:M=2,N=4"])
+def test_the_loop_flown_in_pieces_is_the_loop_in_one_call_bit_for_bit(monkeypatch, air):
+    """The compiled loop returns to Python every ~0.2 s (so a signal is answered) by flying in pieces
+    of whole samples; the pieces (here forced to single samples at first, then whatever in_chunks
+    grows them to) are the same flight bit for bit, a stateful air included."""
+    from mjflap.aero import base
+    from mjflap.lab import rig as rig_mod
+    rig, ref, s, tm = _setup(cycles=1)
+    monkeypatch.setattr(base, "CHUNK_S", 1e-9)             # every piece a single sample
+    pieces = rig.run(ref, get_model(air), s, 1.2, substeps=tm.substeps)
+    monkeypatch.setattr(rig_mod, "in_chunks", _whole)
+    rig2, _, _, _ = _setup(cycles=1)
+    whole = rig2.run(ref, get_model(air), s, 1.2, substeps=tm.substeps)
+    for name in ("theta", "dtheta", "sensor_force", "sensor_torque", "aero_force", "aero_moment", "actuator_force"):
+        assert np.array_equal(getattr(pieces, name), getattr(whole, name)), name
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig, code, line", [("SIGTERM", 143, "mjflap: terminated"),
+                                             ("SIGINT", 130, "mjflap: interrupted")])
+def test_a_signal_is_answered_within_a_second_inside_a_long_compiled_flight(sig, code, line):
+    """A beat of this lattice takes ~10 s in one compiled call; SIGTERM waited ~9 s for it (and for a
+    finer lattice over 12 minutes). The loop flies in pieces of ~0.2 s, and the signal lands between them."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    cmd = [sys.executable, "-m", "mjflap", "run", "--physics", "vortex-lattice:M=12,N=16", "--cycles", "3", "--json"]
+    from sweep_helpers import wait_for_handler
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    wait_for_handler(proc.pid, signal.SIGTERM)        # the command runs
+    time.sleep(2.0)                                   # tared, flying its first beat (~10 s)
+    assert proc.poll() is None
+    t = time.perf_counter()
+    proc.send_signal(getattr(signal, sig))
+    rc = proc.wait(timeout=30)
+    waited = time.perf_counter() - t
+    assert (rc, proc.stderr.read().strip()) == (code, line) and waited < 1.5, waited

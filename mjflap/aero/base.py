@@ -75,6 +75,11 @@ class AeroModel(ABC):
         """(k,) what the kernel receives as ``coeffs`` for these strips (default: the coefficients)."""
         return np.ascontiguousarray(self.coefficients(), dtype=float)
 
+    def state_bytes(self, strips) -> float:
+        """B, the memory this model's state needs for ``strips`` beyond the run's own (a wake; memory
+        estimates add it before anything flies). Default: none."""
+        return 0.0
+
     def describe(self) -> dict:
         """Name, source and named coefficients (what ``mjflap models`` lists)."""
         return {"name": self.name, "source": self.source, "notes": self.notes,
@@ -98,10 +103,16 @@ class AeroModel(ABC):
             theta_r, col(dtheta_f), col(dtheta_r), col(ddtheta_f), col(ddtheta_r), col(theta_f), col(t)], axis=-1))
         data = kernel_coeffs(self, strips)
         self.reset()
+        out = np.empty((state.shape[0], 6))
         args = (self.kernel(), state, np.ascontiguousarray(strips.r, dtype=float),
                 np.ascontiguousarray(strips.c, dtype=float), np.ascontiguousarray(strips.dr, dtype=float),
-                float(rho), data)
-        out = compiled_for(_batch, args)(*args)
+                float(rho), data, out)
+        batch = compiled_for(_batch, args)
+
+        def rows(a, b):
+            batch(args[0], state[a:b], *args[2:7], out[a:b])
+            return b - a
+        in_chunks(state.shape[0], rows)
         msg = self.failure()
         if msg is not None:
             raise SimulationError(msg)
@@ -142,8 +153,29 @@ def compiled_for(dispatcher, args: tuple):
 
 
 @numba.njit(cache=True)
-def _batch(kernel, state, r, c, dr, rho, coeffs):
-    out = np.empty((state.shape[0], 6))
+def _batch(kernel, state, r, c, dr, rho, coeffs, out):
     for k in range(state.shape[0]):
         kernel(state[k], r, c, dr, rho, coeffs, out[k])
-    return out
+
+
+CHUNK_S = 0.2
+"""s, about the longest one compiled call runs before control returns to Python, which then answers
+a signal (Ctrl-C, SIGTERM) within about that long: a compiled loop cannot run Python's handlers."""
+
+
+def in_chunks(total: int, run) -> int:
+    """Run ``run(start, stop) -> units done`` over ``[0, total)`` in consecutive pieces whose sizes adapt
+    so each takes about CHUNK_S / 2 to CHUNK_S (starting from one unit); returns the units done, stopping
+    after the first piece that did fewer than asked. For a compiled loop whose state lives outside the
+    call (MjData, a model's buffer), so the pieces are the whole loop bit for bit."""
+    import time
+    start, size = 0, 1
+    while start < total:
+        stop = min(total, start + size)
+        t = time.perf_counter()
+        done = run(start, stop)
+        if done < stop - start:
+            return start + done
+        start, elapsed = stop, time.perf_counter() - t
+        size = max(1, int(size * min(4.0, 0.5 * CHUNK_S / elapsed))) if elapsed > 0 else 4 * size
+    return total

@@ -122,6 +122,20 @@ FRICTION = ("laminar", "none")
 (the inviscid lattice alone)."""
 
 
+def buffer_sizes(M: int, N: int, S: int, Kmax: int, nstrips: int) -> list:
+    """The lengths (floats) of the buffer's arrays after its header, in ``uvlm_core.views`` order, for an
+    M x N lattice of S bound segments, a wake of Kmax rows and ``nstrips`` blade elements."""
+    MN = M * N
+    return [MN * 3, MN, MN * 3, (M + 1) * (N + 1) * 3, MN * MN, S * 3, S * 3, S * MN, S * 3 * MN, 4 * MN,
+            (Kmax + 1) * (N + 1) * 3, Kmax * N, (Kmax + 1) * (N + 1) * 3, Kmax * N, (MN + S) * 3,
+            core.work_rows(M, N, Kmax, S) * 3, (MN + S) * 3, 3 * nstrips]
+
+
+BUILD_PEAK = 3.0
+"""The peak memory of building a buffer, in buffers: the influence matrices are assembled (with
+numpy temporaries of their size) before they are copied in."""
+
+
 def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, separation, nu=0.0):
     """The model's flat float64 buffer (layout in ``uvlm_core.views``), reset to rest. ``nu`` m^2/s: the
     kinematic viscosity of the skin friction on the strips' blade elements (0: none)."""
@@ -135,9 +149,7 @@ def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, se
     ainv = np.linalg.inv(A)
     mid = 0.5 * (start + end)
     B = ring_influence(lat, mid, 0.0)              # (S, 3, MN)
-    sizes = [MN * 3, MN, MN * 3, (M + 1) * (N + 1) * 3, MN * MN, S * 3, S * 3, S * MN, S * 3 * MN, 4 * MN,
-             (Kmax + 1) * (N + 1) * 3, Kmax * N, (Kmax + 1) * (N + 1) * 3, Kmax * N, (MN + S) * 3,
-             core.work_rows(M, N, Kmax, S) * 3, (MN + S) * 3, 3 * len(strips.r)]
+    sizes = buffer_sizes(M, N, S, Kmax, len(strips.r))
     offs = core.H + np.concatenate([[0], np.cumsum(sizes)[:-1]])
     buf = np.zeros(core.H + int(np.sum(sizes)))
     buf[core.I_M], buf[core.I_N], buf[core.I_KMAX], buf[core.I_LE] = M, N, Kmax, SEPARATION[separation]
@@ -282,6 +294,14 @@ class VortexLatticeModel(AeroModel):
     @staticmethod
     def kernel():
         return core.vortex_lattice_kernel
+
+    def state_bytes(self, strips) -> float:
+        """B, the peak memory of this model's buffer for ``strips`` (building it included)."""
+        M, N = self.M, self.N
+        segments = (M + 1) * N + M * (N + 1)
+        kmax = max(1, int(round(self.wake_chords / self.wake_step)))
+        floats = core.H + sum(buffer_sizes(M, N, segments, kmax, len(strips.r)))
+        return 8.0 * floats * BUILD_PEAK
 
     def kernel_data(self, strips):
         """The model's mutable buffer for these strips (built once, kept across calls so the wake

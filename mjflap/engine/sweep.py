@@ -242,14 +242,16 @@ def _check_resumable(task: dict, stored: dict, path: str, check=None) -> None:
 
 
 def run_points(tasks: list, directory: str | None, fly, *, workers: int | None = None, resume: bool = False,
-               progress=None, label: str = "", check=None, engine=None) -> dict:
+               progress=None, label: str = "", check=None, engine=None, valid=None) -> dict:
     """Fly ``tasks`` (plain dicts with a unique ``id``) with ``fly(task) -> dict`` (a module-level
     function, so worker processes can import it) and return {id: result}.
 
     Finished points are written to ``directory/ID.json`` as they finish (``directory`` None: kept in
     memory only). With ``resume`` the ones already there are read back instead of flown, each
     refused (before anything flies) unless ``_check_resumable`` passes it, ``check(task, stored,
-    path)`` included. ``progress(done, total, text)`` after each point. ``engine``: "local"
+    path)`` included; ``valid(task, stored) -> bool`` says whether a point file read back is a
+    result of ``fly`` for that task at all (one that is not is corrupted: flown again, as one that does
+    not parse). ``progress(done, total, text)`` after each point. ``engine``: "local"
     (default), "dask", an EngineConfig, or an engine opened with ``open_engine`` (shared by several
     sweeps). A point that fails deterministically stops the sweep with InputError /
     SimulationError naming it."""
@@ -257,17 +259,19 @@ def run_points(tasks: list, directory: str | None, fly, *, workers: int | None =
     if len(set(ids)) != len(ids):
         raise ValueError("point ids must be unique")
     if hasattr(engine, "map"):
-        return _run_points(tasks, directory, fly, resume, progress, label, check, engine)
+        return _run_points(tasks, directory, fly, resume, progress, label, check, engine, valid)
     check_workers(workers)
     with open_engine(engine, workers) as eng:
-        return _run_points(tasks, directory, fly, resume, progress, label, check, eng)
+        return _run_points(tasks, directory, fly, resume, progress, label, check, eng, valid)
 
 
-def finished_points(tasks: list, directory: str | None, *, resume: bool, check=None) -> dict:
+def finished_points(tasks: list, directory: str | None, *, resume: bool, check=None, valid=None) -> dict:
     """{id: stored result} of the ``tasks`` already finished in ``directory`` (a missing folder
     holds none), after every refusal ``run_points`` would make (InputError, one line): finished
-    points without ``resume``, or points it may not reuse (``_check_resumable``). Reads, never
-    writes: for callers to refuse before they make any folder."""
+    points without ``resume``, or points it may not reuse (``_check_resumable``). A file that does
+    not parse, or one of this code and these inputs that ``valid(task, stored)`` rejects, is not a
+    finished point (it is flown again). Reads, never writes: for callers to refuse before they make
+    any folder."""
     results = {}
     if directory is None:
         return results
@@ -279,13 +283,14 @@ def finished_points(tasks: list, directory: str | None, *, resume: bool, check=N
                                  "use --resume to continue it, or another --out")
             d = _read_point(path)
             if d is not None:
-                _check_resumable(t, d, path, check)
-                results[t["id"]] = d
+                _check_resumable(t, d, path, check)       # another code's point is refused, never overwritten
+                if valid is None or valid(t, d):
+                    results[t["id"]] = d
     return results
 
 
-def _run_points(tasks, directory, fly, resume, progress, label, check, eng) -> dict:
-    results = finished_points(tasks, directory, resume=resume, check=check)
+def _run_points(tasks, directory, fly, resume, progress, label, check, eng, valid=None) -> dict:
+    results = finished_points(tasks, directory, resume=resume, check=check, valid=valid)
     todo = [t for t in tasks if t["id"] not in results]
     if directory is not None:
         os.makedirs(directory, exist_ok=True)

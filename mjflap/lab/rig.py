@@ -28,7 +28,7 @@ import numba
 import numpy as np
 
 from mjflap.aero import AeroModel, PaperModel
-from mjflap.aero.base import compiled_for, kernel_coeffs
+from mjflap.aero.base import compiled_for, in_chunks, kernel_coeffs
 from mjflap.errors import InputError, SimulationError
 from mjflap.geometry.kinematics import WingMotion
 from mjflap.geometry.mass import MassProperties, lamina_mass_properties
@@ -418,10 +418,22 @@ class _MjRig:
         outs = (out_theta, out_dtheta, out_sensor, out_aero, out_act)
         native = _native() if loop == "compiled" else None
         if native is not None:
-            call = (native.mj_step1, native.mj_step2, *mujoco_native.addresses(m, d), model.kernel(),
-                    aero is not None, *args, d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos,
-                    d.xfrc_applied, d.sensordata, d.actuator_force, *outs)
-            done = compiled_for(_compiled_loop, call)(*call)
+            head = (native.mj_step1, native.mj_step2, *mujoco_native.addresses(m, d), model.kernel(),
+                    aero is not None)
+            data = (d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos, d.xfrc_applied, d.sensordata,
+                    d.actuator_force)
+            cmd, k0 = args[1], args[8]
+            loop_fn = compiled_for(_compiled_loop, (*head, *args, *data, *outs))
+            steps = [0]
+
+            def samples(a, b):
+                # Whole samples a..b: the loop's clock and its recording restart on a sample's first step.
+                k = loop_fn(*head, args[0], cmd[a * substeps:b * substeps], *args[2:8], k0 + a * substeps, args[9],
+                            *data, *(o[a:b] for o in outs))
+                steps[0] = a * substeps + k
+                return (b - a) if k == (b - a) * substeps else k // substeps
+            in_chunks(ns, samples)        # pieces of ~CHUNK_S: a signal is answered between them
+            done = steps[0]
         else:
             done = _python_loop(m, d, model.kernel(), aero is not None, *args, *outs)
         warnings = {mujoco.mjtWarning(i).name: int(d.warning[i].number) - steps0[i]

@@ -390,20 +390,22 @@ def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | No
     timing = timing_for(f)
     N, sub = timing.samples_per_cycle, timing.substeps
     beats = config.settle_cycles + config.cycles
+    physics = get_model(config.physics)
+    air = physics.state_bytes(strips) + get_model(config.model).state_bytes(strips)
     need = estimate_memory(N, sub, config.cycles,
-                           tare_samples=hold_samples(timing.sample_interval) if tare_runs(config) else 0)
+                           tare_samples=hold_samples(timing.sample_interval) if tare_runs(config) else 0) + air
     bound = memory_bound(config.max_memory_gb)
     if need > bound:
+        said = f", {air / 1e9:.3g} GB of them the air's own state" if air else ""
         raise InputError(f"this run needs about {need / 1e9:.3g} GB of memory ({config.cycles} measured beats of {N} "
-                         f"samples at f = {f:.4g} Hz), over the bound of {bound / 1e9:.3g} GB: lower --cycles, raise "
-                         "--re (a faster beat has fewer samples), or raise --max-memory (GB)")
+                         f"samples at f = {f:.4g} Hz{said}), over the bound of {bound / 1e9:.3g} GB: lower --cycles, "
+                         "raise --re (a faster beat has fewer samples), a coarser air, or raise --max-memory (GB)")
     # The lab file is read before anything flies: a bad one costs no flight.
     belief = None if config.lab_truth else load_lab(config.lab)
     # One beat of reference at a time, `beats` beats flown, each on its own times (beat_reference:
     # bit for bit the tiled reference's values); only the measured beats are recorded.
     ref = reference_motion(params, f, N * sub, 1)
     rig = FlapperRig(params.beta, timestep=timing.timestep, planform=planform)
-    physics = get_model(config.physics)
     rotation = (ref.theta_r, ref.dtheta_r, ref.ddtheta_r)
     if isinstance(wake_frames, bool) or not isinstance(wake_frames, int) or not 0 <= wake_frames <= N:
         raise InputError(f"wake_frames = {wake_frames!r} is outside the allowed range [0, {N}] (an integer, per beat)")

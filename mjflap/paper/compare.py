@@ -25,7 +25,7 @@ from mjflap.lab.runner import RunConfig
 from mjflap.output.atomic import SavedAsFolder, check_out_dir, claim_dir
 from mjflap.output.versions import versions
 from mjflap.paper.calibration import CALIBRATION_ALPHAS_DEG, Beat, identify
-from mjflap.paper.points import check_point_lab, fly_point, lab_task
+from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_task
 
 EXP3_ALPHAS_DEG = tuple(float(a) for a in range(10, 75, 5))
 EXP3_THETA_F_DEG = 90.0
@@ -172,7 +172,7 @@ def compare_models(physics: Sequence[str] | None = None, *, model: str = "paper"
                     "seed": point_seed(f"calibration/{name}/a{a:g}"), **lab})
     if out is None:
         with open_engine(engine, notice=notice) as eng:
-            res = run_points(tasks, None, fly_point, progress=progress, label="compare", engine=eng)
+            res = run_points(tasks, None, fly_point, valid=is_point, progress=progress, label="compare", engine=eng)
     else:
         res = _fly_into(out, tasks, resume, progress, engine, notice)
     points, calibrations = [], []
@@ -197,11 +197,12 @@ def _fly_into(out: str, tasks: list, resume: bool, progress, engine, notice) -> 
     from mjflap.output.locking import folder_lock
     out = check_out_dir(out, COMPARE_MARKER)
     directory = os.path.join(out, POINTS_DIR)
-    finished_points(tasks, directory, resume=resume, check=check_point_lab)    # every refusal before any write
+    # every refusal before any write
+    finished_points(tasks, directory, resume=resume, check=check_point_lab, valid=is_point)
     claim_dir(out, COMPARE_MARKER)       # an mjflap folder from now on (resume may write into it)
     with folder_lock(out, wait_s=0.0), open_engine(engine, notice=notice) as eng:
-        return run_points(tasks, directory, fly_point, resume=resume, progress=progress, label="compare",
-                          check=check_point_lab, engine=eng)
+        return run_points(tasks, directory, fly_point, valid=is_point, resume=resume, progress=progress,
+                          label="compare", check=check_point_lab, engine=eng)
 
 
 def compare_rows(result: CompareResult) -> tuple[list, list]:

@@ -16,7 +16,7 @@ import os
 
 from mjflap.engine.sweep import run_points
 from mjflap.lab.imperfections import point_seed
-from mjflap.paper.points import check_point_lab, fly_point, lab_task
+from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_task
 
 METRICS = ("CL", "L_over_D", "P_total", "P_rot")
 """C_L, L/D and P_total (relative effects), and P_rot (absolute, W: it is near 0 at the nominal point,
@@ -47,8 +47,8 @@ def run_budget(exp, out: str, physics: str, model: str, workers, resume, progres
     """The replay runner of kind "budget": the CASES flown at the experiment's one point."""
     tasks = budget_tasks(exp, physics=physics, model=model, lab_config=lab_config)
     directory = os.path.join(out, "points", exp.name)
-    res = run_points(tasks, directory, fly_point, workers=workers, resume=resume, progress=progress, label=exp.name,
-                     check=check_point_lab, engine=engine)
+    res = run_points(tasks, directory, fly_point, valid=is_point, workers=workers, resume=resume, progress=progress,
+                     label=exp.name, check=check_point_lab, engine=engine)
     return {"points": [res[t["id"]] for t in tasks], "budget": budget(res)}
 
 

@@ -63,6 +63,37 @@ def fly_point(task: dict) -> dict:
     return out
 
 
+POINT_METRICS = ("CL", "CD", "L_over_D", "Fv", "Fh", "Fv_over_D", "P_rot", "P_flap", "P_total")
+"""The cycle metrics every point's measured and model entries hold (the tables' columns)."""
+
+
+def _number(v, maybe_none=False) -> bool:
+    import math
+    if v is None:
+        return maybe_none
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def is_point(task: dict, d) -> bool:
+    """Whether ``d``, read back from a point file, is ``fly_point(task)``'s result: the fields the
+    tables, figures and claims read, of the right types (a metric may be null: an undefined ratio).
+    One that is not (a field dropped or of another type, edited or damaged) is flown again."""
+    if not (isinstance(d, dict) and d.get("id") == task["id"] and isinstance(d.get("params"), dict)):
+        return False
+    if not all(_number(v) for v in d["params"].values() if not isinstance(v, (str, list, dict))):
+        return False
+    for side in ("measured", "model"):
+        m = d.get(side)
+        if not (isinstance(m, dict) and all(k in m and _number(m[k], maybe_none=True) for k in POINT_METRICS)):
+            return False
+    if not all(_number(d.get(k)) for k in ("f", "Re", "K")):
+        return False
+    if not all(isinstance(d.get(k), dict) for k in ("lab", "lab_config", "versions", "inertial", "beat_coarse",
+                                                    "rotation_phase", "tracking_rms_deg")):
+        return False
+    return not task.get("beats") or isinstance(d.get("beat"), dict)
+
+
 LAB_KEYS = ("lab", "tare", "lab_truth", "ft_bias", "ft_noise")
 """The RunConfig keywords of the lab a task's ``lab`` entry holds."""
 

@@ -30,7 +30,7 @@ from mjflap.paper import lab_budget
 from mjflap.paper.calibration import Beat, identify
 from mjflap.paper.experiments import Experiment, experiment_names, load_experiment
 from mjflap.paper.optimise import W2_OVER_W1, optimise_all
-from mjflap.paper.points import check_point_lab, fly_point, lab_task
+from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_task
 from mjflap.paper.preflight import check_points
 
 METRIC_KEYS = ("CL", "CD", "L_over_D", "Fv", "Fh", "Fv_over_D", "P_rot", "P_flap", "P_total")
@@ -97,6 +97,13 @@ def run_thorax(exp: Experiment, out: str, resume: bool, **_) -> dict:
     d["input_hash"] = input_hash(_thorax_setup())
     write_text(path, json.dumps(d) + "\n")
     return d
+
+
+def _fly(exp: Experiment, tasks: list, out: str, workers, resume, progress, engine) -> dict:
+    """{id: point} of ``tasks`` flown into out/points/NAME by the sweep engine (each finished point read
+    back where ``resume`` allows it, checked for its lab and seed)."""
+    return run_points(tasks, os.path.join(out, "points", exp.name), fly_point, valid=is_point, workers=workers,
+                      resume=resume, progress=progress, label=exp.name, check=check_point_lab, engine=engine)
 
 
 def _calibration_physics(exp: Experiment) -> list:
@@ -169,8 +176,7 @@ def run_calibration(exp: Experiment, out: str, physics: str, model: str, workers
                     engine=None, **_) -> dict:
     names = _calibration_physics(exp)
     tasks = _calibration_tasks(exp, lab_config)
-    res = run_points(tasks, os.path.join(out, "points", exp.name), fly_point, workers=workers, resume=resume,
-                     progress=progress, label=exp.name, check=check_point_lab, engine=engine)
+    res = _fly(exp, tasks, out, workers, resume, progress, engine)
     strips = load_planform().strips(DEFAULT_STRIPS)
     cal = []
     for name in names:
@@ -182,8 +188,7 @@ def run_calibration(exp: Experiment, out: str, physics: str, model: str, workers
 def run_sweep(exp: Experiment, out: str, physics: str, model: str, workers, resume, progress, lab_config=None,
               engine=None, **_) -> dict:
     tasks = _sweep_tasks(exp, physics, model, lab_config)
-    res = run_points(tasks, os.path.join(out, "points", exp.name), fly_point, workers=workers, resume=resume,
-                     progress=progress, label=exp.name, check=check_point_lab, engine=engine)
+    res = _fly(exp, tasks, out, workers, resume, progress, engine)
     return {"points": results_in_order(tasks, res)}
 
 
@@ -218,14 +223,20 @@ def _check_earlier(doc: dict, path: str, physics: str, model: str, quick: bool |
 
 
 def _summary_on_disk(out: str):
+    """summary.json in ``out`` (None where there is none). InputError, one line, where it is not the
+    summary mjflap wrote (truncated, edited): carrying on would drop the verdicts of the experiments
+    it lists, whose tables and figures stay."""
     path = os.path.join(out, MARKER)
     if not os.path.isfile(path):
         return None
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return json.load(fh)
-    except (OSError, ValueError):
-        return None
+    summary = _json_or_none(path)
+    claims = summary.get("claims") if isinstance(summary, dict) else None
+    if not (isinstance(claims, list) and all(isinstance(c, dict) and {"id", "verdict"} <= set(c) for c in claims)
+            and isinstance(summary.get("experiments"), list)):
+        raise InputError(f"{path!r} is corrupted (not the summary mjflap wrote), so the verdicts of the experiments "
+                         "it held would be lost: remove it and run `mjflap replay --resume` into the same --out to "
+                         "rebuild it from the finished points (nothing is flown again), or use another --out")
+    return summary
 
 
 def _json_or_none(path: str):
@@ -274,8 +285,7 @@ def run_optimisation(exp: Experiment, out: str, physics: str, model: str, worker
                                      "versions": versions(), "input_hash": input_hash(setup)}) + "\n")
     opt_wall = time.perf_counter() - t0
     tasks = _optimum_tasks(exp, opt, physics, model, lab_config)
-    res = run_points(tasks, os.path.join(out, "points", exp.name), fly_point, workers=workers, resume=resume,
-                     progress=progress, label=exp.name, check=check_point_lab, engine=engine)
+    res = _fly(exp, tasks, out, workers, resume, progress, engine)
     flights = results_in_order(tasks, res)
     table = []
     for o, fl in zip(opt, flights):
