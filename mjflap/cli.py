@@ -11,7 +11,7 @@ import json
 import math
 import sys
 
-from mjflap.errors import InputError, SimulationError, UnavailableError
+from mjflap.errors import InputError, SimulationError, UnavailableError, one_line
 
 METRIC_UNITS = {"CL": "-", "CD": "-", "L_over_D": "-", "Fv": "N", "Fh": "N", "Fv_over_D": "-",
                 "P_rot": "W", "P_flap": "W", "P_total": "W"}
@@ -612,7 +612,26 @@ def _cmd_models(a):
             print(f"  notes: {d['notes']}")
 
 
+def _check_environment() -> None:
+    """InputError for settings of the environment that would stop a library mid-import with a
+    traceback (numba's thread count)."""
+    import os
+    threads = os.environ.get("NUMBA_NUM_THREADS")
+    if threads is not None and not (threads.strip().isdigit() and int(threads) >= 1):
+        raise InputError(f"NUMBA_NUM_THREADS = {one_line(threads, 40)!r} must be a whole number of threads, at least 1 "
+                         "(or unset: numba then uses every core)")
+
+
 def main(argv=None) -> int:
+    import os
+    # rerun's core logs its own errors (a failed write: three coloured lines); the command says what
+    # failed in its one line. A user who sets RUST_LOG keeps rerun's lines.
+    os.environ.setdefault("RUST_LOG", "off")
+    try:
+        _check_environment()
+    except InputError as e:
+        print(f"mjflap: error: {one_line(e)}", file=sys.stderr)
+        return 2
     from mjflap.geometry.wing import DEFAULT_PLANFORM
     parser = _Parser(prog="mjflap",
                      description="MuJoCo virtual robotic flapper (Optimal Hovering Kinematics of Flapping Wings).")
@@ -695,14 +714,14 @@ def main(argv=None) -> int:
          "view": _cmd_view, "cluster-script": _cmd_cluster_script, "revolve": _cmd_revolve,
          "export-model": _cmd_export_model, "design": _cmd_design}[a.command](a)
     except InputError as e:
-        print(f"mjflap: error: {e}", file=sys.stderr)
+        print(f"mjflap: error: {one_line(e)}", file=sys.stderr)
         return 2
     except SimulationError as e:
         said = f" (MuJoCo: {mujoco_warnings[0].strip()})" if mujoco_warnings else ""
-        print(f"mjflap: simulation error: {e}{said}", file=sys.stderr)
+        print(f"mjflap: simulation error: {one_line(str(e) + said)}", file=sys.stderr)
         return 1
     except UnavailableError as e:
-        print(f"mjflap: {e}", file=sys.stderr)
+        print(f"mjflap: {one_line(e)}", file=sys.stderr)
         return 1
     except MemoryError:
         print("mjflap: out of memory: the machine (or its memory limit) cannot hold this computation; "

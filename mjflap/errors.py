@@ -5,6 +5,17 @@ ordinary ``ValueError`` subclass so callers can catch it.
 """
 
 
+MESSAGE_CHARS = 500
+"""Most characters of a one-line message the CLI prints (a message that quotes a huge value is cut)."""
+
+
+def one_line(text, limit: int = MESSAGE_CHARS) -> str:
+    """``text`` as one printable line of at most ``limit`` characters: every control character (a
+    newline, a terminal escape) written as its escape, and the rest cut with a note of the length."""
+    s = "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in str(text))
+    return s if len(s) <= limit else s[:limit] + f"... ({len(s)} characters)"
+
+
 class InputError(ValueError):
     """A value outside its allowed range, a malformed file, or a missing model file."""
 
@@ -13,16 +24,23 @@ class SimulationError(RuntimeError):
     """The simulation diverged (non-finite state or a MuJoCo warning)."""
 
 
+def shown(value, limit: int = 40) -> str:
+    """``repr(value)`` for a message, cut to ``limit`` characters (a value may be a huge list)."""
+    r = repr(value) if not isinstance(value, (list, tuple, dict)) or len(value) < 100 else \
+        f"<a {type(value).__name__} of {len(value)} items>"
+    return r if len(r) <= limit else r[:limit] + "..."
+
+
 def require_finite(name, value):
     """Return ``float(value)``; raise InputError if it is not a finite number."""
     if isinstance(value, (str, bool, bytes)) or value is None:
-        raise InputError(f"{name} = {value!r} is not a number")
+        raise InputError(f"{name} = {shown(value)} is not a number")
     try:
         v = float(value)
     except (TypeError, ValueError, OverflowError):
-        raise InputError(f"{name} = {value!r} is not a number") from None
+        raise InputError(f"{name} = {shown(value)} is not a number") from None
     if v != v or v in (float("inf"), float("-inf")):
-        raise InputError(f"{name} = {value!r} must be a finite number")
+        raise InputError(f"{name} = {shown(value)} must be a finite number")
     return v
 
 
@@ -35,7 +53,7 @@ def require_range(name, value, lo, hi, unit="", lo_open=False, hi_open=False):
         left = "(" if lo_open else "["
         right = ")" if hi_open else "]"
         u = f" {unit}" if unit else ""
-        raise InputError(f"{name} = {value!r}{u} is outside the allowed range {left}{lo:g}, {hi:g}{right}{u}")
+        raise InputError(f"{name} = {shown(value)}{u} is outside the allowed range {left}{lo:g}, {hi:g}{right}{u}")
     return v
 
 

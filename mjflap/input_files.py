@@ -19,6 +19,15 @@ ECHO_CHARS = 40
 """Most characters of a user's value quoted back in an error message."""
 MAX_JSON_DEPTH = 64
 """Deepest nesting of a JSON parameter file (a flat object of numbers needs 1)."""
+MAX_JSON_BYTES = 1 << 20
+"""B, the largest JSON input file (a parameter or lab file: a few hundred bytes), judged before reading."""
+
+
+def _size(nbytes: float) -> str:
+    for unit, scale in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.3g} {unit}"
+    return f"{int(nbytes)} B"
 
 
 def short(text) -> str:
@@ -27,17 +36,20 @@ def short(text) -> str:
     return repr(s) if len(s) <= ECHO_CHARS else repr(s[:ECHO_CHARS]) + f"... ({len(s)} characters)"
 
 
-def check_input_file(path: str, what: str) -> str:
-    """``path`` if it is a readable regular file; else InputError saying which of missing, a
-    folder, or not a regular file (a device such as /dev/null, a FIFO) it is."""
+def check_input_file(path: str, what: str, max_bytes: float | None = None) -> str:
+    """``path`` if it is a readable regular file of at most ``max_bytes``; else InputError saying
+    which of missing, a folder, not a regular file (a device such as /dev/null, a FIFO) or too large
+    it is. The size is judged before anything is read."""
     if not isinstance(path, str) or not path:
-        raise InputError(f"{what} {path!r} is not a file name")
+        raise InputError(f"{what} {short(path)} is not a file name")
     if os.path.isdir(path):
         raise InputError(f"{what} {path!r} is a folder, not a file")
     if not os.path.exists(path):
         raise InputError(f"{what} {path!r} does not exist")
     if not os.path.isfile(path):
         raise InputError(f"{what} {path!r} is not a regular file")
+    if max_bytes is not None and os.path.getsize(path) > max_bytes:
+        raise InputError(f"{what} {path!r} is {_size(os.path.getsize(path))}; at most {_size(max_bytes)} are allowed")
     return path
 
 
@@ -52,10 +64,11 @@ def _numpy_reason(e: Exception) -> str:
     return msg.splitlines()[0][:120] if msg else e.__class__.__name__
 
 
-def read_numeric_csv(path: str, what: str) -> tuple[list, np.ndarray]:
-    """(header names, (n, k) float data) of a CSV table: a header line, then rows of numbers;
-    blank lines and lines starting with '#' are skipped. InputError on anything else."""
-    check_input_file(path, what)
+def read_numeric_csv(path: str, what: str, max_bytes: float) -> tuple[list, np.ndarray]:
+    """(header names, (n, k) float data) of a CSV table of at most ``max_bytes`` B: a header line,
+    then rows of numbers; blank lines and lines starting with '#' are skipped. InputError on
+    anything else."""
+    check_input_file(path, what, max_bytes)
     try:
         with open(path, encoding="utf-8-sig", newline="") as fh:
             header = None
@@ -68,6 +81,8 @@ def read_numeric_csv(path: str, what: str) -> tuple[list, np.ndarray]:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")     # "input contained no data": reported below
                 data = np.loadtxt(fh, delimiter=",", comments="#", ndmin=2, dtype=float)
+    except InputError:
+        raise                               # already one line of its own (an empty file)
     except UnicodeDecodeError:
         raise InputError(f"{what} {path!r} cannot be read as UTF-8 text") from None
     except OSError as e:
@@ -99,8 +114,8 @@ class _Duplicate(ValueError):
 
 def read_json_object(path: str, what: str):
     """The JSON value in ``path`` (UTF-8, BOM allowed). Duplicate keys, nesting deeper than
-    MAX_JSON_DEPTH and malformed text are refused with one line."""
-    check_input_file(path, what)
+    MAX_JSON_DEPTH, a file over MAX_JSON_BYTES and malformed text are refused with one line."""
+    check_input_file(path, what, MAX_JSON_BYTES)
     try:
         with open(path, encoding="utf-8-sig") as fh:
             text = fh.read()
@@ -135,5 +150,9 @@ def read_json_object(path: str, what: str):
     except _Duplicate as e:
         raise InputError(f"{what} {path!r} gives {', '.join(e.keys)} more than once; give each key once") from None
     except (ValueError, RecursionError) as e:
+        if not isinstance(e, json.JSONDecodeError) and "digits" in str(e):
+            import sys
+            raise InputError(f"{what} {path!r} holds an integer of more than {sys.get_int_max_str_digits()} digits; "
+                             "no parameter needs one") from None
         where = f" (line {e.lineno}, column {e.colno})" if isinstance(e, json.JSONDecodeError) else ""
         raise InputError(f"{what} {path!r} is not a JSON object (invalid JSON{where})") from None

@@ -188,3 +188,22 @@ def test_console_script_reports_bad_input_without_traceback():
     p = subprocess.run([sys.executable, "-m", "mjflap", "run", "--theta-f", "120"], capture_output=True, text=True)
     assert p.returncode == 2
     assert p.stderr.strip() == "mjflap: error: theta_f = 120.0 deg is outside the allowed range (0, 90] deg"
+
+
+@pytest.mark.parametrize("params, said", [({"kf1": list(range(100000))}, "a list of 100000 items"),
+                                          ({"a\nb": 1}, r"'a\nb'"),
+                                          ({"\x1b[2Jclear": 1}, r"\x1b[2Jclear")])
+def test_an_error_line_quotes_a_short_sanitised_excerpt(tmp_path, capsys, params, said):
+    """A --params value of 100,000 items made a 688,928-character line; a key with a newline made two
+    lines; one with an escape sequence cleared the terminal."""
+    (tmp_path / "p.json").write_text(json.dumps(params))
+    assert main(["thorax", "--params", str(tmp_path / "p.json")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and len(err) < 600 and "\x1b" not in err and said in err, repr(err)
+
+
+def test_one_line_escapes_control_characters_and_cuts_long_text():
+    from mjflap.errors import MESSAGE_CHARS, one_line
+    assert one_line("a\nb\x1b[0m\tc") == "a\\nb\\x1b[0m\\tc"
+    long = one_line("x" * 10 * MESSAGE_CHARS)
+    assert len(long) < MESSAGE_CHARS + 40 and long.endswith(f"({10 * MESSAGE_CHARS} characters)")

@@ -105,13 +105,15 @@ MAX_ASPECT_RATIO = 1000.0
 triangle inequality (and whose blade elements carry no load)."""
 MAX_PLANFORM_ROWS = 1_000_000
 """Most rows of a planform table (preparing one is linear in its rows: ~1 s per million)."""
+MAX_PLANFORM_BYTES = 64 * MAX_PLANFORM_ROWS
+"""B, the largest planform file (64 B for each row allowed), judged before it is read."""
 
 
 def load_planform(path: str = DEFAULT_PLANFORM) -> Planform:
     """Read a planform CSV with header ``r,c`` and rows of r, c (m); blank lines and lines
     starting with '#' are skipped; UTF-8 with or without a byte-order mark."""
     from mjflap.input_files import read_numeric_csv
-    header, a = read_numeric_csv(path, "planform file")
+    header, a = read_numeric_csv(path, "planform file", MAX_PLANFORM_BYTES)
     if header != ["r", "c"]:
         raise InputError(f"planform file {path!r} must start with the header 'r,c'")
     return planform_from_table(a[:, 0].copy(), a[:, 1].copy(), f"planform file {path!r}", source=path)

@@ -74,13 +74,15 @@ BYTES_PER_LOG_ROW = 430
 MAX_LOG_ROWS = 10_000_000
 """Most rows of an encoder log. Peak memory is ~430 B per row (measured: 0.86 GB for 2 M rows,
 most of it the analysis, not the reading), so ~4.3 GB at this bound."""
+MAX_LOG_BYTES = 128 * MAX_LOG_ROWS
+"""B, the largest encoder log (128 B for each row allowed), judged before it is read."""
 
 
 def read_encoder_log(path: str) -> dict:
     """Columns of an encoder CSV: t (s), theta_f, theta_r (rad), optional dtheta_f, dtheta_r
     (rad/s). Read in one pass with numpy; UTF-8 with or without a byte-order mark."""
     from mjflap.input_files import read_numeric_csv
-    header, data = read_numeric_csv(path, "encoder log")
+    header, data = read_numeric_csv(path, "encoder log", MAX_LOG_BYTES)
     for need in ("t", "theta_f", "theta_r"):
         if need not in header:
             raise InputError(f"encoder log {path!r} lacks the column {need!r} (header: {short(','.join(header))})")

@@ -139,6 +139,8 @@ def load_thorax_params(path: str, base: ThoraxParams | None = None) -> ThoraxPar
         raise InputError(f"parameter file {path!r} must hold a JSON object of parameters")
     unknown = sorted(set(data) - set(PARAMETER_UNITS))
     if unknown:
-        raise InputError(f"parameter file {path!r}: unknown parameter(s) {', '.join(unknown)}; "
-                         f"allowed: {', '.join(PARAMETER_UNITS)}")
+        from mjflap.input_files import short
+        more = f" and {len(unknown) - 5} more" if len(unknown) > 5 else ""
+        raise InputError(f"parameter file {path!r}: unknown parameter(s) {', '.join(short(k) for k in unknown[:5])}"
+                         f"{more}; allowed: {', '.join(PARAMETER_UNITS)}")
     return replace(base or ThoraxParams(), **data)

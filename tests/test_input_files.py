@@ -1,0 +1,61 @@
+"""mjflap.input_files: an input is judged by its size before it is read."""
+import time
+
+import pytest
+
+from mjflap.cli import main
+
+
+def _sparse(path, size, head=b""):
+    with open(path, "wb") as fh:
+        fh.write(head)
+        fh.truncate(size)             # a sparse file: no disk, nothing read until it is
+    return str(path)
+
+
+@pytest.mark.parametrize("argv, head, allowed", [
+    (["run", "--cycles", "1", "--planform", "{f}"], b"r,c\n", "64 MB"),
+    (["run", "--cycles", "1", "--planform", "{f}"], b"", "64 MB"),
+    (["evaluate", "{f}"], b"t,theta_f,theta_r\n", "1.28 GB"),
+    (["thorax", "--params", "{f}"], b'{"kf1": 0.016', "1.05 MB"),
+    (["run", "--cycles", "1", "--lab", "{f}"], b"{", "1.05 MB"),
+])
+def test_a_huge_input_is_refused_by_its_size_before_it_is_read(tmp_path, capsys, argv, head, allowed):
+    """A 2 GB planform took 18 s and 4.4 GB to be refused (10.7 GB, out of memory, when its header was
+    followed by NULs); the same for a log; a 512 MB --params took 30 s and 1.2 GB."""
+    path = _sparse(tmp_path / "big", 2 * 10**9, head)
+    t = time.perf_counter()
+    assert main([a.format(f=path) for a in argv]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "2 GB" in err[0] and f"at most {allowed}" in err[0], err
+    assert time.perf_counter() - t < 2
+
+
+def test_an_empty_table_and_an_endless_integer_are_named_once(tmp_path, capsys):
+    (tmp_path / "empty.csv").write_text("")
+    assert main(["run", "--cycles", "1", "--planform", str(tmp_path / "empty.csv")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("empty.csv") == 1 and "is empty" in err, err       # it named the file twice
+    (tmp_path / "p.json").write_text('{"kf1": ' + "1" * 5000 + "}")
+    assert main(["thorax", "--params", str(tmp_path / "p.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "integer of more than" in err and "invalid JSON" not in err, err
+
+
+def test_a_bad_environment_is_one_line_before_any_library_starts(tmp_path):
+    """NUMBA_NUM_THREADS=0 gave a traceback at import; MPLBACKEND=bogus one after every flight, and no
+    summary (the figures never use a pyplot backend, and leave the variable as they found it)."""
+    import os
+    import subprocess
+    import sys
+    env = {**os.environ, "NUMBA_NUM_THREADS": "0"}
+    done = subprocess.run([sys.executable, "-m", "mjflap", "run", "--cycles", "1"], env=env, capture_output=True,
+                          text=True)
+    err = done.stderr.strip().splitlines()
+    assert done.returncode == 2 and len(err) == 1 and "NUMBA_NUM_THREADS" in err[0], err
+    code = ("import os\nfrom mjflap.paper import figures\n"
+            "fig, ax = figures.subplots(figsize=(2, 2)); ax.plot([0, 1])\n"
+            "assert figures._png(fig)[:4] == b'\\x89PNG' and os.environ['MPLBACKEND'] == 'bogus'\n")
+    done = subprocess.run([sys.executable, "-c", code], env={**os.environ, "MPLBACKEND": "bogus"},
+                          capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
