@@ -3,6 +3,7 @@ import csv
 import io
 import json
 import math
+import os
 
 import numpy as np
 import pytest
@@ -213,3 +214,33 @@ def test_thorax_in_a_wake_reaches_a_statistical_steady_state_and_records_it(tmp_
     head, steady = _csv(tmp_path / "th" / "steady.csv")
     np.testing.assert_allclose(series["/plots/angles/theta_f"][1], steady[:, head.index("theta_f_deg")], atol=1e-9)
     assert rows["/world/stroke_plane/wake/te/rings"] > 0
+
+
+@pytest.fixture
+def full_disk(tmp_path):
+    """A real file system of 200 kB (tmpfs; needs root), unmounted afterwards."""
+    import subprocess
+    folder = tmp_path / "small"
+    folder.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=200k", "tmpfs", str(folder)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("cannot mount a small tmpfs here (not root)")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["umount", str(folder)], capture_output=True)
+
+
+def test_a_recording_on_a_really_full_disk_is_one_line_and_keeps_the_out_files(tmp_path, full_disk):
+    """rerun's core printed three coloured lines of its own before mjflap's; the line said why in
+    rerun's words ("Failed to decode frame ...") and twice that nothing was saved."""
+    import subprocess
+    import sys
+    env = {k: v for k, v in os.environ.items() if k != "RUST_LOG"}
+    cmd = [sys.executable, "-m", "mjflap", "run", "--cycles", "1", "--settle-cycles", "1", "--out",
+           str(tmp_path / "r"), "--rerun", str(full_disk / "r.rrd")]
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env)
+    err = done.stderr.strip().splitlines()
+    assert done.returncode == 1 and len(err) == 1, err
+    assert "the disk is full" in err[0] and err[0].count("no recording was saved") == 1, err
+    assert os.listdir(full_disk) == [] and (tmp_path / "r" / "run.json").is_file()

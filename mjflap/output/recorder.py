@@ -143,6 +143,15 @@ def open_recording(path: str) -> rr.RecordingStream:
     return rec
 
 
+def _disk_full(folder: str) -> bool:
+    """Whether the file system of ``folder`` has no room left for an unprivileged write."""
+    try:
+        st = os.statvfs(folder)
+    except OSError:
+        return False
+    return st.f_bavail * st.f_frsize < (1 << 16)
+
+
 def close_recording(rec: rr.RecordingStream, blueprint) -> None:
     """Send the default blueprint, write the file's footer (rerun writes it on disconnect) and
     move the finished file into place; on failure the temporary file is removed."""
@@ -154,8 +163,14 @@ def close_recording(rec: rr.RecordingStream, blueprint) -> None:
         # file back, footer included, before it may take the final name.
         why = rrd_incomplete(tmp)
         if why is not None:
+            if _disk_full(os.path.dirname(final)):
+                why = "the disk is full"
             raise OutputError(f"--rerun {final!r} was not written completely ({why}); no recording was saved")
         os.replace(tmp, final)
+    except OutputError:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
     except OSError as e:
         if os.path.exists(tmp):
             os.unlink(tmp)
