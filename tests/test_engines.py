@@ -242,7 +242,7 @@ def test_a_killed_dask_driver_leaves_no_worker_and_resumes_on_the_local_engine(t
     from mjflap.paper.replay import replay
     out = tmp_path / "r"
     pdir = out / "points" / "exp1"
-    cmd, proc = _start_mid_sweep(out, "dask")
+    cmd, proc = _start_mid_sweep(out, "dask", workers=1)       # a nanny and its worker: both must go
     kids = _children(proc.pid)
     proc.kill()
     proc.wait()
@@ -268,3 +268,38 @@ def test_a_jobqueue_without_its_submit_command_says_so_in_one_line(tmp_path, cap
                  "--out", str(tmp_path / "x")]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "'sbatch'" in err[0], err
+
+
+@pytest.mark.parametrize("setting, said", [("CORES=0", "cores = 0"), ("CORES=abc", "cores = 'abc'"),
+                                           ("CORES=-4", "cores = -4"), ("CORES=1.5", "cores = 1.5"),
+                                           ("MEMORY=0", "memory = 0"), ("MEMORY=abc", "memory = 'abc'")])
+def test_a_jobqueue_setting_out_of_range_is_one_line(capsys, monkeypatch, setting, said):
+    """CORES=0, =abc and MEMORY=0 gave tracebacks; CORES=-4 printed a script with --cpus-per-task=-4."""
+    import dask
+    key, value = setting.split("=")
+    monkeypatch.setenv(f"DASK_JOBQUEUE__SLURM__{key}", value)
+    dask.config.refresh()
+    try:
+        from mjflap.cli import main
+        assert main(["cluster-script", "--jobqueue", "slurm"]) == 2
+        captured = capsys.readouterr()
+        err = captured.err.strip().splitlines()
+        assert len(err) == 1 and said in err[0] and captured.out == "", err
+    finally:
+        monkeypatch.undo()
+        dask.config.refresh()
+
+
+@pytest.mark.parametrize("argv", [["replay", "--quick"], ["experiment", "exp1", "--quick"], ["compare"],
+                                  ["design", "--budget", "2", "--popsize", "2"]])
+def test_a_scheduler_that_does_not_answer_is_refused_before_any_work(tmp_path, capsys, argv):
+    """replay against tcp://127.0.0.1:9 failed only after 34 s, the thorax flown and the folder stamped;
+    design left search.json behind, so a plain retry was refused."""
+    import time
+
+    from mjflap.cli import main
+    t = time.perf_counter()
+    assert main([*argv, "--engine", "dask", "--scheduler", "tcp://127.0.0.1:9", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "does not answer" in err[0] and "127.0.0.1:9" in err[0], err
+    assert not (tmp_path / "x").exists() and time.perf_counter() - t < 10

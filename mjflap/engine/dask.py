@@ -66,11 +66,39 @@ def _quiet() -> None:
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
+SCHEDULER_PROBE_S = 5.0
+"""s, how long the check made before any work waits for a named scheduler's port to answer."""
+
+
 def check_available(config) -> None:
-    """InputError naming what to install when ``config`` needs packages that are missing."""
+    """InputError naming what to install when ``config`` needs packages that are missing, or naming
+    the scheduler when ``config.scheduler``'s host and port do not answer: so a sweep against an
+    address nobody listens on is refused before anything flies or is written (it failed after the
+    connection timeout, its folder stamped)."""
     _require("distributed", "--engine dask")
     if config.jobqueue is not None:
         _require("dask_jobqueue", f"--jobqueue {config.jobqueue}")
+    if config.scheduler is not None:
+        _probe_scheduler(config.scheduler)
+
+
+def _probe_scheduler(address: str) -> None:
+    import socket
+
+    from distributed.comm import parse_address
+    from distributed.comm.addressing import get_address_host_port
+
+    from mjflap.engine.sweep import HOST_PORT_SCHEMES
+    scheme, _ = parse_address(address.strip())
+    if scheme not in HOST_PORT_SCHEMES:
+        return                          # inproc:// and the like: nothing to dial
+    host, port = get_address_host_port(address.strip())
+    try:
+        socket.create_connection((host, int(port)), timeout=SCHEDULER_PROBE_S).close()
+    except OSError as e:
+        why = f"no answer within {SCHEDULER_PROBE_S:g} s" if isinstance(e, TimeoutError) else (e.strerror or str(e))
+        raise InputError(f"--scheduler {address!r} does not answer ({why}): start the scheduler (dask scheduler) or "
+                         "give the address it prints") from None
 
 
 def dask_setup(worker=None) -> None:
@@ -90,12 +118,45 @@ def jobqueue_cluster(name: str, **kwargs):
     _quiet()
     conf = {k: dask.config.get(f"jobqueue.{name}.{k}", None) for k in JOB_DEFAULTS}
     options = {k: (v if conf[k] is None else conf[k]) for k, v in JOB_DEFAULTS.items()}
-    options["processes"] = int(options["cores"])   # one thread per worker: a flight is single-threaded
+    options["cores"] = _job_cores(options["cores"], name)
+    _job_memory(options["memory"], name)
+    options["processes"] = options["cores"]   # one thread per worker: a flight is single-threaded
     options.update(kwargs)
     try:
         return getattr(jq, JOBQUEUE_CLASSES[name])(**options)
     except ValueError as e:
         raise InputError(f"--jobqueue {name}: Dask's jobqueue configuration is incomplete ({e})") from None
+
+
+MAX_JOB_CORES = 4096
+
+
+def _job_cores(value, name: str) -> int:
+    """Dask's ``jobqueue.NAME.cores`` as a whole number of cores in [1, MAX_JOB_CORES]; else InputError."""
+    from mjflap.errors import shown
+    try:
+        cores = int(str(value).strip()) if not isinstance(value, bool) else None
+    except ValueError:
+        cores = None
+    if cores is None or str(cores) != str(value).strip() or not 1 <= cores <= MAX_JOB_CORES:
+        raise InputError(f"--jobqueue {name}: Dask's jobqueue.{name}.cores = {shown(value)} must be a whole number of "
+                         f"cores in [1, {MAX_JOB_CORES}] (DASK_JOBQUEUE__{name.upper()}__CORES or "
+                         "~/.config/dask/jobqueue.yaml)")
+    return cores
+
+
+def _job_memory(value, name: str) -> None:
+    """InputError unless Dask's ``jobqueue.NAME.memory`` is a positive size (e.g. 2GiB)."""
+    from dask.utils import parse_bytes
+
+    from mjflap.errors import shown
+    try:
+        ok = parse_bytes(value) > 0 if isinstance(value, (str, int)) and not isinstance(value, bool) else False
+    except (ValueError, TypeError):
+        ok = False
+    if not ok:
+        raise InputError(f"--jobqueue {name}: Dask's jobqueue.{name}.memory = {shown(value)} must be a positive size "
+                         f"such as 2GiB (DASK_JOBQUEUE__{name.upper()}__MEMORY or ~/.config/dask/jobqueue.yaml)")
 
 
 def cluster_script(name: str) -> str:
