@@ -1,28 +1,51 @@
-"""Figures as PNG bytes (matplotlib, Agg backend: no display needed). Experiment as markers,
-models as lines, axes in the paper's units."""
+"""Figures as PNG bytes (matplotlib's object API on its Agg canvas: no display, no pyplot, and no
+backend chosen for the process, whatever MPLBACKEND says). Experiment as markers, models as lines,
+axes in the paper's units."""
 from __future__ import annotations
 
 import io
+import os
 
-import matplotlib
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+def _matplotlib():
+    """matplotlib, imported without MPLBACKEND: it names a pyplot backend, which these figures never
+    use, and a bad one (MPLBACKEND=bogus) would stop the import; the variable is put back after."""
+    saved = os.environ.pop("MPLBACKEND", None)
+    try:
+        import matplotlib
+        import matplotlib.figure  # noqa: F401
+    finally:
+        if saved is not None:
+            os.environ["MPLBACKEND"] = saved
+    return matplotlib
+
+
+matplotlib = _matplotlib()
+
+
+def subplots(nrows: int = 1, ncols: int = 1, *, figsize, constrained_layout: bool = False, **kw):
+    """(figure, axes) as ``pyplot.subplots`` gives them, on a figure of its own (no pyplot state)."""
+    fig = matplotlib.figure.Figure(figsize=figsize, layout="constrained" if constrained_layout else None)
+    return fig, fig.subplots(nrows, ncols, **kw)
+
+
+def colour_cycle() -> list:
+    """The colour cycle of matplotlib's defaults."""
+    return matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
 
 
 def _png(fig) -> bytes:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
-    plt.close(fig)
     return buf.getvalue()
 
 
 def compare_figure(result) -> bytes:
     """C_L, C_D, L/D and P_a over the Exp. 3 alpha* sweep: each physics model measured (markers)
     and the analysis model on the same encoder kinematics (lines)."""
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True)
+    fig, axes = subplots(2, 2, figsize=(10, 7.5), sharex=True)
     quantities = (("CL", "$C_L$"), ("CD", "$C_D$"), ("L_over_D", "$L/D$"), ("P_total", "$\\bar P_a$ (W)"))
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    colours = colour_cycle()
     for k, physics in enumerate(result.physics):
         pts = [p for p in result.points if p.physics == physics and p.case == "exp3"]
         a = [p.alpha_deg for p in pts]
@@ -55,7 +78,7 @@ def _val(p, side, key):
 def fig4(thorax) -> bytes:
     """Fig. 4: the thorax model's steady beat."""
     s = thorax["steady"]
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = subplots(figsize=(7, 4))
     ax.plot(s["t_over_T"], s["theta_f_deg"], label=r"$\theta_f$")
     ax.plot(s["t_over_T"], s["theta_r_deg"], label=r"$\theta_r$")
     ax.plot(s["t_over_T"], s["theta_e_deg"], ":", label=r"$\theta_e$")
@@ -75,7 +98,7 @@ def fig6(point) -> bytes:
     s = load_planform().strips()
     tr = PaperModel(truncated=True).wrench(s, AIR_DENSITY, b["theta_r"], b["dtheta_f"], b["dtheta_r"])
     trunc = {"F_x": tr.force[:, 0], "F_z": tr.force[:, 2], "M_y": tr.moment[:, 1], "M_z": tr.moment[:, 2]}
-    fig, axes = plt.subplots(2, 2, figsize=(10, 6.5), sharex=True)
+    fig, axes = subplots(2, 2, figsize=(10, 6.5), sharex=True)
     units = {"F_x": "N", "F_z": "N", "M_y": "N m", "M_z": "N m"}
     for ax, k in zip(axes.flat, units):
         ax.plot(b["t_over_T"], b["measured"][k], ".", ms=2, label="experiment (virtual sensor)")
@@ -94,7 +117,7 @@ def fig7(points) -> bytes:
     """Fig. 7: C_L and L/D against Theta_f."""
     pts = sorted(points, key=lambda p: p["params"]["theta_f_deg"])
     tf = [p["params"]["theta_f_deg"] for p in pts]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = subplots(1, 2, figsize=(10, 4))
     for ax, (key, label) in zip(axes, (("CL", "$C_L$"), ("L_over_D", "$L/D$"))):
         ax.plot(tf, [_val(p, "measured", key) for p in pts], "o", label="experiment")
         ax.plot(tf, [_val(p, "model", key) for p in pts], "-", label="model")
@@ -108,7 +131,7 @@ def fig7(points) -> bytes:
 def fig8(points) -> bytes:
     """Fig. 8: L(t) and D(t) over one beat for each Theta_f."""
     pts = sorted(points, key=lambda p: p["params"]["theta_f_deg"])
-    fig, axes = plt.subplots(len(pts), 2, figsize=(10, 1.8 * len(pts)), sharex=True, squeeze=False)
+    fig, axes = subplots(len(pts), 2, figsize=(10, 1.8 * len(pts)), sharex=True, squeeze=False)
     for row, p in zip(axes, pts):
         b = p["beat"]
         for ax, k in zip(row, ("L", "D")):
@@ -124,13 +147,13 @@ def fig8(points) -> bytes:
 
 def _family(points, x_key, group_key, keys, xlabel, title_fmt, split_key=None):
     splits = sorted({p["params"][split_key] for p in points}) if split_key else [None]
-    fig, axes = plt.subplots(len(splits), len(keys), figsize=(4 * len(keys), 3.3 * len(splits)), squeeze=False)
+    fig, axes = subplots(len(splits), len(keys), figsize=(4 * len(keys), 3.3 * len(splits)), squeeze=False)
     for row, sv in zip(axes, splits):
         sub = [p for p in points if split_key is None or p["params"][split_key] == sv]
         for k, g in enumerate(sorted({p["params"][group_key] for p in sub})):
             grp = sorted((p for p in sub if p["params"][group_key] == g), key=lambda p: p["params"][x_key])
             x = [p["params"][x_key] for p in grp]
-            c = plt.rcParams["axes.prop_cycle"].by_key()["color"][k % 10]
+            c = colour_cycle()[k % 10]
             for ax, (key, label) in zip(row, keys):
                 ax.plot(x, [_val(p, "measured", key) for p in grp], "o", color=c, ms=4, label=title_fmt(g))
                 ax.plot(x, [_val(p, "model", key) for p in grp], "-", color=c, lw=1)
@@ -158,7 +181,7 @@ def fig12(exp4) -> bytes:
     """Fig. 12: optimal kinematics against beta; F_v, F_h and F_v/D, experiment vs model."""
     rows = sorted(exp4, key=lambda r: r["beta_deg"])
     b = [r["beta_deg"] for r in rows]
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    fig, axes = subplots(1, 3, figsize=(13, 4))
     bad = [r for r in rows if not (r["converged"] and r["fh_residual"] < 1e-3)]
     for key, label in (("Theta_f_deg", r"$\Theta_f$"), ("alpha_d_deg", r"$\alpha_d$"), ("alpha_u_deg", r"$\alpha_u$"),
                        ("phi_r_deg", r"$\phi_r$")):
@@ -185,7 +208,7 @@ def fig12(exp4) -> bytes:
 
 def fig13(exp2, exp3) -> bytes:
     """Fig. 13: P_a, P_rot and P_flap against phi_r (Exp. 2, Theta_f = 90) and alpha* (Exp. 3)."""
-    fig, axes = plt.subplots(2, 3, figsize=(14, 7.5), constrained_layout=True)
+    fig, axes = subplots(2, 3, figsize=(14, 7.5), constrained_layout=True)
     keys = (("P_total", r"$\bar P_a$ (W)"), ("P_rot", r"$\bar P_{rot}$ (W)"), ("P_flap", r"$\bar P_{flap}$ (W)"))
     pts2 = [p for p in exp2 if p["params"]["theta_f_deg"] == 90.0]
     for row, pts, x_key, g_key, xl, lab in ((axes[0], pts2, "phi_r_deg", "delta_t", r"$\phi_r$ (deg)", r"$\delta_T$"),
@@ -194,7 +217,7 @@ def fig13(exp2, exp3) -> bytes:
         for k, g in enumerate(sorted({p["params"][g_key] for p in pts})):
             grp = sorted((p for p in pts if p["params"][g_key] == g), key=lambda p: p["params"][x_key])
             x = [p["params"][x_key] for p in grp]
-            c = plt.rcParams["axes.prop_cycle"].by_key()["color"][k % 10]
+            c = colour_cycle()[k % 10]
             for ax, (key, label) in zip(row, keys):
                 ax.plot(x, [_val(p, "measured", key) for p in grp], "o", ms=3, color=c, label=f"{lab} = {g:g}")
                 ax.plot(x, [_val(p, "model", key) for p in grp], "-", lw=1, color=c)
