@@ -6,19 +6,34 @@ Python API (the CLI's verbs under the same names)::
     from mjflap import KinematicParams, RunConfig, run_flapper, evaluate_log
     result = run_flapper(KinematicParams(theta_f_deg=90), config=RunConfig(cycles=10))
     result.measured.CL, result.model.CL
+
+The names below are imported when first used, so ``import mjflap`` (and the command line's
+``--help``) loads neither numba nor MuJoCo.
 """
-from mjflap.resources import use_user_numba_cache
+import importlib
 
-use_user_numba_cache()      # before any kernel compiles: an installed package is never written into
-
-from mjflap.errors import InputError, SimulationError  # noqa: E402
-from mjflap.geometry.kinematics import KinematicParams, WingMotion, reference_motion  # noqa: E402
-from mjflap.lab.encoder_log import evaluate_log  # noqa: E402
-from mjflap.lab.runner import RunConfig, RunResult, run_flapper  # noqa: E402
-
-run = run_flapper        # the CLI's verb names
-evaluate = evaluate_log
+_EXPORTS = {
+    "InputError": "mjflap.errors", "SimulationError": "mjflap.errors",
+    "KinematicParams": "mjflap.geometry.kinematics", "WingMotion": "mjflap.geometry.kinematics",
+    "reference_motion": "mjflap.geometry.kinematics",
+    "evaluate_log": "mjflap.lab.encoder_log",
+    "RunConfig": "mjflap.lab.runner", "RunResult": "mjflap.lab.runner", "run_flapper": "mjflap.lab.runner",
+}
+_ALIASES = {"run": "run_flapper", "evaluate": "evaluate_log"}
+"""The CLI's verb names."""
 
 __version__ = "0.1.0"
-__all__ = ["InputError", "SimulationError", "KinematicParams", "WingMotion", "reference_motion",
-           "RunConfig", "RunResult", "run_flapper", "evaluate_log", "run", "evaluate"]
+__all__ = [*_EXPORTS, *_ALIASES]
+
+
+def __getattr__(name):
+    target = _ALIASES.get(name, name)
+    if target in _EXPORTS:
+        value = getattr(importlib.import_module(_EXPORTS[target]), target)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'mjflap' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted([*globals(), *__all__])

@@ -1,12 +1,16 @@
 """Aerodynamic models behind one interface, chosen by name (``get_model``)."""
-from mjflap.errors import InputError
+from mjflap.resources import use_user_numba_cache
 
-from .base import AeroModel, WingWrench
-from .mujoco_fluid import MujocoFluidModel
-from .paper import PaperModel
-from .sane_dickinson import SaneDickinsonModel
-from .vortex_lattice import FRICTION, VortexLatticeModel
-from .whitney_wood import WhitneyWoodModel
+use_user_numba_cache()      # before a kernel below is compiled: an installed package is never written into
+
+from mjflap.errors import InputError  # noqa: E402
+
+from .base import AeroModel, WingWrench  # noqa: E402
+from .mujoco_fluid import MujocoFluidModel  # noqa: E402
+from .paper import PaperModel  # noqa: E402
+from .sane_dickinson import SaneDickinsonModel  # noqa: E402
+from .vortex_lattice import FRICTION, VortexLatticeModel  # noqa: E402
+from .whitney_wood import WhitneyWoodModel  # noqa: E402
 
 VORTEX_LATTICE_OPTIONS = ("M", "N", "core", "wake_step", "wake_chords", "blowup_factor", "friction", "edge")
 EDGES = ("no-suction", "polhamus", "sheet")
