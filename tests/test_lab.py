@@ -238,3 +238,27 @@ def test_the_shipped_lab_and_a_lamina_on_the_triangle_bound_are_physical():
     truth = FlapperRig().wing_mass_properties()
     for m in (lab.cad, truth):
         check_physical(m.mass, m.com, m.inertia_about_origin(), load_planform(), "test")
+
+
+def test_a_lab_file_with_a_long_planform_keeps_point_files_small(tmp_path):
+    """The task carries the lab file's content, its planform table included (a worker needs no file of
+    the driver's); the results record it by its digest: with a 1e6-row planform each point file was
+    21 MB, and summary.json 40 MB."""
+    import json as _json
+
+    from mjflap.paper.experiments import load_experiment
+    from mjflap.paper.points import fly_point, lab_task
+    from mjflap.paper.replay import _tasks
+    rows = 100_000
+    r = np.linspace(0.0, 0.25, rows)
+    (tmp_path / "long.csv").write_text("r,c\n" + "".join(f"{float(a)!r},0.06\n" for a in r))
+    d = _json.load(open(DEFAULT_LAB, encoding="utf-8"))
+    d["planform"] = "long.csv"
+    (tmp_path / "lab.json").write_text(_json.dumps(d))
+    task = _tasks(load_experiment("exp1", quick=True), "paper", "paper", beats=False,
+                  lab_config={"lab": str(tmp_path / "lab.json")})[0]
+    assert len(_json.dumps(task)) > 2 * rows                     # the content travels with the task
+    point = fly_point({**task, "cycles": 1})
+    size = len(_json.dumps(point))
+    assert size < 100_000 and point["lab_config"]["lab"].startswith("lab content sha256:"), size
+    assert lab_task({"lab": str(tmp_path / "lab.json")})["lab"]["lab"]["planform"]["r"][-1] == 0.25

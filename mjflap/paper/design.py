@@ -935,8 +935,8 @@ def baseline_label(config: dict) -> str:
 def design_figure(result: DesignResult) -> bytes:
     """design.png: convergence; the best steady beat against the baseline's (Fig. 4); the best's
     fitted kinematics against the Exp. 4 optimum's."""
-    from mjflap.paper.figures import _png, plt
-    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    from mjflap.paper.figures import _png, subplots
+    fig, axes = subplots(1, 3, figsize=(15, 4.2))
     ax = axes[0]
     ev = result.evaluations
     obj = result.config["objective"]

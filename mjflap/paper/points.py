@@ -36,7 +36,7 @@ def fly_point(task: dict) -> dict:
            "physics": config.physics, "model_name": config.model, "cycles": config.cycles,
            "seed": config.seed, "rho": config.rho, "planform": config.planform, "strips": config.strips,
            "lab": {k: lab[k] for k in ("source", "mass_properties", "truth", "tare", "inertia_error")},
-           "lab_config": lab_entries,
+           "lab_config": lab_record(lab_entries),
            "rotation_phase": r.rotation_phase,
            "f": r.f, "Re": r.Re, "K": r.K, "tracking_rms_deg": r.tracking_rms_deg,
            "measured": r.measured.to_dict(), "model": r.model.to_dict(), "wall_s": r.wall_s,
@@ -135,11 +135,19 @@ def run_lab(entries: dict) -> dict:
     return {k: (DEFAULT_LAB if k == "lab" and v is None else v) for k, v in entries.items()}
 
 
+def lab_record(entries: dict) -> dict:
+    """A task's lab entry as results record it: a lab file's content (its planform table may hold a
+    million rows) by its digest (``belief.content_label``), every other keyword as it is."""
+    if isinstance(entries, dict) and isinstance(entries.get("lab"), dict):
+        return {**entries, "lab": content_label(entries["lab"])}
+    return entries
+
+
 def check_point_lab(task: dict, stored: dict, path: str) -> None:
     """InputError if the point read back from ``path`` by --resume was flown with another lab or
     seed than ``task`` asks for (the sweep engine's ``check`` hook: its input hash would refuse it
     too, but without saying why)."""
-    asked, seed = task_lab(task), int(task.get("seed", 0))
+    asked, seed = lab_record(task_lab(task)), int(task.get("seed", 0))
     if stored.get("lab_config") != asked or stored.get("seed") != seed:
         raise InputError(f"{path!r} was flown with lab {_lab_text(stored.get('lab_config'))} and seed "
                          f"{stored.get('seed')}; this run asks for {_lab_text(asked)} and seed {seed}: resume with "
@@ -148,6 +156,4 @@ def check_point_lab(task: dict, stored: dict, path: str) -> None:
 
 def _lab_text(entries) -> str:
     """A lab entry for a one-line message: its lab file's content by its digest, not in full."""
-    if not isinstance(entries, dict) or not isinstance(entries.get("lab"), dict):
-        return str(entries)
-    return str({**entries, "lab": content_label(entries["lab"])})
+    return str(lab_record(entries))

@@ -30,7 +30,7 @@ from mjflap.paper import lab_budget
 from mjflap.paper.calibration import Beat, identify
 from mjflap.paper.experiments import Experiment, experiment_names, load_experiment
 from mjflap.paper.optimise import W2_OVER_W1, optimise_all
-from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_task
+from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_record, lab_task
 from mjflap.paper.preflight import check_points
 
 METRIC_KEYS = ("CL", "CD", "L_over_D", "Fv", "Fh", "Fv_over_D", "P_rot", "P_flap", "P_total")
@@ -194,7 +194,7 @@ def run_sweep(exp: Experiment, out: str, physics: str, model: str, workers, resu
 
 def _lab_entry(lab_config) -> dict:
     """The replay's lab as its summary and tables record it (``lab_task``'s entry, JSON-plain)."""
-    return json.loads(json.dumps(lab_task(lab_config)["lab"]))
+    return json.loads(json.dumps(lab_record(lab_task(lab_config)["lab"])))
 
 
 def _check_earlier(doc: dict, path: str, physics: str, model: str, quick: bool | None, lab_config=None) -> None:
