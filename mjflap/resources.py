@@ -85,14 +85,31 @@ def numba_cache_dir() -> str:
     return os.path.join(base, "mjflap", "numba", kernel_digest())
 
 
+def _writable(folder: str) -> bool:
+    """Whether a file can really be created in ``folder`` (made if missing)."""
+    import tempfile
+    try:
+        os.makedirs(folder, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            return True
+    except OSError:
+        return False
+
+
 def use_user_numba_cache() -> None:
     """Point numba's cache at ``numba_cache_dir()`` unless the user chose one (NUMBA_CACHE_DIR: then
-    the user owns its staleness). Called by ``import mjflap`` before any kernel is compiled; numba
-    reads the setting when a cached function first compiles, so this works even when numba was
-    imported first."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return
-    folder = numba_cache_dir()
+    the user owns its staleness). Where that folder cannot be written (a read-only XDG_CACHE_HOME, an
+    unusable NUMBA_CACHE_DIR), a folder under the system's temporary folder is used instead: numba
+    would otherwise fall back, without a word, to the ``__pycache__`` beside the kernels' sources,
+    i.e. into the installed package. Called when ``mjflap.aero`` (the kernels' package, which every
+    compiled loop imports first) is imported, before any kernel is defined; numba reads the setting
+    when a cached function first compiles, so this works even when numba was imported first."""
+    import tempfile
+    folder = os.environ.get("NUMBA_CACHE_DIR") or numba_cache_dir()
+    if not _writable(folder):
+        folder = os.path.join(tempfile.gettempdir(), f"mjflap-numba-{os.getuid()}", kernel_digest())
+        if not _writable(folder):
+            folder = tempfile.mkdtemp(prefix="mjflap-numba-")
     os.environ["NUMBA_CACHE_DIR"] = folder
     import sys
     if "numba" in sys.modules:

@@ -86,3 +86,23 @@ def test_the_numba_cache_folder_follows_every_kernel_source(tmp_path):
     (tmp_path / "c.py").write_text("")
     assert resources.kernel_digest(str(tmp_path)) != d1
     assert resources.kernel_digest() == resources.kernel_digest(os.path.join(resources.PACKAGE_DIR, "aero"))
+
+
+@pytest.mark.parametrize("setting", ["NUMBA_CACHE_DIR", "XDG_CACHE_HOME"])
+def test_an_unwritable_cache_folder_never_sends_numba_into_the_package(tmp_path, monkeypatch, setting):
+    """With XDG_CACHE_HOME read-only or NUMBA_CACHE_DIR unwritable, numba fell back without a word to the
+    __pycache__ beside the kernels, inside the installed package: the cache now goes to a temporary folder."""
+    import numba
+
+    from mjflap import resources
+    blocked = tmp_path / "file"
+    blocked.write_text("a file, so no folder can be made below it")
+    monkeypatch.setattr(resources, "checkout_root", lambda: None)     # as from an installed wheel
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv(setting, str(blocked / "cache"))
+    monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)
+    resources.use_user_numba_cache()
+    folder = os.environ["NUMBA_CACHE_DIR"]
+    assert numba.config.CACHE_DIR == folder and not folder.startswith(str(blocked))
+    assert not os.path.realpath(folder).startswith(os.path.realpath(resources.PACKAGE_DIR))
+    assert resources._writable(folder)
