@@ -36,7 +36,8 @@ def test_calibration_finds_no_rotational_term_in_the_truncated_air():
 @pytest.mark.slow
 def test_compare_writes_table_figure_and_calibration(tmp_path, capsys):
     out = tmp_path / "cmp"
-    code = main(["compare", "--physics", "paper,whitney-wood", "--cycles", "1", "--out", str(out), "--no-calibration"])
+    code = main(["compare", "--physics", "paper,whitney-wood", "--cycles", "1", "--workers", "1", "--out", str(out),
+                 "--no-calibration"])
     captured = capsys.readouterr()
     assert code == 0, captured.err
     assert sorted(os.listdir(out)) == [".mjflap-output", "compare.csv", "compare.json", "compare.png", "points"]

@@ -20,7 +20,9 @@ from sweep_helpers import start_mid_sweep as _start_mid_sweep
 ])
 @pytest.mark.slow
 def test_signals_give_one_line_and_leave_no_worker_behind(tmp_path, engine, sig, code, line):
-    cmd, proc = _start_mid_sweep(tmp_path / "r", engine, name="exp3")      # 24 points: the signal lands mid-sweep
+    # 24 points: the signal lands mid-sweep. One Dask worker (a nanny and its worker process) shows as
+    # well as two that none is left behind; the local pool needs two to run in processes at all.
+    cmd, proc = _start_mid_sweep(tmp_path / "r", engine, name="exp3", workers=1 if engine == "dask" else 2)
     kids = _children(proc.pid)
     assert len(kids) >= 2, "the sweep should run in worker processes"
     if sig == signal.SIGINT:

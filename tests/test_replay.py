@@ -172,7 +172,7 @@ def test_replay_refuses_unknown_names_and_protects_finished_results(tmp_path, ca
 def quick_replay(tmp_path_factory):
     from mjflap.paper.replay import replay
     out = tmp_path_factory.mktemp("quick") / "replay"
-    summary = replay(out=str(out), quick=True, workers=2, rerun=str(out.parent / "replay.rrd"))
+    summary = replay(out=str(out), quick=True, workers=1, rerun=str(out.parent / "replay.rrd"))
     return out, summary
 
 
