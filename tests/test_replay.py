@@ -66,12 +66,9 @@ def _tasks(n=3):
              "cycles": 1, "physics": "paper", "model": "paper", "beats": False} for i in range(n)]
 
 
-@pytest.mark.slow
-def test_results_do_not_depend_on_the_worker_count(tmp_path):
+def test_a_finished_sweep_is_refused_without_resume_and_read_back_with_it(tmp_path):
+    """(That results do not depend on the worker count or the engine: tests/test_engines.py.)"""
     a = run_points(_tasks(), str(tmp_path / "a"), fly_point, workers=1)
-    b = run_points(_tasks(), str(tmp_path / "b"), fly_point, workers=2)
-    for k in a:
-        assert a[k]["measured"] == b[k]["measured"] and a[k]["model"] == b[k]["model"]
     assert sorted(os.listdir(tmp_path / "a")) == ["p0.json", "p1.json", "p2.json"]
     with pytest.raises(InputError, match="--resume"):
         run_points(_tasks(), str(tmp_path / "a"), fly_point, workers=1)
