@@ -422,6 +422,17 @@ def test_a_run_beyond_the_memory_bound_is_refused_up_front(capsys):
     assert time.perf_counter() - t0 < 5
 
 
+def test_a_lattice_beyond_the_memory_bound_is_refused_up_front(capsys):
+    """--max-memory 0.05 accepted a fine lattice whose buffer alone peaked at 868 MB: the estimate
+    now holds the air's own state (AeroModel.state_bytes)."""
+    t0 = time.perf_counter()
+    code, _, err = _cli(capsys, "run", "--physics", "vortex-lattice:M=40,N=50,wake_chords=200,wake_step=0.04",
+                        "--cycles", 1, "--max-memory", 0.05)
+    line = _one_line(err)
+    assert code == 2 and "the air's own state" in line and "--max-memory" in line
+    assert time.perf_counter() - t0 < 5
+
+
 def test_the_memory_bound_honours_the_address_space_limit():
     """``ulimit -v`` (and a container's cgroup limit) bounds what a run may ask, not only the RAM."""
     code = ("import resource; resource.setrlimit(resource.RLIMIT_AS, (3 * 10**9, resource.RLIM_INFINITY)); "

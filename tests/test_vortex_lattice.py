@@ -545,3 +545,23 @@ def test_nominal_flight_converged_in_m_n_and_wake_step():
     base = _nominal_coefficients("vortex-lattice")
     for opts in (":M=8", ":N=16", ":wake_step=0.25"):
         np.testing.assert_allclose(_nominal_coefficients("vortex-lattice" + opts), base, rtol=0.03, err_msg=opts)
+
+
+def test_the_lattices_state_estimate_bounds_its_measured_peak():
+    """``state_bytes`` (what memory estimates add for the air) bounds the peak of building and
+    holding the buffer, within a factor of BUILD_PEAK (measured with tracemalloc, which sees numpy's
+    allocations)."""
+    import tracemalloc
+
+    from mjflap.aero.vortex_lattice import BUILD_PEAK
+    from mjflap.geometry.wing import DEFAULT_STRIPS
+    st = load_planform().strips(DEFAULT_STRIPS)
+    model = get_model("vortex-lattice:M=6,N=12,wake_chords=20")
+    est = model.state_bytes(st)
+    tracemalloc.start()
+    try:
+        buf = model.kernel_data(st)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert buf.nbytes <= peak <= est and est < 2 * BUILD_PEAK * buf.nbytes, (buf.nbytes, peak, est)
