@@ -115,3 +115,26 @@ def wait_for_handler(pid: int, signum: int, timeout: float = 60.0) -> None:
             pass
         time.sleep(0.02)
     raise AssertionError(f"process {pid} never installed a handler for signal {signum}")
+
+
+def point_tasks(n: int) -> list:
+    """``n`` one-beat sweep tasks of the paper air (fly_point's input)."""
+    return [{"id": f"p{i}", "params": {"theta_f_deg": 60.0 + 10 * i, "alpha_deg": 35.0}, "re": 18326.0,
+             "cycles": 1, "physics": "paper", "model": "paper", "beats": False} for i in range(n)]
+
+
+def _paper_copy_class():
+    from mjflap.aero import PaperModel
+
+    class PaperCopy(PaperModel):
+        """The paper's model under another name: a user's model class, registered at run time."""
+
+    PaperCopy.__qualname__ = "PaperCopy"
+    return PaperCopy
+
+
+PaperCopy = _paper_copy_class()
+
+
+class NotAModel:
+    """A factory that returns something other than an AeroModel."""

@@ -16,6 +16,15 @@ Kernel signature (all float64)::
                    ``coefficient_names``, then any per-strip constants the model needs
       out    (6,)  written: F_x, F_y, F_z (N) and M_x, M_y, M_z (N m, about B), wing frame
 
+``state`` is version ``KERNEL_API`` of the layout ``STATE_FIELDS``. A later version only appends
+fields (the wing root's velocity relative to the air, for free flight), so a kernel that reads the
+fields it knows keeps working; a model states the version it was written for (``kernel_api``) and is
+refused where that version lacks what the flight needs.
+
+``kernel()`` is normally a ``numba.njit`` function. A plain Python function of the same signature
+also flies, through the plain step loop, after a one-line notice (much slower: the README's
+"Bring your own air" gives the measured factor).
+
 A *stateful* model (``stateful = True``, the vortex lattice) keeps its whole state in the flat
 float64 array it returns from ``kernel_data``; the kernel updates it in place at every call, in
 time order. ``reset()`` returns it to rest (every flight starts from rest, so results are
@@ -23,6 +32,7 @@ deterministic), and ``failure()`` names a blow-up (the kernel then writes NaN).
 """
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -31,7 +41,65 @@ import numba.experimental.function_type  # noqa: F401 (registers the numba type 
 import numpy as np
 from numba.core.dispatcher import Dispatcher
 
-from mjflap.errors import SimulationError
+from mjflap.errors import InputError, SimulationError, shown
+
+
+@dataclass(frozen=True)
+class ModelOption:
+    """One option of a model spec (``NAME:key=value``).
+
+    Attributes:
+        name: the key.
+        kind: ``int``, ``float`` or ``str``.
+        default: the value when the key is not given (what the factory's keyword defaults to).
+        low, high: the closed range of a number (None: unbounded on that side).
+        choices: the allowed values of a ``str`` option.
+        unit: of a number, as printed (``mean chords``).
+        doc: one line, what the option does.
+    """
+    name: str
+    kind: type
+    default: object
+    low: float | None = None
+    high: float | None = None
+    choices: tuple = ()
+    unit: str = ""
+    doc: str = ""
+
+    def allowed(self) -> str:
+        """The allowed values, as an error line states them."""
+        if self.kind is str:
+            return "one of " + ", ".join(self.choices)
+        lo = "-inf" if self.low is None else f"{self.low:g}"
+        hi = "inf" if self.high is None else f"{self.high:g}"
+        return f"[{lo}, {hi}]" + (f" {self.unit}" if self.unit else "") + (" (an integer)" if self.kind is int else "")
+
+    def parse(self, text: str, model: str):
+        """The value of ``text`` for this option of ``model``; InputError (one line) if it is not allowed."""
+        text = text.strip()
+        said = f"{model} option {self.name} = {shown(text)}"
+        if self.kind is str:
+            if text not in self.choices:
+                raise InputError(f"{said} must be {self.allowed()}")
+            return text
+        try:
+            value = int(text) if self.kind is int else float(text)
+        except ValueError:
+            raise InputError(f"{said} is not {'an integer' if self.kind is int else 'a number'}; the allowed range "
+                             f"is {self.allowed()}") from None
+        if not math.isfinite(value) or (self.low is not None and value < self.low) or \
+                (self.high is not None and value > self.high):
+            raise InputError(f"{said} is outside the allowed range {self.allowed()}")
+        return value
+
+    def describe(self) -> dict:
+        """JSON-plain: what ``mjflap models`` lists."""
+        d = {"name": self.name, "type": self.kind.__name__, "default": self.default, "doc": self.doc}
+        if self.kind is str:
+            d["choices"] = list(self.choices)
+        else:
+            d.update(low=self.low, high=self.high, unit=self.unit)
+        return d
 
 
 @dataclass(frozen=True)
@@ -46,10 +114,21 @@ class WingWrench:
     moment: np.ndarray
 
 
+STATE_FIELDS = ("theta_r", "dtheta_f", "dtheta_r", "ddtheta_f", "ddtheta_r", "theta_f", "t")
+"""The kernel's ``state``, in order (units in the module docstring): version ``KERNEL_API``."""
+KERNEL_API = 1
+"""The version of the kernel contract (``STATE_FIELDS``, the signature) this mjflap calls kernels with."""
+
+
 class AeroModel(ABC):
-    """A quasi-steady aerodynamic model of one rigid wing."""
+    """An aerodynamic model of one rigid wing: subclass it, give ``name``, ``coefficients`` and
+    ``kernel`` (module docstring), and register it (``mjflap.aero.register_model`` or an entry point)."""
 
     name: str = ""
+    kernel_api: int = KERNEL_API
+    """The version of the kernel contract the model was written for."""
+    options: tuple = ()
+    """The ``ModelOption`` s its spec takes (``NAME:key=value``), passed to its factory as keywords."""
     source: str = ""
     coefficient_names: tuple = ()
     stateful: bool = False
@@ -107,12 +186,17 @@ class AeroModel(ABC):
         args = (self.kernel(), state, np.ascontiguousarray(strips.r, dtype=float),
                 np.ascontiguousarray(strips.c, dtype=float), np.ascontiguousarray(strips.dr, dtype=float),
                 float(rho), data, out)
-        batch = compiled_for(_batch, args)
+        if is_compiled(args[0]):
+            batch = compiled_for(_batch, args)
 
-        def rows(a, b):
-            batch(args[0], state[a:b], *args[2:7], out[a:b])
-            return b - a
-        in_chunks(state.shape[0], rows)
+            def rows(a, b):
+                batch(args[0], state[a:b], *args[2:7], out[a:b])
+                return b - a
+            in_chunks(state.shape[0], rows)
+        else:
+            plain_kernel_notice(self)
+            for k in range(state.shape[0]):
+                args[0](state[k], *args[2:7], out[k])
         msg = self.failure()
         if msg is not None:
             raise SimulationError(msg)
@@ -124,6 +208,23 @@ KERNEL_SIGNATURE = numba.types.void(_F64, _F64, _F64, _F64, numba.types.float64,
 """Every kernel's numba signature (see the module docstring): the loops that call a kernel take it
 as a first-class function of this signature."""
 KERNEL_TYPE = numba.types.FunctionType(KERNEL_SIGNATURE)
+
+
+def is_compiled(kernel) -> bool:
+    """Whether ``kernel`` is a numba-compiled function (the compiled loops need one)."""
+    return isinstance(kernel, Dispatcher)
+
+
+_NOTIFIED: set = set()
+
+
+def plain_kernel_notice(model: AeroModel) -> None:
+    """The one-line notice (once per model name and process) that ``model`` flies uncompiled."""
+    if model.name not in _NOTIFIED:
+        _NOTIFIED.add(model.name)
+        import sys
+        print(f"mjflap: note: aero model {model.name!r} has a plain Python kernel: it flies through the plain "
+              f"step loop, much slower than a numba kernel", file=sys.stderr, flush=True)
 
 
 def kernel_coeffs(model: AeroModel, strips) -> np.ndarray:

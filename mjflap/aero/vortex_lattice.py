@@ -87,7 +87,7 @@ from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.wing import AIR_VISCOSITY
 
 from . import uvlm_core as core
-from .base import AeroModel
+from .base import AeroModel, ModelOption
 from .lattice import build_lattice, check_sizes, ring_influence, segment_tables, segment_velocity
 
 NEAR_ROWS = 2
@@ -120,6 +120,27 @@ no suction and none given back (experimental)."""
 FRICTION = ("laminar", "none")
 """Viscous shear on the plate: Blasius' laminar skin friction per blade element (``skin_friction``), or none
 (the inviscid lattice alone)."""
+
+
+OPTIONS = (
+    ModelOption("M", int, DEFAULTS["M"], 1, 50, doc="chordwise panels (M x N at most lattice.MAX_PANELS)"),
+    ModelOption("N", int, DEFAULTS["N"], 1, 200, doc="spanwise panels"),
+    ModelOption("core", float, DEFAULTS["core"], *RANGES["core"][:2], unit="mean chords",
+                doc="Scully core radius of every wake segment"),
+    ModelOption("wake_step", float, DEFAULTS["wake_step"], *RANGES["wake_step"][:2], unit="mean chords",
+                doc="travel of the fastest wing corner per wake step"),
+    ModelOption("wake_chords", float, DEFAULTS["wake_chords"], *RANGES["wake_chords"][:2], unit="mean chords",
+                doc="length of wake kept (at most 5000 rows of wake_step)"),
+    ModelOption("blowup_factor", float, DEFAULTS["blowup_factor"], *RANGES["blowup_factor"][:2],
+                doc="a wake velocity above this times the fastest wing speed is a blow-up"),
+    ModelOption("friction", str, "laminar", choices=FRICTION,
+                doc="Blasius' laminar skin friction per blade element, or none"),
+)
+"""The options of both vortex-lattice specs (``vortex-lattice:M=8,N=16``)."""
+
+EDGE_OPTION = ModelOption("edge", str, "no-suction", choices=("no-suction", "polhamus", "sheet"),
+                          doc="the separated leading edge of vortex-lattice (polhamus and sheet: experimental)")
+"""``vortex-lattice``'s own option: how its leading edge separates."""
 
 
 def buffer_sizes(M: int, N: int, S: int, Kmax: int, nstrips: int) -> list:

@@ -20,7 +20,7 @@ import shlex
 import shutil
 import signal
 
-from mjflap.engine.sweep import check_workers, run_task
+from mjflap.engine.sweep import check_workers, registered_models, run_task
 from mjflap.errors import InputError, UnavailableError
 
 RETRIES = 2
@@ -248,7 +248,9 @@ class DaskEngine:
             self._connect()
         token = secrets.token_hex(4)
         keys = [f"{fly.__name__}-{t['id']}-{token}" for t in tasks]
-        futures = self.client.map(run_task, [fly] * len(tasks), tasks, key=keys, pure=False, retries=RETRIES)
+        models = registered_models()
+        futures = self.client.map(run_task, [fly] * len(tasks), tasks, [models] * len(tasks), key=keys, pure=False,
+                                  retries=RETRIES)
         by_key = {f.key: t for f, t in zip(futures, tasks)}
         try:
             for fut in distributed.as_completed(futures):

@@ -15,7 +15,7 @@ import signal
 import threading
 from concurrent.futures.process import BrokenProcessPool
 
-from mjflap.engine.sweep import check_workers, run_task
+from mjflap.engine.sweep import check_workers, registered_models, run_task
 from mjflap.errors import UnavailableError
 
 PARENT_POLL_S = 0.5
@@ -87,7 +87,8 @@ class LocalEngine:
                                                 initargs=(os.getpid(),),
                                                 mp_context=multiprocessing.get_context("spawn"))
         with SigintIgnored():   # the pool spawns its processes inside submit()
-            futures = {self._pool.submit(run_task, fly, t): t for t in tasks}
+            models = registered_models()
+            futures = {self._pool.submit(run_task, fly, t, models): t for t in tasks}
         try:
             for fut in cf.as_completed(futures):
                 try:

@@ -22,7 +22,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from mjflap.aero import get_model, parse_model_spec
+from mjflap.aero import AeroModel, get_model, model_label, parse_model_spec
 from mjflap.errors import InputError, require_range
 from mjflap.geometry.wing import (
     AIR_DENSITY,
@@ -71,7 +71,7 @@ class RevolveResult(SavedAsFolder):
     """
 
     MARKER: ClassVar[str] = REVOLVE_MARKER
-    physics: str
+    physics: str | AeroModel
     alpha_deg: float
     travel_chords: float
     CL: float
@@ -86,7 +86,7 @@ class RevolveResult(SavedAsFolder):
     def to_dict(self) -> dict:
         """revolve.json: the attributes (``omega`` as ``omega_rad_s``, ``s`` as ``s_chords``), the
         code's ``versions`` and the units."""
-        return {"physics": self.physics, "alpha_deg": self.alpha_deg, "travel_chords": self.travel_chords,
+        return {"physics": model_label(self.physics), "alpha_deg": self.alpha_deg, "travel_chords": self.travel_chords,
                 "CL": self.CL, "CD": self.CD, "omega_rad_s": self.omega, "re": self.re, "s_chords": self.s.tolist(),
                 "CL_t": self.CL_t.tolist(), "CD_t": self.CD_t.tolist(), "wall_s": self.wall_s,
                 "versions": versions(),
@@ -100,7 +100,7 @@ class RevolveResult(SavedAsFolder):
 
 
 
-def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str = "vortex-lattice",
+def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str | AeroModel = "vortex-lattice",
             strips: int = DEFAULT_STRIPS, planform: str = DEFAULT_PLANFORM, rho: float = AIR_DENSITY,
             steps_per_chord: int = STEPS_PER_CHORD, re: float = RE) -> RevolveResult:
     """Fly the revolving-wing experiment; see the module docstring. Configuration is keyword-only.
@@ -158,9 +158,11 @@ def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str = "vor
                          CL_t=CL_t, CD_t=CD_t, omega=omega, re=float(re), wall_s=time.perf_counter() - start)
 
 
-def revolve_physics(physics: str) -> str:
+def revolve_physics(physics):
     """The model spec the revolving wing flies: a vortex-lattice spec without ``wake_step`` gets
-    ``REVOLVE_WAKE_STEP``; any other spec is returned as given."""
+    ``REVOLVE_WAKE_STEP``; any other spec, or a model instance, is returned as given."""
+    if isinstance(physics, AeroModel):
+        return physics
     physics = str(physics)
     base, options = parse_model_spec(physics)      # a bad spec is refused as the user wrote it
     if base not in ("vortex-lattice", "vortex-lattice-attached") or "wake_step" in options:

@@ -28,7 +28,7 @@ import numba
 import numpy as np
 
 from mjflap.aero import AeroModel, PaperModel
-from mjflap.aero.base import compiled_for, in_chunks, kernel_coeffs
+from mjflap.aero.base import compiled_for, in_chunks, is_compiled, kernel_coeffs, plain_kernel_notice
 from mjflap.errors import InputError, SimulationError
 from mjflap.geometry.kinematics import WingMotion
 from mjflap.geometry.mass import MassProperties, lamina_mass_properties
@@ -416,7 +416,10 @@ class _MjRig:
                 np.ascontiguousarray(strips.dr, dtype=float), float(rho), kernel_coeffs(model, strips),
                 float(round(t0 / self.timestep)), float(self.timestep))
         outs = (out_theta, out_dtheta, out_sensor, out_aero, out_act)
-        native = _native() if loop == "compiled" else None
+        compiled = is_compiled(model.kernel())
+        if not compiled:
+            plain_kernel_notice(model)
+        native = _native() if loop == "compiled" and compiled else None
         if native is not None:
             head = (native.mj_step1, native.mj_step2, *mujoco_native.addresses(m, d), model.kernel(),
                     aero is not None)

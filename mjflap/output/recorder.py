@@ -357,7 +357,7 @@ def _centre_of_pressure(strip_force, strip_point):
 
 def record_run(result, rec: rr.RecordingStream) -> None:
     """A flapper run (RunResult) into ``rec``."""
-    from mjflap.aero import get_model
+    from mjflap.aero import get_model, model_label
     from mjflap.geometry.wing import load_planform
     tr = result.trace
     if tr is None:
@@ -390,8 +390,8 @@ def record_run(result, rec: rr.RecordingStream) -> None:
             (meas * scale)[:, None, :], [200, 150, 50])
     wake_legend = _wake_columns(rec, tr.wake)
     rec.log("world/legend", rr.TextDocument(
-        f"Arrows: {scale:.3g} m per N. Blade forces and resultant: the '{result.config.physics}' air on the true "
-        f"state; sensor arrow: the processed measurement.{wake_legend}"), static=True, strict=True)
+        f"Arrows: {scale:.3g} m per N. Blade forces and resultant: the '{model_label(result.config.physics)}' air on "
+        f"the true state; sensor arrow: the processed measurement.{wake_legend}"), static=True, strict=True)
     # time series, every DAQ sample
     deg = np.degrees
     for j, name in enumerate(("flap", "rotation")):

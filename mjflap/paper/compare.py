@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from mjflap.aero import check_model, model_names
+from mjflap.aero import check_sweep_model, model_names
 from mjflap.engine.sweep import EngineConfig, check_engine, finished_points, open_engine, run_points
 from mjflap.errors import InputError
 from mjflap.geometry.kinematics import KinematicParams
@@ -151,7 +151,7 @@ def compare_models(physics: Sequence[str] | None = None, *, model: str = "paper"
         raise InputError(f"cycles = {cycles!r} is outside the allowed range [1, 100]")
     names = tuple(physics) if physics else tuple(model_names())
     for n in names + (model,):
-        check_model(n)
+        check_sweep_model(n)
     engine = check_engine(engine, workers)
     base = RunConfig()
     cases = [("nominal", KinematicParams())] + [

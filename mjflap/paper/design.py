@@ -753,9 +753,9 @@ def _search(*, budget: int = 200, popsize: int | None = None, seed: int = 1, wor
         require_range("carry_over", carry_over, 0.0, 1.0, lo_open=True)
     if verify_weight is not None:
         require_range("verify_weight", verify_weight, 0.0, 1e6)
-    from mjflap.aero import check_model
+    from mjflap.aero import check_sweep_model
     if physics != NO_AERO:
-        check_model(physics, "physics")
+        check_sweep_model(physics, "physics")
     from mjflap.paper.points import lab_task
     flapper_lab = lab_task(lab_config)      # validates the lab keywords before any work
     engine = check_engine(engine, workers)  # and the engine (Dask installed where asked for)

@@ -20,7 +20,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from mjflap.aero import WingWrench, check_model, get_model
+from mjflap.aero import AeroModel, WingWrench, check_model, get_model, model_label
 from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.kinematic_fit import (
     FlapHarmonics,
@@ -124,7 +124,7 @@ class ThoraxResult(SavedAsFolder):
 
     MARKER: ClassVar[str] = THORAX_MARKER
     params: ThoraxParams
-    physics: str
+    physics: str | AeroModel
     cycles: int
     change_deg: float
     tolerance_deg: float
@@ -172,7 +172,7 @@ class ThoraxResult(SavedAsFolder):
         rot = self.rotation
         e = self.energy
         return {
-            "params": self.params.to_dict(), "param_units": PARAMETER_UNITS, "physics": self.physics,
+            "params": self.params.to_dict(), "param_units": PARAMETER_UNITS, "physics": model_label(self.physics),
             "cycles": self.cycles, "change_deg": self.change_deg, "tolerance_deg": self.tolerance_deg,
             "averaged_beats": self.averaged_beats, "jitter_deg": self.jitter_deg,
             "bound_deg": self.bound_deg,
@@ -237,8 +237,8 @@ def energy_balance(rec: ThoraxRecording, mu_r: float) -> EnergyBalance:
                          mismatch=(drive - aero - damping - clamp) / scale)
 
 
-def simulate_thorax(params: ThoraxParams | None = None, *, physics: str = "paper", strips: int = DEFAULT_STRIPS,
-                    rho: float = AIR_DENSITY, nu: float = AIR_VISCOSITY,
+def simulate_thorax(params: ThoraxParams | None = None, *, physics: str | AeroModel = "paper",
+                    strips: int = DEFAULT_STRIPS, rho: float = AIR_DENSITY, nu: float = AIR_VISCOSITY,
                     tolerance_deg: float | None = None, max_cycles: int = MAX_CYCLES,
                     loop: str = "compiled", progress: Callable[[int, float], None] | None = None,
                     wake_frames: int = 0) -> ThoraxResult:
@@ -391,7 +391,7 @@ def harmonics_document(result: ThoraxResult) -> dict:
                         "phase pi/2). Written by `make harmonics` (mjflap thorax --write-harmonics FILE); do not edit "
                         "by hand."),
         "command": "mjflap thorax --write-harmonics models/flapper/flap_harmonics.json",
-        "physics": result.physics,
+        "physics": model_label(result.physics),
         "thorax_params": result.params.to_dict(),
         "thorax_Theta_f_deg": result.theta_f_deg,
         "fit_residual_rms_deg": math.degrees(result.harmonics.residual_rms),
