@@ -71,7 +71,15 @@ def _add_run_args(p):
                    help="flip-duration parameter delta_T of Eq. 18, > 0 (default %(default)s)")
     p.add_argument("--beta", type=_finite, default=k.beta_deg,
                    help="stroke-plane inclination, deg, [0, 90] (default %(default)s)")
-    p.add_argument("--re", type=_finite, default=c.re, help="Reynolds number (Eq. 20), sets f (default %(default)s)")
+    p.add_argument("--re", type=_finite, default=None,
+                   help=f"Reynolds number (Eq. 20), sets f (default {c.re:g}; not with --kinematics)")
+    p.add_argument("--kinematics", default=None, metavar="FILE.csv",
+                   help="fly one measured beat instead of Eqs. 17-18: columns t (s), theta_f, theta_r (rad), optional "
+                        "dtheta_f, dtheta_r (rad/s); last row the same instant as the first")
+    p.add_argument("--frequency", type=_finite, default=None, metavar="HZ",
+                   help="with --kinematics: fly the beat at this frequency (default: 1 / its period)")
+    p.add_argument("--harmonics", type=_integer, default=None,
+                   help="with --kinematics: Fourier harmonics fitted to the table (default 24)")
     p.add_argument("--cycles", type=_integer, default=c.cycles, help="measured beats (default %(default)s)")
     p.add_argument("--settle-cycles", type=_integer, default=c.settle_cycles,
                    help="discarded beats first (default %(default)s)")
@@ -132,23 +140,52 @@ def _params_from(a):
                            delta_t=a.delta_t, beta_deg=a.beta)
 
 
+_PARAMETER_FLAGS = ("theta_f", "alpha", "alpha_d", "alpha_u", "phi_r", "delta_t", "re")
+
+
+def _kinematics_from(a):
+    """The --kinematics table, or None; InputError for flags that cannot go with it (or without it)."""
+    if a.kinematics is None:
+        for flag in ("frequency", "harmonics"):
+            if getattr(a, flag) is not None:
+                raise InputError(f"--{flag} applies to --kinematics only")
+        return None
+    defaults = {f: None for f in ("alpha", "alpha_d", "alpha_u", "re")}
+    import dataclasses
+
+    from mjflap.geometry.kinematics import KinematicParams
+    k = {f.name: f.default for f in dataclasses.fields(KinematicParams)}
+    defaults.update(theta_f=k["theta_f_deg"], phi_r=k["phi_r_deg"], delta_t=k["delta_t"])
+    given = [f for f in _PARAMETER_FLAGS if getattr(a, f) != defaults[f]]
+    if given:
+        raise InputError(f"--{given[0].replace('_', '-')} does not go with --kinematics: the table is the kinematics "
+                         "(its frequency: --frequency)")
+    from mjflap.geometry.kinematic_table import DEFAULT_HARMONICS, read_kinematics_table
+    return read_kinematics_table(a.kinematics, beta_deg=a.beta,
+                                 harmonics=DEFAULT_HARMONICS if a.harmonics is None else a.harmonics,
+                                 frequency=a.frequency)
+
+
 def _cmd_run(a):
     from mjflap.lab.rig import WAKE_FRAMES_PER_BEAT
     from mjflap.lab.runner import RUN_MARKER, RunConfig, run_flapper
     from mjflap.lab.sensor import MEASURABLE_DELTA_T_MAX
     from mjflap.output.atomic import check_out_dir
-    params = _params_from(a)
-    if params.delta_t > MEASURABLE_DELTA_T_MAX:
+    table = _kinematics_from(a)
+    params = None if table is not None else _params_from(a)
+    if params is not None and params.delta_t > MEASURABLE_DELTA_T_MAX:
         _notice(f"delta_T = {params.delta_t:g} is beyond the sharpest flip the lab's measurement is validated for "
                 f"({MEASURABLE_DELTA_T_MAX:g}, the paper's fastest): the measured forces may be off by several % "
                 "(README: Measurement chain)")
-    config = RunConfig(re=a.re, cycles=a.cycles, settle_cycles=a.settle_cycles, strips=a.strips, seed=a.seed,
+    config = RunConfig(re=RunConfig.re if a.re is None else a.re, cycles=a.cycles, settle_cycles=a.settle_cycles,
+                       strips=a.strips, seed=a.seed,
                        rho=a.rho, physics=a.physics, model=a.model, planform=a.planform, max_memory_gb=a.max_memory,
                        **_lab_config(a))
     if a.out is not None:
         check_out_dir(a.out, RUN_MARKER)
     _check_rerun(a.rerun)
-    result = run_flapper(params, config=config, wake_frames=WAKE_FRAMES_PER_BEAT if a.rerun is not None else 0)
+    result = run_flapper(params, config=config, kinematics=table,
+                         wake_frames=WAKE_FRAMES_PER_BEAT if a.rerun is not None else 0)
     obj = result.to_dict()
     if a.out is not None:
         result.save(a.out)
@@ -161,12 +198,19 @@ def _cmd_run(a):
 
 
 def _run_table(r) -> str:
+    from mjflap.aero import model_label
     p = r.params
-    lines = [f"mjflap run: Theta_f {p.theta_f_deg:g} deg, alpha_d {p.alpha_d_deg:g} deg, "
-             f"alpha_u {p.alpha_u_deg:g} deg, "
-             f"phi_r {p.phi_r_deg:g} deg, delta_T {p.delta_t:g}, beta {p.beta_deg:g} deg",
-             f"  physics {r.config.physics}, model {r.config.model}, {r.config.cycles} measured beats, "
-             f"seed {r.config.seed}",
+    if r.kinematics is not None:
+        k = r.kinematics.describe()
+        head = (f"mjflap run: kinematics {k['source']} ({k['rows']} rows, {k['harmonics']} harmonics, fit RMS "
+                f"{k['fit_rms_deg']['theta_f']:.2g} / {k['fit_rms_deg']['theta_r']:.2g} deg), Theta_f "
+                f"{p.theta_f_deg:.4g} deg, beta {p.beta_deg:g} deg")
+    else:
+        head = (f"mjflap run: Theta_f {p.theta_f_deg:g} deg, alpha_d {p.alpha_d_deg:g} deg, alpha_u {p.alpha_u_deg:g} "
+                f"deg, phi_r {p.phi_r_deg:g} deg, delta_T {p.delta_t:g}, beta {p.beta_deg:g} deg")
+    lines = [head,
+             f"  physics {model_label(r.config.physics)}, model {model_label(r.config.model)}, "
+             f"{r.config.cycles} measured beats, seed {r.config.seed}",
              *_lab_lines(r),
              f"  f = {r.f:.4f} Hz   Re = {r.Re:.0f}   K = {r.K:.4f}   DAQ {r.sample_rate:.0f} Hz, "
              f"physics x{r.substeps}",
@@ -201,15 +245,15 @@ def _lab_lines(r) -> list:
                    + ", ".join(f"{100 * e:+.1f} %" for e in d["inertia_error"]))
     elif t is not None:
         out.append("  tare: F/T offset only (mass and COM kept)")
-    ph = r.rotation_phase["measured_deg"]
-    out.append(f"  phi_r: forcing {r.rotation_phase['forcing_deg']:g} deg, measured at the reversals "
+    ph, forcing = r.rotation_phase["measured_deg"], r.rotation_phase["forcing_deg"]
+    out.append("  phi_r: " + ("" if forcing is None else f"forcing {forcing:g} deg, ") + "measured at the reversals "
                + ("n/a" if ph is None else f"{ph:.2f} deg"))
     return out
 
 
 def _cmd_evaluate(a):
-    from mjflap.lab.encoder_log import evaluate_log
-    ev = evaluate_log(a.file, beta_deg=a.beta, rho=a.rho, model=a.model,
+    from mjflap.lab.encoder_log import evaluate
+    ev = evaluate(a.file, beta_deg=a.beta, rho=a.rho, model=a.model,
                       strips=a.strips, planform=a.planform)
     obj = ev.to_dict()
     if a.json:
@@ -600,14 +644,19 @@ def _cmd_export_model(a):
 
 
 def _cmd_models(a):
-    from mjflap.aero import get_model, model_names
-    described = [get_model(n).describe() for n in model_names()]
+    from mjflap.aero import get_model, model_names, model_options, model_origin
+    described = [{**get_model(n).describe(), "name": n, "origin": model_origin(n),
+                  "options": [o.describe() for o in model_options(n)]} for n in model_names()]
     if a.json:
         print(json.dumps(described, indent=2))
         return
     for d in described:
         coeffs = ", ".join(f"{k} = {v:.6g}" for k, v in d["coefficients"].items())
-        print(f"{d['name']}\n  source: {d['source']}\n  coefficients: {coeffs}")
+        print(f"{d['name']} ({d['origin']})\n  source: {d['source']}\n  coefficients: {coeffs}")
+        for o in d["options"]:
+            allowed = (", ".join(o["choices"]) if o["type"] == "str" else
+                       f"[{o['low']:g}, {o['high']:g}]" + (f" {o['unit']}" if o["unit"] else ""))
+            print(f"  option {o['name']} ({o['type']}, {allowed}, default {o['default']}): {o['doc']}")
         if d["notes"]:
             print(f"  notes: {d['notes']}")
 
@@ -635,6 +684,8 @@ def main(argv=None) -> int:
     from mjflap.geometry.wing import DEFAULT_PLANFORM
     parser = _Parser(prog="mjflap",
                      description="MuJoCo virtual robotic flapper (Optimal Hovering Kinematics of Flapping Wings).")
+    import mjflap
+    parser.add_argument("--version", action="version", version=f"mjflap {mjflap.__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     p_run = sub.add_parser("run", help="one virtual experiment on the flapper")
     _add_run_args(p_run)

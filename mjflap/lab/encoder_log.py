@@ -2,12 +2,14 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
 
 from mjflap.aero import get_model
-from mjflap.errors import InputError
+from mjflap.errors import InputError, shown
+from mjflap.geometry.kinematic_table import KinematicTable
 from mjflap.geometry.kinematics import WingMotion, fundamental
 from mjflap.geometry.wing import (
     AIR_DENSITY,
@@ -164,6 +166,34 @@ def check_rate(rate: np.ndarray, derivative: np.ndarray, name: str, source: str 
                      "leave the column out to have it differentiated from the angle")
 
 
+def _log_columns(d: dict) -> dict:
+    """The log columns of a dict of arrays, checked as ``read_encoder_log`` checks a file's."""
+    unknown = [k for k in d if k not in LOG_COLUMNS]
+    if unknown:
+        raise InputError(f"evaluate: unknown column {shown(unknown[0])}; the columns are {', '.join(LOG_COLUMNS)}")
+    cols = {}
+    for k in LOG_COLUMNS:
+        if k not in d or d[k] is None:
+            if k in ("t", "theta_f", "theta_r"):
+                raise InputError(f"evaluate: the column {k!r} is missing (t s, theta_f and theta_r rad are needed)")
+            cols[k] = None
+            continue
+        try:
+            a = np.ascontiguousarray(d[k], dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"evaluate: column {k!r} must be numbers") from None
+        if a.ndim != 1 or not np.all(np.isfinite(a)):
+            raise InputError(f"evaluate: column {k!r} must be a 1-D array of finite numbers (shape {a.shape})")
+        cols[k] = a
+    n = cols["t"].size
+    for k, a in cols.items():
+        if a is not None and a.size != n:
+            raise InputError(f"evaluate: column {k!r} has {a.size} values, t has {n}")
+    if n > MAX_LOG_ROWS:
+        raise InputError(f"evaluate: {n} rows; at most {MAX_LOG_ROWS} are allowed")
+    return cols
+
+
 def motion_from_log(cols: dict, beta: float, source: str = "log") -> tuple[WingMotion, int]:
     """(WingMotion, beats) from log columns; f from theta_f's fundamental. Rates missing from the
     log, and all accelerations, are differentiated spectrally (periodic record)."""
@@ -204,17 +234,31 @@ def motion_from_log(cols: dict, beta: float, source: str = "log") -> tuple[WingM
     return motion, k0
 
 
-def evaluate_log(path: str, *, beta_deg: float = 0.0, rho: float = AIR_DENSITY, model: str = "paper",
-                 strips: int = DEFAULT_STRIPS, nu: float = AIR_VISCOSITY,
-                 planform: str = DEFAULT_PLANFORM) -> Evaluation:
-    """Evaluate analysis model ``model`` on the encoder log at ``path`` (stroke plane ``beta_deg``
-    deg, air ``rho`` kg/m^3 and ``nu`` m^2/s).
+TABLE_SAMPLES_PER_BEAT = 2000
+"""Samples per beat at which ``evaluate`` samples a ``KinematicTable``'s series."""
+TABLE_BEATS_STATEFUL = 3
+"""Beats of a table a stateful model flies from rest (the first is skipped)."""
+LOG_COLUMNS = ("t", "theta_f", "theta_r", "dtheta_f", "dtheta_r")
+
+
+def evaluate(source, *, beta_deg: float = 0.0, rho: float = AIR_DENSITY, model="paper",
+             strips: int = DEFAULT_STRIPS, nu: float = AIR_VISCOSITY,
+             planform: str = DEFAULT_PLANFORM) -> Evaluation:
+    """Evaluate the analysis model ``model`` (a spec or an ``AeroModel``) on recorded kinematics, in a
+    stroke plane at ``beta_deg`` deg, air ``rho`` kg/m^3 and ``nu`` m^2/s.
+
+    ``source`` is one of:
+      - the path of an encoder log (CSV: t s, theta_f, theta_r rad, optional dtheta_f, dtheta_r rad/s;
+        whole beats, uniform steps);
+      - a dict of the same columns as 1-D arrays (the same checks as a file);
+      - a ``KinematicTable`` (one beat; its beta is used, ``beta_deg`` must stay 0), sampled at
+        ``TABLE_SAMPLES_PER_BEAT`` per beat.
 
     Returns:
-        the cycle metrics of the whole beats in the log, with f (Hz), Theta_f (rad), Re and K.
+        the cycle metrics of the whole beats, with f (Hz), Theta_f (rad), Re and K.
 
     Raises:
-        InputError: the file is missing or malformed, holds fewer than two whole beats, or a value is out of
+        InputError: the source is missing or malformed, holds fewer than two whole beats, or a value is out of
             range.
     """
     from mjflap.errors import require_range
@@ -222,11 +266,29 @@ def evaluate_log(path: str, *, beta_deg: float = 0.0, rho: float = AIR_DENSITY, 
     require_range("rho", rho, RHO_MIN, RHO_MAX, "kg/m^3")
     aero = get_model(model)
     s = load_planform(planform).strips(strips)
-    motion, beats = motion_from_log(read_encoder_log(path), beta, path)
+    if isinstance(source, KinematicTable):
+        if beta_deg != 0.0:
+            raise InputError("beta_deg goes with a log; a KinematicTable carries its own beta_deg")
+        per = TABLE_BEATS_STATEFUL if aero.stateful else 1
+        parts = [source.beat(TABLE_SAMPLES_PER_BEAT, k) for k in range(per)]
+        motion = WingMotion(**{k: np.concatenate([getattr(m, k) for m in parts]) for k in
+                               ("t", "theta_f", "dtheta_f", "ddtheta_f", "theta_r", "dtheta_r", "ddtheta_r")},
+                            f=parts[0].f, beta=parts[0].beta)
+        beats, name = per, source.source
+    else:
+        if isinstance(source, dict):
+            cols, name = _log_columns(source), "<arrays>"
+        elif isinstance(source, (str, os.PathLike)):
+            cols, name = read_encoder_log(os.fspath(source)), os.fspath(source)
+        else:
+            raise InputError(f"evaluate takes an encoder log's path, a dict of its columns ({', '.join(LOG_COLUMNS)}) "
+                             f"or a KinematicTable, not a {type(source).__name__}")
+        motion, beats = motion_from_log(cols, beta, name)
+    path = name
     amp, _ = fundamental(motion.theta_f, beats)
     skipped = 0
     if aero.stateful:
-        # The log is the motion's whole history: fly it from rest, average the beats after the first.
+        # The record is the motion's whole history: fly it from rest, average the beats after the first.
         if beats < 2:
             raise InputError(f"encoder log {path!r}: a stateful model ({aero.name}) needs at least 2 beats "
                              f"(the first is skipped), found {beats}")

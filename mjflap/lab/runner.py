@@ -7,16 +7,18 @@ analysis model evaluated on the encoder kinematics, as in Figs. 6-11.
 from __future__ import annotations
 
 import json
+import math
 import os
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import ClassVar
 
 import numpy as np
 
-from mjflap.aero import WingWrench, get_model
+from mjflap.aero import AeroModel, WingWrench, get_model, model_label
 from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.kinematic_fit import reversal_phase_deg
+from mjflap.geometry.kinematic_table import KinematicTable
 from mjflap.geometry.kinematics import KinematicParams, WingMotion, beat_reference, reference_motion
 from mjflap.geometry.wing import (
     AIR_DENSITY,
@@ -140,8 +142,8 @@ class RunConfig:
         seed: seeds the sensor noise.
         rho: kg/m^3, air density.
         nu: m^2/s, kinematic viscosity.
-        physics: aero model name acting in the rig.
-        model: aero model name the measurements are compared with.
+        physics: the aero model acting in the rig: a spec (``mjflap.aero.get_model``) or an instance.
+        model: the aero model the measurements are compared with: a spec or an instance.
         planform: path of the planform table.
         max_memory_gb: GB, refuse runs whose estimated memory (``estimate_memory``) exceeds
             this; None: half of what the process may use (``memory_bound``: the least of physical
@@ -161,8 +163,8 @@ class RunConfig:
     seed: int = 0
     rho: float = AIR_DENSITY
     nu: float = AIR_VISCOSITY
-    physics: str = "paper"
-    model: str = "paper"
+    physics: str | AeroModel = "paper"
+    model: str | AeroModel = "paper"
     planform: str = DEFAULT_PLANFORM
     max_memory_gb: float | None = None
     lab: str | dict = DEFAULT_LAB
@@ -273,7 +275,10 @@ class RunResult(SavedAsFolder):
             record, the raw sensor reading and the processed and model wrenches.
         lab: the lab's state (``lab.tare.LabState``): its mass properties, the truth, the tare.
         rotation_phase: {"forcing_deg": phi_r of Eq. 18, "measured_deg": the phase by which the
-            rotation's zero crossing leads the actual stroke reversal (encoder beat; > 0 early)}.
+            rotation's zero crossing leads the actual stroke reversal (encoder beat; > 0 early)};
+            forcing_deg is None for a table's flight.
+        kinematics: the measured beat flown (``KinematicTable``), or None for Eqs. 17-18; then
+            ``params`` holds only its Theta_f and beta.
     """
 
     MARKER: ClassVar[str] = RUN_MARKER
@@ -294,14 +299,17 @@ class RunResult(SavedAsFolder):
     trace: RunTrace = field(repr=False, default=None)
     lab: object = field(repr=False, default=None)
     rotation_phase: dict = field(default=None)
+    kinematics: KinematicTable | None = None
 
     def to_dict(self) -> dict:
         """The JSON object of ``mjflap run --json`` (SI units; angles in deg where named _deg)."""
         return {
-            "params": self.params.to_dict(),
-            "config": asdict(self.config),
-            "physics": self.config.physics,
-            "model_name": self.config.model,
+            "params": None if self.kinematics is not None else self.params.to_dict(),
+            "kinematics": None if self.kinematics is None else self.kinematics.describe(),
+            "config": {**{f.name: getattr(self.config, f.name) for f in fields(self.config)},
+                       "physics": model_label(self.config.physics), "model": model_label(self.config.model)},
+            "physics": model_label(self.config.physics),
+            "model_name": model_label(self.config.model),
             "f": self.f, "T": 1.0 / self.f, "Re": self.Re, "K": self.K,
             "sample_rate": self.sample_rate, "physics_rate": self.sample_rate * self.substeps,
             "tracking_rms_deg": self.tracking_rms_deg,
@@ -361,12 +369,25 @@ def _flip_phase(motion: WingMotion, N: int):
         return None
 
 
+def _table_params(table: KinematicTable) -> KinematicParams:
+    """The parameters a table's flight is described by where the pipeline needs them: its Theta_f
+    (the metrics' velocity scale) and beta; the rest of ``KinematicParams`` does not apply to it."""
+    amp = math.degrees(table.amplitude)
+    if not 0.0 < amp <= 90.0:
+        raise InputError(f"kinematics table {table.source}: its flap amplitude Theta_f = {amp:.4g} deg is outside "
+                         "the allowed range (0, 90] deg (the metrics are scaled by it)")
+    return KinematicParams(theta_f_deg=amp, beta_deg=table.beta_deg)
+
+
 def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | None = None,
-                wake_frames: int = 0) -> RunResult:
+                kinematics: KinematicTable | None = None, wake_frames: int = 0) -> RunResult:
     """Fly ``params`` (default: the nominal kinematics) on the virtual flapper and measure it as
-    the lab did, with ``config`` (default ``RunConfig()``). ``wake_frames``: snapshots per
-    measured beat of a stateful air's wake, kept in ``trace.wake`` for the recording (the
-    flight is the same bit for bit; ``WAKE_FRAMES_PER_BEAT`` is what ``mjflap run --rerun`` asks).
+    the lab did, with ``config`` (default ``RunConfig()``). ``kinematics``: a measured beat flown
+    instead of Eqs. 17-18, at its own frequency (``KinematicTable.flight_frequency``; ``config.re``
+    is then not used, the Reynolds number follows from the frequency and the table's Theta_f).
+    ``wake_frames``: snapshots per measured beat of a stateful air's wake, kept in ``trace.wake``
+    for the recording (the flight is the same bit for bit; ``WAKE_FRAMES_PER_BEAT`` is what
+    ``mjflap run --rerun`` asks).
 
     Returns:
         the measured and model metrics, the averaged beat and the encoder kinematics
@@ -379,14 +400,24 @@ def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | No
         SimulationError: the simulation diverged, or the servos did not follow the reference.
     """
     start = time.perf_counter()
-    params = params if params is not None else KinematicParams()
     config = config if config is not None else RunConfig()
     planform = load_planform(config.planform)
     strips = planform.strips(config.strips)
-    f = frequency_for_reynolds(config.re, params.theta_f, strips, config.nu)
-    if not F_MIN_HZ <= f <= F_MAX_HZ:
-        raise InputError(f"re = {config.re:g} with theta_f = {params.theta_f_deg:g} deg needs f = {f:.4g} Hz, outside "
-                         f"the rig's range [{F_MIN_HZ:g}, {F_MAX_HZ:g}] Hz (f = Re nu / (4 Theta_f R cbar))")
+    if kinematics is not None:
+        if params is not None:
+            raise InputError("give either kinematic parameters or a kinematics table, not both")
+        params = _table_params(kinematics)
+        f = kinematics.flight_frequency
+        if not F_MIN_HZ <= f <= F_MAX_HZ:
+            raise InputError(f"kinematics table {kinematics.source} flies at f = {f:.4g} Hz, outside the rig's range "
+                             f"[{F_MIN_HZ:g}, {F_MAX_HZ:g}] Hz: give a frequency within it")
+    else:
+        params = params if params is not None else KinematicParams()
+        f = frequency_for_reynolds(config.re, params.theta_f, strips, config.nu)
+        if not F_MIN_HZ <= f <= F_MAX_HZ:
+            raise InputError(f"re = {config.re:g} with theta_f = {params.theta_f_deg:g} deg needs f = {f:.4g} Hz, "
+                             f"outside the rig's range [{F_MIN_HZ:g}, {F_MAX_HZ:g}] Hz "
+                             "(f = Re nu / (4 Theta_f R cbar))")
     timing = timing_for(f)
     N, sub = timing.samples_per_cycle, timing.substeps
     beats = config.settle_cycles + config.cycles
@@ -404,14 +435,22 @@ def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | No
     belief = None if config.lab_truth else load_lab(config.lab)
     # One beat of reference at a time, `beats` beats flown, each on its own times (beat_reference:
     # bit for bit the tiled reference's values); only the measured beats are recorded.
-    ref = reference_motion(params, f, N * sub, 1)
+    if kinematics is not None:
+        ref = kinematics.beat(N * sub)
+
+        def beat_at(k):
+            return kinematics.beat(N * sub, k)
+    else:
+        ref = reference_motion(params, f, N * sub, 1)
+        rotation = (ref.theta_r, ref.dtheta_r, ref.ddtheta_r)
+
+        def beat_at(k):
+            return beat_reference(params, f, N * sub, k, rotation=rotation)
     rig = FlapperRig(params.beta, timestep=timing.timestep, planform=planform)
-    rotation = (ref.theta_r, ref.dtheta_r, ref.ddtheta_r)
     if isinstance(wake_frames, bool) or not isinstance(wake_frames, int) or not 0 <= wake_frames <= N:
         raise InputError(f"wake_frames = {wake_frames!r} is outside the allowed range [0, {N}] (an integer, per beat)")
     rec = rig.run_beats(ref, beats, config.settle_cycles, physics, strips, config.rho, substeps=sub,
-                        beat_at=lambda k: beat_reference(params, f, N * sub, k, rotation=rotation),
-                        wake_frames=wake_frames)
+                        beat_at=beat_at, wake_frames=wake_frames)
 
     # The lab before the flight: its belief about the wing and its tare (the rig held still).
     lab = prepare_lab(rig, config=config, planform_path=config.planform, physics=physics, strips=strips,
@@ -452,7 +491,9 @@ def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | No
         measured=analysis.cycle_metrics(ms, strips, config.rho, f, params.theta_f),
         model=analysis.cycle_metrics(mm, strips, config.rho, f, params.theta_f),
         beat=beat, encoder=motion, encoder_angles=enc[keep].copy(), wall_s=time.perf_counter() - start,
-        lab=lab, rotation_phase={"forcing_deg": params.phi_r_deg, "measured_deg": _flip_phase(motion, N)},
+        lab=lab, rotation_phase={"forcing_deg": None if kinematics is not None else params.phi_r_deg,
+                                 "measured_deg": _flip_phase(motion, N)},
+        kinematics=kinematics,
         trace=RunTrace(t=rec.t[keep], theta=rec.theta[keep], dtheta=rec.dtheta[keep], reference=rec.reference[keep],
                        raw_sensor=raw[keep],
                        measured=measured_w, model=model_w,
