@@ -9,7 +9,8 @@ import os
 import tempfile
 import time
 
-from mjflap import KinematicParams, RunConfig, run_flapper
+from mjflap import KinematicParams, RunConfig
+from mjflap.lab.runner import run_flapper
 from mjflap.output.recorder import record_run, run_blueprint, save
 
 REPEATS = 3

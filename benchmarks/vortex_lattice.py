@@ -24,10 +24,11 @@ import time
 
 import numpy as np
 
-from mjflap import KinematicParams, RunConfig, run_flapper
+from mjflap import KinematicParams, RunConfig
 from mjflap.aero import get_model
 from mjflap.aero import uvlm_core as core
 from mjflap.errors import SimulationError
+from mjflap.lab.runner import run_flapper
 
 
 def _fly_kernel(m, tr, n=None):

@@ -1,35 +1,73 @@
 """mjflap: a MuJoCo virtual robotic flapper for "Optimal Hovering Kinematics of Flapping Wings
 for Micro Air Vehicles".
 
-Python API (the CLI's verbs under the same names)::
+Python API (the command line's verbs under the same names)::
 
-    from mjflap import KinematicParams, RunConfig, run_flapper, evaluate_log
-    result = run_flapper(KinematicParams(theta_f_deg=90), config=RunConfig(cycles=10))
+    import mjflap
+    result = mjflap.run(mjflap.KinematicParams(theta_f_deg=90), config=mjflap.RunConfig(cycles=10))
     result.measured.CL, result.model.CL
 
-The names below are imported when first used, so ``import mjflap`` (and the command line's
-``--help``) loads neither numba nor MuJoCo.
+The names in ``__all__`` are the stable API; everything else (the subpackages' other names) is
+internal and may change between releases. The names are imported when first used, so ``import
+mjflap`` (and the command line's ``--help``) loads neither numba nor MuJoCo.
 """
 import importlib
+from importlib import metadata
 
 _EXPORTS = {
-    "InputError": "mjflap.errors", "SimulationError": "mjflap.errors",
-    "KinematicParams": "mjflap.geometry.kinematics", "WingMotion": "mjflap.geometry.kinematics",
-    "reference_motion": "mjflap.geometry.kinematics",
-    "evaluate_log": "mjflap.lab.encoder_log",
-    "RunConfig": "mjflap.lab.runner", "RunResult": "mjflap.lab.runner", "run_flapper": "mjflap.lab.runner",
+    # the verbs
+    "run": ("mjflap.lab.runner", "run_flapper"),
+    "evaluate": ("mjflap.lab.encoder_log", "evaluate"),
+    "revolve": ("mjflap.lab.revolve", "revolve"),
+    "thorax": ("mjflap.thorax.steady_state", "simulate_thorax"),
+    "replay": ("mjflap.paper.replay", "replay"),
+    "experiment": ("mjflap.paper.replay", "experiment"),
+    "compare": ("mjflap.paper.compare", "compare_models"),
+    "design": ("mjflap.paper.design", "design"),
+    "export_model": ("mjflap.lab.export", "export_model"),
+    # their inputs and results
+    "KinematicParams": ("mjflap.geometry.kinematics", "KinematicParams"),
+    "KinematicTable": ("mjflap.geometry.kinematic_table", "KinematicTable"),
+    "read_kinematics_table": ("mjflap.geometry.kinematic_table", "read_kinematics_table"),
+    "ThoraxParams": ("mjflap.thorax.params", "ThoraxParams"),
+    "RunConfig": ("mjflap.lab.runner", "RunConfig"),
+    "RunResult": ("mjflap.lab.runner", "RunResult"),
+    "Evaluation": ("mjflap.lab.encoder_log", "Evaluation"),
+    "RevolveResult": ("mjflap.lab.revolve", "RevolveResult"),
+    "ThoraxResult": ("mjflap.thorax.steady_state", "ThoraxResult"),
+    "CompareResult": ("mjflap.paper.compare", "CompareResult"),
+    "DesignResult": ("mjflap.paper.design", "DesignResult"),
+    "EngineConfig": ("mjflap.engine.sweep", "EngineConfig"),
+    "load_planform": ("mjflap.geometry.wing", "load_planform"),
+    # aero models
+    "AeroModel": ("mjflap.aero", "AeroModel"),
+    "ModelOption": ("mjflap.aero", "ModelOption"),
+    "register_model": ("mjflap.aero", "register_model"),
+    "get_model": ("mjflap.aero", "get_model"),
+    "model_names": ("mjflap.aero", "model_names"),
+    # errors
+    "InputError": ("mjflap.errors", "InputError"),
+    "SimulationError": ("mjflap.errors", "SimulationError"),
+    "UnavailableError": ("mjflap.errors", "UnavailableError"),
+    "OutputError": ("mjflap.errors", "OutputError"),
 }
-_ALIASES = {"run": "run_flapper", "evaluate": "evaluate_log"}
-"""The CLI's verb names."""
 
-__version__ = "0.1.0"
-__all__ = [*_EXPORTS, *_ALIASES]
+
+def _version() -> str:
+    try:
+        return metadata.version("mjflap")
+    except metadata.PackageNotFoundError:     # a checkout on the path, not installed
+        return "0+unknown"
+
+
+__version__ = _version()
+__all__ = [*_EXPORTS, "__version__"]
 
 
 def __getattr__(name):
-    target = _ALIASES.get(name, name)
-    if target in _EXPORTS:
-        value = getattr(importlib.import_module(_EXPORTS[target]), target)
+    if name in _EXPORTS:
+        module, attr = _EXPORTS[name]
+        value = getattr(importlib.import_module(module), attr)
         globals()[name] = value
         return value
     raise AttributeError(f"module 'mjflap' has no attribute {name!r}")

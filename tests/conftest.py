@@ -1,6 +1,7 @@
 import pytest
 
-from mjflap import KinematicParams, RunConfig, run_flapper
+from mjflap import KinematicParams, RunConfig
+from mjflap.lab.runner import run_flapper
 
 
 @pytest.fixture(scope="session")

@@ -6,12 +6,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from mjflap import KinematicParams, RunConfig, run_flapper
+from mjflap import KinematicParams, RunConfig
 from mjflap.aero import MujocoFluidModel, get_model, model_names
 from mjflap.aero.mujoco_fluid import strip_boxes_spec
 from mjflap.aero.sane_dickinson import sane_dickinson_cd, sane_dickinson_cl
 from mjflap.geometry.frames import rot_y
 from mjflap.geometry.wing import load_planform
+from mjflap.lab.runner import run_flapper
 
 RHO = 1.2
 STRIPS = load_planform().strips()

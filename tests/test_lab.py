@@ -7,10 +7,11 @@ import shutil
 import numpy as np
 import pytest
 
-from mjflap import InputError, KinematicParams, RunConfig, run_flapper
+from mjflap import InputError, KinematicParams, RunConfig
 from mjflap.geometry.kinematic_fit import reversal_phase_deg
 from mjflap.lab import imperfections
 from mjflap.lab.belief import DEFAULT_LAB, load_lab, mass_properties_dict
+from mjflap.lab.runner import run_flapper
 from mjflap.lab.tare import fit
 
 

@@ -4,9 +4,10 @@ import os
 
 import pytest
 
-from mjflap import KinematicParams, RunConfig, run_flapper
+from mjflap import KinematicParams, RunConfig
 from mjflap.cli import main
 from mjflap.errors import InputError
+from mjflap.lab.runner import run_flapper
 
 
 def _same_folder(a, b):

@@ -1,7 +1,8 @@
 
 import pytest
 
-from mjflap import InputError, KinematicParams, RunConfig, run_flapper
+from mjflap import InputError, KinematicParams, RunConfig
+from mjflap.lab.runner import run_flapper
 
 
 @pytest.mark.parametrize("which", ["nominal_run", "wide_run"])

@@ -18,9 +18,9 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from mjflap.aero import check_model, model_names
+from mjflap.aero import check_sweep_model, model_names
 from mjflap.engine.sweep import EngineConfig, check_engine, check_workers, open_engine, results_in_order, run_points
-from mjflap.errors import InputError
+from mjflap.errors import InputError, shown
 from mjflap.geometry.wing import AIR_DENSITY, DEFAULT_STRIPS, load_planform
 from mjflap.lab.imperfections import point_seed
 from mjflap.output.atomic import check_out_dir, claim_dir, write_text
@@ -340,8 +340,8 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
             this run may not reuse (another lab or seed included).
         SimulationError: a flight diverged.
     """
-    for n in (physics, model):
-        check_model(n)
+    for what, n in (("physics", physics), ("model", model)):
+        check_sweep_model(n, what)
     exps = [load_experiment(n, quick=quick) for n in names]
     check_workers(workers)
     engine = check_engine(engine, workers)
@@ -494,14 +494,22 @@ def replay(names: Sequence[str] | None = None, *, out: str = "results", physics:
     return summary
 
 
+def experiment(name: str, *, out: str = "results", **options) -> dict:
+    """One experiment of the paper (``mjflap experiment NAME``): ``replay([name], out=out, **options)``,
+    after checking that ``name`` is one (``experiments.experiment_names()``)."""
+    if name not in experiment_names():
+        raise InputError(f"experiment {shown(name)} is unknown; choose one of {', '.join(experiment_names())}")
+    return replay([name], out=out, **options)
+
+
 @contextlib.contextmanager
 def replay_lock(names, out, *, physics, model, workers, resume, quick, lab_config=None, engine=None):
     """Hold ``out``'s advisory lock (mjflap.output.locking) for a whole replay: a second mjflap
     process writing the same folder is refused with one line. The folder is made only once the
     refusals that need no lock have passed (run_experiments checks them again under the lock)."""
     from mjflap.output.locking import folder_lock
-    for n in (physics, model):
-        check_model(n)
+    for what, n in (("physics", physics), ("model", model)):
+        check_sweep_model(n, what)
     exps = [load_experiment(n, quick=quick) for n in names]
     check_workers(workers)
     check_engine(engine, workers)
