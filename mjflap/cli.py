@@ -9,13 +9,10 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 
 from mjflap.errors import InputError, SimulationError, UnavailableError, one_line
-
-METRIC_UNITS = {"CL": "-", "CD": "-", "L_over_D": "-", "Fv": "N", "Fh": "N", "Fv_over_D": "-",
-                "P_rot": "W", "P_flap": "W", "P_total": "W"}
-"""The cycle metrics the tables print, with their units."""
 
 
 def _num(v) -> float:
@@ -72,7 +69,8 @@ def _add_run_args(p):
     p.add_argument("--beta", type=_finite, default=k.beta_deg,
                    help="stroke-plane inclination, deg, [0, 90] (default %(default)s)")
     p.add_argument("--re", type=_finite, default=None,
-                   help=f"Reynolds number (Eq. 20), sets f (default {c.re:g}; not with --kinematics)")
+                   help=f"Reynolds number (Eq. 20), sets f (default {c.re:g}; with --kinematics, from the table's "
+                        "Theta_f, instead of --frequency)")
     p.add_argument("--kinematics", default=None, metavar="FILE.csv",
                    help="fly one measured beat instead of Eqs. 17-18: columns t (s), theta_f, theta_r (rad), optional "
                         "dtheta_f, dtheta_r (rad/s); last row the same instant as the first")
@@ -140,7 +138,7 @@ def _params_from(a):
                            delta_t=a.delta_t, beta_deg=a.beta)
 
 
-_PARAMETER_FLAGS = ("theta_f", "alpha", "alpha_d", "alpha_u", "phi_r", "delta_t", "re")
+_PARAMETER_FLAGS = ("theta_f", "alpha", "alpha_d", "alpha_u", "phi_r", "delta_t")
 
 
 def _kinematics_from(a):
@@ -150,7 +148,7 @@ def _kinematics_from(a):
             if getattr(a, flag) is not None:
                 raise InputError(f"--{flag} applies to --kinematics only")
         return None
-    defaults = {f: None for f in ("alpha", "alpha_d", "alpha_u", "re")}
+    defaults = {f: None for f in ("alpha", "alpha_d", "alpha_u")}
     import dataclasses
 
     from mjflap.geometry.kinematics import KinematicParams
@@ -159,11 +157,21 @@ def _kinematics_from(a):
     given = [f for f in _PARAMETER_FLAGS if getattr(a, f) != defaults[f]]
     if given:
         raise InputError(f"--{given[0].replace('_', '-')} does not go with --kinematics: the table is the kinematics "
-                         "(its frequency: --frequency)")
+                         "(its frequency: --frequency or --re)")
+    if a.re is not None and a.frequency is not None:
+        raise InputError("--re and --frequency both set the table's frequency: give one")
     from mjflap.geometry.kinematic_table import DEFAULT_HARMONICS, read_kinematics_table
-    return read_kinematics_table(a.kinematics, beta_deg=a.beta,
-                                 harmonics=DEFAULT_HARMONICS if a.harmonics is None else a.harmonics,
-                                 frequency=a.frequency)
+    table = read_kinematics_table(a.kinematics, beta_deg=a.beta,
+                                  harmonics=DEFAULT_HARMONICS if a.harmonics is None else a.harmonics,
+                                  frequency=a.frequency)
+    if a.re is not None:
+        from mjflap.errors import require_range
+        from mjflap.geometry.wing import AIR_VISCOSITY, frequency_for_reynolds, load_planform
+        require_range("re", a.re, 0.0, 1e7, lo_open=True)
+        strips = load_planform(a.planform).strips(a.strips)
+        table = dataclasses.replace(table, frequency=frequency_for_reynolds(a.re, table.amplitude, strips,
+                                                                            AIR_VISCOSITY))
+    return table
 
 
 def _cmd_run(a):
@@ -221,7 +229,8 @@ def _run_table(r) -> str:
     # A relative difference means nothing where the model value is ~0 on its own scale (e.g.
     # F_h of a symmetric stroke): those rows print n/a.
     scale = {"N": abs(_num(q["D"])), "W": abs(_num(q["P_total"])), "-": 1.0}
-    for k, u in METRIC_UNITS.items():
+    from mjflap.lab.analysis import TABLE_METRICS
+    for k, u in ((m.name, m.unit) for m in TABLE_METRICS):
         mk, qk = _num(m[k]), _num(q[k])
         if abs(qk) > 1e-3 * scale[u] and abs(qk) > 0:
             diff = f"{100 * (mk / qk - 1):>9.2f}"
@@ -261,7 +270,8 @@ def _cmd_evaluate(a):
         return
     print(f"mjflap evaluate {a.file}: model {ev.model}, {ev.cycles} beats")
     print(f"  f = {ev.f:.4f} Hz   Theta_f = {math.degrees(ev.theta_f):.3f} deg   Re = {ev.Re:.0f}   K = {ev.K:.4f}")
-    for k, u in METRIC_UNITS.items():
+    from mjflap.lab.analysis import TABLE_METRICS
+    for k, u in ((m.name, m.unit) for m in TABLE_METRICS):
         print(f"  {k:<12}{u:<4}{_num(obj[k]):>14.6g}")
 
 
@@ -299,6 +309,8 @@ def _add_thorax_args(p):
     p.add_argument("--write-harmonics", default=None, metavar="FILE",
                    help="also write the fitted flap shape as a flap-harmonics file (`make harmonics` writes the "
                         "checkout's models/flapper/flap_harmonics.json)")
+    p.add_argument("--write-kinematics", default=None, metavar="FILE.csv",
+                   help="also write the steady beat as a kinematics table, for `mjflap run --kinematics FILE.csv`")
     p.add_argument("--out", default=None, help="folder for thorax.json and steady.csv")
     p.add_argument("--rerun", default=None, metavar="FILE.rrd", help="also save a rerun recording of the steady beat")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
@@ -317,6 +329,9 @@ def _cmd_thorax(a):
         check_out_dir(a.out, THORAX_MARKER)
     if a.write_harmonics is not None:
         check_harmonics_path(a.write_harmonics)
+    if a.write_kinematics is not None:
+        from mjflap.output.atomic import check_out_file
+        check_out_file(os.path.abspath(a.write_kinematics), "--write-kinematics")
     _check_rerun(a.rerun)
     tty = sys.stderr.isatty()
 
@@ -336,6 +351,11 @@ def _cmd_thorax(a):
     if a.out is not None:
         result.save(a.out)
     wrote = write_harmonics(result, a.write_harmonics) if a.write_harmonics is not None else None
+    if a.write_kinematics is not None:
+        from mjflap.thorax.steady_state import write_kinematics
+        table_path = write_kinematics(result, a.write_kinematics)
+        if not a.json:
+            print(f"mjflap thorax: wrote the steady beat's kinematics to {table_path}", file=sys.stderr)
     if a.rerun is not None:
         result.save_recording(a.rerun)
     if a.json:

@@ -1,6 +1,7 @@
 """Measured kinematics (mjflap.geometry.kinematic_table): a table's series against the parametric
 reference it was sampled from, its flight on the rig against the parametric flight and against the
 analysis model, evaluate on tables and arrays, and the refusals of bad tables."""
+import json
 import math
 
 import numpy as np
@@ -95,7 +96,7 @@ def test_evaluate_takes_a_table_and_arrays_with_the_files_checks(tmp_path):
 @pytest.mark.parametrize("change, match", [
     (lambda t, f, r: (t, np.append(f[:-1], f[-1] + 0.05), r), "ends of theta_f do not meet"),
     (lambda t, f, r: (t[::-1], f, r), "t must increase"),
-    (lambda t, f, r: (t, f * 2.0, r), "theta_f reaches 145.6 deg, outside the rig's range"),
+    (lambda t, f, r: (t, np.degrees(f), r), "theta_f reaches 4172 deg, outside the rig's range"),
     (lambda t, f, r: (t[:3], f[:3], r[:3]), "at least 4 rows"),
     (lambda t, f, r: (t[::20], f[::20], r[::20]), "hold at most 10 harmonics"),
 ])
@@ -131,7 +132,7 @@ def test_run_refuses_parameter_flags_with_a_table(tmp_path, capsys):
     np.savetxt(path, np.c_[table.t, table.theta_f, table.theta_r], delimiter=",", header="t,theta_f,theta_r",
                comments="")
     for argv, said in ((["--theta-f", "50"], "--theta-f does not go with --kinematics"),
-                       (["--re", "9000"], "--re does not go with --kinematics")):
+                       (["--re", "9000", "--frequency", "3"], "--re and --frequency both set")):
         assert main(["run", "--kinematics", str(path), *argv]) == 2
         assert said in capsys.readouterr().err
     assert main(["run", "--frequency", "3"]) == 2 and "--kinematics only" in capsys.readouterr().err
@@ -149,3 +150,19 @@ def test_the_public_api_is_one_name_per_thing():
     assert not {"run_flapper", "evaluate_log", "WingMotion", "reference_motion"} & names
     import importlib.resources
     assert importlib.resources.files("mjflap").joinpath("py.typed").is_file()
+
+
+def test_the_thorax_hands_its_passive_beat_to_the_flapper(tmp_path, capsys):
+    """`thorax --write-kinematics` writes the steady beat (every step, its rates) as a table the flapper
+    flies (`run --kinematics FILE --re RE`): the lab measures it as it measures a parametric flight."""
+    from mjflap.cli import main
+    path = tmp_path / "fig4.csv"
+    assert main(["thorax", "--write-kinematics", str(path), "--json"]) == 0
+    thorax = json.loads(capsys.readouterr().out)
+    table = read_kinematics_table(str(path))
+    assert math.degrees(table.amplitude) == pytest.approx(thorax["harmonics"]["c_deg"][0], rel=1e-3)
+    assert main(["run", "--kinematics", str(path), "--re", "18326", "--cycles", "1", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["Re"] == pytest.approx(18326.0) and r["kinematics"]["rows"] == table.t.size
+    for key in ("CL", "P_total"):
+        assert r["measured"][key] == pytest.approx(r["model"][key], rel=0.02), key

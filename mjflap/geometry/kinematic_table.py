@@ -25,10 +25,12 @@ noise is not interpolated), enough for the paper's sharpest flip (delta_T = 3000
 MAX_HARMONICS = 5000
 END_TOLERANCE_DEG = 0.5
 """deg, the most the last row's angles may differ from the first's (the same instant of the beat)."""
-ANGLE_LIMIT_DEG = 90.0
-"""deg, the rig's range of both angles (Eq. 17's Theta_f <= 90 deg; theta_r within +-90 deg)."""
+ANGLE_LIMIT_DEG = 180.0
+"""deg, the range of both angles on the rig: half a turn either way (the hinges have no stops; a table
+beyond it is almost surely in degrees, not rad)."""
 RATE_TOLERANCE = 0.05
-"""Logged rates may differ from the series' derivative by this fraction of its RMS (RMS over the beat)."""
+"""Logged rates may differ from the rows' own rate (periodic central differences) by this fraction of
+its RMS (RMS over the beat): a rate in deg/s, of the other sign, or empty is refused."""
 MAX_TABLE_BYTES = 64e6
 """B, the largest table file read (one beat: 10^6 rows of five numbers fit)."""
 UNIFORM_TOLERANCE = 1e-6
@@ -102,7 +104,7 @@ class KinematicTable:
             if logged is None:
                 continue
             logged = _column(name, logged, n)
-            series = self._series(name[1:], t - t[0], 1, 1.0 / T)
+            series = _periodic_rate(t, cols[name[1:]])
             scale = float(np.sqrt(np.mean(series**2)))
             err = float(np.sqrt(np.mean((logged - series) ** 2)))
             if scale > 0 and err > RATE_TOLERANCE * scale:
@@ -193,6 +195,18 @@ def _column(name: str, x, n: int | None = None) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise InputError(f"kinematics {name} holds a non-finite value")
     return a
+
+
+def _periodic_rate(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """(n,) the rate of the rows ``x`` at times ``t`` (one beat, the last row the first's instant) by
+    central differences that wrap around the beat; rad/s."""
+    T = t[-1] - t[0]
+    tt, xx = t[:-1], x[:-1]
+    prev_t, next_t = np.roll(tt, 1), np.roll(tt, -1)
+    prev_t[0] -= T
+    next_t[-1] += T
+    rate = (np.roll(xx, -1) - np.roll(xx, 1)) / (next_t - prev_t)
+    return np.append(rate, rate[0])
 
 
 def _uniform(t: np.ndarray) -> bool:

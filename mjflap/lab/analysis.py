@@ -9,7 +9,7 @@ paper's Eq. 10 drops the M_x term because its model has M_x = 0; models with cho
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field, fields
 
 import numpy as np
 
@@ -39,38 +39,43 @@ class ForceSeries:
     P_flap: np.ndarray
 
 
+def _metric(unit: str, meaning: str):
+    return field(metadata={"unit": unit, "meaning": meaning})
+
+
 @dataclass(frozen=True)
 class CycleMetrics:
-    """Cycle-averaged performance (Eq. 21, Sec. IV.E, Sec. V); means over whole beats.
-
-    Attributes:
-        CL: mean(L) / (0.5 rho S2 pi^2 (f Theta_f)^2).
-        CD: mean(|D|) / the same.
-        L_over_D: mean(L) / mean(|D|).
-        Fv: N, mean vertical force.
-        Fh: N, mean horizontal force.
-        Fv_over_D: mean(Fv) / mean(|D|).
-        P_rot: W, mean rotational power required.
-        P_flap: W, mean flapping power required.
-        P_total: W, P_rot + P_flap (P_a of Sec. V).
-        L: N, mean lift.
-        D: N, mean |drag|.
-    """
-    CL: float
-    CD: float
-    L_over_D: float
-    Fv: float
-    Fh: float
-    Fv_over_D: float
-    P_rot: float
-    P_flap: float
-    P_total: float
-    L: float
-    D: float
+    """Cycle-averaged performance (Eq. 21, Sec. IV.E, Sec. V); means over whole beats. Each field's
+    unit and meaning are in its metadata (``METRICS`` lists them)."""
+    CL: float = _metric("-", "lift coefficient: mean(L) / (0.5 rho S2 pi^2 (f Theta_f)^2), Eq. 21")
+    CD: float = _metric("-", "drag coefficient: mean(|D|) / the same")
+    L_over_D: float = _metric("-", "mean(L) / mean(|D|)")
+    Fv: float = _metric("N", "mean vertical force")
+    Fh: float = _metric("N", "mean horizontal force")
+    Fv_over_D: float = _metric("-", "mean(Fv) / mean(|D|)")
+    P_rot: float = _metric("W", "mean rotational power required")
+    P_flap: float = _metric("W", "mean flapping power required")
+    P_total: float = _metric("W", "P_rot + P_flap (P_a of Sec. V)")
+    L: float = _metric("N", "mean lift")
+    D: float = _metric("N", "mean |drag|")
 
     def to_dict(self) -> dict:
         """Field values; an undefined ratio (nan) becomes None, i.e. JSON null."""
         return {k: (v if math.isfinite(v) else None) for k, v in asdict(self).items()}
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One cycle metric: its ``CycleMetrics`` field name, unit and meaning."""
+    name: str
+    unit: str
+    meaning: str
+
+
+METRICS = tuple(Metric(f.name, f.metadata["unit"], f.metadata["meaning"]) for f in fields(CycleMetrics))
+"""Every cycle metric, in ``CycleMetrics`` order."""
+TABLE_METRICS = tuple(m for m in METRICS if m.name not in ("L", "D"))
+"""The metrics every table reports (the CLI's, the replay's columns, every point file's entries)."""
 
 
 def force_series(wrench: WingWrench, motion: WingMotion) -> ForceSeries:

@@ -11,6 +11,7 @@ import numpy as np
 
 from mjflap.errors import InputError
 from mjflap.lab import sensor
+from mjflap.lab.analysis import TABLE_METRICS
 from mjflap.lab.belief import DEFAULT_LAB, content_label, lab_content, load_lab
 from mjflap.lab.inertial import rotation_inertial_power
 from mjflap.lab.runner import RunConfig, run_flapper
@@ -63,7 +64,7 @@ def fly_point(task: dict) -> dict:
     return out
 
 
-POINT_METRICS = ("CL", "CD", "L_over_D", "Fv", "Fh", "Fv_over_D", "P_rot", "P_flap", "P_total")
+POINT_METRICS = tuple(m.name for m in TABLE_METRICS)
 """The cycle metrics every point's measured and model entries hold (the tables' columns)."""
 
 

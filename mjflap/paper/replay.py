@@ -22,6 +22,7 @@ from mjflap.aero import check_sweep_model, model_names
 from mjflap.engine.sweep import EngineConfig, check_engine, check_workers, open_engine, results_in_order, run_points
 from mjflap.errors import InputError, shown
 from mjflap.geometry.wing import AIR_DENSITY, DEFAULT_STRIPS, load_planform
+from mjflap.lab.analysis import TABLE_METRICS
 from mjflap.lab.imperfections import point_seed
 from mjflap.output.atomic import check_out_dir, claim_dir, write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
@@ -33,7 +34,7 @@ from mjflap.paper.optimise import W2_OVER_W1, optimise_all
 from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_record, lab_task
 from mjflap.paper.preflight import check_points
 
-METRIC_KEYS = ("CL", "CD", "L_over_D", "Fv", "Fh", "Fv_over_D", "P_rot", "P_flap", "P_total")
+METRIC_KEYS = tuple(m.name for m in TABLE_METRICS)
 MARKER = "summary.json"
 
 

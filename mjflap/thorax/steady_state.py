@@ -400,6 +400,36 @@ def harmonics_document(result: ThoraxResult) -> dict:
     }
 
 
+def kinematics_table(result: ThoraxResult, *, harmonics: int | None = None):
+    """The steady beat as a ``KinematicTable`` (every physics step, the closing row repeating the
+    first; ``harmonics`` as the table's, default every one the steps hold) at the thorax's own
+    frequency and stroke plane: the hand-off of the thorax's passive kinematics to the flapper
+    (``run_flapper(kinematics=...)``, at the flapper's own frequency through its ``frequency``)."""
+    from mjflap.geometry.kinematic_table import KinematicTable
+    s = result.steady
+    t = np.append(s.t - s.t[0], 1.0 / s.f)
+    theta = np.vstack([s.theta, s.theta[:1]])
+    dtheta = np.vstack([s.dtheta, s.dtheta[:1]])
+    return KinematicTable(t=t, theta_f=theta[:, 0], theta_r=theta[:, 1], dtheta_f=dtheta[:, 0], dtheta_r=dtheta[:, 1],
+                          beta_deg=float(result.params.beta_deg), harmonics=harmonics,
+                          source=f"thorax steady beat ({model_label(result.physics)})")
+
+
+def write_kinematics(result: ThoraxResult, path: str) -> str:
+    """Write the steady beat as a kinematics table (CSV: t s, theta_f, theta_r rad, dtheta_f,
+    dtheta_r rad/s; one beat, the last row the first's instant) at ``path``, atomically, after
+    checking that it is one (``kinematics_table``). Returns the file's absolute path.
+
+    Raises:
+        InputError: the path cannot be written, or the beat is not a table the rig can fly.
+        OutputError: the write failed (a full disk)."""
+    full = check_out_file(os.path.abspath(path), "--write-kinematics")
+    table = kinematics_table(result)
+    rows = np.column_stack([table.t, table.theta_f, table.theta_r, table.dtheta_f, table.dtheta_r])
+    write_text(full, csv_text(["t", "theta_f", "theta_r", "dtheta_f", "dtheta_r"], rows.T))
+    return full
+
+
 def check_harmonics_path(path: str) -> str:
     """Validate a ``write_harmonics`` target before the thorax flies; return its absolute path.
 
