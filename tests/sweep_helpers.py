@@ -138,3 +138,9 @@ PaperCopy = _paper_copy_class()
 
 class NotAModel:
     """A factory that returns something other than an AeroModel."""
+
+
+SIGNAL_ANSWER_S = 3.0
+"""s, the longest a command may take to answer a signal inside a compiled loop in the tests: about a
+second on an idle machine (a piece of ~0.2 s, then the exit), with room for a loaded one; the loops
+in one piece, as before, waited 5-9 s in these tests' flights."""

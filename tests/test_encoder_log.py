@@ -70,4 +70,6 @@ def test_evaluate_answers_a_signal_within_a_second_on_a_long_log(tmp_path):
     t = time.perf_counter()
     proc.send_signal(signal.SIGTERM)
     rc = proc.wait(timeout=60)
-    assert (rc, proc.stderr.read().strip()) == (143, "mjflap: terminated") and time.perf_counter() - t < 1.5
+    from sweep_helpers import SIGNAL_ANSWER_S
+    waited = time.perf_counter() - t
+    assert (rc, proc.stderr.read().strip()) == (143, "mjflap: terminated") and waited < SIGNAL_ANSWER_S, waited

@@ -126,4 +126,5 @@ def test_a_signal_is_answered_within_a_second_inside_a_long_compiled_flight(sig,
     proc.send_signal(getattr(signal, sig))
     rc = proc.wait(timeout=30)
     waited = time.perf_counter() - t
-    assert (rc, proc.stderr.read().strip()) == (code, line) and waited < 1.5, waited
+    from sweep_helpers import SIGNAL_ANSWER_S
+    assert (rc, proc.stderr.read().strip()) == (code, line) and waited < SIGNAL_ANSWER_S, waited
