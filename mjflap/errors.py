@@ -13,7 +13,12 @@ def one_line(text, limit: int = MESSAGE_CHARS) -> str:
     """``text`` as one printable line of at most ``limit`` characters: every control character (a
     newline, a terminal escape) written as its escape, and the rest cut with a note of the length."""
     s = "".join(ch if ch.isprintable() else ch.encode("unicode_escape").decode("ascii") for ch in str(text))
-    return s if len(s) <= limit else s[:limit] + f"... ({len(s)} characters)"
+    if len(s) <= limit:
+        return s
+    # The middle goes: a message names what is wrong first and says what to do last.
+    cut = f" ... ({len(s)} characters) ... "
+    keep = max(0, limit - len(cut))
+    return s[:keep - keep // 3] + cut + s[len(s) - keep // 3:]
 
 
 class InputError(ValueError):

@@ -205,5 +205,6 @@ def test_an_error_line_quotes_a_short_sanitised_excerpt(tmp_path, capsys, params
 def test_one_line_escapes_control_characters_and_cuts_long_text():
     from mjflap.errors import MESSAGE_CHARS, one_line
     assert one_line("a\nb\x1b[0m\tc") == "a\\nb\\x1b[0m\\tc"
-    long = one_line("x" * 10 * MESSAGE_CHARS)
-    assert len(long) < MESSAGE_CHARS + 40 and long.endswith(f"({10 * MESSAGE_CHARS} characters)")
+    long = one_line("head " + "x" * 10 * MESSAGE_CHARS + " remedy")
+    assert len(long) <= MESSAGE_CHARS and f"({10 * MESSAGE_CHARS + 12} characters)" in long
+    assert long.startswith("head ") and long.endswith(" remedy")       # what is wrong, and what to do

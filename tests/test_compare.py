@@ -90,3 +90,11 @@ def test_an_interrupted_compare_resumes_flying_only_the_rest(tmp_path, capsys):
         assert main(["compare", "--physics", "paper", "--no-calibration", "--out", str(part), *extra]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and said in err[0], err
+
+
+def test_a_model_named_twice_is_refused_before_anything_is_written(tmp_path, capsys):
+    """`compare --physics paper,paper` gave a traceback (point ids must be unique) after stamping its folder."""
+    assert main(["compare", "--physics", "paper,paper", "--cycles", "1", "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["mjflap: error: physics 'paper' is named twice; name each model once"]
+    assert not (tmp_path / "c").exists()

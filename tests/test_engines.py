@@ -264,15 +264,39 @@ def test_a_jobqueue_without_its_submit_command_says_so_in_one_line(tmp_path, cap
 
     from mjflap.cli import main
     monkeypatch.setattr(shutil, "which", lambda name: None)        # as on a machine without SLURM
-    assert main(["experiment", "exp1", "--quick", "--engine", "dask", "--jobqueue", "slurm", "--jobs", "2",
-                 "--out", str(tmp_path / "x")]) == 1
+    for argv in (["experiment", "exp1", "--quick"], ["replay", "--quick"]):
+        # found before any work: replay flew the thorax and stamped the folder first, so a retry was refused
+        assert main([*argv, "--engine", "dask", "--jobqueue", "slurm", "--jobs", "2",
+                     "--out", str(tmp_path / "x")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "'sbatch'" in err[0], err
+        assert not (tmp_path / "x").exists()
+
+
+def test_an_address_that_answers_but_is_no_scheduler_is_refused_before_any_work(tmp_path, capsys):
+    """A port held by another server (a web server) hung a sweep for 10 minutes after its folder was stamped."""
+    import socket
+    import threading
+
+    from mjflap.cli import main
+    server = socket.create_server(("127.0.0.1", 0))
+    held = []
+    threading.Thread(target=lambda: held.append(server.accept()), daemon=True).start()   # accepts, never answers
+    try:
+        port = server.getsockname()[1]
+        assert main(["experiment", "exp1", "--quick", "--engine", "dask", "--scheduler", f"tcp://127.0.0.1:{port}",
+                     "--out", str(tmp_path / "x")]) == 2
+    finally:
+        server.close()
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "'sbatch'" in err[0], err
+    assert len(err) == 1 and "not as a Dask scheduler" in err[0], err
+    assert not (tmp_path / "x").exists()
 
 
 @pytest.mark.parametrize("setting, said", [("CORES=0", "cores = 0"), ("CORES=abc", "cores = 'abc'"),
                                            ("CORES=-4", "cores = -4"), ("CORES=1.5", "cores = 1.5"),
-                                           ("MEMORY=0", "memory = 0"), ("MEMORY=abc", "memory = 'abc'")])
+                                           ("MEMORY=0", "memory = 0"), ("MEMORY=abc", "memory = 'abc'"),
+                                           ("MEMORY=1B", "memory = '1B'"), ("MEMORY=1e30GB", "memory = '1e30GB'")])
 def test_a_jobqueue_setting_out_of_range_is_one_line(capsys, monkeypatch, setting, said):
     """CORES=0, =abc and MEMORY=0 gave tracebacks; CORES=-4 printed a script with --cpus-per-task=-4."""
     import dask

@@ -59,3 +59,10 @@ def test_a_bad_environment_is_one_line_before_any_library_starts(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], env={**os.environ, "MPLBACKEND": "bogus"},
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+    # design's CMA-ES package imports pyplot itself: it gave a traceback before any evaluation
+    fixed = [f"--fix={k}" for k in ("kf1=0.016", "kf2=0.016", "kr1=1e-4", "kr2=1e-4", "kr3=0.15", "mu_r=1e-5",
+                                    "theta_e=30", "omega_e=57", "jyz=8.82e-7")]
+    done = subprocess.run([sys.executable, "-m", "mjflap", "design", "--budget", "2", "--popsize", "2", "--workers",
+                           "1", "--max-cycles", "60", *fixed, "--min-fv", "none", "--out", str(tmp_path / "d")],
+                          env={**os.environ, "MPLBACKEND": "bogus"}, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr

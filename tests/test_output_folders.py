@@ -61,6 +61,25 @@ def test_an_older_empty_marker_is_claimed_by_the_next_writer(tmp_path):
     assert atomic.folder_owner(str(out)) == "run.json"
 
 
+def test_an_older_folder_is_owned_by_the_results_it_holds(tmp_path, capsys):
+    """A replay folder of an older mjflap (an empty marker) was claimed by `thorax --out`, which
+    replaced its thorax.json beside the replay's summary and report; now its results name its owner."""
+    out = tmp_path / "replay"
+    out.mkdir()
+    (out / atomic.STAMP).write_text("")
+    for name in ("summary.json", "thorax.json", "report.md"):
+        (out / name).write_text("{}\n")
+    before = {f: (out / f).read_bytes() for f in os.listdir(out)}
+    assert atomic.folder_owner(str(out)) == "summary.json"
+    assert main(["thorax", "--max-cycles", "30", "--out", str(out)]) == 2
+    assert "made for summary.json" in capsys.readouterr().err
+    assert {f: (out / f).read_bytes() for f in os.listdir(out)} == before
+    (out / "summary.json").unlink()
+    (out / "thorax.json").unlink()
+    (out / "points").mkdir()                    # an interrupted replay's folder
+    assert atomic.folder_owner(str(out)) == "summary.json"
+
+
 @pytest.mark.parametrize("target", [os.path.join(MODELS_DIR, "flapper", "myrun"), os.path.join(PACKAGE_DIR, "x")])
 def test_nothing_writes_into_mjflaps_own_files(tmp_path, capsys, target):
     assert main(["run", "--out", target]) == 2

@@ -448,7 +448,23 @@ def test_evaluate_refuses_a_log_beyond_the_memory_bound_up_front(tmp_path, capsy
     path = _sine_log(tmp_path / "log.csv", 3)
     code, _, err = _cli(capsys, "evaluate", path)
     line = _one_line(err)
-    assert code == 2 and "1200 rows" in line and "GB" in line and "bound" in line
+    assert code == 2 and "to read" in line and "GB" in line and "bound" in line
+
+
+def test_a_log_under_the_size_cap_that_would_not_fit_in_memory_is_refused_before_it_is_read(tmp_path, capsys,
+                                                                                            monkeypatch):
+    """A 1.2 GB log (under the 1.28 GB cap) of a header and NULs took 82 s and 12.5 GB before its
+    refusal; reading costs ~11 B per byte, so it is now judged against the memory bound first."""
+    import mjflap.lab.runner
+    monkeypatch.setattr(mjflap.lab.runner, "memory_bound", lambda *a: 1e9)
+    path = tmp_path / "sparse.csv"
+    with open(path, "wb") as fh:
+        fh.write(b"t,theta_f,theta_r\n")
+        fh.truncate(200_000_000)                     # sparse: 200 MB of NULs, no disk used
+    t0 = time.perf_counter()
+    code, _, err = _cli(capsys, "evaluate", str(path))
+    line = _one_line(err)
+    assert code == 2 and "needs about 2.4 GB of memory to read" in line and time.perf_counter() - t0 < 5
 
 
 def test_running_out_of_memory_is_one_line_and_exit_1(capsys, monkeypatch):

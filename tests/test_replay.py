@@ -426,6 +426,8 @@ def _as_list(d):
 @pytest.mark.parametrize("damages", [
     (lambda d: d.pop("model"), lambda d: d.pop("params"), lambda d: d.update(measured={})),
     (lambda d: d["measured"].update(CL="x"), lambda d: d.update(f=None), lambda d: d.update(id="other")),
+    (lambda d: d["measured"].update(CL=None), lambda d: d["params"].update(theta_f_deg="30"),
+     lambda d: d.update(kinematics=None)),
     (_as_list,)])
 def test_a_point_file_of_valid_json_but_the_wrong_shape_is_flown_again(finished_exp1, tmp_path, capsys, damages):
     """Such a file gave a KeyError, TypeError or ValueError traceback on --resume (and with CL 'x',
@@ -463,7 +465,13 @@ def test_a_truncated_summary_is_refused_before_its_verdicts_are_lost(finished_ex
     assert len(err) == 1 and "summary.json" in err[0] and "corrupted" in err[0] and "--resume" in err[0], err
     assert {f: (out / f).read_bytes() for f in os.listdir(out) if os.path.isfile(out / f)} == before
     assert not (out / "points" / "exp2").exists()
-    (out / "summary.json").unlink()                  # the remedy the message gives, for the experiment it held
+    (out / "summary.json").unlink()
+    # a missing summary beside exp1's tables: exp2 alone would have written a summary without exp1
+    assert main(["experiment", "exp2", "--quick", "--resume", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is missing" in err[0] and "exp1" in err[0], err
+    assert not (out / "points" / "exp2").exists()
+    # the remedy, for the experiment it held
     assert main(["experiment", "exp1", "--quick", "--resume", "--out", str(out)]) == 0
     rebuilt, first = (json.loads(p.read_text()) for p in (out / "summary.json", finished_exp1 / "summary.json"))
     assert [(c["id"], c["verdict"]) for c in rebuilt["claims"]] == [(c["id"], c["verdict"]) for c in first["claims"]]

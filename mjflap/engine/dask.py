@@ -77,7 +77,12 @@ def check_available(config) -> None:
     connection timeout, its folder stamped)."""
     _require("distributed", "--engine dask")
     if config.jobqueue is not None:
-        _require("dask_jobqueue", f"--jobqueue {config.jobqueue}")
+        jq = _require("dask_jobqueue", f"--jobqueue {config.jobqueue}")
+        job = getattr(jq, JOBQUEUE_CLASSES[config.jobqueue]).job_cls
+        submit = shlex.split(job.submit_command or "")[:1]
+        if not submit or shutil.which(submit[0]) is None:
+            raise InputError(f"--jobqueue {config.jobqueue} submits with {' '.join(submit) or '?'!r}, which is not "
+                             "on PATH here: run the sweep where jobs can be submitted (a login node)")
     if config.scheduler is not None:
         _probe_scheduler(config.scheduler)
 
@@ -99,6 +104,33 @@ def _probe_scheduler(address: str) -> None:
         why = f"no answer within {SCHEDULER_PROBE_S:g} s" if isinstance(e, TimeoutError) else (e.strerror or str(e))
         raise InputError(f"--scheduler {address!r} does not answer ({why}): start the scheduler (dask scheduler) or "
                          "give the address it prints") from None
+    # Something listens there; only a Dask handshake says it is a scheduler (a web server accepts the
+    # connection and then never answers one).
+    # Dask's own connect does not bound its handshake, so the whole of it is bounded here, on a loop
+    # of its own in a thread of its own (the caller may be inside a running loop, e.g. Jupyter).
+    import asyncio
+    import threading
+
+    from distributed.comm import connect
+
+    async def handshake():
+        comm = await connect(address.strip(), timeout=SCHEDULER_PROBE_S)
+        await comm.close()
+
+    failed = []
+
+    def probe():
+        try:
+            asyncio.run(asyncio.wait_for(handshake(), SCHEDULER_PROBE_S))
+        except BaseException as e:  # noqa: BLE001 - whatever the handshake met, it is no usable scheduler
+            failed.append(e)
+    thread = threading.Thread(target=probe, name="mjflap-scheduler-probe", daemon=True)
+    thread.start()
+    thread.join(2 * SCHEDULER_PROBE_S)
+    if failed or thread.is_alive():
+        why = type(failed[0]).__name__ if failed else "no answer"
+        raise InputError(f"--scheduler {address!r} answers but not as a Dask scheduler within {SCHEDULER_PROBE_S:g} s "
+                         f"({why}): give the address `dask scheduler` prints")
 
 
 def dask_setup(worker=None) -> None:
@@ -129,6 +161,8 @@ def jobqueue_cluster(name: str, **kwargs):
 
 
 MAX_JOB_CORES = 4096
+JOB_MEMORY_RANGE = (2**20, 2**50)
+"""B, a job's memory: from 1 MiB (below it the batch systems' units round it to nothing) to 1 PiB."""
 
 
 def _job_cores(value, name: str) -> int:
@@ -151,12 +185,13 @@ def _job_memory(value, name: str) -> None:
 
     from mjflap.errors import shown
     try:
-        ok = parse_bytes(value) > 0 if isinstance(value, (str, int)) and not isinstance(value, bool) else False
+        size = parse_bytes(value) if isinstance(value, (str, int)) and not isinstance(value, bool) else None
     except (ValueError, TypeError):
-        ok = False
-    if not ok:
-        raise InputError(f"--jobqueue {name}: Dask's jobqueue.{name}.memory = {shown(value)} must be a positive size "
-                         f"such as 2GiB (DASK_JOBQUEUE__{name.upper()}__MEMORY or ~/.config/dask/jobqueue.yaml)")
+        size = None
+    if size is None or not JOB_MEMORY_RANGE[0] <= size <= JOB_MEMORY_RANGE[1]:
+        raise InputError(f"--jobqueue {name}: Dask's jobqueue.{name}.memory = {shown(value)} must be a size in "
+                         f"[1MiB, 1PiB] such as 2GiB (DASK_JOBQUEUE__{name.upper()}__MEMORY or "
+                         "~/.config/dask/jobqueue.yaml)")
 
 
 def cluster_script(name: str) -> str:

@@ -80,10 +80,22 @@ MAX_LOG_BYTES = 128 * MAX_LOG_ROWS
 """B, the largest encoder log (128 B for each row allowed), judged before it is read."""
 
 
+PARSE_BYTES_PER_BYTE = 12
+"""B of memory that reading a log takes per byte of its file, at the peak (measured: 11x for a 300 MB
+log, 10.4x for 1.2 GB), so a log is refused before it is read where that would not fit."""
+
+
 def read_encoder_log(path: str) -> dict:
     """Columns of an encoder CSV: t (s), theta_f, theta_r (rad), optional dtheta_f, dtheta_r
     (rad/s). Read in one pass with numpy; UTF-8 with or without a byte-order mark."""
-    from mjflap.input_files import read_numeric_csv
+    from mjflap.input_files import check_input_file, read_numeric_csv
+    from mjflap.lab.runner import memory_bound
+    check_input_file(path, "encoder log", MAX_LOG_BYTES)
+    size, bound = os.path.getsize(path), memory_bound()
+    if size * PARSE_BYTES_PER_BYTE > bound:
+        need = size * PARSE_BYTES_PER_BYTE
+        raise InputError(f"encoder log {path!r} ({size / 1e9:.3g} GB) needs about {need / 1e9:.3g} GB of memory to "
+                         f"read, over this machine's bound of {bound / 1e9:.3g} GB: analyse fewer beats")
     header, data = read_numeric_csv(path, "encoder log", MAX_LOG_BYTES)
     for need in ("t", "theta_f", "theta_r"):
         if need not in header:

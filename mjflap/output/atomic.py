@@ -45,16 +45,32 @@ def stamp_text(marker: str) -> str:
     return json.dumps({"made_for": marker}) + "\n"
 
 
+RESULT_FILES = ("summary.json", "design.json", "compare.json", "thorax.json", "revolve.json", "run.json")
+"""The result file of each command that writes a folder, the replay's first: a replay folder also holds
+a thorax.json, a design folder a thorax's."""
+_IN_PROGRESS = {"search.json": "design.json", "points": "summary.json"}
+"""What a folder of a command still under way (or interrupted) holds before its result file."""
+
+
 def folder_owner(path: str) -> str | None:
-    """The result file (``made_for``) the mjflap folder ``path`` was made for; None for a folder
-    without STAMP, or with an empty or unreadable one (an older mjflap's)."""
+    """The result file (``made_for``) the mjflap folder ``path`` was made for. A folder whose STAMP is
+    empty or unreadable (an older mjflap's) is owned by the first result file of ``RESULT_FILES`` it
+    holds, else by what an unfinished command leaves there; None when it holds none of them."""
     try:
         with open(os.path.join(path, STAMP), encoding="utf-8") as fh:
             made = json.loads(fh.read(4096) or "null")
     except (OSError, ValueError):
-        return None
+        made = None
     owner = made.get("made_for") if isinstance(made, dict) else None
-    return owner if isinstance(owner, str) else None
+    if isinstance(owner, str):
+        return owner
+    for name in RESULT_FILES:
+        if os.path.isfile(os.path.join(path, name)):
+            return name
+    for name, result in _IN_PROGRESS.items():
+        if os.path.exists(os.path.join(path, name)):
+            return result
+    return None
 
 
 def check_not_package(path: str, what: str, data_ok: bool = False) -> None:

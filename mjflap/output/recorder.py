@@ -93,6 +93,8 @@ def check_rrd_path(path: str) -> str:
     folder = os.path.dirname(full)
     if not os.path.isdir(folder):
         raise InputError(f"--rerun {path!r}: folder {folder!r} does not exist")
+    from mjflap.output.atomic import check_not_package
+    check_not_package(full, "--rerun")
     if os.path.isdir(full):
         raise InputError(f"--rerun {path!r} is a folder")
     if os.path.islink(full) and not os.path.exists(full):

@@ -152,6 +152,9 @@ def compare_models(physics: Sequence[str] | None = None, *, model: str = "paper"
     names = tuple(physics) if physics else tuple(model_names())
     for n in names + (model,):
         check_sweep_model(n)
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise InputError(f"physics {twice[0]!r} is named twice; name each model once")
     engine = check_engine(engine, workers)
     base = RunConfig()
     cases = [("nominal", KinematicParams())] + [

@@ -728,7 +728,9 @@ def _search(*, budget: int = 200, popsize: int | None = None, seed: int = 1, wor
            resume: bool = False, progress=None, check_flapper: bool = True, exp4: bool = True,
            engine=None, notice=None) -> DesignResult:
     """``design`` itself, into ``directory`` as given (``design`` claims and locks it)."""
-    import cma
+    from mjflap.paper.figures import without_mplbackend
+    with without_mplbackend():
+        import cma
     t0 = time.perf_counter()
     if isinstance(budget, bool) or not isinstance(budget, int) or not 1 <= budget <= 100000:
         raise InputError(f"budget = {budget!r} is outside the allowed range [1, 100000] (an integer)")

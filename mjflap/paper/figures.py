@@ -3,20 +3,29 @@ backend chosen for the process, whatever MPLBACKEND says). Experiment as markers
 axes in the paper's units."""
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 
 
-def _matplotlib():
-    """matplotlib, imported without MPLBACKEND: it names a pyplot backend, which these figures never
-    use, and a bad one (MPLBACKEND=bogus) would stop the import; the variable is put back after."""
+@contextlib.contextmanager
+def without_mplbackend():
+    """MPLBACKEND unset inside (put back after): it names a pyplot backend, which mjflap never uses,
+    and a bad one (MPLBACKEND=bogus) stops the first import of matplotlib, whoever makes it (cma
+    imports pyplot)."""
     saved = os.environ.pop("MPLBACKEND", None)
     try:
-        import matplotlib
-        import matplotlib.figure  # noqa: F401
+        yield
     finally:
         if saved is not None:
             os.environ["MPLBACKEND"] = saved
+
+
+def _matplotlib():
+    """matplotlib, imported without MPLBACKEND (``without_mplbackend``)."""
+    with without_mplbackend():
+        import matplotlib
+        import matplotlib.figure  # noqa: F401
     return matplotlib
 
 

@@ -65,6 +65,8 @@ def fly_point(task: dict) -> dict:
 
 
 POINT_METRICS = tuple(m.name for m in TABLE_METRICS)
+RATIO_METRICS = ("L_over_D", "Fv_over_D")
+"""The metrics that may be null (an undefined ratio: no drag); the others are always numbers."""
 """The cycle metrics every point's measured and model entries hold (the tables' columns)."""
 
 
@@ -77,15 +79,18 @@ def _number(v, maybe_none=False) -> bool:
 
 def is_point(task: dict, d) -> bool:
     """Whether ``d``, read back from a point file, is ``fly_point(task)``'s result: the fields the
-    tables, figures and claims read, of the right types (a metric may be null: an undefined ratio).
+    tables, figures and claims read, of the right types (only a ratio may be null, when undefined),
+    and the task's own params.
     One that is not (a field dropped or of another type, edited or damaged) is flown again."""
-    if not (isinstance(d, dict) and d.get("id") == task["id"] and isinstance(d.get("params"), dict)):
+    if not (isinstance(d, dict) and d.get("id") == task["id"] and d.get("params") == task["params"]):
         return False
-    if not all(_number(v) for v in d["params"].values() if not isinstance(v, (str, list, dict))):
+    if not (isinstance(d.get("kinematics"), dict)
+            and all(_number(v) for v in d["kinematics"].values() if not isinstance(v, list))):
         return False
     for side in ("measured", "model"):
         m = d.get(side)
-        if not (isinstance(m, dict) and all(k in m and _number(m[k], maybe_none=True) for k in POINT_METRICS)):
+        if not (isinstance(m, dict) and all(k in m and _number(m[k], maybe_none=k in RATIO_METRICS)
+                                            for k in POINT_METRICS)):
             return False
     if not all(_number(d.get(k)) for k in ("f", "Re", "K")):
         return False

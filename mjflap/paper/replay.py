@@ -223,12 +223,18 @@ def _check_earlier(doc: dict, path: str, physics: str, model: str, quick: bool |
                          f"{physics!r}, {model!r}{asks}: they are never mixed; use the same settings or another --out")
 
 
-def _summary_on_disk(out: str):
+def _summary_on_disk(out: str, names=()):
     """summary.json in ``out`` (None where there is none). InputError, one line, where it is not the
-    summary mjflap wrote (truncated, edited): carrying on would drop the verdicts of the experiments
-    it lists, whose tables and figures stay."""
+    summary mjflap wrote (truncated, edited), or is missing beside the tables of experiments other than
+    ``names`` (this run's): carrying on would drop the verdicts of those experiments, whose tables and
+    figures stay."""
     path = os.path.join(out, MARKER)
     if not os.path.isfile(path):
+        others = [n for n in experiment_names() if n not in names and os.path.isfile(os.path.join(out, f"{n}.json"))]
+        if others:
+            raise InputError(f"{path!r} is missing while --out holds the tables of {', '.join(others)}, whose verdicts "
+                             "it held would be lost: run `mjflap replay --resume` into the same --out to rebuild it "
+                             "from the finished points (nothing is flown again), or use another --out")
         return None
     summary = _json_or_none(path)
     claims = summary.get("claims") if isinstance(summary, dict) else None
@@ -356,7 +362,7 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
                 raise InputError(f"experiment {exp.name!r} analyses {u!r}, which is neither in this run nor in "
                                  f"--out {out!r}: run `mjflap experiment {u}` into the same --out first")
             _check_earlier(table, os.path.join(out, f"{u}.json"), physics, model, None, lab_config)
-    earlier = _summary_on_disk(out)
+    earlier = _summary_on_disk(out, names)
     if earlier is not None:
         _check_earlier(earlier, os.path.join(out, MARKER), physics, model, quick, lab_config)
     if not resume and earlier is not None:
@@ -416,7 +422,7 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
     verdicts = claims_mod.evaluate(results, [c for e in exps for c in e.claims])
     names = [e.name for e in exps]
     timings = dict(run["timings"])
-    earlier = _summary_on_disk(out) or {}
+    earlier = _summary_on_disk(out, names) or {}
     # Experiments run earlier into this folder (by `mjflap experiment`) keep their verdicts.
     fresh = {v.id for v in verdicts}
     kept = [claims_mod.Verdict(**c) for c in earlier.get("claims", []) if c["id"] not in fresh]

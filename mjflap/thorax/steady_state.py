@@ -29,7 +29,7 @@ from mjflap.geometry.kinematic_fit import (
     reversal_phase_deg,
     rotation_features,
 )
-from mjflap.geometry.kinematics import WingMotion
+from mjflap.geometry.kinematics import HARMONICS_FILE, WingMotion
 from mjflap.geometry.wing import (
     AIR_DENSITY,
     AIR_VISCOSITY,
@@ -437,8 +437,11 @@ def check_harmonics_path(path: str) -> str:
         InputError: ``path`` lies inside the installed package's data (read-only by contract), is a
             folder, or cannot be written (probed with the temporary name ``write_text`` uses).
     """
-    # A checkout's models/ may be regenerated (make harmonics); an installed wheel's never.
-    return check_out_file(os.path.abspath(path), "--write-harmonics", data_ok=checkout_root() is not None)
+    # A checkout's default harmonics file may be regenerated (make harmonics), nothing else of its
+    # data; an installed wheel's never.
+    full = os.path.abspath(path)
+    own = checkout_root() is not None and os.path.realpath(full) == os.path.realpath(HARMONICS_FILE)
+    return check_out_file(full, "--write-harmonics", data_ok=own)
 
 
 def write_harmonics(result: ThoraxResult, path: str) -> str:
