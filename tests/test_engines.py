@@ -273,6 +273,7 @@ def test_a_jobqueue_without_its_submit_command_says_so_in_one_line(tmp_path, cap
         assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.slow
 def test_an_address_that_answers_but_is_no_scheduler_is_refused_before_any_work(tmp_path, capsys):
     """A port held by another server (a web server) hung a sweep for 10 minutes after its folder was stamped."""
     import socket

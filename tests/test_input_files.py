@@ -42,6 +42,7 @@ def test_an_empty_table_and_an_endless_integer_are_named_once(tmp_path, capsys):
     assert "integer of more than" in err and "invalid JSON" not in err, err
 
 
+@pytest.mark.slow
 def test_a_bad_environment_is_one_line_before_any_library_starts(tmp_path):
     """NUMBA_NUM_THREADS=0 gave a traceback at import; MPLBACKEND=bogus one after every flight, and no
     summary (the figures never use a pyplot backend, and leave the variable as they found it)."""

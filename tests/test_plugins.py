@@ -43,6 +43,7 @@ def _mjflap(plugin_path, *argv, cwd):
                           text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_the_example_plugin_flies_by_name_in_run_and_is_listed(plugin_path, tmp_path):
     done = _mjflap(plugin_path, "run", "--physics", "flat-plate:cn_max=3.0", "--model", "flat-plate",
                    "--cycles", 1, "--json", cwd=tmp_path)
@@ -71,6 +72,7 @@ def test_the_example_plugin_flies_in_every_worker_of_a_sweep(plugin_path, tmp_pa
                == "flat-plate" for p in table["points"])
 
 
+@pytest.mark.slow
 def test_a_model_registered_at_run_time_reaches_the_pool_workers(tmp_path):
     from mjflap.engine.sweep import run_points
     from mjflap.paper.points import fly_point
