@@ -98,6 +98,18 @@ def read_numeric_csv(path: str, what: str, max_bytes: float) -> tuple[list, np.n
     return header, data
 
 
+def read_csv_columns(path: str, what: str, max_bytes: float, required: tuple) -> dict:
+    """{name: (n,) float array} of every column of a ``read_numeric_csv`` table; InputError (one line)
+    where a ``required`` column is missing or a name is given twice."""
+    header, data = read_numeric_csv(path, what, max_bytes)
+    for need in required:
+        if need not in header:
+            raise InputError(f"{what} {path!r} lacks the column {need!r} (header: {short(','.join(header))})")
+    if len(set(header)) != len(header):
+        raise InputError(f"{what} {path!r} names a column twice (header: {short(','.join(header))})")
+    return {h: np.ascontiguousarray(data[:, i]) for i, h in enumerate(header)}
+
+
 def _no_duplicates(pairs):
     keys = [k for k, _ in pairs]
     if len(set(keys)) != len(keys):

@@ -21,7 +21,7 @@ from mjflap.geometry.kinematics import WingMotion
 
 DEFAULT_HARMONICS = 24
 """Harmonics of the series by default: smooth enough for the servos' feed-forward (a measured table's
-noise is not interpolated), enough for the paper's sharpest flip (delta_T = 3000) to within ~0.1 deg."""
+noise is not interpolated); the fit error it leaves is reported (``fit_error_deg``)."""
 MAX_HARMONICS = 5000
 END_TOLERANCE_DEG = 0.5
 """deg, the most the last row's angles may differ from the first's (the same instant of the beat)."""
@@ -84,20 +84,20 @@ class KinematicTable:
                 raise InputError(f"kinematics table {self.source}: the ends of {name} do not meet "
                                  f"({gap:.3g} deg apart, at most {END_TOLERANCE_DEG:g}): the table must hold one "
                                  "whole beat, its last row the same instant as its first")
-        rows = n - 1
-        most = rows // 2 if _uniform(t) else min((rows - 1) // 2, 50)
+        rows, uniform = n - 1, _uniform(t)
+        most = rows // 2 if uniform else min((rows - 1) // 2, 50)
         H = most if self.harmonics is None else self.harmonics
         if isinstance(H, bool) or not isinstance(H, (int, np.integer)) or not 1 <= H <= MAX_HARMONICS:
             raise InputError(f"harmonics = {self.harmonics!r} is outside the allowed range [1, {MAX_HARMONICS}] "
                              f"(an integer, or None for all the table holds)")
         if H > most:
             raise InputError(f"kinematics table {self.source}: {rows} distinct rows hold at most {most} harmonics "
-                             f"({'a uniform' if _uniform(t) else 'a non-uniform'} grid), fewer than the {H} asked: "
+                             f"({'a uniform' if uniform else 'a non-uniform'} grid), fewer than the {H} asked: "
                              f"give more rows or fewer harmonics")
         if self.frequency is not None:
             require_range("frequency", self.frequency, 0.0, 1e4, "Hz", lo_open=True)
         T = float(t[-1] - t[0])
-        fit = {name: _fourier(t[:-1] - t[0], x[:-1], T, int(H), uniform=_uniform(t)) for name, x in cols.items()}
+        fit = {name: _fourier(t[:-1] - t[0], x[:-1], T, int(H), uniform=uniform) for name, x in cols.items()}
         object.__setattr__(self, "_fit", (T, fit))
         for name in ("dtheta_f", "dtheta_r"):
             logged = getattr(self, name)
@@ -234,14 +234,8 @@ def read_kinematics_table(path: str, *, beta_deg: float = 0.0, harmonics: int | 
                           frequency: float | None = None) -> KinematicTable:
     """The table in the CSV file ``path``: a header naming t (s), theta_f and theta_r (rad), and
     optionally dtheta_f, dtheta_r (rad/s); then one beat of rows (module docstring)."""
-    from mjflap.input_files import read_numeric_csv, short
-    header, data = read_numeric_csv(path, "kinematics table", MAX_TABLE_BYTES)
-    for need in ("t", "theta_f", "theta_r"):
-        if need not in header:
-            raise InputError(f"kinematics table {path!r} lacks the column {need!r} (header: {short(','.join(header))})")
-    if len(set(header)) != len(header):
-        raise InputError(f"kinematics table {path!r} names a column twice (header: {short(','.join(header))})")
-    cols = {h: np.ascontiguousarray(data[:, i]) for i, h in enumerate(header)}
+    from mjflap.input_files import read_csv_columns
+    cols = read_csv_columns(path, "kinematics table", MAX_TABLE_BYTES, ("t", "theta_f", "theta_r"))
     return KinematicTable(t=cols["t"], theta_f=cols["theta_f"], theta_r=cols["theta_r"], beta_deg=beta_deg,
                           harmonics=harmonics, frequency=frequency, source=str(path),
                           dtheta_f=cols.get("dtheta_f"), dtheta_r=cols.get("dtheta_r"))

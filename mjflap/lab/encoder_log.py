@@ -23,7 +23,6 @@ from mjflap.geometry.wing import (
     reduced_frequency,
     reynolds,
 )
-from mjflap.input_files import short
 from mjflap.lab import analysis, sensor
 from mjflap.output.versions import versions
 
@@ -81,14 +80,14 @@ MAX_LOG_BYTES = 128 * MAX_LOG_ROWS
 
 
 PARSE_BYTES_PER_BYTE = 12
-"""B of memory that reading a log takes per byte of its file, at the peak (measured: 11x for a 300 MB
-log, 10.4x for 1.2 GB), so a log is refused before it is read where that would not fit."""
+"""B of memory that reading a log takes per byte of its file, at the peak, with a margin
+(docs/reliability.md, "huge inputs"), so a log is refused before it is read where that would not fit."""
 
 
 def read_encoder_log(path: str) -> dict:
     """Columns of an encoder CSV: t (s), theta_f, theta_r (rad), optional dtheta_f, dtheta_r
     (rad/s). Read in one pass with numpy; UTF-8 with or without a byte-order mark."""
-    from mjflap.input_files import check_input_file, read_numeric_csv
+    from mjflap.input_files import check_input_file, read_csv_columns
     from mjflap.lab.runner import memory_bound
     check_input_file(path, "encoder log", MAX_LOG_BYTES)
     size, bound = os.path.getsize(path), memory_bound()
@@ -96,23 +95,17 @@ def read_encoder_log(path: str) -> dict:
         need = size * PARSE_BYTES_PER_BYTE
         raise InputError(f"encoder log {path!r} ({size / 1e9:.3g} GB) needs about {need / 1e9:.3g} GB of memory to "
                          f"read, over this machine's bound of {bound / 1e9:.3g} GB: analyse fewer beats")
-    header, data = read_numeric_csv(path, "encoder log", MAX_LOG_BYTES)
-    for need in ("t", "theta_f", "theta_r"):
-        if need not in header:
-            raise InputError(f"encoder log {path!r} lacks the column {need!r} (header: {short(','.join(header))})")
-    if len(set(header)) != len(header):
-        raise InputError(f"encoder log {path!r} names a column twice (header: {short(','.join(header))})")
-    if data.shape[0] == 0:
+    cols = read_csv_columns(path, "encoder log", MAX_LOG_BYTES, ("t", "theta_f", "theta_r"))
+    rows = cols["t"].size
+    if rows == 0:
         raise InputError(f"encoder log {path!r} holds no rows of data")
-    if data.shape[0] > MAX_LOG_ROWS:
-        raise InputError(f"encoder log {path!r} has {data.shape[0]} rows; at most {MAX_LOG_ROWS} are allowed")
-    from mjflap.lab.runner import memory_bound
-    need, bound = data.shape[0] * BYTES_PER_LOG_ROW, memory_bound()
+    if rows > MAX_LOG_ROWS:
+        raise InputError(f"encoder log {path!r} has {rows} rows; at most {MAX_LOG_ROWS} are allowed")
+    need = rows * BYTES_PER_LOG_ROW
     if need > bound:
-        raise InputError(f"encoder log {path!r} has {data.shape[0]} rows, whose analysis needs about "
+        raise InputError(f"encoder log {path!r} has {rows} rows, whose analysis needs about "
                          f"{need / 1e9:.3g} GB of memory, over this machine's bound of {bound / 1e9:.3g} GB: "
                          "analyse fewer beats")
-    cols = {h: np.ascontiguousarray(data[:, i]) for i, h in enumerate(header)}
     return {k: cols.get(k) for k in ("t", "theta_f", "theta_r", "dtheta_f", "dtheta_r")}
 
 
