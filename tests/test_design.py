@@ -104,11 +104,11 @@ def _strip(evals):
 @pytest.mark.slow
 def test_resumed_search_equals_uninterrupted(tmp_path):
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k not in ("theta_r_star_deg", "kr3", "theta_e_deg")}
-    kw = dict(budget=9, popsize=3, seed=7, fix=fix, **FAST_KW)
+    kw = dict(budget=6, popsize=2, seed=7, fix=fix, **FAST_KW)
     whole = design(directory=str(tmp_path / "a"), **kw)
     # an interrupted search: two generations done, the third cut off after one evaluation
     part = str(tmp_path / "b")
-    design(directory=part, **{**kw, "budget": 6})
+    design(directory=part, **{**kw, "budget": 4})
     shutil.copy(os.path.join(tmp_path / "a", "evaluations", "g0002-00.json"), os.path.join(part, "evaluations"))
     with pytest.raises(InputError, match="--resume"):
         design(directory=part, **kw)

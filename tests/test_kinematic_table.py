@@ -150,6 +150,10 @@ def test_the_public_api_is_one_name_per_thing():
     assert not {"run_flapper", "evaluate_log", "WingMotion", "reference_motion"} & names
     import importlib.resources
     assert importlib.resources.files("mjflap").joinpath("py.typed").is_file()
+    with pytest.raises(TypeError, match=r"params must be a KinematicParams.*config=RunConfig"):
+        mjflap.run(mjflap.RunConfig())                  # the settings given where the kinematics go
+    with pytest.raises(TypeError, match="kinematics must be a KinematicTable"):
+        mjflap.run(kinematics="beat.csv")
 
 
 def test_the_thorax_hands_its_passive_beat_to_the_flapper(tmp_path, capsys):

@@ -400,6 +400,12 @@ def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | No
         SimulationError: the simulation diverged, or the servos did not follow the reference.
     """
     start = time.perf_counter()
+    for name, value, kind in (("params", params, KinematicParams), ("config", config, RunConfig),
+                              ("kinematics", kinematics, KinematicTable)):
+        if value is not None and not isinstance(value, kind):
+            raise TypeError(f"run(): {name} must be a {kind.__name__} or None, not a {type(value).__name__}"
+                            + (" (give the run's settings as config=RunConfig(...))"
+                               if isinstance(value, RunConfig) else ""))
     config = config if config is not None else RunConfig()
     planform = load_planform(config.planform)
     strips = planform.strips(config.strips)

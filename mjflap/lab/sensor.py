@@ -15,12 +15,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import signal
 
 from mjflap.aero import WingWrench
 from mjflap.geometry.frames import wing_angular_acceleration, wing_angular_velocity, wing_to_world
 from mjflap.geometry.kinematics import WingMotion
 from mjflap.geometry.mass import MassProperties
+from mjflap.lab import iir
 
 GRAVITY = 9.81  # m/s^2, as in the MJCF <option gravity>
 
@@ -135,21 +135,21 @@ def periodic_derivatives(x, dt, cutoff_hz=None, order=BUTTERWORTH_ORDER):
 def first_order_lowpass(x, dt, cutoff_hz, samples_per_cycle):
     """Causal first-order low-pass (bilinear), the lab's online filter, on a periodic record:
     warmed up on the record's last beat. x: (n, ...) along axis 0."""
-    b, a = signal.butter(1, cutoff_hz, fs=1.0 / dt)
+    sos = iir.butter_lowpass_sos(1, cutoff_hz, 1.0 / dt)
     x = np.asarray(x, dtype=float)
     N = int(samples_per_cycle)
-    y = signal.lfilter(b, a, np.concatenate([x[-N:], x], axis=0), axis=0)
+    y = iir.sosfilt(sos, np.concatenate([x[-N:], x], axis=0))
     return y[N:]
 
 
 def zero_phase_lowpass(x, dt, cutoff_hz, samples_per_cycle, order=BUTTERWORTH_ORDER):
-    """Zero-phase Butterworth low-pass (scipy sosfiltfilt) over a periodic record, padded by
+    """Zero-phase Butterworth low-pass (forward-backward, ``iir.sosfiltfilt``) over a periodic record, padded by
     one beat of its own continuation on each side. x: (n, ...) along axis 0."""
-    sos = signal.butter(order, cutoff_hz, fs=1.0 / dt, output="sos")
+    sos = iir.butter_lowpass_sos(order, cutoff_hz, 1.0 / dt)
     x = np.asarray(x, dtype=float)
     N = int(samples_per_cycle)
     padded = np.concatenate([x[-N:], x, x[:N]], axis=0)
-    return signal.sosfiltfilt(sos, padded, axis=0, padtype=None)[N:-N]
+    return iir.sosfiltfilt(sos, padded)[N:-N]
 
 
 def beat_average(x, samples_per_cycle):
