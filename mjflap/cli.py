@@ -12,6 +12,7 @@ import math
 import os
 import sys
 
+from mjflap import records
 from mjflap.errors import InputError, SimulationError, UnavailableError, one_line
 
 
@@ -194,13 +195,13 @@ def _cmd_run(a):
     _check_rerun(a.rerun)
     result = run_flapper(params, config=config, kinematics=table,
                          wake_frames=WAKE_FRAMES_PER_BEAT if a.rerun is not None else 0)
-    obj = result.to_dict()
+    text = records.dumps(result.record())
     if a.out is not None:
         result.save(a.out)
     if a.rerun is not None:       # after --out: a recording failure never costs the run's files
         result.save_recording(a.rerun)
     if a.json:
-        print(json.dumps(obj, indent=2, allow_nan=False))
+        print(text, end="")
     else:
         print(_run_table(result))
 
@@ -225,7 +226,7 @@ def _run_table(r) -> str:
              f"  tracking RMS: flap {r.tracking_rms_deg['flap']:.4f} deg, rotation {r.tracking_rms_deg['rot']:.4f} deg",
              "",
              f"  {'metric':<12}{'unit':<6}{'measured':>14}{'model':>14}{'diff %':>9}"]
-    m, q = r.measured.to_dict(), r.model.to_dict()
+    m, q = records.to_json(r.measured), records.to_json(r.model)
     # A relative difference means nothing where the model value is ~0 on its own scale (e.g.
     # F_h of a symmetric stroke): those rows print n/a.
     scale = {"N": abs(_num(q["D"])), "W": abs(_num(q["P_total"])), "-": 1.0}
@@ -244,14 +245,14 @@ def _run_table(r) -> str:
 def _lab_lines(r) -> list:
     if r.lab is None:
         return []
-    d = r.lab.to_dict()
-    t = d["tare"]
-    src = "the simulator's own values (--lab-truth)" if d["source"] == "truth" else d["source"]
+    d = r.lab.record()
+    t = d.tare
+    src = "the simulator's own values (--lab-truth)" if d.source == "truth" else d.source
     out = [f"  lab: mass properties from {src}"]
-    if t is not None and t["identified"]:
-        out.append(f"  tare: mass {1e3 * t['mass_kg']:.4f} g ({100 * t['mass_error']:+.3f} % vs truth), COM off by "
-                   f"{1e3 * t['com_error_norm_m']:.3f} mm; inertia about B (CAD) diagonal error "
-                   + ", ".join(f"{100 * e:+.1f} %" for e in d["inertia_error"]))
+    if t is not None and t.identified:
+        out.append(f"  tare: mass {1e3 * t.mass_kg:.4f} g ({100 * t.mass_error:+.3f} % vs truth), COM off by "
+                   f"{1e3 * t.com_error_norm_m:.3f} mm; inertia about B (CAD) diagonal error "
+                   + ", ".join(f"{100 * e:+.1f} %" for e in d.inertia_error))
     elif t is not None:
         out.append("  tare: F/T offset only (mass and COM kept)")
     ph, forcing = r.rotation_phase["measured_deg"], r.rotation_phase["forcing_deg"]
@@ -264,10 +265,10 @@ def _cmd_evaluate(a):
     from mjflap.lab.encoder_log import evaluate
     ev = evaluate(a.file, beta_deg=a.beta, rho=a.rho, model=a.model,
                       strips=a.strips, planform=a.planform)
-    obj = ev.to_dict()
     if a.json:
-        print(json.dumps(obj, indent=2, allow_nan=False))
+        print(records.dumps(ev.record()), end="")
         return
+    obj = records.to_json(ev.metrics)
     print(f"mjflap evaluate {a.file}: model {ev.model}, {ev.cycles} beats")
     print(f"  f = {ev.f:.4f} Hz   Theta_f = {math.degrees(ev.theta_f):.3f} deg   Re = {ev.Re:.0f}   K = {ev.K:.4f}")
     from mjflap.lab.analysis import TABLE_METRICS
@@ -347,7 +348,7 @@ def _cmd_thorax(a):
     finally:
         if tty:
             print(file=sys.stderr)
-    obj = result.to_dict()
+    text = records.dumps(result.record())
     if a.out is not None:
         result.save(a.out)
     wrote = write_harmonics(result, a.write_harmonics) if a.write_harmonics is not None else None
@@ -359,7 +360,7 @@ def _cmd_thorax(a):
     if a.rerun is not None:
         result.save_recording(a.rerun)
     if a.json:
-        print(json.dumps(obj, indent=2, allow_nan=False))
+        print(text, end="")
     else:
         print(_thorax_table(result, wrote))
 
@@ -390,7 +391,7 @@ def _thorax_table(r, wrote) -> str:
                   f"  flip at reversal {_num(r.flip_phase_deg):+8.3f} deg before the actual stroke reversals"]
     if r.metrics is not None:
         m = r.metrics
-        lines.append(f"  C_L {m.CL:.4f}   C_D {m.CD:.4f}   L/D {_num(m.to_dict()['L_over_D']):.4f}   "
+        lines.append(f"  C_L {m.CL:.4f}   C_D {m.CD:.4f}   L/D {_num(records.to_json(m)['L_over_D']):.4f}   "
                      f"P_aero {m.P_total:.5g} W (rot {m.P_rot:.4g}, flap {m.P_flap:.4g})")
     lines.append(f"  energy: drive {e.drive:.5g} W = aero {e.aero:.5g} + damping {e.damping:.4g} "
                  f"+ clamp {e.clamp:.4g} W"
@@ -459,7 +460,7 @@ def _cmd_design(a):
     if a.rerun is not None:       # after --out: a recording failure never costs the search's files
         result.save_recording(a.rerun)
     if a.json:
-        print(json.dumps(result.to_dict(), indent=2, allow_nan=False))
+        print(records.dumps(result.record()), end="")
     else:
         print(_design_table(result, a.out))
 
@@ -524,10 +525,10 @@ def _cmd_compare(a):
     result = compare_models(physics, model=a.model, cycles=a.cycles, with_calibration=not a.no_calibration,
                             progress=_sweep_progress(), lab_config=_lab_config(a), engine=engine, notice=_notice,
                             out=a.out, resume=a.resume)
-    obj = result.to_dict()
+    text = records.dumps(result.record())
     result.save(a.out)
     if a.json:
-        print(json.dumps(obj, indent=2, allow_nan=True))
+        print(text, end="")
         return
     print(f"mjflap compare: analysis model {result.model}, {result.cycles} beats per flight, Re {result.re:.0f}; "
           f"wrote {a.out}")
@@ -603,7 +604,7 @@ def _run_replay(a, names):
     for c in summary["claims"]:
         print(f"  {c['verdict']:<15} {c['id']}")
     print("  " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
-    if "against" in summary:
+    if summary.get("against") is not None:
         d = summary["against"]["differs"]
         print(f"  against {summary['against']['folder']} (physics {summary['against']['physics']}): "
               + (f"{len(d)} verdicts differ: {', '.join(d)}" if d else "no verdict differs"))
@@ -649,7 +650,7 @@ def _cmd_revolve(a):
     if a.out is not None:
         r.save(a.out)
     if a.json:
-        print(json.dumps(r.to_dict(), allow_nan=False))
+        print(records.dumps(r.record()), end="")
         return
     print(f"mjflap revolve: {r.physics}, alpha = {r.alpha_deg:g} deg, impulsive start, constant revolution "
           f"({r.omega:.4g} rad/s, Re {r.re:g})")
@@ -679,6 +680,15 @@ def _cmd_models(a):
             print(f"  option {o['name']} ({o['type']}, {allowed}, default {o['default']}): {o['doc']}")
         if d["notes"]:
             print(f"  notes: {d['notes']}")
+
+
+def _cmd_schema(a):
+    from mjflap.schemas import json_schema, record_type, schema_names
+    if a.name is None:
+        for name in schema_names():
+            print(f"{name:<15}{record_type(name).TITLE}")
+        return
+    print(json.dumps(json_schema(a.name), indent=2))
 
 
 def _check_environment() -> None:
@@ -768,6 +778,9 @@ def main(argv=None) -> int:
     p_xm.add_argument("--planform", default=DEFAULT_PLANFORM,
                       help="planform table r,c (m) (default models/flapper/wing.csv)")
     p_xm.add_argument("--beta", type=_finite, default=0.0, help="stroke-plane inclination, deg, [0, 90] (default 0)")
+    p_sc = sub.add_parser("schema", help="the JSON Schema of an output file (run, thorax, summary, point, ...)")
+    p_sc.add_argument("name", nargs="?", default=None, metavar="NAME",
+                      help="the output's schema; leave out to list them")
     import mujoco
     # MuJoCo prints its warnings itself; keep them for the one-line error instead. The rig
     # counts them through MjData.warning and raises SimulationError either way.
@@ -783,7 +796,7 @@ def main(argv=None) -> int:
         {"run": _cmd_run, "thorax": _cmd_thorax, "evaluate": _cmd_evaluate, "models": _cmd_models,
          "compare": _cmd_compare, "replay": _cmd_replay, "experiment": _cmd_experiment,
          "view": _cmd_view, "cluster-script": _cmd_cluster_script, "revolve": _cmd_revolve,
-         "export-model": _cmd_export_model, "design": _cmd_design}[a.command](a)
+         "export-model": _cmd_export_model, "design": _cmd_design, "schema": _cmd_schema}[a.command](a)
     except InputError as e:
         print(f"mjflap: error: {one_line(e)}", file=sys.stderr)
         return 2

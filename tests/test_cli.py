@@ -37,7 +37,7 @@ def test_run_json_and_out_files(tmp_path, capsys):
     code, stdout, err = _run(capsys, "evaluate", str(out / "encoder.csv"), "--json")
     assert code == 0, err
     ev = json.loads(stdout)
-    assert ev["L_over_D"] == pytest.approx(obj["model"]["L_over_D"], rel=1e-5)
+    assert ev["model"]["L_over_D"] == pytest.approx(obj["model"]["L_over_D"], rel=1e-5)
     assert ev["versions"] == obj["versions"] == versions()
     import numpy as np
     enc = np.loadtxt(out / "encoder.csv", delimiter=",", skiprows=1)
@@ -67,7 +67,7 @@ def test_evaluate_differentiates_rates_when_absent(tmp_path, capsys):
     ev = json.loads(stdout)
     assert ev["f"] == pytest.approx(2.0, rel=1e-12)
     assert math.degrees(ev["Theta_f"]) == pytest.approx(60, rel=1e-9)
-    assert ev["CL"] > 0
+    assert ev["model"]["CL"] > 0
 
 
 BAD_RUNS = [

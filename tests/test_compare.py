@@ -43,6 +43,8 @@ def test_compare_writes_table_figure_and_calibration(tmp_path, capsys):
     assert sorted(os.listdir(out)) == [".mjflap-output", "compare.csv", "compare.json", "compare.png", "points"]
     assert len(os.listdir(out / "points" / "compare")) == 2 * 14           # one point file per flight
     obj = json.loads((out / "compare.json").read_text())
+    from test_schemas import validate
+    validate("compare", obj)
     assert obj["physics"] == ["paper", "whitney-wood"] and obj["model_name"] == "paper"
     assert obj["versions"] == versions()
     assert len(obj["points"]) == 2 * 14

@@ -8,6 +8,7 @@ import shutil
 import numpy as np
 import pytest
 
+from mjflap import records
 from mjflap.cli import main
 from mjflap.errors import InputError
 from mjflap.paper.design import (
@@ -29,7 +30,7 @@ FAST_KW = dict(base=FAST, workers=1, check_flapper=False, exp4=False, min_fv=Non
 
 
 def _task(params: ThoraxParams, cycles=150, objective="cost", beta=0.0, min_fv=None, carry_over=None):
-    return {"id": "g0000-00", "params": params.to_dict(), "physics": "paper", "model": "paper", "cycles": cycles,
+    return {"id": "g0000-00", "params": records.to_json(params), "physics": "paper", "model": "paper", "cycles": cycles,
             "beta_deg": beta, "objective": objective, "min_fv": min_fv, "carry_over": carry_over, "z": []}
 
 
@@ -61,7 +62,7 @@ def test_fig4_candidate_is_feasible_and_its_cost_is_eq22():
 def test_infeasible_candidates_are_flagged_never_raised(params, cycles, beta, min_fv, reason):
     task = _task(params, cycles=cycles, beta=beta, min_fv=min_fv)
     if reason == "invalid parameters":
-        task["params"] = {**FAST.to_dict(), "mu_r": 5e-3}
+        task["params"] = {**records.to_json(FAST), "mu_r": 5e-3}
     d = evaluate_candidate(task)
     assert not d["feasible"] and reason in d["reason"] and d["objective"] is None and d["violation"] > 0
     _penalised(d)

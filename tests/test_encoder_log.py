@@ -48,8 +48,8 @@ def test_logged_rates_of_the_same_motion_give_the_angles_numbers(tmp_path, capsy
     without = json.loads(capsys.readouterr().out)
     assert main(["evaluate", _log(tmp_path / "b.csv", _true_f, _true_r), "--json"]) == 0
     with_rates = json.loads(capsys.readouterr().out)
-    assert with_rates["CL"] == pytest.approx(without["CL"], rel=1e-6) and without["CL"] > 0
-    assert math.isfinite(with_rates["P_total"])
+    assert with_rates["model"]["CL"] == pytest.approx(without["model"]["CL"], rel=1e-6) and without["model"]["CL"] > 0
+    assert math.isfinite(with_rates["model"]["P_total"])
 
 
 @pytest.mark.slow

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import mjflap
+from mjflap import records
 from mjflap.geometry.kinematic_table import KinematicTable, read_kinematics_table
 from mjflap.geometry.kinematics import KinematicParams, reference_motion
 from mjflap.geometry.wing import DEFAULT_STRIPS, frequency_for_reynolds, load_planform
@@ -55,7 +56,7 @@ def test_a_table_of_the_reference_flies_the_parametric_flight():
         assert getattr(b.model, key) == pytest.approx(getattr(a.model, key), rel=1e-9), key
     for key in ("P_rot", "P_flap", "P_total"):
         assert getattr(b.measured, key) == pytest.approx(getattr(a.measured, key), rel=1e-3), key
-    d = b.to_dict()
+    d = records.to_json(b.record())
     assert d["params"] is None and d["kinematics"]["rows"] == n + 1 and d["rotation_phase"]["forcing_deg"] is None
 
 

@@ -7,16 +7,16 @@ import shutil
 import numpy as np
 import pytest
 
-from mjflap import InputError, KinematicParams, RunConfig
+from mjflap import InputError, KinematicParams, RunConfig, records
 from mjflap.geometry.kinematic_fit import reversal_phase_deg
 from mjflap.lab import imperfections
-from mjflap.lab.belief import DEFAULT_LAB, load_lab, mass_properties_dict
+from mjflap.lab.belief import DEFAULT_LAB, load_lab
 from mjflap.lab.runner import run_flapper
 from mjflap.lab.tare import fit
 
 
 def test_the_default_lab_believes_cad_not_the_truth_and_its_tare_recovers_mass_and_com(nominal_run):
-    d = nominal_run.to_dict()["lab"]
+    d = records.to_json(nominal_run.record())["lab"]
     assert d["source"] == load_lab().path
     assert d["truth"] != d["mass_properties"] and d["cad"] != d["truth"]
     cad, truth = load_lab().cad, nominal_run.lab.truth
@@ -37,7 +37,7 @@ def test_the_default_lab_believes_cad_not_the_truth_and_its_tare_recovers_mass_a
 
 def test_the_tare_works_on_an_inclined_stroke_plane():
     r = run_flapper(KinematicParams(beta_deg=60.0), config=RunConfig(cycles=1, settle_cycles=1))
-    t = r.lab.to_dict()["tare"]
+    t = records.to_json(r.lab.record())["tare"]
     assert abs(t["mass_error"]) < 0.005 and t["com_error_norm_m"] < 0.3e-3
 
 
@@ -58,7 +58,7 @@ def test_the_tare_fit_recovers_known_values_exactly():
 
 def test_lab_truth_is_the_ideal_case_within_half_a_percent():
     r = run_flapper(KinematicParams(), config=RunConfig.ideal_lab())
-    lab = r.to_dict()["lab"]
+    lab = records.to_json(r.record())["lab"]
     assert lab["source"] == "truth" and lab["tare"] is None and lab["truth"] == lab["mass_properties"]
     for k in ("CL", "L_over_D", "P_total"):
         assert getattr(r.measured, k) == pytest.approx(getattr(r.model, k), rel=0.005), k
@@ -66,7 +66,7 @@ def test_lab_truth_is_the_ideal_case_within_half_a_percent():
 
 def test_no_tare_keeps_cad_mass_and_com_and_still_zeroes_the_offset():
     r = run_flapper(KinematicParams(), config=RunConfig(cycles=1, tare=False))
-    d = r.to_dict()["lab"]
+    d = records.to_json(r.record())["lab"]
     assert d["mass_properties"] == d["cad"] and not d["tare"]["identified"]
     # the CAD mass error (3 % of the wing's 0.118 N weight) leaks into the offset estimate, no more
     err = np.array(d["bias_estimate"]) - d["ft_bias"]["b0"]
@@ -187,9 +187,10 @@ def test_the_run_reports_forcing_and_measured_flip_phase(nominal_run):
     assert -32 < ph["measured_deg"] < -18
 
 
-def test_mass_properties_dict_is_about_b(nominal_run):
-    d = mass_properties_dict(nominal_run.lab.truth)
-    assert np.allclose(d["inertia_about_B_kg_m2"], nominal_run.lab.truth.inertia_about_origin())
+def test_the_recorded_inertia_is_about_b(nominal_run):
+    from mjflap.lab.tare import mass_record
+    d = mass_record(nominal_run.lab.truth)
+    assert np.allclose(d.inertia_about_B_kg_m2, nominal_run.lab.truth.inertia_about_origin())
 
 
 def _lab_file(tmp_path, **wing):

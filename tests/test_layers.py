@@ -5,8 +5,8 @@ import os
 
 import mjflap
 
-LAYERS = ["errors", "resources", "input_files", "geometry", "aero", "output", "engine", "lab", "thorax", "paper",
-          "cli"]
+LAYERS = ["errors", "resources", "input_files", "records", "geometry", "aero", "output", "engine", "lab", "thorax",
+          "paper", "schemas", "cli"]
 """Bottom to top. ``mjflap/__init__.py`` and ``__main__.py`` sit above them all."""
 PACKAGE = os.path.dirname(mjflap.__file__)
 
@@ -16,7 +16,9 @@ def _imports(path):
     out = set()
     for node in ast.walk(ast.parse(open(path, encoding="utf-8").read())):
         names = []
-        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+        if isinstance(node, ast.ImportFrom) and node.level == 0 and node.module == "mjflap":
+            names = [f"mjflap.{a.name}" for a in node.names]          # from mjflap import records
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
             names = [node.module]
         elif isinstance(node, ast.Import):
             names = [a.name for a in node.names]

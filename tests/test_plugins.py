@@ -145,7 +145,7 @@ def test_a_plain_python_kernel_flies_the_plain_loop_with_one_notice_and_the_same
     for key in ("CL", "CD", "P_total"):
         assert getattr(plain.measured, key) == pytest.approx(getattr(compiled.measured, key), rel=1e-9)
         assert getattr(plain.model, key) == pytest.approx(getattr(compiled.model, key), rel=1e-12)
-    assert plain.to_dict()["physics"] == "paper (instance)"
+    assert plain.record().physics == "paper (instance)"
 
 
 def test_a_factory_that_returns_no_model_is_one_line():

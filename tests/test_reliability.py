@@ -17,6 +17,7 @@ import warnings
 import numpy as np
 import pytest
 
+from mjflap import records
 from mjflap.cli import main
 from mjflap.errors import InputError, OutputError
 from mjflap.output import atomic
@@ -115,8 +116,8 @@ def test_a_copy_of_the_default_planform_flies_exactly_as_the_default(tmp_path):
     from mjflap.lab.runner import RunConfig, run_flapper
     copy = tmp_path / "wing.csv"
     shutil.copy(os.path.join(ROOT, "models", "flapper", "wing.csv"), copy)
-    a = run_flapper(config=RunConfig(cycles=1, settle_cycles=1)).to_dict()
-    b = run_flapper(config=RunConfig(cycles=1, settle_cycles=1, planform=str(copy))).to_dict()
+    a = records.to_json(run_flapper(config=RunConfig(cycles=1, settle_cycles=1)).record())
+    b = records.to_json(run_flapper(config=RunConfig(cycles=1, settle_cycles=1, planform=str(copy))).record())
     for d in (a, b):
         d.pop("wall_s")
         d["config"].pop("planform")
@@ -1016,9 +1017,15 @@ def test_an_earlier_summary_of_other_code_or_settings_is_never_carried_over(tmp_
     from mjflap.output.versions import versions
     from mjflap.paper.replay import replay
     out = _stamped(tmp_path / "res")
-    summary = {"physics": "paper", "model_name": "paper", "quick": True, "versions": versions(),
-               "experiments": ["exp1"], "claims": [{"id": "exp1-fake-claim", "verdict": "n/a"}], **earlier}
-    (out / "summary.json").write_text(json.dumps(summary))
+    from mjflap import records
+    from mjflap.paper.claims import Verdict
+    from mjflap.paper.replay import SummaryRecord, _lab_entry
+    summary = records.to_json(SummaryRecord(
+        physics="paper", model_name="paper", quick=True, versions=versions(), lab=_lab_entry(None),
+        experiments=["exp1"],
+        timings_s={}, claims=[Verdict(id="exp1-fake-claim", text="", verdict="n/a", evidence="", source="")],
+        exp4=[], calibration=[], lab_budget=None))
+    (out / "summary.json").write_text(json.dumps({**summary, **earlier}))
     with pytest.raises(InputError, match=said):
         replay(["thorax"], out=str(out), quick=True, workers=1)
     assert not (out / "points").exists()

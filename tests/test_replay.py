@@ -372,9 +372,18 @@ def test_against_marks_claim_by_claim_where_verdicts_differ(tmp_path, capsys):
     assert [r["differs"] for r in rows] == [False, True] and rows[1]["other_verdict"] is None
     other = tmp_path / "other"
     other.mkdir()
-    (other / "summary.json").write_text(json.dumps({"physics": "made-up", "model_name": "paper", "quick": True,
-                                                    "claims": [{"id": "thorax-fig4", "verdict": "not reproduced",
-                                                                "evidence": "made up for this test"}]}))
+    from mjflap import records
+    from mjflap.paper.claims import Verdict
+    from mjflap.paper.replay import SummaryRecord
+    made_up = SummaryRecord(physics="made-up", model_name="paper", quick=True, versions={}, lab={},
+                            experiments=["thorax"], timings_s={}, exp4=[], calibration=[], lab_budget=None,
+                            claims=[Verdict(id="thorax-fig4", text="", verdict="not reproduced",
+                                            evidence="made up for this test", source="")])
+    (other / "summary.json").write_text(json.dumps({**records.to_json(made_up), "schema_version": 0}))
+    assert main(["experiment", "thorax", "--out", str(tmp_path / "a"), "--against", str(other)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()       # another mjflap's layout: refused in one line
+    assert len(err) == 1 and "schema_version 0" in err[0] and not (tmp_path / "a").exists(), err
+    (other / "summary.json").write_text(records.dumps(made_up))
     assert main(["experiment", "thorax", "--out", str(tmp_path / "a"), "--against", str(other)]) == 0
     out = capsys.readouterr().out
     s = json.loads((tmp_path / "a" / "summary.json").read_text())

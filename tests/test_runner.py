@@ -1,7 +1,7 @@
 
 import pytest
 
-from mjflap import InputError, KinematicParams, RunConfig
+from mjflap import InputError, KinematicParams, RunConfig, records
 from mjflap.lab.runner import run_flapper
 
 
@@ -27,10 +27,10 @@ def test_same_seed_same_numbers_other_seed_other_noise():
     # The ideal lab (--lab-truth): the seed drives the F/T noise alone. With the default lab it also
     # draws the sensor's offset and drift and the tare's noise (tests/test_lab.py).
     p, c = KinematicParams(), RunConfig.ideal_lab(cycles=2, seed=7)
-    a, b = run_flapper(p, config=c).to_dict(), run_flapper(p, config=c).to_dict()
+    a, b = (records.to_json(run_flapper(p, config=c).record()) for _ in range(2))
     a.pop("wall_s"), b.pop("wall_s")
     assert a == b
-    other = run_flapper(p, config=RunConfig.ideal_lab(cycles=2, seed=8)).to_dict()
+    other = records.to_json(run_flapper(p, config=RunConfig.ideal_lab(cycles=2, seed=8)).record())
     # The seed drives the F/T noise only; encoders are noise-free quantisers, so the model side is unchanged.
     assert other["measured"] != a["measured"] and other["model"] == a["model"]
     assert other["measured"]["CL"] == pytest.approx(a["measured"]["CL"], rel=0.01)

@@ -475,6 +475,8 @@ def test_revolve_cli_writes_json_and_csv(tmp_path, capsys):
     obj = json.loads(capsys.readouterr().out)
     assert {"CL", "CD", "CL_t", "CD_t", "travel_chords", "alpha_deg", "physics"} <= set(obj)
     assert obj == json.loads((out / "revolve.json").read_text())
+    from test_schemas import validate
+    validate("revolve", obj)
     assert (out / "revolve.csv").read_text().splitlines()[0] == "s_chords,CL,CD"
     assert obj["physics"] == "vortex-lattice:wake_step=0.25"      # the spec flown, with the revolve's clock
     assert obj["re"] == RE
@@ -514,7 +516,7 @@ def test_evaluate_flies_a_stateful_model_from_rest_and_skips_the_first_beat(tmp_
     path.write_text("t,theta_f,theta_r\n" + "".join(f"{a:.17g},{b:.17g},{c:.17g}\n" for a, b, c in zip(t, thf, thr)))
     assert main(["evaluate", str(path), "--model", "vortex-lattice", "--json"]) == 0
     obj = json.loads(capsys.readouterr().out)
-    assert obj["skipped_beats"] == 1 and obj["CL"] > 0.5
+    assert obj["skipped_beats"] == 1 and obj["model"]["CL"] > 0.5
     assert main(["evaluate", str(path), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["skipped_beats"] == 0
 

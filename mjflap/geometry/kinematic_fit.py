@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mjflap import records
 from mjflap.errors import InputError
 from mjflap.geometry.kinematics import FIRST_HARMONIC, KinematicParams, rotation_reference_grid
 
@@ -59,10 +60,21 @@ class FlapHarmonics:
         out[0] = (1.0, math.pi / 2)
         return tuple(out)
 
-    def to_dict(self) -> dict:
-        return {"c_deg": np.degrees(self.c).tolist(), "theta_n_rad": self.theta.tolist(),
-                "c_over_c1": (self.c / self.c[0]).tolist(), "offset_deg": math.degrees(self.offset),
-                "residual_rms_deg": math.degrees(self.residual_rms)}
+    def record(self) -> FlapFitRecord:
+        """The fit as outputs record it."""
+        return FlapFitRecord(c_deg=np.degrees(self.c).tolist(), theta_n_rad=self.theta.tolist(),
+                             c_over_c1=(self.c / self.c[0]).tolist(), offset_deg=math.degrees(self.offset),
+                             residual_rms_deg=math.degrees(self.residual_rms))
+
+
+@dataclass(frozen=True)
+class FlapFitRecord:
+    """Eq. 17 fitted to one beat: theta_f ~ c_0 + sum_n c_n cos(2 pi n t / T + theta_n)."""
+    c_deg: list[float] = records.quantity("deg", "c_1..c_3 (c_1 = Theta_f)")
+    theta_n_rad: list[float] = records.quantity("rad", "theta_1..theta_3 on the beat's own time origin")
+    c_over_c1: list[float] = records.quantity("-", "c_n / c_1")
+    offset_deg: float = records.quantity("deg", "c_0")
+    residual_rms_deg: float = records.quantity("deg", "RMS of theta_f minus the three-harmonic fit")
 
 
 @dataclass(frozen=True)

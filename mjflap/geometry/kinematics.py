@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from mjflap import records
 from mjflap.errors import InputError, require_range
 from mjflap.resources import model_file
 
@@ -115,12 +116,36 @@ class KinematicParams:
     def with_(self, **changes) -> KinematicParams:
         return replace(self, **changes)
 
-    def to_dict(self) -> dict:
-        return {"theta_f_deg": self.theta_f_deg, "alpha_d_deg": self.alpha_d_deg,
-                "alpha_u_deg": self.alpha_u_deg, "phi_r_deg": self.phi_r_deg,
-                "delta_t": self.delta_t, "beta_deg": self.beta_deg,
-                "harmonics": [{"n": n + 1, "c_over_c1": a, "theta_n_rad": p}
-                              for n, (a, p) in enumerate(self.harmonics)]}
+    def record(self) -> KinematicsRecord:
+        """The parameters as outputs record them."""
+        return KinematicsRecord(theta_f_deg=self.theta_f_deg, alpha_d_deg=self.alpha_d_deg,
+                                alpha_u_deg=self.alpha_u_deg, phi_r_deg=self.phi_r_deg, delta_t=self.delta_t,
+                                beta_deg=self.beta_deg, harmonics=flap_terms(self.harmonics))
+
+
+@dataclass(frozen=True)
+class FlapTerm:
+    """One term of Eq. 17's flap series."""
+    n: int = records.quantity("", "harmonic number")
+    c_over_c1: float = records.quantity("-", "amplitude relative to the first, c_n / c_1")
+    theta_n_rad: float = records.quantity("rad", "phase theta_n")
+
+
+def flap_terms(harmonics) -> list[FlapTerm]:
+    """((c_n / c_1, theta_n rad), ...) -> [FlapTerm(n = 1, ...), ...]."""
+    return [FlapTerm(n=n + 1, c_over_c1=float(a), theta_n_rad=float(p)) for n, (a, p) in enumerate(harmonics)]
+
+
+@dataclass(frozen=True)
+class KinematicsRecord:
+    """Eqs. 17-18's kinematic parameters as outputs record them (``KinematicParams``)."""
+    theta_f_deg: float = records.quantity("deg", "stroke amplitude Theta_f")
+    alpha_d_deg: float = records.quantity("deg", "downstroke angle of attack")
+    alpha_u_deg: float = records.quantity("deg", "upstroke angle of attack")
+    phi_r_deg: float = records.quantity("deg", "phase of the rotation forcing (> 0 advanced)")
+    delta_t: float = records.quantity("-", "delta_T of Eq. 18 (flip sharpness)")
+    beta_deg: float = records.quantity("deg", "stroke-plane inclination")
+    harmonics: list[FlapTerm] = records.quantity("", "Eq. 17's flap shape")
 
 
 @dataclass(frozen=True)

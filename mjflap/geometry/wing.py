@@ -61,8 +61,6 @@ class Strips:
         """m^4, second moment of area as defined under Eq. 21: 2 sum(r^2 c dr)."""
         return float(2.0 * np.sum(self.r**2 * self.c * self.dr))
 
-    def to_dict(self) -> dict:
-        return {"r": self.r.tolist(), "c": self.c.tolist(), "dr": self.dr.tolist()}
 
 
 @dataclass(frozen=True)

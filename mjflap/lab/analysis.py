@@ -9,7 +9,7 @@ paper's Eq. 10 drops the M_x term because its model has M_x = 0; models with cho
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -39,8 +39,8 @@ class ForceSeries:
     P_flap: np.ndarray
 
 
-def _metric(unit: str, meaning: str):
-    return field(metadata={"unit": unit, "meaning": meaning})
+def _metric(unit: str, meaning: str, nullable: bool = False):
+    return field(metadata={"unit": unit, "meaning": meaning, "nullable": nullable})
 
 
 @dataclass(frozen=True)
@@ -49,19 +49,16 @@ class CycleMetrics:
     unit and meaning are in its metadata (``METRICS`` lists them)."""
     CL: float = _metric("-", "lift coefficient: mean(L) / (0.5 rho S2 pi^2 (f Theta_f)^2), Eq. 21")
     CD: float = _metric("-", "drag coefficient: mean(|D|) / the same")
-    L_over_D: float = _metric("-", "mean(L) / mean(|D|)")
+    L_over_D: float = _metric("-", "mean(L) / mean(|D|); undefined (NaN, JSON null) without drag", nullable=True)
     Fv: float = _metric("N", "mean vertical force")
     Fh: float = _metric("N", "mean horizontal force")
-    Fv_over_D: float = _metric("-", "mean(Fv) / mean(|D|)")
+    Fv_over_D: float = _metric("-", "mean(Fv) / mean(|D|); undefined (NaN, JSON null) without drag",
+                               nullable=True)
     P_rot: float = _metric("W", "mean rotational power required")
     P_flap: float = _metric("W", "mean flapping power required")
     P_total: float = _metric("W", "P_rot + P_flap (P_a of Sec. V)")
     L: float = _metric("N", "mean lift")
     D: float = _metric("N", "mean |drag|")
-
-    def to_dict(self) -> dict:
-        """Field values; an undefined ratio (nan) becomes None, i.e. JSON null."""
-        return {k: (v if math.isfinite(v) else None) for k, v in asdict(self).items()}
 
 
 @dataclass(frozen=True)

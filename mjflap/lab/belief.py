@@ -38,12 +38,6 @@ def from_origin(mass: float, com, inertia_origin) -> MassProperties:
     return MassProperties(mass=float(mass), com=c, inertia=I_com)
 
 
-def mass_properties_dict(m: MassProperties) -> dict:
-    """JSON form: mass kg, com m, inertia about B kg m^2 (wing frame)."""
-    return {"mass_kg": m.mass, "com_m": np.asarray(m.com).tolist(),
-            "inertia_about_B_kg_m2": about_origin(m).tolist()}
-
-
 @dataclass(frozen=True)
 class LabBelief:
     """A lab file.

@@ -4,9 +4,11 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from mjflap import records
 from mjflap.aero import get_model
 from mjflap.errors import InputError, shown
 from mjflap.geometry.kinematic_table import KinematicTable
@@ -58,16 +60,44 @@ class Evaluation:
     cycles: int
     skipped_beats: int = 0
 
-    def to_dict(self) -> dict:
-        return {"f": self.f, "Theta_f": self.theta_f, "Theta_f_deg": math.degrees(self.theta_f),
-                "Re": self.Re, "K": self.K, "model_name": self.model, "cycles": self.cycles,
-                "skipped_beats": self.skipped_beats,
-                **self.metrics.to_dict(),
-                "wing": {"R": self.strips.length, "mean_chord": self.strips.mean_chord,
-                         "S2": self.strips.S2, "strips": self.strips.to_dict()},
-                "units": {"f": "Hz", "Theta_f": "rad", "force": "N", "power": "W", "R": "m",
-                          "mean_chord": "m", "S2": "m^4"},
-                "versions": versions()}
+    def record(self) -> EvaluateRecord:
+        """The record of ``mjflap evaluate --json`` (``mjflap schema evaluate``)."""
+        return EvaluateRecord(
+            f=self.f, Theta_f=self.theta_f, Theta_f_deg=math.degrees(self.theta_f), Re=self.Re, K=self.K,
+            model_name=self.model, cycles=self.cycles, skipped_beats=self.skipped_beats, model=self.metrics,
+            wing=WingSummary.of(self.strips), versions=versions())
+
+
+@dataclass(frozen=True)
+class WingSummary:
+    """The wing as the blade elements saw it."""
+    R: float = records.quantity("m", "wing length")
+    mean_chord: float = records.quantity("m", "mean chord")
+    S2: float = records.quantity("m^4", "second moment of area")
+    strips: dict[str, list[float]] = records.quantity("m", "blade elements: radius r, chord c, width dr")
+
+    @classmethod
+    def of(cls, strips: Strips) -> WingSummary:
+        return cls(R=strips.length, mean_chord=strips.mean_chord, S2=strips.S2,
+                   strips={"r": strips.r.tolist(), "c": strips.c.tolist(), "dr": strips.dr.tolist()})
+
+
+@dataclass(frozen=True)
+class EvaluateRecord(records.Record):
+    """The analysis model on a recorded motion (``mjflap evaluate``)."""
+    SCHEMA: ClassVar[str] = "evaluate"
+    TITLE: ClassVar[str] = "mjflap evaluate --json: the analysis model on an encoder log or a kinematics table"
+    f: float = records.quantity("Hz", "flapping frequency found from the data")
+    Theta_f: float = records.quantity("rad", "first-harmonic amplitude of theta_f")
+    Theta_f_deg: float = records.quantity("deg", "the same in degrees")
+    Re: float = records.quantity("-", "Reynolds number (Eq. 20)")
+    K: float = records.quantity("-", "reduced frequency (Eq. 20)")
+    model_name: str = records.quantity("", "the aero model evaluated")
+    cycles: int = records.quantity("", "beats in the log")
+    skipped_beats: int = records.quantity("", "leading beats left out of the averages (a stateful model's start)")
+    model: analysis.CycleMetrics = records.quantity("", "the model's cycle metrics")
+    wing: WingSummary = records.quantity("", "the blade elements used")
+    versions: dict[str, str] = records.quantity("", "the code the result was made with")
 
 
 BYTES_PER_LOG_ROW = 430

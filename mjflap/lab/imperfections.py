@@ -66,9 +66,6 @@ class FTBias:
         """(n, 6) the offset at times t (n,) s."""
         return self.b0[None, :] + np.asarray(t, dtype=float)[:, None] * self.rate[None, :]
 
-    def to_dict(self) -> dict:
-        return {"b0": self.b0.tolist(), "rate_per_s": self.rate.tolist(),
-                "units": "[F N, M N m] site frame; rate per s"}
 
 
 def ft_reading(force, torque, t, bias: FTBias, rng, noise: bool = True, skip: int = 0) -> np.ndarray:

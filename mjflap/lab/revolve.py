@@ -14,7 +14,6 @@ r2 = sqrt(sum r^2 c dr / sum c dr).
 """
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -22,6 +21,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from mjflap import records
 from mjflap.aero import AeroModel, get_model, model_label, parse_model_spec
 from mjflap.errors import InputError, require_range
 from mjflap.geometry.wing import (
@@ -57,6 +57,25 @@ REVOLVE_MARKER = "revolve.json"
 
 
 @dataclass(frozen=True)
+class RevolveRecord(records.Record):
+    """The revolving-wing experiment: impulsive start, constant revolution (``mjflap revolve``)."""
+    SCHEMA: ClassVar[str] = "revolve"
+    TITLE: ClassVar[str] = "revolve.json: the revolving-wing experiment (mjflap revolve --out/--json)"
+    physics: str = records.quantity("", "the air")
+    alpha_deg: float = records.quantity("deg", "angle of attack")
+    travel_chords: float = records.quantity("mean chords", "travel at r2 at which CL, CD are read")
+    CL: float = records.quantity("-", "lift coefficient at that travel")
+    CD: float = records.quantity("-", "drag coefficient at that travel")
+    omega_rad_s: float = records.quantity("rad/s", "revolution rate")
+    re: float = records.quantity("-", "Reynolds number (Eq. 20) that set it")
+    s_chords: list[float] = records.quantity("mean chords", "travel at r2 of each sample")
+    CL_t: list[float] = records.quantity("-", "the lift coefficient's history")
+    CD_t: list[float] = records.quantity("-", "the drag coefficient's history")
+    wall_s: float = records.quantity("s", "wall time")
+    versions: dict[str, str] = records.quantity("", "the code the result was made with")
+
+
+@dataclass(frozen=True)
 class RevolveResult(SavedAsFolder):
     """Attributes:
         physics: the aero model spec flown (``revolve_physics`` of the one asked for).
@@ -83,20 +102,17 @@ class RevolveResult(SavedAsFolder):
     re: float
     wall_s: float
 
-    def to_dict(self) -> dict:
-        """revolve.json: the attributes (``omega`` as ``omega_rad_s``, ``s`` as ``s_chords``), the
-        code's ``versions`` and the units."""
-        return {"physics": model_label(self.physics), "alpha_deg": self.alpha_deg, "travel_chords": self.travel_chords,
-                "CL": self.CL, "CD": self.CD, "omega_rad_s": self.omega, "re": self.re, "s_chords": self.s.tolist(),
-                "CL_t": self.CL_t.tolist(), "CD_t": self.CD_t.tolist(), "wall_s": self.wall_s,
-                "versions": versions(),
-                "units": {"alpha_deg": "deg", "travel_chords": "mean chords at r2", "s_chords": "mean chords at r2",
-                          "CL": "-", "CD": "-", "omega_rad_s": "rad/s", "re": "-", "wall_s": "s"}}
+    def record(self) -> RevolveRecord:
+        """revolve.json, the record of ``mjflap revolve --json`` (``mjflap schema revolve``)."""
+        return RevolveRecord(physics=model_label(self.physics), alpha_deg=self.alpha_deg,
+                             travel_chords=self.travel_chords, CL=self.CL, CD=self.CD, omega_rad_s=self.omega,
+                             re=self.re, s_chords=self.s.tolist(), CL_t=self.CL_t.tolist(), CD_t=self.CD_t.tolist(),
+                             wall_s=self.wall_s, versions=versions())
 
     def files(self) -> dict:
-        """{name: text} of the output folder: revolve.json (``to_dict``) and revolve.csv (s chords, C_L, C_D)."""
+        """{name: text} of the output folder: revolve.json (``record``) and revolve.csv (s chords, C_L, C_D)."""
         return {"revolve.csv": csv_text(["s_chords", "CL", "CD"], [self.s, self.CL_t, self.CD_t]),
-                REVOLVE_MARKER: json.dumps(self.to_dict(), allow_nan=False) + "\n"}
+                REVOLVE_MARKER: records.dumps(self.record())}
 
 
 

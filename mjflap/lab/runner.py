@@ -6,7 +6,6 @@ analysis model evaluated on the encoder kinematics, as in Figs. 6-11.
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import time
@@ -15,11 +14,12 @@ from typing import ClassVar
 
 import numpy as np
 
+from mjflap import records
 from mjflap.aero import AeroModel, WingWrench, get_model, model_label
 from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.kinematic_fit import reversal_phase_deg
 from mjflap.geometry.kinematic_table import KinematicTable
-from mjflap.geometry.kinematics import KinematicParams, WingMotion, beat_reference, reference_motion
+from mjflap.geometry.kinematics import KinematicParams, KinematicsRecord, WingMotion, beat_reference, reference_motion
 from mjflap.geometry.wing import (
     AIR_DENSITY,
     AIR_VISCOSITY,
@@ -36,7 +36,7 @@ from mjflap.lab import analysis, sensor
 from mjflap.lab.belief import DEFAULT_LAB, load_lab
 from mjflap.lab.imperfections import ft_reading
 from mjflap.lab.rig import FlapperRig, timing_for
-from mjflap.lab.tare import hold_samples, prepare_lab, tare_runs
+from mjflap.lab.tare import LabRecord, hold_samples, prepare_lab, tare_runs
 from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
 
@@ -251,6 +251,60 @@ class RunTrace:
 
 
 @dataclass(frozen=True)
+class TrackingRms:
+    """RMS of encoder - reference over the measured beats."""
+    flap: float = records.quantity("deg", "flap hinge")
+    rot: float = records.quantity("deg", "rotation hinge")
+
+
+@dataclass(frozen=True)
+class RotationPhase:
+    """When the wing rotates, relative to the stroke reversal."""
+    forcing_deg: float | None = records.quantity("deg", "phi_r of Eq. 18 (null for a table's flight)")
+    measured_deg: float | None = records.quantity("deg", "lead of the rotation's zero crossing on the actual "
+                                                         "stroke reversal (encoder beat; > 0 early; null if none)")
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """The simulated instruments and filters (Sec. III.A)."""
+    force_resolution_N: float = records.quantity("N", "F/T force resolution", default=sensor.FORCE_RESOLUTION)
+    torque_resolution_Nm: float = records.quantity("N m", "F/T torque resolution", default=sensor.TORQUE_RESOLUTION)
+    force_noise_N: float = records.quantity("N", "1-sigma force noise", default=sensor.FORCE_NOISE)
+    torque_noise_Nm: float = records.quantity("N m", "1-sigma torque noise", default=sensor.TORQUE_NOISE)
+    encoder_resolution_rad: float = records.quantity("rad", "encoder step", default=sensor.ENCODER_RESOLUTION)
+    online_cutoff_Hz: float = records.quantity("Hz", "online first-order low-pass", default=sensor.ONLINE_CUTOFF_HZ)
+    offline_cutoff_Hz: float = records.quantity("Hz", "offline zero-phase Butterworth (15 f)", default=0.0)
+
+
+@dataclass(frozen=True)
+class RunRecord(records.Record):
+    """One flight of the virtual flapper, measured as the lab did (``mjflap run``)."""
+    SCHEMA: ClassVar[str] = "run"
+    TITLE: ClassVar[str] = "run.json: a flight of the virtual flapper (mjflap run --out/--json)"
+    params: KinematicsRecord | None = records.quantity("", "the Eqs. 17-18 kinematics flown; null for a "
+                                                           "table's flight")
+    kinematics: dict | None = records.quantity("", "the measured beat flown (KinematicTable.describe()), or null")
+    config: dict = records.quantity("", "RunConfig's fields, the models by name")
+    physics: str = records.quantity("", "the air the rig flew in")
+    model_name: str = records.quantity("", "the analysis model")
+    f: float = records.quantity("Hz", "flapping frequency")
+    T: float = records.quantity("s", "beat period")
+    Re: float = records.quantity("-", "Reynolds number (Eq. 20)")
+    K: float = records.quantity("-", "reduced frequency (Eq. 20)")
+    sample_rate: float = records.quantity("Hz", "DAQ rate")
+    physics_rate: float = records.quantity("Hz", "physics steps per second")
+    tracking_rms_deg: TrackingRms = records.quantity("deg", "servo tracking")
+    measured: analysis.CycleMetrics = records.quantity("", "metrics from the simulated sensor")
+    model: analysis.CycleMetrics = records.quantity("", "metrics of the analysis model on the encoder kinematics")
+    sensor: SensorSpec = records.quantity("", "the instruments")
+    wall_s: float = records.quantity("s", "wall time of the run")
+    lab: LabRecord | None = records.quantity("", "the lab's state: mass properties, truth, tare")
+    rotation_phase: RotationPhase = records.quantity("", "rotation timing")
+    versions: dict[str, str] = records.quantity("", "the code the result was made with")
+
+
+@dataclass(frozen=True)
 class RunResult(SavedAsFolder):
     """A finished run.
 
@@ -301,41 +355,32 @@ class RunResult(SavedAsFolder):
     rotation_phase: dict = field(default=None)
     kinematics: KinematicTable | None = None
 
-    def to_dict(self) -> dict:
-        """The JSON object of ``mjflap run --json`` (SI units; angles in deg where named _deg)."""
-        return {
-            "params": None if self.kinematics is not None else self.params.to_dict(),
-            "kinematics": None if self.kinematics is None else self.kinematics.describe(),
-            "config": {**{f.name: getattr(self.config, f.name) for f in fields(self.config)},
-                       "physics": model_label(self.config.physics), "model": model_label(self.config.model)},
-            "physics": model_label(self.config.physics),
-            "model_name": model_label(self.config.model),
-            "f": self.f, "T": 1.0 / self.f, "Re": self.Re, "K": self.K,
-            "sample_rate": self.sample_rate, "physics_rate": self.sample_rate * self.substeps,
-            "tracking_rms_deg": self.tracking_rms_deg,
-            "measured": self.measured.to_dict(),
-            "model": self.model.to_dict(),
-            "sensor": {"force_resolution_N": sensor.FORCE_RESOLUTION,
-                       "torque_resolution_Nm": sensor.TORQUE_RESOLUTION,
-                       "force_noise_N": sensor.FORCE_NOISE, "torque_noise_Nm": sensor.TORQUE_NOISE,
-                       "encoder_resolution_rad": sensor.ENCODER_RESOLUTION,
-                       "online_cutoff_Hz": sensor.ONLINE_CUTOFF_HZ,
-                       "offline_cutoff_Hz": sensor.OFFLINE_CUTOFF_BEATS * self.f},
-            "units": {"force": "N", "moment": "N m", "power": "W", "f": "Hz", "angles": "deg where _deg, else rad"},
-            "wall_s": self.wall_s,
-            "lab": None if self.lab is None else self.lab.to_dict(),
-            "rotation_phase": self.rotation_phase,
-            "versions": versions(),
-        }
+    def record(self) -> RunRecord:
+        """run.json, the record of ``mjflap run --json`` (``mjflap schema run``)."""
+        return RunRecord(
+            params=None if self.kinematics is not None else self.params.record(),
+            kinematics=None if self.kinematics is None else self.kinematics.describe(),
+            config={**{f.name: getattr(self.config, f.name) for f in fields(self.config)},
+                    "physics": model_label(self.config.physics), "model": model_label(self.config.model)},
+            physics=model_label(self.config.physics), model_name=model_label(self.config.model),
+            f=self.f, T=1.0 / self.f, Re=self.Re, K=self.K,
+            sample_rate=self.sample_rate, physics_rate=self.sample_rate * self.substeps,
+            tracking_rms_deg=TrackingRms(**self.tracking_rms_deg),
+            measured=self.measured, model=self.model,
+            sensor=SensorSpec(offline_cutoff_Hz=sensor.OFFLINE_CUTOFF_BEATS * self.f),
+            wall_s=self.wall_s,
+            lab=None if self.lab is None else self.lab.record(),
+            rotation_phase=RotationPhase(**self.rotation_phase),
+            versions=versions())
 
     def files(self) -> dict:
-        """{name: text} of the output folder: run.json (``to_dict``), encoder.csv (the raw encoder
+        """{name: text} of the output folder: run.json (``record``), encoder.csv (the raw encoder
         angles, rad, and smoothed rates, rad/s, per DAQ sample), cycle.csv (the averaged beat,
         measured and model: N, N m)."""
         e, b = self.encoder, self.beat
         names = ("F_x", "F_z", "M_y", "M_z", "L", "D")
         return {
-            "run.json": json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n",
+            "run.json": records.dumps(self.record()),
             "encoder.csv": csv_text(["t", "theta_f", "theta_r", "dtheta_f", "dtheta_r"],
                                     [e.t, self.encoder_angles[:, 0], self.encoder_angles[:, 1], e.dtheta_f,
                                      e.dtheta_r]),

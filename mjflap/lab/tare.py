@@ -24,11 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mjflap import records
 from mjflap.geometry.frames import wing_to_world
 from mjflap.geometry.kinematics import WingMotion
 from mjflap.geometry.mass import MassProperties
 from mjflap.lab import imperfections, sensor
-from mjflap.lab.belief import about_origin, from_origin, mass_properties_dict
+from mjflap.lab.belief import about_origin, from_origin
 
 TARE_POSES_DEG = ((0.0, -90.0), (0.0, -45.0), (0.0, 0.0), (0.0, 45.0), (0.0, 90.0),
                   (40.0, -60.0), (-40.0, 60.0), (40.0, 30.0), (-40.0, -30.0))
@@ -169,26 +170,77 @@ class LabState:
         """Relative error of each diagonal term of the inertia about B (lab / truth - 1)."""
         return (np.diag(about_origin(self.mass_properties)) / np.diag(about_origin(self.truth)) - 1).tolist()
 
-    def to_dict(self) -> dict:
+    def record(self) -> LabRecord:
+        """The lab as outputs record it."""
         t = None
         if self.tare is not None:
-            r = self.tare
-            t = {"identified": r.identified, "mass_kg": r.mass, "com_m": r.com.tolist(),
-                 "mass_error": r.mass / self.truth.mass - 1,
-                 "com_error_m": (r.com - np.asarray(self.truth.com)).tolist(),
-                 "com_error_norm_m": float(np.linalg.norm(r.com - np.asarray(self.truth.com))),
-                 "bias_estimate": r.bias.tolist(), "residual_rms": {"force_N": r.residual_rms[0],
-                                                                   "moment_N_m": r.residual_rms[1]},
-                 "poses_deg": [list(p) for p in r.poses_deg], "duration_s": r.duration_s}
-        return {"source": self.source,
-                "mass_properties": mass_properties_dict(self.mass_properties),
-                "truth": mass_properties_dict(self.truth),
-                "cad": None if self.cad is None else mass_properties_dict(self.cad),
-                "tare": t, "inertia_error": self.inertia_error(),
-                "ft_bias": self.bias.to_dict(), "bias_estimate": self.bias_estimate.tolist(),
-                "units": {"mass_kg": "kg", "com_m": "m, wing frame", "inertia_about_B_kg_m2": "kg m^2 about B",
-                          "inertia_error": "lab / truth - 1 of the diagonal of the inertia about B",
-                          "bias_estimate": "[F N, M N m] site frame"}}
+            r, true_com = self.tare, np.asarray(self.truth.com)
+            t = TareRecord(identified=r.identified, mass_kg=r.mass, com_m=r.com.tolist(),
+                           mass_error=r.mass / self.truth.mass - 1, com_error_m=(r.com - true_com).tolist(),
+                           com_error_norm_m=float(np.linalg.norm(r.com - true_com)), bias_estimate=r.bias.tolist(),
+                           residual_rms=ResidualRms(force_N=r.residual_rms[0], moment_N_m=r.residual_rms[1]),
+                           poses_deg=[list(p) for p in r.poses_deg], duration_s=r.duration_s)
+        return LabRecord(source=self.source, mass_properties=mass_record(self.mass_properties),
+                         truth=mass_record(self.truth), cad=None if self.cad is None else mass_record(self.cad),
+                         tare=t, inertia_error=self.inertia_error(),
+                         ft_bias=FTBiasRecord(b0=self.bias.b0.tolist(), rate_per_s=self.bias.rate.tolist()),
+                         bias_estimate=self.bias_estimate.tolist())
+
+
+@dataclass(frozen=True)
+class MassRecord:
+    """A wing's mass properties, wing frame."""
+    mass_kg: float = records.quantity("kg", "mass")
+    com_m: list[float] = records.quantity("m", "centre of mass, wing frame")
+    inertia_about_B_kg_m2: list[list[float]] = records.quantity("kg m^2", "inertia about B (3 x 3), wing frame")
+
+
+def mass_record(m: MassProperties) -> MassRecord:
+    """``m`` as outputs record it (the inertia about the hinge point B)."""
+    return MassRecord(mass_kg=float(m.mass), com_m=np.asarray(m.com, dtype=float).tolist(),
+                      inertia_about_B_kg_m2=about_origin(m).tolist())
+
+
+@dataclass(frozen=True)
+class ResidualRms:
+    """RMS residual of the tare's fit."""
+    force_N: float = records.quantity("N", "force")
+    moment_N_m: float = records.quantity("N m", "moment")
+
+
+@dataclass(frozen=True)
+class TareRecord:
+    """The tare's identification at rest."""
+    identified: bool = records.quantity("", "mass and COM identified (false: the F/T offset only)")
+    mass_kg: float = records.quantity("kg", "identified mass")
+    com_m: list[float] = records.quantity("m", "identified centre of mass, wing frame")
+    mass_error: float = records.quantity("-", "identified / true - 1")
+    com_error_m: list[float] = records.quantity("m", "identified - true centre of mass")
+    com_error_norm_m: float = records.quantity("m", "its norm")
+    bias_estimate: list[float] = records.quantity("N, N m", "the F/T offset found, site frame [F, M]")
+    residual_rms: ResidualRms = records.quantity("", "fit residual")
+    poses_deg: list[list[float]] = records.quantity("deg", "the poses held (flap, rotation)")
+    duration_s: float = records.quantity("s", "how long the tare took")
+
+
+@dataclass(frozen=True)
+class FTBiasRecord:
+    """The sensor's true offset and drift for the run, site frame [F, M]."""
+    b0: list[float] = records.quantity("N, N m", "offset at the end of the tare")
+    rate_per_s: list[float] = records.quantity("N/s, N m/s", "drift rate")
+
+
+@dataclass(frozen=True)
+class LabRecord:
+    """The lab as it measured one flight."""
+    source: str = records.quantity("", "the lab file, or truth")
+    mass_properties: MassRecord = records.quantity("", "what the Newton-Euler subtraction used")
+    truth: MassRecord = records.quantity("", "the simulator's wing (reported, not used)")
+    cad: MassRecord | None = records.quantity("", "the lab file's estimate, or null with the truth")
+    tare: TareRecord | None = records.quantity("", "the tare's result, or null without one")
+    inertia_error: list[float] = records.quantity("-", "lab / truth - 1 of the inertia about B's diagonal")
+    ft_bias: FTBiasRecord = records.quantity("", "the sensor's offset and drift")
+    bias_estimate: list[float] = records.quantity("N, N m", "the offset subtracted from each reading, site frame")
 
 
 def prepare_lab(rig, *, config, planform_path, physics, strips, substeps, belief=None) -> LabState:

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from mjflap import records
 from mjflap.aero import PaperModel
 from mjflap.geometry.kinematics import KinematicParams
 from mjflap.geometry.wing import load_planform
@@ -63,11 +64,24 @@ class Calibration:
     fx_residual_rms: float
     cycles: int
 
-    def to_dict(self) -> dict:
-        return {"physics": self.physics, "dC1_dalpha": self.dC1_dalpha, "C2": self.C2, "C_my": self.C_my,
-                "alphas_deg": list(self.alphas_deg), "C1": list(self.C1),
-                "fx_residual_rms_N": self.fx_residual_rms, "cycles": self.cycles,
-                "units": {"dC1_dalpha": "1/rad", "alphas_deg": "deg", "fx_residual_rms_N": "N"}}
+    def record(self) -> CalibrationRecord:
+        """The identification as summaries and compare.json record it."""
+        return CalibrationRecord(physics=self.physics, dC1_dalpha=self.dC1_dalpha, C2=self.C2, C_my=self.C_my,
+                                 alphas_deg=list(self.alphas_deg), C1=list(self.C1),
+                                 fx_residual_rms_N=self.fx_residual_rms, cycles=self.cycles)
+
+
+@dataclass(frozen=True)
+class CalibrationRecord:
+    """The paper model's coefficients identified from one air's measurements (Sec. IV.B)."""
+    physics: str = records.quantity("", "the air that acted in the rig")
+    dC1_dalpha: float = records.quantity("1/rad", "slope of C1(alpha*)")
+    C2: float = records.quantity("-", "chord fraction of the velocity point p1")
+    C_my: float = records.quantity("-", "chord fraction of the force point p2")
+    alphas_deg: list[float] = records.quantity("deg", "measured mid-stroke angle of attack of each run")
+    C1: list[float] = records.quantity("-", "measured F_x / F1 at mid-stroke of each run")
+    fx_residual_rms_N: float = records.quantity("N", "RMS of measured minus calibrated-model F_x")
+    cycles: int = records.quantity("", "measured beats per run")
 
 
 @dataclass(frozen=True)

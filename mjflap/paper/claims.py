@@ -31,10 +31,6 @@ class Verdict:
     evidence: str
     source: str
 
-    def to_dict(self) -> dict:
-        return {"id": self.id, "text": self.text, "verdict": self.verdict, "evidence": self.evidence,
-                "source": self.source}
-
 
 CLAIMS = {}
 

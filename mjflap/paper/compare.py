@@ -8,13 +8,13 @@ phi_r = 0, Re = 18,326). For each physics model also the Sec. III.C calibration
 """
 from __future__ import annotations
 
-import json
 import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import ClassVar
 
+from mjflap import records
 from mjflap.aero import check_sweep_model, model_names
 from mjflap.engine.sweep import EngineConfig, check_engine, finished_points, open_engine, run_points
 from mjflap.errors import InputError
@@ -24,7 +24,7 @@ from mjflap.lab.imperfections import point_seed
 from mjflap.lab.runner import RunConfig
 from mjflap.output.atomic import SavedAsFolder, check_out_dir, claim_dir
 from mjflap.output.versions import versions
-from mjflap.paper.calibration import CALIBRATION_ALPHAS_DEG, Beat, identify
+from mjflap.paper.calibration import CALIBRATION_ALPHAS_DEG, Beat, CalibrationRecord, identify
 from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_task
 
 EXP3_ALPHAS_DEG = tuple(float(a) for a in range(10, 75, 5))
@@ -62,6 +62,33 @@ class ComparePoint:
 
 
 @dataclass(frozen=True)
+class ComparePointRecord:
+    """One flight of the comparison."""
+    physics: str = records.quantity("", "the air acting in the rig")
+    case: str = records.quantity("", "nominal or exp3")
+    alpha_deg: float = records.quantity("deg", "alpha* of the kinematics")
+    theta_f_deg: float = records.quantity("deg", "Theta_f")
+    measured: dict[str, float | None] = records.quantity("", "CL, CD, L_over_D (-), P_total (W) from the sensor")
+    model: dict[str, float | None] = records.quantity("", "the same from the analysis model")
+    model_error: dict[str, float | None] = records.quantity("-", "model / measured - 1 (null where measured is 0)")
+
+
+@dataclass(frozen=True)
+class CompareRecord(records.Record):
+    """Every air flown on the rig and analysed with one model (``mjflap compare``)."""
+    SCHEMA: ClassVar[str] = "compare"
+    TITLE: ClassVar[str] = "compare.json: every air flown and analysed with one model (mjflap compare)"
+    physics: list[str] = records.quantity("", "the airs, in order")
+    model_name: str = records.quantity("", "the analysis model")
+    Re: float = records.quantity("-", "Reynolds number of every flight")
+    cycles: int = records.quantity("", "measured beats per flight")
+    points: list[ComparePointRecord] = records.quantity("", "the flights")
+    calibration: list[CalibrationRecord] = records.quantity("", "Sec. III.C coefficients identified per air")
+    wall_s: float = records.quantity("s", "wall time")
+    versions: dict[str, str] = records.quantity("", "the code the result was made with")
+
+
+@dataclass(frozen=True)
 class CompareResult(SavedAsFolder):
     """Every physics model flown and analysed.
 
@@ -84,21 +111,20 @@ class CompareResult(SavedAsFolder):
     calibrations: tuple = field(default=())
     wall_s: float = 0.0
 
-    def to_dict(self) -> dict:
-        return {"physics": list(self.physics), "model_name": self.model, "Re": self.re, "cycles": self.cycles,
-                "points": [{"physics": p.physics, "case": p.case, "alpha_deg": p.alpha_deg,
-                            "theta_f_deg": p.theta_f_deg, "measured": p.measured, "model": p.model,
-                            "model_error": {k: p.error(k) for k in METRICS}} for p in self.points],
-                "calibration": [c.to_dict() for c in self.calibrations],
-                "units": {"P_total": "W", "alpha_deg": "deg", "theta_f_deg": "deg",
-                          "model_error": "model / measured - 1"},
-                "wall_s": self.wall_s, "versions": versions()}
+    def record(self) -> CompareRecord:
+        """compare.json, the record of ``mjflap compare --json`` (``mjflap schema compare``)."""
+        return CompareRecord(
+            physics=list(self.physics), model_name=self.model, Re=self.re, cycles=self.cycles,
+            points=[ComparePointRecord(physics=p.physics, case=p.case, alpha_deg=p.alpha_deg, theta_f_deg=p.theta_f_deg,
+                                       measured=p.measured, model=p.model,
+                                       model_error={k: p.error(k) for k in METRICS}) for p in self.points],
+            calibration=[c.record() for c in self.calibrations], wall_s=self.wall_s, versions=versions())
 
     def files(self) -> dict:
-        """{name: text or PNG bytes} of the output folder: compare.json (``to_dict``), compare.csv
+        """{name: text or PNG bytes} of the output folder: compare.json (``record``), compare.csv
         (one row per flight), compare.png, and calibration.csv when calibrations were made."""
         from mjflap.paper.figures import compare_figure
-        files = {"compare.json": json.dumps(self.to_dict(), indent=2, allow_nan=True) + "\n",
+        files = {"compare.json": records.dumps(self.record()),
                  "compare.csv": rows_text(*compare_rows(self)),
                  "compare.png": compare_figure(self)}
         if self.calibrations:

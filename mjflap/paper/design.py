@@ -67,15 +67,19 @@ import sys
 import tempfile
 import time
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from mjflap import records
 from mjflap.engine.sweep import check_engine, open_engine, run_points
 from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.wing import AIR_DENSITY
+from mjflap.lab.analysis import METRICS
 from mjflap.lab.sensor import MEASURABLE_DELTA_T_MAX
 from mjflap.output.atomic import check_out_dir, claim_dir, write_dir, write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
+from mjflap.paper.optimise import OptimumRecord
 from mjflap.thorax.params import PARAMETER_UNITS, ThoraxParams
 from mjflap.thorax.steady_state import NO_AERO, simulate_thorax
 
@@ -254,7 +258,7 @@ def evaluate_candidate(task: dict) -> dict:
                                "phi_r_deg": rot.phi_r_deg, "flip_duration_T": rot.flip_duration,
                                "flatness_deg": rot.flatness_deg}
         if m is not None:
-            out["measured"] = m.to_dict()
+            out["measured"] = records.to_json(m)
         violations = []
         if rot is None:
             violations.append(("no passive flip", 5.0))
@@ -315,9 +319,33 @@ def _metrics_of(d: dict) -> dict:
             "drive_W": d.get("drive_W")}
 
 
-METRIC_UNITS = {"Fv": "N", "Fh": "N", "D": "N", "Fv_over_D": "-", "P_total": "W (aerodynamic power required)",
+METRIC_UNITS = {**{m.name: m.unit for m in METRICS if m.name in ("Fv", "Fh", "D", "Fv_over_D", "P_total")},
                 "Theta_f_deg": "deg", "alpha_d_deg": "deg", "alpha_u_deg": "deg", "phi_r_deg": "deg",
                 "flip_duration_T": "fraction of T", "drive_W": "W (mean drive power)"}
+
+
+@dataclass(frozen=True)
+class DesignRecord(records.Record):
+    """A finished design search of the thorax (``mjflap design``); candidates are objects of id,
+    generation, params (ThoraxParams fields), metrics, objective and carry_over_error."""
+    SCHEMA: ClassVar[str] = "design"
+    TITLE: ClassVar[str] = "design.json: a thorax design search (mjflap design --out/--json)"
+    best: dict | None = records.quantity("", "the best feasible, verifiable candidate, or null")
+    best_unverified: dict | None = records.quantity("", "the best feasible candidate of all when it is not best")
+    baseline: dict = records.quantity("", "the base (Fig. 4) parameters at the same beta")
+    exp4_optimum: OptimumRecord | None = records.quantity("", "Exp. 4's SQP optimum in the same air, or null")
+    flapper_check: dict | None = records.quantity("", "the best design's fitted kinematics flown on the flapper")
+    evaluations: int = records.quantity("", "candidates evaluated")
+    infeasible: int = records.quantity("", "of them infeasible")
+    generations: int = records.quantity("", "CMA-ES generations")
+    converged: bool = records.quantity("", "CMA-ES's own termination met before the budget")
+    stop: dict = records.quantity("", "CMA-ES's stop dictionary")
+    wall_s: float = records.quantity("s", "wall time of the call")
+    config: dict = records.quantity("", "the search's settings")
+    improvement_over_baseline: dict[str, float] | None = records.quantity("-", "best / baseline - 1 of Fv_over_D, Fv")
+    gap_to_exp4: dict | None = records.quantity("", "how far the best is from Exp. 4's optimum")
+    versions: dict[str, str] = records.quantity("", "the code the search ran")
+    units: dict = records.quantity("", "units of the candidates' metrics and params")
 
 
 @dataclass(frozen=True)
@@ -333,7 +361,7 @@ class DesignResult:
         best_unverified: the same for the best feasible candidate of all, with its own
             ``flapper_check``, when it is not ``best`` (None otherwise).
         baseline: the same for the base (Fig. 4) parameters at the same beta.
-        exp4_optimum: Optimum.to_dict() of the Exp. 4 optimum (SQP) computed with the physics
+        exp4_optimum: the record (``OptimumRecord``) of the Exp. 4 optimum (SQP) computed with the physics
             model at the same beta and the best design's Re, the baseline's when there is no best
             (None when the physics is ``none`` or it was not asked for).
         flapper_check: the best design's fitted Eq. 17-18 kinematics (``kinematics``) flown on
@@ -362,16 +390,16 @@ class DesignResult:
     best_steady: dict | None
     baseline_steady: dict
 
-    def to_dict(self) -> dict:
-        """The JSON object of design.json (without the per-evaluation list: history.csv has it)."""
-        return {"best": self.best, "best_unverified": self.best_unverified, "baseline": self.baseline,
-                "exp4_optimum": self.exp4_optimum,
-                "flapper_check": self.flapper_check, "evaluations": len(self.evaluations),
-                "infeasible": self.infeasible, "generations": self.generations, "converged": self.converged,
-                "stop": self.stop, "wall_s": self.wall_s, "config": self.config,
-                "improvement_over_baseline": self.improvement(), "gap_to_exp4": self.gap_to_exp4(),
-                "versions": versions(),
-                "units": {**METRIC_UNITS, "params": PARAMETER_UNITS, "wall_s": "s"}}
+    def record(self) -> DesignRecord:
+        """design.json, the record of ``mjflap design --json`` (``mjflap schema design``; the
+        per-evaluation list is in history.csv and evaluations/)."""
+        return DesignRecord(
+            best=self.best, best_unverified=self.best_unverified, baseline=self.baseline,
+            exp4_optimum=self.exp4_optimum, flapper_check=self.flapper_check, evaluations=len(self.evaluations),
+            infeasible=self.infeasible, generations=self.generations, converged=self.converged, stop=self.stop,
+            wall_s=self.wall_s, config=self.config, improvement_over_baseline=self.improvement(),
+            gap_to_exp4=self.gap_to_exp4(), versions=versions(),
+            units={**METRIC_UNITS, "params": PARAMETER_UNITS, "wall_s": "s"})
 
     def improvement(self) -> dict | None:
         """Fv_over_D and Fv of the best relative to the baseline (best / baseline - 1)."""
@@ -417,7 +445,7 @@ class DesignResult:
 
     def history_csv(self) -> str:
         """history.csv: one row per evaluation."""
-        names = list(ThoraxParams().to_dict())
+        names = list(records.to_json(ThoraxParams()))
         mkeys = list(METRIC_UNITS)
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
@@ -450,7 +478,7 @@ class DesignResult:
             SEARCH_FILE: json.dumps({**settings, "versions": versions()}, indent=2) + "\n",
             "history.csv": self.history_csv(),
             "design.png": design_figure(self),
-            MARKER: json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n"})
+            MARKER: records.dumps(self.record())})
 
     def save_recording(self, path: str) -> None:
         """Write the rerun recording of ``mjflap design --rerun PATH``: the search on the
@@ -479,11 +507,11 @@ def _steady_dict(r) -> dict:
 def _summary(r, params: ThoraxParams) -> dict:
     """{params, metrics, Re} of a ThoraxResult."""
     rot = r.rotation
-    d = {"measured": {} if r.metrics is None else r.metrics.to_dict(), "Theta_f_deg": r.theta_f_deg,
+    d = {"measured": {} if r.metrics is None else records.to_json(r.metrics), "Theta_f_deg": r.theta_f_deg,
          "drive_W": r.energy.drive,
          "rotation": None if rot is None else {"alpha_d_deg": rot.alpha_d_deg, "alpha_u_deg": rot.alpha_u_deg,
                                                "phi_r_deg": rot.phi_r_deg, "flip_duration_T": rot.flip_duration}}
-    return {"params": params.to_dict(), "metrics": _metrics_of(d), "Re": r.Re, "cycles": r.cycles}
+    return {"params": records.to_json(params), "metrics": _metrics_of(d), "Re": r.Re, "cycles": r.cycles}
 
 
 # ----------------------------------------------------------------------------- flapper check
@@ -573,10 +601,8 @@ def flapper_check(result, *, beta_deg: float = 0.0, physics: str = "paper", cycl
                        seed=point_seed(f"design/flapper_check/{key}"), **(lab_config or {}))
     r = run_flapper(kin, config=config)
     own = result.metrics.Fv_over_D
-    lab = r.lab.to_dict()
-    return {"kinematics": kin.to_dict(), "theta_r_fit_rms_deg": rms, "Re": r.Re, "f": r.f, "cycles": cycles,
-            "seed": config.seed, "lab": {k: lab[k] for k in ("source", "mass_properties", "truth", "tare",
-                                                             "inertia_error")},
+    return {"kinematics": records.to_json(kin.record()), "theta_r_fit_rms_deg": rms, "Re": r.Re, "f": r.f,
+            "cycles": cycles, "seed": config.seed, "lab": records.to_json(r.lab.record()),
             "lab_config": {k: getattr(config, k) for k in LAB_KEYS},
             "measured": {"Fv": r.measured.Fv, "Fv_over_D": r.measured.Fv_over_D},
             "model": {"Fv": r.model.Fv, "Fv_over_D": r.model.Fv_over_D},
@@ -618,7 +644,7 @@ def _search_config(*, budget, popsize, seed, physics, beta_deg, objective, min_f
     return {"budget": budget, "popsize": popsize, "seed": seed, "physics": physics, "beta_deg": float(beta_deg),
             "objective": objective, "min_fv": min_fv, "carry_over": carry_over, "fixed": fix, "searched": names,
             "verify_weight": verify_weight, "elitist": elitist, "sigma0": sigma0,
-            "max_cycles": max_cycles, "base": base.to_dict(), "cma": cma.__version__,
+            "max_cycles": max_cycles, "base": records.to_json(base), "cma": cma.__version__,
             "bounds": {k: {"lo": SEARCH_SPACE[k].lo, "hi": SEARCH_SPACE[k].hi, "log": SEARCH_SPACE[k].log}
                        for k in names}}
 
@@ -837,7 +863,7 @@ def _search(*, budget: int = 200, popsize: int | None = None, seed: int = 1, wor
                 tasks = []
                 for k, z in enumerate(Z):
                     p = base.with_(**{name: _decode(name, zi) for name, zi in zip(names, z)})
-                    tasks.append({"id": f"g{g:04d}-{k:02d}", "params": p.to_dict(), "physics": physics,
+                    tasks.append({"id": f"g{g:04d}-{k:02d}", "params": records.to_json(p), "physics": physics,
                                   "model": physics, "cycles": max_cycles, "beta_deg": float(beta_deg),
                                   "objective": objective, "min_fv": min_fv, "carry_over": carry_over,
                                   "verify_scale": verify_scale,
@@ -886,8 +912,7 @@ def _search(*, budget: int = 200, popsize: int | None = None, seed: int = 1, wor
         # at the best design's Reynolds number (the baseline's when there is no best)
         from mjflap.paper.optimise import ModelEvaluator, optimise_beta
         re = base_run.Re if best_out is None else best_out["Re"]
-        e4 = optimise_beta(ModelEvaluator(model=physics, re=re), beta_deg).to_dict()
-        e4["Re"] = re
+        e4 = records.to_json(optimise_beta(ModelEvaluator(model=physics, re=re), beta_deg).record(re=re))
     unverified = None
     if best_any is not None and best_any is not best:
         up = ThoraxParams(**best_any["params"])

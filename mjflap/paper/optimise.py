@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
+from mjflap import records
 from mjflap.aero import get_model
 from mjflap.geometry.kinematics import KinematicParams, reference_motion
 from mjflap.geometry.wing import AIR_DENSITY, AIR_VISCOSITY, DEFAULT_STRIPS, frequency_for_reynolds, load_planform
@@ -112,13 +113,39 @@ class Optimum:
     message: str
     wall_s: float
 
-    def to_dict(self) -> dict:
+    def record(self, re: float | None = None) -> OptimumRecord:
+        """The optimum as summaries and design.json record it; ``re``: the Reynolds number it was
+        computed at, where the caller chose it (design.json)."""
         tf, ad, au, phi = self.x_deg
-        return {"beta_deg": self.beta_deg, "Theta_f_deg": tf, "alpha_d_deg": ad, "alpha_u_deg": au, "phi_r_deg": phi,
-                "cost": self.cost, "Fv": self.metrics.Fv, "Fh": self.metrics.Fh, "D": self.metrics.D,
-                "Fv_over_D": self.metrics.Fv / self.metrics.D, "P_total": self.metrics.P_total,
-                "iterations": self.iterations, "evaluations": self.evaluations, "converged": self.converged,
-                "fh_residual": self.fh_residual, "message": self.message, "wall_s": self.wall_s}
+        return OptimumRecord(beta_deg=self.beta_deg, Theta_f_deg=tf, alpha_d_deg=ad, alpha_u_deg=au, phi_r_deg=phi,
+                             cost=self.cost, Fv=self.metrics.Fv, Fh=self.metrics.Fh, D=self.metrics.D,
+                             Fv_over_D=self.metrics.Fv / self.metrics.D, P_total=self.metrics.P_total,
+                             iterations=self.iterations, evaluations=self.evaluations, converged=self.converged,
+                             fh_residual=self.fh_residual, message=self.message, wall_s=self.wall_s, Re=re)
+
+
+@dataclass(frozen=True)
+class OptimumRecord:
+    """Exp. 4's optimum at one beta (the model's, Eq. 22 under Eqs. 23-25)."""
+    beta_deg: float = records.quantity("deg", "stroke-plane inclination")
+    Theta_f_deg: float = records.quantity("deg", "optimal stroke amplitude")
+    alpha_d_deg: float = records.quantity("deg", "optimal downstroke angle of attack")
+    alpha_u_deg: float = records.quantity("deg", "optimal upstroke angle of attack")
+    phi_r_deg: float = records.quantity("deg", "optimal rotation phase")
+    cost: float = records.quantity("N^-2", "Eq. 22 at the optimum (w1 = 1 N^2)")
+    Fv: float = records.quantity("N", "mean vertical force")
+    Fh: float = records.quantity("N", "mean horizontal force")
+    D: float = records.quantity("N", "mean |drag|")
+    Fv_over_D: float = records.quantity("-", "Fv / D")
+    P_total: float = records.quantity("W", "mean power required")
+    iterations: int = records.quantity("", "SLSQP iterations of the accepted start")
+    evaluations: int = records.quantity("", "model evaluations over all starts")
+    converged: bool = records.quantity("", "SLSQP's success flag")
+    fh_residual: float = records.quantity("-", "|Fh| / Fv at the optimum")
+    message: str = records.quantity("", "SLSQP's message")
+    wall_s: float = records.quantity("s", "wall time")
+    Re: float | None = records.quantity("-", "the Reynolds number it was computed at, where chosen by the caller "
+                                             "(design.json); null in a replay's summary", default=None)
 
 
 def cost(m: ModelMetrics, w2_over_w1: float = W2_OVER_W1) -> float:

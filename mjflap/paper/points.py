@@ -6,15 +6,20 @@ This is what the sweep engine runs in its workers; the engine itself knows nothi
 from __future__ import annotations
 
 import os
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from mjflap import records
 from mjflap.errors import InputError
+from mjflap.geometry.kinematics import KinematicsRecord
 from mjflap.lab import sensor
-from mjflap.lab.analysis import TABLE_METRICS
+from mjflap.lab.analysis import TABLE_METRICS, CycleMetrics
 from mjflap.lab.belief import DEFAULT_LAB, content_label, lab_content, load_lab
 from mjflap.lab.inertial import rotation_inertial_power
-from mjflap.lab.runner import RunConfig, run_flapper
+from mjflap.lab.runner import RotationPhase, RunConfig, TrackingRms, run_flapper
+from mjflap.lab.tare import LabRecord
 from mjflap.output.versions import input_hash, versions
 from mjflap.paper.experiments import kinematics
 
@@ -32,41 +37,80 @@ def fly_point(task: dict) -> dict:
     config = RunConfig(re=task["re"], cycles=task["cycles"], physics=task["physics"], model=task["model"],
                        seed=int(task.get("seed", 0)), **run_lab(lab_entries))
     r = run_flapper(params, config=config)
-    lab = r.lab.to_dict()
-    out = {"id": task["id"], "params": task["params"], "kinematics": params.to_dict(),
-           "physics": config.physics, "model_name": config.model, "cycles": config.cycles,
-           "seed": config.seed, "rho": config.rho, "planform": config.planform, "strips": config.strips,
-           "lab": {k: lab[k] for k in ("source", "mass_properties", "truth", "tare", "inertia_error")},
-           "lab_config": lab_record(lab_entries),
-           "rotation_phase": r.rotation_phase,
-           "f": r.f, "Re": r.Re, "K": r.K, "tracking_rms_deg": r.tracking_rms_deg,
-           "measured": r.measured.to_dict(), "model": r.model.to_dict(), "wall_s": r.wall_s,
-           "versions": versions(), "input_hash": input_hash(task)}
     # Sec. V's inertial effect on passive rotation: the wing's rotational inertial power on the
     # encoder kinematics, beside the measured aerodynamic P_rot (W, cycle means). Like a real lab it
     # uses the lab's belief of the wing (CAD, mass and COM from the tare), never the simulator's.
     p_in = float(np.mean(rotation_inertial_power(r.encoder, r.lab.mass_properties)))
-    out["inertial"] = {"P_rot_inertial": p_in, "P_rot_with_inertia": r.measured.P_rot + p_in}
     N = r.beat.t_over_T.size
     idx = np.linspace(0, N, min(N, COARSE_BEAT_SAMPLES), endpoint=False).astype(int)
-    out["beat_coarse"] = {"t_over_T": r.beat.t_over_T[idx].tolist(),
-                          **{side: {k: getattr(r.beat, side)[k][idx].tolist() for k in ("F_x", "L", "D")}
-                             for side in ("measured", "model")}}
+    beat = None
     if task.get("beats"):
         e = r.encoder
-        out["beat"] = {"t_over_T": r.beat.t_over_T.tolist(),
-                       "measured": {k: r.beat.measured[k].tolist() for k in BEAT_SIGNALS},
-                       "model": {k: r.beat.model[k].tolist() for k in BEAT_SIGNALS},
-                       "theta_f": sensor.beat_average(e.theta_f, N).tolist(),
-                       "theta_r": sensor.beat_average(e.theta_r, N).tolist(),
-                       "dtheta_f": sensor.beat_average(e.dtheta_f, N).tolist(),
-                       "dtheta_r": sensor.beat_average(e.dtheta_r, N).tolist()}
-    return out
+        beat = {"t_over_T": r.beat.t_over_T.tolist(),
+                "measured": {k: r.beat.measured[k].tolist() for k in BEAT_SIGNALS},
+                "model": {k: r.beat.model[k].tolist() for k in BEAT_SIGNALS},
+                "theta_f": sensor.beat_average(e.theta_f, N).tolist(),
+                "theta_r": sensor.beat_average(e.theta_r, N).tolist(),
+                "dtheta_f": sensor.beat_average(e.dtheta_f, N).tolist(),
+                "dtheta_r": sensor.beat_average(e.dtheta_r, N).tolist()}
+    record = PointRecord(
+        id=task["id"], params=task["params"], kinematics=params.record(),
+        physics=config.physics, model_name=config.model, cycles=config.cycles, seed=config.seed, rho=config.rho,
+        planform=config.planform, strips=config.strips,
+        lab=r.lab.record(),
+        lab_config=lab_record(lab_entries), rotation_phase=RotationPhase(**r.rotation_phase),
+        f=r.f, Re=r.Re, K=r.K, tracking_rms_deg=TrackingRms(**r.tracking_rms_deg),
+        measured=r.measured, model=r.model, wall_s=r.wall_s, versions=versions(), input_hash=input_hash(task),
+        inertial=InertialPower(P_rot_inertial=p_in, P_rot_with_inertia=r.measured.P_rot + p_in),
+        beat_coarse={"t_over_T": r.beat.t_over_T[idx].tolist(),
+                     **{side: {k: getattr(r.beat, side)[k][idx].tolist() for k in ("F_x", "L", "D")}
+                        for side in ("measured", "model")}},
+        beat=beat)
+    return records.to_json(record)
+
+
+@dataclass(frozen=True)
+class InertialPower:
+    """Sec. V's inertial effect on the passive rotation, on the lab's belief of the wing."""
+    P_rot_inertial: float = records.quantity("W", "mean rotational inertial power on the encoder kinematics")
+    P_rot_with_inertia: float = records.quantity("W", "measured aerodynamic P_rot plus the inertial power")
+
+
+@dataclass(frozen=True)
+class PointRecord(records.Record):
+    """One flight of a sweep: a point file under ``points/NAME/`` of a replay or an experiment."""
+    SCHEMA: ClassVar[str] = "point"
+    TITLE: ClassVar[str] = "a sweep's point file (points/NAME/ID.json of mjflap replay and mjflap experiment)"
+    id: str = records.quantity("", "the point's id in its sweep")
+    params: dict = records.quantity("", "the task's kinematic parameters as the experiment file gave them")
+    kinematics: KinematicsRecord = records.quantity("", "the Eqs. 17-18 kinematics flown")
+    physics: str = records.quantity("", "the air")
+    model_name: str = records.quantity("", "the analysis model")
+    cycles: int = records.quantity("", "measured beats")
+    seed: int = records.quantity("", "the point's noise seed")
+    rho: float = records.quantity("kg/m^3", "fluid density")
+    planform: str | None = records.quantity("", "the planform file, or null for the paper's wing")
+    strips: int = records.quantity("", "blade elements")
+    lab: LabRecord = records.quantity("", "the lab's state: source, mass properties, truth, tare, inertia error")
+    lab_config: dict = records.quantity("", "the lab the point was flown with")
+    rotation_phase: RotationPhase = records.quantity("", "rotation timing")
+    f: float = records.quantity("Hz", "flapping frequency")
+    Re: float = records.quantity("-", "Reynolds number (Eq. 20)")
+    K: float = records.quantity("-", "reduced frequency (Eq. 20)")
+    tracking_rms_deg: TrackingRms = records.quantity("deg", "servo tracking")
+    measured: CycleMetrics = records.quantity("", "metrics from the simulated sensor")
+    model: CycleMetrics = records.quantity("", "metrics of the analysis model on the encoder kinematics")
+    wall_s: float = records.quantity("s", "wall time of the flight")
+    versions: dict[str, str] = records.quantity("", "the code the point was flown with")
+    input_hash: str = records.quantity("", "SHA-256 of the task (what --resume checks)")
+    inertial: InertialPower = records.quantity("", "the rotation's inertial power")
+    beat_coarse: dict = records.quantity("N", f"the averaged beat at {COARSE_BEAT_SAMPLES} samples: t_over_T, "
+                                              "measured and model F_x, L, D")
+    beat: dict | None = records.quantity("", "the whole averaged beat (N, N m, rad, rad/s) where the sweep keeps it, "
+                                             "else null", default=None)
 
 
 POINT_METRICS = tuple(m.name for m in TABLE_METRICS)
-RATIO_METRICS = ("L_over_D", "Fv_over_D")
-"""The metrics that may be null (an undefined ratio: no drag); the others are always numbers."""
 """The cycle metrics every point's measured and model entries hold (the tables' columns)."""
 
 
@@ -78,26 +122,17 @@ def _number(v, maybe_none=False) -> bool:
 
 
 def is_point(task: dict, d) -> bool:
-    """Whether ``d``, read back from a point file, is ``fly_point(task)``'s result: the fields the
-    tables, figures and claims read, of the right types (only a ratio may be null, when undefined),
-    and the task's own params.
+    """Whether ``d``, read back from a point file, is ``fly_point(task)``'s result: a ``PointRecord`` of
+    this schema version, every field of its type (only a ratio may be null, when undefined), of the
+    task's own id and params, its kinematics numbers, and its beat where the task keeps one.
     One that is not (a field dropped or of another type, edited or damaged) is flown again."""
-    if not (isinstance(d, dict) and d.get("id") == task["id"] and d.get("params") == task["params"]):
+    try:
+        p = records.from_json(PointRecord, d)
+    except InputError:
         return False
-    if not (isinstance(d.get("kinematics"), dict)
-            and all(_number(v) for v in d["kinematics"].values() if not isinstance(v, list))):
+    if p.id != task["id"] or p.params != task["params"]:
         return False
-    for side in ("measured", "model"):
-        m = d.get(side)
-        if not (isinstance(m, dict) and all(k in m and _number(m[k], maybe_none=k in RATIO_METRICS)
-                                            for k in POINT_METRICS)):
-            return False
-    if not all(_number(d.get(k)) for k in ("f", "Re", "K")):
-        return False
-    if not all(isinstance(d.get(k), dict) for k in ("lab", "lab_config", "versions", "inertial", "beat_coarse",
-                                                    "rotation_phase", "tracking_rms_deg")):
-        return False
-    return not task.get("beats") or isinstance(d.get("beat"), dict)
+    return not task.get("beats") or isinstance(p.beat, dict)
 
 
 LAB_KEYS = ("lab", "tare", "lab_truth", "ft_bias", "ft_noise")

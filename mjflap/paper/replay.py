@@ -11,13 +11,17 @@ Layout of an output folder (default results/):
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 import time
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
+from mjflap import records
 from mjflap.aero import check_sweep_model, model_names
 from mjflap.engine.sweep import EngineConfig, check_engine, check_workers, open_engine, results_in_order, run_points
 from mjflap.errors import InputError, shown
@@ -28,11 +32,12 @@ from mjflap.output.atomic import check_out_dir, claim_dir, write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
 from mjflap.paper import claims as claims_mod
 from mjflap.paper import lab_budget
-from mjflap.paper.calibration import Beat, identify
+from mjflap.paper.calibration import Beat, CalibrationRecord, identify
 from mjflap.paper.experiments import Experiment, experiment_names, load_experiment
-from mjflap.paper.optimise import W2_OVER_W1, optimise_all
+from mjflap.paper.optimise import W2_OVER_W1, OptimumRecord, optimise_all
 from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_record, lab_task
 from mjflap.paper.preflight import check_points
+from mjflap.thorax.steady_state import ThoraxRecord
 
 METRIC_KEYS = tuple(m.name for m in TABLE_METRICS)
 MARKER = "summary.json"
@@ -75,7 +80,37 @@ def _table_csv(points: list) -> str:
 def _thorax_setup() -> dict:
     """What the replay's thorax result depends on besides the code and the model files."""
     from mjflap.thorax.params import ThoraxParams
-    return {"thorax": ThoraxParams().to_dict(), "physics": "paper"}
+    return {"thorax": records.to_json(ThoraxParams()), "physics": "paper"}
+
+
+@dataclass(frozen=True)
+class ReplayThoraxRecord(ThoraxRecord):
+    """The replay's thorax.json: the thorax's steady beat with the beat itself, for Fig. 4."""
+    SCHEMA: ClassVar[str] = "replay-thorax"
+    TITLE: ClassVar[str] = "a replay's thorax.json: the thorax's steady beat and its samples (Fig. 4)"
+    steady: dict[str, list[float]] = records.quantity("deg", "every 4th step of the steady beat: t_over_T (fraction "
+                                                             "of T), theta_f_deg, theta_r_deg, theta_e_deg")
+    input_hash: str = records.quantity("", "SHA-256 of what the result depends on besides the code")
+
+
+@dataclass(frozen=True)
+class SummaryRecord(records.Record):
+    """A replay's (or an experiment's) summary: the claims' verdicts and what they rest on."""
+    SCHEMA: ClassVar[str] = "summary"
+    TITLE: ClassVar[str] = "summary.json: the verdicts of mjflap replay / mjflap experiment"
+    physics: str = records.quantity("", "the air the flights flew in")
+    model_name: str = records.quantity("", "the analysis model")
+    quick: bool = records.quantity("", "the quick (regression-test) sweeps")
+    versions: dict[str, str] = records.quantity("", "the code the replay ran")
+    lab: dict = records.quantity("", "the lab every flight was measured with")
+    experiments: list[str] = records.quantity("", "the experiments this folder holds")
+    timings_s: dict[str, float] = records.quantity("s", "wall time per experiment")
+    claims: list[claims_mod.Verdict] = records.quantity("", "each claim's verdict and its evidence")
+    exp4: list[OptimumRecord] = records.quantity("", "Exp. 4's optimum per beta")
+    calibration: list[CalibrationRecord] = records.quantity("", "the identified coefficients per air")
+    lab_budget: dict | None = records.quantity("", "the lab's error budget, or null")
+    against: dict | None = records.quantity("", "the comparison with another replay's verdicts, or null",
+                                            default=None)
 
 
 def run_thorax(exp: Experiment, out: str, resume: bool, **_) -> dict:
@@ -90,12 +125,14 @@ def run_thorax(exp: Experiment, out: str, resume: bool, **_) -> dict:
     from mjflap.thorax.steady_state import simulate_thorax
     r = simulate_thorax()
     n = r.steady.t.size
-    d = r.to_dict()
-    d["steady"] = {"t_over_T": (np.arange(n) / n)[::4].tolist(),
-                   "theta_f_deg": np.degrees(r.steady.theta[::4, 0]).tolist(),
-                   "theta_r_deg": np.degrees(r.steady.theta[::4, 1]).tolist(),
-                   "theta_e_deg": np.degrees(r.steady.theta_e[::4]).tolist()}
-    d["input_hash"] = input_hash(_thorax_setup())
+    rec = r.record()
+    d = records.to_json(ReplayThoraxRecord(
+        **{f.name: getattr(rec, f.name) for f in dataclasses.fields(rec)},
+        steady={"t_over_T": (np.arange(n) / n)[::4].tolist(),
+                "theta_f_deg": np.degrees(r.steady.theta[::4, 0]).tolist(),
+                "theta_r_deg": np.degrees(r.steady.theta[::4, 1]).tolist(),
+                "theta_e_deg": np.degrees(r.steady.theta_e[::4]).tolist()},
+        input_hash=input_hash(_thorax_setup())))
     write_text(path, json.dumps(d) + "\n")
     return d
 
@@ -182,7 +219,8 @@ def run_calibration(exp: Experiment, out: str, physics: str, model: str, workers
     cal = []
     for name in names:
         pts = [res[t["id"]] for t in tasks if t["physics"] == name]
-        cal.append(identify([Beat.from_point(p) for p in pts], name, strips, AIR_DENSITY, exp.cycles).to_dict())
+        cal.append(records.to_json(identify([Beat.from_point(p) for p in pts], name, strips, AIR_DENSITY,
+                                            exp.cycles).record()))
     return {"calibration": cal, "points": [{k: v for k, v in res[t["id"]].items() if k != "beat"} for t in tasks]}
 
 
@@ -237,12 +275,16 @@ def _summary_on_disk(out: str, names=()):
                              "from the finished points (nothing is flown again), or use another --out")
         return None
     summary = _json_or_none(path)
-    claims = summary.get("claims") if isinstance(summary, dict) else None
-    if not (isinstance(claims, list) and all(isinstance(c, dict) and {"id", "verdict"} <= set(c) for c in claims)
-            and isinstance(summary.get("experiments"), list)):
+    if isinstance(summary, dict) and summary.get("schema_version") != records.SCHEMA_VERSION:
+        raise InputError(f"{path!r} has schema_version {summary.get('schema_version')!r}, made by another mjflap "
+                         f"(this one reads {records.SCHEMA_VERSION}): finish that replay with the mjflap that "
+                         "made it, or use another --out")
+    try:
+        records.from_json(SummaryRecord, summary)
+    except InputError:
         raise InputError(f"{path!r} is corrupted (not the summary mjflap wrote), so the verdicts of the experiments "
                          "it held would be lost: remove it and run `mjflap replay --resume` into the same --out to "
-                         "rebuild it from the finished points (nothing is flown again), or use another --out")
+                         "rebuild it from the finished points (nothing is flown again), or use another --out") from None
     return summary
 
 
@@ -287,7 +329,7 @@ def run_optimisation(exp: Experiment, out: str, physics: str, model: str, worker
     if opt is None:
         optima = optimise_all(setup["betas_deg"], model=model, re=exp.re, delta_t=setup["delta_t"],
                               w2_over_w1=setup["w2_over_w1"], progress=progress)
-        opt = [o.to_dict() for o in optima]
+        opt = [records.to_json(o.record()) for o in optima]
         write_text(path, json.dumps({"betas_deg": setup["betas_deg"], "model": model, "optima": opt,
                                      "versions": versions(), "input_hash": input_hash(setup)}) + "\n")
     opt_wall = time.perf_counter() - t0
@@ -390,12 +432,19 @@ def read_against(folder: str) -> dict:
     InputError (one line) when it holds none."""
     path = os.path.join(folder, MARKER)
     doc = _json_or_none(path) if os.path.isfile(path) else None
-    if not isinstance(doc, dict) or not isinstance(doc.get("claims"), list) or not all(
-            isinstance(c, dict) and {"id", "verdict", "evidence"} <= set(c) for c in doc["claims"]):
+    if not isinstance(doc, dict) or not isinstance(doc.get("claims"), list):
         raise InputError(f"--against {folder!r} holds no replay summary ({MARKER} with claims); give the --out "
                          "folder of a finished replay")
-    return {"folder": os.path.abspath(folder), "physics": doc.get("physics"), "model_name": doc.get("model_name"),
-            "quick": doc.get("quick"), "versions": doc.get("versions"), "claims": doc["claims"]}
+    if doc.get("schema_version") != records.SCHEMA_VERSION:
+        raise InputError(f"--against {path!r} has schema_version {doc.get('schema_version')!r}, made by another "
+                         f"mjflap (this one reads {records.SCHEMA_VERSION}): replay it again with this one")
+    try:
+        s = records.from_json(SummaryRecord, doc)
+    except InputError as e:
+        raise InputError(f"--against {path!r} is not a replay summary this mjflap wrote ({e}); give the --out "
+                         "folder of a finished replay") from None
+    return {"folder": os.path.abspath(folder), "physics": s.physics, "model_name": s.model_name,
+            "quick": s.quick, "versions": s.versions, "claims": [records.to_json(c) for c in s.claims]}
 
 
 def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
@@ -430,30 +479,29 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
     for n, t in earlier.get("timings_s", {}).items():
         timings.setdefault(n, t)
     verdicts = kept + verdicts
-    summary = {
-        "physics": physics, "model_name": model, "quick": quick, "versions": versions(), "lab": lab,
-        "experiments": all_names,
-        "timings_s": timings,
-        "claims": [c.to_dict() for c in verdicts],
-        "exp4": results.get("exp4", {}).get("exp4", earlier.get("exp4", [])),
-        "calibration": results.get("calibration", {}).get("calibration", earlier.get("calibration", [])),
-        "lab_budget": results.get("lab_budget", {}).get("budget", earlier.get("lab_budget")),
-    }
+    claims = [records.to_json(c) for c in verdicts]
+    lab_budget_rows = results.get("lab_budget", {}).get("budget", earlier.get("lab_budget"))
     all_exps = [load_experiment(n, quick=quick) for n in all_names]
     made_by = ", ".join(f"{k} {v}" for k, v in versions().items())
     report = claims_mod.report_markdown(verdicts, all_exps, timings, physics, model, quick)
+    compared = None
     if against is not None:
-        rows = claims_mod.compare_verdicts(summary["claims"], against["claims"])
+        rows = claims_mod.compare_verdicts(claims, against["claims"])
         other = (f"the replay in {against['folder']} (physics {against['physics']}, model {against['model_name']}"
                  + (", quick" if against["quick"] else "") + ")")
         report += "\n" + claims_mod.comparison_markdown(rows, f"this replay (physics {physics})", other)
-        summary["against"] = {k: against[k] for k in ("folder", "physics", "model_name", "quick", "versions")}
-        summary["against"]["differs"] = [r["id"] for r in rows if r["differs"]]
-        summary["against"]["claims"] = rows
-    if summary["lab_budget"]:
-        report += "\n" + lab_budget.markdown(summary["lab_budget"])
+        compared = {**{k: against[k] for k in ("folder", "physics", "model_name", "quick", "versions")},
+                    "differs": [r["id"] for r in rows if r["differs"]], "claims": rows}
+    if lab_budget_rows:
+        report += "\n" + lab_budget.markdown(lab_budget_rows)
+    summary = records.to_json(SummaryRecord(
+        physics=physics, model_name=model, quick=quick, versions=versions(), lab=lab, experiments=all_names,
+        timings_s=timings, claims=claims,
+        exp4=results.get("exp4", {}).get("exp4", earlier.get("exp4", [])),
+        calibration=results.get("calibration", {}).get("calibration", earlier.get("calibration", [])),
+        lab_budget=lab_budget_rows or None, against=compared))
     write_text(os.path.join(out, "report.md"), report + f"\nMade by {made_by}.\n")
-    write_text(os.path.join(out, MARKER), json.dumps(summary, indent=2, allow_nan=True) + "\n")
+    write_text(os.path.join(out, MARKER), json.dumps(summary, indent=2, allow_nan=False) + "\n")
     return summary
 
 

@@ -7,7 +7,7 @@ clamp wall's time constant and the physics step.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import dataclass, fields, replace
 
 from mjflap.errors import InputError, require_finite, require_range
 
@@ -120,9 +120,6 @@ class ThoraxParams:
 
     def with_(self, **changes) -> ThoraxParams:
         return replace(self, **changes)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 PARAMETER_UNITS = {"jx": "kg m^2", "jy": "kg m^2", "jz": "kg m^2", "jyz": "kg m^2", "kf1": "N m/rad",

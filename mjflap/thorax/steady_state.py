@@ -20,16 +20,18 @@ from typing import ClassVar
 
 import numpy as np
 
+from mjflap import records
 from mjflap.aero import AeroModel, WingWrench, check_model, get_model, model_label
 from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.kinematic_fit import (
+    FlapFitRecord,
     FlapHarmonics,
     RotationFeatures,
     fit_flap_harmonics,
     reversal_phase_deg,
     rotation_features,
 )
-from mjflap.geometry.kinematics import HARMONICS_FILE, WingMotion
+from mjflap.geometry.kinematics import HARMONICS_FILE, FlapTerm, WingMotion, flap_terms
 from mjflap.geometry.wing import (
     AIR_DENSITY,
     AIR_VISCOSITY,
@@ -89,6 +91,69 @@ class EnergyBalance:
     damping: float
     clamp: float
     mismatch: float
+
+
+@dataclass(frozen=True)
+class PassiveRotation:
+    """The passive rotation of the steady beat."""
+    theta_r_down_deg: float = records.quantity("deg", "rotation angle held on the downstroke")
+    theta_r_up_deg: float = records.quantity("deg", "rotation angle held on the upstroke")
+    alpha_d_deg: float = records.quantity("deg", "angle of attack on the downstroke")
+    alpha_u_deg: float = records.quantity("deg", "angle of attack on the upstroke")
+    flatness_deg: float = records.quantity("deg", "how flat the plateaus are")
+    flip_duration_T: float = records.quantity("T", "flip duration, fraction of the beat")
+    phi_r_deg: float = records.quantity("deg", "Eq. 18's phase against theta_f's fundamental")
+    measured_phase_deg: float | None = records.quantity("deg", "lead of the flip on the actual stroke reversals "
+                                                               "(> 0 early; null without a flip)")
+
+
+@dataclass(frozen=True)
+class EnergyRecord:
+    """The beat's energy balance, means over the averaged beats."""
+    drive_W: float = records.quantity("W", "power the excitation joint puts in")
+    aero_W: float = records.quantity("W", "power the air takes")
+    damping_W: float = records.quantity("W", "power the rotation damper takes")
+    clamp_W: float = records.quantity("W", "power the stiffness clamp takes")
+    mismatch: float = records.quantity("-", "imbalance relative to the drive")
+
+
+@dataclass(frozen=True)
+class ThoraxWing:
+    """The thorax wing as the blade elements saw it."""
+    R: float = records.quantity("m", "wing length")
+    mean_chord: float = records.quantity("m", "mean chord")
+    S2: float = records.quantity("m^4", "second moment of area")
+    strips: int = records.quantity("", "blade elements")
+
+
+@dataclass(frozen=True)
+class ThoraxRecord(records.Record):
+    """The periodic steady beat of the insect-thorax model (``mjflap thorax``)."""
+    SCHEMA: ClassVar[str] = "thorax"
+    TITLE: ClassVar[str] = "thorax.json: the thorax model's steady beat (mjflap thorax --out/--json)"
+    params: ThoraxParams = records.quantity("", "the thorax parameters (units in param_units)")
+    param_units: dict[str, str] = records.quantity("", "the unit of each parameter")
+    physics: str = records.quantity("", "the air")
+    cycles: int = records.quantity("", "beats simulated")
+    change_deg: float = records.quantity("deg", "change of the beat over the last window")
+    tolerance_deg: float = records.quantity("deg", "the steady-state tolerance asked")
+    averaged_beats: int = records.quantity("", "beats averaged into the steady beat")
+    jitter_deg: float = records.quantity("deg", "beat-to-beat jitter of a stateful air")
+    bound_deg: float = records.quantity("deg", "what change_deg was held to")
+    f: float = records.quantity("Hz", "flapping frequency")
+    T: float = records.quantity("s", "beat period")
+    Re: float = records.quantity("-", "Reynolds number (Eq. 20)")
+    K: float = records.quantity("-", "reduced frequency (Eq. 20)")
+    Theta_f_deg: float = records.quantity("deg", "first-harmonic flap amplitude c_1")
+    stroke_peak_deg: float = records.quantity("deg", "half the peak-to-peak flap angle")
+    harmonics: FlapFitRecord = records.quantity("", "the flap angle's three-harmonic fit")
+    flapper_harmonics: list[FlapTerm] = records.quantity("", "the same normalised for the flapper's Eq. 17")
+    rotation: PassiveRotation | None = records.quantity("", "the passive rotation, or null without one")
+    metrics: analysis.CycleMetrics | None = records.quantity("", "cycle metrics of the steady beat")
+    energy: EnergyRecord = records.quantity("", "energy balance")
+    wing: ThoraxWing = records.quantity("", "the wing")
+    wall_s: float = records.quantity("s", "wall time")
+    versions: dict[str, str] = records.quantity("", "the code the result was made with")
 
 
 @dataclass(frozen=True)
@@ -168,40 +233,31 @@ class ThoraxResult(SavedAsFolder):
         """deg, half the peak-to-peak flap angle of the steady beat."""
         return math.degrees(0.5 * float(np.ptp(self.steady.theta[:, 0])))
 
-    def to_dict(self) -> dict:
-        rot = self.rotation
-        e = self.energy
-        return {
-            "params": self.params.to_dict(), "param_units": PARAMETER_UNITS, "physics": model_label(self.physics),
-            "cycles": self.cycles, "change_deg": self.change_deg, "tolerance_deg": self.tolerance_deg,
-            "averaged_beats": self.averaged_beats, "jitter_deg": self.jitter_deg,
-            "bound_deg": self.bound_deg,
-            "f": self.f, "T": 1.0 / self.f, "Re": self.Re, "K": self.K,
-            "Theta_f_deg": self.theta_f_deg,
-            "stroke_peak_deg": self.stroke_peak_deg,
-            "harmonics": self.harmonics.to_dict(),
-            "flapper_harmonics": [{"n": n + 1, "c_over_c1": a, "theta_n_rad": p}
-                                  for n, (a, p) in enumerate(self.harmonics.normalised())],
-            "rotation": None if rot is None else {
-                "theta_r_down_deg": rot.theta_r_down_deg, "theta_r_up_deg": rot.theta_r_up_deg,
-                "alpha_d_deg": rot.alpha_d_deg, "alpha_u_deg": rot.alpha_u_deg,
-                "flatness_deg": rot.flatness_deg, "flip_duration_T": rot.flip_duration,
-                "phi_r_deg": rot.phi_r_deg, "measured_phase_deg": self.flip_phase_deg},
-            "metrics": None if self.metrics is None else self.metrics.to_dict(),
-            "energy": {"drive_W": e.drive, "aero_W": e.aero, "damping_W": e.damping, "clamp_W": e.clamp,
-                       "mismatch": e.mismatch},
-            "wing": {"R": self.strips.length, "mean_chord": self.strips.mean_chord, "S2": self.strips.S2,
-                     "strips": self.strips.n},
-            "wall_s": self.wall_s,
-            "versions": versions(),
-            "units": {"f": "Hz", "T": "s", "angles": "deg", "power": "W", "force": "N", "R": "m",
-                      "mean_chord": "m", "S2": "m^4", "flip_duration_T": "fraction of T"},
-        }
+    def record(self) -> ThoraxRecord:
+        """thorax.json, the record of ``mjflap thorax --json`` (``mjflap schema thorax``)."""
+        rot, e = self.rotation, self.energy
+        return ThoraxRecord(
+            params=self.params, param_units=dict(PARAMETER_UNITS), physics=model_label(self.physics),
+            cycles=self.cycles, change_deg=self.change_deg, tolerance_deg=self.tolerance_deg,
+            averaged_beats=self.averaged_beats, jitter_deg=self.jitter_deg, bound_deg=self.bound_deg,
+            f=self.f, T=1.0 / self.f, Re=self.Re, K=self.K, Theta_f_deg=self.theta_f_deg,
+            stroke_peak_deg=self.stroke_peak_deg, harmonics=self.harmonics.record(),
+            flapper_harmonics=flap_terms(self.harmonics.normalised()),
+            rotation=None if rot is None else PassiveRotation(
+                theta_r_down_deg=rot.theta_r_down_deg, theta_r_up_deg=rot.theta_r_up_deg,
+                alpha_d_deg=rot.alpha_d_deg, alpha_u_deg=rot.alpha_u_deg, flatness_deg=rot.flatness_deg,
+                flip_duration_T=rot.flip_duration, phi_r_deg=rot.phi_r_deg, measured_phase_deg=self.flip_phase_deg),
+            metrics=self.metrics,
+            energy=EnergyRecord(drive_W=e.drive, aero_W=e.aero, damping_W=e.damping, clamp_W=e.clamp,
+                                mismatch=e.mismatch),
+            wing=ThoraxWing(R=self.strips.length, mean_chord=self.strips.mean_chord, S2=self.strips.S2,
+                            strips=self.strips.n),
+            wall_s=self.wall_s, versions=versions())
 
     def files(self) -> dict:
-        """{name: text} of the output folder: thorax.json (``to_dict``) and steady.csv (``steady_columns``)."""
+        """{name: text} of the output folder: thorax.json (``record``) and steady.csv (``steady_columns``)."""
         header, columns = steady_columns(self)
-        return {"thorax.json": json.dumps(self.to_dict(), indent=2, allow_nan=False) + "\n",
+        return {"thorax.json": records.dumps(self.record()),
                 "steady.csv": csv_text(header, columns)}
 
 
@@ -392,7 +448,7 @@ def harmonics_document(result: ThoraxResult) -> dict:
                         "by hand."),
         "command": "mjflap thorax --write-harmonics models/flapper/flap_harmonics.json",
         "physics": model_label(result.physics),
-        "thorax_params": result.params.to_dict(),
+        "thorax_params": records.to_json(result.params),
         "thorax_Theta_f_deg": result.theta_f_deg,
         "fit_residual_rms_deg": math.degrees(result.harmonics.residual_rms),
         "harmonics": [{"n": n + 1, "c_over_c1": a, "theta_n_rad": p}
