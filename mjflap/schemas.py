@@ -16,6 +16,7 @@ RECORDS = {
     "thorax": ("mjflap.thorax.steady_state", "ThoraxRecord"),
     "replay-thorax": ("mjflap.paper.replay", "ReplayThoraxRecord"),
     "summary": ("mjflap.paper.replay", "SummaryRecord"),
+    "table": ("mjflap.paper.tables", "TableRecord"),
     "point": ("mjflap.paper.points", "PointRecord"),
     "design": ("mjflap.paper.design", "DesignRecord"),
     "revolve": ("mjflap.lab.revolve", "RevolveRecord"),

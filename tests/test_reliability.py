@@ -1033,14 +1033,26 @@ def test_an_earlier_summary_of_other_code_or_settings_is_never_carried_over(tmp_
 
 def test_a_table_of_other_settings_is_never_analysed(tmp_path):
     """The power analysis reads the Exp. 2 and 3 tables of --out: only ones of this code and settings."""
+    from mjflap import records
     from mjflap.output.versions import versions
-    from mjflap.paper.replay import replay
+    from mjflap.paper.points import fly_point
+    from mjflap.paper.replay import _lab_entry, replay
+    from mjflap.paper.tables import table_record
     out = _stamped(tmp_path / "res")
+    point = fly_point({"id": "p0", "params": {"theta_f_deg": 60.0, "alpha_deg": 35.0}, "re": 18326.0, "cycles": 1,
+                       "physics": "whitney-wood", "model": "paper", "beats": False, "seed": 1})
+    table = records.dumps(table_record([point], versions=versions(), lab=_lab_entry(None)))
     for name in ("exp2", "exp3"):
-        pts = [{"id": "p0", "physics": "whitney-wood", "model_name": "paper"}]
-        (out / f"{name}.json").write_text(json.dumps({"points": pts, "versions": versions()}))
+        (out / f"{name}.json").write_text(table)
     with pytest.raises(InputError, match="physics 'whitney-wood'"):
         replay(["power"], out=str(out), quick=True, workers=1)
+    # a table that is not one mjflap wrote (of an older layout, hand-made) is refused as such
+    for doc, said in (({"points": [{"id": "p0"}], "versions": versions()}, "schema_version None"),
+                      ({**json.loads(table), "points": [{"id": "p0"}]}, "corrupted")):
+        (out / "exp2.json").write_text(json.dumps(doc))
+        with pytest.raises(InputError, match=said) as e:
+            replay(["power"], out=str(out), quick=True, workers=1)
+        assert "\n" not in str(e.value) and "exp2.json" in str(e.value)
 
 
 def test_a_thorax_result_of_other_inputs_is_computed_again_on_resume(tmp_path):

@@ -174,6 +174,20 @@ def quick_replay(tmp_path_factory):
 
 
 @pytest.mark.slow
+def test_a_whole_replays_tables_and_summary_validate_against_their_schemas(quick_replay):
+    """The calibration's coefficients, Exp. 4's optima and rows, the lab budget: every table a replay
+    writes, and its summary, are what the published schemas say (and read back)."""
+    from test_schemas import validate
+    out, summary = quick_replay
+    validate("summary", json.loads((out / "summary.json").read_text()))
+    tables = {p.stem: json.loads(p.read_text()) for p in out.glob("*.json") if p.stem not in ("summary", "thorax")}
+    assert sorted(tables) == ["calibration", "exp1", "exp2", "exp3", "exp4", "lab_budget"]
+    for doc in tables.values():
+        validate("table", doc)
+    assert tables["exp4"]["exp4"] and tables["calibration"]["calibration"] and tables["lab_budget"]["budget"]
+
+
+@pytest.mark.slow
 def test_replay_recording_holds_every_experiment(quick_replay):
     from rerun.chunk import RrdReader
     out, summary = quick_replay

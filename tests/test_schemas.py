@@ -16,9 +16,10 @@ from mjflap.schemas import json_schema, record_type, schema_names
 
 DESIGN_FIX = [f"--fix={k}" for k in ("kf1=0.016", "kf2=0.016", "kr1=1e-4", "kr2=1e-4", "kr3=0.15", "mu_r=1e-5",
                                      "theta_e=30", "omega_e=57", "jyz=8.82e-7")]
-FILES = ["run", "thorax", "replay-thorax", "summary", "design"]
+FILES = ["run", "thorax", "replay-thorax", "summary", "table", "design"]
 """The outputs the ``outputs`` fixture makes; evaluate and point are validated by their own tests below."""
 ELSEWHERE = {"compare": "tests/test_compare.py", "revolve": "tests/test_vortex_lattice.py"}
+"""Besides: every table and the summary of a whole quick replay, in tests/test_replay.py."""
 """Outputs that take their own flights, validated where those flights already are (``validate``)."""
 
 
@@ -43,8 +44,11 @@ def outputs(tmp_path_factory):
     docs["run --json"] = json.loads(printed.getvalue())
     assert main(["thorax", "--out", str(base / "thorax")]) == 0
     docs["thorax"] = json.loads((base / "thorax" / "thorax.json").read_text())
-    assert main(["experiment", "thorax", "--out", str(base / "replay")]) == 0
+    assert main(["experiment", "thorax", "--quick", "--out", str(base / "replay")]) == 0
     docs["replay-thorax"] = json.loads((base / "replay" / "thorax.json").read_text())
+    # a sweep into the same folder: its table, and a summary that carries the thorax's verdicts over
+    assert main(["experiment", "exp1", "--quick", "--workers", "1", "--out", str(base / "replay")]) == 0
+    docs["table"] = json.loads((base / "replay" / "exp1.json").read_text())
     docs["summary"] = json.loads((base / "replay" / "summary.json").read_text())
     assert main(["design", "--budget", "2", "--popsize", "2", "--workers", "1", "--max-cycles", "60", *DESIGN_FIX,
                  "--min-fv", "none", "--out", str(base / "design")]) == 0

@@ -72,9 +72,7 @@ def budget(points: dict) -> dict:
             "model": {k: points["lab"]["model"][k] for k in METRICS},
             "tare": None if tare is None else {k: tare.get(k) for k in ("mass_error", "com_error_norm_m")},
             "inertia_error": points["lab"]["lab"]["inertia_error"],
-            "seed": points["lab"]["seed"], "params": points["lab"]["params"],
-            "units": {"effects": "measured(lab) / measured(lab without it) - 1; P_rot: the difference, W",
-                      "measured_vs_model": "measured / model - 1; P_rot: measured - model, W", "P_total": "W"}}
+            "seed": points["lab"]["seed"], "params": points["lab"]["params"]}
 
 
 def markdown(b: dict) -> str:

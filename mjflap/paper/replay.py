@@ -26,20 +26,19 @@ from mjflap.aero import check_sweep_model, model_names
 from mjflap.engine.sweep import EngineConfig, check_engine, check_workers, open_engine, results_in_order, run_points
 from mjflap.errors import InputError, shown
 from mjflap.geometry.wing import AIR_DENSITY, DEFAULT_STRIPS, load_planform
-from mjflap.lab.analysis import TABLE_METRICS
 from mjflap.lab.imperfections import point_seed
 from mjflap.output.atomic import check_out_dir, claim_dir, write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
 from mjflap.paper import claims as claims_mod
-from mjflap.paper import lab_budget
+from mjflap.paper import lab_budget, tables
 from mjflap.paper.calibration import Beat, CalibrationRecord, identify
 from mjflap.paper.experiments import Experiment, experiment_names, load_experiment
-from mjflap.paper.optimise import W2_OVER_W1, OptimumRecord, optimise_all
+from mjflap.paper.optimise import W2_OVER_W1, optimise_all
 from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_record, lab_task
 from mjflap.paper.preflight import check_points
+from mjflap.paper.tables import table_on_disk
 from mjflap.thorax.steady_state import ThoraxRecord
 
-METRIC_KEYS = tuple(m.name for m in TABLE_METRICS)
 MARKER = "summary.json"
 
 
@@ -50,31 +49,6 @@ def _tasks(exp: Experiment, physics: str, model: str, beats: bool, lab_config=No
     return [{"id": prefix + pid, "params": p, "re": exp.re, "cycles": exp.cycles, "physics": physics, "model": model,
              "beats": beats, "seed": point_seed(f"{exp.name}/{prefix}{pid}"), **lab}
             for pid, p in exp.points()]
-
-
-def _table(points: list) -> dict:
-    """The JSON table of a sweep: every point's parameters, Re, K and both metric sets."""
-    return {"points": [{**{k: p[k] for k in ("id", "params", "kinematics", "physics", "model_name", "f", "Re", "K",
-                                             "tracking_rms_deg", "measured", "model")},
-                        **{k: p[k] for k in ("seed", "rotation_phase", "inertial") if k in p}} for p in points],
-            "versions": versions(),
-            "units": {"f": "Hz", "Fv": "N", "Fh": "N", "P_rot": "W", "P_flap": "W", "P_total": "W",
-                      "angles": "deg"}}
-
-
-def _table_csv(points: list) -> str:
-    keys = sorted({k for p in points for k in p["params"]})
-    header = ["id", *keys, "f_Hz", "Re", "K", *[f"measured_{k}" for k in METRIC_KEYS],
-              *[f"model_{k}" for k in METRIC_KEYS]]
-    lines = [",".join(header)]
-
-    def num(v):
-        return "nan" if v is None else repr(float(v))
-    for p in points:
-        row = [p["id"], *[num(p["params"].get(k)) for k in keys], num(p["f"]), num(p["Re"]), num(p["K"]),
-               *[num(p["measured"][k]) for k in METRIC_KEYS], *[num(p["model"][k]) for k in METRIC_KEYS]]
-        lines.append(",".join(row))
-    return "\n".join(lines) + "\n"
 
 
 def _thorax_setup() -> dict:
@@ -106,7 +80,7 @@ class SummaryRecord(records.Record):
     experiments: list[str] = records.quantity("", "the experiments this folder holds")
     timings_s: dict[str, float] = records.quantity("s", "wall time per experiment")
     claims: list[claims_mod.Verdict] = records.quantity("", "each claim's verdict and its evidence")
-    exp4: list[OptimumRecord] = records.quantity("", "Exp. 4's optimum per beta")
+    exp4: list[tables.Exp4Row] = records.quantity("", "Exp. 4's optimum per beta with its flight")
     calibration: list[CalibrationRecord] = records.quantity("", "the identified coefficients per air")
     lab_budget: dict | None = records.quantity("", "the lab's error budget, or null")
     against: dict | None = records.quantity("", "the comparison with another replay's verdicts, or null",
@@ -297,23 +271,12 @@ def _json_or_none(path: str):
         return None
 
 
-def _table_on_disk(out: str, name: str):
-    path = os.path.join(out, f"{name}.json")
-    if not os.path.isfile(path):
-        return None
-    table = _json_or_none(path)
-    if not isinstance(table, dict) or not isinstance(table.get("points"), list):
-        raise InputError(f"experiment table {path!r} is corrupted (not the JSON table mjflap wrote); run "
-                         f"`mjflap experiment {name} --resume` into the same --out to rebuild it")
-    return table
-
-
 def run_power(exp: Experiment, out: str, context: dict, **_) -> dict:
     """The power analysis of Sec. V on the Exp. 2 and 3 flights (this run's, or tables in --out)."""
     uses = exp.extra.get("uses", [])
     points = []
     for u in uses:
-        table = context.get(u) or _table_on_disk(out, u)
+        table = context.get(u) or table_on_disk(out, u)
         points += table["points"]
         context.setdefault(u, {"points": table["points"]})
     return {"points": points, "uses": uses}
@@ -336,16 +299,7 @@ def run_optimisation(exp: Experiment, out: str, physics: str, model: str, worker
     tasks = _optimum_tasks(exp, opt, physics, model, lab_config)
     res = _fly(exp, tasks, out, workers, resume, progress, engine)
     flights = results_in_order(tasks, res)
-    table = []
-    for o, fl in zip(opt, flights):
-        row = {"beta_deg": o["beta_deg"], "Theta_f_deg": o["Theta_f_deg"], "alpha_d_deg": o["alpha_d_deg"],
-               "alpha_u_deg": o["alpha_u_deg"], "phi_r_deg": o["phi_r_deg"],
-               "cost": o["cost"], "iterations": o["iterations"], "converged": o["converged"],
-               "fh_residual": o["fh_residual"]}
-        for side in ("model", "measured"):
-            row[side] = {k: fl[side][k] for k in ("Fv", "Fh", "Fv_over_D")}
-        row["optimiser"] = {"Fv": o["Fv"], "Fh": o["Fh"], "Fv_over_D": o["Fv_over_D"]}
-        table.append(row)
+    table = [records.to_json(tables.exp4_row(o, fl)) for o, fl in zip(opt, flights)]
     return {"optima": opt, "exp4": table, "points": flights, "optimisation_wall_s": opt_wall}
 
 
@@ -399,7 +353,7 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
         for u in exp.extra.get("uses", []):
             if u in names:
                 continue
-            table = _table_on_disk(out, u)
+            table = table_on_disk(out, u)
             if table is None:
                 raise InputError(f"experiment {exp.name!r} analyses {u!r}, which is neither in this run nor in "
                                  f"--out {out!r}: run `mjflap experiment {u}` into the same --out first")
@@ -459,11 +413,10 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
     for exp in exps:
         r = results[exp.name]
         if "points" in r and exp.kind in ("sweep", "calibration", "optimisation", "budget"):
-            write_text(os.path.join(out, f"{exp.name}.json"), json.dumps({**_table(r["points"]), "lab": lab,
-                       **({"calibration": r["calibration"]} if "calibration" in r else {}),
-                       **({"exp4": r["exp4"], "optima": r["optima"]} if "exp4" in r else {}),
-                       **({"budget": r["budget"]} if "budget" in r else {})}, indent=1) + "\n")
-            write_text(os.path.join(out, f"{exp.name}.csv"), _table_csv(r["points"]))
+            table = tables.table_record(r["points"], versions=versions(), lab=lab, calibration=r.get("calibration"),
+                                        exp4=r.get("exp4"), optima=r.get("optima"), budget=r.get("budget"))
+            write_text(os.path.join(out, f"{exp.name}.json"), records.dumps(table, indent=1))
+            write_text(os.path.join(out, f"{exp.name}.csv"), tables.table_csv(r["points"]))
     if "thorax" in results:
         write_text(os.path.join(out, "thorax.json"), json.dumps(results["thorax"], indent=1) + "\n")
     for name, png in figures.replay_figures(results).items():
@@ -494,15 +447,17 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
                     "differs": [r["id"] for r in rows if r["differs"]], "claims": rows}
     if lab_budget_rows:
         report += "\n" + lab_budget.markdown(lab_budget_rows)
-    summary = records.to_json(SummaryRecord(
+    # Parsed back before it is written: a field that does not fit its schema fails here, not in the
+    # next --resume or --against that reads it.
+    record = records.from_json(SummaryRecord, records.to_json(SummaryRecord(
         physics=physics, model_name=model, quick=quick, versions=versions(), lab=lab, experiments=all_names,
         timings_s=timings, claims=claims,
         exp4=results.get("exp4", {}).get("exp4", earlier.get("exp4", [])),
         calibration=results.get("calibration", {}).get("calibration", earlier.get("calibration", [])),
-        lab_budget=lab_budget_rows or None, against=compared))
+        lab_budget=lab_budget_rows or None, against=compared)))
     write_text(os.path.join(out, "report.md"), report + f"\nMade by {made_by}.\n")
-    write_text(os.path.join(out, MARKER), json.dumps(summary, indent=2, allow_nan=False) + "\n")
-    return summary
+    write_text(os.path.join(out, MARKER), records.dumps(record))
+    return records.to_json(record)
 
 
 def replay(names: Sequence[str] | None = None, *, out: str = "results", physics: str = "paper",

@@ -1,0 +1,156 @@
+"""An experiment's table (NAME.json and NAME.csv of ``mjflap replay`` and ``mjflap experiment``)
+and Exp. 4's row of an optimum with its flight, as typed records.
+
+A table holds every flight of the experiment (the metrics of its point files, without their
+beats) and what the experiment's runner made of them: the identified coefficients
+(calibration), Exp. 4's optima and their flights, or the lab's error budget.
+"""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import ClassVar
+
+from mjflap import records
+from mjflap.errors import InputError
+from mjflap.geometry.kinematics import KinematicsRecord
+from mjflap.lab.analysis import TABLE_METRICS, CycleMetrics
+from mjflap.lab.runner import RotationPhase, TrackingRms
+from mjflap.paper.calibration import CalibrationRecord
+from mjflap.paper.optimise import OptimumRecord
+from mjflap.paper.points import InertialPower
+
+METRIC_KEYS = tuple(m.name for m in TABLE_METRICS)
+"""The cycle metrics of a table's measured and model columns."""
+
+
+@dataclass(frozen=True)
+class TablePoint:
+    """One flight of a table: its point file's kinematics and metrics, without the beats."""
+    id: str = records.quantity("", "the point's id in its sweep")
+    params: dict = records.quantity("", "the task's kinematic parameters as the experiment file gave them")
+    kinematics: KinematicsRecord = records.quantity("", "the Eqs. 17-18 kinematics flown")
+    physics: str = records.quantity("", "the air")
+    model_name: str = records.quantity("", "the analysis model")
+    f: float = records.quantity("Hz", "flapping frequency")
+    Re: float = records.quantity("-", "Reynolds number (Eq. 20)")
+    K: float = records.quantity("-", "reduced frequency (Eq. 20)")
+    tracking_rms_deg: TrackingRms = records.quantity("deg", "servo tracking")
+    measured: CycleMetrics = records.quantity("", "metrics from the simulated sensor")
+    model: CycleMetrics = records.quantity("", "metrics of the analysis model on the encoder kinematics")
+    seed: int = records.quantity("", "the point's noise seed")
+    rotation_phase: RotationPhase = records.quantity("", "rotation timing")
+    inertial: InertialPower = records.quantity("", "the rotation's inertial power")
+
+
+TABLE_POINT_KEYS = tuple(f for f in TablePoint.__dataclass_fields__)
+
+
+@dataclass(frozen=True)
+class ForceSummary:
+    """Exp. 4's mean forces at an optimum, by one source (model, measurement or optimiser)."""
+    Fv: float = records.quantity("N", "mean vertical force")
+    Fh: float = records.quantity("N", "mean horizontal force")
+    Fv_over_D: float = records.quantity("-", "Fv / D", nullable=True)
+
+
+@dataclass(frozen=True)
+class Exp4Row:
+    """Exp. 4 at one beta: the optimiser's kinematics and forces, and the flight of those kinematics
+    (model and measured)."""
+    beta_deg: float = records.quantity("deg", "stroke-plane inclination")
+    Theta_f_deg: float = records.quantity("deg", "optimal stroke amplitude")
+    alpha_d_deg: float = records.quantity("deg", "optimal downstroke angle of attack")
+    alpha_u_deg: float = records.quantity("deg", "optimal upstroke angle of attack")
+    phi_r_deg: float = records.quantity("deg", "optimal rotation phase")
+    cost: float = records.quantity("N^-2", "Eq. 22 at the optimum (w1 = 1 N^2)")
+    iterations: int = records.quantity("", "SLSQP iterations of the accepted start")
+    converged: bool = records.quantity("", "SLSQP's success flag")
+    fh_residual: float = records.quantity("-", "|Fh| / Fv at the optimum")
+    model: ForceSummary = records.quantity("", "the analysis model on the flight's encoder kinematics")
+    measured: ForceSummary = records.quantity("", "the simulated sensor on the flight")
+    optimiser: ForceSummary = records.quantity("", "the optimiser's own model evaluation")
+
+
+def exp4_row(optimum: dict, flight: dict) -> Exp4Row:
+    """The row of one optimum (``OptimumRecord`` JSON) and its flight (a point's JSON)."""
+    def forces(m: dict) -> ForceSummary:
+        return records.from_json(ForceSummary, {k: m[k] for k in ("Fv", "Fh", "Fv_over_D")})
+    return Exp4Row(**{k: optimum[k] for k in ("beta_deg", "Theta_f_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg",
+                                              "cost", "iterations", "converged", "fh_residual")},
+                   model=forces(flight["model"]), measured=forces(flight["measured"]),
+                   optimiser=forces(optimum))
+
+
+@dataclass(frozen=True)
+class TableRecord(records.Record):
+    """An experiment's table: every flight, and the runner's result where it has one."""
+    SCHEMA: ClassVar[str] = "table"
+    TITLE: ClassVar[str] = "an experiment's table (NAME.json of mjflap replay / mjflap experiment)"
+    points: list[TablePoint] = records.quantity("", "every flight of the experiment, in the sweep's order")
+    versions: dict[str, str] = records.quantity("", "the code that wrote the table")
+    lab: dict = records.quantity("", "the lab every flight was measured with")
+    calibration: list[CalibrationRecord] | None = records.quantity(
+        "", "the calibration's identified coefficients per air, or null", default=None)
+    exp4: list[Exp4Row] | None = records.quantity("", "Exp. 4's optima with their flights, or null", default=None)
+    optima: list[OptimumRecord] | None = records.quantity("", "Exp. 4's optimiser results, or null", default=None)
+    budget: dict | None = records.quantity(
+        "", "the lab's error budget, or null: effects = measured(lab) / measured(lab without the imperfection) - 1 "
+            "(P_rot: the difference, W); measured_vs_model = measured / model - 1 (P_rot: measured - model, W)",
+        default=None)
+
+
+def table_record(points: list, *, versions: dict, lab: dict, calibration=None, exp4=None, optima=None,
+                 budget=None) -> TableRecord:
+    """The table of a sweep's point dicts (point files' JSON); ``calibration``, ``exp4``, ``optima``
+    and ``budget`` as the experiment's runner returned them (records or their JSON). Raises
+    InputError naming the first field that does not fit its type."""
+    doc = {"schema_version": records.SCHEMA_VERSION,
+           "points": [{k: p[k] for k in TABLE_POINT_KEYS} for p in points],
+           "versions": versions, "lab": lab, "calibration": calibration, "exp4": exp4, "optima": optima,
+           "budget": budget}
+    return records.from_json(TableRecord, records.to_json(doc))
+
+
+def table_csv(points: list) -> str:
+    """The CSV of a sweep's point dicts: id, the parameters, f_Hz, Re, K, then the measured and model
+    metrics (``METRIC_KEYS``); nan where a metric is undefined."""
+    keys = sorted({k for p in points for k in p["params"]})
+    header = ["id", *keys, "f_Hz", "Re", "K", *[f"measured_{k}" for k in METRIC_KEYS],
+              *[f"model_{k}" for k in METRIC_KEYS]]
+    lines = [",".join(header)]
+
+    def num(v):
+        return "nan" if v is None else repr(float(v))
+    for p in points:
+        row = [p["id"], *[num(p["params"].get(k)) for k in keys], num(p["f"]), num(p["Re"]), num(p["K"]),
+               *[num(p["measured"][k]) for k in METRIC_KEYS], *[num(p["model"][k]) for k in METRIC_KEYS]]
+        lines.append(",".join(row))
+    return "\n".join(lines) + "\n"
+
+
+def read_table(path: str, name: str) -> dict:
+    """The table at ``path`` as JSON data, checked field by field against ``TableRecord``. Raises
+    InputError (one line) where it is another schema version or not the table mjflap wrote."""
+    import json
+    try:
+        with open(path, encoding="utf-8") as fh:
+            doc = json.load(fh)
+    except (OSError, ValueError, RecursionError):
+        doc = None
+    if isinstance(doc, dict) and doc.get("schema_version") != records.SCHEMA_VERSION:
+        raise InputError(f"experiment table {path!r} has schema_version {doc.get('schema_version')!r}, made by another "
+                         f"mjflap (this one reads {records.SCHEMA_VERSION}): run `mjflap experiment {name}` into "
+                         "another --out")
+    try:
+        records.from_json(TableRecord, doc)
+    except InputError:
+        raise InputError(f"experiment table {path!r} is corrupted (not the JSON table mjflap wrote); run "
+                         f"`mjflap experiment {name} --resume` into the same --out to rebuild it") from None
+    return doc
+
+
+def table_on_disk(out: str, name: str) -> dict | None:
+    """``read_table`` of NAME.json in ``out``; None where there is none."""
+    path = os.path.join(out, f"{name}.json")
+    return read_table(path, name) if os.path.isfile(path) else None
