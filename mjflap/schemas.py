@@ -19,6 +19,7 @@ RECORDS = {
     "table": ("mjflap.paper.tables", "TableRecord"),
     "point": ("mjflap.paper.points", "PointRecord"),
     "design": ("mjflap.paper.design", "DesignRecord"),
+    "evaluation": ("mjflap.paper.design", "EvaluationRecord"),
     "revolve": ("mjflap.lab.revolve", "RevolveRecord"),
     "compare": ("mjflap.paper.compare", "CompareRecord"),
 }

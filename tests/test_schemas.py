@@ -16,7 +16,7 @@ from mjflap.schemas import json_schema, record_type, schema_names
 
 DESIGN_FIX = [f"--fix={k}" for k in ("kf1=0.016", "kf2=0.016", "kr1=1e-4", "kr2=1e-4", "kr3=0.15", "mu_r=1e-5",
                                      "theta_e=30", "omega_e=57", "jyz=8.82e-7")]
-FILES = ["run", "thorax", "replay-thorax", "summary", "table", "design"]
+FILES = ["run", "thorax", "replay-thorax", "summary", "table", "design", "evaluation"]
 """The outputs the ``outputs`` fixture makes; evaluate and point are validated by their own tests below."""
 ELSEWHERE = {"compare": "tests/test_compare.py", "revolve": "tests/test_vortex_lattice.py"}
 """Besides: every table and the summary of a whole quick replay, in tests/test_replay.py."""
@@ -53,6 +53,9 @@ def outputs(tmp_path_factory):
     assert main(["design", "--budget", "2", "--popsize", "2", "--workers", "1", "--max-cycles", "60", *DESIGN_FIX,
                  "--min-fv", "none", "--out", str(base / "design")]) == 0
     docs["design"] = json.loads((base / "design" / "design.json").read_text())
+    evaluations = sorted((base / "design" / "evaluations").glob("g*.json"))
+    assert len(evaluations) == 2           # --budget counts evaluations
+    docs["evaluation"] = json.loads(evaluations[0].read_text())
     return base, docs
 
 

@@ -75,7 +75,7 @@ from mjflap import records
 from mjflap.engine.sweep import check_engine, open_engine, run_points
 from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.wing import AIR_DENSITY
-from mjflap.lab.analysis import METRICS
+from mjflap.lab.analysis import METRICS, CycleMetrics
 from mjflap.lab.sensor import MEASURABLE_DELTA_T_MAX
 from mjflap.output.atomic import check_out_dir, claim_dir, write_dir, write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
@@ -221,6 +221,63 @@ def _carry_over(result, beta_deg: float, physics: str) -> float:
     return float(np.mean(s.Fv) / np.mean(np.abs(s.D)) / result.metrics.Fv_over_D - 1.0)
 
 
+@dataclass(frozen=True)
+class CandidateRotation:
+    """The passive rotation of a candidate's steady beat."""
+    alpha_d_deg: float = records.quantity("deg", "angle of attack on the downstroke")
+    alpha_u_deg: float = records.quantity("deg", "angle of attack on the upstroke")
+    phi_r_deg: float = records.quantity("deg", "Eq. 18's phase against theta_f's fundamental")
+    flip_duration_T: float = records.quantity("T", "flip duration, fraction of the beat")
+    flatness_deg: float = records.quantity("deg", "how flat the plateaus are")
+
+
+@dataclass(frozen=True)
+class EvaluationRecord(records.Record):
+    """One candidate of a design search (evaluations/gGGGG-KK.json), as ``evaluate_candidate`` made it."""
+    SCHEMA: ClassVar[str] = "evaluation"
+    TITLE: ClassVar[str] = "a design search's candidate (evaluations/gGGGG-KK.json of mjflap design)"
+    id: str = records.quantity("", "gGGGG-KK: generation and index")
+    physics: str = records.quantity("", "the air")
+    model_name: str = records.quantity("", "the analysis model")
+    cycles: int = records.quantity("", "the cycle limit")
+    params: dict[str, float] = records.quantity("", "ThoraxParams fields, in their units (mjflap schema thorax)")
+    z: list[float] = records.quantity("-", "the candidate in the search's scaled space")
+    measured: CycleMetrics | None = records.quantity("", "the steady beat's cycle metrics, or null")
+    feasible: bool = records.quantity("", "every constraint met")
+    reason: str = records.quantity("", "why it is infeasible ('' when feasible)")
+    violation: float = records.quantity("-", "summed dimensionless excess over the constraints (0 when feasible)")
+    objective: float | None = records.quantity("", "the objective (search.json's objective, in its unit) of a "
+                                                   "feasible candidate, else null")
+    fitness: float = records.quantity("", "what CMA-ES ranks: objective plus verify penalty, or "
+                                          f"{INFEASIBLE_BASE:g} + violation when infeasible")
+    Theta_f_deg: float | None = records.quantity("deg", "steady stroke amplitude, or null")
+    rotation: CandidateRotation | None = records.quantity("", "the passive rotation, or null without a flip")
+    cycles_run: int | None = records.quantity("", "cycles flown to steady state, or null")
+    drive_W: float | None = records.quantity("W", "mean drive power, or null")
+    Re: float | None = records.quantity("-", "Reynolds number of the steady beat, or null", default=None)
+    objective_raw: float | None = records.quantity("", "the objective whether feasible or not, or null",
+                                                   default=None)
+    carry_over_error: float | None = records.quantity(
+        "-", "model F_v/D on the fitted Eqs. 17-18 kinematics / the thorax's - 1, or null", default=None)
+    verifiable: bool | None = records.quantity("", "|carry_over_error| within the tolerance, or null",
+                                               default=None)
+    verify_penalty: float | None = records.quantity("", "the carry-over penalty added to the fitness, or null",
+                                                    default=None)
+    wall_s: float = records.quantity("s", "wall time of the evaluation", default=0.0)
+    versions: dict[str, str] = records.quantity("", "the code that evaluated it", default_factory=dict)
+    input_hash: str = records.quantity("", "SHA-256 of the task (what --resume checks)", default="")
+
+
+def is_evaluation(task: dict, stored) -> bool:
+    """Whether ``stored`` (a parsed evaluation file of ``task``) is an ``EvaluationRecord`` of this
+    schema version; any other is evaluated again on --resume."""
+    try:
+        records.from_json(EvaluationRecord, stored)
+    except InputError:
+        return False
+    return True
+
+
 def evaluate_candidate(task: dict) -> dict:
     """One candidate thorax flown to steady state (runs in a sweep worker).
 
@@ -231,7 +288,7 @@ def evaluate_candidate(task: dict) -> dict:
     ``measured`` holds the steady beat's cycle metrics (the sweep engine's result key)."""
     t0 = time.perf_counter()
     out = {"id": task["id"], "physics": task["physics"], "model_name": task["model"], "cycles": task["cycles"],
-           "params": task["params"], "z": task["z"], "measured": {}, "feasible": False, "reason": "",
+           "params": task["params"], "z": task["z"], "measured": None, "feasible": False, "reason": "",
            "violation": 0.0, "objective": None, "fitness": None, "Theta_f_deg": None, "rotation": None,
            "cycles_run": None, "drive_W": None}
     changes = []
@@ -254,11 +311,10 @@ def evaluate_candidate(task: dict) -> dict:
         out["Re"] = r.Re
         rot = r.rotation
         if rot is not None:
-            out["rotation"] = {"alpha_d_deg": rot.alpha_d_deg, "alpha_u_deg": rot.alpha_u_deg,
-                               "phi_r_deg": rot.phi_r_deg, "flip_duration_T": rot.flip_duration,
-                               "flatness_deg": rot.flatness_deg}
-        if m is not None:
-            out["measured"] = records.to_json(m)
+            out["rotation"] = CandidateRotation(alpha_d_deg=rot.alpha_d_deg, alpha_u_deg=rot.alpha_u_deg,
+                                                phi_r_deg=rot.phi_r_deg, flip_duration_T=rot.flip_duration,
+                                                flatness_deg=rot.flatness_deg)
+        out["measured"] = m
         violations = []
         if rot is None:
             violations.append(("no passive flip", 5.0))
@@ -300,7 +356,7 @@ def evaluate_candidate(task: dict) -> dict:
     # the sweep engine's --resume refuses an evaluation of other code or other inputs with these
     out["versions"] = versions()
     out["input_hash"] = input_hash(task)
-    return out
+    return records.to_json(EvaluationRecord(**out))
 
 
 def eligible_as_best(e: dict, carry_over) -> bool:
@@ -869,7 +925,7 @@ def _search(*, budget: int = 200, popsize: int | None = None, seed: int = 1, wor
                                   "verify_scale": verify_scale,
                                   "z": [float(v) for v in z]})
 
-                res = run_points(tasks, evdir, evaluate_candidate, resume=True,
+                res = run_points(tasks, evdir, evaluate_candidate, resume=True, valid=is_evaluation,
                                  progress=_generation_progress(progress, g, generations, popsize, best_text),
                                  label=f"generation {g}", engine=eng)
                 gen = [res[t["id"]] for t in tasks]
