@@ -157,6 +157,39 @@ def test_the_public_api_is_one_name_per_thing():
         mjflap.run(kinematics="beat.csv")
 
 
+def _public_callables():
+    """(name, function) of every public function and every public method of a public class."""
+    import inspect
+    for name in mjflap.__all__:
+        obj = getattr(mjflap, name, None)
+        if inspect.isclass(obj):
+            if issubclass(obj, BaseException):
+                continue
+            for attr, value in vars(obj).items():
+                value = value.fget if isinstance(value, property) else getattr(value, "__func__", value)
+                if not attr.startswith("_") and inspect.isfunction(value):
+                    yield f"{name}.{attr}", value
+        elif inspect.isfunction(obj):
+            yield name, obj
+
+
+def test_every_public_function_is_fully_typed():
+    """py.typed promises it: every parameter and every return of the public API is annotated, and the
+    annotations resolve at run time (typing.get_type_hints), so type checkers and IDEs can use them."""
+    import inspect
+    import typing
+    untyped = []
+    for where, fn in _public_callables():
+        sig = inspect.signature(fn)
+        untyped += [f"{where}({n})" for n, p in sig.parameters.items()
+                    if n not in ("self", "cls") and p.annotation is inspect.Parameter.empty]
+        if sig.return_annotation is inspect.Signature.empty:
+            untyped.append(f"{where} -> ?")
+        typing.get_type_hints(fn)                        # raises NameError on an unresolvable annotation
+    assert not untyped, untyped
+    assert len(list(_public_callables())) > 30           # the walk found the API
+
+
 def test_the_thorax_hands_its_passive_beat_to_the_flapper(tmp_path, capsys):
     """`thorax --write-kinematics` writes the steady beat (every step, its rates) as a table the flapper
     flies (`run --kinematics FILE --re RE`): the lab measures it as it measures a parametric flight."""

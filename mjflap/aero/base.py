@@ -40,8 +40,10 @@ import numba
 import numba.experimental.function_type  # noqa: F401 (registers the numba type of first-class functions)
 import numpy as np
 from numba.core.dispatcher import Dispatcher
+from numpy.typing import ArrayLike
 
 from mjflap.errors import InputError, SimulationError, shown
+from mjflap.geometry.wing import Strips
 
 
 @dataclass(frozen=True)
@@ -74,7 +76,7 @@ class ModelOption:
         hi = "inf" if self.high is None else f"{self.high:g}"
         return f"[{lo}, {hi}]" + (f" {self.unit}" if self.unit else "") + (" (an integer)" if self.kind is int else "")
 
-    def parse(self, text: str, model: str):
+    def parse(self, text: str, model: str) -> int | float | str:
         """The value of ``text`` for this option of ``model``; InputError (one line) if it is not allowed."""
         text = text.strip()
         said = f"{model} option {self.name} = {shown(text)}"
@@ -134,7 +136,7 @@ class AeroModel(ABC):
     stateful: bool = False
     """True when the kernel carries state from call to call (a wake): fly it in time order from rest."""
 
-    def reset(self):  # noqa: B027 - deliberately a no-op default: a quasi-steady model keeps no state
+    def reset(self) -> None:  # noqa: B027 - deliberately a no-op default: a quasi-steady model keeps no state
         """Back to rest before a flight (nothing to do for a quasi-steady model)."""
 
     def failure(self) -> str | None:
@@ -147,14 +149,14 @@ class AeroModel(ABC):
 
     @staticmethod
     @abstractmethod
-    def kernel():
+    def kernel() -> Dispatcher:
         """The numba-compiled kernel (see module docstring)."""
 
-    def kernel_data(self, strips) -> np.ndarray:
+    def kernel_data(self, strips: Strips) -> np.ndarray:
         """(k,) what the kernel receives as ``coeffs`` for these strips (default: the coefficients)."""
         return np.ascontiguousarray(self.coefficients(), dtype=float)
 
-    def state_bytes(self, strips) -> float:
+    def state_bytes(self, strips: Strips) -> float:
         """B, the memory this model's state needs for ``strips`` beyond the run's own (a wake; memory
         estimates add it before anything flies). Default: none."""
         return 0.0
@@ -166,8 +168,9 @@ class AeroModel(ABC):
 
     notes: str = ""
 
-    def wrench(self, strips, rho, theta_r, dtheta_f, dtheta_r, ddtheta_f=None, ddtheta_r=None,
-               theta_f=None, t=None) -> WingWrench:
+    def wrench(self, strips: Strips, rho: float, theta_r: ArrayLike, dtheta_f: ArrayLike, dtheta_r: ArrayLike,
+               ddtheta_f: ArrayLike | None = None, ddtheta_r: ArrayLike | None = None,
+               theta_f: ArrayLike | None = None, t: ArrayLike | None = None) -> WingWrench:
         """Evaluate the kernel over a time series; every angle argument is (n,) in rad, rad/s, rad/s^2,
         ``t`` (n,) s. A stateful model needs ``theta_f`` and ``t`` and is flown from rest along the
         series (reset first); raises SimulationError if its state blows up."""

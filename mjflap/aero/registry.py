@@ -18,6 +18,7 @@ defined at module level) and refuse, before any work, a factory that cannot be s
 from __future__ import annotations
 
 import pickle
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import metadata
 
@@ -53,7 +54,8 @@ def builtin_model(name: str, factory, options=None) -> None:
     _BUILTIN[name] = _Entry(factory, _options_of(factory, options), "built-in")
 
 
-def register_model(name: str, factory, *, options=None, replace: bool = False) -> None:
+def register_model(name: str, factory: Callable[..., AeroModel], *, options: Sequence[ModelOption] | None = None,
+                   replace: bool = False) -> None:
     """Make ``name`` a model spec in this process (and in the workers of its sweeps).
 
     Args:
@@ -139,7 +141,7 @@ def parse_model_spec(spec: str) -> tuple[str, dict]:
     return name, kw
 
 
-def get_model(spec) -> AeroModel:
+def get_model(spec: str | AeroModel) -> AeroModel:
     """A fresh model for the spec ``spec`` (``NAME`` or ``NAME:key=value,...``), or ``spec`` itself
     when it is an ``AeroModel`` instance. Raises InputError (one line) for an unknown name, a bad
     option or a factory that returns no ``AeroModel``."""

@@ -113,7 +113,7 @@ class KinematicParams:
         """theta_r^u = alpha_u - 90, deg (< 0)."""
         return self.alpha_u_deg - 90.0
 
-    def with_(self, **changes) -> KinematicParams:
+    def with_(self, **changes: float) -> KinematicParams:
         return replace(self, **changes)
 
     def record(self) -> KinematicsRecord:

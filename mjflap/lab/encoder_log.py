@@ -3,13 +3,15 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from mjflap import records
-from mjflap.aero import get_model
+from mjflap.aero import AeroModel, get_model
 from mjflap.errors import InputError, shown
 from mjflap.geometry.kinematic_table import KinematicTable
 from mjflap.geometry.kinematics import WingMotion, fundamental
@@ -276,7 +278,8 @@ TABLE_BEATS_STATEFUL = 3
 LOG_COLUMNS = ("t", "theta_f", "theta_r", "dtheta_f", "dtheta_r")
 
 
-def evaluate(source, *, beta_deg: float = 0.0, rho: float = AIR_DENSITY, model="paper",
+def evaluate(source: str | os.PathLike | KinematicTable | Mapping[str, ArrayLike], *, beta_deg: float = 0.0,
+             rho: float = AIR_DENSITY, model: str | AeroModel = "paper",
              strips: int = DEFAULT_STRIPS, nu: float = AIR_VISCOSITY,
              planform: str = DEFAULT_PLANFORM) -> Evaluation:
     """Evaluate the analysis model ``model`` (a spec or an ``AeroModel``) on recorded kinematics, in a

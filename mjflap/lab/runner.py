@@ -10,7 +10,7 @@ import math
 import os
 import time
 from dataclasses import dataclass, field, fields
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -191,7 +191,7 @@ class RunConfig:
                 raise InputError(f"{name} = {getattr(self, name)!r} must be true or false")
 
     @classmethod
-    def ideal_lab(cls, **kw) -> RunConfig:
+    def ideal_lab(cls, **kw: Any) -> RunConfig:
         """The ideal lab of ``--lab-truth``: the simulator's mass properties, no F/T offset or drift."""
         return cls(**{"lab_truth": True, "ft_bias": False, **kw})
 

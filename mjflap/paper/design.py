@@ -66,13 +66,14 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
 from mjflap import records
-from mjflap.engine.sweep import check_engine, open_engine, run_points
+from mjflap.engine.sweep import EngineConfig, check_engine, open_engine, run_points
 from mjflap.errors import InputError, SimulationError, require_range
 from mjflap.geometry.wing import AIR_DENSITY
 from mjflap.lab.analysis import METRICS, CycleMetrics
@@ -727,8 +728,9 @@ def design(*, budget: int = 200, popsize: int | None = None, seed: int = 1, work
            verify_weight: float | None = VERIFY_WEIGHT, elitist: bool = ELITIST, sigma0: float = SIGMA0,
            base: ThoraxParams | None = None,
            max_cycles: int = DESIGN_MAX_CYCLES, lab_config: dict | None = None, directory: str | None = None,
-           resume: bool = False, progress=None, check_flapper: bool = True, exp4: bool = True,
-           engine=None, notice=None) -> DesignResult:
+           resume: bool = False, progress: Callable[..., None] | None = None, check_flapper: bool = True,
+           exp4: bool = True, engine: str | EngineConfig | None = None,
+           notice: Callable[[str], None] | None = None) -> DesignResult:
     """Search the thorax's parameters with CMA-ES for the best passive hover (module docstring).
 
     Args:

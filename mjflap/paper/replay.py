@@ -17,7 +17,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -504,7 +504,7 @@ def replay(names: Sequence[str] | None = None, *, out: str = "results", physics:
     return summary
 
 
-def experiment(name: str, *, out: str = "results", **options) -> dict:
+def experiment(name: str, *, out: str = "results", **options: Any) -> dict:
     """One experiment of the paper (``mjflap experiment NAME``): ``replay([name], out=out, **options)``,
     after checking that ``name`` is one (``experiments.experiment_names()``)."""
     if name not in experiment_names():

@@ -118,7 +118,7 @@ class ThoraxParams:
         """s, physics step."""
         return self.period / self.steps_per_cycle
 
-    def with_(self, **changes) -> ThoraxParams:
+    def with_(self, **changes: float) -> ThoraxParams:
         return replace(self, **changes)
 
 
