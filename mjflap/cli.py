@@ -166,12 +166,8 @@ def _kinematics_from(a):
                                   harmonics=DEFAULT_HARMONICS if a.harmonics is None else a.harmonics,
                                   frequency=a.frequency)
     if a.re is not None:
-        from mjflap.errors import require_range
-        from mjflap.geometry.wing import AIR_VISCOSITY, frequency_for_reynolds, load_planform
-        require_range("re", a.re, 0.0, 1e7, lo_open=True)
-        strips = load_planform(a.planform).strips(a.strips)
-        table = dataclasses.replace(table, frequency=frequency_for_reynolds(a.re, table.amplitude, strips,
-                                                                            AIR_VISCOSITY))
+        from mjflap.geometry.wing import load_planform
+        table = table.at_reynolds(a.re, load_planform(a.planform).strips(a.strips))
     return table
 
 
@@ -603,7 +599,13 @@ def _run_replay(a, names):
           f"{', quick' if a.quick else ''})")
     for c in summary["claims"]:
         print(f"  {c['verdict']:<15} {c['id']}")
-    print("  " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
+    if counts:
+        print("  " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
+    from mjflap.paper.experiments import experiment_names
+    own = [n for n in summary["experiments"] if n not in experiment_names()]
+    if own:
+        print("  sweeps of your own (no claims): " + ", ".join(f"{os.path.join(a.out, n)}.csv" for n in own)
+              + f"; measured vs model in {os.path.join(a.out, 'report.md')}")
     if summary.get("against") is not None:
         d = summary["against"]["differs"]
         print(f"  against {summary['against']['folder']} (physics {summary['against']['physics']}): "
@@ -622,9 +624,8 @@ def _cmd_replay(a):
 
 
 def _cmd_experiment(a):
-    from mjflap.paper.experiments import experiment_names
-    if a.name not in experiment_names():
-        raise InputError(f"experiment {a.name!r} is unknown; choose one of {', '.join(experiment_names())}")
+    from mjflap.paper.experiments import check_experiment_name
+    check_experiment_name(a.name)
     _run_replay(a, [a.name])
 
 
@@ -739,8 +740,10 @@ def main(argv=None) -> int:
     p_cs.add_argument("--jobqueue", required=True, help="slurm, pbs, sge or lsf")
     p_rp = sub.add_parser("replay", help="every experiment of the paper on the virtual flapper, with the report")
     _add_replay_args(p_rp, "results")
-    p_ex = sub.add_parser("experiment", help="one experiment alone (experiments/NAME.json)")
-    p_ex.add_argument("name", help="thorax, lab_budget, calibration, exp1, exp2, exp3, power or exp4")
+    p_ex = sub.add_parser("experiment", help="one experiment alone: the paper's (experiments/NAME.json) or a sweep "
+                                             "file of your own")
+    p_ex.add_argument("name", help="thorax, lab_budget, calibration, exp1, exp2, exp3, power or exp4, or the path of "
+                                   "a sweep file of your own (FILE.json; its points may name kinematics tables)")
     _add_replay_args(p_ex, "results")
     p_th = sub.add_parser("thorax", help="the insect-thorax model to its periodic steady state (Fig. 4)")
     _add_thorax_args(p_th)

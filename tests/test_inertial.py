@@ -86,8 +86,8 @@ def test_a_points_inertial_power_uses_the_labs_belief(monkeypatch):
     wing (CAD inertia, tared mass and COM), never the simulator's own."""
     flown, fly = [], points.run_flapper
 
-    def run(params, *, config):
-        flown.append(fly(params, config=config))
+    def run(params, *, config, kinematics=None):
+        flown.append(fly(params, config=config, kinematics=kinematics))
         return flown[-1]
     monkeypatch.setattr(points, "run_flapper", run)
     d = points.fly_point({"id": "p", "params": {"theta_f_deg": 80.0, "alpha_deg": 35.0}, "re": 18326.0, "cycles": 1,

@@ -11,6 +11,7 @@ series' own within ``RATE_TOLERANCE``.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -18,6 +19,7 @@ import numpy as np
 
 from mjflap.errors import InputError, require_range
 from mjflap.geometry.kinematics import WingMotion
+from mjflap.geometry.wing import AIR_VISCOSITY, Strips, frequency_for_reynolds
 
 DEFAULT_HARMONICS = 24
 """Harmonics of the series by default: smooth enough for the servos' feed-forward (a measured table's
@@ -129,6 +131,22 @@ class KinematicTable:
         _, a, b = self._fit[1]["theta_f"]
         return float(math.hypot(a[0], b[0]))
 
+    def at_reynolds(self, re: float, strips: Strips, nu: float = AIR_VISCOSITY) -> KinematicTable:
+        """This table flown at the frequency that gives Reynolds number ``re`` (Eq. 20) at its
+        amplitude, on the wing of ``strips``, in a fluid of kinematic viscosity ``nu`` (m^2/s).
+        Raises InputError for ``re`` outside (0, 1e7]."""
+        require_range("re", re, 0.0, 1e7, lo_open=True)
+        return dataclasses.replace(self, frequency=frequency_for_reynolds(re, self.amplitude, strips, nu))
+
+    def samples(self) -> dict:
+        """JSON-plain: the table's rows and settings, which ``table_from_samples`` turns back into
+        this table (a sweep sends it so to its workers, which read no file of the driver's)."""
+        cols = {k: np.asarray(getattr(self, k), float).tolist() for k in ("t", "theta_f", "theta_r")}
+        rates = {k: np.asarray(getattr(self, k), float).tolist() for k in ("dtheta_f", "dtheta_r")
+                 if getattr(self, k) is not None}
+        return {**cols, **rates, "beta_deg": float(self.beta_deg), "harmonics": self.harmonics,
+                "frequency": self.frequency, "source": self.source}
+
     def fit_error_deg(self) -> dict:
         """{"theta_f": deg, "theta_r": deg}: RMS of the series minus the rows (0 for an interpolation)."""
         T, _ = self._fit
@@ -228,6 +246,12 @@ def _fourier(t: np.ndarray, x: np.ndarray, T: float, H: int, uniform: bool) -> t
     A = np.hstack([np.ones((n, 1)), np.cos(np.outer(t, w)), np.sin(np.outer(t, w))])
     coef = np.linalg.lstsq(A, x, rcond=None)[0]
     return float(coef[0]), coef[1:H + 1], coef[H + 1:]
+
+
+def table_from_samples(samples: dict) -> KinematicTable:
+    """The table of ``KinematicTable.samples()``."""
+    return KinematicTable(**{k: (np.asarray(v, float) if k in ("t", "theta_f", "theta_r", "dtheta_f", "dtheta_r")
+                                 else v) for k, v in samples.items()})
 
 
 def read_kinematics_table(path: str, *, beta_deg: float = 0.0, harmonics: int | None = DEFAULT_HARMONICS,

@@ -424,6 +424,32 @@ def _table_params(table: KinematicTable) -> KinematicParams:
     return KinematicParams(theta_f_deg=amp, beta_deg=table.beta_deg)
 
 
+def _flight_frequency(params, kinematics, config: RunConfig, strips) -> tuple:
+    """(the kinematic parameters flown, f Hz) of a flight; InputError where f is outside the rig's range."""
+    if kinematics is not None:
+        if params is not None:
+            raise InputError("give either kinematic parameters or a kinematics table, not both")
+        f = kinematics.flight_frequency
+        if not F_MIN_HZ <= f <= F_MAX_HZ:
+            raise InputError(f"kinematics table {kinematics.source} flies at f = {f:.4g} Hz, outside the rig's range "
+                             f"[{F_MIN_HZ:g}, {F_MAX_HZ:g}] Hz: give a frequency within it")
+        return _table_params(kinematics), f
+    params = params if params is not None else KinematicParams()
+    f = frequency_for_reynolds(config.re, params.theta_f, strips, config.nu)
+    if not F_MIN_HZ <= f <= F_MAX_HZ:
+        raise InputError(f"re = {config.re:g} with theta_f = {params.theta_f_deg:g} deg needs f = {f:.4g} Hz, "
+                         f"outside the rig's range [{F_MIN_HZ:g}, {F_MAX_HZ:g}] Hz (f = Re nu / (4 Theta_f R cbar))")
+    return params, f
+
+
+def check_flight(params: KinematicParams | None = None, *, config: RunConfig | None = None,
+                 kinematics: KinematicTable | None = None) -> float:
+    """The refusals of ``run_flapper`` that need no flight (the frequency within the rig's range),
+    so that a sweep can refuse a bad point before it flies any. Returns f, Hz."""
+    config = config if config is not None else RunConfig()
+    return _flight_frequency(params, kinematics, config, load_planform(config.planform).strips(config.strips))[1]
+
+
 def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | None = None,
                 kinematics: KinematicTable | None = None, wake_frames: int = 0) -> RunResult:
     """Fly ``params`` (default: the nominal kinematics) on the virtual flapper and measure it as
@@ -454,21 +480,7 @@ def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | No
     config = config if config is not None else RunConfig()
     planform = load_planform(config.planform)
     strips = planform.strips(config.strips)
-    if kinematics is not None:
-        if params is not None:
-            raise InputError("give either kinematic parameters or a kinematics table, not both")
-        params = _table_params(kinematics)
-        f = kinematics.flight_frequency
-        if not F_MIN_HZ <= f <= F_MAX_HZ:
-            raise InputError(f"kinematics table {kinematics.source} flies at f = {f:.4g} Hz, outside the rig's range "
-                             f"[{F_MIN_HZ:g}, {F_MAX_HZ:g}] Hz: give a frequency within it")
-    else:
-        params = params if params is not None else KinematicParams()
-        f = frequency_for_reynolds(config.re, params.theta_f, strips, config.nu)
-        if not F_MIN_HZ <= f <= F_MAX_HZ:
-            raise InputError(f"re = {config.re:g} with theta_f = {params.theta_f_deg:g} deg needs f = {f:.4g} Hz, "
-                             f"outside the rig's range [{F_MIN_HZ:g}, {F_MAX_HZ:g}] Hz "
-                             "(f = Re nu / (4 Theta_f R cbar))")
+    params, f = _flight_frequency(params, kinematics, config, strips)
     timing = timing_for(f)
     N, sub = timing.samples_per_cycle, timing.substeps
     beats = config.settle_cycles + config.cycles

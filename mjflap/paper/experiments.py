@@ -6,23 +6,32 @@ and the ids of the claims it checks (``claims.py`` computes them). This module r
 those files and expands a grid into flight points; it runs nothing.
 
 Grid and fixed keys: theta_f_deg, alpha_deg (sets alpha_d = alpha_u), alpha_d_deg, alpha_u_deg,
-phi_r_deg, delta_t, beta_deg.
+phi_r_deg, delta_t, beta_deg; and kinematics: a measured beat's CSV table (``KinematicTable``; a path
+relative to the experiment file) flown in place of Eqs. 17-18, with only beta_deg beside it.
+
+An experiment file of your own (``load_experiment(PATH)``, ``mjflap experiment PATH.json``) is a
+``sweep``: every point flown and tabulated with its measured and model metrics; it lists no claims
+(those are the paper's) and its name (the file's stem) is none of the paper's experiments'.
 """
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import os
 from dataclasses import dataclass, field
 
-from mjflap.errors import InputError
+from mjflap.errors import InputError, shown
 from mjflap.geometry.kinematics import KinematicParams
 from mjflap.resources import EXPERIMENTS_DIR
 
 KINDS = ("calibration", "sweep", "power", "optimisation", "thorax", "budget")
 ORDER = ("thorax", "lab_budget", "calibration", "exp1", "exp2", "exp3", "power", "exp4")
 """The replay's order: each experiment after those it uses."""
-PARAM_KEYS = ("theta_f_deg", "alpha_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg", "delta_t", "beta_deg")
+PARAM_KEYS = ("theta_f_deg", "alpha_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg", "delta_t", "beta_deg",
+              "kinematics")
+TABLE_KEY = "kinematics"
+"""The parameter naming a kinematics table; beside it only beta_deg (the table is the rest)."""
 
 
 @dataclass(frozen=True)
@@ -38,8 +47,11 @@ class Experiment:
         fixed: parameters common to every point.
         grid: {key: [values]}, expanded as a Cartesian product in key order.
         claims: claim ids this experiment provides evidence for.
-        extra: the kind-specific fields (physics, betas_deg, w2_over_w1, uses, beats).
+        extra: the kind-specific fields (physics, betas_deg, w2_over_w1, uses, beats, harmonics).
         quick: whether the quick variant was applied.
+        tables: {kinematics value: ``KinematicTable.samples()``} of every table the points name,
+            read when the file was loaded.
+        path: the experiment file.
     """
     name: str
     title: str
@@ -53,6 +65,8 @@ class Experiment:
     claims: tuple
     extra: dict = field(default_factory=dict)
     quick: bool = False
+    tables: dict = field(default_factory=dict)
+    path: str = ""
 
     def points(self) -> list:
         """[(point_id, {key: value})] in grid order."""
@@ -71,12 +85,15 @@ def point_id(p: dict) -> str:
     parts = []
     for k in sorted(p):
         v = p[k]
+        if k == TABLE_KEY:
+            v = os.path.splitext(os.path.basename(v))[0]
         parts.append(f"{short.get(k, k)}{v:g}" if isinstance(v, (int, float)) else f"{v}")
     return "_".join(parts).replace("-", "m")
 
 
 def kinematics(p: dict) -> KinematicParams:
-    """KinematicParams of a point (alpha_deg sets both angles of attack)."""
+    """KinematicParams of a point (alpha_deg sets both angles of attack); a point of a kinematics
+    table has none (``TABLE_KEY``)."""
     a = p.get("alpha_deg", 35.0)
     return KinematicParams(theta_f_deg=p.get("theta_f_deg", 70.0), alpha_d_deg=p.get("alpha_d_deg", a),
                            alpha_u_deg=p.get("alpha_u_deg", a), phi_r_deg=p.get("phi_r_deg", 0.0),
@@ -87,18 +104,43 @@ def experiment_names() -> list:
     return [n for n in ORDER if os.path.isfile(os.path.join(EXPERIMENTS_DIR, f"{n}.json"))]
 
 
+def is_experiment_file(name: str) -> bool:
+    """Whether ``name`` is the path of an experiment file of one's own (an existing ``.json`` file)
+    rather than the name of one of the paper's."""
+    return isinstance(name, str) and name.endswith(".json") and os.path.isfile(name)
+
+
+def check_experiment_name(name: str) -> None:
+    """InputError (one line) unless ``name`` is one of the paper's experiments or the path of an
+    experiment file of one's own."""
+    if name not in experiment_names() and not is_experiment_file(name):
+        raise InputError(f"experiment {shown(name)} is unknown; choose one of {', '.join(experiment_names())}, or "
+                         "give the path of an experiment file of your own (NAME.json)")
+
+
 def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIMENTS_DIR) -> Experiment:
-    """Read experiments/NAME.json (and apply its ``quick`` block when asked).
+    """Read experiments/NAME.json, or the experiment file ``name`` of one's own (a path ending in
+    .json; module docstring), and apply its ``quick`` block when asked.
 
     Returns:
-        the experiment: its grid, fixed parameters, Re, beats per flight and claims.
+        the experiment: its grid, fixed parameters, Re, beats per flight, claims and tables.
 
     Raises:
-        InputError: an unknown name, or a file that is not valid JSON or names unknown parameters.
+        InputError: an unknown name, or a file that is not valid JSON, names unknown parameters or a
+            kinematics table that cannot be flown.
     """
-    path = os.path.join(directory, f"{name}.json")
+    own = is_experiment_file(name)
+    if own:
+        path = os.path.abspath(name)
+        name = os.path.splitext(os.path.basename(path))[0]
+        if name in ORDER:
+            raise InputError(f"experiment file {path!r} is named like the paper's experiment {name!r}: rename it "
+                             "(its tables and points would be taken for the paper's)")
+    else:
+        path = os.path.join(directory, f"{name}.json")
     if not os.path.isfile(path):
-        raise InputError(f"experiment {name!r} is unknown; choose one of {', '.join(experiment_names())}")
+        raise InputError(f"experiment {shown(name)} is unknown; choose one of {', '.join(experiment_names())}, "
+                         "or give the path of an experiment file of your own (NAME.json)")
     try:
         with open(path, encoding="utf-8") as fh:
             d = json.load(fh)
@@ -106,22 +148,72 @@ def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIME
         raise InputError(f"experiment file {path!r} is not valid JSON ({e.__class__.__name__})") from None
     if quick:
         d = {**d, **d.get("quick", {})}
+    if not isinstance(d, dict):
+        raise InputError(f"experiment file {path!r} must hold a JSON object")
     kind = d.get("kind")
     if kind not in KINDS:
-        raise InputError(f"experiment file {path!r}: kind {kind!r} must be one of {', '.join(KINDS)}")
+        raise InputError(f"experiment file {path!r}: kind {shown(kind)} must be one of {', '.join(KINDS)}")
+    if own and kind != "sweep":
+        raise InputError(f"experiment file {path!r}: kind {kind!r}; a file of your own is a sweep (kind \"sweep\"), "
+                         "the other kinds are the paper's own analyses")
+    if own and d.get("claims"):
+        raise InputError(f"experiment file {path!r} lists claims; they are the paper's (mjflap/paper/claims.py), "
+                         "so a file of your own lists none")
     grid, fixed = d.get("grid", {}), d.get("fixed", {})
+    if not isinstance(grid, dict) or not isinstance(fixed, dict):
+        raise InputError(f"experiment file {path!r}: grid and fixed must be objects of parameter: value(s)")
     for k in list(grid) + list(fixed):
         if k not in PARAM_KEYS:
-            raise InputError(f"experiment file {path!r}: unknown parameter {k!r}; allowed: {', '.join(PARAM_KEYS)}")
+            raise InputError(f"experiment file {path!r}: unknown parameter {shown(k)}; allowed: "
+                             f"{', '.join(PARAM_KEYS)}")
     for k, v in grid.items():
-        if not isinstance(v, list) or not v or not all(isinstance(x, (int, float)) for x in v):
-            raise InputError(f"experiment file {path!r}: grid {k!r} must be a non-empty list of numbers")
+        kind_of = str if k == TABLE_KEY else (int, float)
+        if not isinstance(v, list) or not v or not all(isinstance(x, kind_of) and not isinstance(x, bool) for x in v):
+            what = "file names (strings)" if k == TABLE_KEY else "numbers"
+            raise InputError(f"experiment file {path!r}: grid {k!r} must be a non-empty list of {what}")
+    for k, v in fixed.items():
+        if not isinstance(v, str if k == TABLE_KEY else (int, float)) or isinstance(v, bool):
+            raise InputError(f"experiment file {path!r}: fixed {k!r} = {shown(v)} must be "
+                             + ("a file name (a string)" if k == TABLE_KEY else "a number"))
+    if TABLE_KEY in grid or TABLE_KEY in fixed:
+        besides = sorted(k for k in list(grid) + list(fixed) if k not in (TABLE_KEY, "beta_deg"))
+        if besides:
+            raise InputError(f"experiment file {path!r}: a kinematics table takes no parameter but beta_deg beside "
+                             f"it (the table is the kinematics): remove {', '.join(besides)}")
     known = {"name", "title", "section", "description", "kind", "re", "cycles", "fixed", "grid", "claims", "quick"}
-    exp = Experiment(name=d.get("name", name), title=d.get("title", name), section=d.get("section", ""),
-                     description=d.get("description", ""), kind=kind, re=float(d.get("re", 18326.0)),
-                     cycles=int(d.get("cycles", 10)), fixed={k: float(v) for k, v in fixed.items()},
-                     grid={k: [float(x) for x in v] for k, v in grid.items()}, claims=tuple(d.get("claims", ())),
-                     extra={k: v for k, v in d.items() if k not in known}, quick=quick)
+    plain = {k: v for k, v in fixed.items() if k != TABLE_KEY}
+    exp = Experiment(name=name if own else d.get("name", name), title=d.get("title", name),
+                     section=d.get("section", ""), description=d.get("description", ""), kind=kind,
+                     re=float(d.get("re", 18326.0)), cycles=int(d.get("cycles", 10)),
+                     fixed={**{k: float(v) for k, v in plain.items()},
+                            **({TABLE_KEY: fixed[TABLE_KEY]} if TABLE_KEY in fixed else {})},
+                     grid={k: (list(v) if k == TABLE_KEY else [float(x) for x in v]) for k, v in grid.items()},
+                     claims=tuple(d.get("claims", ())), extra={k: v for k, v in d.items() if k not in known},
+                     quick=quick, path=path)
+    tables = _read_tables(exp, os.path.dirname(path))
+    exp = dataclasses.replace(exp, tables=tables)
+    ids = [pid for pid, _ in exp.points()]
+    twice = sorted({i for i in ids if ids.count(i) > 1})
+    if twice:
+        raise InputError(f"experiment file {path!r}: points {', '.join(twice[:3])} come out twice (kinematics tables "
+                         "of the same file name in different folders?): give each table its own name")
     for _, p in exp.points():
-        kinematics(p)          # every point must be valid kinematics (raises InputError)
+        if TABLE_KEY not in p:
+            kinematics(p)          # every point must be valid kinematics (raises InputError)
     return exp
+
+
+def _read_tables(exp: Experiment, folder: str) -> dict:
+    """{kinematics value: samples} of every table the points of ``exp`` name, each read (relative to
+    ``folder``) and checked as ``mjflap run --kinematics`` checks it."""
+    from mjflap.geometry.kinematic_table import DEFAULT_HARMONICS, read_kinematics_table
+    names = list(exp.grid.get(TABLE_KEY, [])) + ([exp.fixed[TABLE_KEY]] if TABLE_KEY in exp.fixed else [])
+    harmonics = exp.extra.get("harmonics", DEFAULT_HARMONICS)
+    if harmonics is not None and (isinstance(harmonics, bool) or not isinstance(harmonics, int)):
+        raise InputError(f"experiment file {exp.path!r}: harmonics = {shown(harmonics)} must be an integer or null")
+    tables = {}
+    for name in names:
+        path = name if os.path.isabs(name) else os.path.join(folder, name)
+        # the name as the file gives it, not where it lies: a folder moved keeps its finished points
+        tables[name] = {**read_kinematics_table(path, harmonics=harmonics).samples(), "source": name}
+    return tables

@@ -13,12 +13,14 @@ import numpy as np
 
 from mjflap import records
 from mjflap.errors import InputError
+from mjflap.geometry.kinematic_table import table_from_samples
 from mjflap.geometry.kinematics import KinematicsRecord
+from mjflap.geometry.wing import load_planform
 from mjflap.lab import sensor
 from mjflap.lab.analysis import TABLE_METRICS, CycleMetrics
 from mjflap.lab.belief import DEFAULT_LAB, content_label, lab_content, load_lab
 from mjflap.lab.inertial import rotation_inertial_power
-from mjflap.lab.runner import RotationPhase, RunConfig, TrackingRms, run_flapper
+from mjflap.lab.runner import RotationPhase, RunConfig, TrackingRms, check_flight, run_flapper
 from mjflap.lab.tare import LabRecord
 from mjflap.output.versions import input_hash, versions
 from mjflap.paper.experiments import kinematics
@@ -30,13 +32,12 @@ COARSE_BEAT_SAMPLES = 100
 
 def fly_point(task: dict) -> dict:
     """One flight (runs in a worker): task = {id, params, re, cycles, physics, model, beats} and
-    optionally seed (the point's noise seed) and lab (``lab_task``: the lab's RunConfig keywords,
-    the lab file as content; no file of the driver's is read here)."""
-    params = kinematics(task["params"])
+    optionally seed (the point's noise seed), lab (``lab_task``: the lab's RunConfig keywords, the
+    lab file as content) and table (``KinematicTable.samples()``, flown at Reynolds number ``re``
+    with the point's beta_deg in place of Eqs. 17-18); no file of the driver's is read here."""
     lab_entries = task_lab(task)
-    config = RunConfig(re=task["re"], cycles=task["cycles"], physics=task["physics"], model=task["model"],
-                       seed=int(task.get("seed", 0)), **run_lab(lab_entries))
-    r = run_flapper(params, config=config)
+    config, params, table = _flight(task, lab_entries)
+    r = run_flapper(params, config=config, kinematics=table)
     # Sec. V's inertial effect on passive rotation: the wing's rotational inertial power on the
     # encoder kinematics, beside the measured aerodynamic P_rot (W, cycle means). Like a real lab it
     # uses the lab's belief of the wing (CAD, mass and COM from the tare), never the simulator's.
@@ -54,7 +55,8 @@ def fly_point(task: dict) -> dict:
                 "dtheta_f": sensor.beat_average(e.dtheta_f, N).tolist(),
                 "dtheta_r": sensor.beat_average(e.dtheta_r, N).tolist()}
     record = PointRecord(
-        id=task["id"], params=task["params"], kinematics=params.record(),
+        id=task["id"], params=task["params"], kinematics=None if table is not None else r.params.record(),
+        table=None if table is None else table.describe(),
         physics=config.physics, model_name=config.model, cycles=config.cycles, seed=config.seed, rho=config.rho,
         planform=config.planform, strips=config.strips,
         lab=r.lab.record(),
@@ -67,6 +69,27 @@ def fly_point(task: dict) -> dict:
                         for side in ("measured", "model")}},
         beat=beat)
     return records.to_json(record)
+
+
+def _flight(task: dict, lab_entries: dict) -> tuple:
+    """(RunConfig, KinematicParams or None, KinematicTable or None) of a task."""
+    config = RunConfig(re=task["re"], cycles=task["cycles"], physics=task["physics"], model=task["model"],
+                       seed=int(task.get("seed", 0)), **run_lab(lab_entries))
+    if task.get("table") is None:
+        return config, kinematics(task["params"]), None
+    table = table_from_samples({**task["table"], "beta_deg": float(task["params"].get("beta_deg", 0.0))})
+    return config, None, table.at_reynolds(task["re"], load_planform(config.planform).strips(config.strips),
+                                           config.nu)
+
+
+def check_point(task: dict) -> None:
+    """InputError (one line, naming the point) where ``fly_point(task)`` would be refused before it
+    flies (``runner.check_flight``): checked for every point of a sweep before any flies."""
+    try:
+        config, params, table = _flight(task, task_lab(task))
+        check_flight(params, config=config, kinematics=table)
+    except InputError as e:
+        raise InputError(f"point {task['id']}: {e}") from None
 
 
 @dataclass(frozen=True)
@@ -83,7 +106,9 @@ class PointRecord(records.Record):
     TITLE: ClassVar[str] = "a sweep's point file (points/NAME/ID.json of mjflap replay and mjflap experiment)"
     id: str = records.quantity("", "the point's id in its sweep")
     params: dict = records.quantity("", "the task's kinematic parameters as the experiment file gave them")
-    kinematics: KinematicsRecord = records.quantity("", "the Eqs. 17-18 kinematics flown")
+    kinematics: KinematicsRecord | None = records.quantity("", "the Eqs. 17-18 kinematics flown; null for a "
+                                                               "table's flight")
+    table: dict | None = records.quantity("", "the measured beat flown (KinematicTable.describe()), or null")
     physics: str = records.quantity("", "the air")
     model_name: str = records.quantity("", "the analysis model")
     cycles: int = records.quantity("", "measured beats")
@@ -131,6 +156,10 @@ def is_point(task: dict, d) -> bool:
     except InputError:
         return False
     if p.id != task["id"] or p.params != task["params"]:
+        return False
+    # a table's point records the table, a parametric one its kinematics
+    flown_table = task.get("table") is not None
+    if (p.table is not None) != flown_table or (p.kinematics is None) != flown_table:
         return False
     return not task.get("beats") or isinstance(p.beat, dict)
 

@@ -24,7 +24,7 @@ import numpy as np
 from mjflap import records
 from mjflap.aero import check_sweep_model, model_names
 from mjflap.engine.sweep import EngineConfig, check_engine, check_workers, open_engine, results_in_order, run_points
-from mjflap.errors import InputError, shown
+from mjflap.errors import InputError
 from mjflap.geometry.wing import AIR_DENSITY, DEFAULT_STRIPS, load_planform
 from mjflap.lab.imperfections import point_seed
 from mjflap.output.atomic import check_out_dir, claim_dir, write_text
@@ -32,9 +32,15 @@ from mjflap.output.versions import check_same_mjflap, input_hash, versions
 from mjflap.paper import claims as claims_mod
 from mjflap.paper import lab_budget, tables
 from mjflap.paper.calibration import Beat, CalibrationRecord, identify
-from mjflap.paper.experiments import Experiment, experiment_names, load_experiment
+from mjflap.paper.experiments import (
+    TABLE_KEY,
+    Experiment,
+    check_experiment_name,
+    experiment_names,
+    load_experiment,
+)
 from mjflap.paper.optimise import W2_OVER_W1, optimise_all
-from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_record, lab_task
+from mjflap.paper.points import check_point, check_point_lab, fly_point, is_point, lab_record, lab_task
 from mjflap.paper.preflight import check_points
 from mjflap.paper.tables import table_on_disk
 from mjflap.thorax.steady_state import ThoraxRecord
@@ -47,7 +53,8 @@ def _tasks(exp: Experiment, physics: str, model: str, beats: bool, lab_config=No
     lab entries from ``lab_task`` (the seed and the lab are inputs ``input_hash`` covers)."""
     lab = lab_task(lab_config)
     return [{"id": prefix + pid, "params": p, "re": exp.re, "cycles": exp.cycles, "physics": physics, "model": model,
-             "beats": beats, "seed": point_seed(f"{exp.name}/{prefix}{pid}"), **lab}
+             "beats": beats, "seed": point_seed(f"{exp.name}/{prefix}{pid}"), **lab,
+             **({"table": exp.tables[p[TABLE_KEY]]} if TABLE_KEY in p else {})}
             for pid, p in exp.points()]
 
 
@@ -317,6 +324,10 @@ def _preflight(exps, out: str, physics: str, model: str, resume: bool, lab_confi
         return {"seed": point_seed(f"{exp.name}/{pid}"), **lab}
     check_points(exps, out, physics=physics, model=model, resume=resume, tasks=tasks, check=check_point_lab,
                  lab_of=lab_of)
+    for e in exps:               # a point the rig would refuse (its frequency) refuses the run, before any flies
+        if e.kind in ("sweep", "calibration", "budget"):
+            for t in (tasks[e.name] or {}).values():
+                check_point(t)
 
 
 RUNNERS = {"thorax": run_thorax, "calibration": run_calibration, "sweep": run_sweep, "power": run_power,
@@ -346,6 +357,7 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
     for what, n in (("physics", physics), ("model", model)):
         check_sweep_model(n, what)
     exps = [load_experiment(n, quick=quick) for n in names]
+    names = [e.name for e in exps]          # a file of one's own goes by its stem
     check_workers(workers)
     engine = check_engine(engine, workers)
     out = check_out_dir(out, MARKER)
@@ -434,7 +446,11 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
     verdicts = kept + verdicts
     claims = [records.to_json(c) for c in verdicts]
     lab_budget_rows = results.get("lab_budget", {}).get("budget", earlier.get("lab_budget"))
-    all_exps = [load_experiment(n, quick=quick) for n in all_names]
+    # the paper's experiments run earlier into this folder are read again; one of one's own run
+    # earlier (it has no claims) keeps its table and its name in the summary, not a report section
+    this = {e.name: e for e in exps}
+    all_exps = [this[n] if n in this else load_experiment(n, quick=quick) for n in all_names
+                if n in this or n in experiment_names()]
     made_by = ", ".join(f"{k} {v}" for k, v in versions().items())
     report = claims_mod.report_markdown(verdicts, all_exps, timings, physics, model, quick)
     compared = None
@@ -447,6 +463,9 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
                     "differs": [r["id"] for r in rows if r["differs"]], "claims": rows}
     if lab_budget_rows:
         report += "\n" + lab_budget.markdown(lab_budget_rows)
+    for exp in exps:
+        if exp.name not in experiment_names() and "points" in results.get(exp.name, {}):
+            report += "\n" + tables.sweep_markdown(exp, results[exp.name]["points"])
     # Parsed back before it is written: a field that does not fit its schema fails here, not in the
     # next --resume or --against that reads it.
     record = records.from_json(SummaryRecord, records.to_json(SummaryRecord(
@@ -505,10 +524,10 @@ def replay(names: Sequence[str] | None = None, *, out: str = "results", physics:
 
 
 def experiment(name: str, *, out: str = "results", **options: Any) -> dict:
-    """One experiment of the paper (``mjflap experiment NAME``): ``replay([name], out=out, **options)``,
-    after checking that ``name`` is one (``experiments.experiment_names()``)."""
-    if name not in experiment_names():
-        raise InputError(f"experiment {shown(name)} is unknown; choose one of {', '.join(experiment_names())}")
+    """One experiment (``mjflap experiment NAME``): ``replay([name], out=out, **options)``, after
+    checking that ``name`` is one of the paper's (``experiments.experiment_names()``) or the path of
+    an experiment file of one's own (``experiments.load_experiment``)."""
+    check_experiment_name(name)
     return replay([name], out=out, **options)
 
 

@@ -29,7 +29,9 @@ class TablePoint:
     """One flight of a table: its point file's kinematics and metrics, without the beats."""
     id: str = records.quantity("", "the point's id in its sweep")
     params: dict = records.quantity("", "the task's kinematic parameters as the experiment file gave them")
-    kinematics: KinematicsRecord = records.quantity("", "the Eqs. 17-18 kinematics flown")
+    kinematics: KinematicsRecord | None = records.quantity("", "the Eqs. 17-18 kinematics flown; null for a "
+                                                               "table's flight")
+    table: dict | None = records.quantity("", "the measured beat flown (KinematicTable.describe()), or null")
     physics: str = records.quantity("", "the air")
     model_name: str = records.quantity("", "the analysis model")
     f: float = records.quantity("Hz", "flapping frequency")
@@ -122,11 +124,38 @@ def table_csv(points: list) -> str:
 
     def num(v):
         return "nan" if v is None else repr(float(v))
+
+    def param(v):          # a number, or a kinematics table's name (quoted where CSV needs it)
+        if isinstance(v, str):
+            return '"' + v.replace('"', '""') + '"' if any(ch in v for ch in ',"\n') else v
+        return num(v)
     for p in points:
-        row = [p["id"], *[num(p["params"].get(k)) for k in keys], num(p["f"]), num(p["Re"]), num(p["K"]),
+        row = [p["id"], *[param(p["params"].get(k)) for k in keys], num(p["f"]), num(p["Re"]), num(p["K"]),
                *[num(p["measured"][k]) for k in METRIC_KEYS], *[num(p["model"][k]) for k in METRIC_KEYS]]
         lines.append(",".join(row))
     return "\n".join(lines) + "\n"
+
+
+REPORT_METRICS = ("CL", "CD", "L_over_D", "P_total")
+"""The metrics a sweep's report section lists, measured beside the model."""
+
+
+def sweep_markdown(exp, points: list) -> str:
+    """report.md's section of a sweep of one's own (no claims): every point's frequency, Reynolds
+    number and measured vs model metrics (``REPORT_METRICS``; the rest are in NAME.csv)."""
+    from mjflap.lab.analysis import METRICS
+    units = {m.name: m.unit for m in METRICS}
+
+    def cell(v):
+        return "n/a" if v is None else f"{v:.4g}"
+    head = " | ".join(f"{k} ({units[k]}) measured / model" if units[k] not in ("", "-") else f"{k} measured / model"
+                      for k in REPORT_METRICS)
+    lines = [f"## {exp.title} (your sweep: `{exp.path}`)", "", *([exp.description, ""] if exp.description else []),
+             f"| point | f (Hz) | Re | {head} |", "| --- | --- | --- |" + " --- |" * len(REPORT_METRICS)]
+    for p in points:
+        lines.append(f"| {p['id']} | {p['f']:.4g} | {p['Re']:.0f} | "
+                     + " | ".join(f"{cell(p['measured'][k])} / {cell(p['model'][k])}" for k in REPORT_METRICS) + " |")
+    return "\n".join([*lines, "", f"Every metric of every point: `{exp.name}.csv` and `{exp.name}.json`.", ""])
 
 
 def read_table(path: str, name: str) -> dict:
