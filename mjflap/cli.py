@@ -589,8 +589,8 @@ def _run_replay(a, names):
     summary = replay(names, out=a.out, physics=a.physics, model=a.model, workers=a.workers, resume=a.resume,
                      quick=a.quick, progress=_sweep_progress(), rerun=a.rerun, lab_config=_lab_config(a),
                      engine=engine, notice=_notice, against=a.against)
-    if a.json:
-        print(json.dumps(summary, indent=2, allow_nan=True))
+    if a.json:                    # exactly summary.json (replay() adds its wall time to what it returns)
+        print(json.dumps({k: v for k, v in summary.items() if k != "wall_s"}, indent=2, allow_nan=False))
         return
     counts = {}
     for c in summary["claims"]:
@@ -820,6 +820,11 @@ def main(argv=None) -> int:
     except _Terminated:
         print("mjflap: terminated", file=sys.stderr)
         return 143
+    except BrokenPipeError:
+        # the reader went away (`mjflap schema run | head`): what was asked for is done; Python must
+        # not then fail flushing stdout at exit
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     finally:
         mujoco.set_mju_user_warning(previous)
         if main_thread:

@@ -87,6 +87,17 @@ def dumps(record: Any, indent: int | None = 2) -> str:
     return json.dumps(to_json(record), indent=indent, allow_nan=False) + "\n"
 
 
+def other_version(doc: Any) -> str | None:
+    """None when the JSON object ``doc`` is of this schema version; else what to say of it
+    ("has schema_version 2, made by another mjflap (this one reads 1)", or that it has none)."""
+    if not isinstance(doc, dict) or doc.get("schema_version") == SCHEMA_VERSION:
+        return None
+    if "schema_version" not in doc:
+        return f"has no schema_version, made by an mjflap older than typed records (this one reads {SCHEMA_VERSION})"
+    return (f"has schema_version {_short(doc['schema_version'])}, made by another mjflap (this one reads "
+            f"{SCHEMA_VERSION})")
+
+
 # ---------------------------------------------------------------- from JSON
 def _hints(cls) -> dict:
     return typing.get_type_hints(cls)
@@ -122,6 +133,9 @@ def _parse(tp, value, where: str, nullable: bool = False):
             _fail(where, f"{_short(value)} is not a finite number")
         return float(value)
     if tp is int:
+        # JSON Schema counts 2.0 as an integer; so does the reader
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
         if isinstance(value, bool) or not isinstance(value, int):
             _fail(where, f"{_short(value)} is not an integer")
         return value
@@ -157,6 +171,9 @@ def from_json(cls, data: Any, where: str | None = None):
         _fail(where, f"{_short(data)} is not an object")
     data = dict(data)
     if issubclass(cls, Record):
+        if "schema_version" not in data:
+            _fail(where, f"no schema_version: not a {cls.SCHEMA} file, or one of an mjflap older than typed "
+                         "records (make it again with this one)")
         version = data.pop("schema_version", None)
         if version != SCHEMA_VERSION:
             _fail(where, f"schema_version {_short(version)} of {cls.SCHEMA}; this mjflap reads version "
@@ -240,7 +257,8 @@ def _object_schema(cls, defs: dict) -> dict:
         if text:
             s["description"] = text
         props[f.name] = s
-        required.append(f.name)
+        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            required.append(f.name)       # a field with a default may be absent (an older file of this version)
     doc = (cls.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
     out = {"type": "object", "properties": props, "required": required, "additionalProperties": False}
     if doc:
@@ -249,8 +267,8 @@ def _object_schema(cls, defs: dict) -> dict:
 
 
 def schema(cls) -> dict:
-    """The JSON Schema (draft 2020-12) of the record ``cls``: every field required, no other field
-    allowed, units and meanings in the descriptions."""
+    """The JSON Schema (draft 2020-12) of the record ``cls``: every field without a default required,
+    no other field allowed, units and meanings in the descriptions."""
     defs: dict = {}
     body = _object_schema(cls, defs)
     out = {"$schema": JSON_SCHEMA_DIALECT, "$id": f"mjflap:{cls.SCHEMA}/v{SCHEMA_VERSION}",

@@ -17,9 +17,11 @@ RECORDS = {
     "replay-thorax": ("mjflap.paper.replay", "ReplayThoraxRecord"),
     "summary": ("mjflap.paper.replay", "SummaryRecord"),
     "table": ("mjflap.paper.tables", "TableRecord"),
+    "optimum": ("mjflap.paper.replay", "OptimaRecord"),
     "point": ("mjflap.paper.points", "PointRecord"),
     "design": ("mjflap.paper.design", "DesignRecord"),
     "evaluation": ("mjflap.paper.design", "EvaluationRecord"),
+    "search": ("mjflap.paper.design", "SearchRecord"),
     "revolve": ("mjflap.lab.revolve", "RevolveRecord"),
     "compare": ("mjflap.paper.compare", "CompareRecord"),
 }

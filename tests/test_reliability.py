@@ -1047,7 +1047,7 @@ def test_a_table_of_other_settings_is_never_analysed(tmp_path):
     with pytest.raises(InputError, match="physics 'whitney-wood'"):
         replay(["power"], out=str(out), quick=True, workers=1)
     # a table that is not one mjflap wrote (of an older layout, hand-made) is refused as such
-    for doc, said in (({"points": [{"id": "p0"}], "versions": versions()}, "schema_version None"),
+    for doc, said in (({"points": [{"id": "p0"}], "versions": versions()}, "has no schema_version"),
                       ({**json.loads(table), "points": [{"id": "p0"}]}, "corrupted")):
         (out / "exp2.json").write_text(json.dumps(doc))
         with pytest.raises(InputError, match=said) as e:

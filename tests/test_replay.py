@@ -185,6 +185,35 @@ def test_a_whole_replays_tables_and_summary_validate_against_their_schemas(quick
     for doc in tables.values():
         validate("table", doc)
     assert tables["exp4"]["exp4"] and tables["calibration"]["calibration"] and tables["lab_budget"]["budget"]
+    validate("optimum", json.loads((out / "points" / "exp4" / "optimum.json").read_text()))
+    validate("replay-thorax", json.loads((out / "points" / "thorax" / "result.json").read_text()))
+
+
+@pytest.mark.slow
+def test_a_thorax_result_or_optimum_that_is_not_its_record_is_computed_again(quick_replay, tmp_path, capsys):
+    """--resume reuses points/thorax/result.json and points/exp4/optimum.json only when each is the
+    record this mjflap writes: one edited (a field dropped, of another type, an unknown one) is
+    computed again, and the outputs made from it validate (it was reused, or a traceback after
+    thorax.json was rewritten)."""
+    import shutil
+
+    from test_schemas import validate
+
+    from mjflap.cli import main
+    out, _ = quick_replay
+    for name, damage in (("thorax", lambda d: d.pop("harmonics")), ("thorax", lambda d: d.update(steady="x")),
+                         ("exp4", lambda d: d["optima"][0].pop("Theta_f_deg")),
+                         ("exp4", lambda d: d["optima"][0].update(extra=1))):
+        copy = tmp_path / f"{name}-{len(list(tmp_path.iterdir()))}"
+        shutil.copytree(out, copy)
+        path = copy / "points" / name / ("result.json" if name == "thorax" else "optimum.json")
+        doc = json.loads(path.read_text())
+        damage(doc)
+        path.write_text(json.dumps(doc))
+        assert main(["experiment", name, "--quick", "--resume", "--workers", "1", "--out", str(copy)]) == 0
+        validate("replay-thorax" if name == "thorax" else "optimum", json.loads(path.read_text()))
+        validate("summary", json.loads((copy / "summary.json").read_text()))
+    capsys.readouterr()
 
 
 @pytest.mark.slow

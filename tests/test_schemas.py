@@ -16,9 +16,10 @@ from mjflap.schemas import json_schema, record_type, schema_names
 
 DESIGN_FIX = [f"--fix={k}" for k in ("kf1=0.016", "kf2=0.016", "kr1=1e-4", "kr2=1e-4", "kr3=0.15", "mu_r=1e-5",
                                      "theta_e=30", "omega_e=57", "jyz=8.82e-7")]
-FILES = ["run", "thorax", "replay-thorax", "summary", "table", "design", "evaluation"]
+FILES = ["run", "thorax", "replay-thorax", "summary", "table", "design", "evaluation", "search"]
 """The outputs the ``outputs`` fixture makes; evaluate and point are validated by their own tests below."""
-ELSEWHERE = {"compare": "tests/test_compare.py", "revolve": "tests/test_vortex_lattice.py"}
+ELSEWHERE = {"compare": "tests/test_compare.py", "revolve": "tests/test_vortex_lattice.py",
+             "optimum": "tests/test_replay.py"}
 """Besides: every table and the summary of a whole quick replay, in tests/test_replay.py."""
 """Outputs that take their own flights, validated where those flights already are (``validate``)."""
 
@@ -56,6 +57,7 @@ def outputs(tmp_path_factory):
     evaluations = sorted((base / "design" / "evaluations").glob("g*.json"))
     assert len(evaluations) == 2           # --budget counts evaluations
     docs["evaluation"] = json.loads(evaluations[0].read_text())
+    docs["search"] = json.loads((base / "design" / "search.json").read_text())
     return base, docs
 
 
@@ -129,3 +131,23 @@ def test_mjflap_schema_lists_and_prints_every_schema(capsys):
     assert main(["schema", "nope"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nope" in err[0] and "run" in err[0]
+
+
+def test_printed_summaries_and_tampered_search_settings(outputs, tmp_path, capsys):
+    """`experiment --json` prints exactly summary.json (a valid summary); a design folder whose
+    search.json is not the record this mjflap writes is refused in one line on --resume."""
+    import shutil
+    base, docs = outputs
+    capsys.readouterr()
+    assert main(["experiment", "exp1", "--quick", "--resume", "--workers", "1", "--out", str(base / "replay"),
+                 "--json"]) == 0
+    validate("summary", json.loads(capsys.readouterr().out))
+    for bad in ("x", None, 2.5):
+        copy = tmp_path / f"design-{bad}"
+        shutil.copytree(base / "design", copy)
+        search = json.loads((copy / "search.json").read_text())
+        (copy / "search.json").write_text(json.dumps({**search, "budget": bad}))
+        assert main(["design", "--budget", "2", "--popsize", "2", "--workers", "1", "--max-cycles", "60",
+                     *DESIGN_FIX, "--min-fv", "none", "--resume", "--out", str(copy)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "search.json" in err[0] and "budget" in err[0], err

@@ -96,6 +96,9 @@ The flapper adds its measurement chain's ~1 % to this, within the 2 % its check 
 INFEASIBLE_BASE = 1e12
 """Fitness of an infeasible candidate: this plus its violation (worse than any feasible one)."""
 OBJECTIVES = ("cost", "fv-over-d", "power-per-lift")
+OBJECTIVE_UNITS = {"cost": "N^-2", "fv-over-d": "-", "power-per-lift": "W/N"}
+"""The unit of each objective (``_cost``): Eq. 22 with w1 = 1 N^2, -F_v/D, drive power / F_v."""
+_OBJECTIVE_UNITS_SAID = ", ".join(f"{k}: {v}" for k, v in OBJECTIVE_UNITS.items())
 MARKER = "design.json"
 SEARCH_FILE = "search.json"
 EVALUATIONS = "evaluations"
@@ -247,22 +250,24 @@ class EvaluationRecord(records.Record):
     feasible: bool = records.quantity("", "every constraint met")
     reason: str = records.quantity("", "why it is infeasible ('' when feasible)")
     violation: float = records.quantity("-", "summed dimensionless excess over the constraints (0 when feasible)")
-    objective: float | None = records.quantity("", "the objective (search.json's objective, in its unit) of a "
-                                                   "feasible candidate, else null")
-    fitness: float = records.quantity("", "what CMA-ES ranks: objective plus verify penalty, or "
-                                          f"{INFEASIBLE_BASE:g} + violation when infeasible")
+    objective: float | None = records.quantity(f"the objective's ({_OBJECTIVE_UNITS_SAID})",
+                                               "the objective (search.json's) of a feasible candidate, else null")
+    fitness: float = records.quantity(f"the objective's ({_OBJECTIVE_UNITS_SAID})",
+                                      "what CMA-ES ranks: objective plus verify penalty, or "
+                                      f"{INFEASIBLE_BASE:g} + violation when infeasible")
     Theta_f_deg: float | None = records.quantity("deg", "steady stroke amplitude, or null")
     rotation: CandidateRotation | None = records.quantity("", "the passive rotation, or null without a flip")
     cycles_run: int | None = records.quantity("", "cycles flown to steady state, or null")
     drive_W: float | None = records.quantity("W", "mean drive power, or null")
     Re: float | None = records.quantity("-", "Reynolds number of the steady beat, or null", default=None)
-    objective_raw: float | None = records.quantity("", "the objective whether feasible or not, or null",
-                                                   default=None)
+    objective_raw: float | None = records.quantity(f"the objective's ({_OBJECTIVE_UNITS_SAID})",
+                                                   "the objective whether feasible or not, or null", default=None)
     carry_over_error: float | None = records.quantity(
         "-", "model F_v/D on the fitted Eqs. 17-18 kinematics / the thorax's - 1, or null", default=None)
     verifiable: bool | None = records.quantity("", "|carry_over_error| within the tolerance, or null",
                                                default=None)
-    verify_penalty: float | None = records.quantity("", "the carry-over penalty added to the fitness, or null",
+    verify_penalty: float | None = records.quantity(f"the objective's ({_OBJECTIVE_UNITS_SAID})",
+                                                    "the carry-over penalty added to the fitness, or null",
                                                     default=None)
     wall_s: float = records.quantity("s", "wall time of the evaluation", default=0.0)
     versions: dict[str, str] = records.quantity("", "the code that evaluated it", default_factory=dict)
@@ -532,7 +537,7 @@ class DesignResult:
         settings = {k: v for k, v in self.config.items() if k != "flapper_lab"}
         write_dir(directory, marker=MARKER, files={
             **{f"{EVALUATIONS}/{e['id']}.json": json.dumps(e) + "\n" for e in self.evaluations},
-            SEARCH_FILE: json.dumps({**settings, "versions": versions()}, indent=2) + "\n",
+            SEARCH_FILE: _search_text(settings),
             "history.csv": self.history_csv(),
             "design.png": design_figure(self),
             MARKER: records.dumps(self.record())})
@@ -675,6 +680,45 @@ def _generation_progress(progress, g, G, pop, best_text):
     return lambda done, total, text: progress(g, G, done, pop, best_text())
 
 
+@dataclass(frozen=True)
+class SearchBound:
+    """One searched parameter's box (SEARCH_SPACE), in its ThoraxParams unit."""
+    lo: float = records.quantity("", "lower bound, in the parameter's unit")
+    hi: float = records.quantity("", "upper bound, in the parameter's unit")
+    log: bool = records.quantity("", "searched on a log scale")
+
+
+@dataclass(frozen=True)
+class SearchRecord(records.Record):
+    """search.json: a design search's settings, which --resume holds a continued search to."""
+    SCHEMA: ClassVar[str] = "search"
+    TITLE: ClassVar[str] = "search.json: the settings of a thorax design search (mjflap design --out)"
+    budget: int = records.quantity("", "candidates to evaluate")
+    popsize: int = records.quantity("", "candidates per generation")
+    seed: int = records.quantity("", "CMA-ES seed")
+    physics: str = records.quantity("", "the air")
+    beta_deg: float = records.quantity("deg", "stroke-plane inclination")
+    objective: str = records.quantity("", "the objective minimised (" + ", ".join(OBJECTIVES) + ")")
+    min_fv: float | None = records.quantity("N", "the least mean vertical force of a feasible candidate, or null")
+    carry_over: float | None = records.quantity("-", "the carry-over tolerance of a verifiable design, or null")
+    fixed: dict[str, float] = records.quantity("", "parameters held fixed, in their ThoraxParams units")
+    searched: list[str] = records.quantity("", "the parameters searched")
+    verify_weight: float | None = records.quantity("-", "weight of the carry-over penalty, or null")
+    elitist: bool = records.quantity("", "CMA-ES keeps its best")
+    sigma0: float = records.quantity("-", "CMA-ES's initial step in the scaled space")
+    max_cycles: int = records.quantity("", "cycle limit of a candidate's flight to steady state")
+    base: ThoraxParams = records.quantity("", "the parameters the search starts from")
+    cma: str = records.quantity("", "the cma package's version")
+    bounds: dict[str, SearchBound] = records.quantity("", "each searched parameter's box")
+    versions: dict[str, str] = records.quantity("", "the code of the search")
+
+
+def _search_text(config: dict) -> str:
+    """search.json's text for the settings ``config``, checked against ``SearchRecord``."""
+    return records.dumps(records.from_json(SearchRecord, {"schema_version": records.SCHEMA_VERSION, **config,
+                                                          "versions": versions()}))
+
+
 def _stored_search(directory: str, resume: bool) -> dict | None:
     """The settings of the search stored in ``directory`` (None when it holds none). InputError
     (one line) if it holds one and ``resume`` is off, if its settings file is unreadable, or if
@@ -692,6 +736,11 @@ def _stored_search(directory: str, resume: bool) -> dict | None:
     if not isinstance(stored, dict):
         raise InputError(f"{path!r} is not a design search's settings file; use another --out")
     check_same_mjflap(stored, path)
+    try:
+        records.from_json(SearchRecord, stored)
+    except InputError as e:
+        raise InputError(f"{path!r} is not a design search's settings file this mjflap wrote ({e}); use another "
+                         "--out") from None
     return stored
 
 
@@ -710,7 +759,7 @@ def _check_same_search(stored: dict, config: dict, directory: str, skip=()) -> N
     """InputError (one line) unless the stored search has these settings. The budget may grow on
     resume (the generations before it are the same search), never shrink: a resume continues a
     search and never drops evaluations it holds."""
-    ignore = {"budget", "versions", *skip}
+    ignore = {"budget", "versions", "schema_version", *skip}
     diff = sorted(k for k in {*config, *stored} if k not in ignore and stored.get(k) != config.get(k))
     if diff:
         raise InputError(f"{directory!r} holds a search with other settings ({', '.join(diff)}); resume with the "
@@ -893,11 +942,11 @@ def _search(*, budget: int = 200, popsize: int | None = None, seed: int = 1, wor
     if stored is not None:
         _check_same_search(stored, config, directory)
         if config["budget"] > stored.get("budget", 0):      # a longer search from here on
-            write_text(search_path, json.dumps({**config, "versions": versions()}, indent=2) + "\n")
+            write_text(search_path, _search_text(config))
     else:
         if not own_tmp:
             claim_dir(directory, MARKER)   # marks the folder as mjflap's design folder
-        write_text(search_path, json.dumps({**config, "versions": versions()}, indent=2) + "\n")
+        write_text(search_path, _search_text(config))
 
     rng = np.random.default_rng(seed)
     opts = {"bounds": [0.0, 1.0], "popsize": popsize, "seed": seed, "CMA_elitist": elitist, "verbose": -9,

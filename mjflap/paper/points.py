@@ -129,8 +129,8 @@ class PointRecord(records.Record):
     versions: dict[str, str] = records.quantity("", "the code the point was flown with")
     input_hash: str = records.quantity("", "SHA-256 of the task (what --resume checks)")
     inertial: InertialPower = records.quantity("", "the rotation's inertial power")
-    beat_coarse: dict = records.quantity("N", f"the averaged beat at {COARSE_BEAT_SAMPLES} samples: t_over_T, "
-                                              "measured and model F_x, L, D")
+    beat_coarse: dict = records.quantity("", f"the averaged beat at {COARSE_BEAT_SAMPLES} samples: t_over_T "
+                                             "(fraction of T), measured and model F_x, L, D (N)")
     beat: dict | None = records.quantity("", "the whole averaged beat (N, N m, rad, rad/s) where the sweep keeps it, "
                                              "else null", default=None)
 

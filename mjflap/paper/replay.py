@@ -39,7 +39,7 @@ from mjflap.paper.experiments import (
     experiment_names,
     load_experiment,
 )
-from mjflap.paper.optimise import W2_OVER_W1, optimise_all
+from mjflap.paper.optimise import W2_OVER_W1, OptimumRecord, optimise_all
 from mjflap.paper.points import check_point, check_point_lab, fly_point, is_point, lab_record, lab_task
 from mjflap.paper.preflight import check_points
 from mjflap.paper.tables import table_on_disk
@@ -69,8 +69,8 @@ class ReplayThoraxRecord(ThoraxRecord):
     """The replay's thorax.json: the thorax's steady beat with the beat itself, for Fig. 4."""
     SCHEMA: ClassVar[str] = "replay-thorax"
     TITLE: ClassVar[str] = "a replay's thorax.json: the thorax's steady beat and its samples (Fig. 4)"
-    steady: dict[str, list[float]] = records.quantity("deg", "every 4th step of the steady beat: t_over_T (fraction "
-                                                             "of T), theta_f_deg, theta_r_deg, theta_e_deg")
+    steady: dict[str, list[float]] = records.quantity("", "every 4th step of the steady beat: t_over_T (fraction of "
+                                                          "T), theta_f_deg, theta_r_deg, theta_e_deg (deg)")
     input_hash: str = records.quantity("", "SHA-256 of what the result depends on besides the code")
 
 
@@ -94,15 +94,36 @@ class SummaryRecord(records.Record):
                                             default=None)
 
 
+@dataclass(frozen=True)
+class OptimaRecord(records.Record):
+    """points/exp4/optimum.json: Exp. 4's optimisation (the model's alone), what --resume reuses."""
+    SCHEMA: ClassVar[str] = "optimum"
+    TITLE: ClassVar[str] = "points/exp4/optimum.json: Exp. 4's SQP optima (model only) of mjflap replay / experiment"
+    betas_deg: list[float] = records.quantity("deg", "the stroke-plane inclinations optimised")
+    model: str = records.quantity("", "the analysis model optimised")
+    optima: list[OptimumRecord] = records.quantity("", "the optimum per beta")
+    versions: dict[str, str] = records.quantity("", "the code that optimised")
+    input_hash: str = records.quantity("", "SHA-256 of the setup (what --resume checks)")
+
+
+def _parses(cls, doc) -> bool:
+    try:
+        records.from_json(cls, doc)
+    except InputError:
+        return False
+    return True
+
+
 def run_thorax(exp: Experiment, out: str, resume: bool, **_) -> dict:
     path = os.path.join(out, "points", "thorax", "result.json")
     if resume and os.path.isfile(path):
         saved = _json_or_none(path)
         if isinstance(saved, dict) and "steady" in saved:
             check_same_mjflap(saved, path)   # results of other code are refused (preflight did so up front)
-            if saved.get("input_hash") == input_hash(_thorax_setup()):
+            if saved.get("input_hash") == input_hash(_thorax_setup()) and _parses(ReplayThoraxRecord, saved):
                 return saved
-        # else unreadable (a corrupted file) or of other inputs: computed again
+        # else unreadable, not the record this mjflap writes (edited, damaged) or of other inputs:
+        # computed again
     from mjflap.thorax.steady_state import simulate_thorax
     r = simulate_thorax()
     n = r.steady.t.size
@@ -162,13 +183,16 @@ def _optimum_tasks(exp: Experiment, opt: list, physics: str, model: str, lab_con
 
 def _reusable_optimum(path: str, setup: dict):
     """optimum.json's "optima" when ``--resume`` may reuse them (same mjflap, same setup); None when
-    the file is absent, corrupted (optimised again) or of another setup. InputError when it was
+    the file is absent, corrupted or not the record this mjflap writes (optimised again) or of
+    another setup. InputError when it was
     made by another mjflap (results of different code are never mixed)."""
     saved = _json_or_none(path) if os.path.isfile(path) else None
     if not (isinstance(saved, dict) and isinstance(saved.get("optima"), list)):
         return None
     check_same_mjflap(saved, path)
-    return saved["optima"] if saved.get("input_hash") == input_hash(setup) else None
+    if saved.get("input_hash") != input_hash(setup) or not _parses(OptimaRecord, saved):
+        return None
+    return saved["optima"]
 
 
 def planned_tasks(exp: Experiment, out: str, *, physics: str, model: str, resume: bool, lab_config=None):
@@ -256,10 +280,9 @@ def _summary_on_disk(out: str, names=()):
                              "from the finished points (nothing is flown again), or use another --out")
         return None
     summary = _json_or_none(path)
-    if isinstance(summary, dict) and summary.get("schema_version") != records.SCHEMA_VERSION:
-        raise InputError(f"{path!r} has schema_version {summary.get('schema_version')!r}, made by another mjflap "
-                         f"(this one reads {records.SCHEMA_VERSION}): finish that replay with the mjflap that "
-                         "made it, or use another --out")
+    said = records.other_version(summary)
+    if said:
+        raise InputError(f"{path!r} {said}: finish that replay with the mjflap that made it, or use another --out")
     try:
         records.from_json(SummaryRecord, summary)
     except InputError:
@@ -299,9 +322,10 @@ def run_optimisation(exp: Experiment, out: str, physics: str, model: str, worker
     if opt is None:
         optima = optimise_all(setup["betas_deg"], model=model, re=exp.re, delta_t=setup["delta_t"],
                               w2_over_w1=setup["w2_over_w1"], progress=progress)
-        opt = [records.to_json(o.record()) for o in optima]
-        write_text(path, json.dumps({"betas_deg": setup["betas_deg"], "model": model, "optima": opt,
-                                     "versions": versions(), "input_hash": input_hash(setup)}) + "\n")
+        record = OptimaRecord(betas_deg=setup["betas_deg"], model=model, optima=[o.record() for o in optima],
+                              versions=versions(), input_hash=input_hash(setup))
+        write_text(path, records.dumps(record))
+        opt = records.to_json(record)["optima"]
     opt_wall = time.perf_counter() - t0
     tasks = _optimum_tasks(exp, opt, physics, model, lab_config)
     res = _fly(exp, tasks, out, workers, resume, progress, engine)
@@ -398,12 +422,15 @@ def read_against(folder: str) -> dict:
     InputError (one line) when it holds none."""
     path = os.path.join(folder, MARKER)
     doc = _json_or_none(path) if os.path.isfile(path) else None
+    if os.path.isfile(path) and doc is None:
+        raise InputError(f"--against {path!r} cannot be read as JSON (truncated or damaged); give the --out folder of "
+                         "a finished replay")
     if not isinstance(doc, dict) or not isinstance(doc.get("claims"), list):
         raise InputError(f"--against {folder!r} holds no replay summary ({MARKER} with claims); give the --out "
                          "folder of a finished replay")
-    if doc.get("schema_version") != records.SCHEMA_VERSION:
-        raise InputError(f"--against {path!r} has schema_version {doc.get('schema_version')!r}, made by another "
-                         f"mjflap (this one reads {records.SCHEMA_VERSION}): replay it again with this one")
+    said = records.other_version(doc)
+    if said:
+        raise InputError(f"--against {path!r} {said}: replay it again with this one")
     try:
         s = records.from_json(SummaryRecord, doc)
     except InputError as e:

@@ -167,10 +167,9 @@ def read_table(path: str, name: str) -> dict:
             doc = json.load(fh)
     except (OSError, ValueError, RecursionError):
         doc = None
-    if isinstance(doc, dict) and doc.get("schema_version") != records.SCHEMA_VERSION:
-        raise InputError(f"experiment table {path!r} has schema_version {doc.get('schema_version')!r}, made by another "
-                         f"mjflap (this one reads {records.SCHEMA_VERSION}): run `mjflap experiment {name}` into "
-                         "another --out")
+    said = records.other_version(doc)
+    if said:
+        raise InputError(f"experiment table {path!r} {said}: run `mjflap experiment {name}` into another --out")
     try:
         records.from_json(TableRecord, doc)
     except InputError:

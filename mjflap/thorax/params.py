@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, fields, replace
 
 from mjflap.errors import InputError, require_finite, require_range
+from mjflap.records import quantity
 
 THORAX_SPAN = 0.18
 """m, span of the thorax wing's aerodynamic planform: the flapper's planform (cbar / R = 0.2419,
@@ -43,23 +44,24 @@ class ThoraxParams:
             wall and leaves only the K_r3 deadband spring.
         steps_per_cycle: physics steps per excitation period.
     """
-    jx: float = 1.12e-5
-    jy: float = 2.24e-7
-    jz: float = 1.1e-5
-    jyz: float = 8.82e-7
-    kf1: float = 0.016
-    kf2: float = 0.016
-    kr1: float = 1e-4
-    kr2: float = 1e-4
-    kr3: float = 0.15
-    mu_r: float = 1e-5
-    theta_e_deg: float = 30.0
-    omega_e: float = 57.0
-    theta_r_star_deg: float = 60.0
-    beta_deg: float = 0.0
-    span: float = THORAX_SPAN
-    clamp_timeconst: float = 1e-3
-    steps_per_cycle: int = 4000
+    jx: float = quantity("kg m^2", "Eq. 12's wing inertia about B, J_x", default=1.12e-5)
+    jy: float = quantity("kg m^2", "Eq. 12's wing inertia about B, J_y", default=2.24e-7)
+    jz: float = quantity("kg m^2", "Eq. 12's wing inertia about B, J_z", default=1.1e-5)
+    jyz: float = quantity("kg m^2", "Eq. 12's product of inertia, J_yz", default=8.82e-7)
+    kf1: float = quantity("N m/rad", "linear flapping-spring stiffness (Eq. 13)", default=0.016)
+    kf2: float = quantity("N m/rad^3", "cubic flapping-spring stiffness (Eq. 13)", default=0.016)
+    kr1: float = quantity("N m/rad", "linear rotational-spring stiffness (Eq. 14)", default=1e-4)
+    kr2: float = quantity("N m/rad^3", "cubic rotational-spring stiffness (Eq. 14)", default=1e-4)
+    kr3: float = quantity("N m/rad", "clamp stiffness past theta_r^* (Eq. 14)", default=0.15)
+    mu_r: float = quantity("N m s/rad", "viscous rotational damping (Eq. 15)", default=1e-5)
+    theta_e_deg: float = quantity("deg", "excitation amplitude Theta_e", default=30.0)
+    omega_e: float = quantity("rad/s", "excitation frequency (the flapping frequency is omega_e / 2 pi)",
+                              default=57.0)
+    theta_r_star_deg: float = quantity("deg", "clamp angle theta_r^* (alpha^* = 90 - theta_r^*)", default=60.0)
+    beta_deg: float = quantity("deg", "stroke-plane inclination", default=0.0)
+    span: float = quantity("m", "span of the aerodynamic planform", default=THORAX_SPAN)
+    clamp_timeconst: float = quantity("s", "time constant of the clamp wall; 0: no wall", default=1e-3)
+    steps_per_cycle: int = quantity("", "physics steps per excitation period", default=4000)
 
     def __post_init__(self):
         steps = self.steps_per_cycle
@@ -78,7 +80,7 @@ class ThoraxParams:
             raise InputError(f"jx = {self.jx!r} kg m^2 must not exceed jy + jz = {self.jy + self.jz:g} kg m^2 "
                              "(a physical rigid body; a thin wing has jx ~ jy + jz)")
         for name in ("kf1", "kf2", "kr1", "kr2", "kr3"):
-            require_range(name, getattr(self, name), 0.0, 1e3, "N m/rad")
+            require_range(name, getattr(self, name), 0.0, 1e3, PARAMETER_UNITS[name])
         if self.kf1 + self.kf2 <= 0:
             raise InputError("kf1 = kf2 = 0: the flapping spring must connect the drive to the wing (kf1 + kf2 > 0)")
         require_range("mu_r", self.mu_r, 0.0, 1.0, "N m s/rad")
@@ -122,10 +124,8 @@ class ThoraxParams:
         return replace(self, **changes)
 
 
-PARAMETER_UNITS = {"jx": "kg m^2", "jy": "kg m^2", "jz": "kg m^2", "jyz": "kg m^2", "kf1": "N m/rad",
-                   "kf2": "N m/rad^3", "kr1": "N m/rad", "kr2": "N m/rad^3", "kr3": "N m/rad",
-                   "mu_r": "N m s/rad", "theta_e_deg": "deg", "omega_e": "rad/s", "theta_r_star_deg": "deg",
-                   "beta_deg": "deg", "span": "m", "clamp_timeconst": "s", "steps_per_cycle": ""}
+PARAMETER_UNITS = {f.name: f.metadata["unit"] for f in fields(ThoraxParams)}
+"""{field: unit} of ThoraxParams (from its field metadata)."""
 
 
 def load_thorax_params(path: str, base: ThoraxParams | None = None) -> ThoraxParams:
