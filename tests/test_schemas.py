@@ -151,3 +151,14 @@ def test_printed_summaries_and_tampered_search_settings(outputs, tmp_path, capsy
                      *DESIGN_FIX, "--min-fv", "none", "--resume", "--out", str(copy)]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "search.json" in err[0] and "budget" in err[0], err
+
+
+def test_a_reader_that_goes_away_ends_the_command_quietly():
+    """`mjflap schema run | true`: the reader is gone before the schema is written; no BrokenPipeError
+    traceback, exit 0 (what was asked is done)."""
+    import subprocess
+    import sys
+    p = subprocess.run(f"set -o pipefail; {sys.executable} -m mjflap schema run | true", shell=True,
+                       executable="/bin/bash", capture_output=True,
+                       text=True, timeout=120)
+    assert p.returncode == 0 and "Traceback" not in p.stderr and "Error" not in p.stderr, p.stderr
