@@ -201,9 +201,9 @@ def test_a_thorax_result_or_optimum_that_is_not_its_record_is_computed_again(qui
 
     from mjflap.cli import main
     out, _ = quick_replay
-    for name, damage in (("thorax", lambda d: d.pop("harmonics")), ("thorax", lambda d: d.update(steady="x")),
-                         ("exp4", lambda d: d["optima"][0].pop("Theta_f_deg")),
-                         ("exp4", lambda d: d["optima"][0].update(extra=1))):
+    # one damage each (every other kind is refused by the same record parse: tests/test_schemas.py)
+    for name, damage in (("thorax", lambda d: d.pop("harmonics")),
+                         ("exp4", lambda d: d["optima"][0].pop("Theta_f_deg"))):
         copy = tmp_path / f"{name}-{len(list(tmp_path.iterdir()))}"
         shutil.copytree(out, copy)
         path = copy / "points" / name / ("result.json" if name == "thorax" else "optimum.json")
