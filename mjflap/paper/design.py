@@ -75,13 +75,15 @@ import numpy as np
 from mjflap import records
 from mjflap.engine.sweep import EngineConfig, check_engine, open_engine, run_points
 from mjflap.errors import InputError, SimulationError, require_range
+from mjflap.geometry.kinematics import KinematicsRecord
 from mjflap.geometry.wing import AIR_DENSITY
 from mjflap.lab.analysis import METRICS, CycleMetrics
 from mjflap.lab.sensor import MEASURABLE_DELTA_T_MAX
+from mjflap.lab.tare import LabRecord
 from mjflap.output.atomic import check_out_dir, claim_dir, write_dir, write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
 from mjflap.paper.optimise import OptimumRecord
-from mjflap.thorax.params import PARAMETER_UNITS, ThoraxParams
+from mjflap.thorax.params import ThoraxParams
 from mjflap.thorax.steady_state import NO_AERO, simulate_thorax
 
 W2_OVER_W1 = 3000.0
@@ -387,16 +389,96 @@ METRIC_UNITS = {**{m.name: m.unit for m in METRICS if m.name in ("Fv", "Fh", "D"
 
 
 @dataclass(frozen=True)
+class DesignMetrics:
+    """A candidate's steady beat as design.json reports it (null where the beat has none)."""
+    Fv: float | None = records.quantity("N", "mean vertical force")
+    Fh: float | None = records.quantity("N", "mean horizontal force")
+    D: float | None = records.quantity("N", "mean |drag|")
+    Fv_over_D: float | None = records.quantity("-", "Fv / D", nullable=True)
+    P_total: float | None = records.quantity("W", "mean aerodynamic power required")
+    Theta_f_deg: float | None = records.quantity("deg", "stroke amplitude")
+    alpha_d_deg: float | None = records.quantity("deg", "angle of attack on the downstroke")
+    alpha_u_deg: float | None = records.quantity("deg", "angle of attack on the upstroke")
+    phi_r_deg: float | None = records.quantity("deg", "Eq. 18's phase of the passive rotation")
+    flip_duration_T: float | None = records.quantity("T", "flip duration, fraction of the beat")
+    drive_W: float | None = records.quantity("W", "mean drive power")
+
+
+@dataclass(frozen=True)
+class ForceRatio:
+    """F_v and F_v/D of one flight."""
+    Fv: float = records.quantity("N", "mean vertical force")
+    Fv_over_D: float = records.quantity("-", "Fv / D", nullable=True)
+
+
+@dataclass(frozen=True)
+class FlapperCheck:
+    """A design's fitted Eqs. 17-18 kinematics flown on the flapper (``flapper_check``)."""
+    kinematics: KinematicsRecord = records.quantity("", "the fitted Eqs. 17-18 kinematics flown")
+    theta_r_fit_rms_deg: float = records.quantity("deg", "RMS of the fit's theta_r against the thorax's beat")
+    Re: float = records.quantity("-", "Reynolds number of the flight (the thorax's)")
+    f: float = records.quantity("Hz", "flapping frequency of the flight")
+    cycles: int = records.quantity("", "measured beats")
+    seed: int = records.quantity("", "the flight's noise seed")
+    lab: LabRecord = records.quantity("", "the lab's state")
+    lab_config: dict = records.quantity("", "the lab's RunConfig keywords")
+    measured: ForceRatio = records.quantity("", "from the simulated sensor (F_v on the flapper's larger wing)")
+    model: ForceRatio = records.quantity("", "the analysis model on the encoder kinematics")
+    thorax_Fv_over_D: float = records.quantity("-", "the thorax's own F_v/D")
+    error: float = records.quantity("-", "measured / thorax F_v/D - 1", nullable=True)
+    model_error: float = records.quantity("-", "model / thorax F_v/D - 1", nullable=True)
+    note: str = records.quantity("", "how to read the numbers")
+
+
+@dataclass(frozen=True)
+class DesignCandidate:
+    """One thorax of a search as design.json reports it: the best, the best unverified, or the baseline."""
+    params: ThoraxParams = records.quantity("", "the thorax's parameters")
+    metrics: DesignMetrics = records.quantity("", "its steady beat")
+    Re: float = records.quantity("-", "Reynolds number of the steady beat")
+    cycles: int = records.quantity("", "cycles flown to steady state")
+    id: str | None = records.quantity("", "gGGGG-KK of its evaluation; null for the baseline", default=None)
+    generation: int | None = records.quantity("", "its generation; null for the baseline", default=None)
+    objective: float | None = records.quantity("the objective's", "its objective (search.json's); null for the "
+                                               "baseline", default=None)
+    carry_over_error: float | None = records.quantity("-", "model F_v/D on the fitted kinematics / its own - 1, or "
+                                                      "null", default=None)
+    flapper_check: FlapperCheck | None = records.quantity("", "its own flapper check (best_unverified only)",
+                                                          default=None)
+    note: str | None = records.quantity("", "what the baseline is", default=None)
+
+
+@dataclass(frozen=True)
+class DesignVsOptimum:
+    """A design beside Exp. 4's optimum."""
+    design: float = records.quantity("deg", "the design's")
+    optimum: float = records.quantity("deg", "the optimum's")
+
+
+@dataclass(frozen=True)
+class GapToExp4:
+    """How far the best design is from Exp. 4's optimum (``DesignResult.gap_to_exp4``)."""
+    Fv_over_D: float = records.quantity("-", "best / optimum F_v/D - 1")
+    alpha_deg: DesignVsOptimum = records.quantity("deg", "mean angle of attack")
+    phi_r_deg: DesignVsOptimum = records.quantity("deg", "rotation phase")
+    best_of_all_Fv_over_D: float | None = records.quantity("-", "F_v/D of the best feasible candidate of all")
+    best_of_all_carry_over: float | None = records.quantity("-", "its carry-over error", nullable=True)
+    limit: str = records.quantity("", "which limit held, computed from these numbers")
+
+
+@dataclass(frozen=True)
 class DesignRecord(records.Record):
     """A finished design search of the thorax (``mjflap design``); candidates are objects of id,
     generation, params (ThoraxParams fields), metrics, objective and carry_over_error."""
     SCHEMA: ClassVar[str] = "design"
     TITLE: ClassVar[str] = "design.json: a thorax design search (mjflap design --out/--json)"
-    best: dict | None = records.quantity("", "the best feasible, verifiable candidate, or null")
-    best_unverified: dict | None = records.quantity("", "the best feasible candidate of all when it is not best")
-    baseline: dict = records.quantity("", "the base (Fig. 4) parameters at the same beta")
+    best: DesignCandidate | None = records.quantity("", "the best feasible, verifiable candidate, or null")
+    best_unverified: DesignCandidate | None = records.quantity("", "the best feasible candidate of all when it is "
+                                                                   "not best, or null")
+    baseline: DesignCandidate = records.quantity("", "the base (Fig. 4) parameters at the same beta")
     exp4_optimum: OptimumRecord | None = records.quantity("", "Exp. 4's SQP optimum in the same air, or null")
-    flapper_check: dict | None = records.quantity("", "the best design's fitted kinematics flown on the flapper")
+    flapper_check: FlapperCheck | None = records.quantity("", "the best design's fitted kinematics flown on the "
+                                                              "flapper, or null")
     evaluations: int = records.quantity("", "candidates evaluated")
     infeasible: int = records.quantity("", "of them infeasible")
     generations: int = records.quantity("", "CMA-ES generations")
@@ -405,9 +487,8 @@ class DesignRecord(records.Record):
     wall_s: float = records.quantity("s", "wall time of the call")
     config: dict = records.quantity("", "the search's settings")
     improvement_over_baseline: dict[str, float] | None = records.quantity("-", "best / baseline - 1 of Fv_over_D, Fv")
-    gap_to_exp4: dict | None = records.quantity("", "how far the best is from Exp. 4's optimum")
+    gap_to_exp4: GapToExp4 | None = records.quantity("", "how far the best is from Exp. 4's optimum, or null")
     versions: dict[str, str] = records.quantity("", "the code the search ran")
-    units: dict = records.quantity("", "units of the candidates' metrics and params")
 
 
 @dataclass(frozen=True)
@@ -455,13 +536,13 @@ class DesignResult:
     def record(self) -> DesignRecord:
         """design.json, the record of ``mjflap design --json`` (``mjflap schema design``; the
         per-evaluation list is in history.csv and evaluations/)."""
-        return DesignRecord(
+        # built from the search's dicts and parsed field by field: a layout that drifts fails here
+        return records.from_json(DesignRecord, records.to_json(DesignRecord(
             best=self.best, best_unverified=self.best_unverified, baseline=self.baseline,
             exp4_optimum=self.exp4_optimum, flapper_check=self.flapper_check, evaluations=len(self.evaluations),
             infeasible=self.infeasible, generations=self.generations, converged=self.converged, stop=self.stop,
             wall_s=self.wall_s, config=self.config, improvement_over_baseline=self.improvement(),
-            gap_to_exp4=self.gap_to_exp4(), versions=versions(),
-            units={**METRIC_UNITS, "params": PARAMETER_UNITS, "wall_s": "s"})
+            gap_to_exp4=self.gap_to_exp4(), versions=versions())))
 
     def improvement(self) -> dict | None:
         """Fv_over_D and Fv of the best relative to the baseline (best / baseline - 1)."""
