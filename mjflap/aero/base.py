@@ -143,6 +143,13 @@ class AeroModel(ABC):
         """None, or one line saying why the model's state blew up."""
         return None
 
+    def wake(self) -> dict | None:
+        """The wake the model's state holds now, for recordings (``lab.rig.wake_frame``): sheets "te"
+        (and "le" where one is shed) of points (K+1, N+1, 3) m, inertial frame, row 0 on the edge, with
+        their ring strengths "te_gamma", "le_gamma" (K, N) m^2/s; None for a model without a wake
+        (the default)."""
+        return None
+
     @abstractmethod
     def coefficients(self) -> np.ndarray:
         """(k,) the coefficient vector passed to the kernel."""

@@ -341,12 +341,6 @@ class VortexLatticeModel(AeroModel):
     def failure(self) -> str | None:
         return None if self._buf is None else buffer_status(self._buf)
 
-    def check(self):
-        """Raise SimulationError if the wake has blown up."""
-        msg = self.failure()
-        if msg is not None:
-            raise SimulationError(msg)
-
     def wake(self) -> dict | None:
         return None if self._buf is None else wake_state(self._buf)
 

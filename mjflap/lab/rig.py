@@ -304,7 +304,7 @@ class WakeFrame:
 
 def wake_frame(t: float, aero: AeroModel) -> WakeFrame | None:
     """A ``WakeFrame`` of ``aero`` now, or None for an air without a wake."""
-    state = aero.wake() if getattr(aero, "stateful", False) and hasattr(aero, "wake") else None
+    state = aero.wake()
     if state is None:
         return None
     sheets = {k: (state[k], state[f"{k}_gamma"]) for k in ("te", "le") if k in state}
