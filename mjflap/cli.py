@@ -317,7 +317,13 @@ def _cmd_thorax(a):
     from mjflap.lab.rig import WAKE_FRAMES_PER_BEAT
     from mjflap.output.atomic import check_out_dir
     from mjflap.thorax.params import ThoraxParams, load_thorax_params
-    from mjflap.thorax.steady_state import THORAX_MARKER, check_harmonics_path, simulate_thorax, write_harmonics
+    from mjflap.thorax.steady_state import (
+        THORAX_MARKER,
+        check_harmonics_path,
+        check_kinematics_path,
+        simulate_thorax,
+        write_harmonics,
+    )
     params = load_thorax_params(a.params) if a.params else ThoraxParams()
     changes = {name: getattr(a, name) for name, _ in THORAX_FLAGS if getattr(a, name) is not None}
     if changes:
@@ -327,8 +333,7 @@ def _cmd_thorax(a):
     if a.write_harmonics is not None:
         check_harmonics_path(a.write_harmonics)
     if a.write_kinematics is not None:
-        from mjflap.output.atomic import check_out_file
-        check_out_file(os.path.abspath(a.write_kinematics), "--write-kinematics")
+        check_kinematics_path(a.write_kinematics)
     _check_rerun(a.rerun)
     tty = sys.stderr.isatty()
 

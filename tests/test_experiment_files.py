@@ -118,6 +118,12 @@ def test_a_table_of_a_parametric_reference_gives_the_parametric_points_numbers(t
     ({"grid": {"kinematics": ["beats/wide.csv", "other/wide.csv"]}}, "come out twice"),
     ({"grid": {"kinematics": ["beats/tiny.csv"]}}, "point b0_tiny: kinematics table beats/tiny.csv flies at f ="),
     ({"grid": {"kinematics": ["beats/broken.csv"]}}, "the ends of theta_f do not meet"),
+    ({"re": "abc"}, "re = 'abc' must be a number in (0, 1e7]"),
+    ({"cycles": 2.7}, "cycles = 2.7 must be an integer in [1, 1000]"),
+    ({"physics": "vortex-lattice"}, "unknown field(s) 'physics'"),
+    ({"grid": {}, "fixed": {}}, "names no point"),
+    ({"fixed": {"kinematics": "beats/wide.csv"}}, "kinematics is in both grid and fixed"),
+    ({"grid": {"beta_deg": list(range(400)), "kinematics": ["beats/wide.csv"] * 300}}, "over the 100,000"),
 ])
 def test_a_bad_experiment_file_is_refused_in_one_line_before_anything_is_written(tmp_path, capsys, change, said):
     _write_table(tmp_path / "other" / "wide.csv", WIDE)
@@ -129,6 +135,29 @@ def test_a_bad_experiment_file_is_refused_in_one_line_before_anything_is_written
     assert main(["experiment", str(path), "--workers", "1", "--out", str(tmp_path / "res")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and said in err[0], err
+    assert not (tmp_path / "res").exists()
+
+
+@pytest.mark.parametrize("name, said", [("summary", "none of summary, report, points"),
+                                        ("my beats", "letters, digits"), ("-x", "letters, digits")])
+def test_a_file_whose_table_would_be_taken_for_another_file_is_refused(tmp_path, capsys, name, said):
+    """Its stem names its table NAME.json in --out: summary.json would replace the folder's summary."""
+    path = _experiment(tmp_path, name=name)
+    assert main(["experiment", str(path), "--out", str(tmp_path / "res")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and said in err[0], err
+    assert not (tmp_path / "res").exists()
+
+
+def test_a_bad_quick_block_or_a_list_or_a_deep_file_is_one_line(tmp_path, capsys):
+    path = _experiment(tmp_path, quick=[1])
+    assert main(["experiment", str(path), "--quick", "--out", str(tmp_path / "res")]) == 2
+    assert "quick must be an object" in capsys.readouterr().err
+    for text, said in (("[{}]", "must hold a JSON object"), ("[" * 100000 + "]" * 100000, "deeper")):
+        path.write_text(text)
+        assert main(["experiment", str(path), "--out", str(tmp_path / "res")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and said in err[0], err
     assert not (tmp_path / "res").exists()
 
 

@@ -480,7 +480,8 @@ def _as_list(d):
     (lambda d: d["measured"].update(CL="x"), lambda d: d.update(f=None), lambda d: d.update(id="other")),
     (lambda d: d["measured"].update(CL=None), lambda d: d["params"].update(theta_f_deg="30"),
      lambda d: d.update(kinematics=None)),
-    (_as_list,)])
+    (_as_list, lambda d: d.update(beat={"t": [1, 2], "x": "y"}),      # figures read the beat: a KeyError
+     lambda d: d["beat_coarse"]["measured"].pop("L"))])
 def test_a_point_file_of_valid_json_but_the_wrong_shape_is_flown_again(finished_exp1, tmp_path, capsys, damages):
     """Such a file gave a KeyError, TypeError or ValueError traceback on --resume (and with CL 'x',
     exp1.json was rewritten before the crash); it is a corrupted point, flown again like one that

@@ -110,3 +110,24 @@ def test_out_that_cannot_be_created_is_refused_before_the_run(tmp_path, capsys):
     blocker.write_text("x")
     code, _, err = _run(capsys, "thorax", "--out", str(blocker / "sub"))
     assert code == 2 and "cannot be created" in err
+
+
+@pytest.mark.parametrize("flag, name, said", [
+    ("--write-kinematics", "R/exp1.csv", "the output folder of another mjflap command"),
+    ("--write-harmonics", "R/summary.json", "the output folder of another mjflap command"),
+    ("--write-harmonics", "R/points/new.json", "the output folder of another mjflap command"),
+    ("--write-kinematics", "beat.json", "must name a .csv file"),
+    ("--write-harmonics", "shape.csv", "must name a .json file"),
+])
+def test_the_thorax_writes_no_file_into_another_commands_folder(tmp_path, capsys, flag, name, said):
+    """--write-harmonics / --write-kinematics took any path: a finished replay's summary.json was
+    replaced by a harmonics file (its verdicts lost), a CSV went into a .json name."""
+    from mjflap.output import atomic
+    (tmp_path / "R" / "points").mkdir(parents=True)
+    (tmp_path / "R" / atomic.STAMP).write_text("")
+    (tmp_path / "R" / "summary.json").write_text("{}")
+    assert main(["thorax", flag, str(tmp_path / name)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and said in err[0], err
+    assert (tmp_path / "R" / "summary.json").read_text() == "{}"
+    assert name == "R/summary.json" or not (tmp_path / name).exists()

@@ -15,14 +15,17 @@ An experiment file of your own (``load_experiment(PATH)``, ``mjflap experiment P
 """
 from __future__ import annotations
 
+import collections
 import dataclasses
 import itertools
-import json
+import math
 import os
+import re
 from dataclasses import dataclass, field
 
 from mjflap.errors import InputError, shown
 from mjflap.geometry.kinematics import KinematicParams
+from mjflap.input_files import read_json_object
 from mjflap.resources import EXPERIMENTS_DIR
 
 KINDS = ("calibration", "sweep", "power", "optimisation", "thorax", "budget")
@@ -30,6 +33,10 @@ ORDER = ("thorax", "lab_budget", "calibration", "exp1", "exp2", "exp3", "power",
 """The replay's order: each experiment after those it uses."""
 PARAM_KEYS = ("theta_f_deg", "alpha_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg", "delta_t", "beta_deg",
               "kinematics")
+MAX_POINTS = 100_000
+"""The most points a sweep's grid may expand to (a sweep of 1e5 flights is days of flying already)."""
+RESERVED_NAMES = ("summary", "report", "points")
+"""Stems an experiment file of one's own may not have: its table NAME.json would be taken for them."""
 TABLE_KEY = "kinematics"
 """The parameter naming a kinematics table; beside it only beta_deg (the table is the rest)."""
 
@@ -85,8 +92,8 @@ def point_id(p: dict) -> str:
     parts = []
     for k in sorted(p):
         v = p[k]
-        if k == TABLE_KEY:
-            v = os.path.splitext(os.path.basename(v))[0]
+        if k == TABLE_KEY:       # a table by its file's stem, safe as a file name and on a terminal
+            v = re.sub(r"[^A-Za-z0-9_.+-]", "_", os.path.splitext(os.path.basename(v))[0]) or "_"
         parts.append(f"{short.get(k, k)}{v:g}" if isinstance(v, (int, float)) else f"{v}")
     return "_".join(parts).replace("-", "m")
 
@@ -136,20 +143,22 @@ def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIME
         if name in ORDER:
             raise InputError(f"experiment file {path!r} is named like the paper's experiment {name!r}: rename it "
                              "(its tables and points would be taken for the paper's)")
+        if name.lower() in RESERVED_NAMES or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]*", name):
+            raise InputError(f"experiment file {path!r}: its name {shown(name)} (the file's stem, which names its "
+                             "table NAME.json in --out) must be letters, digits, '_' and '-', and none of "
+                             f"{', '.join(RESERVED_NAMES)}")
     else:
         path = os.path.join(directory, f"{name}.json")
     if not os.path.isfile(path):
         raise InputError(f"experiment {shown(name)} is unknown; choose one of {', '.join(experiment_names())}, "
                          "or give the path of an experiment file of your own (NAME.json)")
-    try:
-        with open(path, encoding="utf-8") as fh:
-            d = json.load(fh)
-    except (OSError, ValueError) as e:
-        raise InputError(f"experiment file {path!r} is not valid JSON ({e.__class__.__name__})") from None
-    if quick:
-        d = {**d, **d.get("quick", {})}
+    d = read_json_object(path, "experiment file")
     if not isinstance(d, dict):
         raise InputError(f"experiment file {path!r} must hold a JSON object")
+    if quick:
+        if not isinstance(d.get("quick", {}), dict):
+            raise InputError(f"experiment file {path!r}: quick must be an object of the fields it changes")
+        d = {**d, **d.get("quick", {})}
     kind = d.get("kind")
     if kind not in KINDS:
         raise InputError(f"experiment file {path!r}: kind {shown(kind)} must be one of {', '.join(KINDS)}")
@@ -180,11 +189,29 @@ def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIME
         if besides:
             raise InputError(f"experiment file {path!r}: a kinematics table takes no parameter but beta_deg beside "
                              f"it (the table is the kinematics): remove {', '.join(besides)}")
+    if TABLE_KEY in grid and TABLE_KEY in fixed:
+        raise InputError(f"experiment file {path!r}: kinematics is in both grid and fixed; give it in one")
     known = {"name", "title", "section", "description", "kind", "re", "cycles", "fixed", "grid", "claims", "quick"}
+    if own:
+        unknown = sorted(set(d) - known - {"harmonics"})
+        if unknown:
+            raise InputError(f"experiment file {path!r}: unknown field(s) {', '.join(shown(k) for k in unknown[:5])}; "
+                             f"a sweep of your own takes {', '.join(sorted(known | {'harmonics'}))}")
+        if not grid and not fixed:
+            raise InputError(f"experiment file {path!r} has neither grid nor fixed parameters: it names no point")
+    re_, cycles = d.get("re", 18326.0), d.get("cycles", 10)
+    if isinstance(re_, bool) or not isinstance(re_, (int, float)) or not 0 < re_ <= 1e7:
+        raise InputError(f"experiment file {path!r}: re = {shown(re_)} must be a number in (0, 1e7]")
+    if isinstance(cycles, bool) or not isinstance(cycles, int) or not 1 <= cycles <= 1000:
+        raise InputError(f"experiment file {path!r}: cycles = {shown(cycles)} must be an integer in [1, 1000]")
+    n_points = math.prod(len(v) for v in grid.values())
+    if n_points > MAX_POINTS:
+        raise InputError(f"experiment file {path!r}: its grid has {n_points:.3g} points, over the {MAX_POINTS:,} "
+                         "a sweep may hold; split it into several files")
     plain = {k: v for k, v in fixed.items() if k != TABLE_KEY}
     exp = Experiment(name=name if own else d.get("name", name), title=d.get("title", name),
                      section=d.get("section", ""), description=d.get("description", ""), kind=kind,
-                     re=float(d.get("re", 18326.0)), cycles=int(d.get("cycles", 10)),
+                     re=float(re_), cycles=cycles,
                      fixed={**{k: float(v) for k, v in plain.items()},
                             **({TABLE_KEY: fixed[TABLE_KEY]} if TABLE_KEY in fixed else {})},
                      grid={k: (list(v) if k == TABLE_KEY else [float(x) for x in v]) for k, v in grid.items()},
@@ -192,8 +219,7 @@ def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIME
                      quick=quick, path=path)
     tables = _read_tables(exp, os.path.dirname(path))
     exp = dataclasses.replace(exp, tables=tables)
-    ids = [pid for pid, _ in exp.points()]
-    twice = sorted({i for i in ids if ids.count(i) > 1})
+    twice = sorted(i for i, n in collections.Counter(pid for pid, _ in exp.points()).items() if n > 1)
     if twice:
         raise InputError(f"experiment file {path!r}: points {', '.join(twice[:3])} come out twice (kinematics tables "
                          "of the same file name in different folders?): give each table its own name")

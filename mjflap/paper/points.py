@@ -93,6 +93,45 @@ def check_point(task: dict) -> None:
 
 
 @dataclass(frozen=True)
+class BeatSignals:
+    """One side (measured or model) of a point's whole averaged beat, on its t_over_T samples."""
+    F_x: list[float] = records.quantity("N", "sensor-frame force x")
+    F_z: list[float] = records.quantity("N", "sensor-frame force z")
+    M_y: list[float] = records.quantity("N m", "sensor-frame moment y")
+    M_z: list[float] = records.quantity("N m", "sensor-frame moment z")
+    L: list[float] = records.quantity("N", "lift")
+    D: list[float] = records.quantity("N", "drag")
+
+
+@dataclass(frozen=True)
+class PointBeat:
+    """A point's whole averaged beat (where its sweep keeps it: the figures of Exps. 2-3 draw it)."""
+    t_over_T: list[float] = records.quantity("T", "sample times, fraction of the beat")
+    measured: BeatSignals = records.quantity("", "from the simulated sensor")
+    model: BeatSignals = records.quantity("", "the analysis model on the encoder kinematics")
+    theta_f: list[float] = records.quantity("rad", "encoder flap angle")
+    theta_r: list[float] = records.quantity("rad", "encoder rotation angle")
+    dtheta_f: list[float] = records.quantity("rad/s", "flap rate")
+    dtheta_r: list[float] = records.quantity("rad/s", "rotation rate")
+
+
+@dataclass(frozen=True)
+class CoarseSignals:
+    """One side of a point's coarse averaged beat."""
+    F_x: list[float] = records.quantity("N", "sensor-frame force x")
+    L: list[float] = records.quantity("N", "lift")
+    D: list[float] = records.quantity("N", "drag")
+
+
+@dataclass(frozen=True)
+class CoarseBeat:
+    """A point's averaged beat at COARSE_BEAT_SAMPLES samples (every point keeps it; recordings draw it)."""
+    t_over_T: list[float] = records.quantity("T", "sample times, fraction of the beat")
+    measured: CoarseSignals = records.quantity("", "from the simulated sensor")
+    model: CoarseSignals = records.quantity("", "the analysis model on the encoder kinematics")
+
+
+@dataclass(frozen=True)
 class InertialPower:
     """Sec. V's inertial effect on the passive rotation, on the lab's belief of the wing."""
     P_rot_inertial: float = records.quantity("W", "mean rotational inertial power on the encoder kinematics")
@@ -129,10 +168,9 @@ class PointRecord(records.Record):
     versions: dict[str, str] = records.quantity("", "the code the point was flown with")
     input_hash: str = records.quantity("", "SHA-256 of the task (what --resume checks)")
     inertial: InertialPower = records.quantity("", "the rotation's inertial power")
-    beat_coarse: dict = records.quantity("", f"the averaged beat at {COARSE_BEAT_SAMPLES} samples: t_over_T "
-                                             "(fraction of T), measured and model F_x, L, D (N)")
-    beat: dict | None = records.quantity("", "the whole averaged beat (N, N m, rad, rad/s) where the sweep keeps it, "
-                                             "else null", default=None)
+    beat_coarse: CoarseBeat = records.quantity("", f"the averaged beat at {COARSE_BEAT_SAMPLES} samples")
+    beat: PointBeat | None = records.quantity("", "the whole averaged beat where the sweep keeps it, else null",
+                                              default=None)
 
 
 POINT_METRICS = tuple(m.name for m in TABLE_METRICS)
@@ -161,7 +199,7 @@ def is_point(task: dict, d) -> bool:
     flown_table = task.get("table") is not None
     if (p.table is not None) != flown_table or (p.kinematics is None) != flown_table:
         return False
-    return not task.get("beats") or isinstance(p.beat, dict)
+    return not task.get("beats") or p.beat is not None
 
 
 LAB_KEYS = ("lab", "tare", "lab_truth", "ft_bias", "ft_noise")

@@ -150,7 +150,10 @@ def sweep_markdown(exp, points: list) -> str:
         return "n/a" if v is None else f"{v:.4g}"
     head = " | ".join(f"{k} ({units[k]}) measured / model" if units[k] not in ("", "-") else f"{k} measured / model"
                       for k in REPORT_METRICS)
-    lines = [f"## {exp.title} (your sweep: `{exp.path}`)", "", *([exp.description, ""] if exp.description else []),
+    def plain(text):           # one line of printable text: a file's title never adds markup of its own
+        return " ".join("".join(ch if ch.isprintable() else " " for ch in str(text)).split())
+    lines = [f"## {plain(exp.title)} (your sweep: `{plain(exp.path)}`)", "",
+             *([plain(exp.description), ""] if exp.description else []),
              f"| point | f (Hz) | Re | {head} |", "| --- | --- | --- |" + " --- |" * len(REPORT_METRICS)]
     for p in points:
         lines.append(f"| {p['id']} | {p['f']:.4g} | {p['Re']:.0f} | "

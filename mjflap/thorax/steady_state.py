@@ -22,7 +22,7 @@ import numpy as np
 
 from mjflap import records
 from mjflap.aero import AeroModel, WingWrench, check_model, get_model, model_label
-from mjflap.errors import InputError, SimulationError, require_range
+from mjflap.errors import InputError, SimulationError, require_range, shown
 from mjflap.geometry.kinematic_fit import (
     FlapFitRecord,
     FlapHarmonics,
@@ -479,11 +479,21 @@ def write_kinematics(result: ThoraxResult, path: str) -> str:
     Raises:
         InputError: the path cannot be written, or the beat is not a table the rig can fly.
         OutputError: the write failed (a full disk)."""
-    full = check_out_file(os.path.abspath(path), "--write-kinematics")
+    full = check_kinematics_path(path)
     table = kinematics_table(result)
     rows = np.column_stack([table.t, table.theta_f, table.theta_r, table.dtheta_f, table.dtheta_r])
     write_text(full, csv_text(["t", "theta_f", "theta_r", "dtheta_f", "dtheta_r"], rows.T))
     return full
+
+
+def check_kinematics_path(path: str) -> str:
+    """Validate a ``write_kinematics`` target before the thorax flies; return its absolute path.
+
+    Raises:
+        InputError: as ``check_out_file``, or a name that does not end in .csv (what it holds)."""
+    if not str(path).lower().endswith(".csv"):
+        raise InputError(f"--write-kinematics {shown(path)} must name a .csv file (it writes a CSV table)")
+    return check_out_file(os.path.abspath(path), "--write-kinematics")
 
 
 def check_harmonics_path(path: str) -> str:
@@ -495,6 +505,8 @@ def check_harmonics_path(path: str) -> str:
     """
     # A checkout's default harmonics file may be regenerated (make harmonics), nothing else of its
     # data; an installed wheel's never.
+    if not str(path).lower().endswith(".json"):
+        raise InputError(f"--write-harmonics {shown(path)} must name a .json file (it writes a JSON document)")
     full = os.path.abspath(path)
     own = checkout_root() is not None and os.path.realpath(full) == os.path.realpath(HARMONICS_FILE)
     return check_out_file(full, "--write-harmonics", data_ok=own)
