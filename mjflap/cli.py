@@ -708,6 +708,16 @@ def _check_environment() -> None:
 
 
 def main(argv=None) -> int:
+    """The command line; returns the exit status (0, 1 for a failed run or write, 2 for bad input,
+    130 and 143 for Ctrl-C and SIGTERM)."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:        # before the command's own handlers (while the libraries load)
+        print("mjflap: interrupted", file=sys.stderr)
+        return 130
+
+
+def _main(argv=None) -> int:
     import os
     # rerun's core logs its own errors (a failed write: three coloured lines); the command says what
     # failed in its one line. A user who sets RUST_LOG keeps rerun's lines.

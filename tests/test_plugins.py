@@ -119,7 +119,8 @@ def test_declared_options_parse_and_check_a_spec():
     try:
         assert get_model("opt:c2=0.3").c2 == 0.3
         for spec, match in (("opt:c2=2", r"outside the allowed range \[0, 1\]"), ("opt:c3=1", "KEY one of c2"),
-                            ("opt:c2=x", "is not a number"), ("opt:c2=0.1,c2=0.2", "twice")):
+                            ("opt:c2=x", "is not a number"), ("opt:c2=0.1,c2=0.2", "twice"),
+                            ("opt:c2=٠.٣", "ASCII")):      # Arabic-Indic digits float() would take
             with pytest.raises(InputError, match=match):
                 get_model(spec)
     finally:

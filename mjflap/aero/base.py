@@ -80,6 +80,8 @@ class ModelOption:
         """The value of ``text`` for this option of ``model``; InputError (one line) if it is not allowed."""
         text = text.strip()
         said = f"{model} option {self.name} = {shown(text)}"
+        if not text.isascii():     # int() and float() take other scripts' digits: the spec would not compare
+            raise InputError(f"{said} must be written in ASCII digits and letters")
         if self.kind is str:
             if text not in self.choices:
                 raise InputError(f"{said} must be {self.allowed()}")
