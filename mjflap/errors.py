@@ -62,6 +62,16 @@ def require_range(name, value, lo, hi, unit="", lo_open=False, hi_open=False):
     return v
 
 
+def require_int(name, value, lo, hi, what=""):
+    """Return ``value`` after checking it is an integer (not a bool) in ``[lo, hi]``; else
+    InputError naming it and the range (``what``: e.g. ``per beat``, after "an integer")."""
+    import numbers
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not lo <= value <= hi:
+        said = f"an integer, {what}" if what else "an integer"
+        raise InputError(f"{name} = {shown(value)} is outside the allowed range [{lo}, {hi}] ({said})")
+    return int(value)
+
+
 class UnavailableError(RuntimeError):
     """Something the command needs is not available here (e.g. a display for the viewer)."""
 

@@ -79,7 +79,7 @@ def test_bad_thorax_input_is_one_line_exit_2(argv, match, tmp_path, capsys):
     ('{"kr3": true}', "is not a number"),
     ('{"kr3": null}', "is not a number"),
     ('{"kr3": 1' + '0' * 400 + '}', "is not a number"),
-    ('{"steps_per_cycle": 4000.0}', "must be an integer"),
+    ('{"steps_per_cycle": 4000.0}', "(an integer)"),
     ('{"stiffness": 1}', "unknown parameter"),
     ('[1, 2]', "JSON object"),
     ('{"kr3": ', "not a JSON object"),

@@ -16,7 +16,7 @@ import numpy as np
 
 from mjflap import records
 from mjflap.aero import AeroModel, WingWrench, get_model, model_label
-from mjflap.errors import InputError, SimulationError, require_range
+from mjflap.errors import InputError, SimulationError, require_int, require_range
 from mjflap.geometry.kinematic_fit import reversal_phase_deg
 from mjflap.geometry.kinematic_table import KinematicTable
 from mjflap.geometry.kinematics import KinematicParams, KinematicsRecord, WingMotion, beat_reference, reference_motion
@@ -181,9 +181,7 @@ class RunConfig:
         require_range("nu", self.nu, 0.0, 1.0, "m^2/s", lo_open=True)
         for name, lo, hi in (("cycles", 1, 1000), ("settle_cycles", 1, 100), ("strips", 1, 10000),
                              ("seed", 0, 2**63 - 1)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
-                raise InputError(f"{name} = {v!r} is outside the allowed range [{lo}, {hi}] (an integer)")
+            require_int(name, getattr(self, name), lo, hi)
         get_model(self.physics)
         get_model(self.model)
         for name in ("tare", "lab_truth", "ft_bias", "ft_noise"):
@@ -510,8 +508,7 @@ def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | No
         def beat_at(k):
             return beat_reference(params, f, N * sub, k, rotation=rotation)
     rig = FlapperRig(params.beta, timestep=timing.timestep, planform=planform)
-    if isinstance(wake_frames, bool) or not isinstance(wake_frames, int) or not 0 <= wake_frames <= N:
-        raise InputError(f"wake_frames = {wake_frames!r} is outside the allowed range [0, {N}] (an integer, per beat)")
+    require_int("wake_frames", wake_frames, 0, N, "per beat")
     rec = rig.run_beats(ref, beats, config.settle_cycles, physics, strips, config.rho, substeps=sub,
                         beat_at=beat_at, wake_frames=wake_frames)
 

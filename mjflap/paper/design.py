@@ -74,7 +74,7 @@ import numpy as np
 
 from mjflap import records
 from mjflap.engine.sweep import EngineConfig, check_engine, open_engine, run_points
-from mjflap.errors import InputError, SimulationError, require_range
+from mjflap.errors import InputError, SimulationError, require_int, require_range
 from mjflap.geometry.kinematics import KinematicsRecord
 from mjflap.geometry.wing import AIR_DENSITY
 from mjflap.lab.analysis import METRICS, CycleMetrics
@@ -946,12 +946,10 @@ def _search(*, budget: int = 200, popsize: int | None = None, seed: int = 1, wor
     with without_mplbackend():
         import cma
     t0 = time.perf_counter()
-    if isinstance(budget, bool) or not isinstance(budget, int) or not 1 <= budget <= 100000:
-        raise InputError(f"budget = {budget!r} is outside the allowed range [1, 100000] (an integer)")
+    require_int("budget", budget, 1, 100000)
     if objective not in OBJECTIVES:
         raise InputError(f"objective = {objective!r} is unknown; choose one of {', '.join(OBJECTIVES)}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 1 <= seed <= 2**31 - 1:
-        raise InputError(f"seed = {seed!r} is outside the allowed range [1, 2147483647] (an integer)")
+    require_int("seed", seed, 1, 2**31 - 1)
     require_range("beta", beta_deg, 0.0, 90.0, "deg")
     if math.tan(math.radians(beta_deg)) > FH_TOLERANCE:
         # One theta_r* for both half-strokes makes every beat symmetric: its mean force is normal
@@ -983,8 +981,7 @@ def _search(*, budget: int = 200, popsize: int | None = None, seed: int = 1, wor
     n = len(names)
     if popsize is None:
         popsize = 4 + int(3 * math.log(n))
-    if isinstance(popsize, bool) or not isinstance(popsize, int) or not 2 <= popsize <= 1000:
-        raise InputError(f"popsize = {popsize!r} is outside the allowed range [2, 1000] (an integer)")
+    require_int("popsize", popsize, 2, 1000)
     generations = max(1, budget // popsize)
     # The output folder is judged before any work (a stored search of other code is refused at once).
     stored = None

@@ -23,7 +23,7 @@ import os
 import re
 from dataclasses import dataclass, field
 
-from mjflap.errors import InputError, shown
+from mjflap.errors import InputError, require_int, shown
 from mjflap.geometry.kinematics import KinematicParams
 from mjflap.input_files import read_json_object
 from mjflap.resources import EXPERIMENTS_DIR
@@ -202,8 +202,10 @@ def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIME
     re_, cycles = d.get("re", 18326.0), d.get("cycles", 10)
     if isinstance(re_, bool) or not isinstance(re_, (int, float)) or not 0 < re_ <= 1e7:
         raise InputError(f"experiment file {path!r}: re = {shown(re_)} must be a number in (0, 1e7]")
-    if isinstance(cycles, bool) or not isinstance(cycles, int) or not 1 <= cycles <= 1000:
-        raise InputError(f"experiment file {path!r}: cycles = {shown(cycles)} must be an integer in [1, 1000]")
+    try:
+        require_int("cycles", cycles, 1, 1000)
+    except InputError as e:
+        raise InputError(f"experiment file {path!r}: {e}") from None
     n_points = math.prod(len(v) for v in grid.values())
     if n_points > MAX_POINTS:
         raise InputError(f"experiment file {path!r}: its grid has {n_points:.3g} points, over the {MAX_POINTS:,} "

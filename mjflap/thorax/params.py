@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields, replace
 
-from mjflap.errors import InputError, require_finite, require_range
+from mjflap.errors import InputError, require_finite, require_int, require_range
 from mjflap.records import quantity
 
 THORAX_SPAN = 0.18
@@ -64,9 +64,7 @@ class ThoraxParams:
     steps_per_cycle: int = quantity("", "physics steps per excitation period", default=4000)
 
     def __post_init__(self):
-        steps = self.steps_per_cycle
-        if isinstance(steps, bool) or not isinstance(steps, int) or not 500 <= steps <= 200000:
-            raise InputError(f"steps_per_cycle = {steps!r} must be an integer in the allowed range [500, 200000]")
+        steps = require_int("steps_per_cycle", self.steps_per_cycle, 500, 200000)
         for f in fields(self):
             if f.name != "steps_per_cycle":
                 object.__setattr__(self, f.name, require_finite(f.name, getattr(self, f.name)))

@@ -22,7 +22,7 @@ import numpy as np
 
 from mjflap import records
 from mjflap.aero import AeroModel, WingWrench, check_model, get_model, model_label
-from mjflap.errors import InputError, SimulationError, require_range, shown
+from mjflap.errors import InputError, SimulationError, require_int, require_range, shown
 from mjflap.geometry.kinematic_fit import (
     FlapFitRecord,
     FlapHarmonics,
@@ -323,10 +323,8 @@ def simulate_thorax(params: ThoraxParams | None = None, *, physics: str | AeroMo
     require_range("nu", nu, 0.0, 1.0, "m^2/s", lo_open=True)
     if tolerance_deg is not None:
         require_range("tolerance", tolerance_deg, 0.0, 90.0, "deg", lo_open=True)
-    if isinstance(max_cycles, bool) or not isinstance(max_cycles, int) or not 2 <= max_cycles <= 10000:
-        raise InputError(f"max_cycles = {max_cycles!r} is outside the allowed range [2, 10000]")
-    if isinstance(wake_frames, bool) or not isinstance(wake_frames, int) or not 0 <= wake_frames <= 1000:
-        raise InputError(f"wake_frames = {wake_frames!r} is outside the allowed range [0, 1000] (an integer, per beat)")
+    require_int("max_cycles", max_cycles, 2, 10000)
+    require_int("wake_frames", wake_frames, 0, 1000, "per beat")
     if physics != NO_AERO:
         check_model(physics, "physics")
     aero = None if physics == NO_AERO else get_model(physics)
