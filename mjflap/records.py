@@ -196,6 +196,21 @@ def from_json(cls, data: Any, where: str | None = None):
     return cls(**kwargs)
 
 
+def parses(cls, data: Any) -> bool:
+    """Whether ``data`` reads as the record ``cls`` (``from_json`` raises nothing)."""
+    try:
+        from_json(cls, data)
+    except InputError:
+        return False
+    return True
+
+
+def checked(record: Any) -> Any:
+    """``record`` read back from its own JSON: the same record with every field of its declared type
+    (a field built from a dict of the wrong layout raises InputError here, not in the next reader)."""
+    return from_json(type(record), to_json(record))
+
+
 def load(cls, path: str):
     """Read the record ``cls`` from the JSON file ``path``. Raises InputError (one line) for a file
     that is unreadable, not JSON, or not a ``cls`` of this schema version."""

@@ -63,10 +63,8 @@ trailing edge, Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 13.7.)"""
 FOLD_GAIN = 10.0
 """An every-step Kutta solve whose edge circulation exceeds 10 times the last one is refused."""
 # The Kutta condition holds at every physics step (the ring next to each shedding edge takes the
-# edge ring's current circulation). Measured on the nominal flapping motion when that was chosen
-# (issue 11's second pass, an earlier wake and edge), doubling M / halving the wake step changed
-# the mean lift by -1.5 % / -6.5 % with it, -15 % / +24 % with the explicit scheme (the ring
-# keeps its strength of the wake step) and -12 % / +11 % halfway between.
+# edge ring's current circulation), not only at each wake step: with the ring keeping its strength
+# of the wake step, the mean lift converged far worse in M and in the wake step.
 
 
 @numba.njit(cache=True)

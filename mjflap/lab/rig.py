@@ -191,14 +191,13 @@ def _compiled_loop(mj_step1, mj_step2, maddr, daddr, kernel, use_aero, substeps,
             state[2] = dthr
             state[3] = qacc[v_f]
             state[4] = qacc[v_r]
-            # --- issue 11: stateful models (the vortex lattice) need the flap angle and the clock;
-            # a non-finite wrench (a blown-up wake) stops the loop like a non-finite state.
+            # Stateful models (the vortex lattice) need the flap angle and the clock; a non-finite
+            # wrench (a blown-up wake) stops the loop like a non-finite state.
             state[5] = thf
             state[6] = (k0 + k) * dt
             kernel(state, r, c, dr, rho, coeffs, w)
             if not (math.isfinite(w[0]) and math.isfinite(w[4]) and math.isfinite(w[5])):
                 return k
-            # --- end issue 11
             R = xmat[wing]
             for i in range(3):
                 xfrc[wing, i] = R[3 * i] * w[0] + R[3 * i + 1] * w[1] + R[3 * i + 2] * w[2]

@@ -279,11 +279,7 @@ class EvaluationRecord(records.Record):
 def is_evaluation(task: dict, stored) -> bool:
     """Whether ``stored`` (a parsed evaluation file of ``task``) is an ``EvaluationRecord`` of this
     schema version; any other is evaluated again on --resume."""
-    try:
-        records.from_json(EvaluationRecord, stored)
-    except InputError:
-        return False
-    return True
+    return records.parses(EvaluationRecord, stored)
 
 
 def evaluate_candidate(task: dict) -> dict:
@@ -537,12 +533,12 @@ class DesignResult:
         """design.json, the record of ``mjflap design --json`` (``mjflap schema design``; the
         per-evaluation list is in history.csv and evaluations/)."""
         # built from the search's dicts and parsed field by field: a layout that drifts fails here
-        return records.from_json(DesignRecord, records.to_json(DesignRecord(
+        return records.checked(DesignRecord(
             best=self.best, best_unverified=self.best_unverified, baseline=self.baseline,
             exp4_optimum=self.exp4_optimum, flapper_check=self.flapper_check, evaluations=len(self.evaluations),
             infeasible=self.infeasible, generations=self.generations, converged=self.converged, stop=self.stop,
             wall_s=self.wall_s, config=self.config, improvement_over_baseline=self.improvement(),
-            gap_to_exp4=self.gap_to_exp4(), versions=versions())))
+            gap_to_exp4=self.gap_to_exp4(), versions=versions()))
 
     def improvement(self) -> dict | None:
         """Fv_over_D and Fv of the best relative to the baseline (best / baseline - 1)."""

@@ -139,10 +139,8 @@ class InertialPower:
 
 
 @dataclass(frozen=True)
-class PointRecord(records.Record):
-    """One flight of a sweep: a point file under ``points/NAME/`` of a replay or an experiment."""
-    SCHEMA: ClassVar[str] = "point"
-    TITLE: ClassVar[str] = "a sweep's point file (points/NAME/ID.json of mjflap replay and mjflap experiment)"
+class TablePoint:
+    """What an experiment's table keeps of a point: its kinematics and metrics, without the beats."""
     id: str = records.quantity("", "the point's id in its sweep")
     params: dict = records.quantity("", "the task's kinematic parameters as the experiment file gave them")
     kinematics: KinematicsRecord | None = records.quantity("", "the Eqs. 17-18 kinematics flown; null for a "
@@ -150,24 +148,32 @@ class PointRecord(records.Record):
     table: dict | None = records.quantity("", "the measured beat flown (KinematicTable.describe()), or null")
     physics: str = records.quantity("", "the air")
     model_name: str = records.quantity("", "the analysis model")
-    cycles: int = records.quantity("", "measured beats")
-    seed: int = records.quantity("", "the point's noise seed")
-    rho: float = records.quantity("kg/m^3", "fluid density")
-    planform: str | None = records.quantity("", "the planform file, or null for the paper's wing")
-    strips: int = records.quantity("", "blade elements")
-    lab: LabRecord = records.quantity("", "the lab's state: source, mass properties, truth, tare, inertia error")
-    lab_config: dict = records.quantity("", "the lab the point was flown with")
-    rotation_phase: RotationPhase = records.quantity("", "rotation timing")
     f: float = records.quantity("Hz", "flapping frequency")
     Re: float = records.quantity("-", "Reynolds number (Eq. 20)")
     K: float = records.quantity("-", "reduced frequency (Eq. 20)")
     tracking_rms_deg: TrackingRms = records.quantity("deg", "servo tracking")
     measured: CycleMetrics = records.quantity("", "metrics from the simulated sensor")
     model: CycleMetrics = records.quantity("", "metrics of the analysis model on the encoder kinematics")
+    seed: int = records.quantity("", "the point's noise seed")
+    rotation_phase: RotationPhase = records.quantity("", "rotation timing")
+    inertial: InertialPower = records.quantity("", "the rotation's inertial power")
+
+
+@dataclass(frozen=True)
+class PointRecord(TablePoint, records.Record):
+    """One flight of a sweep: a point file under ``points/NAME/`` of a replay or an experiment (a
+    ``TablePoint`` with what the flight was flown with and its beats)."""
+    SCHEMA: ClassVar[str] = "point"
+    TITLE: ClassVar[str] = "a sweep's point file (points/NAME/ID.json of mjflap replay and mjflap experiment)"
+    cycles: int = records.quantity("", "measured beats")
+    rho: float = records.quantity("kg/m^3", "fluid density")
+    planform: str | None = records.quantity("", "the planform file, or null for the paper's wing")
+    strips: int = records.quantity("", "blade elements")
+    lab: LabRecord = records.quantity("", "the lab's state: source, mass properties, truth, tare, inertia error")
+    lab_config: dict = records.quantity("", "the lab the point was flown with")
     wall_s: float = records.quantity("s", "wall time of the flight")
     versions: dict[str, str] = records.quantity("", "the code the point was flown with")
     input_hash: str = records.quantity("", "SHA-256 of the task (what --resume checks)")
-    inertial: InertialPower = records.quantity("", "the rotation's inertial power")
     beat_coarse: CoarseBeat = records.quantity("", f"the averaged beat at {COARSE_BEAT_SAMPLES} samples")
     beat: PointBeat | None = records.quantity("", "the whole averaged beat where the sweep keeps it, else null",
                                               default=None)

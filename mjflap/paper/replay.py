@@ -106,21 +106,13 @@ class OptimaRecord(records.Record):
     input_hash: str = records.quantity("", "SHA-256 of the setup (what --resume checks)")
 
 
-def _parses(cls, doc) -> bool:
-    try:
-        records.from_json(cls, doc)
-    except InputError:
-        return False
-    return True
-
-
 def run_thorax(exp: Experiment, out: str, resume: bool, **_) -> dict:
     path = os.path.join(out, "points", "thorax", "result.json")
     if resume and os.path.isfile(path):
         saved = _json_or_none(path)
         if isinstance(saved, dict) and "steady" in saved:
             check_same_mjflap(saved, path)   # results of other code are refused (preflight did so up front)
-            if saved.get("input_hash") == input_hash(_thorax_setup()) and _parses(ReplayThoraxRecord, saved):
+            if saved.get("input_hash") == input_hash(_thorax_setup()) and records.parses(ReplayThoraxRecord, saved):
                 return saved
         # else unreadable, not the record this mjflap writes (edited, damaged) or of other inputs:
         # computed again
@@ -190,7 +182,7 @@ def _reusable_optimum(path: str, setup: dict):
     if not (isinstance(saved, dict) and isinstance(saved.get("optima"), list)):
         return None
     check_same_mjflap(saved, path)
-    if saved.get("input_hash") != input_hash(setup) or not _parses(OptimaRecord, saved):
+    if saved.get("input_hash") != input_hash(setup) or not records.parses(OptimaRecord, saved):
         return None
     return saved["optima"]
 
@@ -495,12 +487,12 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
             report += "\n" + tables.sweep_markdown(exp, results[exp.name]["points"])
     # Parsed back before it is written: a field that does not fit its schema fails here, not in the
     # next --resume or --against that reads it.
-    record = records.from_json(SummaryRecord, records.to_json(SummaryRecord(
+    record = records.checked(SummaryRecord(
         physics=physics, model_name=model, quick=quick, versions=versions(), lab=lab, experiments=all_names,
         timings_s=timings, claims=claims,
         exp4=results.get("exp4", {}).get("exp4", earlier.get("exp4", [])),
         calibration=results.get("calibration", {}).get("calibration", earlier.get("calibration", [])),
-        lab_budget=lab_budget_rows or None, against=compared)))
+        lab_budget=lab_budget_rows or None, against=compared))
     write_text(os.path.join(out, "report.md"), report + f"\nMade by {made_by}.\n")
     write_text(os.path.join(out, MARKER), records.dumps(record))
     return records.to_json(record)

@@ -7,45 +7,23 @@ beats) and what the experiment's runner made of them: the identified coefficient
 """
 from __future__ import annotations
 
+import dataclasses
 import os
 from dataclasses import dataclass
 from typing import ClassVar
 
 from mjflap import records
 from mjflap.errors import InputError
-from mjflap.geometry.kinematics import KinematicsRecord
-from mjflap.lab.analysis import TABLE_METRICS, CycleMetrics
-from mjflap.lab.runner import RotationPhase, TrackingRms
+from mjflap.lab.analysis import TABLE_METRICS
 from mjflap.paper.calibration import CalibrationRecord
 from mjflap.paper.optimise import OptimumRecord
-from mjflap.paper.points import InertialPower
+from mjflap.paper.points import TablePoint
 
 METRIC_KEYS = tuple(m.name for m in TABLE_METRICS)
 """The cycle metrics of a table's measured and model columns."""
 
 
-@dataclass(frozen=True)
-class TablePoint:
-    """One flight of a table: its point file's kinematics and metrics, without the beats."""
-    id: str = records.quantity("", "the point's id in its sweep")
-    params: dict = records.quantity("", "the task's kinematic parameters as the experiment file gave them")
-    kinematics: KinematicsRecord | None = records.quantity("", "the Eqs. 17-18 kinematics flown; null for a "
-                                                               "table's flight")
-    table: dict | None = records.quantity("", "the measured beat flown (KinematicTable.describe()), or null")
-    physics: str = records.quantity("", "the air")
-    model_name: str = records.quantity("", "the analysis model")
-    f: float = records.quantity("Hz", "flapping frequency")
-    Re: float = records.quantity("-", "Reynolds number (Eq. 20)")
-    K: float = records.quantity("-", "reduced frequency (Eq. 20)")
-    tracking_rms_deg: TrackingRms = records.quantity("deg", "servo tracking")
-    measured: CycleMetrics = records.quantity("", "metrics from the simulated sensor")
-    model: CycleMetrics = records.quantity("", "metrics of the analysis model on the encoder kinematics")
-    seed: int = records.quantity("", "the point's noise seed")
-    rotation_phase: RotationPhase = records.quantity("", "rotation timing")
-    inertial: InertialPower = records.quantity("", "the rotation's inertial power")
-
-
-TABLE_POINT_KEYS = tuple(f for f in TablePoint.__dataclass_fields__)
+TABLE_POINT_KEYS = tuple(f.name for f in dataclasses.fields(TablePoint))
 
 
 @dataclass(frozen=True)
