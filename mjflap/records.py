@@ -129,7 +129,11 @@ def _parse(tp, value, where: str, nullable: bool = False):
     if tp is float:
         if value is None and nullable:
             return math.nan
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        try:                     # an integer of 400 digits overflows a float: not a number a record holds
+            finite = not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
+        except OverflowError:
+            finite = False
+        if not finite:
             _fail(where, f"{_short(value)} is not a finite number")
         return float(value)
     if tp is int:

@@ -119,6 +119,7 @@ def test_a_table_of_a_parametric_reference_gives_the_parametric_points_numbers(t
     ({"grid": {"kinematics": ["beats/tiny.csv"]}}, "point b0_tiny: kinematics table beats/tiny.csv flies at f ="),
     ({"grid": {"kinematics": ["beats/broken.csv"]}}, "the ends of theta_f do not meet"),
     ({"re": "abc"}, "re = 'abc' must be a number in (0, 1e7]"),
+    ({"grid": {"kinematics": ["beats/still.csv"]}}, "has no flapping (Theta_f = 0)"),
     ({"cycles": 2.7}, "cycles = 2.7 is outside the allowed range [1, 1000] (an integer)"),
     ({"physics": "vortex-lattice"}, "unknown field(s) 'physics'"),
     ({"grid": {}, "fixed": {}}, "names no point"),
@@ -128,6 +129,8 @@ def test_a_table_of_a_parametric_reference_gives_the_parametric_points_numbers(t
 def test_a_bad_experiment_file_is_refused_in_one_line_before_anything_is_written(tmp_path, capsys, change, said):
     _write_table(tmp_path / "other" / "wide.csv", WIDE)
     _write_table(tmp_path / "beats" / "tiny.csv", KinematicParams(theta_f_deg=3.0))    # 87 Hz at this Re
+    (tmp_path / "beats" / "still.csv").write_text("t,theta_f,theta_r\n" + "".join(
+        f"{i / 100},0.0,0.1\n" for i in range(101)))                                    # a wing that never flaps
     path = _experiment(tmp_path, **change)
     rows = (tmp_path / "beats" / "wide.csv").read_text().splitlines()
     rows[-1] = rows[-1].split(",")[0] + ",0.9,0.0"

@@ -104,6 +104,8 @@ def test_the_schemas_reject_what_the_records_would_not_write(outputs):
         with pytest.raises(InputError):
             records.from_json(record_type("run"), doc)
     assert validator.is_valid({**good, "measured": {**good["measured"], "L_over_D": None}})   # an undefined ratio
+    # an integer that overflows a float (JSON Schema calls it a number) is refused, not an OverflowError
+    assert not records.parses(record_type("run"), {**good, "f": 10 ** 400})
 
 
 def test_another_schema_version_is_refused_in_one_line(tmp_path):

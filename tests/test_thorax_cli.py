@@ -113,9 +113,9 @@ def test_out_that_cannot_be_created_is_refused_before_the_run(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("flag, name, said", [
-    ("--write-kinematics", "R/exp1.csv", "the output folder of another mjflap command"),
-    ("--write-harmonics", "R/summary.json", "the output folder of another mjflap command"),
-    ("--write-harmonics", "R/points/new.json", "the output folder of another mjflap command"),
+    ("--write-kinematics", "R/exp1.csv", "the output folder of an mjflap command"),
+    ("--write-harmonics", "R/summary.json", "the output folder of an mjflap command"),
+    ("--write-harmonics", "R/points/new.json", "the output folder of an mjflap command"),
     ("--write-kinematics", "beat.json", "must name a .csv file"),
     ("--write-harmonics", "shape.csv", "must name a .json file"),
 ])

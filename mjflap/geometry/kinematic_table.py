@@ -136,6 +136,9 @@ class KinematicTable:
         amplitude, on the wing of ``strips``, in a fluid of kinematic viscosity ``nu`` (m^2/s).
         Raises InputError for ``re`` outside (0, 1e7]."""
         require_range("re", re, 0.0, 1e7, lo_open=True)
+        if not self.amplitude > 0:
+            raise InputError(f"kinematics table {self.source} has no flapping (Theta_f = 0): no frequency gives "
+                             f"re = {re:g}")
         return dataclasses.replace(self, frequency=frequency_for_reynolds(re, self.amplitude, strips, nu))
 
     def samples(self) -> dict:

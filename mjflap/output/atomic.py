@@ -274,9 +274,9 @@ def check_out_file(path: str, what: str, data_ok: bool = False) -> str:
     work is done; return its absolute path. Its folder (or, for folders ``write_text`` will make,
     their first existing ancestor) is probed with the temporary name ``write_text`` will use, so a
     read-only folder or a name too long for its temporary is refused up front (InputError), and so
-    is a target inside mjflap's own files (``check_not_package``; ``data_ok`` as there) or inside a
-    folder another mjflap command owns (its ``STAMP``: a file there is that command's result, or
-    would be taken for one)."""
+    is a target inside mjflap's own files (``check_not_package``; ``data_ok`` as there) or inside any
+    mjflap command's output folder (its ``STAMP``: a file there is that command's result, or would
+    be taken for one)."""
     if not path:
         raise InputError(f"{what} '' is empty; give a file name")
     check_not_package(path, what, data_ok)
@@ -286,8 +286,8 @@ def check_out_file(path: str, what: str, data_ok: bool = False) -> str:
     d = os.path.dirname(full)
     while True:
         if os.path.isfile(os.path.join(d, STAMP)):
-            raise InputError(f"{what} {path!r} lies inside {d!r}, the output folder of another mjflap command "
-                             "(its files are that command's results): write it elsewhere")
+            raise InputError(f"{what} {path!r} lies inside {d!r}, the output folder of an mjflap command (its "
+                             "files are that command's results): write it elsewhere")
         if os.path.dirname(d) == d:
             break
         d = os.path.dirname(d)
