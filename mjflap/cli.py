@@ -757,8 +757,10 @@ def _main(argv=None) -> int:
     _add_replay_args(p_rp, "results")
     p_ex = sub.add_parser("experiment", help="one experiment alone: the paper's (experiments/NAME.json) or a sweep "
                                              "file of your own")
-    p_ex.add_argument("name", help="thorax, lab_budget, calibration, exp1, exp2, exp3, power or exp4, or the path of "
-                                   "a sweep file of your own (FILE.json; its points may name kinematics tables)")
+    from mjflap.resources import EXPERIMENTS_DIR
+    paper = sorted(f[:-len(".json")] for f in os.listdir(EXPERIMENTS_DIR) if f.endswith(".json"))
+    p_ex.add_argument("name", help=f"one of the paper's experiments ({', '.join(paper)}), or the path of a sweep file "
+                                   "of your own (FILE.json; its points may name kinematics tables)")
     _add_replay_args(p_ex, "results")
     p_th = sub.add_parser("thorax", help="the insect-thorax model to its periodic steady state (Fig. 4)")
     _add_thorax_args(p_th)

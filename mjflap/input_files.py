@@ -168,3 +168,14 @@ def read_json_object(path: str, what: str):
                              "no parameter needs one") from None
         where = f" (line {e.lineno}, column {e.colno})" if isinstance(e, json.JSONDecodeError) else ""
         raise InputError(f"{what} {path!r} is not a JSON object (invalid JSON{where})") from None
+
+
+def read_stored_json(path: str):
+    """The JSON value in ``path``, a file mjflap wrote earlier (a point, a result, a table), or None
+    where it cannot be read or parsed (absent, truncated, damaged): the caller then computes it
+    again or refuses it in its own words."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError, RecursionError):
+        return None

@@ -161,7 +161,7 @@ def test_beat_excess_uses_the_points_planform_and_air_density():
 def test_lab_budget_arithmetic_on_made_up_points():
     """The budget's effects are relative changes of the lab's measurement when one imperfection is
     removed (P_rot: the difference, W), its measured-vs-model per lab; made-up numbers, exact answers."""
-    from mjflap.paper.lab_budget import CASES, budget
+    from mjflap.paper.kinds.budget import CASES, budget
 
     def point(cl, ld, pt, prot, model_cl=1.0):
         return {"measured": {"CL": cl, "L_over_D": ld, "P_total": pt, "P_rot": prot},

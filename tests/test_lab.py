@@ -107,8 +107,8 @@ def test_point_seeds_are_stable_and_distinct_and_recorded():
     assert imperfections.point_seed("exp1/x") == 1411591802449641844     # SHA-256, not hash(): fixed forever
     from mjflap.paper.experiments import load_experiment
     from mjflap.paper.points import fly_point
-    from mjflap.paper.replay import _tasks
-    tasks = _tasks(load_experiment("exp2", quick=True), "paper", "paper", beats=False)
+    from mjflap.paper.kinds.flights import point_tasks
+    tasks = point_tasks(load_experiment("exp2", quick=True), "paper", "paper", beats=False)
     seeds = [t["seed"] for t in tasks]
     assert len(set(seeds)) == len(seeds) and 0 not in seeds
     t = {**tasks[0], "cycles": 1, "lab": {"ft_bias": False}}
@@ -250,14 +250,14 @@ def test_a_lab_file_with_a_long_planform_keeps_point_files_small(tmp_path):
 
     from mjflap.paper.experiments import load_experiment
     from mjflap.paper.points import fly_point, lab_task
-    from mjflap.paper.replay import _tasks
+    from mjflap.paper.kinds.flights import point_tasks
     rows = 100_000
     r = np.linspace(0.0, 0.25, rows)
     (tmp_path / "long.csv").write_text("r,c\n" + "".join(f"{float(a)!r},0.06\n" for a in r))
     d = _json.load(open(DEFAULT_LAB, encoding="utf-8"))
     d["planform"] = "long.csv"
     (tmp_path / "lab.json").write_text(_json.dumps(d))
-    task = _tasks(load_experiment("exp1", quick=True), "paper", "paper", beats=False,
+    task = point_tasks(load_experiment("exp1", quick=True), "paper", "paper", beats=False,
                   lab_config={"lab": str(tmp_path / "lab.json")})[0]
     assert len(_json.dumps(task)) > 2 * rows                     # the content travels with the task
     point = fly_point({**task, "cycles": 1})

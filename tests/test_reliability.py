@@ -340,13 +340,13 @@ def test_a_refused_replay_leaves_the_thorax_result_alone(tmp_path):
 def test_a_refused_exp4_resume_keeps_its_optimum(tmp_path, capsys):
     from mjflap.output.versions import input_hash, versions
     from mjflap.paper.experiments import load_experiment
-    from mjflap.paper.replay import _optimisation_setup
+    from mjflap.paper.kinds.optimisation import optimisation_setup
     exp = load_experiment("exp4", quick=True)
     out = _stamped(tmp_path / "res")
     d = out / "points" / "exp4"
     d.mkdir(parents=True)
     # Stamped as mjflap writes them (issue 10): the paper model's optimum, and one of its flights.
-    setup = _optimisation_setup(exp, "paper")
+    setup = optimisation_setup(exp, "paper")
     saved = json.dumps({"betas_deg": setup["betas_deg"], "model": "paper", "optima": [], "versions": versions(),
                         "input_hash": input_hash(setup)})
     (d / "optimum.json").write_text(saved)
@@ -615,25 +615,27 @@ def test_params_nested_deep_or_with_duplicate_keys(tmp_path, capsys):
 def test_a_corrupted_thorax_result_is_computed_again_on_resume(tmp_path, monkeypatch, thorax_default):
     import mjflap.thorax.steady_state as st
     from mjflap.paper.experiments import load_experiment
-    from mjflap.paper.replay import run_thorax
+    from mjflap.paper.kinds import RunContext, get_kind
     monkeypatch.setattr(st, "simulate_thorax", lambda *a, **k: thorax_default)
     path = tmp_path / "points" / "thorax" / "result.json"
     path.parent.mkdir(parents=True)
     path.write_text('{"steady": [1, 2')
-    d = run_thorax(load_experiment("thorax", quick=True), out=str(tmp_path), resume=True)
+    ctx = RunContext(out=str(tmp_path), physics="paper", model="paper", resume=True)
+    d = get_kind("thorax").run(load_experiment("thorax", quick=True), ctx)
     assert "steady" in d and json.loads(path.read_text())["steady"] == d["steady"]
 
 
 def test_a_corrupted_optimum_is_optimised_again_on_resume(tmp_path, monkeypatch):
-    import mjflap.paper.replay as rp
+    import mjflap.paper.kinds.optimisation as opt
     from mjflap.paper.experiments import load_experiment
+    from mjflap.paper.kinds import RunContext
     calls = []
-    monkeypatch.setattr(rp, "optimise_all", lambda *a, **k: calls.append(1) or [])
+    monkeypatch.setattr(opt, "optimise_all", lambda *a, **k: calls.append(1) or [])
     path = tmp_path / "points" / "exp4" / "optimum.json"
     path.parent.mkdir(parents=True)
     path.write_text("{not json")
-    rp.run_optimisation(load_experiment("exp4", quick=True), out=str(tmp_path), physics="paper", model="paper",
-                        workers=1, resume=True, progress=None)
+    ctx = RunContext(out=str(tmp_path), physics="paper", model="paper", resume=True, workers=1)
+    opt.OptimisationKind().run(load_experiment("exp4", quick=True), ctx)
     assert calls == [1] and json.loads(path.read_text())["optima"] == []
 
 
@@ -1057,14 +1059,15 @@ def test_a_table_of_other_settings_is_never_analysed(tmp_path):
 
 def test_a_thorax_result_of_other_inputs_is_computed_again_on_resume(tmp_path):
     from mjflap.output.versions import input_hash, versions
-    from mjflap.paper.replay import _thorax_setup, replay
+    from mjflap.paper.kinds.thorax import thorax_setup
+    from mjflap.paper.replay import replay
     out = _stamped(tmp_path / "res")
     (out / "points" / "thorax").mkdir(parents=True)
     stale = {"steady": {}, "versions": versions(), "input_hash": "0" * 64, "Theta_f_deg": -1.0}
     (out / "points" / "thorax" / "result.json").write_text(json.dumps(stale))
     replay(["thorax"], out=str(out), quick=True, workers=1, resume=True)
     again = json.loads((out / "points" / "thorax" / "result.json").read_text())
-    assert again["input_hash"] == input_hash(_thorax_setup()) and again["Theta_f_deg"] > 80
+    assert again["input_hash"] == input_hash(thorax_setup()) and again["Theta_f_deg"] > 80
 
 
 def test_lab_truth_and_a_lab_file_exclude_each_other(capsys):

@@ -27,7 +27,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 @pytest.mark.parametrize("quick", [False, True])
 def test_every_experiment_file_loads(quick):
     names = experiment_names()
-    assert names == ["thorax", "lab_budget", "calibration", "exp1", "exp2", "exp3", "power", "exp4"]
+    # every file in experiments/, by the paper's section, each after those it uses
+    assert names == ["thorax", "lab_budget", "calibration", "exp1", "exp2", "exp3", "exp4", "power"]
     for n in names:
         e = load_experiment(n, quick=quick)
         assert e.claims or e.kind == "budget"
@@ -248,10 +249,10 @@ def test_exp4_flights_at_the_golden_optima_match_to_the_flight_tolerance():
     """Exp. 4's flights are flights of given kinematics: flown again at the golden optima, through the
     replay's own task builder, they match the golden flights to FLIGHT_REL (the replay's own flights
     follow its own optima, so the golden comparison holds them only to EXP4_FLIGHT_REL)."""
-    from mjflap.paper.replay import _optimum_tasks
+    from mjflap.paper.kinds.optimisation import optimum_tasks
     expected = golden.load()["exp4"]
     optima = [{"beta_deg": g["beta_deg"], **g["x_deg"]} for g in expected]
-    tasks = _optimum_tasks(load_experiment("exp4", quick=True), optima, "paper", "paper")
+    tasks = optimum_tasks(load_experiment("exp4", quick=True), optima, "paper", "paper")
     flown = {t["id"]: fly_point(t) for t in tasks}
     diffs = golden.compare_flights(expected, flown)
     assert not diffs, "\n".join(diffs[:30])
@@ -377,12 +378,12 @@ def _fake_points(out, **changes):
     """A replay folder whose quick exp1 points claim ``changes`` (nothing is flown)."""
     from mjflap.output.atomic import STAMP
     from mjflap.paper.experiments import load_experiment
-    from mjflap.paper.replay import _tasks
+    from mjflap.paper.kinds.flights import point_tasks
     exp = load_experiment("exp1", quick=True)
     pdir = out / "points" / "exp1"
     pdir.mkdir(parents=True)
     (out / STAMP).write_text("")
-    for task in _tasks(exp, "paper", "paper", beats=False):      # the tasks of the default lab, seeds included
+    for task in point_tasks(exp, "paper", "paper", beats=False):      # the tasks of the default lab, seeds included
         (pdir / f"{task['id']}.json").write_text(json.dumps(sweep_helpers.fake_point(task, **changes)))
 
 

@@ -1,8 +1,9 @@
 """The paper's experiments as data: one declarative JSON file per experiment under experiments/.
 
-A file names the experiment, its kind, the grid (a Cartesian product of parameter lists), the
-fixed parameters, Re, the beats per flight, a coarser ``quick`` variant for regression tests,
-and the ids of the claims it checks (``claims.py`` computes them). This module reads and checks
+A file names the experiment, its kind (one of the registry's, mjflap/paper/kinds), the grid (a
+Cartesian product of parameter lists), the fixed parameters, Re, the beats per flight, a coarser
+``quick`` variant for regression tests, and the ids of the claims it checks (``claims.py``
+computes them). This module reads and checks
 those files and expands a grid into flight points; it runs nothing.
 
 Grid and fixed keys: theta_f_deg, alpha_deg (sets alpha_d = alpha_u), alpha_d_deg, alpha_u_deg,
@@ -10,93 +11,35 @@ phi_r_deg, delta_t, beta_deg; and kinematics: a measured beat's CSV table (``Kin
 relative to the experiment file) flown in place of Eqs. 17-18, with only beta_deg beside it.
 
 An experiment file of your own (``load_experiment(PATH)``, ``mjflap experiment PATH.json``) is a
-``sweep``: every point flown and tabulated with its measured and model metrics; it lists no claims
-(those are the paper's) and its name (the file's stem) is none of the paper's experiments'.
+``sweep`` (or of a kind registered with ``own_files``): every point flown and tabulated with its
+measured and model metrics; it lists no claims (those are the paper's) and its name (the file's
+stem) is none of the paper's experiments'.
+
+Every JSON file in experiments/ is one of the paper's experiments; a replay runs them each after
+those it ``uses``, and otherwise in the order of the paper's sections (``replay_order``).
 """
 from __future__ import annotations
 
 import collections
 import dataclasses
-import itertools
+import functools
 import math
 import os
 import re
-from dataclasses import dataclass, field
 
 from mjflap.errors import InputError, require_int, shown
 from mjflap.geometry.kinematics import KinematicParams
 from mjflap.input_files import read_json_object
+from mjflap.paper.kinds import get_kind
+from mjflap.paper.kinds.base import TABLE_KEY, Experiment
 from mjflap.resources import EXPERIMENTS_DIR
 
-KINDS = ("calibration", "sweep", "power", "optimisation", "thorax", "budget")
-ORDER = ("thorax", "lab_budget", "calibration", "exp1", "exp2", "exp3", "power", "exp4")
-"""The replay's order: each experiment after those it uses."""
 PARAM_KEYS = ("theta_f_deg", "alpha_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg", "delta_t", "beta_deg",
               "kinematics")
 MAX_POINTS = 100_000
 """The most points a sweep's grid may expand to (a sweep of 1e5 flights is days of flying already)."""
 RESERVED_NAMES = ("summary", "report", "points")
 """Stems an experiment file of one's own may not have: its table NAME.json would be taken for them."""
-TABLE_KEY = "kinematics"
-"""The parameter naming a kinematics table; beside it only beta_deg (the table is the rest)."""
-
-
-@dataclass(frozen=True)
-class Experiment:
-    """One experiment file, with its quick variant already applied when asked for.
-
-    Attributes:
-        name: file stem and id.
-        title, section, description: for the report.
-        kind: one of KINDS.
-        re: Reynolds number of every flight (Eq. 20; f Theta_f constant at fixed Re).
-        cycles: measured beats per flight.
-        fixed: parameters common to every point.
-        grid: {key: [values]}, expanded as a Cartesian product in key order.
-        claims: claim ids this experiment provides evidence for.
-        extra: the kind-specific fields (physics, betas_deg, w2_over_w1, uses, beats, harmonics).
-        quick: whether the quick variant was applied.
-        tables: {kinematics value: ``KinematicTable.samples()``} of every table the points name,
-            read when the file was loaded.
-        path: the experiment file.
-    """
-    name: str
-    title: str
-    section: str
-    description: str
-    kind: str
-    re: float
-    cycles: int
-    fixed: dict
-    grid: dict
-    claims: tuple
-    extra: dict = field(default_factory=dict)
-    quick: bool = False
-    tables: dict = field(default_factory=dict)
-    path: str = ""
-
-    def points(self) -> list:
-        """[(point_id, {key: value})] in grid order."""
-        keys = list(self.grid)
-        out = []
-        for values in itertools.product(*(self.grid[k] for k in keys)):
-            p = {**self.fixed, **dict(zip(keys, values))}
-            out.append((point_id(p), p))
-        return out
-
-
-def point_id(p: dict) -> str:
-    """A stable file-name-safe id of a point's parameters."""
-    short = {"theta_f_deg": "tf", "alpha_deg": "a", "alpha_d_deg": "ad", "alpha_u_deg": "au", "phi_r_deg": "phi",
-             "delta_t": "dt", "beta_deg": "b", "physics": ""}
-    parts = []
-    for k in sorted(p):
-        v = p[k]
-        if k == TABLE_KEY:       # a table by its file's stem, safe as a file name and on a terminal
-            v = re.sub(r"[^A-Za-z0-9_.+-]", "_", os.path.splitext(os.path.basename(v))[0]) or "_"
-        parts.append(f"{short.get(k, k)}{v:g}" if isinstance(v, (int, float)) else f"{v}")
-    return "_".join(parts).replace("-", "m")
-
 
 def kinematics(p: dict) -> KinematicParams:
     """KinematicParams of a point (alpha_deg sets both angles of attack); a point of a kinematics
@@ -107,8 +50,45 @@ def kinematics(p: dict) -> KinematicParams:
                            delta_t=p.get("delta_t", 150.0), beta_deg=p.get("beta_deg", 0.0))
 
 
-def experiment_names() -> list:
-    return [n for n in ORDER if os.path.isfile(os.path.join(EXPERIMENTS_DIR, f"{n}.json"))]
+_ROMAN = {"I": 1, "V": 5, "X": 10, "L": 50}
+
+
+def section_key(section: str) -> tuple:
+    """A sort key of a paper section such as "IV.B": (4, "B"); a section that is no Roman numeral
+    (or none) sorts last."""
+    head, _, rest = (section or "").partition(".")
+    values = [_ROMAN.get(c) for c in head]
+    if not head or None in values:
+        return (math.inf, section or "")
+    n = sum(-v if i + 1 < len(values) and v < values[i + 1] else v for i, v in enumerate(values))
+    return (n, rest)
+
+
+def replay_order(exps: list[Experiment]) -> list[Experiment]:
+    """``exps`` in the order a replay runs them: each after the experiments among them it ``uses``,
+    otherwise by the paper's section (``section_key``), then by name."""
+    names = {e.name for e in exps}
+    pending = sorted(exps, key=lambda e: (section_key(e.section), e.name))
+    done, out = set(), []
+    while pending:
+        ready = next((e for e in pending if all(u in done or u not in names for u in e.extra.get("uses", []))), None)
+        if ready is None:
+            raise InputError("experiments " + ", ".join(e.name for e in pending) + " use each other in a circle")
+        pending.remove(ready)
+        done.add(ready.name)
+        out.append(ready)
+    return out
+
+
+@functools.lru_cache(maxsize=1)
+def _paper_experiments() -> tuple:
+    files = sorted(f[:-len(".json")] for f in os.listdir(EXPERIMENTS_DIR) if f.endswith(".json"))
+    return tuple(e.name for e in replay_order([load_experiment(n) for n in files]))
+
+
+def experiment_names() -> list[str]:
+    """The paper's experiments (every file in experiments/), in the replay's order."""
+    return list(_paper_experiments())
 
 
 def is_experiment_file(name: str) -> bool:
@@ -140,7 +120,7 @@ def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIME
     if own:
         path = os.path.abspath(name)
         name = os.path.splitext(os.path.basename(path))[0]
-        if name in ORDER:
+        if name in experiment_names():
             raise InputError(f"experiment file {path!r} is named like the paper's experiment {name!r}: rename it "
                              "(its tables and points would be taken for the paper's)")
         if name.lower() in RESERVED_NAMES or not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_-]*", name):
@@ -160,9 +140,11 @@ def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIME
             raise InputError(f"experiment file {path!r}: quick must be an object of the fields it changes")
         d = {**d, **d.get("quick", {})}
     kind = d.get("kind")
-    if kind not in KINDS:
-        raise InputError(f"experiment file {path!r}: kind {shown(kind)} must be one of {', '.join(KINDS)}")
-    if own and kind != "sweep":
+    try:
+        the_kind = get_kind(kind)
+    except InputError as e:
+        raise InputError(f"experiment file {path!r}: {e}") from None
+    if own and not the_kind.own_files:
         raise InputError(f"experiment file {path!r}: kind {kind!r}; a file of your own is a sweep (kind \"sweep\"), "
                          "the other kinds are the paper's own analyses")
     if own and d.get("claims"):
@@ -193,10 +175,11 @@ def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIME
         raise InputError(f"experiment file {path!r}: kinematics is in both grid and fixed; give it in one")
     known = {"name", "title", "section", "description", "kind", "re", "cycles", "fixed", "grid", "claims", "quick"}
     if own:
-        unknown = sorted(set(d) - known - {"harmonics"})
+        takes = known | set(the_kind.fields)
+        unknown = sorted(set(d) - takes)
         if unknown:
             raise InputError(f"experiment file {path!r}: unknown field(s) {', '.join(shown(k) for k in unknown[:5])}; "
-                             f"a sweep of your own takes {', '.join(sorted(known | {'harmonics'}))}")
+                             f"a {kind} of your own takes {', '.join(sorted(takes))}")
         if not grid and not fixed:
             raise InputError(f"experiment file {path!r} has neither grid nor fixed parameters: it names no point")
     re_, cycles = d.get("re", 18326.0), d.get("cycles", 10)
@@ -210,6 +193,13 @@ def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIME
     if n_points > MAX_POINTS:
         raise InputError(f"experiment file {path!r}: its grid has {n_points:.3g} points, over the {MAX_POINTS:,} "
                          "a sweep may hold; split it into several files")
+    figures = d.get("figures", [])
+    if figures:
+        from mjflap.paper.figures import SWEEP_FIGURES
+        if kind != "sweep" or not isinstance(figures, list) or not all(isinstance(f, str) and f in SWEEP_FIGURES
+                                                                          for f in figures):
+            raise InputError(f"experiment file {path!r}: figures = {shown(figures)} must be a list of the sweep "
+                             f"figures {', '.join(SWEEP_FIGURES)} (in a sweep's file)")
     plain = {k: v for k, v in fixed.items() if k != TABLE_KEY}
     exp = Experiment(name=name if own else d.get("name", name), title=d.get("title", name),
                      section=d.get("section", ""), description=d.get("description", ""), kind=kind,

@@ -244,23 +244,12 @@ def fig13(exp2, exp3) -> bytes:
     return _png(fig)
 
 
-def replay_figures(results) -> dict:
-    """{file name: PNG bytes} for the experiments present in ``results``."""
-    out = {}
-    if "thorax" in results:
-        out["fig4.png"] = fig4(results["thorax"])
-    exp1 = _points(results, "exp1")
-    if exp1 and all("beat" in p for p in exp1):
-        out["fig6.png"] = fig6(max(exp1, key=lambda p: p["params"]["theta_f_deg"]))
-        out["fig8.png"] = fig8(exp1)
-    if exp1:
-        out["fig7.png"] = fig7(exp1)
-    if _points(results, "exp2"):
-        out["fig10.png"] = fig10(_points(results, "exp2"))
-    if _points(results, "exp3"):
-        out["fig11.png"] = fig11(_points(results, "exp3"))
-    if "exp4" in results:
-        out["fig12.png"] = fig12(results["exp4"]["exp4"])
-    if _points(results, "exp2") and _points(results, "exp3"):
-        out["fig13.png"] = fig13(_points(results, "exp2"), _points(results, "exp3"))
-    return out
+def _fig6_of(points) -> bytes:
+    return fig6(max(points, key=lambda p: p["params"]["theta_f_deg"]))
+
+
+SWEEP_FIGURES = {"fig6": (_fig6_of, True), "fig7": (fig7, False), "fig8": (fig8, True), "fig10": (fig10, False),
+                 "fig11": (fig11, False)}
+"""{name: (draw(points) -> PNG bytes, whether it needs the points' beats)}: the figures a sweep's
+experiment file may list under ``figures`` (drawn from its points; Fig. 6 from the largest
+Theta_f)."""

@@ -9,38 +9,18 @@ result is rewritten) before a later one would be refused.
 """
 from __future__ import annotations
 
-import json
 import os
 
 from mjflap.engine.sweep import _check_resumable
 from mjflap.errors import InputError
+from mjflap.input_files import read_stored_json
 from mjflap.output.versions import check_same_mjflap
-
-SAVED_RESULTS = ("result.json", "optimum.json")
-"""Files in points/NAME/ that are not flight points (the thorax's result, Exp. 4's optimum)."""
-
-
-def _json(path: str):
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return json.load(fh)
-    except (OSError, ValueError, RecursionError):
-        return None                          # unreadable: computed or flown again
+from mjflap.paper.kinds import get_kind
 
 
 def _point(path: str):
-    d = _json(path)
+    d = read_stored_json(path)              # unreadable: flown again
     return d if isinstance(d, dict) and "measured" in d else None
-
-
-def _saved_result(path: str):
-    """The thorax's result or Exp. 4's optimum when a resume would reuse it (else None: it is
-    computed again)."""
-    d = _json(path)
-    if not isinstance(d, dict):
-        return None
-    ok = "steady" in d if os.path.basename(path) == "result.json" else isinstance(d.get("optima"), list)
-    return d if ok else None
 
 
 def check_points(exps, out: str, *, physics: str, model: str, resume: bool, tasks: dict | None = None,
@@ -48,7 +28,7 @@ def check_points(exps, out: str, *, physics: str, model: str, resume: bool, task
     """InputError if ``out`` holds finished work of these experiments and ``resume`` is off, or
     holds results this run may not reuse: points flown with other settings (physics, model,
     beats), by another mjflap, or from other inputs, and a thorax result or optimum made by
-    another mjflap.
+    another mjflap (the results that are not flight points are each kind's ``saved`` files).
 
     ``tasks``: {experiment name: {point id: task}} of the points each experiment will fly
     (``replay.planned_tasks``), or None for an experiment whose points are not known before it
@@ -66,7 +46,8 @@ def check_points(exps, out: str, *, physics: str, model: str, resume: bool, task
         except OSError:
             continue
         planned = tasks.get(exp.name)
-        ours = [f for f in files if f in SAVED_RESULTS or planned is None or f[:-len(".json")] in planned]
+        saved = get_kind(exp.kind).saved
+        ours = [f for f in files if f in saved or planned is None or f[:-len(".json")] in planned]
         if not ours:
             continue
         if not resume:
@@ -74,10 +55,10 @@ def check_points(exps, out: str, *, physics: str, model: str, resume: bool, task
                              "or another --out")
         for f in files:
             path = os.path.join(d, f)
-            if f in SAVED_RESULTS:
-                saved = _saved_result(path)
-                if saved is not None:
-                    check_same_mjflap(saved, path)
+            if f in saved:
+                d = read_stored_json(path)
+                if saved[f](d):              # one a resume would reuse (else it is computed again)
+                    check_same_mjflap(d, path)
                 continue
             if planned is not None and f[:-len(".json")] not in planned:
                 continue                     # not a point of this run: the sweep never reads it

@@ -11,7 +11,6 @@ Layout of an output folder (default results/):
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 import json
 import os
 import time
@@ -19,59 +18,30 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-import numpy as np
-
 from mjflap import records
-from mjflap.aero import check_sweep_model, model_names
-from mjflap.engine.sweep import EngineConfig, check_engine, check_workers, open_engine, results_in_order, run_points
+from mjflap.aero import check_sweep_model
+from mjflap.engine.sweep import EngineConfig, check_engine, check_workers, open_engine
 from mjflap.errors import InputError
-from mjflap.geometry.wing import AIR_DENSITY, DEFAULT_STRIPS, load_planform
+from mjflap.input_files import read_stored_json
 from mjflap.lab.imperfections import point_seed
 from mjflap.output.atomic import check_out_dir, claim_dir, write_text
-from mjflap.output.versions import check_same_mjflap, input_hash, versions
+from mjflap.output.versions import check_same_mjflap, versions
 from mjflap.paper import claims as claims_mod
-from mjflap.paper import lab_budget, tables
-from mjflap.paper.calibration import Beat, CalibrationRecord, identify
+from mjflap.paper import tables
+from mjflap.paper.calibration import CalibrationRecord
 from mjflap.paper.experiments import (
-    TABLE_KEY,
     Experiment,
     check_experiment_name,
     experiment_names,
     load_experiment,
+    replay_order,
 )
-from mjflap.paper.optimise import W2_OVER_W1, OptimumRecord, optimise_all
-from mjflap.paper.points import check_point, check_point_lab, fly_point, is_point, lab_record, lab_task
+from mjflap.paper.kinds import RunContext, get_kind, kind_names
+from mjflap.paper.points import check_point, check_point_lab, lab_record, lab_task
 from mjflap.paper.preflight import check_points
 from mjflap.paper.tables import table_on_disk
-from mjflap.thorax.steady_state import ThoraxRecord
 
 MARKER = "summary.json"
-
-
-def _tasks(exp: Experiment, physics: str, model: str, beats: bool, lab_config=None, prefix: str = ""):
-    """One task per grid point; each point's noise seed comes from its experiment and id, and its
-    lab entries from ``lab_task`` (the seed and the lab are inputs ``input_hash`` covers)."""
-    lab = lab_task(lab_config)
-    return [{"id": prefix + pid, "params": p, "re": exp.re, "cycles": exp.cycles, "physics": physics, "model": model,
-             "beats": beats, "seed": point_seed(f"{exp.name}/{prefix}{pid}"), **lab,
-             **({"table": exp.tables[p[TABLE_KEY]]} if TABLE_KEY in p else {})}
-            for pid, p in exp.points()]
-
-
-def _thorax_setup() -> dict:
-    """What the replay's thorax result depends on besides the code and the model files."""
-    from mjflap.thorax.params import ThoraxParams
-    return {"thorax": records.to_json(ThoraxParams()), "physics": "paper"}
-
-
-@dataclass(frozen=True)
-class ReplayThoraxRecord(ThoraxRecord):
-    """The replay's thorax.json: the thorax's steady beat with the beat itself, for Fig. 4."""
-    SCHEMA: ClassVar[str] = "replay-thorax"
-    TITLE: ClassVar[str] = "a replay's thorax.json: the thorax's steady beat and its samples (Fig. 4)"
-    steady: dict[str, list[float]] = records.quantity("", "every 4th step of the steady beat: t_over_T (fraction of "
-                                                          "T), theta_f_deg, theta_r_deg, theta_e_deg (deg)")
-    input_hash: str = records.quantity("", "SHA-256 of what the result depends on besides the code")
 
 
 @dataclass(frozen=True)
@@ -94,143 +64,19 @@ class SummaryRecord(records.Record):
                                             default=None)
 
 
-@dataclass(frozen=True)
-class OptimaRecord(records.Record):
-    """points/exp4/optimum.json: Exp. 4's optimisation (the model's alone), what --resume reuses."""
-    SCHEMA: ClassVar[str] = "optimum"
-    TITLE: ClassVar[str] = "points/exp4/optimum.json: Exp. 4's SQP optima (model only) of mjflap replay / experiment"
-    betas_deg: list[float] = records.quantity("deg", "the stroke-plane inclinations optimised")
-    model: str = records.quantity("", "the analysis model optimised")
-    optima: list[OptimumRecord] = records.quantity("", "the optimum per beta")
-    versions: dict[str, str] = records.quantity("", "the code that optimised")
-    input_hash: str = records.quantity("", "SHA-256 of the setup (what --resume checks)")
-
-
-def run_thorax(exp: Experiment, out: str, resume: bool, **_) -> dict:
-    path = os.path.join(out, "points", "thorax", "result.json")
-    if resume and os.path.isfile(path):
-        saved = _json_or_none(path)
-        if isinstance(saved, dict) and "steady" in saved:
-            check_same_mjflap(saved, path)   # results of other code are refused (preflight did so up front)
-            if saved.get("input_hash") == input_hash(_thorax_setup()) and records.parses(ReplayThoraxRecord, saved):
-                return saved
-        # else unreadable, not the record this mjflap writes (edited, damaged) or of other inputs:
-        # computed again
-    from mjflap.thorax.steady_state import simulate_thorax
-    r = simulate_thorax()
-    n = r.steady.t.size
-    rec = r.record()
-    d = records.to_json(ReplayThoraxRecord(
-        **{f.name: getattr(rec, f.name) for f in dataclasses.fields(rec)},
-        steady={"t_over_T": (np.arange(n) / n)[::4].tolist(),
-                "theta_f_deg": np.degrees(r.steady.theta[::4, 0]).tolist(),
-                "theta_r_deg": np.degrees(r.steady.theta[::4, 1]).tolist(),
-                "theta_e_deg": np.degrees(r.steady.theta_e[::4]).tolist()},
-        input_hash=input_hash(_thorax_setup())))
-    write_text(path, json.dumps(d) + "\n")
-    return d
-
-
-def _fly(exp: Experiment, tasks: list, out: str, workers, resume, progress, engine) -> dict:
-    """{id: point} of ``tasks`` flown into out/points/NAME by the sweep engine (each finished point read
-    back where ``resume`` allows it, checked for its lab and seed)."""
-    return run_points(tasks, os.path.join(out, "points", exp.name), fly_point, valid=is_point, workers=workers,
-                      resume=resume, progress=progress, label=exp.name, check=check_point_lab, engine=engine)
-
-
-def _calibration_physics(exp: Experiment) -> list:
-    names = exp.extra.get("physics", "all")
-    return model_names() if names == "all" else list(names)
-
-
-def _calibration_tasks(exp: Experiment, lab_config=None) -> list:
-    """Every physics model's flights of the calibration; each point's id (and so its seed) names its model."""
-    return [t for name in _calibration_physics(exp)
-            for t in _tasks(exp, name, "paper", beats=True, lab_config=lab_config, prefix=f"{name}_")]
-
-
-def _sweep_tasks(exp: Experiment, physics: str, model: str, lab_config=None) -> list:
-    return _tasks(exp, physics, model, beats=bool(exp.extra.get("beats")), lab_config=lab_config)
-
-
-def _optimisation_setup(exp: Experiment, model: str) -> dict:
-    """What Exp. 4's optimum depends on (its ``input_hash`` is this dict's)."""
-    return {"betas_deg": [float(b) for b in exp.extra.get("betas_deg", range(0, 100, 10))], "model": model,
-            "re": exp.re, "delta_t": exp.fixed.get("delta_t", 150.0),
-            "w2_over_w1": float(exp.extra.get("w2_over_w1", W2_OVER_W1))}
-
-
-def _optimum_tasks(exp: Experiment, opt: list, physics: str, model: str, lab_config=None) -> list:
-    """The flights of Exp. 4: one per optimum in ``opt`` (optimum.json's "optima")."""
-    tasks = []
-    lab = lab_task(lab_config)
-    for o in opt:
-        p = {"theta_f_deg": o["Theta_f_deg"], "alpha_d_deg": o["alpha_d_deg"], "alpha_u_deg": o["alpha_u_deg"],
-             "phi_r_deg": o["phi_r_deg"], "delta_t": exp.fixed.get("delta_t", 150.0), "beta_deg": o["beta_deg"]}
-        pid = f"beta{o['beta_deg']:g}"
-        tasks.append({"id": pid, "params": p, "re": exp.re, "cycles": exp.cycles, "physics": physics, "model": model,
-                      "beats": False, "seed": point_seed(f"{exp.name}/{pid}"), **lab})
-    return tasks
-
-
-def _reusable_optimum(path: str, setup: dict):
-    """optimum.json's "optima" when ``--resume`` may reuse them (same mjflap, same setup); None when
-    the file is absent, corrupted or not the record this mjflap writes (optimised again) or of
-    another setup. InputError when it was
-    made by another mjflap (results of different code are never mixed)."""
-    saved = _json_or_none(path) if os.path.isfile(path) else None
-    if not (isinstance(saved, dict) and isinstance(saved.get("optima"), list)):
-        return None
-    check_same_mjflap(saved, path)
-    if saved.get("input_hash") != input_hash(setup) or not records.parses(OptimaRecord, saved):
-        return None
-    return saved["optima"]
-
-
-def planned_tasks(exp: Experiment, out: str, *, physics: str, model: str, resume: bool, lab_config=None):
-    """The point tasks ``exp`` would fly into ``out`` ({id: task}), for the preflight; None where
-    they are not known before the experiment runs (Exp. 4's follow an optimum it has yet to
-    compute) or where it flies no points."""
-    if exp.kind == "calibration":
-        tasks = _calibration_tasks(exp, lab_config)
-    elif exp.kind == "sweep":
-        tasks = _sweep_tasks(exp, physics, model, lab_config)
-    elif exp.kind == "budget":
-        tasks = lab_budget.budget_tasks(exp, physics=physics, model=model, lab_config=lab_config)
-    elif exp.kind == "optimisation" and resume:
-        opt = _reusable_optimum(os.path.join(out, "points", exp.name, "optimum.json"), _optimisation_setup(exp, model))
-        if opt is None:
-            return None
-        tasks = _optimum_tasks(exp, opt, physics, model, lab_config)
-    else:
-        return None
-    return {t["id"]: t for t in tasks}
-
-
-def run_calibration(exp: Experiment, out: str, physics: str, model: str, workers, resume, progress, lab_config=None,
-                    engine=None, **_) -> dict:
-    names = _calibration_physics(exp)
-    tasks = _calibration_tasks(exp, lab_config)
-    res = _fly(exp, tasks, out, workers, resume, progress, engine)
-    strips = load_planform().strips(DEFAULT_STRIPS)
-    cal = []
-    for name in names:
-        pts = [res[t["id"]] for t in tasks if t["physics"] == name]
-        cal.append(records.to_json(identify([Beat.from_point(p) for p in pts], name, strips, AIR_DENSITY,
-                                            exp.cycles).record()))
-    return {"calibration": cal, "points": [{k: v for k, v in res[t["id"]].items() if k != "beat"} for t in tasks]}
-
-
-def run_sweep(exp: Experiment, out: str, physics: str, model: str, workers, resume, progress, lab_config=None,
-              engine=None, **_) -> dict:
-    tasks = _sweep_tasks(exp, physics, model, lab_config)
-    res = _fly(exp, tasks, out, workers, resume, progress, engine)
-    return {"points": results_in_order(tasks, res)}
-
-
 def _lab_entry(lab_config) -> dict:
     """The replay's lab as its summary and tables record it (``lab_task``'s entry, JSON-plain)."""
     return json.loads(json.dumps(lab_record(lab_task(lab_config)["lab"])))
+
+
+def planned_tasks(exp: Experiment, out: str, *, physics: str, model: str, resume: bool,
+                  lab_config: dict | None = None) -> dict | None:
+    """The point tasks ``exp`` would fly into ``out`` ({id: task}), for the preflight; None where
+    they are not known before the experiment runs (Exp. 4's follow an optimum it has yet to
+    compute) or where it flies no points (its kind's ``plan``)."""
+    ctx = RunContext(out=out, physics=physics, model=model, resume=resume, lab_config=lab_config)
+    tasks = get_kind(exp.kind).plan(exp, ctx)
+    return None if tasks is None else {t["id"]: t for t in tasks}
 
 
 def _check_earlier(doc: dict, path: str, physics: str, model: str, quick: bool | None, lab_config=None) -> None:
@@ -271,7 +117,7 @@ def _summary_on_disk(out: str, names=()):
                              "it held would be lost: run `mjflap replay --resume` into the same --out to rebuild it "
                              "from the finished points (nothing is flown again), or use another --out")
         return None
-    summary = _json_or_none(path)
+    summary = read_stored_json(path)
     said = records.other_version(summary)
     if said:
         raise InputError(f"{path!r} {said}: finish that replay with the mjflap that made it, or use another --out")
@@ -282,48 +128,6 @@ def _summary_on_disk(out: str, names=()):
                          "it held would be lost: remove it and run `mjflap replay --resume` into the same --out to "
                          "rebuild it from the finished points (nothing is flown again), or use another --out") from None
     return summary
-
-
-def _json_or_none(path: str):
-    """The JSON in ``path``, or None when it cannot be read or parsed (a corrupted file)."""
-    try:
-        with open(path, encoding="utf-8") as fh:
-            return json.load(fh)
-    except (OSError, ValueError, RecursionError):
-        return None
-
-
-def run_power(exp: Experiment, out: str, context: dict, **_) -> dict:
-    """The power analysis of Sec. V on the Exp. 2 and 3 flights (this run's, or tables in --out)."""
-    uses = exp.extra.get("uses", [])
-    points = []
-    for u in uses:
-        table = context.get(u) or table_on_disk(out, u)
-        points += table["points"]
-        context.setdefault(u, {"points": table["points"]})
-    return {"points": points, "uses": uses}
-
-
-def run_optimisation(exp: Experiment, out: str, physics: str, model: str, workers, resume, progress, lab_config=None,
-                     engine=None, **_) -> dict:
-    setup = _optimisation_setup(exp, model)
-    path = os.path.join(out, "points", exp.name, "optimum.json")
-    t0 = time.perf_counter()
-    # A corrupted optimum, or one of another setup, is optimised again; one of other code is refused.
-    opt = _reusable_optimum(path, setup) if resume else None
-    if opt is None:
-        optima = optimise_all(setup["betas_deg"], model=model, re=exp.re, delta_t=setup["delta_t"],
-                              w2_over_w1=setup["w2_over_w1"], progress=progress)
-        record = OptimaRecord(betas_deg=setup["betas_deg"], model=model, optima=[o.record() for o in optima],
-                              versions=versions(), input_hash=input_hash(setup))
-        write_text(path, records.dumps(record))
-        opt = records.to_json(record)["optima"]
-    opt_wall = time.perf_counter() - t0
-    tasks = _optimum_tasks(exp, opt, physics, model, lab_config)
-    res = _fly(exp, tasks, out, workers, resume, progress, engine)
-    flights = results_in_order(tasks, res)
-    table = [records.to_json(tables.exp4_row(o, fl)) for o, fl in zip(opt, flights)]
-    return {"optima": opt, "exp4": table, "points": flights, "optimisation_wall_s": opt_wall}
 
 
 def _preflight(exps, out: str, physics: str, model: str, resume: bool, lab_config=None) -> None:
@@ -341,13 +145,8 @@ def _preflight(exps, out: str, physics: str, model: str, resume: bool, lab_confi
     check_points(exps, out, physics=physics, model=model, resume=resume, tasks=tasks, check=check_point_lab,
                  lab_of=lab_of)
     for e in exps:               # a point the rig would refuse (its frequency) refuses the run, before any flies
-        if e.kind in ("sweep", "calibration", "budget"):
-            for t in (tasks[e.name] or {}).values():
-                check_point(t)
-
-
-RUNNERS = {"thorax": run_thorax, "calibration": run_calibration, "sweep": run_sweep, "power": run_power,
-           "optimisation": run_optimisation, "budget": lab_budget.run_budget}
+        for t in (tasks[e.name] or {}).values():
+            check_point(t)
 
 
 def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", model: str = "paper",
@@ -355,14 +154,15 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
                     progress: Callable[[int, int, str], None] | None = None,
                     lab_config: dict | None = None, engine: str | EngineConfig | None = None,
                     notice: Callable[[str], None] | None = None) -> dict:
-    """Run ``names`` in order into ``out`` (their points only; ``write_outputs`` writes the rest).
+    """Run ``names`` into ``out`` in the replay's order (``replay_order``: each after those it uses),
+    their points only (``write_outputs`` writes the rest).
     ``lab_config``: RunConfig keywords of the lab (lab, tare, lab_truth, ft_bias, ft_noise) for
     every flight (default: the lab file with its tare). ``engine`` ("local", "dask" or an
     EngineConfig) flies every sweep's points, one pool or cluster for all experiments (results do
     not depend on it); ``notice(text)`` gets its one-line messages.
 
     Returns:
-        {"experiments": [Experiment], "results": {name: result}, "timings": {name: s}}.
+        {"experiments": [Experiment] (in the order run), "results": {name: result}, "timings": {name: s}}.
 
     Raises:
         InputError: an unknown model or experiment, a bad worker count, engine or --out, an engine whose
@@ -372,7 +172,7 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
     """
     for what, n in (("physics", physics), ("model", model)):
         check_sweep_model(n, what)
-    exps = [load_experiment(n, quick=quick) for n in names]
+    exps = replay_order([load_experiment(n, quick=quick) for n in names])
     names = [e.name for e in exps]          # a file of one's own goes by its stem
     check_workers(workers)
     engine = check_engine(engine, workers)
@@ -398,11 +198,11 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
     claim_dir(out, MARKER)      # an mjflap folder from now on (resume may write into it)
     context, timings = {}, {}
     with open_engine(engine, notice=notice) as eng:    # one pool or cluster for every experiment
+        ctx = RunContext(out=out, physics=physics, model=model, resume=resume, lab_config=lab_config,
+                         workers=workers, progress=progress, engine=eng, results=context)
         for exp in exps:
             t0 = time.perf_counter()
-            runner = RUNNERS[exp.kind]
-            context[exp.name] = runner(exp, out=out, physics=physics, model=model, workers=workers, resume=resume,
-                                       progress=progress, context=context, lab_config=lab_config, engine=eng)
+            context[exp.name] = get_kind(exp.kind).run(exp, ctx)
             timings[exp.name] = time.perf_counter() - t0
             if progress is not None:
                 progress(1, 1, f"{exp.name} done in {timings[exp.name]:.1f} s")
@@ -413,7 +213,7 @@ def read_against(folder: str) -> dict:
     """The summary.json of another replay folder, to compare verdicts with (``replay(against=)``).
     InputError (one line) when it holds none."""
     path = os.path.join(folder, MARKER)
-    doc = _json_or_none(path) if os.path.isfile(path) else None
+    doc = read_stored_json(path) if os.path.isfile(path) else None
     if os.path.isfile(path) and doc is None:
         raise InputError(f"--against {path!r} cannot be read as JSON (truncated or damaged); give the --out folder of "
                          "a finished replay")
@@ -438,20 +238,15 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
     and the summary record the replay's lab (``lab``), so no later run carries them over into
     another lab's. ``against``: another replay's summary (``read_against``); report.md and
     summary.json then say, claim by claim, where the verdicts differ (``against.differs``)."""
-    from mjflap.paper import figures
     results, exps = run["results"], run["experiments"]
     lab = _lab_entry(lab_config)
+    made_with = versions()
+    for exp in exps:                 # each experiment's tables, then its figures
+        for name, text in get_kind(exp.kind).outputs(exp, results[exp.name], versions=made_with, lab=lab).items():
+            write_text(os.path.join(out, name), text)
     for exp in exps:
-        r = results[exp.name]
-        if "points" in r and exp.kind in ("sweep", "calibration", "optimisation", "budget"):
-            table = tables.table_record(r["points"], versions=versions(), lab=lab, calibration=r.get("calibration"),
-                                        exp4=r.get("exp4"), optima=r.get("optima"), budget=r.get("budget"))
-            write_text(os.path.join(out, f"{exp.name}.json"), records.dumps(table, indent=1))
-            write_text(os.path.join(out, f"{exp.name}.csv"), tables.table_csv(r["points"]))
-    if "thorax" in results:
-        write_text(os.path.join(out, "thorax.json"), json.dumps(results["thorax"], indent=1) + "\n")
-    for name, png in figures.replay_figures(results).items():
-        write_text(os.path.join(out, name), png)
+        for name, png in get_kind(exp.kind).figures(exp, results).items():
+            write_text(os.path.join(out, name), png)
     verdicts = claims_mod.evaluate(results, [c for e in exps for c in e.claims])
     names = [e.name for e in exps]
     timings = dict(run["timings"])
@@ -464,13 +259,19 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
         timings.setdefault(n, t)
     verdicts = kept + verdicts
     claims = [records.to_json(c) for c in verdicts]
-    lab_budget_rows = results.get("lab_budget", {}).get("budget", earlier.get("lab_budget"))
+    # each summary field a kind fills: this run's, else the folder's earlier summary's
+    feeds = {k.summary_field: k for k in map(get_kind, kind_names()) if k.summary_field}
+    entries = {f: earlier.get(f, k.summary_empty) for f, k in feeds.items()}
+    for exp in exps:
+        kind = get_kind(exp.kind)
+        if kind.summary_field:
+            entries[kind.summary_field] = kind.summary(results[exp.name])
     # the paper's experiments run earlier into this folder are read again; one of one's own run
     # earlier (it has no claims) keeps its table and its name in the summary, not a report section
     this = {e.name: e for e in exps}
-    all_exps = [this[n] if n in this else load_experiment(n, quick=quick) for n in all_names
-                if n in this or n in experiment_names()]
-    made_by = ", ".join(f"{k} {v}" for k, v in versions().items())
+    all_exps = replay_order([this[n] if n in this else load_experiment(n, quick=quick) for n in all_names
+                             if n in this or n in experiment_names()])
+    made_by = ", ".join(f"{k} {v}" for k, v in made_with.items())
     report = claims_mod.report_markdown(verdicts, all_exps, timings, physics, model, quick)
     compared = None
     if against is not None:
@@ -480,19 +281,17 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
         report += "\n" + claims_mod.comparison_markdown(rows, f"this replay (physics {physics})", other)
         compared = {**{k: against[k] for k in ("folder", "physics", "model_name", "quick", "versions")},
                     "differs": [r["id"] for r in rows if r["differs"]], "claims": rows}
-    if lab_budget_rows:
-        report += "\n" + lab_budget.markdown(lab_budget_rows)
-    for exp in exps:
-        if exp.name not in experiment_names() and "points" in results.get(exp.name, {}):
-            report += "\n" + tables.sweep_markdown(exp, results[exp.name]["points"])
+    for exp in all_exps:
+        kind = get_kind(exp.kind)
+        section = kind.report(exp, results.get(exp.name) if exp.name in this else None,
+                              entries.get(kind.summary_field))
+        if section:
+            report += "\n" + section
     # Parsed back before it is written: a field that does not fit its schema fails here, not in the
     # next --resume or --against that reads it.
     record = records.checked(SummaryRecord(
-        physics=physics, model_name=model, quick=quick, versions=versions(), lab=lab, experiments=all_names,
-        timings_s=timings, claims=claims,
-        exp4=results.get("exp4", {}).get("exp4", earlier.get("exp4", [])),
-        calibration=results.get("calibration", {}).get("calibration", earlier.get("calibration", [])),
-        lab_budget=lab_budget_rows or None, against=compared))
+        physics=physics, model_name=model, quick=quick, versions=made_with, lab=lab, experiments=all_names,
+        timings_s=timings, claims=claims, against=compared, **entries))
     write_text(os.path.join(out, "report.md"), report + f"\nMade by {made_by}.\n")
     write_text(os.path.join(out, MARKER), records.dumps(record))
     return records.to_json(record)

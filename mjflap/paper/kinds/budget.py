@@ -1,26 +1,25 @@
-"""The lab error budget (the replay's "lab_budget" experiment): how much each imperfection of the
-virtual lab moves the measured C_L, L/D and P_total at the nominal point.
+"""The ``budget`` kind: the lab error budget (the replay's "lab_budget" experiment), how much each
+imperfection of the virtual lab moves the measured C_L, L/D, P_total and P_rot at the nominal point.
 
-The nominal point is flown with the replay's lab, then with one imperfection switched off at a
-time, then with none. Every flight has the same noise seed, so the flights differ only in what
-was switched. An imperfection's effect is measured(lab) / measured(lab without it) - 1.
+The experiment's one point is flown with the replay's lab, then with one imperfection switched off
+at a time, then with none, every flight with the same noise seed, so they differ only in what was
+switched. An imperfection's effect is measured(lab) / measured(lab without it) - 1 (P_rot, near 0
+at the nominal point: measured(lab) - measured(lab without it), W).
 
 Imperfections: the mass-property error left after the tare (off: the simulator's own mass
 properties, the tare still zeroing the offset), the F/T white noise with its quantisation, the F/T
-offset drift after the tare (off: no offset at all). A compliant sensor mount is not among them: the rig does not model
-one (README, "Measurement chain": the physics step cannot hold the Nano17's stiffness).
+offset drift after the tare (off: no offset at all). A compliant sensor mount is not among them:
+the rig does not model one.
 """
 from __future__ import annotations
 
-import os
-
-from mjflap.engine.sweep import run_points
 from mjflap.lab.imperfections import point_seed
-from mjflap.paper.points import check_point_lab, fly_point, is_point, lab_task
+from mjflap.paper.kinds.base import ExperimentKind, RunContext
+from mjflap.paper.kinds.flights import fly
+from mjflap.paper.points import lab_task
 
 METRICS = ("CL", "L_over_D", "P_total", "P_rot")
-"""C_L, L/D and P_total (relative effects), and P_rot (absolute, W: it is near 0 at the nominal point,
-and the inertia error moves it most, README)."""
+"""C_L, L/D and P_total (relative effects), and P_rot (absolute, W)."""
 ABSOLUTE = ("P_rot",)
 CASES = (("lab", "the lab (every imperfection)", {}),
          ("no_mass_error", "without the mass-property error after the tare", {"lab_truth": True}),
@@ -33,23 +32,29 @@ IMPERFECTIONS = (("no_mass_error", "mass-property error after the tare"), ("no_n
                  ("no_bias_drift", "F/T offset and its drift"))
 
 
-def budget_tasks(exp, *, physics: str, model: str, lab_config=None) -> list:
-    """The flights of the budget: the CASES at the experiment's one point, one seed for all."""
-    (pid, params), = exp.points()
-    seed = point_seed(f"{exp.name}/{pid}")
-    base = dict(lab_config or {})
-    return [{"id": cid, "params": params, "re": exp.re, "cycles": exp.cycles, "physics": physics, "model": model,
-             "beats": False, "seed": seed, **lab_task({**base, **change})} for cid, _, change in CASES]
+class BudgetKind(ExperimentKind):
+    name = "budget"
+    summary_field = "lab_budget"
 
+    def plan(self, exp, ctx: RunContext) -> list[dict]:
+        """The CASES at the experiment's one point, one seed for all."""
+        (pid, params), = exp.points()
+        seed = point_seed(f"{exp.name}/{pid}")
+        base = dict(ctx.lab_config or {})
+        return [{"id": cid, "params": params, "re": exp.re, "cycles": exp.cycles, "physics": ctx.physics,
+                 "model": ctx.model, "beats": False, "seed": seed, **lab_task({**base, **change})}
+                for cid, _, change in CASES]
 
-def run_budget(exp, out: str, physics: str, model: str, workers, resume, progress, lab_config=None, engine=None,
-               **_) -> dict:
-    """The replay runner of kind "budget": the CASES flown at the experiment's one point."""
-    tasks = budget_tasks(exp, physics=physics, model=model, lab_config=lab_config)
-    directory = os.path.join(out, "points", exp.name)
-    res = run_points(tasks, directory, fly_point, valid=is_point, workers=workers, resume=resume, progress=progress,
-                     label=exp.name, check=check_point_lab, engine=engine)
-    return {"points": [res[t["id"]] for t in tasks], "budget": budget(res)}
+    def run(self, exp, ctx: RunContext) -> dict:
+        tasks = self.plan(exp, ctx)
+        res = fly(exp, tasks, ctx)
+        return {"points": [res[t["id"]] for t in tasks], "budget": budget(res)}
+
+    def summary(self, result: dict) -> dict:
+        return result["budget"]
+
+    def report(self, exp, result: dict | None, entry) -> str:
+        return markdown(entry) if entry else ""
 
 
 def budget(points: dict) -> dict:
@@ -96,7 +101,7 @@ def markdown(b: dict) -> str:
         e = b["effects"][cid]
         lines.append(f"| {label} | " + " | ".join(pct(e[k], k) for k in METRICS) + " |")
     lines.append("| compliant sensor mount | not modelled: the physics step cannot hold the Nano17's stiffness "
-                 "(README) | | | |")
+                 "(docs: measurement chain) | | | |")
     lines += ["", "| measured / model - 1 (P_rot: measured - model) | C_L | L/D | P_total | P_rot |",
               "| --- | --- | --- | --- | --- |"]
     for cid, label in (("lab", "the lab"), ("ideal", "no imperfection (--lab-truth --no-ft-noise)")):
