@@ -45,6 +45,9 @@ _EXPORTS = {
     "register_model": ("mjflap.aero", "register_model"),
     "get_model": ("mjflap.aero", "get_model"),
     "model_names": ("mjflap.aero", "model_names"),
+    # experiment kinds
+    "ExperimentKind": ("mjflap.paper.kinds", "ExperimentKind"),
+    "register_kind": ("mjflap.paper.kinds", "register_kind"),
     # errors
     "InputError": ("mjflap.errors", "InputError"),
     "SimulationError": ("mjflap.errors", "SimulationError"),

@@ -106,8 +106,8 @@ def test_point_seeds_are_stable_and_distinct_and_recorded():
         "exp1/a35_b0_dt150_phi0_tf30")
     assert imperfections.point_seed("exp1/x") == 1411591802449641844     # SHA-256, not hash(): fixed forever
     from mjflap.paper.experiments import load_experiment
-    from mjflap.paper.points import fly_point
     from mjflap.paper.kinds.flights import point_tasks
+    from mjflap.paper.points import fly_point
     tasks = point_tasks(load_experiment("exp2", quick=True), "paper", "paper", beats=False)
     seeds = [t["seed"] for t in tasks]
     assert len(set(seeds)) == len(seeds) and 0 not in seeds
@@ -249,8 +249,8 @@ def test_a_lab_file_with_a_long_planform_keeps_point_files_small(tmp_path):
     import json as _json
 
     from mjflap.paper.experiments import load_experiment
-    from mjflap.paper.points import fly_point, lab_task
     from mjflap.paper.kinds.flights import point_tasks
+    from mjflap.paper.points import fly_point, lab_task
     rows = 100_000
     r = np.linspace(0.0, 0.25, rows)
     (tmp_path / "long.csv").write_text("r,c\n" + "".join(f"{float(a)!r},0.06\n" for a in r))

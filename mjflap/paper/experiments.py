@@ -105,7 +105,7 @@ def check_experiment_name(name: str) -> None:
                          "give the path of an experiment file of your own (NAME.json)")
 
 
-def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIMENTS_DIR) -> Experiment:
+def load_experiment(name: str, *, quick: bool = False, directory: str | None = None) -> Experiment:
     """Read experiments/NAME.json, or the experiment file ``name`` of one's own (a path ending in
     .json; module docstring), and apply its ``quick`` block when asked.
 
@@ -128,7 +128,7 @@ def load_experiment(name: str, *, quick: bool = False, directory: str = EXPERIME
                              "table NAME.json in --out) must be letters, digits, '_' and '-', and none of "
                              f"{', '.join(RESERVED_NAMES)}")
     else:
-        path = os.path.join(directory, f"{name}.json")
+        path = os.path.join(directory or EXPERIMENTS_DIR, f"{name}.json")
     if not os.path.isfile(path):
         raise InputError(f"experiment {shown(name)} is unknown; choose one of {', '.join(experiment_names())}, "
                          "or give the path of an experiment file of your own (NAME.json)")

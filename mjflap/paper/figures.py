@@ -75,10 +75,6 @@ def compare_figure(result) -> bytes:
     return _png(fig)
 
 
-def _points(results, name):
-    return results.get(name, {}).get("points", [])
-
-
 def _val(p, side, key):
     v = p[side][key]
     return float("nan") if v is None else v

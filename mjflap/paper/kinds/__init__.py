@@ -1,13 +1,16 @@
 """The registry of experiment kinds: the kind named by an experiment file, found by name.
 
 A kind is one module holding an ``ExperimentKind`` subclass (mjflap/paper/kinds/base.py) and one
-line in ``BUILT_IN``; a kind of one's own is registered at run time with ``register_kind``. Kind
-modules are imported when first asked for, so the experiment files' reader can check a kind's
-name without importing the science behind it.
+line in ``BUILT_IN``. A kind of one's own is registered in the process with ``register_kind``, or
+by an installed package's entry point in the group ``mjflap.experiment_kinds`` (name = the kind's
+name, value "module:Class"), which the command line finds too. Kind modules are imported when
+first asked for, so the experiment files' reader can check a kind's name without importing the
+science behind it.
 """
 from __future__ import annotations
 
 import importlib
+from importlib import metadata
 
 from mjflap.errors import InputError, shown
 from mjflap.paper.kinds.base import ExperimentKind, RunContext
@@ -21,23 +24,39 @@ BUILT_IN = {
     "optimisation": "mjflap.paper.kinds.optimisation:OptimisationKind",
 }
 """{kind name: "module:class"} of the kinds mjflap ships."""
+ENTRY_POINT_GROUP = "mjflap.experiment_kinds"
 _REGISTERED: dict[str, ExperimentKind] = {}
 _LOADED: dict[str, ExperimentKind] = {}
 
 
+def _entry_points() -> dict:
+    """{name: entry point} of the installed packages' kinds (built-in and registered names excluded)."""
+    return {ep.name: ep for ep in metadata.entry_points(group=ENTRY_POINT_GROUP)
+            if ep.name not in BUILT_IN and ep.name not in _REGISTERED}
+
+
 def kind_names() -> list[str]:
-    """Every kind an experiment file may name: the built-in ones, then those registered."""
-    return [*BUILT_IN, *(n for n in _REGISTERED if n not in BUILT_IN)]
+    """Every kind an experiment file may name: the built-in ones, then those registered, then those
+    of installed packages' entry points."""
+    return [*BUILT_IN, *_REGISTERED, *sorted(_entry_points())]
+
+
+def _checked(kind, where: str) -> ExperimentKind:
+    if not isinstance(kind, ExperimentKind):
+        raise InputError(f"{where}: {shown(kind)} is not an ExperimentKind instance")
+    name = type(kind).name
+    if not isinstance(name, str) or not name:
+        raise InputError(f"{where}: {type(kind).__name__} sets no name")
+    if type(kind).summary_field is not None:
+        raise InputError(f"{where}: kind {name!r} sets summary_field; the summary's fields are the paper's kinds' "
+                         "(a kind of one's own speaks through its tables and its report section)")
+    return kind
 
 
 def register_kind(kind: ExperimentKind) -> None:
     """Make ``kind`` (an ExperimentKind instance whose class sets ``name``) available to experiment
     files by its name. Raises InputError for a name that is empty or already taken."""
-    if not isinstance(kind, ExperimentKind):
-        raise InputError(f"register_kind: {shown(kind)} is not an ExperimentKind instance")
-    name = type(kind).name
-    if not isinstance(name, str) or not name:
-        raise InputError(f"register_kind: {type(kind).__name__} sets no name")
+    name = type(_checked(kind, "register_kind")).name
     if name in BUILT_IN or name in _REGISTERED:
         raise InputError(f"register_kind: the kind {name!r} is taken; choose another name")
     _REGISTERED[name] = kind
@@ -46,15 +65,27 @@ def register_kind(kind: ExperimentKind) -> None:
 def get_kind(name: str) -> ExperimentKind:
     """The kind called ``name``. Raises InputError naming the kinds there are."""
     if not isinstance(name, str):
-        raise InputError(f"kind {shown(name)} must be a string, one of {', '.join(kind_names())}")
+        raise InputError(f"kind {shown(name)} must be a string; choose one of {', '.join(kind_names())}")
     if name in _REGISTERED:
         return _REGISTERED[name]
-    if name not in BUILT_IN:
-        raise InputError(f"kind {shown(name)} is unknown; choose one of {', '.join(kind_names())}")
-    if name not in _LOADED:
+    if name in _LOADED:
+        return _LOADED[name]
+    if name in BUILT_IN:
         module, cls = BUILT_IN[name].split(":")
         _LOADED[name] = getattr(importlib.import_module(module), cls)()
-    return _LOADED[name]
+        return _LOADED[name]
+    ep = _entry_points().get(name)
+    if ep is None:
+        raise InputError(f"kind {shown(name)} is unknown; choose one of {', '.join(kind_names())}")
+    where = f"experiment kind {name!r} (entry point {ep.value})"
+    try:
+        made = ep.load()()
+    except Exception as e:  # noqa: BLE001 - a broken plugin is the user's package: say which, in one line
+        raise InputError(f"{where} does not load: {type(e).__name__}: {e}") from None
+    if type(_checked(made, where)).name != name:
+        raise InputError(f"{where} is named {type(made).name!r}; its entry point's name must be the kind's")
+    _LOADED[name] = made
+    return made
 
 
 __all__ = ["BUILT_IN", "ExperimentKind", "RunContext", "get_kind", "kind_names", "register_kind"]
