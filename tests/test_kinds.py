@@ -13,7 +13,7 @@ import pytest
 from mjflap.cli import main
 from mjflap.errors import InputError
 from mjflap.paper import experiments, kinds
-from mjflap.paper.kinds.base import Experiment
+from mjflap.paper.experiments import Experiment
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -146,9 +146,9 @@ def test_a_broken_entry_point_kind_is_refused_in_one_line(tmp_path, monkeypatch,
 
 
 def test_an_own_file_of_a_paper_kind_or_with_unknown_fields_is_refused(tmp_path):
-    for doc, said in (({"kind": "power"}, "a file of your own is a sweep"),
+    for doc, said in (({"kind": "power", "fixed": {"alpha_deg": 35}}, "a file of your own is a sweep"),
                       ({"kind": "sweep", "fixed": {"alpha_deg": 35}, "repeats": 3}, "unknown field")):
         path = tmp_path / "mine.json"
         path.write_text(json.dumps(doc))
         with pytest.raises(InputError, match=said):
-            experiments.load_experiment(str(path))
+            kinds.load(str(path))

@@ -20,7 +20,8 @@ import shlex
 import shutil
 import signal
 
-from mjflap.engine.sweep import check_workers, registered_models, run_task
+from mjflap.engine.config import check_workers
+from mjflap.engine.worker import registered_models, run_task
 from mjflap.errors import InputError, UnavailableError
 
 RETRIES = 2
@@ -93,7 +94,7 @@ def _probe_scheduler(address: str) -> None:
     from distributed.comm import parse_address
     from distributed.comm.addressing import get_address_host_port
 
-    from mjflap.engine.sweep import HOST_PORT_SCHEMES
+    from mjflap.engine.config import HOST_PORT_SCHEMES
     scheme, _ = parse_address(address.strip())
     if scheme not in HOST_PORT_SCHEMES:
         return                          # inproc:// and the like: nothing to dial

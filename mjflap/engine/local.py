@@ -15,7 +15,8 @@ import signal
 import threading
 from concurrent.futures.process import BrokenProcessPool
 
-from mjflap.engine.sweep import check_workers, registered_models, run_task
+from mjflap.engine.config import check_workers
+from mjflap.engine.worker import registered_models, run_task
 from mjflap.errors import UnavailableError
 
 PARENT_POLL_S = 0.5

@@ -16,115 +16,18 @@ import os
 import sys
 import time
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
 
+from mjflap.engine.config import (  # noqa: F401 - the sweep's settings, importable from here as before
+    ENGINES,
+    JOBQUEUES,
+    EngineConfig,
+    check_workers,
+    default_workers,
+    engine_config,
+)
 from mjflap.errors import InputError, SimulationError, UnavailableError
 from mjflap.output.atomic import write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
-
-ENGINES = ("local", "dask")
-JOBQUEUES = ("slurm", "pbs", "sge", "lsf")
-MAX_JOBS = 10000
-
-
-def default_workers() -> int:
-    return max(1, os.cpu_count() or 1)
-
-
-def check_workers(workers) -> int:
-    """The worker count to use (None: all local cores); InputError outside [1, 256]."""
-    workers = default_workers() if workers is None else int(workers)
-    if workers < 1 or workers > 256:
-        raise InputError(f"workers = {workers} is outside the allowed range [1, 256]")
-    return workers
-
-
-HOST_PORT_SCHEMES = ("tcp", "tls", "ws", "wss")
-"""Dask address schemes whose location is host:port."""
-
-
-def check_scheduler(address) -> None:
-    """InputError (one line) unless ``address`` parses as a Dask scheduler address (e.g.
-    tcp://10.0.0.1:8786, or host:8786): a known scheme and, for tcp, tls, ws and wss, a host and a
-    port in [1, 65535]. Nothing is contacted. Without distributed installed only emptiness is
-    checked (``--engine dask`` then says what to install)."""
-    text = str(address).strip()
-    hint = "give an address such as tcp://host:8786"
-    if not text:
-        raise InputError(f"--scheduler {address!r} is empty; {hint}")
-    try:
-        from distributed.comm import parse_address
-        from distributed.comm.addressing import get_address_host_port
-        from distributed.comm.registry import backends
-    except ImportError:
-        return
-    try:
-        scheme, _ = parse_address(text)
-        if scheme not in backends:
-            raise ValueError(f"unknown scheme {scheme!r}; known: {', '.join(sorted(backends))}")
-        if scheme in HOST_PORT_SCHEMES:
-            host, port = get_address_host_port(text)
-            if not host or not 1 <= int(port) <= 65535:
-                raise ValueError("it needs a host and a port in [1, 65535]")
-    except (ValueError, TypeError) as e:
-        raise InputError(f"--scheduler {address!r} is not a Dask scheduler address ({e}); {hint}") from None
-
-
-@dataclass(frozen=True)
-class EngineConfig:
-    """Where a sweep's flights run.
-
-    Attributes:
-        kind: "local" (a process pool on this machine) or "dask" (a Dask cluster).
-        workers: worker processes of the local pool or of the Dask LocalCluster (None: all local cores);
-            refused with ``scheduler`` or ``jobqueue``, whose clusters have workers of their own.
-        scheduler: with "dask", the address of a running scheduler (e.g. tcp://10.0.0.1:8786) instead of a
-            LocalCluster.
-        jobqueue: with "dask", a dask-jobqueue batch system (slurm, pbs, sge, lsf) configured by Dask's
-            configuration files, instead of a LocalCluster.
-        jobs: with ``jobqueue``, the batch jobs to request (default 1).
-    """
-    kind: str = "local"
-    workers: int | None = None
-    scheduler: str | None = None
-    jobqueue: str | None = None
-    jobs: int | None = None
-
-    def __post_init__(self):
-        if self.kind not in ENGINES:
-            raise InputError(f"engine {self.kind!r} is unknown; choose one of {', '.join(ENGINES)}")
-        check_workers(self.workers)
-        if self.kind != "dask" and (self.scheduler is not None or self.jobqueue is not None):
-            raise InputError("--scheduler and --jobqueue need --engine dask")
-        if self.scheduler is not None and self.jobqueue is not None:
-            raise InputError("--scheduler and --jobqueue exclude each other: give one")
-        if self.scheduler is not None:
-            check_scheduler(self.scheduler)
-        if self.workers is not None and (self.scheduler is not None or self.jobqueue is not None):
-            flag = "--scheduler" if self.scheduler is not None else "--jobqueue"
-            raise InputError(f"--workers {self.workers} sets the processes of a cluster started here; with {flag} "
-                             "the cluster's own workers fly the points: drop --workers"
-                             + (" (--jobs sets how many batch jobs)" if self.jobqueue is not None else ""))
-        if self.jobqueue is not None and self.jobqueue not in JOBQUEUES:
-            raise InputError(f"jobqueue {self.jobqueue!r} is unknown; choose one of {', '.join(JOBQUEUES)}")
-        if self.jobs is not None:
-            if self.jobqueue is None:
-                raise InputError("--jobs needs --engine dask --jobqueue SYSTEM")
-            if not 1 <= int(self.jobs) <= MAX_JOBS:
-                raise InputError(f"jobs = {self.jobs} is outside the allowed range [1, {MAX_JOBS}]")
-
-
-def engine_config(engine: str | EngineConfig | None = None, workers: int | None = None) -> EngineConfig:
-    """An EngineConfig from a name ("local", "dask"), an EngineConfig, or None (local).
-
-    Returns:
-        ``engine`` itself when it is an EngineConfig, else a new one with ``workers``.
-
-    Raises:
-        InputError: an unknown engine name or an invalid worker count."""
-    if isinstance(engine, EngineConfig):
-        return engine
-    return EngineConfig(kind="local" if engine is None else engine, workers=workers)
 
 
 def check_engine(engine: str | EngineConfig | None = None, workers: int | None = None) -> EngineConfig:
@@ -170,31 +73,6 @@ def open_engine(engine: str | EngineConfig | None = None, workers: int | None = 
         eng.close(abort=True)
         raise
     eng.close(abort=False)
-
-
-def registered_models() -> dict:
-    """The aero models registered in this process (``register_model``), for the workers; {} when
-    mjflap.aero was never imported here (then none can be registered)."""
-    import sys
-    registry = sys.modules.get("mjflap.aero.registry")
-    return registry.registrations() if registry is not None else {}
-
-
-def run_task(fly, task: dict, models: dict | None = None):
-    """What a worker runs for one point: ``("ok", result)``, or ``("failed", kind, message)`` for a
-    deterministic failure (bad input, divergence), returned as a value so no engine retries it.
-    Anything else propagates (and an engine may retry it: it may be the machine, not the point).
-    ``models``: the driver's ``aero.registry.registrations()``, registered here first (a worker
-    process knows only the models of installed packages by itself)."""
-    if models:
-        from mjflap.aero.registry import install_registrations
-        install_registrations(models)
-    try:
-        return ("ok", fly(task))
-    except InputError as e:
-        return ("failed", "InputError", str(e))
-    except SimulationError as e:
-        return ("failed", "SimulationError", str(e))
 
 
 def _outcome(task: dict, out) -> dict:

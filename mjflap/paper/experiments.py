@@ -23,23 +23,88 @@ from __future__ import annotations
 import collections
 import dataclasses
 import functools
+import itertools
 import math
 import os
 import re
+from dataclasses import dataclass, field
 
 from mjflap.errors import InputError, require_int, shown
 from mjflap.geometry.kinematics import KinematicParams
 from mjflap.input_files import read_json_object
-from mjflap.paper.kinds import get_kind
-from mjflap.paper.kinds.base import TABLE_KEY, Experiment
 from mjflap.resources import EXPERIMENTS_DIR
 
 PARAM_KEYS = ("theta_f_deg", "alpha_deg", "alpha_d_deg", "alpha_u_deg", "phi_r_deg", "delta_t", "beta_deg",
               "kinematics")
 MAX_POINTS = 100_000
 """The most points a sweep's grid may expand to (a sweep of 1e5 flights is days of flying already)."""
+FIELDS = ("name", "title", "section", "description", "kind", "re", "cycles", "fixed", "grid", "claims", "quick")
+"""The fields every experiment file may hold; the rest are its kind's (``Experiment.extra``)."""
 RESERVED_NAMES = ("summary", "report", "points")
 """Stems an experiment file of one's own may not have: its table NAME.json would be taken for them."""
+
+TABLE_KEY = "kinematics"
+"""The parameter naming a kinematics table; beside it only beta_deg (the table is the rest)."""
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """One experiment file, with its quick variant already applied when asked for.
+
+    Attributes:
+        name: file stem and id.
+        title, section, description: for the report.
+        kind: the name of its kind (``mjflap.paper.kinds.get_kind``).
+        re: Reynolds number of every flight (Eq. 20; f Theta_f constant at fixed Re).
+        cycles: measured beats per flight.
+        fixed: parameters common to every point.
+        grid: {key: [values]}, expanded as a Cartesian product in key order.
+        claims: claim ids this experiment provides evidence for.
+        extra: the kind-specific fields (physics, betas_deg, w2_over_w1, uses, beats, harmonics).
+        quick: whether the quick variant was applied.
+        tables: {kinematics value: ``KinematicTable.samples()``} of every table the points name,
+            read when the file was loaded.
+        path: the experiment file.
+        own: whether it is an experiment file of one's own (not one of the paper's).
+    """
+    name: str
+    title: str
+    section: str
+    description: str
+    kind: str
+    re: float
+    cycles: int
+    fixed: dict
+    grid: dict
+    claims: tuple
+    extra: dict = field(default_factory=dict)
+    quick: bool = False
+    tables: dict = field(default_factory=dict)
+    path: str = ""
+    own: bool = False
+
+    def points(self) -> list:
+        """[(point_id, {key: value})] in grid order."""
+        keys = list(self.grid)
+        out = []
+        for values in itertools.product(*(self.grid[k] for k in keys)):
+            p = {**self.fixed, **dict(zip(keys, values))}
+            out.append((point_id(p), p))
+        return out
+
+
+def point_id(p: dict) -> str:
+    """A stable file-name-safe id of a point's parameters."""
+    short = {"theta_f_deg": "tf", "alpha_deg": "a", "alpha_d_deg": "ad", "alpha_u_deg": "au", "phi_r_deg": "phi",
+             "delta_t": "dt", "beta_deg": "b", "physics": ""}
+    parts = []
+    for k in sorted(p):
+        v = p[k]
+        if k == TABLE_KEY:       # a table by its file's stem, safe as a file name and on a terminal
+            v = re.sub(r"[^A-Za-z0-9_.+-]", "_", os.path.splitext(os.path.basename(v))[0]) or "_"
+        parts.append(f"{short.get(k, k)}{v:g}" if isinstance(v, (int, float)) else f"{v}")
+    return "_".join(parts).replace("-", "m")
+
 
 def kinematics(p: dict) -> KinematicParams:
     """KinematicParams of a point (alpha_deg sets both angles of attack); a point of a kinematics
@@ -140,13 +205,8 @@ def load_experiment(name: str, *, quick: bool = False, directory: str | None = N
             raise InputError(f"experiment file {path!r}: quick must be an object of the fields it changes")
         d = {**d, **d.get("quick", {})}
     kind = d.get("kind")
-    try:
-        the_kind = get_kind(kind)
-    except InputError as e:
-        raise InputError(f"experiment file {path!r}: {e}") from None
-    if own and not the_kind.own_files:
-        raise InputError(f"experiment file {path!r}: kind {kind!r}; a file of your own is a sweep (kind \"sweep\"), "
-                         "the other kinds are the paper's own analyses")
+    if not isinstance(kind, str) or not kind:
+        raise InputError(f"experiment file {path!r}: kind {shown(kind)} must name an experiment kind (e.g. \"sweep\")")
     if own and d.get("claims"):
         raise InputError(f"experiment file {path!r} lists claims; they are the paper's (mjflap/paper/claims.py), "
                          "so a file of your own lists none")
@@ -173,13 +233,8 @@ def load_experiment(name: str, *, quick: bool = False, directory: str | None = N
                              f"it (the table is the kinematics): remove {', '.join(besides)}")
     if TABLE_KEY in grid and TABLE_KEY in fixed:
         raise InputError(f"experiment file {path!r}: kinematics is in both grid and fixed; give it in one")
-    known = {"name", "title", "section", "description", "kind", "re", "cycles", "fixed", "grid", "claims", "quick"}
+    known = set(FIELDS)
     if own:
-        takes = known | set(the_kind.fields)
-        unknown = sorted(set(d) - takes)
-        if unknown:
-            raise InputError(f"experiment file {path!r}: unknown field(s) {', '.join(shown(k) for k in unknown[:5])}; "
-                             f"a {kind} of your own takes {', '.join(sorted(takes))}")
         if not grid and not fixed:
             raise InputError(f"experiment file {path!r} has neither grid nor fixed parameters: it names no point")
     re_, cycles = d.get("re", 18326.0), d.get("cycles", 10)
@@ -208,7 +263,7 @@ def load_experiment(name: str, *, quick: bool = False, directory: str | None = N
                             **({TABLE_KEY: fixed[TABLE_KEY]} if TABLE_KEY in fixed else {})},
                      grid={k: (list(v) if k == TABLE_KEY else [float(x) for x in v]) for k, v in grid.items()},
                      claims=tuple(d.get("claims", ())), extra={k: v for k, v in d.items() if k not in known},
-                     quick=quick, path=path)
+                     quick=quick, path=path, own=own)
     tables = _read_tables(exp, os.path.dirname(path))
     exp = dataclasses.replace(exp, tables=tables)
     twice = sorted(i for i, n in collections.Counter(pid for pid, _ in exp.points()).items() if n > 1)

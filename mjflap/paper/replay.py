@@ -27,13 +27,12 @@ from mjflap.lab.imperfections import point_seed
 from mjflap.output.atomic import check_out_dir, claim_dir, write_text
 from mjflap.output.versions import check_same_mjflap, versions
 from mjflap.paper import claims as claims_mod
-from mjflap.paper import tables
+from mjflap.paper import kinds, tables
 from mjflap.paper.calibration import CalibrationRecord
 from mjflap.paper.experiments import (
     Experiment,
     check_experiment_name,
     experiment_names,
-    load_experiment,
     replay_order,
 )
 from mjflap.paper.kinds import RunContext, get_kind, kind_names
@@ -172,7 +171,7 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
     """
     for what, n in (("physics", physics), ("model", model)):
         check_sweep_model(n, what)
-    exps = replay_order([load_experiment(n, quick=quick) for n in names])
+    exps = replay_order([kinds.load(n, quick=quick) for n in names])
     names = [e.name for e in exps]          # a file of one's own goes by its stem
     check_workers(workers)
     engine = check_engine(engine, workers)
@@ -269,7 +268,7 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
     # the paper's experiments run earlier into this folder are read again; one of one's own run
     # earlier (it has no claims) keeps its table and its name in the summary, not a report section
     this = {e.name: e for e in exps}
-    all_exps = replay_order([this[n] if n in this else load_experiment(n, quick=quick) for n in all_names
+    all_exps = replay_order([this[n] if n in this else kinds.load(n, quick=quick) for n in all_names
                              if n in this or n in experiment_names()])
     made_by = ", ".join(f"{k} {v}" for k, v in made_with.items())
     report = claims_mod.report_markdown(verdicts, all_exps, timings, physics, model, quick)
@@ -357,7 +356,7 @@ def replay_lock(names, out, *, physics, model, workers, resume, quick, lab_confi
     from mjflap.output.locking import folder_lock
     for what, n in (("physics", physics), ("model", model)):
         check_sweep_model(n, what)
-    exps = [load_experiment(n, quick=quick) for n in names]
+    exps = [kinds.load(n, quick=quick) for n in names]
     check_workers(workers)
     check_engine(engine, workers)
     path = check_out_dir(out, MARKER)

@@ -13,6 +13,7 @@ import importlib
 from importlib import metadata
 
 from mjflap.errors import InputError, shown
+from mjflap.paper.experiments import FIELDS, Experiment, load_experiment
 from mjflap.paper.kinds.base import ExperimentKind, RunContext
 
 BUILT_IN = {
@@ -88,4 +89,29 @@ def get_kind(name: str) -> ExperimentKind:
     return made
 
 
-__all__ = ["BUILT_IN", "ExperimentKind", "RunContext", "get_kind", "kind_names", "register_kind"]
+def load(name: str, *, quick: bool = False) -> Experiment:
+    """``experiments.load_experiment(name, quick=quick)`` with the experiment's kind found here and,
+    for an experiment file of one's own, a kind that takes such files and only the fields it takes.
+
+    Raises:
+        InputError: as ``load_experiment``, an unknown kind, or a file of one's own of a kind of the
+            paper's or with fields its kind does not take (one line, naming the file)."""
+    exp = load_experiment(name, quick=quick)
+    try:
+        kind = get_kind(exp.kind)
+    except InputError as e:
+        raise InputError(f"experiment file {exp.path!r}: {e}") from None
+    if exp.own:
+        if not kind.own_files:
+            raise InputError(f"experiment file {exp.path!r}: kind {exp.kind!r}; a file of your own is a sweep (kind "
+                             "\"sweep\") or of a kind of your own, the other kinds are the paper's own analyses")
+        takes = {*FIELDS, *type(kind).fields}
+        unknown = sorted(set(exp.extra) - takes)
+        if unknown:
+            raise InputError(f"experiment file {exp.path!r}: unknown field(s) "
+                             f"{', '.join(shown(k) for k in unknown[:5])}; a {exp.kind} of your own takes "
+                             f"{', '.join(sorted(takes))}")
+    return exp
+
+
+__all__ = ["BUILT_IN", "ExperimentKind", "RunContext", "get_kind", "kind_names", "load", "register_kind"]

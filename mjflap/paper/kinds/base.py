@@ -1,5 +1,4 @@
-"""An experiment as its file gives it, and the interface of an experiment kind: what the replay
-asks of every experiment of that kind.
+"""The interface of an experiment kind: what the replay asks of every experiment of that kind.
 
 An experiment file (experiments/NAME.json, or one of one's own) names its ``kind``; the kind
 plans its point flights, runs it, writes its tables, gives the summary its entry, draws its
@@ -8,74 +7,13 @@ it asks the registry (mjflap/paper/kinds/__init__.py) for the experiment's kind 
 """
 from __future__ import annotations
 
-import itertools
 import os
-import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 from mjflap import records
-
-TABLE_KEY = "kinematics"
-"""The parameter naming a kinematics table; beside it only beta_deg (the table is the rest)."""
-
-
-@dataclass(frozen=True)
-class Experiment:
-    """One experiment file, with its quick variant already applied when asked for.
-
-    Attributes:
-        name: file stem and id.
-        title, section, description: for the report.
-        kind: the name of its kind (``mjflap.paper.kinds.get_kind``).
-        re: Reynolds number of every flight (Eq. 20; f Theta_f constant at fixed Re).
-        cycles: measured beats per flight.
-        fixed: parameters common to every point.
-        grid: {key: [values]}, expanded as a Cartesian product in key order.
-        claims: claim ids this experiment provides evidence for.
-        extra: the kind-specific fields (physics, betas_deg, w2_over_w1, uses, beats, harmonics).
-        quick: whether the quick variant was applied.
-        tables: {kinematics value: ``KinematicTable.samples()``} of every table the points name,
-            read when the file was loaded.
-        path: the experiment file.
-    """
-    name: str
-    title: str
-    section: str
-    description: str
-    kind: str
-    re: float
-    cycles: int
-    fixed: dict
-    grid: dict
-    claims: tuple
-    extra: dict = field(default_factory=dict)
-    quick: bool = False
-    tables: dict = field(default_factory=dict)
-    path: str = ""
-
-    def points(self) -> list:
-        """[(point_id, {key: value})] in grid order."""
-        keys = list(self.grid)
-        out = []
-        for values in itertools.product(*(self.grid[k] for k in keys)):
-            p = {**self.fixed, **dict(zip(keys, values))}
-            out.append((point_id(p), p))
-        return out
-
-
-def point_id(p: dict) -> str:
-    """A stable file-name-safe id of a point's parameters."""
-    short = {"theta_f_deg": "tf", "alpha_deg": "a", "alpha_d_deg": "ad", "alpha_u_deg": "au", "phi_r_deg": "phi",
-             "delta_t": "dt", "beta_deg": "b", "physics": ""}
-    parts = []
-    for k in sorted(p):
-        v = p[k]
-        if k == TABLE_KEY:       # a table by its file's stem, safe as a file name and on a terminal
-            v = re.sub(r"[^A-Za-z0-9_.+-]", "_", os.path.splitext(os.path.basename(v))[0]) or "_"
-        parts.append(f"{short.get(k, k)}{v:g}" if isinstance(v, (int, float)) else f"{v}")
-    return "_".join(parts).replace("-", "m")
+from mjflap.paper.experiments import Experiment
 
 
 @dataclass(frozen=True)
