@@ -4,9 +4,13 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 LOCK := requirements/test.lock
+DOCS_VENV := .venv-docs
+DOCS_BIN := $(DOCS_VENV)/bin
+DOCS_STAMP := $(DOCS_VENV)/.installed
+DOCS_LOCK := requirements/docs.lock
 PYTEST := $(BIN)/python -m pytest -n auto --dist loadfile
 
-.PHONY: test test-fast replay lock bench harmonics golden designed clean
+.PHONY: test test-fast replay lock lock-docs docs examples figures pictures bench harmonics golden designed clean
 
 # The test environment: exactly the lock (every package pinned with its hashes), then mjflap itself
 # as an editable install with the locked setuptools; `pip check` proves the set is consistent.
@@ -42,6 +46,45 @@ lock:
 	build/lock-venv/bin/pip-compile --quiet --upgrade --generate-hashes --unsafe-package mjflap --no-emit-index-url \
 		--no-emit-find-links --strip-extras --extra test --output-file $(LOCK) pyproject.toml requirements/build.in
 
+# Regenerates requirements/docs.lock, the docs site's environment (the docs extra, mjflap's own
+# dependencies and the build backend), the same way as the test lock.
+lock-docs:
+	$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info[:2] == (3, 11) else "make lock-docs: the lock is for CPython 3.11; give PYTHON=python3.11")'
+	$(PYTHON) -m venv build/lock-venv
+	build/lock-venv/bin/python -m pip install --quiet pip-tools==7.7.0
+	build/lock-venv/bin/pip-compile --quiet --upgrade --generate-hashes --unsafe-package mjflap --no-emit-index-url \
+		--no-emit-find-links --strip-extras --extra docs --output-file $(DOCS_LOCK) pyproject.toml requirements/build.in
+
+# The docs environment: exactly requirements/docs.lock, then mjflap itself (the reference pages are
+# generated from its parser, schemas and model registry, and its docstrings).
+$(DOCS_STAMP): pyproject.toml $(DOCS_LOCK)
+	rm -rf $(DOCS_VENV)
+	$(PYTHON) -m venv $(DOCS_VENV)
+	$(DOCS_BIN)/python -m pip install --quiet --require-hashes --no-deps -r $(DOCS_LOCK)
+	$(DOCS_BIN)/python -m pip install --quiet --no-deps --no-build-isolation -e . > $(DOCS_VENV)/install.log 2>&1 \
+		|| { cat $(DOCS_VENV)/install.log; exit 1; }
+	$(DOCS_BIN)/python -m pip check
+	touch $(DOCS_STAMP)
+
+# The documentation site, into site/; any warning (a broken link, a missing page) fails the build.
+docs: $(DOCS_STAMP)
+	$(DOCS_BIN)/mkdocs build --strict --site-dir site
+
+# Runs every tutorial script in examples/ at its small size (MJFLAP_EXAMPLES_SMALL=1); each writes its
+# figure to docs/assets/examples/, which the docs embed. MJFLAP_EXAMPLES_SMALL=0 runs the larger sizes.
+EXAMPLES := $(filter-out examples/_common.py,$(sort $(wildcard examples/*.py)))
+examples: $(STAMP)
+	@for f in $(EXAMPLES); do echo "== $$f"; MJFLAP_EXAMPLES_SMALL=$${MJFLAP_EXAMPLES_SMALL:-1} MPLBACKEND=Agg \
+		$(BIN)/python $$f || exit 1; done
+
+# The quick replay's figures and summary for the docs' gallery and claim table (docs/assets/replay/).
+figures: $(STAMP)
+	$(BIN)/python scripts/replay_figures.py
+
+# Offscreen renders of every models/*/scene.xml (docs/assets/models/NAME.png).
+pictures: $(STAMP)
+	MUJOCO_GL=$${MUJOCO_GL:-egl} $(BIN)/python scripts/render_models.py
+
 bench: $(STAMP)
 	$(BIN)/python benchmarks/step_loop.py
 	$(BIN)/python benchmarks/thorax.py
@@ -60,4 +103,4 @@ designed: $(STAMP)
 	$(BIN)/python models/thorax/make_designed.py build/designed
 
 clean:
-	rm -rf $(VENV) runs build *.egg-info
+	rm -rf $(VENV) $(DOCS_VENV) site runs build *.egg-info

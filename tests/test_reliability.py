@@ -966,7 +966,7 @@ def test_file_targets_are_probed_before_the_work(tmp_path, capsys, monkeypatch, 
     assert sorted(os.listdir(tmp_path)) == ["ro"] and os.listdir(ro) == []
 
 
-# 15. The README's ranges are the code's. --------------------------------------------------------
+# 15. The documented ranges (docs/reference/commands.md) are the code's. ----------------------------
 
 def _int_range(make):
     ok = [v for v in (0, 1, 2, 100, 101, 300, 1000, 1001, 10000, 10001) if _accepts(make, v)]
@@ -985,7 +985,7 @@ def test_readme_ranges_match_the_code():
     from mjflap.geometry.wing import RHO_MAX, RHO_MIN
     from mjflap.lab.runner import RunConfig
     from mjflap.thorax.steady_state import MAX_CYCLES
-    readme = open(os.path.join(ROOT, "README.md"), encoding="utf-8").read()
+    readme = open(os.path.join(ROOT, "docs", "reference", "commands.md"), encoding="utf-8").read()
     rows = {line.split("|")[1].strip(): line for line in readme.splitlines() if line.startswith("| `--")}
     cyc = _int_range(lambda v: RunConfig(cycles=v))
     settle = _int_range(lambda v: RunConfig(settle_cycles=v))
