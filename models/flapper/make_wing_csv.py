@@ -11,7 +11,7 @@ import tempfile
 
 import numpy as np
 
-R = 0.25            # m, wing length: the brief asks for 0.2-0.3 m
+R = 0.25            # m, wing length: a project choice (the paper states no dimension of its wing)
 CBAR_OVER_R = 0.2419
 STATIONS = 51       # table rows, root to tip
 
