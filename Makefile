@@ -68,7 +68,7 @@ $(DOCS_STAMP): pyproject.toml $(DOCS_LOCK)
 
 # The documentation site, into site/; any warning (a broken link, a missing page) fails the build.
 docs: $(DOCS_STAMP)
-	$(DOCS_BIN)/mkdocs build --strict --site-dir site
+	NO_MKDOCS_2_WARNING=1 $(DOCS_BIN)/mkdocs build --strict --site-dir site
 
 # Runs every tutorial script in examples/ at its small size (MJFLAP_EXAMPLES_SMALL=1); each writes its
 # figure to docs/assets/examples/, which the docs embed. MJFLAP_EXAMPLES_SMALL=0 runs the larger sizes.
