@@ -104,4 +104,6 @@ nav:
       - Reliability matrix: reliability.md
       - Adding an aero model: developers/add-aero-model.md
       - Adding a sweep: developers/add-sweep.md
+      - Adding an experiment kind: developers/add-experiment-kind.md
+      - Adding an output field: developers/add-output-field.md
       - Dependencies: developers/dependencies.md

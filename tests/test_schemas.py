@@ -164,3 +164,30 @@ def test_a_reader_that_goes_away_ends_the_command_quietly():
                        executable="/bin/bash", capture_output=True,
                        text=True, timeout=120)
     assert p.returncode == 0 and "Traceback" not in p.stderr and "Error" not in p.stderr, p.stderr
+
+
+def test_an_output_field_is_one_dataclass_field():
+    """docs/developers/add-output-field.md: a field added to a record (with its unit and meaning) is in
+    its published schema, written by ``records.dumps``, read back by ``records.from_json``, and refused
+    when of the wrong type, with nothing else to change."""
+    import dataclasses
+
+    from mjflap.lab.revolve import RevolveRecord
+
+    @dataclasses.dataclass(frozen=True)
+    class WithPeak(RevolveRecord):
+        peak_lift_N: float = records.quantity("N", "the largest lift of the run", default=0.0)
+    prop = records.schema(WithPeak)["properties"]["peak_lift_N"]
+    assert prop["type"] == "number" and prop["description"] == "the largest lift of the run; unit: N"
+    assert "peak_lift_N" not in records.schema(WithPeak)["required"]      # it has a default: older files read
+    base = {f.name: getattr(_revolve_record(), f.name) for f in dataclasses.fields(RevolveRecord)}
+    doc = json.loads(records.dumps(WithPeak(**base, peak_lift_N=0.25)))
+    assert doc["peak_lift_N"] == 0.25 and records.from_json(WithPeak, doc).peak_lift_N == 0.25
+    jsonschema.Draft202012Validator(records.schema(WithPeak)).validate(doc)
+    with pytest.raises(InputError, match="peak_lift_N"):
+        records.from_json(WithPeak, {**doc, "peak_lift_N": "high"})
+
+
+def _revolve_record():
+    from mjflap.lab.revolve import revolve
+    return revolve(alpha_deg=45.0, chords=1.0, physics="paper").record()
