@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from mjflap.paper import claims
-from mjflap.paper.claims import NA, NOT, PARTLY, REPRODUCED
+from mjflap.paper.claims import NA, NOT, PARTLY, REPRODUCED, sweeps
 
 
 def _pt(params, measured, model=None, physics="paper", model_name="paper", **extra):
@@ -135,8 +135,10 @@ def _exp3(cl_peak, ld_peak):
 def test_conclusion_6_counts_only_what_the_paper_states():
     # the peaks where the paper has them; C_L x L/D peaks outside 25-40 deg: not a criterion of the paper
     r = _exp3(55.0, 15.0)
-    comp = {phi: claims._par(x, "alpha_deg")[int(np.nanargmax(claims._m(x, "CL") * claims._m(x, "L_over_D")))]
-            for phi, x in claims._exp3(r).items()}
+    from mjflap.paper.claims.base import metric, param
+    from mjflap.paper.claims.sweeps import exp3_groups
+    comp = {phi: param(x, "alpha_deg")[int(np.nanargmax(metric(x, "CL") * metric(x, "L_over_D")))]
+            for phi, x in exp3_groups(r).items()}
     assert not all(25 <= a <= 40 for a in comp.values())
     v, ev = _verdict("conclusion-6", r)
     assert v == REPRODUCED and "this project's reading, not counted" in ev
@@ -154,8 +156,8 @@ def test_beat_excess_uses_the_points_planform_and_air_density():
     fx = PaperModel(truncated=True).wrench(load_planform().strips(40), 2.4, thr, dthf, dthr).force[:, 0]
     point = {"rho": 2.4, "strips": 40, "beat": {"measured": {"F_x": fx.tolist()}, "theta_r": thr.tolist(),
                                                 "dtheta_f": dthf.tolist(), "dtheta_r": dthr.tolist()}}
-    assert claims._beat_excess(point) == pytest.approx(0.0, abs=1e-9)
-    assert claims._beat_excess({**point, "rho": 1.2}) == pytest.approx(0.5, rel=1e-6)
+    assert sweeps._beat_excess(point) == pytest.approx(0.0, abs=1e-9)
+    assert sweeps._beat_excess({**point, "rho": 1.2}) == pytest.approx(0.5, rel=1e-6)
 
 
 def test_lab_budget_arithmetic_on_made_up_points():

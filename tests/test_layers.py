@@ -45,3 +45,61 @@ def test_every_import_points_down_the_layers():
                 if target != layer and LAYERS.index(target) > LAYERS.index(layer):
                     wrong.append(f"{'/'.join(rel)} ({layer}) imports {target}")
     assert not wrong, "imports that point up the layers:\n" + "\n".join(sorted(wrong))
+
+
+def test_the_wheel_lists_every_subpackage():
+    """pyproject.toml names the packages the wheel ships: a new subpackage left out would import from a
+    checkout and fail from an installed wheel."""
+    import tomllib
+    root = os.path.dirname(PACKAGE)
+    with open(os.path.join(root, "pyproject.toml"), "rb") as fh:
+        listed = set(tomllib.load(fh)["tool"]["setuptools"]["packages"])
+    found = {os.path.relpath(folder, root).replace(os.sep, ".") for folder, _, files in os.walk(PACKAGE)
+             if "__init__.py" in files}
+    assert found <= listed, f"subpackages missing from pyproject.toml: {sorted(found - listed)}"
+
+
+def _module_imports() -> dict:
+    """{module: the mjflap modules it imports} (every import, also those inside functions; "from
+    mjflap.aero import lattice" is the module mjflap.aero.lattice, "from mjflap.aero import X" mjflap.aero)."""
+    import ast
+    files = {}
+    for folder, _, names in os.walk(PACKAGE):
+        for f in names:
+            if f.endswith(".py"):
+                rel = os.path.relpath(os.path.join(folder, f), os.path.dirname(PACKAGE))[:-3].split(os.sep)
+                files[".".join(rel[:-1] if rel[-1] == "__init__" else rel)] = os.path.join(folder, f)
+    graph = {}
+    for name, path in files.items():
+        package = name if path.endswith("__init__.py") else name.rpartition(".")[0]
+        deps = set()
+        for node in ast.walk(ast.parse(open(path, encoding="utf-8").read())):
+            if isinstance(node, ast.ImportFrom):
+                base = package.split(".")[:len(package.split(".")) - node.level + 1] if node.level else []
+                mod = ".".join(base + ([node.module] if node.module else []))
+                deps |= {f"{mod}.{a.name}" if f"{mod}.{a.name}" in files else mod for a in node.names}
+            elif isinstance(node, ast.Import):
+                deps |= {a.name for a in node.names}
+        graph[name] = {d for d in deps if d in files and d != name}
+    return graph
+
+
+def test_no_module_imports_itself_in_a_circle():
+    """The import graph of mjflap's modules has no cycle (every import counted, also those inside
+    functions: a lazy import hides a circle, it does not remove it)."""
+    graph = _module_imports()
+    state, cycles = {}, []
+
+    def visit(m, trail):
+        state[m] = "open"
+        for t in sorted(graph[m]):
+            if state.get(t) == "open":
+                cycles.append(trail[trail.index(t):] + [t])
+            elif t not in state:
+                visit(t, trail + [t])
+        state[m] = "done"
+    for m in sorted(graph):
+        if m not in state:
+            visit(m, [m])
+    assert not cycles, "import cycles: " + "; ".join(" -> ".join(c) for c in cycles)
+    assert len(graph) > 60 and graph["mjflap.paper.replay"]         # the walk found the package
