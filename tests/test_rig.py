@@ -95,7 +95,7 @@ def test_the_loop_flown_in_pieces_is_the_loop_in_one_call_bit_for_bit(monkeypatc
     of whole samples; the pieces (here forced to single samples at first, then whatever in_chunks
     grows them to) are the same flight bit for bit, a stateful air included."""
     from mjflap.aero import base
-    from mjflap.lab import rig as rig_mod
+    from mjflap.lab import step_loop as rig_mod
     rig, ref, s, tm = _setup(cycles=1)
     monkeypatch.setattr(base, "CHUNK_S", 1e-9)             # every piece a single sample
     pieces = rig.run(ref, get_model(air), s, 1.2, substeps=tm.substeps)

@@ -146,7 +146,7 @@ class AeroModel(ABC):
         return None
 
     def wake(self) -> dict | None:
-        """The wake the model's state holds now, for recordings (``lab.rig.wake_frame``): sheets "te"
+        """The wake the model's state holds now, for recordings (``lab.step_loop.wake_frame``): sheets "te"
         (and "le" where one is shed) of points (K+1, N+1, 3) m, inertial frame, row 0 on the edge, with
         their ring strengths "te_gamma", "le_gamma" (K, N) m^2/s; None for a model without a wake
         (the default)."""

@@ -1,6 +1,6 @@
 """MuJoCo's C step functions for the compiled step loop: the one place mjflap leaves the bindings.
 
-The compiled loop (``mjflap/lab/rig.py``) runs ``mj_step1`` -> aero -> ``mj_step2`` inside numba,
+The compiled loop (``mjflap/lab/step_loop.py``) runs ``mj_step1`` -> aero -> ``mj_step2`` inside numba,
 so it needs MuJoCo's C entry points and the raw ``mjModel``/``mjData`` pointers, which the Python
 bindings expose only through the private ``MjModel._address`` / ``MjData._address``. Everything
 that depends on that lives here, and nowhere else:

@@ -224,7 +224,7 @@ class RunTrace:
         series_measured, series_model: L, D, F_v, F_h, powers of the two.
         sensor_pos: (3,) m, sensor site in the wing frame; sensor_rot: (3, 3) site to wing.
         strips: the blade elements.
-        wake: ``lab.rig.WakeFrame``s of a stateful air over the measured beats (``run_flapper``'s
+        wake: ``lab.step_loop.WakeFrame``s of a stateful air over the measured beats (``run_flapper``'s
             ``wake_frames``; empty otherwise).
     """
     t: np.ndarray

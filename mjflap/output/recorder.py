@@ -311,7 +311,7 @@ def _circulation_colors(gamma, scale):
 
 
 def _wake_columns(rec, frames) -> str:
-    """The shed sheets of ``frames`` (``lab.rig.WakeFrame``s) under world/stroke_plane/wake; returns
+    """The shed sheets of ``frames`` (``lab.step_loop.WakeFrame``s) under world/stroke_plane/wake; returns
     the colour scale's legend line."""
     if not frames:
         return ""

@@ -1,5 +1,5 @@
 """The insect-thorax rig: models/thorax with every ``ThoraxParams`` value written in through
-MjSpec, flown by the lab's one step loop (``mjflap.lab.rig``) with the excitation drive."""
+MjSpec, flown by the lab's one step loop (``mjflap.lab.step_loop``) with the excitation drive."""
 from __future__ import annotations
 
 import math
@@ -12,7 +12,7 @@ import numpy as np
 from mjflap.aero import AeroModel
 from mjflap.errors import InputError
 from mjflap.geometry.wing import DEFAULT_PLANFORM, Planform, Strips, load_planform
-from mjflap.lab.rig import ROTATION_JOINT, STROKE_PLANE_BODY, WING_BODY, _MjRig
+from mjflap.lab.step_loop import ROTATION_JOINT, STROKE_PLANE_BODY, WING_BODY, MjRig
 from mjflap.resources import model_file
 from mjflap.thorax.params import ThoraxParams
 
@@ -57,7 +57,7 @@ class ThoraxRecording:
     wake: tuple = ()
 
 
-class ThoraxRig(_MjRig):
+class ThoraxRig(MjRig):
     """The insect-thorax model of Sec. II.B (models/thorax) with every parameter of
     ``ThoraxParams`` written into the MJCF through MjSpec.
 
