@@ -56,7 +56,7 @@ def test_a_bad_environment_is_one_line_before_any_library_starts(tmp_path):
     assert done.returncode == 2 and len(err) == 1 and "NUMBA_NUM_THREADS" in err[0], err
     code = ("import os\nfrom mjflap.paper import figures\n"
             "fig, ax = figures.subplots(figsize=(2, 2)); ax.plot([0, 1])\n"
-            "assert figures._png(fig)[:4] == b'\\x89PNG' and os.environ['MPLBACKEND'] == 'bogus'\n")
+            "assert figures.png(fig)[:4] == b'\\x89PNG' and os.environ['MPLBACKEND'] == 'bogus'\n")
     done = subprocess.run([sys.executable, "-c", code], env={**os.environ, "MPLBACKEND": "bogus"},
                           capture_output=True, text=True)
     assert done.returncode == 0, done.stderr

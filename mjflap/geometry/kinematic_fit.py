@@ -115,7 +115,7 @@ def fit_flap_harmonics(theta_f) -> FlapHarmonics:
                          residual_rms=float(np.sqrt(np.mean((x - fit) ** 2))))
 
 
-def _on_phase(theta_f, theta_r):
+def on_phase(theta_f, theta_r):
     """theta_r resampled on the flapper's cycle phase s = k / N (s = 0 mid-downstroke)."""
     h = fit_flap_harmonics(theta_f)
     # t / T = s - delta with delta = (theta_1 - pi/2) / (2 pi)
@@ -169,7 +169,7 @@ def rotation_features(theta_f, theta_r) -> RotationFeatures:
     theta_f, theta_r = np.asarray(theta_f, float), np.asarray(theta_r, float)
     if theta_f.shape != theta_r.shape:
         raise InputError("theta_f and theta_r must have the same length")
-    s, y = _on_phase(theta_f, np.degrees(theta_r))
+    s, y = on_phase(theta_f, np.degrees(theta_r))
     downstroke = _window(s, -0.25, 0.25)
     if not np.median(y[downstroke]) > 0 > np.median(y[~downstroke]):
         raise InputError("theta_r does not have the paper's signs (theta_r > 0 on the downstroke, where "

@@ -674,7 +674,7 @@ def fitted_kinematics(result, *, beta_deg: float = 0.0):
     """
     from scipy.optimize import least_squares
 
-    from mjflap.geometry.kinematic_fit import _on_phase
+    from mjflap.geometry.kinematic_fit import on_phase
     from mjflap.geometry.kinematics import KinematicParams, rotation_reference_grid
     rot = result.rotation
     if rot is None:
@@ -682,10 +682,10 @@ def fitted_kinematics(result, *, beta_deg: float = 0.0):
     n = 256
     th = result.steady.theta
     idx = np.linspace(0, th.shape[0], n, endpoint=False).astype(int)
-    _, target = _on_phase(th[idx, 0], np.degrees(th[idx, 1]))
+    _, target = on_phase(th[idx, 0], np.degrees(th[idx, 1]))
     # Forces go with the dynamic pressure, so the rotation matters where the wing moves fast:
     # residuals weighted by |dtheta_f| (squared: by dtheta_f^2), on the same phase grid.
-    _, rate = _on_phase(th[idx, 0], np.gradient(th[idx, 0]))
+    _, rate = on_phase(th[idx, 0], np.gradient(th[idx, 0]))
     weight = np.abs(rate) / np.max(np.abs(rate))
     clip = lambda a: min(max(a, 0.5), 89.5)   # noqa: E731
     base = KinematicParams(theta_f_deg=min(result.theta_f_deg, 90.0), alpha_d_deg=clip(rot.alpha_d_deg),
@@ -1143,7 +1143,7 @@ def baseline_label(config: dict) -> str:
 def design_figure(result: DesignResult) -> bytes:
     """design.png: convergence; the best steady beat against the baseline's (Fig. 4); the best's
     fitted kinematics against the Exp. 4 optimum's."""
-    from mjflap.paper.figures import _png, subplots
+    from mjflap.paper.figures import png, subplots
     fig, axes = subplots(1, 3, figsize=(15, 4.2))
     ax = axes[0]
     ev = result.evaluations
@@ -1211,7 +1211,7 @@ def design_figure(result: DesignResult) -> bytes:
     fig.suptitle(f"mjflap design: {len(ev)} evaluations, {result.generations} generations, "
                  f"physics {result.config['physics']}, beta {result.config['beta_deg']:g} deg", fontsize=10)
     fig.tight_layout()    # keeps each panel's axis labels clear of its neighbour
-    return _png(fig)
+    return png(fig)
 
 
 __all__ = ["SEARCH_SPACE", "OBJECTIVES", "DesignResult", "design", "evaluate_candidate", "fitted_kinematics",

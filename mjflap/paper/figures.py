@@ -43,7 +43,8 @@ def colour_cycle() -> list:
     return matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
 
 
-def _png(fig) -> bytes:
+def png(fig) -> bytes:
+    """The PNG bytes of ``fig`` (120 dpi, trimmed to its content): how every mjflap figure is written."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=120, bbox_inches="tight")
     return buf.getvalue()
@@ -72,7 +73,7 @@ def compare_figure(result) -> bytes:
         axes[0, 0].legend(fontsize=7, ncol=1)
     fig.suptitle(f"Exp. 3 sweep ($\\Theta_f$ = 90 deg, $\\phi_r$ = 0, Re = {result.re:.0f}) flown with each physics "
                  f"model, analysed with '{result.model}'", fontsize=10)
-    return _png(fig)
+    return png(fig)
 
 
 def _points(results, name):
@@ -96,7 +97,7 @@ def fig4(thorax) -> bytes:
     ax.set_title(f"Thorax model, steady state ($\\Theta_f$ = {thorax['Theta_f_deg']:.1f} deg)", fontsize=10)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    return _png(fig)
+    return png(fig)
 
 
 def fig6(point) -> bytes:
@@ -119,7 +120,7 @@ def fig6(point) -> bytes:
         ax.set_xlabel("t/T")
     axes[0, 0].legend(fontsize=7)
     fig.suptitle(f"One averaged beat, Re = {point['Re']:.0f}, K = {point['K']:.4f}", fontsize=10)
-    return _png(fig)
+    return png(fig)
 
 
 def fig7(points) -> bytes:
@@ -134,7 +135,7 @@ def fig7(points) -> bytes:
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    return _png(fig)
+    return png(fig)
 
 
 def fig8(points) -> bytes:
@@ -151,7 +152,7 @@ def fig8(points) -> bytes:
     for ax in axes[-1]:
         ax.set_xlabel("t/T")
     axes[0, 0].legend(fontsize=7)
-    return _png(fig)
+    return png(fig)
 
 
 def _family(points, x_key, group_key, keys, xlabel, title_fmt, split_key=None):
@@ -170,7 +171,7 @@ def _family(points, x_key, group_key, keys, xlabel, title_fmt, split_key=None):
                 ax.set_xlabel(xlabel)
                 ax.grid(alpha=0.3)
         row[0].legend(fontsize=7, title="markers: experiment, lines: model", title_fontsize=7)
-    return _png(fig)
+    return png(fig)
 
 
 def fig10(points) -> bytes:
@@ -212,7 +213,7 @@ def fig12(exp4) -> bytes:
     for ax in axes:
         ax.set_xlabel(r"$\beta$ (deg)")
         ax.grid(alpha=0.3)
-    return _png(fig)
+    return png(fig)
 
 
 def fig13(exp2, exp3) -> bytes:
@@ -241,7 +242,7 @@ def fig13(exp2, exp3) -> bytes:
     for ax in axes[1]:
         ax.axvspan(25, 40, color="0.85", zorder=0)      # the compromise range of Sec. IV.D
         ax.set_title(r"Exp. 3, $\Theta_f$ = 90 deg (shaded: 25 < $\alpha^*$ < 40)", fontsize=8)
-    return _png(fig)
+    return png(fig)
 
 
 def replay_figures(results) -> dict:
