@@ -14,9 +14,9 @@ from mjflap.errors import InputError
 from mjflap.paper.design import (
     INFEASIBLE_BASE,
     SEARCH_SPACE,
-    _decode,
-    _encode,
+    decode,
     design,
+    encode,
     evaluate_candidate,
     flapper_check,
     parse_fix,
@@ -37,8 +37,8 @@ def _task(params: ThoraxParams, cycles=150, objective="cost", beta=0.0, min_fv=N
 def test_scaling_round_trips_within_bounds():
     for name, b in SEARCH_SPACE.items():
         for v in (b.lo, 0.5 * (b.lo + b.hi), b.hi):
-            assert _decode(name, _encode(name, v)) == pytest.approx(v, rel=1e-12, abs=1e-300)
-        assert _decode(name, -0.5) == pytest.approx(b.lo) and _decode(name, 1.5) == pytest.approx(b.hi)
+            assert decode(name, encode(name, v)) == pytest.approx(v, rel=1e-12, abs=1e-300)
+        assert decode(name, -0.5) == pytest.approx(b.lo) and decode(name, 1.5) == pytest.approx(b.hi)
         ThoraxParams(**{name: b.lo}), ThoraxParams(**{name: b.hi})   # every bound is a valid thorax
 
 
@@ -215,12 +215,12 @@ def test_fitted_flips_stay_where_the_flapper_can_measure_them():
     beyond it (delta_T = 1e5) even a perfect lab (true mass properties, no F/T offset, no noise) cannot:
     the reference's jump in angular acceleration falls between samples."""
     from mjflap.lab.runner import RunConfig, run_flapper
-    from mjflap.paper.design import FIT_DELTA_T_MAX, _carry_over, fitted_kinematics
+    from mjflap.paper.design import FIT_DELTA_T_MAX, carry_over_error, fitted_kinematics
     r = simulate_thorax(SHARP_FLIP, physics="paper")
     kin, _ = fitted_kinematics(r)
     assert 20.0 <= kin.delta_t <= FIT_DELTA_T_MAX
     fc = flapper_check(r, beta_deg=0.0, physics="paper")
-    carry = _carry_over(r, 0.0, "paper")
+    carry = carry_over_error(r, 0.0, "paper")
     assert abs(carry) <= 0.01 and abs(fc["error"] - carry) <= 0.015, (carry, fc["error"])
     perfect = dict(lab_truth=True, ft_bias=False, ft_noise=False)
     square = run_flapper(kin.with_(delta_t=1e5), config=RunConfig(re=r.Re, cycles=4, physics="paper",
@@ -270,14 +270,14 @@ def test_gap_to_exp4_is_computed_from_the_results():
 def test_refusals_come_before_anything_flies(tmp_path, monkeypatch):
     """A beta no symmetric thorax can hover at, and a resume with other settings, are refused before the
     baseline flies; a baseline that fails says it was the baseline."""
-    import mjflap.paper.design as dmod
+    import mjflap.paper.design.search as dsearch
     from mjflap.errors import SimulationError
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
     design(budget=2, popsize=2, seed=1, fix=fix, max_cycles=60, directory=str(tmp_path / "d"), **FAST_KW)
 
     def no_flight(*a, **k):
         raise AssertionError("flew before refusing")
-    monkeypatch.setattr(dmod, "simulate_thorax", no_flight)
+    monkeypatch.setattr(dsearch, "simulate_thorax", no_flight)
     with pytest.raises(InputError, match="beta = 10 deg"):
         design(budget=2, popsize=2, beta_deg=10.0, **FAST_KW)
     with pytest.raises(InputError, match="other settings .*seed"):

@@ -1,0 +1,183 @@
+"""How a design search is shown: its progress on stderr, design.png, and its rerun recording.
+
+Inputs: a ``DesignResult`` (or, for the progress, the generation, the generations, the
+evaluations done of the population and a line on the best so far). Outputs: lines on stderr,
+PNG bytes, and the ``generation`` timeline of a rerun recording (objectives in the objective's
+unit, parameters on their scaled variable in [0, 1]). Nothing here flies or decides anything.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from mjflap.paper.design.candidate import eligible_as_best, id_parts
+from mjflap.paper.design.result import DesignResult, baseline_label
+from mjflap.paper.design.space import encode
+
+Progress = Callable[..., None]
+"""``progress(generation, generations, done, popsize, best_text, finished=False)``: 0-based
+generation, evaluations done of ``popsize``, a line on the best so far; ``finished=True`` once
+the generation has been told to CMA-ES."""
+
+
+def stderr_progress() -> Progress:
+    """A bar per generation with the best so far: redrawn on a terminal, one line per finished
+    generation otherwise."""
+    tty = sys.stderr.isatty()
+    start = time.perf_counter()
+
+    def report(g, G, done, pop, best_text, finished=False):
+        el = time.perf_counter() - start
+        if tty:
+            bar = "#" * int(20 * done / max(pop, 1))
+            print(f"\r  generation {g + 1}/{G} [{bar:<20}] {done}/{pop} {el:6.1f} s {best_text[:40]:<40}",
+                  end="", file=sys.stderr, flush=True)
+            if finished:
+                print(file=sys.stderr)
+        elif finished:
+            print(f"  generation {g + 1}/{G} {el:.1f} s {best_text}", file=sys.stderr, flush=True)
+    return report
+
+
+def generation_progress(progress: Progress | None, g: int, G: int, pop: int,
+                        best_text: Callable[[], str]) -> Callable[[int, int, str], None] | None:
+    """The sweep engine's progress callback of generation ``g``: ``progress`` with the best so far
+    (``best_text()``, read at each call), or None without a ``progress``."""
+    if progress is None:
+        return None
+    return lambda done, total, text: progress(g, G, done, pop, best_text())
+
+
+# ----------------------------------------------------------------------------- figure
+def design_figure(result: DesignResult) -> bytes:
+    """design.png: convergence; the best steady beat against the baseline's (Fig. 4); the best's
+    fitted kinematics against the Exp. 4 optimum's."""
+    from mjflap.paper.figures import png, subplots
+    fig, axes = subplots(1, 3, figsize=(15, 4.2))
+    ax = axes[0]
+    ev = result.evaluations
+    obj = result.config["objective"]
+    feas = [(i, e["objective"]) for i, e in enumerate(ev) if e["feasible"]]
+    if feas:
+        i, v = zip(*feas)
+        ax.plot(i, v, ".", ms=4, color="0.6", label="feasible candidates")
+        ax.plot(i, np.minimum.accumulate(v), "-", color="C0", label="best so far, any feasible")
+    carry = result.config.get("carry_over")
+    ver = [(i, e["objective"]) for i, e in enumerate(ev) if eligible_as_best(e, carry)]
+    if ver and carry is not None:
+        i2, v2 = zip(*ver)
+        ax.plot(i2, np.minimum.accumulate(v2), "-", color="C2", label="best so far, verifiable (design.json best)")
+    bad = [i for i, e in enumerate(ev) if not e["feasible"]]
+    if bad and feas:
+        ax.plot(bad, [max(v)] * len(bad), "x", ms=4, color="C3", label=f"infeasible ({len(bad)})")
+    if obj == "cost":
+        ax.set_yscale("log")
+    ax.set_xlabel("evaluation")
+    ax.set_ylabel({"cost": "Eq. 22 cost J", "fv-over-d": r"$-\bar F_v/\bar D$", "power-per-lift": "P / F_v (W/N)"}[obj])
+    ax.set_title("convergence")
+    if ax.get_legend_handles_labels()[0]:   # nothing to label when no candidate was feasible
+        ax.legend(fontsize=7)
+    ax = axes[1]
+    b = result.baseline_steady
+    base = baseline_label(result.config)
+    ax.plot(b["t_over_T"], b["theta_f_deg"], "--", color="C0", label=base + r" $\theta_f$")
+    ax.plot(b["t_over_T"], b["theta_r_deg"], "--", color="C1", label=base + r" $\theta_r$")
+    if result.best_steady is not None:
+        s = result.best_steady
+        ax.plot(s["t_over_T"], s["theta_f_deg"], "-", color="C0", label=r"design $\theta_f$")
+        ax.plot(s["t_over_T"], s["theta_r_deg"], "-", color="C1", label=r"design $\theta_r$")
+    ax.set_xlabel("t / T")
+    ax.set_ylabel("deg")
+    title = "steady beat"
+    if result.best is not None:
+        title += (f": design F_v/D {result.best['metrics']['Fv_over_D']:.3f}, "
+                  f"{base} {result.baseline['metrics']['Fv_over_D']:.3f}")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=7, ncol=2)
+    ax = axes[2]
+    from mjflap.geometry.kinematics import KinematicParams, flap_reference, rotation_reference_grid
+    s_ = np.arange(256) / 256
+    if result.flapper_check is not None:
+        k = result.flapper_check["kinematics"]
+        kp = KinematicParams(theta_f_deg=k["theta_f_deg"], alpha_d_deg=k["alpha_d_deg"], alpha_u_deg=k["alpha_u_deg"],
+                             phi_r_deg=k["phi_r_deg"], delta_t=k["delta_t"], beta_deg=k["beta_deg"],
+                             harmonics=[(h["c_over_c1"], h["theta_n_rad"]) for h in k["harmonics"]])
+        ax.plot(s_, np.degrees(flap_reference(s_, 1.0, kp)[0]), "-", color="C0", label=r"design (fitted) $\theta_f$")
+        ax.plot(s_, np.degrees(rotation_reference_grid(1.0, kp, 256)[0]), "-", color="C1",
+                label=r"design (fitted) $\theta_r$")
+    if result.exp4_optimum is not None:
+        o = result.exp4_optimum
+        kp = KinematicParams(theta_f_deg=o["Theta_f_deg"], alpha_d_deg=o["alpha_d_deg"], alpha_u_deg=o["alpha_u_deg"],
+                             phi_r_deg=o["phi_r_deg"], beta_deg=o["beta_deg"])
+        ax.plot(s_, np.degrees(flap_reference(s_, 1.0, kp)[0]), ":", color="C0", label=r"Exp. 4 optimum $\theta_f$")
+        ax.plot(s_, np.degrees(rotation_reference_grid(1.0, kp, 256)[0]), ":", color="C1",
+                label=r"Exp. 4 optimum $\theta_r$")
+        ax.set_title(f"kinematics (flapper time origin): Exp. 4 optimum F_v/D {o['Fv_over_D']:.3f}", fontsize=9)
+    ax.set_xlabel("t / T")
+    ax.set_ylabel("deg")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, ncol=2)
+    fig.suptitle(f"mjflap design: {len(ev)} evaluations, {result.generations} generations, "
+                 f"physics {result.config['physics']}, beta {result.config['beta_deg']:g} deg", fontsize=10)
+    fig.tight_layout()    # keeps each panel's axis labels clear of its neighbour
+    return png(fig)
+
+
+# ----------------------------------------------------------------------------- rerun recording
+GENERATION = "generation"
+"""The rerun timeline of a design search (sequence: one step per generation)."""
+
+
+def record_design(result: DesignResult, rec: Any) -> None:
+    """The search on the ``generation`` timeline: design/objective/{best_so_far, generation_best}
+    (the objective of the best candidate chosen as design.json's ``best`` is: verifiable when the
+    carry-over rule is on), design/feasible (feasible candidates per generation), design/params/NAME
+    (the best-so-far design's searched parameters, scaled to [0, 1] within their bounds) and
+    design/candidates/K/objective (each candidate's objective, feasible ones only)."""
+    import rerun as rr
+
+    def send(path, index, values):
+        rec.send_columns(path, indexes=[rr.TimeColumn(GENERATION, sequence=np.asarray(index, dtype=np.int64))],
+                         columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)), strict=True)
+
+    by_gen = {}
+    for e in result.evaluations:
+        by_gen.setdefault(id_parts(e["id"])[0], []).append(e)
+    gens = sorted(by_gen)
+    names = result.config["searched"]
+    best, rows = None, []
+    carry = result.config.get("carry_over")
+    for g in gens:
+        feas = [e for e in by_gen[g] if e["feasible"]]
+        pick = [e for e in feas if eligible_as_best(e, carry)]   # chosen as design.json's best is
+        gbest = min(pick, key=lambda e: e["objective"]) if pick else None
+        if gbest is not None and (best is None or gbest["objective"] < best["objective"]):
+            best = gbest
+        rows.append((g, len(feas), gbest, best))
+    send("design/feasible", gens, [r[1] for r in rows])
+    have = [r for r in rows if r[3] is not None]
+    if have:
+        send("design/objective/best_so_far", [r[0] for r in have], [r[3]["objective"] for r in have])
+        for name in names:
+            send(f"design/params/{name}", [r[0] for r in have],
+                 [encode(name, r[3]["params"][name]) for r in have])
+    gb = [r for r in rows if r[2] is not None]
+    if gb:
+        send("design/objective/generation_best", [r[0] for r in gb], [r[2]["objective"] for r in gb])
+    for k in range(result.config["popsize"]):
+        pts = [(g, e["objective"]) for g in gens for e in by_gen[g] if id_parts(e["id"])[1] == k and e["feasible"]]
+        if pts:
+            send(f"design/candidates/{k}/objective", [p[0] for p in pts], [p[1] for p in pts])
+
+
+def design_blueprint() -> Any:
+    """The rerun blueprint of ``record_design``'s recording: objective, scaled parameters, feasible counts."""
+    import rerun.blueprint as rrb
+    return rrb.Blueprint(rrb.Vertical(rrb.TimeSeriesView(origin="/design/objective", name="objective"),
+                                      rrb.TimeSeriesView(origin="/design/params",
+                                                         name="best design, scaled parameters"),
+                                      rrb.TimeSeriesView(origin="/design/feasible", name="feasible candidates")))
