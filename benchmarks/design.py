@@ -10,7 +10,7 @@ Run: python benchmarks/design.py [--workers N]   (last line: design evaluations 
 import argparse
 import tempfile
 
-from mjflap.paper.design import design
+from mjflap.paper.design import DesignConfig, design
 
 
 def main():
@@ -19,8 +19,8 @@ def main():
     ap.add_argument("--budget", type=int, default=30)
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        r = design(budget=a.budget, popsize=10, seed=1, workers=a.workers, directory=tmp + "/d", check_flapper=False,
-                   exp4=False)
+        r = design(DesignConfig(budget=a.budget, popsize=10, seed=1), out=tmp + "/d", workers=a.workers,
+                   check_flapper=False, exp4=False)
     n = len(r.evaluations)
     sim = sum(e["wall_s"] for e in r.evaluations)
     print(f"{n} evaluations ({r.infeasible} infeasible) in {r.wall_s:.1f} s wall; {sim / n:.2f} s per evaluation "

@@ -36,6 +36,7 @@ _EXPORTS = {
     "RevolveResult": ("mjflap.lab.revolve", "RevolveResult"),
     "ThoraxResult": ("mjflap.thorax.steady_state", "ThoraxResult"),
     "CompareResult": ("mjflap.paper.compare", "CompareResult"),
+    "DesignConfig": ("mjflap.paper.design", "DesignConfig"),
     "DesignResult": ("mjflap.paper.design", "DesignResult"),
     "EngineConfig": ("mjflap.engine.sweep", "EngineConfig"),
     "load_planform": ("mjflap.geometry.wing", "load_planform"),

@@ -404,30 +404,33 @@ def _thorax_table(r, wrote) -> str:
 
 
 def _add_design_args(p):
-    from mjflap.paper.design import DESIGN_MAX_CYCLES, ELITIST, OBJECTIVES, SEARCH_SPACE, VERIFY_WEIGHT
-    p.add_argument("--budget", type=_integer, default=200, help="evaluations (whole generations; default %(default)s)")
-    p.add_argument("--popsize", type=_integer, default=None,
+    from mjflap.paper.design import BASELINE, OBJECTIVES, SEARCH_SPACE, DesignConfig
+    d = DesignConfig    # its class attributes are the search's defaults
+    p.add_argument("--budget", type=_integer, default=d.budget,
+                   help="evaluations (whole generations; default %(default)s)")
+    p.add_argument("--popsize", type=_integer, default=d.popsize,
                    help="candidates per generation (default cma's 4 + 3 ln n)")
-    p.add_argument("--seed", type=_integer, default=1, help="CMA-ES seed, >= 1 (default %(default)s)")
+    p.add_argument("--seed", type=_integer, default=d.seed, help="CMA-ES seed, >= 1 (default %(default)s)")
     _add_engine_args(p)    # --workers, --engine, --scheduler, --jobqueue, --jobs: where the evaluations run
-    p.add_argument("--physics", default="paper", help="aero model acting on the wing (default %(default)s)")
-    p.add_argument("--beta", type=_finite, default=0.0, help="stroke-plane inclination, deg (default 0)")
+    p.add_argument("--physics", default=d.physics, help="aero model acting on the wing (default %(default)s)")
+    p.add_argument("--beta", type=_finite, default=d.beta_deg,
+                   help="stroke-plane inclination, deg (default %(default)g)")
     p.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
                    help=f"hold a parameter fixed (repeatable; one of {', '.join(SEARCH_SPACE)})")
-    p.add_argument("--objective", choices=OBJECTIVES, default="cost",
+    p.add_argument("--objective", choices=OBJECTIVES, default=d.objective,
                    help="cost (Eq. 22, w2/w1 = 3000), fv-over-d, power-per-lift (default %(default)s)")
-    p.add_argument("--min-fv", type=_min_fv, default="baseline",
-                   help="lower bound on mean F_v: N, 'baseline' (the Fig. 4 baseline's F_v; default) or 'none'")
-    p.add_argument("--carry-over", type=_tolerance, default=0.01, metavar="TOL",
+    p.add_argument("--min-fv", type=_min_fv, default=d.min_fv,
+                   help=f"lower bound on mean F_v: N, '{BASELINE}' (the Fig. 4 baseline's F_v; default) or 'none'")
+    p.add_argument("--carry-over", type=_tolerance, default=d.carry_over, metavar="TOL",
                    help="best = the best design whose fitted Eq. 17-18 kinematics keep F_v/D within TOL "
                         "(default %(default)s; 'none': the best of all)")
-    p.add_argument("--verify-weight", type=_tolerance, default=VERIFY_WEIGHT, metavar="W",
+    p.add_argument("--verify-weight", type=_tolerance, default=d.verify_weight, metavar="W",
                    help="steer the search towards verifiable designs: CMA-ES is told the objective plus W x the "
                         "baseline's |objective| x the carry-over error beyond TOL (default %(default)s; 'none' or 0: "
                         "a selection rule only)")
-    p.add_argument("--elitist", action=argparse.BooleanOptionalAction, default=ELITIST,
+    p.add_argument("--elitist", action=argparse.BooleanOptionalAction, default=d.elitist,
                    help="cma's CMA_elitist: the best candidate so far joins every generation (default: on)")
-    p.add_argument("--max-cycles", type=_integer, default=DESIGN_MAX_CYCLES,
+    p.add_argument("--max-cycles", type=_integer, default=d.max_cycles,
                    help="beats a candidate may take to settle (default %(default)s)")
     p.add_argument("--out", default=None, help="folder for design.json, history.csv, design.png and the evaluations")
     p.add_argument("--resume", action="store_true", help="continue the search stored in --out")
@@ -441,23 +444,24 @@ def _tolerance(text):
 
 
 def _min_fv(text):
-    if text in ("baseline", "none"):
+    from mjflap.paper.design import BASELINE
+    if text in (BASELINE, "none"):
         return None if text == "none" else text
     return _finite(text)
 
 
 def _cmd_design(a):
-    from mjflap.paper.design import design, parse_fix, stderr_progress
+    from mjflap.paper.design import DesignConfig, design, parse_fix, stderr_progress
     fix = parse_fix(a.fix)
     _check_rerun(a.rerun)
     if a.resume and a.out is None:
         raise InputError("--resume needs the --out folder of the search to continue")
     engine = _engine_from(a)
-    result = design(budget=a.budget, popsize=a.popsize, seed=a.seed, workers=a.workers, engine=engine, notice=_notice,
-                    physics=a.physics,
-                    beta_deg=a.beta, fix=fix, objective=a.objective, min_fv=a.min_fv, max_cycles=a.max_cycles,
-                    carry_over=a.carry_over, verify_weight=a.verify_weight, elitist=a.elitist,
-                    lab_config=_lab_config(a), directory=a.out, resume=a.resume, progress=stderr_progress())
+    config = DesignConfig(budget=a.budget, popsize=a.popsize, seed=a.seed, physics=a.physics, beta_deg=a.beta,
+                          fix=fix, objective=a.objective, min_fv=a.min_fv, carry_over=a.carry_over,
+                          verify_weight=a.verify_weight, elitist=a.elitist, max_cycles=a.max_cycles)
+    result = design(config, out=a.out, resume=a.resume, workers=a.workers, engine=engine, notice=_notice,
+                    lab_config=_lab_config(a), progress=stderr_progress())
     if a.rerun is not None:       # after --out: a recording failure never costs the search's files
         result.save_recording(a.rerun)
     if a.json:

@@ -14,6 +14,7 @@ from mjflap.errors import InputError
 from mjflap.paper.design import (
     INFEASIBLE_BASE,
     SEARCH_SPACE,
+    DesignConfig,
     decode,
     design,
     encode,
@@ -26,7 +27,14 @@ from mjflap.thorax.steady_state import simulate_thorax
 
 FAST = ThoraxParams(steps_per_cycle=2000)
 """Fig. 4's parameters on a coarser physics step: the same steady beat to 0.03 deg, 2x faster."""
-FAST_KW = dict(base=FAST, workers=1, check_flapper=False, exp4=False, min_fv=None, carry_over=None)
+FAST_SETTINGS = dict(base=FAST, min_fv=None, carry_over=None)
+"""A search's settings for the tests: Fig. 4 on the coarser step, no lift bound, no carry-over rule."""
+
+
+def _fast(out=None, resume=False, **settings):
+    """``design`` of ``FAST_SETTINGS`` and ``settings`` on one worker, without the checks after the search."""
+    return design(DesignConfig(**{**FAST_SETTINGS, **settings}), out=out, resume=resume, workers=1,
+                  check_flapper=False, exp4=False)
 
 
 def _task(params: ThoraxParams, cycles=150, objective="cost", beta=0.0, min_fv=None, carry_over=None):
@@ -79,8 +87,7 @@ def _penalised(e):
 def test_search_counts_infeasible_and_never_picks_them(tmp_path):
     # theta_r* alone, started wide: above ~61 deg Theta_f exceeds 90 deg.
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
-    r = design(budget=12, popsize=6, seed=3, fix=fix, sigma0=0.4, max_cycles=60, directory=str(tmp_path / "d"),
-               **FAST_KW)
+    r = _fast(budget=12, popsize=6, seed=3, fix=fix, sigma0=0.4, max_cycles=60, out=str(tmp_path / "d"))
     bad = [e for e in r.evaluations if not e["feasible"]]
     assert r.infeasible == len(bad) > 0
     for e in bad:
@@ -105,19 +112,19 @@ def _strip(evals):
 @pytest.mark.slow
 def test_resumed_search_equals_uninterrupted(tmp_path):
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k not in ("theta_r_star_deg", "kr3", "theta_e_deg")}
-    kw = dict(budget=6, popsize=2, seed=7, fix=fix, **FAST_KW)
-    whole = design(directory=str(tmp_path / "a"), **kw)
+    kw = dict(budget=6, popsize=2, seed=7, fix=fix)
+    whole = _fast(out=str(tmp_path / "a"), **kw)
     # an interrupted search: two generations done, the third cut off after one evaluation
     part = str(tmp_path / "b")
-    design(directory=part, **{**kw, "budget": 4})
+    _fast(out=part, **{**kw, "budget": 4})
     shutil.copy(os.path.join(tmp_path / "a", "evaluations", "g0002-00.json"), os.path.join(part, "evaluations"))
     with pytest.raises(InputError, match="--resume"):
-        design(directory=part, **kw)
-    resumed = design(directory=part, resume=True, **kw)
+        _fast(out=part, **kw)
+    resumed = _fast(out=part, resume=True, **kw)
     assert _strip(resumed.evaluations) == _strip(whole.evaluations)
     assert resumed.best == whole.best and resumed.generations == whole.generations == 3
     with pytest.raises(InputError, match="other settings"):
-        design(directory=part, resume=True, **{**kw, "seed": 8})
+        _fast(out=part, resume=True, **{**kw, "seed": 8})
     # every evaluation file is stamped for the sweep engine's resume check
     stored = json.loads((tmp_path / "a" / "evaluations" / "g0000-00.json").read_text())
     assert stored["versions"]["mjflap"] and len(stored["input_hash"]) == 64
@@ -125,7 +132,7 @@ def test_resumed_search_equals_uninterrupted(tmp_path):
     whole.save(str(tmp_path / "c"))
     saved = json.loads((tmp_path / "c" / "design.json").read_text())
     assert saved["versions"]["mjflap"] and saved["config"]["flapper_lab"]["tare"]
-    again = design(directory=str(tmp_path / "c"), resume=True, **kw)
+    again = _fast(out=str(tmp_path / "c"), resume=True, **kw)
     assert _strip(again.evaluations) == _strip(whole.evaluations)
     assert all(e["wall_s"] == w["wall_s"] for e, w in zip(again.evaluations, whole.evaluations))   # read back
 
@@ -133,12 +140,12 @@ def test_resumed_search_equals_uninterrupted(tmp_path):
 def test_resume_of_another_mjflap_version_is_refused(tmp_path, capsys):
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
     out = tmp_path / "d"
-    design(budget=2, popsize=2, seed=5, fix=fix, directory=str(out), **FAST_KW)
+    _fast(budget=2, popsize=2, seed=5, fix=fix, out=str(out))
     search = out / "search.json"
     settings = json.loads(search.read_text())
     search.write_text(json.dumps({**settings, "versions": {**settings["versions"], "mjflap": "0.0.1"}}))
     with pytest.raises(InputError, match="made by mjflap 0.0.1"):
-        design(budget=2, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)
+        _fast(budget=2, popsize=2, seed=5, fix=fix, out=str(out), resume=True)
     assert main(["design", "--out", str(out), "--resume"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "made by mjflap 0.0.1" in err[0], err
@@ -149,7 +156,7 @@ def test_known_answer_theta_r_star_matches_a_1d_scan(tmp_path):
     """K_r3 and theta_r* free: the search's theta_r* is within 2 deg of the best of a plain scan
     of theta_r* at the search's K_r3 (the best lies where Theta_f reaches 90 deg)."""
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k not in ("kr3", "theta_r_star_deg")}
-    r = design(budget=30, popsize=6, seed=2, fix=fix, sigma0=0.15, directory=str(tmp_path / "k"), **FAST_KW)
+    r = _fast(budget=30, popsize=6, seed=2, fix=fix, sigma0=0.15, out=str(tmp_path / "k"))
     kr3 = r.best["params"]["kr3"]
 
     def cost(th):
@@ -273,19 +280,18 @@ def test_refusals_come_before_anything_flies(tmp_path, monkeypatch):
     import mjflap.paper.design.search as dsearch
     from mjflap.errors import SimulationError
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
-    design(budget=2, popsize=2, seed=1, fix=fix, max_cycles=60, directory=str(tmp_path / "d"), **FAST_KW)
+    _fast(budget=2, popsize=2, seed=1, fix=fix, max_cycles=60, out=str(tmp_path / "d"))
 
     def no_flight(*a, **k):
         raise AssertionError("flew before refusing")
     monkeypatch.setattr(dsearch, "simulate_thorax", no_flight)
     with pytest.raises(InputError, match="beta = 10 deg"):
-        design(budget=2, popsize=2, beta_deg=10.0, **FAST_KW)
+        _fast(budget=2, popsize=2, beta_deg=10.0)
     with pytest.raises(InputError, match="other settings .*seed"):
-        design(budget=2, popsize=2, seed=2, fix=fix, max_cycles=60, directory=str(tmp_path / "d"), resume=True,
-               **FAST_KW)
+        _fast(budget=2, popsize=2, seed=2, fix=fix, max_cycles=60, out=str(tmp_path / "d"), resume=True)
     monkeypatch.undo()
     with pytest.raises(SimulationError, match="the baseline"):
-        design(budget=2, popsize=2, seed=1, fix=fix, max_cycles=3, **FAST_KW)
+        _fast(budget=2, popsize=2, seed=1, fix=fix, max_cycles=3)
 
 
 def _hold_lock(folder):
@@ -310,7 +316,7 @@ def test_a_second_search_of_a_busy_folder_is_refused_at_once(tmp_path):
     try:
         fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
         with pytest.raises(OutputError, match="being written by another mjflap process"):
-            design(budget=2, popsize=2, seed=5, fix=fix, directory=str(out), **FAST_KW)
+            _fast(budget=2, popsize=2, seed=5, fix=fix, out=str(out))
         assert sorted(os.listdir(out)) == [".mjflap-output"]
     finally:
         holder.kill()
@@ -320,14 +326,15 @@ def test_a_second_search_of_a_busy_folder_is_refused_at_once(tmp_path):
 def test_design_writes_its_result_into_its_folder_and_a_resume_never_shortens_it(tmp_path, capsys):
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
     out = tmp_path / "d"
-    r = design(budget=4, popsize=2, seed=5, fix=fix, directory=str(out), **FAST_KW)
+    r = _fast(budget=4, popsize=2, seed=5, fix=fix, out=str(out))
     names = {"design.json", "history.csv", "design.png", "search.json", "evaluations"}
     assert names <= set(os.listdir(out)) and len(os.listdir(out / "evaluations")) == len(r.evaluations) == 4
     before = {n: (out / n).read_bytes() for n in ("design.json", "history.csv", "search.json")}
     with pytest.raises(InputError, match=r"--budget 2 is smaller than the 4 of the search stored"):
-        design(budget=2, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)
+        _fast(budget=2, popsize=2, seed=5, fix=fix, out=str(out), resume=True)
     assert {n: (out / n).read_bytes() for n in before} == before
-    longer = design(budget=6, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)
+    longer = _fast(budget=6, popsize=2, seed=5, fix=fix, out=str(out), resume=True)
     assert len(longer.evaluations) == 6 and json.loads((out / "search.json").read_text())["budget"] == 6
     with pytest.raises(InputError, match="smaller than the 6"):
-        design(budget=4, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)
+        _fast(budget=4, popsize=2, seed=5, fix=fix, out=str(out), resume=True)
+

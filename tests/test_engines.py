@@ -187,15 +187,15 @@ def test_compare_through_the_engine_keeps_each_flights_seed_and_lab():
 @pytest.mark.slow
 def test_a_design_search_on_the_dask_engine_equals_the_local_one():
     # mjflap design evaluates its generations on the engine (one cluster for the whole search)
-    from mjflap.paper.design import SEARCH_SPACE, design
+    from mjflap.paper.design import SEARCH_SPACE, DesignConfig, design
     from mjflap.thorax.params import ThoraxParams
     base = ThoraxParams(steps_per_cycle=2000)
     fix = {k: getattr(base, k) for k in SEARCH_SPACE if k not in ("theta_r_star_deg", "kr3")}
-    kw = dict(budget=6, popsize=3, seed=5, fix=fix, base=base, max_cycles=60, check_flapper=False, exp4=False,
-              min_fv=None, carry_over=None)
+    config = DesignConfig(budget=6, popsize=3, seed=5, fix=fix, base=base, max_cycles=60, min_fv=None, carry_over=None)
     notices = []
-    local = design(workers=1, **kw)
-    dask = design(engine=EngineConfig(kind="dask", workers=2), notice=notices.append, **kw)
+    local = design(config, workers=1, check_flapper=False, exp4=False)
+    dask = design(config, engine=EngineConfig(kind="dask", workers=2), notice=notices.append, check_flapper=False,
+                  exp4=False)
 
     def strip(r):
         return [{k: v for k, v in e.items() if k != "wall_s"} for e in r.evaluations]

@@ -11,14 +11,14 @@ import os
 import sys
 
 from mjflap.output.atomic import write_text
-from mjflap.paper.design import design
+from mjflap.paper.design import DesignConfig, design
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
 def main(out="build/designed"):
     os.makedirs(out, exist_ok=True)
-    result = design(budget=200, directory=out, resume=True)
+    result = design(DesignConfig(budget=200), out=out, resume=True)
     result.save(out)
     if result.best is None:
         raise SystemExit("the default search found no verifiable design; designed.json left as it was")

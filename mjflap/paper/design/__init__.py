@@ -7,7 +7,8 @@ never on fitted kinematics. The modules, one concept each:
 - ``space``: the searched parameters, their physical bounds and the scaled variable in [0, 1];
 - ``candidate``: one candidate flown and scored (constraints, objective, fitness told to CMA-ES);
 - ``flapper``: a beat's fitted Eq. 17-18 kinematics, and those flown on the virtual flapper;
-- ``config``: the search's settings and search.json, which a resumed search is held to;
+- ``config``: the search's settings (``DesignConfig``) and search.json, which a resumed search is
+  held to;
 - ``search``: the CMA-ES loop, ``design()``;
 - ``result``: the finished search and its files (design.json, history.csv, the folder);
 - ``drawing``: its progress bar, design.png and rerun recording.
@@ -30,12 +31,14 @@ from mjflap.paper.design.candidate import (
     objective_value,
 )
 from mjflap.paper.design.config import (
+    BASELINE,
     CARRY_OVER_TOLERANCE,
     DESIGN_MAX_CYCLES,
     ELITIST,
     SEARCH_FILE,
     SIGMA0,
     VERIFY_WEIGHT,
+    DesignConfig,
     SearchBound,
     SearchRecord,
 )
@@ -53,13 +56,14 @@ from mjflap.paper.design.result import (
     GapToExp4,
     baseline_label,
 )
-from mjflap.paper.design.search import design
+from mjflap.paper.design.search import Progress, design
 from mjflap.paper.design.space import ALIASES, SEARCH_SPACE, Bound, decode, encode, parse_fix
 
 __all__ = [
     # the search and its inputs
-    "design", "SEARCH_SPACE", "Bound", "ALIASES", "parse_fix", "encode", "decode", "OBJECTIVES", "OBJECTIVE_UNITS",
-    "CARRY_OVER_TOLERANCE", "VERIFY_WEIGHT", "ELITIST", "SIGMA0", "DESIGN_MAX_CYCLES",
+    "design", "DesignConfig", "Progress", "BASELINE", "SEARCH_SPACE", "Bound", "ALIASES", "parse_fix", "encode",
+    "decode", "OBJECTIVES", "OBJECTIVE_UNITS", "CARRY_OVER_TOLERANCE", "VERIFY_WEIGHT", "ELITIST", "SIGMA0",
+    "DESIGN_MAX_CYCLES",
     # a candidate
     "evaluate_candidate", "is_evaluation", "eligible_as_best", "objective_value", "carry_over_error",
     "W2_OVER_W1", "FH_TOLERANCE", "THETA_F_MAX_DEG", "INFEASIBLE_BASE",

@@ -1,9 +1,9 @@
 """How a design search is shown: its progress on stderr, design.png, and its rerun recording.
 
-Inputs: a ``DesignResult`` (or, for the progress, the generation, the generations, the
-evaluations done of the population and a line on the best so far). Outputs: lines on stderr,
-PNG bytes, and the ``generation`` timeline of a rerun recording (objectives in the objective's
-unit, parameters on their scaled variable in [0, 1]). Nothing here flies or decides anything.
+Inputs: a ``DesignResult`` (or, for the progress, what ``search.Progress`` is called with).
+Outputs: lines on stderr, PNG bytes, and the ``generation`` timeline of a rerun recording
+(objectives in the objective's unit, parameters on their scaled variable in [0, 1]). Nothing here
+flies or decides anything.
 """
 from __future__ import annotations
 
@@ -18,15 +18,10 @@ from mjflap.paper.design.candidate import eligible_as_best, id_parts
 from mjflap.paper.design.result import DesignResult, baseline_label
 from mjflap.paper.design.space import encode
 
-Progress = Callable[..., None]
-"""``progress(generation, generations, done, popsize, best_text, finished=False)``: 0-based
-generation, evaluations done of ``popsize``, a line on the best so far; ``finished=True`` once
-the generation has been told to CMA-ES."""
 
-
-def stderr_progress() -> Progress:
-    """A bar per generation with the best so far: redrawn on a terminal, one line per finished
-    generation otherwise."""
+def stderr_progress() -> Callable[..., None]:
+    """A ``design`` progress (``search.Progress``) drawing a bar per generation with the best so far:
+    redrawn on a terminal, one line per finished generation otherwise."""
     tty = sys.stderr.isatty()
     start = time.perf_counter()
 
@@ -41,15 +36,6 @@ def stderr_progress() -> Progress:
         elif finished:
             print(f"  generation {g + 1}/{G} {el:.1f} s {best_text}", file=sys.stderr, flush=True)
     return report
-
-
-def generation_progress(progress: Progress | None, g: int, G: int, pop: int,
-                        best_text: Callable[[], str]) -> Callable[[int, int, str], None] | None:
-    """The sweep engine's progress callback of generation ``g``: ``progress`` with the best so far
-    (``best_text()``, read at each call), or None without a ``progress``."""
-    if progress is None:
-        return None
-    return lambda done, total, text: progress(g, G, done, pop, best_text())
 
 
 # ----------------------------------------------------------------------------- figure
