@@ -338,3 +338,88 @@ def test_design_writes_its_result_into_its_folder_and_a_resume_never_shortens_it
     with pytest.raises(InputError, match="smaller than the 6"):
         _fast(budget=4, popsize=2, seed=5, fix=fix, out=str(out), resume=True)
 
+
+
+@pytest.mark.parametrize("settings, said", [
+    (dict(budget=0), "budget = 0 is outside the allowed range [1, 100000]"),
+    (dict(budget=2.5), "budget = 2.5 is outside the allowed range [1, 100000] (an integer)"),
+    (dict(popsize=1), "popsize = 1 is outside the allowed range [2, 1000]"),
+    (dict(seed=0), "seed = 0 is outside the allowed range [1, 2147483647]"),
+    (dict(objective="lift"), "objective = 'lift' is unknown; choose one of cost, fv-over-d, power-per-lift"),
+    (dict(beta_deg=120.0), "beta = 120.0 deg is outside the allowed range [0, 90] deg"),
+    (dict(beta_deg=10.0), "beta = 10 deg: the thorax's beat is symmetric"),
+    (dict(sigma0=0.0), "sigma0 = 0.0 is outside the allowed range (0, 1]"),
+    (dict(elitist="yes"), "elitist = 'yes' must be True or False"),
+    (dict(min_fv=-1.0), "min_fv = -1.0 N is outside the allowed range (0, 1e+06] N"),
+    (dict(min_fv="lots"), "min_fv = 'lots' is not a number"),
+    (dict(carry_over=2.0), "carry_over = 2.0 is outside the allowed range (0, 1]"),
+    (dict(verify_weight=-1.0), "verify_weight = -1.0 is outside the allowed range [0, 1e+06]"),
+    (dict(physics="nope"), "'nope' is unknown"),
+    (dict(fix={"span": 0.2}), "fix: 'span' is not a searched parameter; choose one of kf1"),
+    (dict(fix={"kr3": -1.0}), "kr3 = -1.0 N m/rad is outside the allowed range [0, 1000] N m/rad"),
+    (dict(fix={k: getattr(FAST, k) for k in SEARCH_SPACE}), "every searched parameter is fixed"),
+    (dict(max_cycles=1), "max_cycles = 1 is outside the allowed range [2, 10000]"),
+])
+def test_a_design_config_refuses_what_no_search_can_be(settings, said):
+    """DesignConfig checks every setting once, on construction, in one line naming the value and what
+    is allowed: nothing is flown or written for a search that cannot be."""
+    with pytest.raises(InputError) as e:
+        DesignConfig(**settings)
+    assert said in str(e.value) and "\n" not in str(e.value), str(e.value)
+
+
+def test_a_design_config_is_the_searchs_settings_and_their_defaults(monkeypatch):
+    c = DesignConfig(budget=7, popsize=3, seed=2, beta_deg=0, fix={"kr3": 1}, min_fv=1)
+    assert (c.beta_deg, c.fix, c.min_fv) == (0.0, {"kr3": 1.0}, 1.0)       # numbers stored as floats
+    assert c.searched == [n for n in SEARCH_SPACE if n != "kr3"] and c.start.kr3 == 1.0
+    assert (c.population, c.generations) == (3, 2)
+    assert DesignConfig().population == 10 and DesignConfig().generations == 20     # 4 + 3 ln 10; 200 // 10
+    with pytest.raises(AttributeError):
+        c.budget = 8                                                        # frozen
+    with pytest.raises(TypeError, match="config must be a DesignConfig"):
+        design(dict(budget=2))
+    # the command line's defaults are DesignConfig's: `mjflap design` with no flags searches DesignConfig()
+    import mjflap.paper.design as package
+    seen = []
+
+    def capture(config, **run):
+        seen.append((config, run))
+        raise InputError("captured")
+    monkeypatch.setattr(package, "design", capture)
+    assert main(["design"]) == 2
+    (config, run), = seen
+    assert config == DesignConfig() and run["out"] is None and not run["resume"]
+
+
+def test_a_design_config_round_trips_through_search_json(tmp_path):
+    """search.json is the DesignConfig of the search (with min_fv resolved): read back, it is the same
+    config, and a resume given it is the same search (nothing flies again)."""
+    from mjflap.paper.design import SearchRecord
+    fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
+    config = DesignConfig(**FAST_SETTINGS, budget=2, popsize=2, seed=5, fix=fix, max_cycles=60)
+    record = SearchRecord.of(config, min_fv=config.min_fv, cma="0")
+    assert records.from_json(SearchRecord, json.loads(records.dumps(record))).config() == config
+    out = tmp_path / "d"
+    first = design(config, out=str(out), workers=1, check_flapper=False, exp4=False)
+    stored = records.load(SearchRecord, str(out / "search.json"))
+    assert stored.config() == config and stored.settings() == {k: v for k, v in first.config.items()
+                                                               if k != "flapper_lab"}
+    again = design(stored.config(), out=str(out), resume=True, workers=1, check_flapper=False, exp4=False)
+    assert _strip(again.evaluations) == _strip(first.evaluations)
+    assert [e["wall_s"] for e in again.evaluations] == [e["wall_s"] for e in first.evaluations]   # read back
+
+
+def test_a_search_without_a_folder_leaves_no_temporary_one(tmp_path, monkeypatch):
+    """Without ``out`` the evaluations go to a temporary folder, removed afterwards, also when the search fails."""
+    import tempfile
+
+    import mjflap.paper.design.search as dsearch
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
+
+    def broken(*a, **k):
+        raise RuntimeError("the engine broke")
+    monkeypatch.setattr(dsearch, "run_points", broken)
+    with pytest.raises(RuntimeError, match="the engine broke"):
+        _fast(budget=2, popsize=2, seed=5, fix=fix, max_cycles=60)
+    assert os.listdir(tmp_path) == []
