@@ -14,9 +14,10 @@ from mjflap.errors import InputError
 from mjflap.paper.design import (
     INFEASIBLE_BASE,
     SEARCH_SPACE,
-    _decode,
-    _encode,
+    DesignConfig,
+    decode,
     design,
+    encode,
     evaluate_candidate,
     flapper_check,
     parse_fix,
@@ -26,7 +27,14 @@ from mjflap.thorax.steady_state import simulate_thorax
 
 FAST = ThoraxParams(steps_per_cycle=2000)
 """Fig. 4's parameters on a coarser physics step: the same steady beat to 0.03 deg, 2x faster."""
-FAST_KW = dict(base=FAST, workers=1, check_flapper=False, exp4=False, min_fv=None, carry_over=None)
+FAST_SETTINGS = dict(base=FAST, min_fv=None, carry_over=None)
+"""A search's settings for the tests: Fig. 4 on the coarser step, no lift bound, no carry-over rule."""
+
+
+def _fast(out=None, resume=False, **settings):
+    """``design`` of ``FAST_SETTINGS`` and ``settings`` on one worker, without the checks after the search."""
+    return design(DesignConfig(**{**FAST_SETTINGS, **settings}), out=out, resume=resume, workers=1,
+                  check_flapper=False, exp4=False)
 
 
 def _task(params: ThoraxParams, cycles=150, objective="cost", beta=0.0, min_fv=None, carry_over=None):
@@ -37,8 +45,8 @@ def _task(params: ThoraxParams, cycles=150, objective="cost", beta=0.0, min_fv=N
 def test_scaling_round_trips_within_bounds():
     for name, b in SEARCH_SPACE.items():
         for v in (b.lo, 0.5 * (b.lo + b.hi), b.hi):
-            assert _decode(name, _encode(name, v)) == pytest.approx(v, rel=1e-12, abs=1e-300)
-        assert _decode(name, -0.5) == pytest.approx(b.lo) and _decode(name, 1.5) == pytest.approx(b.hi)
+            assert decode(name, encode(name, v)) == pytest.approx(v, rel=1e-12, abs=1e-300)
+        assert decode(name, -0.5) == pytest.approx(b.lo) and decode(name, 1.5) == pytest.approx(b.hi)
         ThoraxParams(**{name: b.lo}), ThoraxParams(**{name: b.hi})   # every bound is a valid thorax
 
 
@@ -79,8 +87,7 @@ def _penalised(e):
 def test_search_counts_infeasible_and_never_picks_them(tmp_path):
     # theta_r* alone, started wide: above ~61 deg Theta_f exceeds 90 deg.
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
-    r = design(budget=12, popsize=6, seed=3, fix=fix, sigma0=0.4, max_cycles=60, directory=str(tmp_path / "d"),
-               **FAST_KW)
+    r = _fast(budget=12, popsize=6, seed=3, fix=fix, sigma0=0.4, max_cycles=60, out=str(tmp_path / "d"))
     bad = [e for e in r.evaluations if not e["feasible"]]
     assert r.infeasible == len(bad) > 0
     for e in bad:
@@ -105,19 +112,19 @@ def _strip(evals):
 @pytest.mark.slow
 def test_resumed_search_equals_uninterrupted(tmp_path):
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k not in ("theta_r_star_deg", "kr3", "theta_e_deg")}
-    kw = dict(budget=6, popsize=2, seed=7, fix=fix, **FAST_KW)
-    whole = design(directory=str(tmp_path / "a"), **kw)
+    kw = dict(budget=6, popsize=2, seed=7, fix=fix)
+    whole = _fast(out=str(tmp_path / "a"), **kw)
     # an interrupted search: two generations done, the third cut off after one evaluation
     part = str(tmp_path / "b")
-    design(directory=part, **{**kw, "budget": 4})
+    _fast(out=part, **{**kw, "budget": 4})
     shutil.copy(os.path.join(tmp_path / "a", "evaluations", "g0002-00.json"), os.path.join(part, "evaluations"))
     with pytest.raises(InputError, match="--resume"):
-        design(directory=part, **kw)
-    resumed = design(directory=part, resume=True, **kw)
+        _fast(out=part, **kw)
+    resumed = _fast(out=part, resume=True, **kw)
     assert _strip(resumed.evaluations) == _strip(whole.evaluations)
     assert resumed.best == whole.best and resumed.generations == whole.generations == 3
     with pytest.raises(InputError, match="other settings"):
-        design(directory=part, resume=True, **{**kw, "seed": 8})
+        _fast(out=part, resume=True, **{**kw, "seed": 8})
     # every evaluation file is stamped for the sweep engine's resume check
     stored = json.loads((tmp_path / "a" / "evaluations" / "g0000-00.json").read_text())
     assert stored["versions"]["mjflap"] and len(stored["input_hash"]) == 64
@@ -125,7 +132,7 @@ def test_resumed_search_equals_uninterrupted(tmp_path):
     whole.save(str(tmp_path / "c"))
     saved = json.loads((tmp_path / "c" / "design.json").read_text())
     assert saved["versions"]["mjflap"] and saved["config"]["flapper_lab"]["tare"]
-    again = design(directory=str(tmp_path / "c"), resume=True, **kw)
+    again = _fast(out=str(tmp_path / "c"), resume=True, **kw)
     assert _strip(again.evaluations) == _strip(whole.evaluations)
     assert all(e["wall_s"] == w["wall_s"] for e, w in zip(again.evaluations, whole.evaluations))   # read back
 
@@ -133,12 +140,12 @@ def test_resumed_search_equals_uninterrupted(tmp_path):
 def test_resume_of_another_mjflap_version_is_refused(tmp_path, capsys):
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
     out = tmp_path / "d"
-    design(budget=2, popsize=2, seed=5, fix=fix, directory=str(out), **FAST_KW)
+    _fast(budget=2, popsize=2, seed=5, fix=fix, out=str(out))
     search = out / "search.json"
     settings = json.loads(search.read_text())
     search.write_text(json.dumps({**settings, "versions": {**settings["versions"], "mjflap": "0.0.1"}}))
     with pytest.raises(InputError, match="made by mjflap 0.0.1"):
-        design(budget=2, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)
+        _fast(budget=2, popsize=2, seed=5, fix=fix, out=str(out), resume=True)
     assert main(["design", "--out", str(out), "--resume"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "made by mjflap 0.0.1" in err[0], err
@@ -149,7 +156,7 @@ def test_known_answer_theta_r_star_matches_a_1d_scan(tmp_path):
     """K_r3 and theta_r* free: the search's theta_r* is within 2 deg of the best of a plain scan
     of theta_r* at the search's K_r3 (the best lies where Theta_f reaches 90 deg)."""
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k not in ("kr3", "theta_r_star_deg")}
-    r = design(budget=30, popsize=6, seed=2, fix=fix, sigma0=0.15, directory=str(tmp_path / "k"), **FAST_KW)
+    r = _fast(budget=30, popsize=6, seed=2, fix=fix, sigma0=0.15, out=str(tmp_path / "k"))
     kr3 = r.best["params"]["kr3"]
 
     def cost(th):
@@ -215,12 +222,12 @@ def test_fitted_flips_stay_where_the_flapper_can_measure_them():
     beyond it (delta_T = 1e5) even a perfect lab (true mass properties, no F/T offset, no noise) cannot:
     the reference's jump in angular acceleration falls between samples."""
     from mjflap.lab.runner import RunConfig, run_flapper
-    from mjflap.paper.design import FIT_DELTA_T_MAX, _carry_over, fitted_kinematics
+    from mjflap.paper.design import FIT_DELTA_T_MAX, carry_over_error, fitted_kinematics
     r = simulate_thorax(SHARP_FLIP, physics="paper")
     kin, _ = fitted_kinematics(r)
     assert 20.0 <= kin.delta_t <= FIT_DELTA_T_MAX
     fc = flapper_check(r, beta_deg=0.0, physics="paper")
-    carry = _carry_over(r, 0.0, "paper")
+    carry = carry_over_error(r, 0.0, "paper")
     assert abs(carry) <= 0.01 and abs(fc["error"] - carry) <= 0.015, (carry, fc["error"])
     perfect = dict(lab_truth=True, ft_bias=False, ft_noise=False)
     square = run_flapper(kin.with_(delta_t=1e5), config=RunConfig(re=r.Re, cycles=4, physics="paper",
@@ -270,22 +277,21 @@ def test_gap_to_exp4_is_computed_from_the_results():
 def test_refusals_come_before_anything_flies(tmp_path, monkeypatch):
     """A beta no symmetric thorax can hover at, and a resume with other settings, are refused before the
     baseline flies; a baseline that fails says it was the baseline."""
-    import mjflap.paper.design as dmod
+    import mjflap.paper.design.search as dsearch
     from mjflap.errors import SimulationError
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
-    design(budget=2, popsize=2, seed=1, fix=fix, max_cycles=60, directory=str(tmp_path / "d"), **FAST_KW)
+    _fast(budget=2, popsize=2, seed=1, fix=fix, max_cycles=60, out=str(tmp_path / "d"))
 
     def no_flight(*a, **k):
         raise AssertionError("flew before refusing")
-    monkeypatch.setattr(dmod, "simulate_thorax", no_flight)
+    monkeypatch.setattr(dsearch, "simulate_thorax", no_flight)
     with pytest.raises(InputError, match="beta = 10 deg"):
-        design(budget=2, popsize=2, beta_deg=10.0, **FAST_KW)
+        _fast(budget=2, popsize=2, beta_deg=10.0)
     with pytest.raises(InputError, match="other settings .*seed"):
-        design(budget=2, popsize=2, seed=2, fix=fix, max_cycles=60, directory=str(tmp_path / "d"), resume=True,
-               **FAST_KW)
+        _fast(budget=2, popsize=2, seed=2, fix=fix, max_cycles=60, out=str(tmp_path / "d"), resume=True)
     monkeypatch.undo()
     with pytest.raises(SimulationError, match="the baseline"):
-        design(budget=2, popsize=2, seed=1, fix=fix, max_cycles=3, **FAST_KW)
+        _fast(budget=2, popsize=2, seed=1, fix=fix, max_cycles=3)
 
 
 def _hold_lock(folder):
@@ -310,7 +316,7 @@ def test_a_second_search_of_a_busy_folder_is_refused_at_once(tmp_path):
     try:
         fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
         with pytest.raises(OutputError, match="being written by another mjflap process"):
-            design(budget=2, popsize=2, seed=5, fix=fix, directory=str(out), **FAST_KW)
+            _fast(budget=2, popsize=2, seed=5, fix=fix, out=str(out))
         assert sorted(os.listdir(out)) == [".mjflap-output"]
     finally:
         holder.kill()
@@ -320,14 +326,100 @@ def test_a_second_search_of_a_busy_folder_is_refused_at_once(tmp_path):
 def test_design_writes_its_result_into_its_folder_and_a_resume_never_shortens_it(tmp_path, capsys):
     fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
     out = tmp_path / "d"
-    r = design(budget=4, popsize=2, seed=5, fix=fix, directory=str(out), **FAST_KW)
+    r = _fast(budget=4, popsize=2, seed=5, fix=fix, out=str(out))
     names = {"design.json", "history.csv", "design.png", "search.json", "evaluations"}
     assert names <= set(os.listdir(out)) and len(os.listdir(out / "evaluations")) == len(r.evaluations) == 4
     before = {n: (out / n).read_bytes() for n in ("design.json", "history.csv", "search.json")}
     with pytest.raises(InputError, match=r"--budget 2 is smaller than the 4 of the search stored"):
-        design(budget=2, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)
+        _fast(budget=2, popsize=2, seed=5, fix=fix, out=str(out), resume=True)
     assert {n: (out / n).read_bytes() for n in before} == before
-    longer = design(budget=6, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)
+    longer = _fast(budget=6, popsize=2, seed=5, fix=fix, out=str(out), resume=True)
     assert len(longer.evaluations) == 6 and json.loads((out / "search.json").read_text())["budget"] == 6
     with pytest.raises(InputError, match="smaller than the 6"):
-        design(budget=4, popsize=2, seed=5, fix=fix, directory=str(out), resume=True, **FAST_KW)
+        _fast(budget=4, popsize=2, seed=5, fix=fix, out=str(out), resume=True)
+
+
+
+@pytest.mark.parametrize("settings, said", [
+    (dict(budget=0), "budget = 0 is outside the allowed range [1, 100000]"),
+    (dict(budget=2.5), "budget = 2.5 is outside the allowed range [1, 100000] (an integer)"),
+    (dict(popsize=1), "popsize = 1 is outside the allowed range [2, 1000]"),
+    (dict(seed=0), "seed = 0 is outside the allowed range [1, 2147483647]"),
+    (dict(objective="lift"), "objective = 'lift' is unknown; choose one of cost, fv-over-d, power-per-lift"),
+    (dict(beta_deg=120.0), "beta = 120.0 deg is outside the allowed range [0, 90] deg"),
+    (dict(beta_deg=10.0), "beta = 10 deg: the thorax's beat is symmetric"),
+    (dict(sigma0=0.0), "sigma0 = 0.0 is outside the allowed range (0, 1]"),
+    (dict(elitist="yes"), "elitist = 'yes' must be True or False"),
+    (dict(min_fv=-1.0), "min_fv = -1.0 N is outside the allowed range (0, 1e+06] N"),
+    (dict(min_fv="lots"), "min_fv = 'lots' is not a number"),
+    (dict(carry_over=2.0), "carry_over = 2.0 is outside the allowed range (0, 1]"),
+    (dict(verify_weight=-1.0), "verify_weight = -1.0 is outside the allowed range [0, 1e+06]"),
+    (dict(physics="nope"), "'nope' is unknown"),
+    (dict(fix={"span": 0.2}), "fix: 'span' is not a searched parameter; choose one of kf1"),
+    (dict(fix={"kr3": -1.0}), "kr3 = -1.0 N m/rad is outside the allowed range [0, 1000] N m/rad"),
+    (dict(fix={k: getattr(FAST, k) for k in SEARCH_SPACE}), "every searched parameter is fixed"),
+    (dict(max_cycles=1), "max_cycles = 1 is outside the allowed range [2, 10000]"),
+])
+def test_a_design_config_refuses_what_no_search_can_be(settings, said):
+    """DesignConfig checks every setting once, on construction, in one line naming the value and what
+    is allowed: nothing is flown or written for a search that cannot be."""
+    with pytest.raises(InputError) as e:
+        DesignConfig(**settings)
+    assert said in str(e.value) and "\n" not in str(e.value), str(e.value)
+
+
+def test_a_design_config_is_the_searchs_settings_and_their_defaults(monkeypatch):
+    c = DesignConfig(budget=7, popsize=3, seed=2, beta_deg=0, fix={"kr3": 1}, min_fv=1)
+    assert (c.beta_deg, c.fix, c.min_fv) == (0.0, {"kr3": 1.0}, 1.0)       # numbers stored as floats
+    assert c.searched == [n for n in SEARCH_SPACE if n != "kr3"] and c.start.kr3 == 1.0
+    assert (c.population, c.generations) == (3, 2)
+    assert DesignConfig().population == 10 and DesignConfig().generations == 20     # 4 + 3 ln 10; 200 // 10
+    with pytest.raises(AttributeError):
+        c.budget = 8                                                        # frozen
+    with pytest.raises(TypeError, match="config must be a DesignConfig"):
+        design(dict(budget=2))
+    # the command line's defaults are DesignConfig's: `mjflap design` with no flags searches DesignConfig()
+    import mjflap.paper.design as package
+    seen = []
+
+    def capture(config, **run):
+        seen.append((config, run))
+        raise InputError("captured")
+    monkeypatch.setattr(package, "design", capture)
+    assert main(["design"]) == 2
+    (config, run), = seen
+    assert config == DesignConfig() and run["out"] is None and not run["resume"]
+
+
+def test_a_design_config_round_trips_through_search_json(tmp_path):
+    """search.json is the DesignConfig of the search (with min_fv resolved): read back, it is the same
+    config, and a resume given it is the same search (nothing flies again)."""
+    from mjflap.paper.design import SearchRecord
+    fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
+    config = DesignConfig(**FAST_SETTINGS, budget=2, popsize=2, seed=5, fix=fix, max_cycles=60)
+    record = SearchRecord.of(config, min_fv=config.min_fv, cma="0")
+    assert records.from_json(SearchRecord, json.loads(records.dumps(record))).config() == config
+    out = tmp_path / "d"
+    first = design(config, out=str(out), workers=1, check_flapper=False, exp4=False)
+    stored = records.load(SearchRecord, str(out / "search.json"))
+    assert stored.config() == config and stored.settings() == {k: v for k, v in first.config.items()
+                                                               if k != "flapper_lab"}
+    again = design(stored.config(), out=str(out), resume=True, workers=1, check_flapper=False, exp4=False)
+    assert _strip(again.evaluations) == _strip(first.evaluations)
+    assert [e["wall_s"] for e in again.evaluations] == [e["wall_s"] for e in first.evaluations]   # read back
+
+
+def test_a_search_without_a_folder_leaves_no_temporary_one(tmp_path, monkeypatch):
+    """Without ``out`` the evaluations go to a temporary folder, removed afterwards, also when the search fails."""
+    import tempfile
+
+    import mjflap.paper.design.search as dsearch
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
+
+    def broken(*a, **k):
+        raise RuntimeError("the engine broke")
+    monkeypatch.setattr(dsearch, "run_points", broken)
+    with pytest.raises(RuntimeError, match="the engine broke"):
+        _fast(budget=2, popsize=2, seed=5, fix=fix, max_cycles=60)
+    assert os.listdir(tmp_path) == []

@@ -73,7 +73,11 @@ def _module_imports() -> dict:
     for name, path in files.items():
         package = name if path.endswith("__init__.py") else name.rpartition(".")[0]
         deps = set()
-        for node in ast.walk(ast.parse(open(path, encoding="utf-8").read())):
+        tree = ast.parse(open(path, encoding="utf-8").read())
+        for node in ast.walk(tree):       # imports for type checkers alone never run: not counted
+            if isinstance(node, ast.If) and ast.unparse(node.test) in ("TYPE_CHECKING", "typing.TYPE_CHECKING"):
+                node.body = []
+        for node in ast.walk(tree):
             if isinstance(node, ast.ImportFrom):
                 base = package.split(".")[:len(package.split(".")) - node.level + 1] if node.level else []
                 mod = ".".join(base + ([node.module] if node.module else []))
@@ -85,8 +89,8 @@ def _module_imports() -> dict:
 
 
 def test_no_module_imports_itself_in_a_circle():
-    """The import graph of mjflap's modules has no cycle (every import counted, also those inside
-    functions: a lazy import hides a circle, it does not remove it)."""
+    """The import graph of mjflap's modules has no cycle (every import that runs counted, also those
+    inside functions: a lazy import hides a circle, it does not remove it)."""
     graph = _module_imports()
     state, cycles = {}, []
 
