@@ -3,7 +3,11 @@ as each worker of a sweep does) and of the pieces it is made of, each in a fresh
 of REPEATS (the disk cache warm after the first). ``scipy.signal`` is timed alone for comparison:
 the lab's filters (mjflap/lab/iir.py) replace it because of this cost.
 
-Run: python benchmarks/startup.py    (one line per import: best wall time in s)
+``mjflap --help`` (which builds no command's arguments and loads none of the science) and each
+command's ``--help`` (which builds that command's arguments, with their defaults from the library)
+are timed whole, the interpreter's start included: what a user waits.
+
+Run: python benchmarks/startup.py    (one line per import or command: best wall time in s)
 """
 import subprocess
 import sys
@@ -28,8 +32,10 @@ def main():
     print(f"interpreter start alone: {empty:.3f} s (subtracted below)")
     for module in IMPORTS:
         print(f"import {module}: {best_import_s(module) - empty:.3f} s")
-    t = min(_timed([sys.executable, "-m", "mjflap", "--help"]) for _ in range(REPEATS))
-    print(f"mjflap --help: {t - empty:.3f} s")
+    from mjflap.cli.commands import COMMANDS
+    for words in [[]] + [[c.name] for c in COMMANDS]:
+        t = min(_timed([sys.executable, "-m", "mjflap", *words, "--help"]) for _ in range(REPEATS))
+        print(f"mjflap {' '.join(words + ['--help'])}: {t:.3f} s")
 
 
 def _timed(cmd) -> float:

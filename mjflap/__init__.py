@@ -12,7 +12,6 @@ internal and may change between releases. The names are imported when first used
 mjflap`` (and the command line's ``--help``) loads neither numba nor MuJoCo.
 """
 import importlib
-from importlib import metadata
 
 _EXPORTS = {
     # the verbs
@@ -58,17 +57,20 @@ _EXPORTS = {
 
 
 def _version() -> str:
+    from importlib import metadata
     try:
         return metadata.version("mjflap")
     except metadata.PackageNotFoundError:     # a checkout on the path, not installed
         return "0+unknown"
 
 
-__version__ = _version()
 __all__ = [*_EXPORTS, "__version__"]
 
 
 def __getattr__(name):
+    if name == "__version__":      # read from the installed metadata when first asked for (importlib.metadata
+        globals()[name] = _version()   # is a tenth of a second: `mjflap --help` needs none of it)
+        return globals()[name]
     if name in _EXPORTS:
         module, attr = _EXPORTS[name]
         value = getattr(importlib.import_module(module), attr)

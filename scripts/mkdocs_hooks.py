@@ -32,24 +32,9 @@ class _Captured(Exception):
 
 
 def cli_parser():
-    """The `mjflap` argument parser: `mjflap.cli.build_parser()` where the module has one, else the
-    parser `mjflap.cli` builds on its way to parsing (caught at `parse_args`, before any command runs)."""
+    """The `mjflap` argument parser with every command's arguments (`mjflap.cli.build_parser()`)."""
     from mjflap import cli
-    if hasattr(cli, "build_parser"):
-        return cli.build_parser()
-    parse_args = cli._Parser.parse_args
-
-    def capture(self, *args, **kwargs):
-        raise _Captured(self)
-
-    cli._Parser.parse_args = capture
-    try:
-        cli._main(["--help"])
-    except _Captured as got:
-        return got.parser
-    finally:
-        cli._Parser.parse_args = parse_args
-    raise RuntimeError("mjflap.cli built no parser")
+    return cli.build_parser()
 
 
 def _help(parser) -> str:

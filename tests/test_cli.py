@@ -208,3 +208,36 @@ def test_one_line_escapes_control_characters_and_cuts_long_text():
     long = one_line("head " + "x" * 10 * MESSAGE_CHARS + " remedy")
     assert len(long) <= MESSAGE_CHARS and f"({10 * MESSAGE_CHARS + 12} characters)" in long
     assert long.startswith("head ") and long.endswith(" remedy")       # what is wrong, and what to do
+
+
+def test_the_top_level_help_loads_none_of_the_science():
+    """`mjflap --help` answers before numpy, numba, mujoco or scipy load (benchmarks/startup.py times it),
+    lists every command in its group, and builds no command's arguments."""
+    import subprocess
+    import sys
+    code = ("import sys\nfrom mjflap.cli import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
+            "print(sorted(m for m in ('numpy', 'numba', 'mujoco', 'scipy', 'importlib.metadata') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip().splitlines()[-1] == "[]", r.stdout
+    from mjflap.cli.commands import COMMANDS, GROUPS
+    for c in COMMANDS:
+        assert f"    {c.name} " in r.stdout and c.group in GROUPS
+    assert [c.group for c in COMMANDS] == sorted((c.group for c in COMMANDS), key=GROUPS.index)
+
+
+def test_every_command_has_a_description_an_example_and_metavars(capsys):
+    """Each command's --help describes it, shows an example that parses, and names every value's kind
+    (no Python field names as metavars)."""
+    import argparse
+
+    from mjflap.cli import build_parser
+    from mjflap.cli.commands import COMMANDS
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for c in COMMANDS:
+        p = sub.choices[c.name]
+        assert c.description and p.epilog == f"example: {c.example}"
+        parser.parse_args(c.example.split()[1:])                 # the example is a valid command line
+        for action in p._actions:
+            if action.option_strings and action.nargs != 0 and not action.choices:
+                assert action.metavar, f"mjflap {c.name} {action.option_strings[0]} has no metavar"

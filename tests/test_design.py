@@ -241,7 +241,7 @@ def test_parse_fix_and_bad_input(capsys):
         with pytest.raises(InputError):
             parse_fix(bad)
     for argv in (["design", "--budget", "0"], ["design", "--objective", "lift"], ["design", "--fix", "nope=1"],
-                 ["design", "--beta", "120"], ["design", "--seed", "0"], ["design", "--resume"],
+                 ["design", "--beta", "120"], ["design", "--search-seed", "0"], ["design", "--resume"],
                  ["design", "--min-fv", "-1"], ["design", "--fix", "kr3=-1"], ["design", "--engine", "spark"],
                  ["design", "--scheduler", "tcp://x:1"], ["design", "--workers", "0"],
                  ["design", "--verify-weight", "-1"], ["design", "--beta", "10"]):

@@ -28,7 +28,10 @@ from mjflap.geometry.wing import (
     reynolds,
 )
 from mjflap.lab import analysis, sensor
+from mjflap.output.atomic import SavedAsFolder
 from mjflap.output.versions import versions
+
+EVALUATE_MARKER = "evaluate.json"
 
 MIN_SAMPLES_PER_CYCLE = 32
 WHOLE_CYCLE_POWER = 0.99
@@ -37,8 +40,9 @@ its fundamental."""
 
 
 @dataclass(frozen=True)
-class Evaluation:
-    """The analysis model on a recorded motion.
+class Evaluation(SavedAsFolder):
+    """The analysis model on a recorded motion; ``save(DIR)`` writes evaluate.json there (what
+    ``mjflap evaluate --out DIR`` writes).
 
     Attributes:
         f: Hz, flapping frequency found from the data.
@@ -52,6 +56,7 @@ class Evaluation:
         skipped_beats: leading beats left out of the averages (a stateful model flies the log
             from rest and its first beat is its start-up, not the motion's air).
     """
+    MARKER: ClassVar[str] = EVALUATE_MARKER
     f: float
     theta_f: float
     Re: float
@@ -68,6 +73,10 @@ class Evaluation:
             f=self.f, Theta_f=self.theta_f, Theta_f_deg=math.degrees(self.theta_f), Re=self.Re, K=self.K,
             model_name=self.model, cycles=self.cycles, skipped_beats=self.skipped_beats, model=self.metrics,
             wing=WingSummary.of(self.strips), versions=versions())
+
+    def files(self) -> dict:
+        """{name: text} of the output folder: evaluate.json (``record``)."""
+        return {EVALUATE_MARKER: records.dumps(self.record())}
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,8 @@ def stamp_text(marker: str) -> str:
     return json.dumps({"made_for": marker}) + "\n"
 
 
-RESULT_FILES = ("summary.json", "design.json", "compare.json", "thorax.json", "revolve.json", "run.json")
+RESULT_FILES = ("summary.json", "design.json", "compare.json", "thorax.json", "revolve.json", "run.json",
+                "evaluate.json")
 """The result file of each command that writes a folder, the replay's first: a replay folder also holds
 a thorax.json, a design folder a thorax's."""
 _IN_PROGRESS = {"search.json": "design.json", "points": "summary.json"}

@@ -1,0 +1,320 @@
+"""What each ``mjflap`` command does: it calls the library with the parsed arguments and prints.
+
+``COMMANDS`` lists them in the order and groups ``mjflap --help`` shows, each with its arguments'
+builder (mjflap/cli/arguments.py), one line of help, a description and an example. The text each
+prints comes from mjflap/present/text.py.
+"""
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from mjflap.cli import arguments as args
+from mjflap.errors import InputError
+
+
+def notice(text):
+    print(f"mjflap: {text}", file=sys.stderr, flush=True)
+
+
+def sweep_progress():
+    from mjflap.engine.sweep import stderr_progress
+    return stderr_progress()
+
+
+def run(a):
+    from mjflap import records
+    from mjflap.lab.rig import WAKE_FRAMES_PER_BEAT
+    from mjflap.lab.runner import RUN_MARKER, RunConfig, run_flapper
+    from mjflap.lab.sensor import MEASURABLE_DELTA_T_MAX
+    from mjflap.output.atomic import check_out_dir
+    from mjflap.present import text
+    table = args.kinematics_from(a)
+    params = None if table is not None else args.params_from(a)
+    if params is not None and params.delta_t > MEASURABLE_DELTA_T_MAX:
+        notice(f"delta_T = {params.delta_t:g} is beyond the sharpest flip the lab's measurement is validated for "
+                f"({MEASURABLE_DELTA_T_MAX:g}, the paper's fastest): the measured forces may be off by several % "
+                "(docs: the measurement chain)")
+    config = RunConfig(re=RunConfig.re if a.re is None else a.re, cycles=a.cycles, settle_cycles=a.settle_cycles,
+                       strips=a.strips, seed=a.seed,
+                       rho=a.rho, physics=a.physics, model=a.model, planform=a.planform, max_memory_gb=a.max_memory,
+                       **args.lab_config(a))
+    if a.out is not None:
+        check_out_dir(a.out, RUN_MARKER)
+    args.check_rerun(a.rerun)
+    result = run_flapper(params, config=config, kinematics=table,
+                         wake_frames=WAKE_FRAMES_PER_BEAT if a.rerun is not None else 0)
+    doc = records.dumps(result.record())
+    if a.out is not None:
+        result.save(a.out)
+    if a.rerun is not None:       # after --out: a recording failure never costs the run's files
+        result.save_recording(a.rerun)
+    if a.json:
+        print(doc, end="")
+    else:
+        print(text.run_table(result))
+
+
+def evaluate(a):
+    from mjflap import records
+    from mjflap.lab.encoder_log import EVALUATE_MARKER, evaluate
+    from mjflap.output.atomic import check_out_dir
+    from mjflap.present import text
+    if a.out is not None:
+        check_out_dir(a.out, EVALUATE_MARKER)
+    ev = evaluate(a.file, beta_deg=a.beta, rho=a.rho, model=a.model, strips=a.strips, planform=a.planform)
+    if a.out is not None:
+        ev.save(a.out)
+    if a.json:
+        print(records.dumps(ev.record()), end="")
+    else:
+        print(text.evaluate_table(ev, a.file))
+
+
+def thorax(a):
+    from mjflap import records
+    from mjflap.lab.rig import WAKE_FRAMES_PER_BEAT
+    from mjflap.output.atomic import check_out_dir
+    from mjflap.present import text
+    from mjflap.thorax.params import ThoraxParams, load_thorax_params
+    from mjflap.thorax.steady_state import (
+        THORAX_MARKER,
+        check_harmonics_path,
+        check_kinematics_path,
+        simulate_thorax,
+        write_harmonics,
+    )
+    params = load_thorax_params(a.params) if a.params else ThoraxParams()
+    changes = {name: getattr(a, name) for name, _ in args.THORAX_FLAGS if getattr(a, name) is not None}
+    if changes:
+        params = params.with_(**changes)
+    if a.out is not None:
+        check_out_dir(a.out, THORAX_MARKER)
+    if a.write_harmonics is not None:
+        check_harmonics_path(a.write_harmonics)
+    if a.write_kinematics is not None:
+        check_kinematics_path(a.write_kinematics)
+    args.check_rerun(a.rerun)
+    tty = sys.stderr.isatty()
+    import math
+
+    def progress(cycle, change):
+        if tty:
+            what = f"change {change:.3g} deg" if math.isfinite(change) else "filling the first two windows"
+            print(f"\r  beat {cycle}: {what}   ", end="", file=sys.stderr, flush=True)
+
+    try:
+        result = simulate_thorax(params, physics=a.physics, strips=a.strips, rho=a.rho, tolerance_deg=a.tolerance,
+                                 max_cycles=a.max_cycles, progress=progress,
+                                 wake_frames=WAKE_FRAMES_PER_BEAT if a.rerun is not None else 0)
+    finally:
+        if tty:
+            print(file=sys.stderr)
+    doc = records.dumps(result.record())
+    if a.out is not None:
+        result.save(a.out)
+    wrote = write_harmonics(result, a.write_harmonics) if a.write_harmonics is not None else None
+    if a.write_kinematics is not None:
+        from mjflap.thorax.steady_state import write_kinematics
+        table_path = write_kinematics(result, a.write_kinematics)
+        if not a.json:
+            print(f"mjflap thorax: wrote the steady beat's kinematics to {table_path}", file=sys.stderr)
+    if a.rerun is not None:
+        result.save_recording(a.rerun)
+    if a.json:
+        print(doc, end="")
+    else:
+        print(text.thorax_table(result, wrote))
+
+
+def design(a):
+    from mjflap import records
+    from mjflap.paper.design import DesignConfig, design, parse_fix, stderr_progress
+    from mjflap.present import text
+    fix = parse_fix(a.fix)
+    args.check_rerun(a.rerun)
+    if a.resume and a.out is None:
+        raise InputError("--resume needs the --out folder of the search to continue")
+    engine = args.engine_from(a)
+    config = DesignConfig(budget=a.budget, popsize=a.popsize, seed=a.search_seed, physics=a.physics, beta_deg=a.beta,
+                          fix=fix, objective=a.objective, min_fv=a.min_fv, carry_over=a.carry_over,
+                          verify_weight=a.verify_weight, elitist=a.elitist, max_cycles=a.max_cycles)
+    result = design(config, out=a.out, resume=a.resume, workers=a.workers, engine=engine, notice=notice,
+                    lab_config=args.lab_config(a), progress=stderr_progress())
+    if a.rerun is not None:       # after --out: a recording failure never costs the search's files
+        result.save_recording(a.rerun)
+    if a.json:
+        print(records.dumps(result.record()), end="")
+    else:
+        print(text.design_table(result, a.out))
+
+
+def compare(a):
+    from mjflap import records
+    from mjflap.output.atomic import check_out_dir
+    from mjflap.paper.compare import COMPARE_MARKER, compare_models
+    from mjflap.present import text
+    physics = None
+    if a.physics is not None:
+        physics = [n.strip() for n in a.physics.split(",") if n.strip()]
+        if not physics:
+            raise InputError(f"--physics {a.physics!r} names no model; give a comma-separated list, "
+                             "or leave it out for all")
+    engine = args.engine_from(a)
+    check_out_dir(a.out, COMPARE_MARKER)
+    result = compare_models(physics, model=a.model, cycles=a.cycles, with_calibration=not a.no_calibration,
+                            progress=sweep_progress(), lab_config=args.lab_config(a), engine=engine, notice=notice,
+                            out=a.out, resume=a.resume)
+    doc = records.dumps(result.record())
+    result.save(a.out)
+    print(doc if a.json else text.compare_table(result, a.out), end="" if a.json else "\n")
+
+
+def _replay(a, names):
+    from mjflap.paper.experiments import experiment_names
+    from mjflap.paper.replay import replay
+    from mjflap.present import text
+    args.check_rerun(a.rerun)
+    engine = args.engine_from(a)
+    summary = replay(names, out=a.out, physics=a.physics, model=a.model, workers=a.workers, resume=a.resume,
+                     quick=a.quick, progress=sweep_progress(), rerun=a.rerun, lab_config=args.lab_config(a),
+                     engine=engine, notice=notice, against=a.against)
+    if a.json:                    # exactly summary.json (replay() adds its wall time to what it returns)
+        print(json.dumps({k: v for k, v in summary.items() if k != "wall_s"}, indent=2, allow_nan=False))
+    else:
+        print(text.replay_text(summary, a.out, experiment_names()))
+
+
+def replay(a):
+    _replay(a, None)
+
+
+def experiment(a):
+    from mjflap.paper.experiments import check_experiment_name
+    check_experiment_name(a.name)
+    _replay(a, [a.name])
+
+
+def view(a):
+    from mjflap.output.recorder import view
+    view(a.file)
+    print(f"mjflap view: started the rerun viewer on {a.file}")
+
+
+def cluster_script(a):
+    from mjflap.engine.sweep import EngineConfig
+    EngineConfig(kind="dask", jobqueue=a.jobqueue)      # validates the name
+    from mjflap.engine.dask import cluster_script
+    print(cluster_script(a.jobqueue))
+
+
+def revolve(a):
+    from mjflap import records
+    from mjflap.lab.revolve import REVOLVE_MARKER, revolve
+    from mjflap.output.atomic import check_out_dir
+    if a.out is not None:
+        check_out_dir(a.out, REVOLVE_MARKER)
+    r = revolve(alpha_deg=a.alpha, chords=a.chords, physics=a.physics, re=a.re)
+    if a.out is not None:
+        r.save(a.out)
+    if a.json:
+        print(records.dumps(r.record()), end="")
+        return
+    print(f"mjflap revolve: {r.physics}, alpha = {r.alpha_deg:g} deg, impulsive start, constant revolution "
+          f"({r.omega:.4g} rad/s, Re {r.re:g})")
+    print(f"  after {r.travel_chords:g} chords of travel at r2:  C_L = {r.CL:.4f}   C_D = {r.CD:.4f}")
+
+
+def export_model(a):
+    from mjflap.lab.export import export_model
+    path = export_model(a.out, planform=a.planform, beta_deg=a.beta)
+    print(f"mjflap export-model: wrote {path} (beta {a.beta:g} deg); view it with "
+          f"`python -m mujoco.viewer --mjcf {path}`")
+
+
+def models(a):
+    from mjflap.aero import get_model, model_names, model_options, model_origin
+    from mjflap.present import text
+    described = [{**get_model(n).describe(), "name": n, "origin": model_origin(n),
+                  "options": [o.describe() for o in model_options(n)]} for n in model_names()]
+    if a.json:
+        print(json.dumps(described, indent=2))
+        return
+    print(text.models_text(described))
+
+
+def schema(a):
+    from mjflap.schemas import json_schema, record_type, schema_names
+    if a.name is None:
+        for name in schema_names():
+            print(f"{name:<15}{record_type(name).TITLE}")
+        return
+    print(json.dumps(json_schema(a.name), indent=2))
+
+
+@dataclass(frozen=True)
+class Command:
+    """One ``mjflap`` command: its name, its group in ``mjflap --help``, one line of help, a
+    description, an example, its arguments' builder and what it runs."""
+    name: str
+    group: str
+    help: str
+    description: str
+    example: str
+    add_arguments: Callable
+    run: Callable
+
+
+GROUPS = ("fly", "analyse", "paper", "tools")
+COMMANDS = (
+    Command("run", "fly", "one virtual experiment on the flapper",
+            "Fly the wing on its two servos (Eqs. 17-18, or a measured beat with --kinematics), measure it through "
+            "the simulated F/T sensor and the lab's processing, and compare it with the analysis model.",
+            "mjflap run --theta-f 90 --phi-r 10 --out runs/a", args.add_run_args, run),
+    Command("thorax", "fly", "the insect-thorax model to its periodic steady state (Fig. 4)",
+            "Drive the wing through the thorax's springs and clamp from its excitation joint; the wing rotates "
+            "passively. Reports the steady beat, its Eq. 17-18 fit, the forces and the energy balance.",
+            "mjflap thorax --theta-e 40 --out runs/thorax", args.add_thorax_args, thorax),
+    Command("revolve", "fly", "the revolving-wing experiment: impulsive start, constant revolution, fixed alpha",
+            "The wing started impulsively into a constant revolution at a fixed angle of attack, as in Dickinson's "
+            "revolving-wing experiments; C_L and C_D after a travel of some mean chords.",
+            "mjflap revolve --alpha 45 --json", args.add_revolve_args, revolve),
+    Command("evaluate", "analyse", "the analysis model on an encoder log",
+            "Read a recorded motion (an encoder log or a kinematics table) and evaluate the analysis model on it: "
+            "its cycle-averaged forces and power.",
+            "mjflap evaluate encoder.csv --model paper --out runs/eval", args.add_evaluate_args, evaluate),
+    Command("compare", "analyse", "every physics model flown, analysed with one model (and calibrated)",
+            "Fly the nominal point and Exp. 3's sweep in each physics model and measure each against one "
+            "analysis model; optionally identify each one's quasi-steady coefficients (Sec. III.C).",
+            "mjflap compare --physics paper,vortex-lattice --out results/compare", args.add_compare_args, compare),
+    Command("replay", "paper", "every experiment of the paper on the virtual flapper, with the report",
+            "Fly every experiment of the paper (experiments/*.json), tabulate them, draw the figures and judge "
+            "each of the paper's claims; --resume continues an interrupted replay.",
+            "mjflap replay --quick --out results/quick", lambda p: args.add_replay_args(p, "results"), replay),
+    Command("experiment", "paper", "one experiment alone: the paper's or a sweep file of your own",
+            "Run one experiment of the paper into --out (the others there keep their verdicts), or a sweep file "
+            "of your own whose points may name measured kinematics tables.",
+            "mjflap experiment exp2 --quick --out results", args.add_experiment_args, experiment),
+    Command("design", "paper", "CMA-ES search of the thorax's parameters for the best passive hover",
+            "Search the thorax's springs, clamp and excitation (CMA-ES on the sweep engine) for the passive beat "
+            "that hovers best, then check the design's kinematics on the flapper.",
+            "mjflap design --budget 40 --out runs/design", args.add_design_args, design),
+    Command("models", "tools", "list the aerodynamic models, their sources, options and coefficients",
+            "Every aero model mjflap finds (built in, registered, or from installed packages), with its source, "
+            "options and coefficients.", "mjflap models --json", args.add_models_args, models),
+    Command("export-model", "tools", "write the complete compiled flapper (membrane geoms included) as MJCF",
+            "The flapper as MuJoCo compiles it for a run, one MJCF file to open in MuJoCo's viewer.",
+            "mjflap export-model flapper.xml --beta 30", args.add_export_model_args, export_model),
+    Command("view", "tools", "open a .rrd recording in the rerun viewer (needs a display)",
+            "Start the rerun viewer on a recording made with --rerun.", "mjflap view runs/a.rrd",
+            args.add_view_args, view),
+    Command("cluster-script", "tools", "print the batch script a --jobqueue sweep would submit (submits nothing)",
+            "The batch script dask-jobqueue would submit for --engine dask --jobqueue SYSTEM, from Dask's "
+            "configuration files.", "mjflap cluster-script --jobqueue slurm", args.add_cluster_script_args,
+            cluster_script),
+    Command("schema", "tools", "the JSON Schema of an output file (run, thorax, summary, point, ...)",
+            "The published JSON Schema of an output file, generated from its record; without a name, the list.",
+            "mjflap schema run", args.add_schema_args, schema),
+)
