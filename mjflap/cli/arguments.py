@@ -179,13 +179,14 @@ THORAX_FLAGS = (("jx", "--jx"), ("jy", "--jy"), ("jz", "--jz"), ("jyz", "--jyz")
 def add_thorax_args(p):
     import dataclasses
 
+    from mjflap.geometry.wing import AIR_DENSITY, DEFAULT_STRIPS
     from mjflap.thorax.params import PARAMETER_UNITS, ThoraxParams
     from mjflap.thorax.steady_state import (
+        DEFAULT_PHYSICS,
         MAX_CYCLES,
         STATEFUL_TOLERANCE_DEG,
         STATEFUL_WINDOW_BEATS,
         STEADY_TOLERANCE_DEG,
-        simulate_thorax,
     )
     d = ThoraxParams()
     meaning = {f.name: f.metadata.get("meaning", f.name) for f in dataclasses.fields(ThoraxParams)}
@@ -194,14 +195,13 @@ def add_thorax_args(p):
         p.add_argument(flag, dest=name, type=integer if name == "steps_per_cycle" else finite, default=None,
                        metavar="N" if name == "steps_per_cycle" else "DEG" if unit == "deg" else "VALUE",
                        help=f"{meaning[name]}{', ' + unit if unit else ''} (default {getattr(d, name):g})")
-    lib = defaults(simulate_thorax)
     p.add_argument("--params", default=None, metavar="FILE.json",
                    help="thorax parameter file (`mjflap schema` thorax's params; flags override it)")
-    p.add_argument("--physics", default=lib.physics, metavar="SPEC",
+    p.add_argument("--physics", default=DEFAULT_PHYSICS, metavar="SPEC",
                    help="aero model acting on the wing, or 'none' (default %(default)s)")
-    p.add_argument("--strips", type=integer, default=lib.strips, metavar="N",
+    p.add_argument("--strips", type=integer, default=DEFAULT_STRIPS, metavar="N",
                    help="blade elements (default %(default)s)")
-    p.add_argument("--rho", type=finite, default=lib.rho, metavar="KG_M3",
+    p.add_argument("--rho", type=finite, default=AIR_DENSITY, metavar="KG_M3",
                    help="air density, kg/m^3 (default %(default)s)")
     p.add_argument("--tolerance", type=finite, default=None, metavar="DEG",
                    help=f"steady once beats differ by less than this, deg (default {STEADY_TOLERANCE_DEG:g}; "

@@ -51,6 +51,8 @@ from mjflap.thorax.rig import ThoraxRecording, ThoraxRig
 STEADY_TOLERANCE_DEG = 1e-3
 """deg: the state is steady once theta_f and theta_r change by less than this, at every step of
 the beat, from one beat to the next."""
+DEFAULT_PHYSICS = "paper"
+"""The air the thorax flies in unless told otherwise: the paper's quasi-steady model."""
 MAX_CYCLES = 300
 """Beats simulated before giving up on a steady state."""
 STATEFUL_WINDOW_BEATS = 10
@@ -293,7 +295,7 @@ def energy_balance(rec: ThoraxRecording, mu_r: float) -> EnergyBalance:
                          mismatch=(drive - aero - damping - clamp) / scale)
 
 
-def simulate_thorax(params: ThoraxParams | None = None, *, physics: str | AeroModel = "paper",
+def simulate_thorax(params: ThoraxParams | None = None, *, physics: str | AeroModel = DEFAULT_PHYSICS,
                     strips: int = DEFAULT_STRIPS, rho: float = AIR_DENSITY, nu: float = AIR_VISCOSITY,
                     tolerance_deg: float | None = None, max_cycles: int = MAX_CYCLES,
                     loop: str = "compiled", progress: Callable[[int, float], None] | None = None,
