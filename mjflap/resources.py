@@ -53,24 +53,29 @@ def model_file(*parts: str) -> str:
     return os.path.join(MODELS_DIR, *parts)
 
 
-KERNEL_SOURCES = os.path.join(PACKAGE_DIR, "aero")
-"""The folder of the compiled (numba, on-disk cached) kernels' sources."""
+KERNEL_SOURCES = (os.path.join(PACKAGE_DIR, "aero"), os.path.join(PACKAGE_DIR, "lab", "step_loop.py"),
+                  os.path.join(PACKAGE_DIR, "lab", "iir.py"))
+"""The compiled (numba, on-disk cached) kernels' sources: the aero package's files, the step loop's
+and the lab's filters'."""
 
 
-def kernel_digest(folder: str = KERNEL_SOURCES) -> str:
-    """16 hex digits of a SHA-256 over the ``.py`` files in ``folder`` (names and contents), which
-    names the numba cache folder. Numba checks a cached function against its own source file only, so
-    a cached kernel that calls a jitted function of another module (the vortex-lattice flight loop
-    calling ``uvlm_core.step``, the blade-element kernels calling ``blade.py``) kept running a stale
-    copy of the callee after that module alone changed: it was found when a changed ``uvlm_core``
-    flew unchanged through ``vortex_lattice``'s cached loop. A folder per digest cannot go stale."""
+def kernel_digest(sources: tuple = KERNEL_SOURCES) -> str:
+    """16 hex digits of a SHA-256 over the ``.py`` files of ``sources`` (folders and files; names and
+    contents), which names the numba cache folder. Numba checks a cached function against its own
+    source file only, so a cached kernel that calls a jitted function of another module (the
+    vortex-lattice flight loop calling ``uvlm_core.step``, the blade-element kernels calling
+    ``blade.py``) would run a stale copy of the callee after that module alone changed. A folder
+    per digest cannot go stale."""
     import hashlib
     h = hashlib.sha256()
-    for name in sorted(os.listdir(folder)):
-        if name.endswith(".py"):
-            h.update(name.encode() + b"\0")
-            with open(os.path.join(folder, name), "rb") as f:
-                h.update(f.read() + b"\0")
+    files = []
+    for src in sources:
+        files += ([os.path.join(src, n) for n in sorted(os.listdir(src)) if n.endswith(".py")]
+                  if os.path.isdir(src) else [src])
+    for path in files:
+        h.update(os.path.relpath(path, PACKAGE_DIR).encode() + b"\0")
+        with open(path, "rb") as f:
+            h.update(f.read() + b"\0")
     return h.hexdigest()[:16]
 
 
@@ -96,21 +101,38 @@ def _writable(folder: str) -> bool:
         return False
 
 
+def _inside(path: str, folders) -> bool:
+    real = os.path.realpath(path)
+    return any(os.path.commonpath([real, os.path.realpath(f)]) == os.path.realpath(f) for f in folders)
+
+
+CACHE_ENV = "MJFLAP_NUMBA_CACHE_DIR"
+"""Where this process pointed numba's cache: its worker processes inherit it and use it as it is."""
+
+
 def use_user_numba_cache() -> None:
-    """Point numba's cache at ``numba_cache_dir()`` unless the user chose one (NUMBA_CACHE_DIR: then
-    the user owns its staleness). Where that folder cannot be written (a read-only XDG_CACHE_HOME, an
-    unusable NUMBA_CACHE_DIR), a folder under the system's temporary folder is used instead: numba
-    would otherwise fall back, without a word, to the ``__pycache__`` beside the kernels' sources,
-    i.e. into the installed package. Called when ``mjflap.aero`` (the kernels' package, which every
-    compiled loop imports first) is imported, before any kernel is defined; numba reads the setting
-    when a cached function first compiles, so this works even when numba was imported first."""
+    """Point numba's cache at ``numba_cache_dir()``, or, where the user chose a NUMBA_CACHE_DIR, at a
+    folder inside it named by ``kernel_digest`` (so that no upgrade runs a stale kernel from it).
+    Where that folder lies inside mjflap's installed files, or cannot be written (a read-only
+    XDG_CACHE_HOME, an unusable NUMBA_CACHE_DIR), a folder under the system's temporary folder is used
+    instead: numba would otherwise fall back, without a word, to the ``__pycache__`` beside the
+    kernels' sources, i.e. into the installed package. Called when ``mjflap.aero`` (the kernels'
+    package, which every compiled loop imports first) is imported, before any kernel is defined; numba
+    reads the setting when a cached function first compiles, so this works even when numba was
+    imported first."""
     import tempfile
-    folder = os.environ.get("NUMBA_CACHE_DIR") or numba_cache_dir()
-    if not _writable(folder):
+    chosen = os.environ.get("NUMBA_CACHE_DIR")
+    if chosen and chosen == os.environ.get(CACHE_ENV):
+        folder = chosen                       # set by the mjflap process that started this one
+    elif chosen:
+        folder = os.path.join(chosen, f"mjflap-{kernel_digest()}")
+    else:
+        folder = numba_cache_dir()
+    if _inside(folder, (PACKAGE_DIR, *protected_folders())) or not _writable(folder):
         folder = os.path.join(tempfile.gettempdir(), f"mjflap-numba-{os.getuid()}", kernel_digest())
         if not _writable(folder):
             folder = tempfile.mkdtemp(prefix="mjflap-numba-")
-    os.environ["NUMBA_CACHE_DIR"] = folder
+    os.environ["NUMBA_CACHE_DIR"] = os.environ[CACHE_ENV] = folder
     import sys
     if "numba" in sys.modules:
         sys.modules["numba"].config.CACHE_DIR = folder

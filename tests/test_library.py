@@ -65,10 +65,33 @@ def test_an_installed_package_keeps_numbas_cache_out_of_its_folder(tmp_path, mon
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
     assert resources.numba_cache_dir() == str(tmp_path / "mjflap" / "numba" / digest)
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.delenv(resources.CACHE_ENV, raising=False)
     import numba
     monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)
     resources.use_user_numba_cache()
     assert os.environ["NUMBA_CACHE_DIR"] == numba.config.CACHE_DIR == str(tmp_path / "mjflap" / "numba" / digest)
+
+
+def test_a_users_numba_cache_folder_is_keyed_by_the_kernels(tmp_path, monkeypatch):
+    """A NUMBA_CACHE_DIR of the user's holds a folder per kernel digest (numba alone would keep flying a
+    stale callee of a kernel after an upgrade); the workers this process starts inherit the folder as it
+    is; one inside mjflap's own files is never used."""
+    import numba
+
+    from mjflap import resources
+    monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)
+    monkeypatch.delenv(resources.CACHE_ENV, raising=False)
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
+    resources.use_user_numba_cache()
+    folder = str(tmp_path / "mine" / f"mjflap-{resources.kernel_digest()}")
+    assert os.environ["NUMBA_CACHE_DIR"] == numba.config.CACHE_DIR == folder
+    resources.use_user_numba_cache()                     # a worker: the environment its driver set
+    assert os.environ["NUMBA_CACHE_DIR"] == folder
+    for inside in (resources.MODELS_DIR, os.path.join(resources.PACKAGE_DIR, "aero")):
+        monkeypatch.delenv(resources.CACHE_ENV, raising=False)
+        monkeypatch.setenv("NUMBA_CACHE_DIR", inside)
+        resources.use_user_numba_cache()
+        assert not resources._inside(os.environ["NUMBA_CACHE_DIR"], (resources.PACKAGE_DIR, resources.MODELS_DIR))
 
 
 def test_the_numba_cache_folder_follows_every_kernel_source(tmp_path):
@@ -78,15 +101,16 @@ def test_the_numba_cache_folder_follows_every_kernel_source(tmp_path):
     (tmp_path / "a.py").write_text("x = 1\n")
     (tmp_path / "b.py").write_text("y = 2\n")
     (tmp_path / "notes.txt").write_text("not a source\n")
-    d0 = resources.kernel_digest(str(tmp_path))
+    d0 = resources.kernel_digest((str(tmp_path),))
     (tmp_path / "notes.txt").write_text("changed\n")
-    assert resources.kernel_digest(str(tmp_path)) == d0
+    assert resources.kernel_digest((str(tmp_path),)) == d0
     (tmp_path / "b.py").write_text("y = 3\n")
-    d1 = resources.kernel_digest(str(tmp_path))
+    d1 = resources.kernel_digest((str(tmp_path),))
     assert d1 != d0 and len(d1) == 16
     (tmp_path / "c.py").write_text("")
-    assert resources.kernel_digest(str(tmp_path)) != d1
-    assert resources.kernel_digest() == resources.kernel_digest(os.path.join(resources.PACKAGE_DIR, "aero"))
+    assert resources.kernel_digest((str(tmp_path),)) != d1
+    assert resources.kernel_digest() == resources.kernel_digest(resources.KERNEL_SOURCES)
+    assert resources.kernel_digest((str(tmp_path), str(tmp_path / "a.py"))) != resources.kernel_digest((str(tmp_path),))
 
 
 @pytest.mark.parametrize("setting", ["NUMBA_CACHE_DIR", "XDG_CACHE_HOME"])
@@ -100,6 +124,7 @@ def test_an_unwritable_cache_folder_never_sends_numba_into_the_package(tmp_path,
     blocked.write_text("a file, so no folder can be made below it")
     monkeypatch.setattr(resources, "checkout_root", lambda: None)     # as from an installed wheel
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.delenv(resources.CACHE_ENV, raising=False)
     monkeypatch.setenv(setting, str(blocked / "cache"))
     monkeypatch.setattr(numba.config, "CACHE_DIR", numba.config.CACHE_DIR)
     resources.use_user_numba_cache()

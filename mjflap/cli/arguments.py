@@ -122,11 +122,13 @@ def lab_config(a) -> dict:
             "ft_bias": not (a.no_ft_bias or a.lab_truth), "ft_noise": not a.no_ft_noise}
 
 
-def check_rerun(path):
-    """Validate --rerun before any work."""
+def check_rerun(path, out=None):
+    """Validate --rerun before any work: a .rrd target that can be written, in no mjflap output folder
+    but the command's own ``out``."""
     if path is not None:
+        from mjflap.output.atomic import check_not_in_other_output
         from mjflap.output.recorder import check_rrd_path
-        check_rrd_path(path)
+        check_not_in_other_output(check_rrd_path(path), "--rerun", out)
 
 
 def params_from(a):

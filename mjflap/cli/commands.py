@@ -43,7 +43,7 @@ def run(a):
                        **args.lab_config(a))
     if a.out is not None:
         check_out_dir(a.out, RUN_MARKER)
-    args.check_rerun(a.rerun)
+    args.check_rerun(a.rerun, a.out)
     result = run_flapper(params, config=config, kinematics=table,
                          wake_frames=WAKE_FRAMES_PER_BEAT if a.rerun is not None else 0)
     doc = records.dumps(result.record())
@@ -96,7 +96,7 @@ def thorax(a):
         check_harmonics_path(a.write_harmonics)
     if a.write_kinematics is not None:
         check_kinematics_path(a.write_kinematics)
-    args.check_rerun(a.rerun)
+    args.check_rerun(a.rerun, a.out)
     tty = sys.stderr.isatty()
     import math
 
@@ -134,7 +134,7 @@ def design(a):
     from mjflap.paper.design import DesignConfig, design, parse_fix, stderr_progress
     from mjflap.present import text
     fix = parse_fix(a.fix)
-    args.check_rerun(a.rerun)
+    args.check_rerun(a.rerun, a.out)
     if a.resume and a.out is None:
         raise InputError("--resume needs the --out folder of the search to continue")
     engine = args.engine_from(a)
@@ -176,7 +176,7 @@ def _replay(a, names):
     from mjflap.paper.experiments import experiment_names
     from mjflap.paper.replay import replay
     from mjflap.present import text
-    args.check_rerun(a.rerun)
+    args.check_rerun(a.rerun, a.out)
     engine = args.engine_from(a)
     summary = replay(names, out=a.out, physics=a.physics, model=a.model, workers=a.workers, resume=a.resume,
                      quick=a.quick, progress=sweep_progress(), rerun=a.rerun, lab_config=args.lab_config(a),

@@ -26,6 +26,7 @@ from mjflap.engine.config import (  # noqa: F401 - the sweep's settings, importa
     engine_config,
 )
 from mjflap.errors import InputError, SimulationError, UnavailableError
+from mjflap.input_files import read_stored_json
 from mjflap.output.atomic import write_text
 from mjflap.output.versions import check_same_mjflap, input_hash, versions
 
@@ -104,12 +105,8 @@ def _check_same_code(task: dict, result: dict, own: dict) -> None:
 
 
 def _read_point(path: str):
-    try:
-        with open(path, encoding="utf-8") as fh:
-            d = json.load(fh)
-        return d if isinstance(d, dict) and "measured" in d else None
-    except (OSError, ValueError):
-        return None
+    d = read_stored_json(path)
+    return d if isinstance(d, dict) and "measured" in d else None
 
 
 def _check_resumable(task: dict, stored: dict, path: str, check=None) -> None:

@@ -51,7 +51,7 @@ TRACKING_LIMIT_DEG = {"flap": 0.5, "rot": 1.0}
 
 BYTES_PER_STEP = 160
 """B of memory per physics step of the one beat of commands a run keeps (reference motion,
-servo feed-forward, commands; measured ~130 B with tracemalloc, tests/test_reliability.py)."""
+servo feed-forward, commands; measured ~130 B with tracemalloc, tests/test_runner.py)."""
 BYTES_PER_MEASURED_SAMPLE = 800
 """B of memory per DAQ sample of the measured beats: the rig's record, the instrument's reading,
 the whole-record spectral pipeline and the model (measured peak ~590 B, with a margin)."""

@@ -17,7 +17,7 @@ import shutil
 import tempfile
 import time
 
-from mjflap.errors import InputError, OutputError
+from mjflap.errors import InputError, OutputError, one_line
 from mjflap.resources import PACKAGE_DIR, protected_folders
 
 STAMP = ".mjflap-output"
@@ -60,7 +60,7 @@ def folder_owner(path: str) -> str | None:
     try:
         with open(os.path.join(path, STAMP), encoding="utf-8") as fh:
             made = json.loads(fh.read(4096) or "null")
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):      # a damaged marker: judged by what the folder holds
         made = None
     owner = made.get("made_for") if isinstance(made, dict) else None
     if isinstance(owner, str):
@@ -218,6 +218,33 @@ def _probe(folder: str, name: str, what: str, path: str, inside=()) -> None:
         raise InputError(f"{what} {path!r} cannot be written{where} ({why})") from None
 
 
+FOLDER_ROOM = 600
+"""Characters an output folder's path leaves for what is written inside it (points/NAME/ID.json and
+the writer's temporary names)."""
+
+
+def check_path_length(path: str, what: str, room: int = 0) -> None:
+    """InputError (one line) where ``path``, with ``room`` more characters below it, would pass the
+    system's limits: a name longer than its NAME_MAX, or a path longer than its PATH_MAX (the write
+    would fail after the work)."""
+    full = os.path.abspath(path)
+    anchor = os.path.dirname(full)
+    while anchor and not os.path.isdir(anchor):
+        anchor = os.path.dirname(anchor)
+    try:
+        name_max, path_max = os.pathconf(anchor or "/", "PC_NAME_MAX"), os.pathconf(anchor or "/", "PC_PATH_MAX")
+    except (OSError, ValueError):
+        name_max, path_max = 255, 4096
+    longest = max((len(p.encode()) for p in full.split(os.sep)), default=0)
+    if longest > name_max:
+        raise InputError(f"{what} {one_line(path, 80)!r} has a name of {longest} bytes; names here allow at most "
+                         f"{name_max}")
+    if len(full.encode()) + room > path_max:
+        raise InputError(f"{what} {one_line(path, 80)!r} is {len(full.encode())} bytes long; paths here allow "
+                         f"{path_max}, and this one must leave {room} for what is written below it: choose a "
+                         "shorter one")
+
+
 def check_out_dir(path: str, marker: str = "", names=()) -> str:
     """Validate an output folder before any work is done; return its absolute path.
 
@@ -230,6 +257,7 @@ def check_out_dir(path: str, marker: str = "", names=()) -> str:
     results. A folder inside mjflap's own files, and one holding a symbolic link, are refused too."""
     if not path:
         raise InputError("--out '' is empty; give a folder name")
+    check_path_length(path, "--out", FOLDER_ROOM)
     check_not_package(path, "--out")
     path = os.path.abspath(path)
     names = [n for n in names] or ([marker] if marker else [])
@@ -270,6 +298,20 @@ def check_out_dir(path: str, marker: str = "", names=()) -> str:
     return path
 
 
+def check_not_in_other_output(path: str, what: str, out: str | None = None) -> None:
+    """InputError (one line) where the file ``path`` lies inside an mjflap command's output folder (its
+    ``STAMP``) other than ``out`` (the writing command's own): its files are that command's results."""
+    own = None if out is None else os.path.abspath(out)
+    d = os.path.dirname(os.path.abspath(path))
+    while True:
+        if d != own and os.path.isfile(os.path.join(d, STAMP)):
+            raise InputError(f"{what} {path!r} lies inside {d!r}, the output folder of another mjflap command (its "
+                             "files are that command's results): write it elsewhere, or into this command's --out")
+        if d == own or os.path.dirname(d) == d:
+            return
+        d = os.path.dirname(d)
+
+
 def check_out_file(path: str, what: str, data_ok: bool = False) -> str:
     """Validate a file output target (``what``: the flag or function, for the message) before any
     work is done; return its absolute path. Its folder (or, for folders ``write_text`` will make,
@@ -280,6 +322,7 @@ def check_out_file(path: str, what: str, data_ok: bool = False) -> str:
     be taken for one)."""
     if not path:
         raise InputError(f"{what} '' is empty; give a file name")
+    check_path_length(path, what, room=40)        # the writer's temporary name is longer than the file's
     check_not_package(path, what, data_ok)
     full = os.path.abspath(path)
     if os.path.isdir(full):

@@ -323,8 +323,10 @@ def replay(names: Sequence[str] | None = None, *, out: str = "results", physics:
     start = time.perf_counter()
     other = None if against is None else read_against(against)
     if rerun is not None:
+        from mjflap.output.atomic import check_not_in_other_output
         from mjflap.output.recorder import check_rrd_path
-        check_rrd_path(rerun)                # probed with its temporary name before any work
+        # probed with its temporary name before any work; in no other command's output folder
+        check_not_in_other_output(check_rrd_path(rerun), "rerun", out)
     with replay_lock(names, out, physics=physics, model=model, workers=workers, resume=resume, quick=quick,
                      lab_config=lab_config, engine=engine):
         run = run_experiments(names, out, physics=physics, model=model, workers=workers, resume=resume,

@@ -14,6 +14,7 @@ from typing import ClassVar
 
 from mjflap import records
 from mjflap.errors import InputError
+from mjflap.input_files import read_stored_json
 from mjflap.lab.analysis import TABLE_METRICS
 from mjflap.paper.calibration import CalibrationRecord
 from mjflap.paper.optimise import OptimumRecord
@@ -142,12 +143,7 @@ def sweep_markdown(exp, points: list) -> str:
 def read_table(path: str, name: str) -> dict:
     """The table at ``path`` as JSON data, checked field by field against ``TableRecord``. Raises
     InputError (one line) where it is another schema version or not the table mjflap wrote."""
-    import json
-    try:
-        with open(path, encoding="utf-8") as fh:
-            doc = json.load(fh)
-    except (OSError, ValueError, RecursionError):
-        doc = None
+    doc = read_stored_json(path)
     said = records.other_version(doc)
     if said:
         raise InputError(f"experiment table {path!r} {said}: run `mjflap experiment {name}` into another --out")

@@ -11,7 +11,6 @@ value and what is allowed.
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass
@@ -19,6 +18,7 @@ from typing import Any, ClassVar
 
 from mjflap import records
 from mjflap.errors import InputError, require_finite, require_int, require_range
+from mjflap.input_files import read_stored_json
 from mjflap.output.versions import check_same_mjflap, versions
 from mjflap.paper.design.candidate import FH_TOLERANCE, OBJECTIVES
 from mjflap.paper.design.space import SEARCH_SPACE
@@ -259,11 +259,7 @@ def stored_search(directory: str, resume: bool) -> SearchRecord | None:
         return None
     if not resume:
         raise InputError(f"{directory!r} already holds a design search; use --resume to continue it, or another --out")
-    try:
-        with open(path, encoding="utf-8") as fh:
-            stored = json.load(fh)
-    except (OSError, ValueError):
-        stored = None
+    stored = read_stored_json(path)
     if not isinstance(stored, dict):
         raise InputError(f"{path!r} is not a design search's settings file; use another --out")
     check_same_mjflap(stored, path)
