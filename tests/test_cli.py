@@ -5,8 +5,11 @@ import subprocess
 import sys
 
 import pytest
+from fault_helpers import _cli, _one_line
+from sweep_helpers import ROOT
 
 from mjflap.cli import main
+from mjflap.errors import InputError
 from mjflap.output.versions import versions
 
 
@@ -241,3 +244,65 @@ def test_every_command_has_a_description_an_example_and_metavars(capsys):
         for action in p._actions:
             if action.option_strings and action.nargs != 0 and not action.choices:
                 assert action.metavar, f"mjflap {c.name} {action.option_strings[0]} has no metavar"
+
+
+def test_running_out_of_memory_is_one_line_and_exit_1(capsys, monkeypatch):
+    import mjflap.lab.runner
+
+    def exhausted(*a, **k):
+        raise MemoryError("Unable to allocate 53.4 MiB")
+    monkeypatch.setattr(mjflap.lab.runner, "run_flapper", exhausted)
+    code, _, err = _cli(capsys, "run", "--cycles", 1)
+    assert code == 1 and "out of memory" in _one_line(err)
+
+
+@pytest.mark.parametrize("argv", [["run", "--rho", "5e-324"], ["run", "--rho", "1e-300"],
+                                  ["thorax", "--rho", "1e-300"], ["thorax", "--omega-e", "1e-6"]])
+def test_degenerate_scales_are_refused(capsys, argv):
+    code, _, err = _cli(capsys, *argv)
+    line = _one_line(err)
+    assert code == 2 and "allowed range [" in line
+    lo, hi = (float(v) for v in line.split("allowed range [")[1].split("]")[0].split(","))
+    assert lo < hi                                        # item 12: never an empty range
+
+
+def _int_range(make):
+    ok = [v for v in (0, 1, 2, 100, 101, 300, 1000, 1001, 10000, 10001) if _accepts(make, v)]
+    return min(ok), max(ok)
+
+
+def _accepts(make, v):
+    try:
+        make(v)
+        return True
+    except InputError:
+        return False
+
+
+def test_readme_ranges_match_the_code():
+    from mjflap.geometry.wing import RHO_MAX, RHO_MIN
+    from mjflap.lab.runner import RunConfig
+    from mjflap.thorax.steady_state import MAX_CYCLES
+    readme = open(os.path.join(ROOT, "docs", "reference", "commands.md"), encoding="utf-8").read()
+    rows = {line.split("|")[1].strip(): line for line in readme.splitlines() if line.startswith("| `--")}
+    cyc = _int_range(lambda v: RunConfig(cycles=v))
+    settle = _int_range(lambda v: RunConfig(settle_cycles=v))
+    assert cyc == (1, 1000) and settle == (1, 100)
+    row = rows["`--cycles` / `--settle-cycles`"]
+    assert f"[{cyc[0]}, {cyc[1]}]" in row and f"[{settle[0]}, {settle[1]}]" in row
+    assert f"[{RHO_MIN:g}, {RHO_MAX:g}]" in rows["`--rho`"]
+    assert _accepts(lambda v: RunConfig(rho=v), RHO_MIN) and not _accepts(lambda v: RunConfig(rho=v), RHO_MIN / 2)
+    from mjflap.thorax.steady_state import simulate_thorax
+    lo_hi = []
+    for v in (1, 2, 10000, 10001):
+        try:
+            simulate_thorax(max_cycles=v, physics="no such model")   # stops at the next check
+        except InputError as e:
+            lo_hi.append(("max_cycles" not in str(e), v))
+    accepted = [v for ok, v in lo_hi if ok]
+    assert f"`--max-cycles` (default {MAX_CYCLES}, [{min(accepted)}, {max(accepted)}])" in readme
+
+
+def test_lab_truth_and_a_lab_file_exclude_each_other(capsys):
+    code, _, err = _cli(capsys, "run", "--cycles", 1, "--lab-truth", "--lab", "/nonexistent/lab.json")
+    assert code == 2 and "exclude each other" in _one_line(err)

@@ -1,8 +1,8 @@
 """The sweep engines: identical results on the local pool (1 and 2 workers) and a Dask LocalCluster
 of 2; a Dask worker killed mid-sweep, retried; a Dask driver killed (SIGKILL) mid-sweep, resumed on
 the local engine; a deterministic failure reported once and not retried. Tasks carry no path of
-the driver's (the lab file as content); a point stamped with other code is refused; bad engine
-flags are refused before any output folder exists. (Signals and killed pool workers:
+the driver's (the lab file as content); a point stamped with other code is refused, a corrupted one
+flown again; bad engine flags are refused before any output folder exists. (Signals and killed pool workers:
 tests/test_engine_processes.py.)
 
 The identity test runs the calibration and exp1 of the quick replay (11 flights, and their
@@ -328,3 +328,16 @@ def test_a_scheduler_that_does_not_answer_is_refused_before_any_work(tmp_path, c
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "does not answer" in err[0] and "127.0.0.1:9" in err[0], err
     assert not (tmp_path / "x").exists() and time.perf_counter() - t < 10
+
+
+def test_a_corrupted_point_file_is_flown_again(tmp_path):
+    from mjflap.engine.sweep import run_points
+    (tmp_path / "a.json").write_text('{"measured": ')
+    flown = []
+
+    def fly(t):
+        flown.append(t["id"])
+        return {"measured": {}, "physics": "p", "model_name": "m", "cycles": 1}
+    res = run_points([{"id": "a", "physics": "p", "model": "m", "cycles": 1}], str(tmp_path), fly, workers=1,
+                     resume=True)
+    assert flown == ["a"] and res["a"]["measured"] == {}

@@ -1,7 +1,12 @@
-"""mjflap.input_files: an input is judged by its size before it is read."""
+"""mjflap.input_files: an input is judged by its size before it is read; a malformed file (a huge CSV
+field, a stray quote, JSON nested too deep or with a key given twice) is one short line; UTF-8 with a
+BOM is accepted; a path that is not a regular file is named for what it is."""
+import os
 import time
 
 import pytest
+from fault_helpers import _cli, _one_line, _sine_log
+from sweep_helpers import ROOT
 
 from mjflap.cli import main
 
@@ -67,3 +72,53 @@ def test_a_bad_environment_is_one_line_before_any_library_starts(tmp_path):
                            "1", "--max-cycles", "60", *fixed, "--min-fv", "none", "--out", str(tmp_path / "d")],
                           env={**os.environ, "MPLBACKEND": "bogus"}, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr
+
+
+def test_a_huge_csv_field_is_one_line(tmp_path, capsys):
+    (tmp_path / "p.csv").write_text("r,c\n0,0.05\n0.25," + "9" * 200_000 + "x\n")
+    code, _, err = _cli(capsys, "run", "--planform", tmp_path / "p.csv")
+    assert code == 2 and len(_one_line(err)) < 300
+    _sine_log(tmp_path / "log.csv", 3)
+    with open(tmp_path / "log.csv", "a") as fh:
+        fh.write("1," + "a" * 200_000 + ",0\n")
+    code, _, err = _cli(capsys, "evaluate", tmp_path / "log.csv")
+    assert code == 2 and len(_one_line(err)) < 300
+
+
+def test_params_nested_deep_or_with_duplicate_keys(tmp_path, capsys):
+    (tmp_path / "deep.json").write_text("[" * 100_000 + "]" * 100_000)
+    code, _, err = _cli(capsys, "thorax", "--params", tmp_path / "deep.json")
+    assert code == 2 and "nests deeper" in _one_line(err)
+    (tmp_path / "dup.json").write_text('{"omega_e": 50, "omega_e": 60}')
+    code, _, err = _cli(capsys, "thorax", "--params", tmp_path / "dup.json")
+    assert code == 2 and "more than once" in _one_line(err)
+
+
+def test_a_stray_quote_is_not_echoed(tmp_path, capsys):
+    (tmp_path / "p.csv").write_text('r,c\n0,"0.05\n' + "0.1,0.05\n" * 10_000)
+    code, _, err = _cli(capsys, "run", "--planform", tmp_path / "p.csv")
+    assert code == 2 and len(_one_line(err)) < 300
+
+
+def test_utf8_with_a_bom_is_accepted(tmp_path, capsys):
+    src = open(os.path.join(ROOT, "models", "flapper", "wing.csv"), encoding="utf-8").read()
+    with open(tmp_path / "p.csv", "w", encoding="utf-8-sig") as fh:
+        fh.write(src)
+    from mjflap.geometry.wing import load_planform
+    assert load_planform(str(tmp_path / "p.csv")).r.size == load_planform().r.size
+    path = _sine_log(tmp_path / "log.csv", 3, bom=True)
+    code, out, err = _cli(capsys, "evaluate", path, "--json")
+    assert code == 0, err
+    with open(tmp_path / "p.json", "w", encoding="utf-8-sig") as fh:
+        fh.write('{"omega_e": 50}')
+    from mjflap.thorax.params import load_thorax_params
+    assert load_thorax_params(str(tmp_path / "p.json")).omega_e == 50
+
+
+@pytest.mark.parametrize("target", ["/dev/null", "folder"])
+def test_devices_and_folders_are_named_for_what_they_are(tmp_path, capsys, target):
+    path = target if target == "/dev/null" else str(tmp_path)
+    want = "not a regular file" if target == "/dev/null" else "is a folder"
+    for argv in (["run", "--planform", path], ["evaluate", path], ["thorax", "--params", path], ["view", path]):
+        code, _, err = _cli(capsys, *argv)
+        assert code == 2 and want in _one_line(err), argv

@@ -3,9 +3,11 @@ import json
 import math
 import os
 import shutil
+import time
 
 import numpy as np
 import pytest
+from fault_helpers import _cli, _one_line
 
 from mjflap import InputError, KinematicParams, RunConfig, records
 from mjflap.geometry.kinematic_fit import reversal_phase_deg
@@ -264,3 +266,36 @@ def test_a_lab_file_with_a_long_planform_keeps_point_files_small(tmp_path):
     size = len(_json.dumps(point))
     assert size < 100_000 and point["lab_config"]["lab"].startswith("lab content sha256:"), size
     assert lab_task({"lab": str(tmp_path / "lab.json")})["lab"]["lab"]["planform"]["r"][-1] == 0.25
+
+
+def test_the_lab_reading_of_the_measured_beats_is_the_whole_records_sliced(monkeypatch):
+    from mjflap.lab import imperfections, sensor
+    rng = np.random.default_rng(5)
+    f, m, t = rng.normal(size=(1000, 3)), rng.normal(size=(1000, 3)), np.arange(1000) * 1e-3
+    bias = imperfections.FTBias(3)
+    whole = imperfections.ft_reading(f, m, t, bias, np.random.default_rng(7))[400:]
+    monkeypatch.setattr(sensor, "SKIP_CHUNK", 97)
+    tail = imperfections.ft_reading(f[400:], m[400:], t[400:], bias, np.random.default_rng(7), skip=400)
+    assert np.array_equal(whole, tail)
+
+
+def test_a_bad_lab_file_is_refused_before_any_work(tmp_path, capsys):
+    from mjflap.lab.runner import RunConfig, run_flapper
+    from mjflap.paper.replay import replay
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match="does not exist"):
+        replay(["exp1"], out=str(tmp_path / "res"), quick=True, workers=1, lab_config={"lab": str(tmp_path / "no")})
+    assert not (tmp_path / "res").exists()
+    dup = tmp_path / "dup.json"
+    dup.write_text('{"wing": {}, "wing": {}}')
+    with pytest.raises(InputError, match="more than once"):
+        run_flapper(config=RunConfig(cycles=1, settle_cycles=1, lab=str(dup)))
+    code, _, err = _cli(capsys, "run", "--lab", tmp_path, "--cycles", 1)
+    assert code == 2 and "is a folder" in _one_line(err)
+    assert time.perf_counter() - t0 < 5
+    # UTF-8 with a BOM is read as any other lab file.
+    from mjflap.lab.belief import DEFAULT_LAB, load_lab
+    bom = tmp_path / "bom.json"
+    bom.write_bytes(b"\xef\xbb\xbf" + open(DEFAULT_LAB, "rb").read().replace(b'"wing.csv"',
+                                                                          json.dumps(load_lab().planform).encode()))
+    assert load_lab(str(bom)).cad.mass == load_lab().cad.mass

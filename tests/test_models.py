@@ -102,3 +102,20 @@ def test_another_planform_brings_its_own_lamina(tmp_path):
     p = lamina_mass_properties(wide, 0.012)
     assert np.allclose(q.com, p.com, rtol=1e-6) and np.allclose(q.inertia, p.inertia, rtol=1e-6, atol=1e-12)
     assert q.com[2] == pytest.approx(1.3 * FlapperRig().wing_mass_properties().com[2], rel=1e-4)
+
+
+def test_the_model_file_states_the_default_lamina():
+    import mujoco
+
+    from mjflap.geometry.mass import lamina_mass_properties
+    from mjflap.geometry.wing import load_planform
+    from mjflap.lab.rig import DEFAULT_MODEL
+    m = mujoco.MjModel.from_xml_path(DEFAULT_MODEL)     # the XML alone, as any MuJoCo tool sees it
+    b = m.body("wing")
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, b.iquat)
+    R = R.reshape(3, 3)
+    lam = lamina_mass_properties(load_planform(), float(b.mass[0]))
+    # flapper.xml states it to 7 digits (I_zz rounded up so that A + B >= C holds in them).
+    assert np.allclose(b.ipos, lam.com, rtol=1e-7, atol=1e-9)
+    assert np.allclose(R @ np.diag(b.inertia) @ R.T, lam.inertia, rtol=2e-7, atol=1e-12)

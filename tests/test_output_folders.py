@@ -1,13 +1,20 @@
-"""mjflap.output.atomic: who may write where. One owner per output folder (the command whose result
-file its marker names), never a write through a link out of a folder, never into mjflap's own
-files, and the stale-temporary cleanup removes only what mjflap made."""
+"""mjflap.output.atomic and locking: who may write where. One owner per output folder (the command whose
+result file its marker names), never a write through a link out of a folder, never into mjflap's own
+files, and the stale-temporary cleanup removes only what mjflap made (and does remove a killed writer's).
+Targets are probed before the work; a full disk leaves nothing half-written; a second writer waits for
+the folder's lock and writes a whole set; the library's save() paths keep the same guarantees."""
+import errno
 import json
 import os
+import shutil
+import subprocess
+import time
 
 import pytest
+from fault_helpers import DEAD_PID, _cli, _hold_lock, _one_line, _truncating_disconnect
 
 from mjflap.cli import main
-from mjflap.errors import InputError
+from mjflap.errors import InputError, OutputError
 from mjflap.output import atomic
 from mjflap.resources import MODELS_DIR, PACKAGE_DIR
 
@@ -125,3 +132,224 @@ def test_the_stale_cleanup_never_removes_a_users_look_alike(tmp_path):
     removed = atomic.remove_stale(str(tmp_path), "res")
     assert sorted(removed) == sorted(str(p) for p in ours)
     assert (users / "mine.txt").read_text() == "keep me" and users_file.exists() and users_dead.exists()
+
+
+def _make_readonly(path):
+    """Make folder ``path`` unwritable, even for root (chattr +i), or skip."""
+    if os.geteuid() != 0:
+        os.chmod(path, 0o555)
+        return lambda: os.chmod(path, 0o755)
+    if shutil.which("chattr") and subprocess.run(["chattr", "+i", str(path)], capture_output=True).returncode == 0:
+        return lambda: subprocess.run(["chattr", "-i", str(path)], capture_output=True)
+    pytest.skip("running as root without chattr: no way to make a read-only folder")
+
+
+@pytest.mark.parametrize("marker", ["run.json", "thorax.json", "summary.json", "compare.json"])
+def test_a_folder_holding_only_a_result_name_is_the_users(tmp_path, marker):
+    user = tmp_path / "mine"
+    user.mkdir()
+    (user / marker).write_text("the user's own file\n")
+    with pytest.raises(InputError, match="did not make"):
+        atomic.check_out_dir(str(user), marker)
+    assert (user / marker).read_text() == "the user's own file\n"
+
+
+def test_run_refuses_a_users_folder_before_flying(tmp_path, capsys):
+    user = tmp_path / "mine"
+    user.mkdir()
+    (user / "run.json").write_text("{}")
+    (user / "notes.txt").write_text("keep")
+    code, _, err = _cli(capsys, "run", "--cycles", 1, "--out", user)
+    assert code == 2 and "did not make" in _one_line(err)
+    assert sorted(os.listdir(user)) == ["notes.txt", "run.json"] and (user / "run.json").read_text() == "{}"
+
+
+def test_unwritable_targets_are_refused_before_the_work(tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    undo = _make_readonly(ro)
+    try:
+        with pytest.raises(InputError, match="cannot be written"):
+            atomic.check_out_dir(str(ro), "run.json")
+    finally:
+        undo()
+    with pytest.raises(InputError, match="too long"):
+        atomic.check_out_dir(str(tmp_path / ("x" * 250)), "run.json")
+    os.symlink(str(tmp_path / "nowhere"), str(tmp_path / "link"))
+    with pytest.raises(InputError, match="does not exist"):
+        atomic.check_out_dir(str(tmp_path / "link"), "run.json")
+
+
+def test_long_names_are_refused_by_run_in_one_line(tmp_path, capsys):
+    code, _, err = _cli(capsys, "run", "--cycles", 1, "--out", tmp_path / ("y" * 250))
+    assert code == 2 and "too long" in _one_line(err)
+    code, _, err = _cli(capsys, "run", "--cycles", 1, "--rerun", tmp_path / ("z" * 246 + ".rrd"))
+    assert code == 2 and "too long" in _one_line(err)
+    assert os.listdir(tmp_path) == []
+
+
+class _FullDisk:
+    """A file whose writes fail as on a full disk, after writing part of the data."""
+
+    def __init__(self, real):
+        self.real = real
+
+    def write(self, data):
+        self.real.write(data[: len(data) // 2])
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *a):
+        self.real.close()
+
+
+def _fill_disk(monkeypatch):
+    real_open, real_fdopen = open, os.fdopen
+
+    def full_open(*a, **k):           # reads still work on a full disk; writes fail part-way
+        mode = a[1] if len(a) > 1 else k.get("mode", "r")
+        return _FullDisk(real_open(*a, **k)) if any(c in mode for c in "wax+") else real_open(*a, **k)
+    monkeypatch.setattr(atomic, "open", full_open, raising=False)
+    monkeypatch.setattr(atomic.os, "fdopen", lambda *a, **k: _FullDisk(real_fdopen(*a, **k)))
+
+
+def test_a_full_disk_at_write_time_is_one_line_and_exit_1(tmp_path, capsys, monkeypatch):
+    from mjflap.lab.runner import RunConfig, run_flapper
+    result = run_flapper(config=RunConfig(cycles=1, settle_cycles=1))
+    import mjflap.lab.runner
+    monkeypatch.setattr(mjflap.lab.runner, "run_flapper", lambda *a, **k: result)
+    _fill_disk(monkeypatch)
+    code, _, err = _cli(capsys, "run", "--out", tmp_path / "new")
+    assert code == 1 and "No space left" in _one_line(err)
+    assert os.listdir(tmp_path) == []                        # nothing half-written
+    monkeypatch.undo()
+    existing = tmp_path / "old"
+    atomic.write_dir(str(existing), {"run.json": "{}\n", "a.csv": "1\n"}, marker="run.json")
+    _fill_disk(monkeypatch)
+    with pytest.raises(OutputError, match="No space left"):
+        atomic.write_dir(str(existing), {"run.json": "{}\n", "a.csv": "2\n"}, marker="run.json")
+    monkeypatch.undo()
+    # no temporaries, and the old set whole: the new one failed before anything was replaced
+    assert sorted(os.listdir(existing)) == [".mjflap-output", "a.csv", "run.json"]
+    assert (existing / "a.csv").read_text() == "1\n" and (existing / "run.json").read_text() == "{}\n"
+
+
+def test_a_second_writer_waits_for_the_first_then_writes_a_whole_set(tmp_path, monkeypatch):
+    from mjflap.output import locking
+    out = tmp_path / "o"
+    atomic.write_dir(str(out), {"run.json": "A\n", "a.csv": "A\n"}, marker="run.json")
+    holder = _hold_lock(out, 0.5)
+    t0 = time.perf_counter()
+    atomic.write_dir(str(out), {"run.json": "B\n", "a.csv": "B\n"}, marker="run.json")
+    assert time.perf_counter() - t0 >= 0.3                   # it waited for the holder
+    holder.wait()
+    assert (out / "run.json").read_text() == "B\n" and (out / "a.csv").read_text() == "B\n"
+    monkeypatch.setattr(locking, "WRITE_WAIT_S", 0.2)
+    holder = _hold_lock(out, 30)
+    try:
+        with pytest.raises(OutputError, match="another mjflap process"):
+            atomic.write_dir(str(out), {"run.json": "C\n", "a.csv": "C\n"}, marker="run.json")
+    finally:
+        holder.kill()
+        holder.wait()
+    assert (out / "a.csv").read_text() == "B\n"
+
+
+def test_stale_temporaries_are_removed_on_the_next_write(tmp_path):
+    out = tmp_path / "o"
+    atomic.write_dir(str(out), {"run.json": "{}\n"}, marker="run.json")
+    dead_dir = tmp_path / f".o.{DEAD_PID}.abcdefgh.tmp"
+    dead_dir.mkdir()
+    (dead_dir / "run.json").write_text("half")
+    dead_file = out / f".run.json.{DEAD_PID}.abcdefgh.tmp"
+    dead_file.write_text("half")
+    live_file = out / ".run.json.1.abcdefgh.tmp"          # pid 1 is alive: never touched
+    live_file.write_text("busy")
+    old = out / ".run.json.zyxwvuts.tmp"                  # an older writer's name, without a pid
+    old.write_text("old")
+    os.utime(old, (time.time() - 3 * 86400,) * 2)
+    atomic.write_dir(str(out), {"run.json": "{}\n"}, marker="run.json")
+    atomic.write_dir(str(tmp_path / "o"), {"run.json": "{}\n"}, marker="run.json")
+    assert not dead_file.exists() and not old.exists() and live_file.exists()
+    assert not dead_dir.exists()          # removed by the write into the existing folder
+
+
+def test_a_new_out_folder_removes_a_killed_writers_temporary_folder(tmp_path):
+    stale = tmp_path / f".o.{DEAD_PID}.abcdefgh.tmp"
+    stale.mkdir()
+    atomic.write_dir(str(tmp_path / "o"), {"run.json": "{}\n"}, marker="run.json")
+    assert sorted(os.listdir(tmp_path)) == ["o"]
+
+
+def test_every_save_path_keeps_the_output_guarantees(tmp_path, monkeypatch, thorax_default):
+    from mjflap.lab.runner import RunConfig, run_flapper
+    from mjflap.output import locking
+    from mjflap.paper.compare import CompareResult
+    run = run_flapper(config=RunConfig(cycles=1, settle_cycles=1))
+    empty_compare = CompareResult(physics=(), model="paper", re=18326.0, cycles=1, points=())
+    for result, marker in ((run, "run.json"), (thorax_default, "thorax.json"), (empty_compare, "compare.json")):
+        user = tmp_path / f"user_{marker}"
+        user.mkdir()
+        (user / marker).write_text("the user's own file\n")
+        with pytest.raises(InputError, match="did not make"):          # only the marker makes it ours
+            result.save(str(user))
+        assert os.listdir(user) == [marker] and (user / marker).read_text() == "the user's own file\n"
+        with pytest.raises(InputError, match="too long"):              # probed with the temporary name
+            result.save(str(tmp_path / ("x" * 250)))
+    for result, name in ((run, "r"), (thorax_default, "t")):
+        place = tmp_path / f"disk_{name}"
+        place.mkdir()
+        _fill_disk(monkeypatch)
+        with pytest.raises(OutputError, match="No space left"):
+            result.save(str(place / "new"))
+        monkeypatch.undo()
+        assert os.listdir(place) == []                                  # nothing half-written
+        _truncating_disconnect(monkeypatch, place)
+        with pytest.raises(OutputError, match="not written completely"):
+            result.save_recording(str(place / "x.rrd"))
+        monkeypatch.undo()
+        assert os.listdir(place) == []                                  # no recording, no temporary
+    out = tmp_path / "locked"
+    run.save(str(out))
+    monkeypatch.setattr(locking, "WRITE_WAIT_S", 0.2)
+    holder = _hold_lock(out, 30)
+    try:
+        with pytest.raises(OutputError, match="another mjflap process"):
+            run.save(str(out))
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_file_targets_are_probed_before_the_work(tmp_path, capsys, monkeypatch, thorax_default):
+    from mjflap.lab import export
+    from mjflap.thorax import steady_state
+    work = []
+    monkeypatch.setattr(steady_state, "simulate_thorax", lambda *a, **k: work.append("thorax") or thorax_default)
+    monkeypatch.setattr(export, "model_xml", lambda *a, **k: work.append("model") or "<mujoco/>")
+    code, _, err = _cli(capsys, "thorax", "--write-harmonics", tmp_path / ("h" * 250 + ".json"))
+    assert code == 2 and "too long" in _one_line(err)
+    code, _, err = _cli(capsys, "export-model", tmp_path / ("e" * 250 + ".xml"))
+    assert code == 2 and "too long" in _one_line(err)
+    from mjflap.paper.replay import replay
+    with pytest.raises(InputError, match="too long"):
+        replay(["thorax"], out=str(tmp_path / "res"), quick=True, workers=1, rerun=str(tmp_path / ("z" * 246 + ".rrd")))
+    assert work == []                                       # refused before the thorax flies or the model is built
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    undo = _make_readonly(ro)
+    try:
+        code, _, err = _cli(capsys, "thorax", "--write-harmonics", ro / "h.json")
+        assert code == 2 and "cannot be written" in _one_line(err)
+    finally:
+        undo()
+    assert sorted(os.listdir(tmp_path)) == ["ro"] and os.listdir(ro) == []
+
+
+def test_a_rerun_target_that_is_a_dangling_symlink_is_refused(tmp_path, capsys):
+    link = tmp_path / "run.rrd"
+    link.symlink_to(tmp_path / "gone" / "x.rrd")
+    code, _, err = _cli(capsys, "run", "--cycles", 1, "--rerun", link)
+    assert code == 2 and "does not exist" in _one_line(err) and link.is_symlink()

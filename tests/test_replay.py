@@ -1,5 +1,7 @@
 """The replay: experiment files, sweep invariants, determinism, resume after a kill, Exp. 4's
-optimisation, and the quick replay against its golden results."""
+optimisation, and the quick replay against its golden results; every refusal of a resume (other
+code, inputs, lab or seed; a busy folder) made before any work or write, and corrupted results on
+--resume computed again or refused by name."""
 import json
 import math
 import os
@@ -12,10 +14,12 @@ import golden_replay as golden
 import numpy as np
 import pytest
 import sweep_helpers
+from fault_helpers import _cli, _hold_lock, _one_line
 
 from mjflap.engine.sweep import run_points
-from mjflap.errors import InputError
+from mjflap.errors import InputError, OutputError
 from mjflap.geometry.wing import frequency_for_reynolds, load_planform, reduced_frequency
+from mjflap.output import atomic
 from mjflap.output.versions import versions
 from mjflap.paper.experiments import experiment_names, kinematics, load_experiment
 from mjflap.paper.optimise import ModelEvaluator, optimise_beta
@@ -529,3 +533,253 @@ def test_a_truncated_summary_is_refused_before_its_verdicts_are_lost(finished_ex
     assert main(["experiment", "exp1", "--quick", "--resume", "--out", str(out)]) == 0
     rebuilt, first = (json.loads(p.read_text()) for p in (out / "summary.json", finished_exp1 / "summary.json"))
     assert [(c["id"], c["verdict"]) for c in rebuilt["claims"]] == [(c["id"], c["verdict"]) for c in first["claims"]]
+
+
+def _stamped(path):
+    path.mkdir(parents=True)
+    (path / atomic.STAMP).write_text("")
+    return path
+
+
+def test_a_refused_replay_leaves_the_thorax_result_alone(tmp_path):
+    from mjflap.paper.replay import replay
+    out = _stamped(tmp_path / "res")
+    (out / "points" / "thorax").mkdir(parents=True)
+    (out / "points" / "thorax" / "result.json").write_text("sentinel")
+    from mjflap.aero import model_names
+    from mjflap.paper.experiments import load_experiment
+    cal = load_experiment("calibration", quick=True)
+    (out / "points" / "calibration").mkdir()
+    # One finished calibration point: a replay without --resume must refuse before the thorax runs.
+    first = cal.extra["physics"][0] if isinstance(cal.extra.get("physics"), list) else model_names()[0]
+    (out / "points" / "calibration" / f"{first}_{cal.points()[0][0]}.json").write_text("{}")
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match="--resume"):
+        replay(["thorax", "calibration"], out=str(out), quick=True, workers=1)
+    assert time.perf_counter() - t0 < 5                      # refused before any work
+    assert (out / "points" / "thorax" / "result.json").read_text() == "sentinel"
+
+
+def test_a_refused_exp4_resume_keeps_its_optimum(tmp_path, capsys):
+    from mjflap.output.versions import input_hash, versions
+    from mjflap.paper.experiments import load_experiment
+    from mjflap.paper.kinds.optimisation import optimisation_setup
+    exp = load_experiment("exp4", quick=True)
+    out = _stamped(tmp_path / "res")
+    d = out / "points" / "exp4"
+    d.mkdir(parents=True)
+    # Stamped as mjflap writes them (issue 10): the paper model's optimum, and one of its flights.
+    setup = optimisation_setup(exp, "paper")
+    saved = json.dumps({"betas_deg": setup["betas_deg"], "model": "paper", "optima": [], "versions": versions(),
+                        "input_hash": input_hash(setup)})
+    (d / "optimum.json").write_text(saved)
+    (d / "beta0.json").write_text(json.dumps({"measured": {}, "physics": "paper", "model_name": "paper",
+                                              "cycles": exp.cycles, "versions": versions()}))
+    t0 = time.perf_counter()
+    code, _, err = _cli(capsys, "experiment", "exp4", "--quick", "--resume", "--model", "whitney-wood",
+                        "--out", out, "--workers", 1)
+    assert code == 2 and "was flown with" in _one_line(err)
+    assert time.perf_counter() - t0 < 5
+    assert (d / "optimum.json").read_text() == saved
+    # An optimum of other code is refused too, up front, and kept as it was (never re-optimised over).
+    old = json.dumps({**json.loads(saved), "versions": {"mjflap": "0.0.1"}})
+    (d / "optimum.json").write_text(old)
+    code, _, err = _cli(capsys, "experiment", "exp4", "--quick", "--resume", "--out", out, "--workers", 1)
+    assert code == 2 and "made by mjflap 0.0.1" in _one_line(err)
+    assert (d / "optimum.json").read_text() == old
+
+
+def test_a_second_replay_into_a_busy_folder_is_refused(tmp_path):
+    from mjflap.paper.replay import replay
+    out = _stamped(tmp_path / "res")
+    holder = _hold_lock(out, 30)
+    try:
+        with pytest.raises(OutputError, match="another mjflap process"):
+            replay(["thorax"], out=str(out), quick=True, workers=1, resume=True)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert sorted(os.listdir(out)) == [atomic.STAMP]
+
+
+def test_a_corrupted_thorax_result_is_computed_again_on_resume(tmp_path, monkeypatch, thorax_default):
+    import mjflap.thorax.steady_state as st
+    from mjflap.paper.experiments import load_experiment
+    from mjflap.paper.kinds import RunContext, get_kind
+    monkeypatch.setattr(st, "simulate_thorax", lambda *a, **k: thorax_default)
+    path = tmp_path / "points" / "thorax" / "result.json"
+    path.parent.mkdir(parents=True)
+    path.write_text('{"steady": [1, 2')
+    ctx = RunContext(out=str(tmp_path), physics="paper", model="paper", resume=True)
+    d = get_kind("thorax").run(load_experiment("thorax", quick=True), ctx)
+    assert "steady" in d and json.loads(path.read_text())["steady"] == d["steady"]
+
+
+def test_a_corrupted_optimum_is_optimised_again_on_resume(tmp_path, monkeypatch):
+    import mjflap.paper.kinds.optimisation as opt
+    from mjflap.paper.experiments import load_experiment
+    from mjflap.paper.kinds import RunContext
+    calls = []
+    monkeypatch.setattr(opt, "optimise_all", lambda *a, **k: calls.append(1) or [])
+    path = tmp_path / "points" / "exp4" / "optimum.json"
+    path.parent.mkdir(parents=True)
+    path.write_text("{not json")
+    ctx = RunContext(out=str(tmp_path), physics="paper", model="paper", resume=True, workers=1)
+    opt.OptimisationKind().run(load_experiment("exp4", quick=True), ctx)
+    assert calls == [1] and json.loads(path.read_text())["optima"] == []
+
+
+def test_a_corrupted_experiment_table_is_refused_by_name(tmp_path, capsys):
+    out = _stamped(tmp_path / "res")
+    for name in ("exp2", "exp3"):
+        (out / f"{name}.json").write_text('{"points": [')
+    code, _, err = _cli(capsys, "experiment", "power", "--quick", "--resume", "--out", out)
+    assert code == 2 and "exp2.json" in _one_line(err) and "corrupted" in err
+
+
+def _stamped_exp1_points(out, name="exp1", **changes):
+    """``name``'s quick points in ``out`` as mjflap writes them (versions, input_hash, seed and
+    lab_config of the default lab), with ``changes``."""
+    from mjflap.paper.experiments import load_experiment
+    from mjflap.paper.replay import planned_tasks
+    exp = load_experiment(name, quick=True)
+    d = out / "points" / name
+    d.mkdir(parents=True)
+    from sweep_helpers import fake_point
+    for pid, task in planned_tasks(exp, str(out), physics="paper", model="paper", resume=True).items():
+        (d / f"{pid}.json").write_text(json.dumps(fake_point(task, **changes)))
+
+
+@pytest.mark.parametrize("name", ["exp1", "lab_budget"])
+def test_a_resume_with_another_lab_or_seed_is_refused_before_any_work(tmp_path, name):
+    """Issue 14's read-back refusal (another lab or seed) is a preflight refusal: the thorax, first
+    in the run, is neither flown nor written; the lab budget's points are covered too."""
+    from mjflap.paper.replay import replay
+    out = _stamped(tmp_path / "res")
+    _stamped_exp1_points(out, name)
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match="flown with lab"):
+        replay(["thorax", name], out=str(out), quick=True, workers=1, resume=True, lab_config={"tare": False})
+    out2 = _stamped(tmp_path / "res2")
+    _stamped_exp1_points(out2, name, seed=12345)
+    with pytest.raises(InputError, match="seed 12345"):
+        replay(["thorax", name], out=str(out2), quick=True, workers=1, resume=True)
+    assert time.perf_counter() - t0 < 10
+    assert not (out / "points" / "thorax").exists() and not (out2 / "points" / "thorax").exists()
+
+
+def test_an_exp4_resume_over_points_of_another_lab_keeps_its_optimum(tmp_path):
+    """Without a reusable optimum Exp. 4's flights are not known up front; their lab and seed still
+    are, so points of another lab are refused before the optimisation rewrites optimum.json."""
+    from mjflap.lab.imperfections import point_seed
+    from mjflap.output.versions import versions
+    from mjflap.paper.experiments import load_experiment
+    from mjflap.paper.points import lab_task
+    from mjflap.paper.replay import replay
+    exp = load_experiment("exp4", quick=True)
+    out = _stamped(tmp_path / "res")
+    d = out / "points" / "exp4"
+    d.mkdir(parents=True)
+    stale = json.dumps({"optima": [], "versions": versions(), "input_hash": "0" * 64})   # another setup
+    (d / "optimum.json").write_text(stale)
+    (d / "beta0.json").write_text(json.dumps({"measured": {}, "physics": "paper", "model_name": "paper",
+                                              "cycles": exp.cycles, "versions": versions(),
+                                              "seed": point_seed("exp4/beta0"), "lab_config": lab_task({})["lab"]}))
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match="flown with lab"):
+        replay(["exp4"], out=str(out), quick=True, workers=1, resume=True, lab_config={"ft_noise": False})
+    assert time.perf_counter() - t0 < 5
+    assert (d / "optimum.json").read_text() == stale
+
+
+@pytest.mark.parametrize("changes, said", [({"versions": {"mjflap": "0.0.1"}}, "made by mjflap 0.0.1"),
+                                           ({"input_hash": "0" * 64}, "other inputs")])
+def test_a_resume_over_points_of_other_code_or_inputs_is_refused_before_any_work(tmp_path, changes, said):
+    """Issue 10's resume refusals (versions, input_hash) are preflight refusals too: the thorax,
+    first in the run, is neither flown nor written before exp1's points are refused."""
+    from mjflap.paper.replay import replay
+    out = _stamped(tmp_path / "res")
+    _stamped_exp1_points(out, **changes)
+    t0 = time.perf_counter()
+    with pytest.raises(InputError, match=said):
+        replay(["thorax", "exp1"], out=str(out), quick=True, workers=1, resume=True)
+    assert time.perf_counter() - t0 < 5
+    assert not (out / "points" / "thorax").exists()
+
+
+def test_a_thorax_result_of_other_code_is_refused_before_any_work(tmp_path):
+    from mjflap.paper.replay import replay
+    out = _stamped(tmp_path / "res")
+    _stamped_exp1_points(out)          # reusable, but for one missing point exp1 would fly first
+    missing = sorted((out / "points" / "exp1").iterdir())[0]
+    missing.unlink()
+    (out / "points" / "thorax").mkdir(parents=True)
+    old = json.dumps({"steady": {}, "versions": {"mjflap": "0.0.1"}})
+    (out / "points" / "thorax" / "result.json").write_text(old)
+    with pytest.raises(InputError, match="made by mjflap 0.0.1"):
+        replay(["exp1", "thorax"], out=str(out), quick=True, workers=1, resume=True)
+    assert not missing.exists() and not (out / "summary.json").exists()
+    assert (out / "points" / "thorax" / "result.json").read_text() == old
+
+
+@pytest.mark.parametrize("earlier, said", [
+    ({"versions": {"mjflap": "0.0.1"}}, "made by mjflap 0.0.1"),
+    ({"physics": "whitney-wood"}, "physics 'whitney-wood'"),
+    ({"quick": False}, "quick False"),
+    ({"lab": {"lab": None, "tare": False}}, "another lab"),
+])
+def test_an_earlier_summary_of_other_code_or_settings_is_never_carried_over(tmp_path, earlier, said):
+    """An earlier summary.json's verdicts are carried into the new one only when the same code made
+    them with the same physics, model and quick setting: refused up front otherwise."""
+    from mjflap.output.versions import versions
+    from mjflap.paper.replay import replay
+    out = _stamped(tmp_path / "res")
+    from mjflap import records
+    from mjflap.paper.claims import Verdict
+    from mjflap.paper.replay import SummaryRecord, _lab_entry
+    summary = records.to_json(SummaryRecord(
+        physics="paper", model_name="paper", quick=True, versions=versions(), lab=_lab_entry(None),
+        experiments=["exp1"],
+        timings_s={}, claims=[Verdict(id="exp1-fake-claim", text="", verdict="n/a", evidence="", source="")],
+        exp4=[], calibration=[], lab_budget=None))
+    (out / "summary.json").write_text(json.dumps({**summary, **earlier}))
+    with pytest.raises(InputError, match=said):
+        replay(["thorax"], out=str(out), quick=True, workers=1)
+    assert not (out / "points").exists()
+
+
+def test_a_table_of_other_settings_is_never_analysed(tmp_path):
+    """The power analysis reads the Exp. 2 and 3 tables of --out: only ones of this code and settings."""
+    from mjflap import records
+    from mjflap.output.versions import versions
+    from mjflap.paper.points import fly_point
+    from mjflap.paper.replay import _lab_entry, replay
+    from mjflap.paper.tables import table_record
+    out = _stamped(tmp_path / "res")
+    point = fly_point({"id": "p0", "params": {"theta_f_deg": 60.0, "alpha_deg": 35.0}, "re": 18326.0, "cycles": 1,
+                       "physics": "whitney-wood", "model": "paper", "beats": False, "seed": 1})
+    table = records.dumps(table_record([point], versions=versions(), lab=_lab_entry(None)))
+    for name in ("exp2", "exp3"):
+        (out / f"{name}.json").write_text(table)
+    with pytest.raises(InputError, match="physics 'whitney-wood'"):
+        replay(["power"], out=str(out), quick=True, workers=1)
+    # a table that is not one mjflap wrote (of an older layout, hand-made) is refused as such
+    for doc, said in (({"points": [{"id": "p0"}], "versions": versions()}, "has no schema_version"),
+                      ({**json.loads(table), "points": [{"id": "p0"}]}, "corrupted")):
+        (out / "exp2.json").write_text(json.dumps(doc))
+        with pytest.raises(InputError, match=said) as e:
+            replay(["power"], out=str(out), quick=True, workers=1)
+        assert "\n" not in str(e.value) and "exp2.json" in str(e.value)
+
+
+def test_a_thorax_result_of_other_inputs_is_computed_again_on_resume(tmp_path):
+    from mjflap.output.versions import input_hash, versions
+    from mjflap.paper.kinds.thorax import thorax_setup
+    from mjflap.paper.replay import replay
+    out = _stamped(tmp_path / "res")
+    (out / "points" / "thorax").mkdir(parents=True)
+    stale = {"steady": {}, "versions": versions(), "input_hash": "0" * 64, "Theta_f_deg": -1.0}
+    (out / "points" / "thorax" / "result.json").write_text(json.dumps(stale))
+    replay(["thorax"], out=str(out), quick=True, workers=1, resume=True)
+    again = json.loads((out / "points" / "thorax" / "result.json").read_text())
+    assert again["input_hash"] == input_hash(thorax_setup()) and again["Theta_f_deg"] > 80

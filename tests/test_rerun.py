@@ -1,16 +1,21 @@
-"""rerun recordings, read back headless with rerun.chunk.RrdReader (no viewer is ever spawned)."""
+"""rerun recordings, read back headless with rerun.chunk.RrdReader (no viewer is ever spawned: `view`'s
+tests mock the viewer process): a recording cut short by a full disk is never kept, a killed writer's
+temporary is removed, and `view` reports a truncated file or a viewer that fails."""
 import csv
 import io
 import json
 import math
 import os
+import subprocess
 
 import numpy as np
 import pytest
 import rerun as rr
+from fault_helpers import DEAD_PID, _cli, _one_line, _truncating_disconnect
 from rerun.chunk import RrdReader
 
 from mjflap.cli import main
+from mjflap.errors import OutputError
 
 
 def _columns(path):
@@ -244,3 +249,92 @@ def test_a_recording_on_a_really_full_disk_is_one_line_and_keeps_the_out_files(t
     assert done.returncode == 1 and len(err) == 1, err
     assert "the disk is full" in err[0] and err[0].count("no recording was saved") == 1, err
     assert os.listdir(full_disk) == [] and (tmp_path / "r" / "run.json").is_file()
+
+
+def test_rerun_on_a_full_disk_fails_and_keeps_the_out_files(tmp_path, capsys, monkeypatch):
+    _truncating_disconnect(monkeypatch, tmp_path)
+    out, rrd = tmp_path / "run", tmp_path / "run.rrd"
+    code, stdout, err = _cli(capsys, "run", "--cycles", 1, "--settle-cycles", 1, "--out", out, "--rerun", rrd)
+    assert code == 1
+    assert "not written completely" in _one_line(err)
+    assert (out / "run.json").is_file() and (out / "encoder.csv").is_file()
+    assert sorted(os.listdir(tmp_path)) == ["run"]           # no recording, no temporary
+
+
+def test_thorax_recording_on_a_full_disk_leaves_nothing(tmp_path, monkeypatch, thorax_default):
+    _truncating_disconnect(monkeypatch, tmp_path)
+    with pytest.raises(OutputError, match="not written completely"):
+        thorax_default.save_recording(str(tmp_path / "t.rrd"))     # what `thorax --rerun` calls
+    assert os.listdir(tmp_path) == []
+
+
+def _small_rrd(path):
+    import rerun as rr
+    rec = rr.RecordingStream("mjflap-test")
+    rec.save(str(path))
+    for i in range(200):
+        rec.set_time("t", sequence=i)
+        rec.log("a", rr.Scalars([float(i)]))
+    rec.disconnect()
+    return str(path)
+
+
+def test_view_on_a_truncated_recording_is_one_line(tmp_path, capsys, monkeypatch):
+    path = _small_rrd(tmp_path / "r.rrd")
+    with open(path, "r+b") as fh:
+        fh.truncate(os.path.getsize(path) - 1)
+    monkeypatch.setenv("DISPLAY", ":99")
+    monkeypatch.setattr(subprocess, "Popen", lambda *a, **k: pytest.fail("no viewer for a broken file"))
+    code, _, err = _cli(capsys, "view", path)
+    assert code == 2 and "truncated" in _one_line(err)
+
+
+class _FakeViewer:
+    def __init__(self, cmd, rc, message, **kw):
+        self.cmd, self.rc = cmd, rc
+        if kw.get("stderr") is not None and message:
+            kw["stderr"].write(message.encode())
+            kw["stderr"].flush()
+        self.returncode = None
+
+    def wait(self, timeout=None):
+        if self.rc is None:
+            raise subprocess.TimeoutExpired(self.cmd, timeout)
+        self.returncode = self.rc
+        return self.rc
+
+
+def _mock_viewer(monkeypatch, rc, message=""):
+    started = []
+
+    def popen(cmd, **kw):
+        started.append(cmd)
+        return _FakeViewer(cmd, rc, message, **kw)
+    monkeypatch.setattr(subprocess, "Popen", popen)
+    monkeypatch.setenv("DISPLAY", ":99")
+    return started
+
+
+def test_view_reports_a_viewer_that_cannot_open_its_window(tmp_path, capsys, monkeypatch):
+    path = _small_rrd(tmp_path / "r.rrd")
+    started = _mock_viewer(monkeypatch, 1, "Error: failed to open display ':99'\n")
+    code, out, err = _cli(capsys, "view", path)
+    assert code == 1 and out == "" and "failed to open display" in _one_line(err)
+    assert started
+
+
+def test_view_starts_a_viewer_bound_to_localhost(tmp_path, capsys, monkeypatch):
+    path = _small_rrd(tmp_path / "r.rrd")
+    started = _mock_viewer(monkeypatch, None)
+    code, out, err = _cli(capsys, "view", path)
+    assert code == 0 and "started" in out
+    cmd = started[0]
+    assert cmd[cmd.index("--bind") + 1] == "127.0.0.1" and "0.0.0.0" not in cmd
+
+
+def test_a_killed_recordings_temporary_is_removed(tmp_path, thorax_default):
+    from mjflap.output.recorder import record_thorax, save, thorax_blueprint
+    stale = tmp_path / f".t.rrd.{DEAD_PID}.k1ll3d_x.tmp"
+    stale.write_bytes(b"partial")
+    save(str(tmp_path / "t.rrd"), lambda rec: record_thorax(thorax_default, rec), thorax_blueprint())
+    assert sorted(os.listdir(tmp_path)) == ["t.rrd"]

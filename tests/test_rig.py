@@ -1,9 +1,15 @@
 
+import math
+import os
+import shutil
+import time
+
 import numpy as np
 import pytest
+from sweep_helpers import ROOT
 
 from mjflap.aero import get_model
-from mjflap.errors import SimulationError
+from mjflap.errors import InputError, SimulationError
 from mjflap.geometry.frames import wing_to_world
 from mjflap.geometry.kinematics import KinematicParams, reference_motion
 from mjflap.geometry.wing import frequency_for_reynolds, load_planform
@@ -128,3 +134,72 @@ def test_a_signal_is_answered_within_a_second_inside_a_long_compiled_flight(sig,
     waited = time.perf_counter() - t
     from sweep_helpers import SIGNAL_ANSWER_S
     assert (rc, proc.stderr.read().strip()) == (code, line) and waited < SIGNAL_ANSWER_S, waited
+
+
+def test_ordinary_planforms_build_a_valid_rig(tmp_path):
+    from mjflap.geometry.mass import lamina_mass_properties
+    from mjflap.geometry.wing import load_planform
+    from mjflap.lab.rig import FlapperRig
+    shutil.copy(os.path.join(ROOT, "models", "flapper", "wing.csv"), tmp_path / "copy.csv")
+    (tmp_path / "rect.csv").write_text("r,c\n0,0.05\n0.25,0.05\n")
+    x = np.linspace(0, 1, 41)
+    (tmp_path / "ellipse.csv").write_text("r,c\n" + "".join(f"{0.25 * a!r},{0.06 * math.sqrt(max(0.0, 1 - a * a))!r}\n"
+                                                             for a in x.tolist()))
+    default = FlapperRig().wing_mass_properties()
+    copy = FlapperRig(planform=load_planform(str(tmp_path / "copy.csv"))).wing_mass_properties()
+    assert np.array_equal(copy.inertia, default.inertia) and np.array_equal(copy.com, default.com)
+    for name in ("rect.csv", "ellipse.csv"):
+        p = load_planform(str(tmp_path / name))
+        rig = FlapperRig(planform=p)         # raised "inertia must satisfy A + B >= C" before
+        ev = np.linalg.eigvalsh(rig.wing_mass_properties().inertia)
+        assert ev[0] + ev[1] > ev[2] * (1 + 1e-9), name        # a margin far above rounding (1e-16)
+        lam = lamina_mass_properties(p, 0.012)
+        assert np.allclose(rig.wing_mass_properties().inertia, lam.inertia, rtol=1e-6, atol=1e-13)
+    # The default's own lamina, computed (as for a planform with other numbers), is valid too.
+    from mjflap.geometry.mass import LAMINA_THICKNESS
+    I = lamina_mass_properties(load_planform(), 0.012).inertia
+    ev = np.linalg.eigvalsh(I)
+    assert ev[0] + ev[1] - ev[2] == pytest.approx(0.012 * LAMINA_THICKNESS**2 / 6, rel=1e-3)
+    # A "wing" of 1e-300 m chord is a rod (its lamina sits on the triangle inequality): refused.
+    (tmp_path / "rod.csv").write_text("r,c\n0,1e-300\n0.25,1e-300\n")
+    with pytest.raises(InputError, match="aspect ratio"):
+        load_planform(str(tmp_path / "rod.csv"))
+
+
+def test_flying_the_settling_beats_unrecorded_keeps_the_time_base_bit_for_bit():
+    """The F/T drift is a function of time: run_beats' t must be run's on the tiled reference; with
+    each beat's own reference (beat_at) the whole flight is run's, bit for bit."""
+    from mjflap.geometry.kinematics import KinematicParams, beat_reference, reference_motion
+    from mjflap.lab.rig import FlapperRig, timing_for
+    f = 8.0
+    tm = timing_for(f)
+    rig = FlapperRig(timestep=tm.timestep)
+    M = tm.samples_per_cycle * tm.substeps
+    p = KinematicParams()
+    strips = rig.planform.strips(10)
+    whole = rig.run(reference_motion(p, f, M, 3), None, strips, 1.2, substeps=tm.substeps)
+    tail = rig.run_beats(reference_motion(p, f, M, 1), 3, 2, None, strips, 1.2, substeps=tm.substeps)
+    keep = slice(2 * tm.samples_per_cycle, None)
+    assert np.array_equal(tail.t, whole.t[keep])
+    exact = rig.run_beats(reference_motion(p, f, M, 1), 3, 2, None, strips, 1.2, substeps=tm.substeps,
+                          beat_at=lambda k: beat_reference(p, f, M, k))
+    for name in ("t", "theta", "dtheta", "reference", "sensor_force", "sensor_torque"):
+        assert np.array_equal(getattr(exact, name), getattr(whole, name)[keep]), name
+
+
+def test_a_long_planform_table_is_prepared_in_linear_time(tmp_path):
+    from mjflap.geometry.wing import load_planform
+    from mjflap.lab.rig import MAX_MEMBRANE_GEOMS, FlapperRig
+    r = np.linspace(0, 0.25, 200_000)
+    c = 0.05 * np.sqrt(np.clip(1 - (r / 0.25) ** 2, 0, None)) + 1e-4
+    np.savetxt(tmp_path / "long.csv", np.column_stack([r, c]), delimiter=",", header="r,c", comments="")
+    t0 = time.perf_counter()
+    p = load_planform(str(tmp_path / "long.csv"))
+    rig = FlapperRig(planform=p)
+    assert time.perf_counter() - t0 < 20                 # did not finish in 2 min before
+    names = [rig.model.geom(i).name for i in range(rig.model.ngeom)]
+    assert sum(n.startswith("membrane_") for n in names) == MAX_MEMBRANE_GEOMS
+    # The merged display boxes keep the planform's area.
+    from mjflap.lab.rig import membrane_boxes
+    area = sum((b - a) * ch for a, b, ch in membrane_boxes(p))
+    assert area == pytest.approx(p.strips(4000).area, rel=1e-6)

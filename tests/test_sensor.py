@@ -130,3 +130,13 @@ def test_the_chain_holds_up_to_the_papers_sharpest_flip_and_says_where_it_stops(
     assert main(["run", "--cycles", "1", "--settle-cycles", "1", "--delta-t", "1e5", "--json"]) == 0
     lines = capsys.readouterr().err.strip().splitlines()
     assert len(lines) == 1 and "delta_T = 100000" in lines[0] and "3000" in lines[0]
+
+
+def test_the_settling_beats_noise_is_skipped_not_held(monkeypatch):
+    from mjflap.lab import sensor
+    rng = np.random.default_rng(5)
+    f, m = rng.normal(size=(1000, 3)), rng.normal(size=(1000, 3))
+    whole = sensor.ft_sensor_reading(f, m, np.random.default_rng(7))[400:]
+    monkeypatch.setattr(sensor, "SKIP_CHUNK", 97)          # skipped in several calls
+    tail = sensor.ft_sensor_reading_tail(f[400:], m[400:], np.random.default_rng(7), skip=400)
+    assert np.array_equal(whole, tail)
