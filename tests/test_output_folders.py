@@ -353,3 +353,44 @@ def test_a_rerun_target_that_is_a_dangling_symlink_is_refused(tmp_path, capsys):
     link.symlink_to(tmp_path / "gone" / "x.rrd")
     code, _, err = _cli(capsys, "run", "--cycles", 1, "--rerun", link)
     assert code == 2 and "does not exist" in _one_line(err) and link.is_symlink()
+
+
+def test_a_path_past_the_systems_limits_is_refused_before_the_work(tmp_path, capsys):
+    """An --out (or a file target) longer than PATH_MAX, or with a name longer than NAME_MAX, failed after
+    the flight and left empty folders behind: now one line, exit 2, nothing made."""
+    deep = tmp_path / "/".join(["d" * 200] * 25)
+    for argv in (["run", "--cycles", "1", "--out", deep], ["thorax", "--write-kinematics", str(deep) + ".csv"],
+                 ["run", "--cycles", "1", "--out", tmp_path / ("n" * 300)]):
+        code, _, err = _cli(capsys, *argv)
+        assert code == 2 and ("bytes long" in _one_line(err) or "a name of" in err)
+    assert os.listdir(tmp_path) == []
+
+
+def test_a_recording_goes_into_no_other_commands_folder(tmp_path, capsys):
+    """--rerun into another command's output folder is refused up front; into the command's own --out
+    it is written."""
+    code, _, _ = _cli(capsys, "run", "--cycles", "1", "--out", tmp_path / "other")
+    assert code == 0
+    code, _, err = _cli(capsys, "run", "--cycles", "1", "--out", tmp_path / "new", "--rerun",
+                        tmp_path / "other" / "x.rrd")
+    assert code == 2 and "another mjflap command" in _one_line(err) and not (tmp_path / "new").exists()
+    (tmp_path / "mine").mkdir()               # a recording's folder must exist
+    code, _, _ = _cli(capsys, "run", "--cycles", "1", "--out", tmp_path / "mine", "--rerun",
+                      tmp_path / "mine" / "run.rrd")
+    assert code == 0 and (tmp_path / "mine" / "run.rrd").is_file()
+
+
+def test_damaged_json_nested_thousands_deep_is_read_as_damaged(tmp_path, capsys):
+    """A marker or a point file of 5000 opening brackets raised RecursionError through --resume and the
+    folder-ownership check: it is damaged JSON like any other (the folder judged by what it holds, the
+    point flown again)."""
+    (tmp_path / "X").mkdir()
+    (tmp_path / "X" / atomic.STAMP).write_text("[" * 5000)
+    assert atomic.folder_owner(str(tmp_path / "X")) is None
+    (tmp_path / "s.json").write_text(json.dumps({"kind": "sweep", "cycles": 1, "fixed": {"alpha_deg": 35}}))
+    out = tmp_path / "R"
+    assert _cli(capsys, "experiment", tmp_path / "s.json", "--workers", "1", "--out", out)[0] == 0
+    (out / "points" / "s" / "a35.json").write_text("[" * 5000)
+    code, _, err = _cli(capsys, "experiment", tmp_path / "s.json", "--workers", "1", "--out", out, "--resume")
+    assert code == 0 and "Traceback" not in err
+    assert json.loads((out / "points" / "s" / "a35.json").read_text())["measured"]["CL"] > 0
