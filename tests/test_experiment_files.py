@@ -119,7 +119,7 @@ def test_a_table_of_a_parametric_reference_gives_the_parametric_points_numbers(t
     ({"grid": {"kinematics": ["beats/tiny.csv"]}}, "point b0_tiny: kinematics table beats/tiny.csv flies at f ="),
     ({"grid": {"kinematics": ["beats/broken.csv"]}}, "the ends of theta_f do not meet"),
     ({"re": "abc"}, "re = 'abc' must be a number in (0, 1e7]"),
-    ({"grid": {"kinematics": ["beats/still.csv"]}}, "has no flapping (Theta_f = 0)"),
+    ({"grid": {"kinematics": ["beats/still.csv"]}}, "flaps with Theta_f = 0 deg"),
     ({"cycles": 2.7}, "cycles = 2.7 is outside the allowed range [1, 1000] (an integer)"),
     ({"physics": "vortex-lattice"}, "unknown field(s) 'physics'"),
     ({"grid": {}, "fixed": {}}, "names no point"),

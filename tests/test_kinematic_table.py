@@ -204,3 +204,19 @@ def test_the_thorax_hands_its_passive_beat_to_the_flapper(tmp_path, capsys):
     assert r["Re"] == pytest.approx(18326.0) and r["kinematics"]["rows"] == table.t.size
     for key in ("CL", "P_total"):
         assert r["measured"][key] == pytest.approx(r["model"][key], rel=0.02), key
+
+
+@pytest.mark.parametrize("change, said", [
+    (lambda t, f, r: (t, f * 1e-320, r), "flaps with Theta_f"),                 # a subnormal amplitude
+    (lambda t, f, r: (t * 1e306, f, r), "its rows span"),                       # a beat of 1e305 s
+    (lambda t, f, r: (t, f, 3.2 * r), "|theta_r| reaches"),                     # past Eq. 24's range
+])
+def test_a_table_outside_what_the_rig_and_model_can_fly_is_refused(change, said):
+    """A third probe flew these: a ZeroDivisionError for a subnormal Theta_f, a whole run and then an
+    infinity written to JSON for a beat of astronomical length, and model metrics for |theta_r| past 90 deg."""
+    from mjflap.geometry.wing import load_planform
+    t = np.linspace(0.0, 0.25, 101)
+    f, r = 1.2 * np.cos(2 * np.pi * 4 * t), 0.5 * np.sin(2 * np.pi * 4 * t)
+    t, f, r = change(t, f, r)
+    with pytest.raises(mjflap.InputError, match=said.replace("|", r"\|")):
+        KinematicTable(t=t, theta_f=f, theta_r=r).at_reynolds(18326.0, load_planform().strips(40))

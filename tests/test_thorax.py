@@ -125,8 +125,11 @@ def test_committed_flap_shape_is_the_thorax_fit(thorax_default, tmp_path):
 
 
 def test_bad_parameters_are_refused(tmp_path):
-    with pytest.raises(InputError, match=r"theta_e = 120.* \(0, 90\] deg"):
+    with pytest.raises(InputError, match=r"theta_e = 120.* \[0.1, 90\] deg"):
         ThoraxParams(theta_e_deg=120)
+    for tiny in ({"theta_e_deg": 1e-5}, {"span": 1e-10}):      # flown to a trivially "steady" nothing before
+        with pytest.raises(InputError, match="outside the allowed range"):
+            ThoraxParams(**tiny)
     with pytest.raises(InputError, match="jyz"):
         ThoraxParams(jyz=1e-5)
     with pytest.raises(InputError, match="clamp_timeconst"):

@@ -30,6 +30,14 @@ END_TOLERANCE_DEG = 0.5
 ANGLE_LIMIT_DEG = 180.0
 """deg, the range of both angles on the rig: half a turn either way (the hinges have no stops; a table
 beyond it is almost surely in degrees, not rad)."""
+ROTATION_LIMIT_DEG = 90.0
+"""deg, the most |theta_r| may reach: the analysis models' range (Eq. 24, alpha = 90 deg - |theta_r|
+stays an angle of attack), the same bound an encoder log is held to."""
+MIN_AMPLITUDE_DEG = 1e-3
+"""deg, the least Theta_f a table may flap with: below it no Reynolds number sets a frequency the rig
+can fly."""
+MAX_PERIOD_S = 1e4
+"""s, the longest beat a table may span (the rig flies at most 1e4 s a beat at any frequency asked)."""
 RATE_TOLERANCE = 0.05
 """Logged rates may differ from the rows' own rate (periodic central differences) by this fraction of
 its RMS (RMS over the beat): a rate in deg/s, of the other sign, or empty is refused."""
@@ -75,12 +83,19 @@ class KinematicTable:
             i = int(np.argmax(steps <= 0))
             raise InputError(f"kinematics table {self.source}: t must increase; row {i + 2} (t = {t[i + 1]!r} s) "
                              f"does not follow row {i + 1} (t = {t[i]!r} s)")
+        span = float(t[-1]) - float(t[0])
+        if not math.isfinite(span) or span > MAX_PERIOD_S:
+            raise InputError(f"kinematics table {self.source}: its rows span {span:.4g} s; a beat may span at most "
+                             f"{MAX_PERIOD_S:g} s (t is in s)")
         require_range("beta", self.beta_deg, 0.0, 90.0, "deg")
         for name, x in cols.items():
             worst = float(np.max(np.abs(np.degrees(x))))
             if worst > ANGLE_LIMIT_DEG:
                 raise InputError(f"kinematics table {self.source}: {name} reaches {worst:.4g} deg, outside the rig's "
                                  f"range [-{ANGLE_LIMIT_DEG:g}, {ANGLE_LIMIT_DEG:g}] deg (the angles are in rad)")
+            if name == "theta_r" and worst >= ROTATION_LIMIT_DEG:
+                raise InputError(f"kinematics table {self.source}: |theta_r| reaches {worst:.4g} deg; the allowed "
+                                 f"range is (-{ROTATION_LIMIT_DEG:g}, {ROTATION_LIMIT_DEG:g}) deg (Eq. 24)")
             gap = abs(math.degrees(x[-1] - x[0]))
             if gap > END_TOLERANCE_DEG:
                 raise InputError(f"kinematics table {self.source}: the ends of {name} do not meet "
@@ -136,9 +151,9 @@ class KinematicTable:
         amplitude, on the wing of ``strips``, in a fluid of kinematic viscosity ``nu`` (m^2/s).
         Raises InputError for ``re`` outside (0, 1e7]."""
         require_range("re", re, 0.0, 1e7, lo_open=True)
-        if not self.amplitude > 0:
-            raise InputError(f"kinematics table {self.source} has no flapping (Theta_f = 0): no frequency gives "
-                             f"re = {re:g}")
+        if not math.degrees(self.amplitude) >= MIN_AMPLITUDE_DEG:
+            raise InputError(f"kinematics table {self.source} flaps with Theta_f = {math.degrees(self.amplitude):.3g} "
+                             f"deg, below the {MIN_AMPLITUDE_DEG:g} deg a frequency for re = {re:g} needs")
         return dataclasses.replace(self, frequency=frequency_for_reynolds(re, self.amplitude, strips, nu))
 
     def samples(self) -> dict:

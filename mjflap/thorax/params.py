@@ -23,6 +23,12 @@ OMEGA_E_MIN = 2 * math.pi * 0.05
 """rad/s, slowest excitation (0.05 Hz, the flapper's slowest beat)."""
 
 
+THETA_E_MIN_DEG = 0.1
+"""deg, the least excitation amplitude Theta_e."""
+SPAN_MIN = 1e-3
+"""m, the least span of the thorax's planform (the least wing length a planform table may have)."""
+
+
 @dataclass(frozen=True)
 class ThoraxParams:
     """One thorax model.
@@ -82,13 +88,15 @@ class ThoraxParams:
         if self.kf1 + self.kf2 <= 0:
             raise InputError("kf1 = kf2 = 0: the flapping spring must connect the drive to the wing (kf1 + kf2 > 0)")
         require_range("mu_r", self.mu_r, 0.0, 1.0, "N m s/rad")
-        require_range("theta_e", self.theta_e_deg, 0.0, 90.0, "deg", lo_open=True)
+        # The steady-state test's tolerance is in absolute degrees: below THETA_E_MIN_DEG it would be a
+        # tenth of the motion or more, and pass before the beat settles.
+        require_range("theta_e", self.theta_e_deg, THETA_E_MIN_DEG, 90.0, "deg")
         # Below 2 pi x 0.05 rad/s (the flapper's slowest beat, 0.05 Hz) a beat takes minutes of
         # physics time and the clamp's time constant could not span 2 physics steps.
         require_range("omega_e", self.omega_e, OMEGA_E_MIN, 2000.0, "rad/s")
         require_range("theta_r_star", self.theta_r_star_deg, 0.0, 90.0, "deg", lo_open=True, hi_open=True)
         require_range("beta", self.beta_deg, 0.0, 90.0, "deg")
-        require_range("span", self.span, 0.0, 10.0, "m", lo_open=True)
+        require_range("span", self.span, SPAN_MIN, 10.0, "m")      # a planform's least length, as for the flapper
         dt = self.period / steps
         if self.clamp_timeconst != 0 and 2.0 * dt > 1.0:
             raise InputError(f"clamp_timeconst = {self.clamp_timeconst!r} s needs at least 2 physics steps, but the "
