@@ -132,3 +132,17 @@ def test_an_unwritable_cache_folder_never_sends_numba_into_the_package(tmp_path,
     assert numba.config.CACHE_DIR == folder and not folder.startswith(str(blocked))
     assert not os.path.realpath(folder).startswith(os.path.realpath(resources.PACKAGE_DIR))
     assert resources._writable(folder)
+
+
+def test_the_thorax_verb_survives_its_subpackages_import():
+    """Python binds mjflap.thorax to the subpackage once any of its modules is imported (a replay, a
+    design, ``import mjflap.thorax.params``): ``mjflap.thorax(params)`` still runs the verb."""
+    import inspect
+    import subprocess
+    import sys
+    code = ("import mjflap, mjflap.thorax.params\n"
+            "r = mjflap.thorax(mjflap.ThoraxParams(), max_cycles=150)\n"
+            "print(type(r).__name__, 'params' in str(__import__('inspect').signature(mjflap.thorax)))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["ThoraxResult", "True"]
+    assert "params" in str(inspect.signature(__import__("mjflap").thorax))
