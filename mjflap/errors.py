@@ -81,3 +81,11 @@ class OutputError(UnavailableError, OSError):
     process, a recording did not read back complete. The CLI prints one line and exits with 1;
     the results already written (e.g. ``--out`` before ``--rerun``) are kept. An OSError too, so
     callers that caught the underlying OSError still do."""
+
+
+def require_bool(name: str, value) -> bool:
+    """Return ``value`` after checking it is True or False; else InputError (a string such as "yes" is
+    not a switch)."""
+    if not isinstance(value, bool):
+        raise InputError(f"{name} = {shown(value)} must be True or False")
+    return value

@@ -90,12 +90,17 @@ def dumps(record: Any, indent: int | None = 2) -> str:
 def other_version(doc: Any) -> str | None:
     """None when the JSON object ``doc`` is of this schema version; else what to say of it
     ("has schema_version 2, made by another mjflap (this one reads 1)", or that it has none)."""
-    if not isinstance(doc, dict) or doc.get("schema_version") == SCHEMA_VERSION:
+    if not isinstance(doc, dict) or _is_this_version(doc.get("schema_version")):
         return None
     if "schema_version" not in doc:
         return f"has no schema_version, made by an mjflap older than typed records (this one reads {SCHEMA_VERSION})"
     return (f"has schema_version {_short(doc['schema_version'])}, made by another mjflap (this one reads "
             f"{SCHEMA_VERSION})")
+
+
+def _is_this_version(version: Any) -> bool:
+    """Whether ``version`` is this mjflap's schema version: an integer (true and 1.0 are not)."""
+    return type(version) is int and version == SCHEMA_VERSION
 
 
 # ---------------------------------------------------------------- from JSON
@@ -179,7 +184,7 @@ def from_json(cls, data: Any, where: str | None = None):
             _fail(where, f"no schema_version: not a {cls.SCHEMA} file, or one of an mjflap older than typed "
                          "records (make it again with this one)")
         version = data.pop("schema_version", None)
-        if version != SCHEMA_VERSION:
+        if not _is_this_version(version):
             _fail(where, f"schema_version {_short(version)} of {cls.SCHEMA}; this mjflap reads version "
                          f"{SCHEMA_VERSION} (made by another mjflap: read it with that one, or make it again)")
     hints = _hints(cls)
@@ -219,6 +224,9 @@ def load(cls, path: str):
     """Read the record ``cls`` from the JSON file ``path``. Raises InputError (one line) for a file
     that is unreadable, not JSON, or not a ``cls`` of this schema version."""
     from mjflap.input_files import read_json_object
+    if not (isinstance(cls, type) and dataclasses.is_dataclass(cls)):
+        raise InputError(f"records.load: {_short(cls)} is not a record class; give one (e.g. "
+                         "mjflap.schemas.record_type(\"run\") for the schema named run)")
     return from_json(cls, read_json_object(path, cls.SCHEMA or cls.__name__), where=path)
 
 

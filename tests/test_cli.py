@@ -306,3 +306,19 @@ def test_readme_ranges_match_the_code():
 def test_lab_truth_and_a_lab_file_exclude_each_other(capsys):
     code, _, err = _cli(capsys, "run", "--cycles", 1, "--lab-truth", "--lab", "/nonexistent/lab.json")
     assert code == 2 and "exclude each other" in _one_line(err)
+
+
+def test_a_list_of_model_specs_keeps_each_specs_options():
+    """`compare --physics vortex-lattice:M=4,N=5,paper` split at every comma and named 'N=5' a model."""
+    from mjflap.cli.arguments import model_specs
+    assert model_specs("vortex-lattice:M=4,N=5,paper") == ["vortex-lattice:M=4,N=5", "paper"]
+    assert model_specs("paper, sane-dickinson,") == ["paper", "sane-dickinson"]
+    assert model_specs("N=5") == ["N=5"]                       # no spec before it: refused as a model name
+
+
+def test_a_python_caller_s_switches_are_checked_before_anything_flies(tmp_path):
+    """`mjflap.experiment(path, quick="yes")` flew every point and then failed writing the summary."""
+    import mjflap
+    with pytest.raises(mjflap.InputError, match="quick = 'yes' must be True or False"):
+        mjflap.replay(["exp1"], out=str(tmp_path / "r"), quick="yes")
+    assert not (tmp_path / "r").exists()

@@ -181,3 +181,20 @@ def test_evaluate_refuses_a_tiny_rho_and_an_absurd_time_scale(tmp_path, capsys):
     path = _sine_log(tmp_path / "fast.csv", 3, dt=1e-300)
     code, _, err = _cli(capsys, "evaluate", path)
     assert code == 2 and "Hz" in _one_line(err)
+
+
+def test_a_log_of_absurd_angles_is_refused_by_its_angles(tmp_path):
+    """theta_f ~ 1e300 rad gave six lines of RuntimeWarnings and 'nan % of the power': the angles' range
+    is now checked before any spectrum."""
+    import warnings
+
+    from mjflap.errors import InputError
+    from mjflap.lab.encoder_log import evaluate
+    t = np.arange(800) * 1e-3
+    path = tmp_path / "huge.csv"
+    rows = (f"{float(a)!r},{float(1e300 * np.cos(2 * np.pi * 5 * a))!r},0.1\n" for a in t)
+    path.write_text("t,theta_f,theta_r\n" + "".join(rows))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(InputError, match=r"\|theta_f\| reaches .* \[-180, 180\] deg"):
+            evaluate(str(path))

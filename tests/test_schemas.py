@@ -191,3 +191,19 @@ def test_an_output_field_is_one_dataclass_field():
 def _revolve_record():
     from mjflap.lab.revolve import revolve
     return revolve(alpha_deg=45.0, chords=1.0, physics="paper").record()
+
+
+def test_a_schema_version_is_an_integer_and_load_takes_a_record_class(tmp_path):
+    """`schema_version: true` or 1.0 read as version 1, and records.load("run", path) raised
+    AttributeError: both are one-line refusals now."""
+    from mjflap.lab.revolve import RevolveRecord
+    doc = json.loads(records.dumps(_revolve_record()))
+    for version in (True, 1.0):
+        with pytest.raises(InputError, match="schema_version"):
+            records.from_json(RevolveRecord, {**doc, "schema_version": version})
+        assert records.other_version({**doc, "schema_version": version})
+    path = tmp_path / "revolve.json"
+    path.write_text(json.dumps(doc))
+    with pytest.raises(InputError, match="not a record class"):
+        records.load("revolve", str(path))
+    assert records.load(RevolveRecord, str(path)).CL == doc["CL"]

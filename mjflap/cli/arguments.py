@@ -400,3 +400,17 @@ def add_cluster_script_args(p):
 
 def add_schema_args(p):
     p.add_argument("name", nargs="?", default=None, metavar="NAME", help="the output's schema; leave out to list them")
+
+
+def model_specs(text: str) -> list[str]:
+    """The model specs of a comma-separated list; a piece NAME=VALUE without a model name before it is
+    an option of the spec before it ("vortex-lattice:M=4,N=5,paper" is two specs)."""
+    specs = []
+    for piece in (p.strip() for p in text.split(",")):
+        if not piece:
+            continue
+        if specs and ":" in specs[-1] and "=" in piece and ":" not in piece:
+            specs[-1] += "," + piece
+        else:
+            specs.append(piece)
+    return specs

@@ -158,7 +158,7 @@ def compare(a):
     from mjflap.present import text
     physics = None
     if a.physics is not None:
-        physics = [n.strip() for n in a.physics.split(",") if n.strip()]
+        physics = args.model_specs(a.physics)
         if not physics:
             raise InputError(f"--physics {a.physics!r} names no model; give a comma-separated list, "
                              "or leave it out for all")

@@ -252,6 +252,11 @@ def motion_from_log(cols: dict, beta: float, source: str = "log") -> tuple[WingM
     if dt <= 0 or np.max(np.abs(steps - dt)) > 1e-3 * dt:
         raise InputError(f"encoder log {source!r}: t must increase in uniform steps "
                          f"(steps range {steps.min():.6g}..{steps.max():.6g} s)")
+    for name, angle in (("theta_f", thf), ("theta_r", thr)):
+        worst = float(np.max(np.abs(angle)))
+        if worst > math.pi:          # before the spectra: huge angles overflow them into NaN and warnings
+            raise InputError(f"encoder log {source!r}: |{name}| reaches {shown(math.degrees(worst))} deg; the "
+                             "angles must lie in [-180, 180] deg (they are in rad)")
     k0 = whole_beats(thf, source)
     f = k0 / (n * dt)
     if not LOG_F_RANGE_HZ[0] <= f <= LOG_F_RANGE_HZ[1]:

@@ -21,7 +21,7 @@ from typing import Any, ClassVar
 from mjflap import records
 from mjflap.aero import check_sweep_model
 from mjflap.engine.sweep import EngineConfig, check_engine, check_workers, open_engine
-from mjflap.errors import InputError
+from mjflap.errors import InputError, require_bool
 from mjflap.input_files import read_stored_json
 from mjflap.lab.imperfections import point_seed
 from mjflap.output.atomic import check_out_dir, claim_dir, write_text
@@ -319,6 +319,8 @@ def replay(names: Sequence[str] | None = None, *, out: str = "results", physics:
             recording did not read back whole.
         SimulationError: a flight diverged.
     """
+    for flag, value in (("quick", quick), ("resume", resume)):
+        require_bool(flag, value)          # before any flight: a summary cannot record "yes"
     names = list(names) if names else experiment_names()
     start = time.perf_counter()
     other = None if against is None else read_against(against)
