@@ -172,3 +172,15 @@ def test_a_file_named_like_the_papers_experiment_or_missing_is_refused(tmp_path,
     err = capsys.readouterr().err
     assert "unknown" in err and "experiment file of your own" in err
     assert not (tmp_path / "res").exists()
+
+
+def test_a_point_id_too_long_for_a_file_name_is_refused_up_front(tmp_path, capsys):
+    """A table named with 245 characters flew its point and then failed writing its file: the ids are
+    held to MAX_ID_BYTES when the file is read."""
+    name = "b" * 245
+    _write_table(tmp_path / f"{name}.csv", WIDE)
+    path = tmp_path / "long.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, "grid": {"kinematics": [f"{name}.csv"]}}))
+    assert main(["experiment", str(path), "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "longer than the 200 bytes" in err[0] and not (tmp_path / "r").exists()

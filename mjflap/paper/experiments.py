@@ -40,6 +40,9 @@ MAX_POINTS = 100_000
 """The most points a sweep's grid may expand to (a sweep of 1e5 flights is days of flying already)."""
 FIELDS = ("name", "title", "section", "description", "kind", "re", "cycles", "fixed", "grid", "claims", "quick")
 """The fields every experiment file may hold; the rest are its kind's (``Experiment.extra``)."""
+MAX_ID_BYTES = 200
+"""The longest point id or experiment name (bytes): each names a file of results (ID.json, NAME.json),
+with room left for the writer's temporary names under the usual 255-byte limit."""
 RESERVED_NAMES = ("summary", "report", "points")
 """Stems an experiment file of one's own may not have: its table NAME.json would be taken for them."""
 
@@ -266,6 +269,11 @@ def load_experiment(name: str, *, quick: bool = False, directory: str | None = N
                      quick=quick, path=path, own=own)
     tables = _read_tables(exp, os.path.dirname(path))
     exp = dataclasses.replace(exp, tables=tables)
+    long = next((pid for pid, _ in exp.points() if len(pid.encode()) > MAX_ID_BYTES), None)
+    if long is not None or len(exp.name.encode()) > MAX_ID_BYTES:
+        what = f"point {long[:40]!r}..." if long is not None else f"its name {exp.name[:40]!r}..."
+        raise InputError(f"experiment file {path!r}: {what} is longer than the {MAX_ID_BYTES} bytes a file name "
+                         "of its results may have: give its tables (or the file) shorter names")
     twice = sorted(i for i, n in collections.Counter(pid for pid, _ in exp.points()).items() if n > 1)
     if twice:
         raise InputError(f"experiment file {path!r}: points {', '.join(twice[:3])} come out twice (kinematics tables "
