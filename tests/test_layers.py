@@ -107,3 +107,21 @@ def test_no_module_imports_itself_in_a_circle():
             visit(m, [m])
     assert not cycles, "import cycles: " + "; ".join(" -> ".join(c) for c in cycles)
     assert len(graph) > 60 and graph["mjflap.paper.replay"]         # the walk found the package
+
+
+def test_every_test_the_reliability_matrix_cites_exists():
+    """docs/reliability.md cites its tests as `file.py::test` (or `::test`, in the file cited before it in
+    the same cell): each must be a test function of that file."""
+    import re
+    root = os.path.dirname(PACKAGE)
+    text = open(os.path.join(root, "docs", "reliability.md"), encoding="utf-8").read()
+    missing, cited = [], 0
+    for row in (line for line in text.splitlines() if line.startswith("| ")):
+        current = None
+        for file, name in re.findall(r"`(?:([A-Za-z_0-9]+\.py))?::([A-Za-z_0-9]+)", row):
+            current = file or current
+            cited += 1
+            source = open(os.path.join(root, "tests", current), encoding="utf-8").read() if current else ""
+            if not re.search(rf"^def {name}\(", source, re.M):
+                missing.append(f"{current}::{name}")
+    assert cited > 50 and not missing, f"cited but not found: {missing}"
