@@ -61,9 +61,8 @@ def kernel_digest(folder: str = KERNEL_SOURCES) -> str:
     """16 hex digits of a SHA-256 over the ``.py`` files in ``folder`` (names and contents), which
     names the numba cache folder. Numba checks a cached function against its own source file only, so
     a cached kernel that calls a jitted function of another module (the vortex-lattice flight loop
-    calling ``uvlm_core.step``, the blade-element kernels calling ``blade.py``) kept running a stale
-    copy of the callee after that module alone changed: it was found when a changed ``uvlm_core``
-    flew unchanged through ``vortex_lattice``'s cached loop. A folder per digest cannot go stale."""
+    calling ``uvlm_core.step``, the blade-element kernels calling ``blade.py``) would keep running a
+    stale copy of the callee after that module alone changed. A folder per digest cannot go stale."""
     import hashlib
     h = hashlib.sha256()
     for name in sorted(os.listdir(folder)):

@@ -17,7 +17,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 
-from mjflap.engine.config import (  # noqa: F401 - the sweep's settings, importable from here as before
+from mjflap.engine.config import (  # noqa: F401 - the sweep's settings, importable from here too
     ENGINES,
     JOBQUEUES,
     EngineConfig,

@@ -29,10 +29,10 @@ class MassProperties:
 LAMINA_THICKNESS = 25.4e-6
 """m, thickness of the wing lamina: the Mylar film's 1 mil (the carbon frame is not resolved).
 A plate of zero thickness sits exactly on the triangle inequality (I_normal = I_span + I_chord),
-which rounding breaks either way, and MuJoCo refuses an inertia with A + B < C: the default
-wing.csv, a copy of it and a plain rectangle all failed so. The thickness adds m t^2 / 12 about
-both in-plane axes: ~1e-7 of the smallest moment, a margin ~1e8 times the rounding, and too
-small to change a run's numbers beyond ~1e-5 relative."""
+which rounding breaks either way, and MuJoCo refuses an inertia with A + B < C (any planform,
+the default wing.csv included, could be refused so). The thickness adds m t^2 / 12 about both
+in-plane axes: ~1e-7 of the smallest moment, a margin ~1e8 times the rounding, and far below
+what the sensor resolves."""
 
 
 def lamina_mass_properties(planform, mass: float, strips: int = 4000,

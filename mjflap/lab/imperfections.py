@@ -33,8 +33,8 @@ RESOLUTION = np.array([sensor.FORCE_RESOLUTION] * 3 + [sensor.TORQUE_RESOLUTION]
 """(6,) N, N m: one resolution step per axis, [F, M]."""
 
 NOISE_STREAM, TARE_STREAM, BIAS_STREAM = 0, 1, 2
-"""Independent random streams of one run's seed: the flight's noise (numpy default_rng(seed), as
-before the lab had a tare, so an ideal lab reproduces earlier runs), the tare's noise, the bias."""
+"""Independent random streams of one run's seed: the flight's noise (numpy default_rng(seed) itself,
+so a seed gives the flight the same noise whether or not its lab tares), the tare's noise, the bias."""
 
 
 def stream(seed: int, which: int) -> np.random.Generator:

@@ -14,7 +14,7 @@ from mjflap.errors import InputError
 from mjflap.geometry.kinematics import WingMotion
 from mjflap.geometry.mass import MassProperties, lamina_mass_properties
 from mjflap.geometry.wing import DEFAULT_PLANFORM, Planform, Strips, load_planform
-from mjflap.lab.step_loop import (  # noqa: F401 - the rig's constants, importable from here as before
+from mjflap.lab.step_loop import (  # noqa: F401 - the rig's constants, importable from here too
     FLAP_ACTUATOR,
     FLAP_JOINT,
     FORCE_SENSOR,
