@@ -254,8 +254,8 @@ def rotation_reference_grid(f, params: KinematicParams, samples_per_cycle: int):
     th = np.fft.irfft(X, M)[::q]
     dth = np.fft.irfft(1j * w * X, M)[::q]
     # The acceleration from Eq. 18 itself, with the forcing's exact values at the samples: its own
-    # series converges slowly (the clipped forcing has kinks, so theta_r'' does), to ~1e-3 of its
-    # peak at a sharp flip if truncated at M / 2 harmonics.
+    # series converges slowly (the clipped forcing has kinks, so theta_r'' does), and truncated at
+    # M / 2 harmonics it would err most at a sharp flip.
     F = np.deg2rad(rotation_forcing_deg(np.arange(N) / N, params))
     ddth = 400.0 * f * f * (F - th) - 30.0 * f * dth
     return th, dth, ddth

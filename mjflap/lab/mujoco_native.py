@@ -14,7 +14,8 @@ that depends on that lives here, and nowhere else:
   and ``_address`` the struct pointer, as in the mujoco releases ``TESTED_MUJOCO`` spans; any other
   release is refused (the plain loop then runs, after the notice).
 - **Falling back**: when any of that fails, ``load()`` raises ``NativeUnavailable`` and the rig runs
-  the plain Python loop (same results, ~1/30 of the step rate) after a one-line notice on stderr.
+  the plain Python loop (same results, at a fraction of the step rate: docs/developers/compiled-loop.md)
+  after a one-line notice on stderr.
 
 Fatal MuJoCo errors (``mju_error``): the bindings trap them per call with setjmp/longjmp around
 each bound function; a raw call has no such frame, and the public ``mujoco.set_mju_user_error``
@@ -35,8 +36,8 @@ import mujoco
 import numba
 
 TESTED_MUJOCO = ((4, 0), (4, 2))
-"""The mujoco (major, minor) releases, first and last, that the compiled loop was tested with (the
-README's "Tested versions"): outside them it is not used."""
+"""The mujoco (major, minor) releases, first and last, that the compiled loop was tested with
+(docs/getting-started.md, "Tested versions"): outside them it is not used."""
 
 
 class NativeUnavailable(RuntimeError):

@@ -50,8 +50,8 @@ ROBOFLY_RE = (100.0, 200.0)
 REVOLVE_WAKE_STEP = 0.25
 """mean chords: the vortex-lattice wake clock of the revolving wing where ``physics`` sets no ``wake_step``.
 The impulsive start's reading after 3 chords rests on the young wake, which the flapping default (0.5) does
-not resolve: C_L at alpha 60 deg is 19.7 / 10.7 / 9.2 % below Dickinson's fit at wake steps 0.5 / 0.25 /
-0.125 mean chords at the paper's Re (45 deg: -7.0 / -1.0 / +0.4 %; README: vortex-lattice)."""
+not resolve; chosen from C_L against Dickinson's fit at wake steps 0.5 / 0.25 / 0.125
+(docs/background/vortex-lattice.md)."""
 REVOLVE_MARKER = "revolve.json"
 """The file whose presence marks a complete ``mjflap revolve --out`` folder (written last)."""
 

@@ -50,9 +50,9 @@ MEASURABLE_DELTA_T_MAX = 3000.0
 """The sharpest Eq. 18 flip the measurement chain is validated for: the paper's fastest (Exp. 3's
 delta_T = 3000). Sharper, the forcing is nearly a square wave and the reference's angular
 acceleration jumps at each flip; the jump falls between samples of the F/T sensor and the
-encoders, and the Newton-Euler subtraction leaves an aliased residual. Measured with a perfect lab
-(true mass properties, no F/T offset or noise), nominal kinematics, 4 beats: measured/model F_v/D
--0.2 to -0.3 % at 3000 and -0.7 to -5.9 % at 1e5 (phi_r = -7, 2.31, 5 deg); README: Measurement chain."""
+encoders, and the Newton-Euler subtraction leaves an aliased residual. Through a perfect lab
+tests/test_sensor.py holds measured/model F_v/D within 0.5 % here and finds it off by more than 3 %
+at 1e5 (docs/background/measurement-chain.md)."""
 
 
 # ---------------------------------------------------------------- instrument (hardware model)

@@ -67,7 +67,7 @@ def hold_samples(sample_interval: float) -> int:
 
 def tare_runs(config) -> bool:
     """Whether the lab of ``config`` (a RunConfig) tares before its flight: always but for the
-    ideal lab (the truth and no offset), whose pipeline is the one before the lab had a tare."""
+    ideal lab (the truth and no offset), which has no mass properties to identify and no offset to zero."""
     return bool(config.ft_bias or (config.tare and not config.lab_truth))
 
 
@@ -115,10 +115,8 @@ def run_tare(rig, physics, strips, rho, substeps, bias: imperfections.FTBias, se
     The wing is held in the flight's own air: each pose is its own ``rig.run``, which resets a
     stateful model (a vortex-lattice wake) to rest first, so no wake of the flight or of another
     pose reaches a reading; the flight's own ``rig.run`` resets it as well. A still wing releases
-    only the lattice's first wake row, which stays at the edge, so the vortex lattice costs the tare
-    little (measured 0.28 s against 0.08 s with the paper's model, nominal run; 0.12 s before the
-    first row was released on the first step, whose Kutta solve now runs at every held step) and
-    identified the same mass, 0.0120073 kg, with both."""
+    only the lattice's first wake row, which stays at the edge, so a stateful air costs the tare
+    little time and identifies the same mass (docs/background/vortex-lattice.md)."""
     dt = rig.timestep
     n_hold = substeps * hold_samples(dt * substeps)
     n_settle = int(round(SETTLE_S / (dt * substeps)))

@@ -43,8 +43,8 @@ FTOL = 1e-12
 """SLSQP's goal for the cost's change between iterations (the cost is ~1e3-1e4 N^-2)."""
 MAXITER = 300
 TIE = 1e-10
-"""Relative cost difference under which two starts' optima count as the same (SLSQP converges the
-cost to ~1e-13)."""
+"""Relative cost difference under which two starts' optima count as the same: above the precision
+SLSQP reaches on this smooth cost (tests/golden/README.md, ``COST_REL``)."""
 
 
 @dataclass(frozen=True)

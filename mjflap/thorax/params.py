@@ -16,7 +16,7 @@ THORAX_SPAN = 0.18
 """m, span of the thorax wing's aerodynamic planform: the flapper's planform (cbar / R = 0.2419,
 so K is the experiments') scaled to this span. The paper does not give the wing it simulated;
 this is the span, to 5 mm, at which the Fig. 4 parameters come closest to its Theta_f ~ 90 deg
-(c_1: 0.17 m -> 97.4 deg, 0.175 -> 93.4, 0.18 -> 88.9, 0.185 -> 84.0; models/thorax/README.md)."""
+(the span against Theta_f: models/thorax/README.md, docs/background/thorax.md)."""
 
 
 OMEGA_E_MIN = 2 * math.pi * 0.05

@@ -55,17 +55,16 @@ MAX_CYCLES = 300
 """Beats simulated before giving up on a steady state."""
 STATEFUL_WINDOW_BEATS = 10
 """Beats phase-averaged per window in a stateful air (a vortex-lattice wake): its wake never
-repeats exactly, so the beat carries a jitter that does not decay (measured in vortex-lattice
-air: the single-beat change stays at 3-9 deg, mostly a shift of the flip by a few steps, while
-Theta_f's window means over beats 20-120 stay within 0.2 deg). There the steady state is a
+repeats exactly, so the beat carries a jitter that does not decay while the window means hold
+still (docs/background/vortex-lattice.md, "Known limits"). There the steady state is a
 statistical one, as a lab would measure it: the phase-averaged beat of the last window against
 the window before."""
 STATEFUL_TOLERANCE_DEG = 0.25
 """deg, the default tolerance in a stateful air, on the drift of the phase-averaged theta_f and
 theta_r (RMS over the beat) from one window of ``STATEFUL_WINDOW_BEATS`` beats to the next. The
 drift is held to this tolerance plus ``DRIFT_SIGMAS`` times what the beats' own jitter gives
-(``window_drift``): the maximum over the beat of the change, the first rule tried, is an extreme of
-~1,300 noisy steps (median 1.8 deg over beats 20-120) and went below 0.5 deg by chance."""
+(``window_drift``), an RMS over the beat rather than its maximum: the maximum change is an extreme
+of every noisy step of the beat, which a tolerance passes only by chance."""
 DRIFT_SIGMAS = 2.0
 """How many times the drift expected from jitter alone a steady stateful air may show."""
 THORAX_MARKER = "thorax.json"

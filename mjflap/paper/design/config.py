@@ -28,22 +28,22 @@ from mjflap.thorax.steady_state import NO_AERO
 SEARCH_FILE = "search.json"
 """The settings' file in a search's folder (``SearchRecord``)."""
 CARRY_OVER_TOLERANCE = 0.01
-"""|model F_v/D on the fitted Eq. 17-18 kinematics / the thorax's own - 1| of a verifiable design.
-The flapper adds its measurement chain's ~1 % to this, within the 2 % its check asks for."""
+"""|model F_v/D on the fitted Eq. 17-18 kinematics / the thorax's own - 1| of a verifiable design:
+half the 2 % its flapper check asks for, so that the measurement chain's own error fits in the rest
+(docs/background/design.md)."""
 VERIFY_WEIGHT = 5.0
 """Carry-over penalty of the fitness told to CMA-ES, per unit of |carry-over error| beyond the
-tolerance, in units of the baseline's |objective| (``candidate``). Measured over seeds 1-5
-(README: Designing the thorax): elitist, 5 met the target on three seeds and lost on none, 3 met it
-on three and lost 1.7 % on one, 1 lost 13.6 % on seed 1; not elitist, 10 met it on one seed."""
+tolerance, in units of the baseline's |objective| (``candidate``). Chosen from searches over
+several seeds against other weights, with and without elitism (docs/background/design.md)."""
 ELITIST = True
 """cma's ``CMA_elitist``: the best candidate told so far joins every generation, so the search
-stays near the best design it has found instead of drifting off the thin verifiable set (README:
-Designing the thorax, where seeds 1-5 are measured with and without it)."""
+stays near the best design it has found instead of drifting off the thin verifiable set
+(docs/background/design.md compares searches with and without it)."""
 SIGMA0 = 0.1
 """Initial CMA-ES step size on the scaled variables. The search starts from Fig. 4's parameters,
 a working design on the Theta_f = 90 deg boundary, so it explores locally: a tenth of each range
-(a factor of ~1.5-2 in the log-scaled stiffnesses). With 0.2 a 200-evaluation search spent its
-budget on far-off candidates (a fifth of them never settling) and did not improve."""
+(a factor of ~1.5-2 in the log-scaled stiffnesses), so that the budget goes to candidates near a
+design that settles rather than to far-off ones that may never settle."""
 DESIGN_MAX_CYCLES = 150
 """Beats a candidate may take to settle (``max_cycles``). Half the thorax command's 300: in a
 200-evaluation search no candidate that settled needed more than 87 beats, and each one that

@@ -23,10 +23,8 @@ from mjflap.thorax.steady_state import ThoraxResult
 
 FIT_DELTA_T_MAX = MEASURABLE_DELTA_T_MAX
 """Upper bound of the fitted Eq. 18 delta_T: the sharpest flip the flapper can measure
-(``lab.sensor.MEASURABLE_DELTA_T_MAX``, why there). For the best design of a seed-3 search (README:
-Designing the thorax), through a perfect lab, measured/model F_v/D was -11.9 % at delta_T = 1e5 (the
-old bound), -3.4 % at 3e4, and -0.17 to -0.9 % at 1000-3000 over phi_r = -10..10 deg; the model's
-F_v/D on the fit changed by 0.01 % between 3000 and 1e5."""
+(``lab.sensor.MEASURABLE_DELTA_T_MAX``, why there): a sharper fitted flip would be checked by a
+flapper that cannot measure it (docs/background/measurement-chain.md)."""
 
 
 @dataclass(frozen=True)
