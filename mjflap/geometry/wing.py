@@ -102,7 +102,8 @@ MAX_ASPECT_RATIO = 1000.0
 """Largest R / cbar of a planform: a thinner wing is a rod, whose lamina inertia sits on the
 triangle inequality (and whose blade elements carry no load)."""
 MAX_PLANFORM_ROWS = 1_000_000
-"""Most rows of a planform table (preparing one is linear in its rows: ~1 s per million)."""
+"""Most rows of a planform table: preparing one is linear in its rows, a few seconds at this bound
+(docs/reliability.md)."""
 MAX_PLANFORM_BYTES = 64 * MAX_PLANFORM_ROWS
 """B, the largest planform file (64 B for each row allowed), judged before it is read."""
 

@@ -112,10 +112,10 @@ class EvaluateRecord(records.Record):
 
 
 BYTES_PER_LOG_ROW = 430
-"""B, peak memory per log row of ``mjflap evaluate`` (measured peak RSS: 0.86 GB for 2 M rows)."""
+"""B, peak memory per log row of ``mjflap evaluate``, reading and analysis together, held against the
+memory bound: chosen from the peak RSS of a long log (docs/reliability.md, the bounds measured)."""
 MAX_LOG_ROWS = 10_000_000
-"""Most rows of an encoder log. Peak memory is ~430 B per row (measured: 0.86 GB for 2 M rows,
-most of it the analysis, not the reading), so ~4.3 GB at this bound."""
+"""Most rows of an encoder log: BYTES_PER_LOG_ROW x this, ~4.3 GB, at the bound."""
 MAX_LOG_BYTES = 128 * MAX_LOG_ROWS
 """B, the largest encoder log (128 B for each row allowed), judged before it is read."""
 

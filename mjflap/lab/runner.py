@@ -41,8 +41,9 @@ from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
 
 F_MIN_HZ, F_MAX_HZ = 0.05, 20.0
-"""Flapping frequencies the rig flies: the servos (natural frequencies ~420-490 rad/s) track the
-Eq. 18 flip (20 f rad/s) to spec up to ~20 Hz; below 0.05 Hz a run needs millions of steps."""
+"""Hz, flapping frequencies the rig flies: up to F_MAX_HZ the servos (natural frequencies ~420-490
+rad/s) track the Eq. 18 flip (20 f rad/s) within TRACKING_LIMIT_DEG (docs/validation.md); below
+F_MIN_HZ a run needs millions of steps."""
 RUN_MARKER = "run.json"
 """The file that marks a complete run folder (written last)."""
 TRACKING_LIMIT_DEG = {"flap": 0.5, "rot": 1.0}
@@ -51,10 +52,12 @@ TRACKING_LIMIT_DEG = {"flap": 0.5, "rot": 1.0}
 
 BYTES_PER_STEP = 160
 """B of memory per physics step of the one beat of commands a run keeps (reference motion,
-servo feed-forward, commands; measured ~130 B with tracemalloc, tests/test_reliability.py)."""
+servo feed-forward, commands), from the tracemalloc peak (docs/reliability.md); with
+BYTES_PER_MEASURED_SAMPLE's margin ``estimate_memory`` bounds the peak, within twice it
+(tests/test_reliability.py)."""
 BYTES_PER_MEASURED_SAMPLE = 800
 """B of memory per DAQ sample of the measured beats: the rig's record, the instrument's reading,
-the whole-record spectral pipeline and the model (measured peak ~590 B, with a margin)."""
+the whole-record spectral pipeline and the model: the tracemalloc peak with a margin (docs/reliability.md)."""
 
 
 def estimate_memory(samples_per_cycle: int, substeps: int, cycles: int, tare_samples: int = 0) -> float:
