@@ -41,8 +41,8 @@ MIN_SAMPLES_PER_CYCLE = 200
 PHYSICS_SUBSTEPS = 4
 """Physics steps per DAQ sample (~20 kHz physics). Semi-implicit Euler makes MuJoCo's
 velocities lag the positions by half a step, an O(dt) inconsistency the Newton-Euler
-subtraction sees as a residual (~19 torque resolutions of M_x at 5 kHz, ~5 at 20 kHz:
-benchmarks/ and tests/test_sensor.py)."""
+subtraction sees as a residual, largest in M_x; chosen so that it stays within the 15 torque
+resolutions tests/test_sensor.py allows (docs/background/measurement-chain.md)."""
 
 FLAP_JOINT, ROTATION_JOINT = "flap", "rotation"
 FLAP_ACTUATOR, ROTATION_ACTUATOR = "flap", "rotation"
