@@ -2,9 +2,9 @@
 
 The same filters as ``scipy.signal.butter(..., output="sos")``, ``sosfilt`` and
 ``sosfiltfilt(..., padtype=None)`` (tests/test_iir.py holds them to SciPy's to 1e-12), written
-here because importing ``scipy.signal`` costs every process that flies, each worker of a sweep
-included, more than a second (``benchmarks/startup.py`` prints it), while the lab needs only
-these few lines.
+here because importing ``scipy.signal`` is slow and every process that flies, each worker of a sweep
+included, would pay it (docs/developers/dependencies.md; ``benchmarks/startup.py`` prints it), while
+the lab needs only these few lines.
 
 Second-order sections: an ``(s, 6)`` array of rows ``[b0, b1, b2, 1, a1, a2]``; each section is
 the transfer function ``(b0 + b1 z^-1 + b2 z^-2) / (1 + a1 z^-1 + a2 z^-2)``, applied in order.
