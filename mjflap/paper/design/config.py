@@ -45,9 +45,9 @@ a working design on the Theta_f = 90 deg boundary, so it explores locally: a ten
 (a factor of ~1.5-2 in the log-scaled stiffnesses), so that the budget goes to candidates near a
 design that settles rather than to far-off ones that may never settle."""
 DESIGN_MAX_CYCLES = 150
-"""Beats a candidate may take to settle (``max_cycles``). Half the thorax command's 300: in a
-200-evaluation search no candidate that settled needed more than 87 beats, and each one that
-never settles costs the whole limit."""
+"""Beats a candidate may take to settle (``max_cycles``). Half the thorax command's 300: chosen
+above the beats the candidates of a default search take to settle (docs/background/design.md),
+because each one that never settles costs the whole limit."""
 BASELINE = "baseline"
 """``min_fv``'s default: the baseline's mean F_v, known once the baseline has flown."""
 BUDGET_MAX = 100000
