@@ -34,9 +34,9 @@ QUIET_CLUSTER = {
     "distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
     # A cluster started here idles between sweeps (a replay's driver-side work), on the same cores
     # as the driver: no statistical profiler (100 stack samples a second per worker), event-loop
-    # ticks, memory and system monitors at human rather than millisecond pace (idle CPU of a
-    # 2-worker LocalCluster: 9 % of a core by default, < 2 % so), and no work stealing (queuing on
-    # the scheduler already hands each one-thread worker its next point when it is free).
+    # ticks, memory and system monitors at human rather than millisecond pace (the idle CPU this
+    # saves: docs/how-to/cluster.md), and no work stealing (queuing on the scheduler already hands
+    # each one-thread worker its next point when it is free).
     "distributed.worker.profile.enabled": False,
     "distributed.admin.tick.interval": "1s",
     "distributed.admin.system-monitor.interval": "5s",
