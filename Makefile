@@ -10,7 +10,8 @@ DOCS_STAMP := $(DOCS_VENV)/.installed
 DOCS_LOCK := requirements/docs.lock
 PYTEST := $(BIN)/python -m pytest -n auto --dist loadfile
 
-.PHONY: test test-fast replay lock lock-docs docs examples figures pictures bench harmonics golden designed clean
+.PHONY: test test-fast replay lock lock-docs docs examples figures pictures bench harmonics golden designed clean \
+	uvlm-crosscheck
 
 # The test environment: exactly the lock (every package pinned with its hashes), then mjflap itself
 # as an editable install with the locked setuptools; `pip check` proves the set is consistent.
@@ -89,6 +90,20 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/step_loop.py
 	$(BIN)/python benchmarks/thorax.py
 	$(BIN)/python benchmarks/model_eval.py
+
+# PteraSoftware in an environment of its own (never a dependency of mjflap), for the UVLM cross-check.
+PTERA_VENV := benchmarks/.venv-ptera
+PTERA_STAMP := $(PTERA_VENV)/.installed
+$(PTERA_STAMP):
+	rm -rf $(PTERA_VENV)
+	$(PYTHON) -m venv $(PTERA_VENV)
+	$(PTERA_VENV)/bin/python -m pip install --quiet "pterasoftware==5.1.0"
+	touch $(PTERA_STAMP)
+
+# mjflap's attached vortex lattice against PteraSoftware's free-wake UVLM (docs/validation-uvlm.md);
+# ARGS=--diagnose adds the sensitivity studies.
+uvlm-crosscheck: $(STAMP) $(PTERA_STAMP)
+	$(BIN)/python benchmarks/uvlm_crosscheck.py $(ARGS)
 
 # Regenerates the flapper's default flap shape (models/flapper/flap_harmonics.json) from the thorax.
 harmonics: $(STAMP)
