@@ -250,11 +250,14 @@ def cosine_lattice(strips, M, N):
 
 def compare(name, pc, res, spec=MJ_DEFAULT, fly=None, lattice=None, label=""):
     tp, Lp, Dp, Op, pose_err = ptera_series(pc, res)
+    last = tp >= (BEATS - 1) * PERIOD - 1e-12
+    jitter = float(np.sqrt(np.mean(np.diff(Lp[last]) ** 2)))       # N, rms step-to-step change of Ptera's lift
     tm, Lm, Dm, Om, wall_m = fly_mjflap(dict(pc, vInf_G=res["vInf_G"]), spec, fly, lattice)
     mp, mm = beat_means(tp, Lp, Dp, Op, BEATS - 1), beat_means(tm, Lm, Dm, Om, BEATS - 1)
     mp2, mm2 = beat_means(tp, Lp, Dp, Op, BEATS - 2), beat_means(tm, Lm, Dm, Om, BEATS - 2)
     row = dict(case=name, label=label or spec, ptera=mp, mjflap=mm, ptera_beat2=mp2, mjflap_beat2=mm2,
-               ratio={k: mm[k] / mp[k] for k in mp}, pose_err_m=pose_err, wall_ptera_s=res["wall_s"],
+               ratio={k: mm[k] / mp[k] for k in mp}, pose_err_m=pose_err, ptera_lift_jitter_N=jitter,
+               wall_ptera_s=res["wall_s"],
                wall_mjflap_s=wall_m, ptera_case=pc,
                series=dict(ptera=dict(t=tp.tolist(), L=Lp.tolist(), D=Dp.tolist()),
                            mjflap=dict(t=tm[::10].tolist(), L=Lm[::10].tolist(), D=Dm[::10].tolist())))
@@ -313,6 +316,39 @@ def sanity(fresh=False):
                             CL_mjflap=(Fm[::20] @ lift_dir / qS).tolist()))
 
 
+def evaluate_check():
+    """The path used here (vl.fly_rigid) against ``mjflap.evaluate`` on case A's motion (leading-edge pitch,
+    no freestream), a KinematicTable and a planform CSV: evaluate flies 3 beats from rest at 2000 samples a
+    beat and averages beats 2-3; the same here. Returns both (L, mean |D|) N."""
+    import tempfile
+
+    import mjflap
+    from mjflap.geometry.kinematic_table import KinematicTable
+    pc = dict(ptera_case(CASES["A"]), vInf_G=[0.0, 0.0, 0.0])
+    n = 2000
+    t = np.linspace(0.0, PERIOD, n + 1)
+    w = 2.0 * math.pi / PERIOD
+    table = KinematicTable(t=t, theta_f=-math.radians(pc["sweep_deg"]) * np.sin(w * t),
+                           theta_r=math.radians(pc["pitch_deg"]) * np.cos(w * t), harmonics=None)
+    with tempfile.NamedTemporaryFile("w", suffix=".csv", delete=False) as fh:
+        fh.write(f"r,c\n0,{pc['c_root']}\n{pc['R']},{pc['c_tip']}\n")
+    try:
+        ev = mjflap.evaluate(table, model=MJ_DEFAULT, planform=fh.name, strips=40)
+    finally:
+        os.unlink(fh.name)
+    global MJ_SAMPLES_PER_BEAT
+    old, MJ_SAMPLES_PER_BEAT = MJ_SAMPLES_PER_BEAT, n
+    try:
+        tm, L, D, _, _ = fly_mjflap(pc)
+    finally:
+        MJ_SAMPLES_PER_BEAT = old
+    sel = (tm >= PERIOD - 1e-12) & (tm < BEATS * PERIOD - 1e-12)
+    here = (float(np.mean(L[sel])), float(np.mean(np.abs(D[sel]))))
+    print(f"evaluate check (case A, no freestream, beats 2-3): mjflap.evaluate L {ev.metrics.L:.6f} N, |D| "
+          f"{ev.metrics.D:.6f} N; fly_rigid L {here[0]:.6f} N, |D| {here[1]:.6f} N", flush=True)
+    return dict(evaluate=(ev.metrics.L, ev.metrics.D), fly_rigid=here)
+
+
 def diagnose(fresh=False):
     """Sensitivities on case A (AR 4, 60/45 deg, leading-edge pitch): what moves mjflap towards PteraSoftware."""
     rows = []
@@ -327,7 +363,9 @@ def diagnose(fresh=False):
                           (dict(FORMING_FRACTION=0.0), "mjflap forming row held at release (monkeypatch)")):
         rows.append(compare("A", pc, res, fly=recompiled_fly(**consts), label=label))
     # PteraSoftware's own sensitivities, against mjflap's default
-    for kw, label in ((dict(steps_per_beat=80), "Ptera dt / 2 (80 steps a beat)"),
+    for kw, label in ((dict(steps_per_beat=20), "Ptera dt x 2 (20 steps a beat)"),
+                      (dict(steps_per_beat=80), "Ptera dt / 2 (80 steps a beat)"),
+                      (dict(steps_per_beat=160), "Ptera dt / 4 (160 steps a beat)"),
                       (dict(spacing="cosine"), "Ptera cosine spacing (its default)"),
                       (dict(M=8, N=16), "Ptera 8 x 16 panels")):
         pc2 = ptera_case(CASES["A"], **kw)
@@ -348,6 +386,7 @@ def main(argv=None):
            "v_inf": V_INF, "cases": CASES}
     if not a.no_sanity:
         out["sanity"] = sanity(a.fresh)
+        out["evaluate_check"] = evaluate_check()
     print(f"{'':<3} {'mjflap spec / variant':<58} mean over beat {BEATS}: mjflap / Ptera (N)")
     out["family"] = []
     for name in a.cases.split(","):
