@@ -92,7 +92,9 @@ nav:
       - The design method: background/design.md
       - The vortex-lattice air: background/vortex-lattice.md
       - Conventions: conventions.md
-  - Validation and limits: validation.md
+  - Validation and limits:
+      - validation.md
+      - Against PteraSoftware's UVLM: validation-uvlm.md
   - Reproducing the paper:
       - Replaying the paper: paper/replay.md
       - The claims: paper/claims.md
