@@ -11,7 +11,8 @@ import time
 
 from mjflap import KinematicParams, RunConfig
 from mjflap.lab.runner import run_flapper
-from mjflap.output.recorder import record_run, run_blueprint, save
+from mjflap.output.recorder import save
+from mjflap.present.recording import record_run, run_blueprint
 
 REPEATS = 3
 

@@ -15,7 +15,7 @@ folder = work_dir("rerun_recording")
 os.makedirs(folder)
 path = os.path.join(folder, "nominal.rrd")
 result = mjflap.run(mjflap.KinematicParams(), config=mjflap.RunConfig(cycles=2 if SMALL else 10))
-result.save_recording(path)          # what `mjflap run --rerun FILE.rrd` writes; checked whole before the rename
+mjflap.record(result, path)          # what `mjflap run --rerun FILE.rrd` writes; checked whole before the rename
 print(f"{path}: {os.path.getsize(path) / 1e6:.1f} MB")
 
 # %% Read it back with rerun's own reader (what mjflap does before it gives the file its name).

@@ -24,6 +24,7 @@ _EXPORTS = {
     "compare": ("mjflap.paper.compare", "compare_models"),
     "design": ("mjflap.paper.design", "design"),
     "export_model": ("mjflap.lab.export", "export_model"),
+    "record": ("mjflap.present.recording", "record"),
     # their inputs and results
     "KinematicParams": ("mjflap.geometry.kinematics", "KinematicParams"),
     "KinematicTable": ("mjflap.geometry.kinematic_table", "KinematicTable"),

@@ -16,6 +16,7 @@ from fault_helpers import DEAD_PID, _cli, _hold_lock, _one_line, _truncating_dis
 from mjflap.cli import main
 from mjflap.errors import InputError, OutputError
 from mjflap.output import atomic
+from mjflap.present.recording import record
 from mjflap.resources import MODELS_DIR, PACKAGE_DIR
 
 
@@ -308,7 +309,7 @@ def test_every_save_path_keeps_the_output_guarantees(tmp_path, monkeypatch, thor
         assert os.listdir(place) == []                                  # nothing half-written
         _truncating_disconnect(monkeypatch, place)
         with pytest.raises(OutputError, match="not written completely"):
-            result.save_recording(str(place / "x.rrd"))
+            record(result, str(place / "x.rrd"))
         monkeypatch.undo()
         assert os.listdir(place) == []                                  # no recording, no temporary
     out = tmp_path / "locked"
@@ -333,9 +334,9 @@ def test_file_targets_are_probed_before_the_work(tmp_path, capsys, monkeypatch, 
     assert code == 2 and "too long" in _one_line(err)
     code, _, err = _cli(capsys, "export-model", tmp_path / ("e" * 250 + ".xml"))
     assert code == 2 and "too long" in _one_line(err)
-    from mjflap.paper.replay import replay
-    with pytest.raises(InputError, match="too long"):
-        replay(["thorax"], out=str(tmp_path / "res"), quick=True, workers=1, rerun=str(tmp_path / ("z" * 246 + ".rrd")))
+    code, _, err = _cli(capsys, "replay", "--quick", "--workers", "1", "--out", tmp_path / "res", "--rerun",
+                        tmp_path / ("z" * 246 + ".rrd"))
+    assert code == 2 and "too long" in _one_line(err)
     assert work == []                                       # refused before the thorax flies or the model is built
     ro = tmp_path / "ro"
     ro.mkdir()

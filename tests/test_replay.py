@@ -174,7 +174,9 @@ def test_replay_refuses_unknown_names_and_protects_finished_results(tmp_path, ca
 def quick_replay(tmp_path_factory):
     from mjflap.paper.replay import replay
     out = tmp_path_factory.mktemp("quick") / "replay"
-    summary = replay(out=str(out), quick=True, workers=1, rerun=str(out.parent / "replay.rrd"))
+    summary = replay(out=str(out), quick=True, workers=1)
+    import mjflap
+    mjflap.record(str(out), str(out.parent / "replay.rrd"))        # what `replay --rerun` writes after it
     return out, summary
 
 

@@ -16,6 +16,7 @@ from rerun.chunk import RrdReader
 
 from mjflap.cli import main
 from mjflap.errors import OutputError
+from mjflap.present.recording import record
 
 
 def _columns(path):
@@ -95,19 +96,20 @@ def test_thorax_recording(tmp_path):
 
 
 def test_strict_mode_raises_on_malformed_logging(tmp_path):
-    from mjflap.output.recorder import _scalars, abort_recording, open_recording
+    from mjflap.output.recorder import abort_recording, open_recording, scalars
     rec = open_recording(str(tmp_path / "x.rrd"))
     assert rr.strict_mode()
     with pytest.raises(ValueError):
         rec.log("bad", rr.Points3D([[0, 0]]), strict=True)           # 2-D points for a 3-D archetype
     with pytest.raises(ValueError, match="values for"):
-        _scalars(rec, "p", "sim_time", np.arange(3.0), np.arange(4.0))
+        scalars(rec, "p", "sim_time", np.arange(3.0), np.arange(4.0))
     abort_recording(rec)
     assert list(tmp_path.iterdir()) == []
 
 
 def test_a_failed_recording_leaves_nothing_behind(tmp_path):
-    from mjflap.output.recorder import run_blueprint, save
+    from mjflap.output.recorder import save
+    from mjflap.present.recording import run_blueprint
 
     def broken(rec):
         raise RuntimeError("simulated failure while recording")
@@ -134,7 +136,8 @@ def test_bad_rerun_paths_and_view_without_display(tmp_path, capsys, monkeypatch)
     assert "does not exist" in capsys.readouterr().err
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    from mjflap.output.recorder import run_blueprint, save
+    from mjflap.output.recorder import save
+    from mjflap.present.recording import run_blueprint
     f = tmp_path / "r.rrd"
     save(str(f), lambda rec: rec.log("x", rr.Points3D([[0, 0, 0]]), static=True), run_blueprint())
     assert main(["view", str(f)]) == 1
@@ -264,7 +267,7 @@ def test_rerun_on_a_full_disk_fails_and_keeps_the_out_files(tmp_path, capsys, mo
 def test_thorax_recording_on_a_full_disk_leaves_nothing(tmp_path, monkeypatch, thorax_default):
     _truncating_disconnect(monkeypatch, tmp_path)
     with pytest.raises(OutputError, match="not written completely"):
-        thorax_default.save_recording(str(tmp_path / "t.rrd"))     # what `thorax --rerun` calls
+        record(thorax_default, str(tmp_path / "t.rrd"))     # what `thorax --rerun` calls
     assert os.listdir(tmp_path) == []
 
 
@@ -333,7 +336,8 @@ def test_view_starts_a_viewer_bound_to_localhost(tmp_path, capsys, monkeypatch):
 
 
 def test_a_killed_recordings_temporary_is_removed(tmp_path, thorax_default):
-    from mjflap.output.recorder import record_thorax, save, thorax_blueprint
+    from mjflap.output.recorder import save
+    from mjflap.present.recording import record_thorax, thorax_blueprint
     stale = tmp_path / f".t.rrd.{DEAD_PID}.k1ll3d_x.tmp"
     stale.write_bytes(b"partial")
     save(str(tmp_path / "t.rrd"), lambda rec: record_thorax(thorax_default, rec), thorax_blueprint())

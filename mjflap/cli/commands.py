@@ -50,7 +50,8 @@ def run(a):
     if a.out is not None:
         result.save(a.out)
     if a.rerun is not None:       # after --out: a recording failure never costs the run's files
-        result.save_recording(a.rerun)
+        from mjflap.present.recording import record
+        record(result, a.rerun)
     if a.json:
         print(doc, end="")
     else:
@@ -122,7 +123,8 @@ def thorax(a):
         if not a.json:
             print(f"mjflap thorax: wrote the steady beat's kinematics to {table_path}", file=sys.stderr)
     if a.rerun is not None:
-        result.save_recording(a.rerun)
+        from mjflap.present.recording import record
+        record(result, a.rerun)
     if a.json:
         print(doc, end="")
     else:
@@ -144,7 +146,8 @@ def design(a):
     result = design(config, out=a.out, resume=a.resume, workers=a.workers, engine=engine, notice=notice,
                     lab_config=args.lab_config(a), progress=stderr_progress())
     if a.rerun is not None:       # after --out: a recording failure never costs the search's files
-        result.save_recording(a.rerun)
+        from mjflap.present.recording import record
+        record(result, a.rerun)
     if a.json:
         print(records.dumps(result.record()), end="")
     else:
@@ -179,8 +182,11 @@ def _replay(a, names):
     args.check_rerun(a.rerun, a.out)
     engine = args.engine_from(a)
     summary = replay(names, out=a.out, physics=a.physics, model=a.model, workers=a.workers, resume=a.resume,
-                     quick=a.quick, progress=sweep_progress(), rerun=a.rerun, lab_config=args.lab_config(a),
+                     quick=a.quick, progress=sweep_progress(), lab_config=args.lab_config(a),
                      engine=engine, notice=notice, against=a.against)
+    if a.rerun is not None:
+        from mjflap.present.recording import record
+        record(a.out, a.rerun)
     if a.json:                    # exactly summary.json (replay() adds its wall time to what it returns)
         print(json.dumps({k: v for k, v in summary.items() if k != "wall_s"}, indent=2, allow_nan=False))
     else:

@@ -390,17 +390,6 @@ class RunResult(SavedAsFolder):
         }
 
 
-    def save_recording(self, path: str) -> None:
-        """Write the rerun recording of ``mjflap run --rerun PATH`` (a .rrd file, complete or absent).
-
-        Raises:
-            InputError: ``path`` is not a .rrd file that can be created.
-            OutputError: the recording did not read back whole (a full disk); none was kept.
-        """
-        from mjflap.output.recorder import record_run, run_blueprint, save
-        save(path, lambda rec: record_run(self, rec), run_blueprint())
-
-
 def _beat_signals(wrench, series):
     return {"F_x": wrench.force[:, 0], "F_z": wrench.force[:, 2], "M_y": wrench.moment[:, 1],
             "M_z": wrench.moment[:, 2], "L": series.L, "D": series.D}

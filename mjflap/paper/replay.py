@@ -298,25 +298,24 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
 
 def replay(names: Sequence[str] | None = None, *, out: str = "results", physics: str = "paper",
            model: str = "paper", workers: int | None = None, resume: bool = False, quick: bool = False,
-           progress: Callable[[int, int, str], None] | None = None, rerun: str | None = None,
+           progress: Callable[[int, int, str], None] | None = None,
            lab_config: dict | None = None, engine: str | EngineConfig | None = None,
            notice: Callable[[str], None] | None = None, against: str | None = None) -> dict:
     """Everything (or ``names``) end to end into the folder ``out``: exactly the files of
     ``mjflap replay --out OUT`` (the CLI calls this). ``against``: the folder of another finished
     replay (e.g. the paper air's); report.md and summary.json then mark, claim by claim, where the
-    verdicts differ (read before any work). ``rerun``: also save a rerun recording of
-    every experiment's sweep there. ``lab_config``: the lab of every flight (RunConfig keywords;
+    verdicts differ (read before any work). ``lab_config``: the lab of every flight (RunConfig keywords;
     default the lab file with its tare). ``engine``: where the flights run ("local", "dask" or an
     EngineConfig; results do not depend on it); ``notice(text)``: its one-line messages.
+
+    A rerun recording of the finished replay's sweeps: ``mjflap.record(out, PATH.rrd)``.
 
     Returns:
         summary.json's content, with ``wall_s`` (s) added.
 
     Raises:
-        InputError: as ``run_experiments`` (every refusal checked before any work or write), or a bad
-            ``rerun`` path.
-        OutputError: another mjflap process holds ``out``'s lock, a write failed (a full disk), or the
-            recording did not read back whole.
+        InputError: as ``run_experiments`` (every refusal checked before any work or write).
+        OutputError: another mjflap process holds ``out``'s lock, or a write failed (a full disk).
         SimulationError: a flight diverged.
     """
     for flag, value in (("quick", quick), ("resume", resume)):
@@ -324,11 +323,6 @@ def replay(names: Sequence[str] | None = None, *, out: str = "results", physics:
     names = list(names) if names else experiment_names()
     start = time.perf_counter()
     other = None if against is None else read_against(against)
-    if rerun is not None:
-        from mjflap.output.atomic import check_not_in_other_output
-        from mjflap.output.recorder import check_rrd_path
-        # probed with its temporary name before any work; in no other command's output folder
-        check_not_in_other_output(check_rrd_path(rerun), "rerun", out)
     with replay_lock(names, out, physics=physics, model=model, workers=workers, resume=resume, quick=quick,
                      lab_config=lab_config, engine=engine):
         run = run_experiments(names, out, physics=physics, model=model, workers=workers, resume=resume,
@@ -336,10 +330,6 @@ def replay(names: Sequence[str] | None = None, *, out: str = "results", physics:
                               notice=notice)
         summary = write_outputs(run, os.path.abspath(out), physics=physics, model=model, quick=quick,
                                 lab_config=lab_config, against=other)
-    if rerun is not None:
-        from mjflap.output.recorder import record_replay, replay_blueprint, save
-        names = [n for n in run["results"] if run["results"][n].get("points") or n == "thorax"]
-        save(rerun, lambda rec: record_replay(run["results"], rec), replay_blueprint(names))
     summary["wall_s"] = time.perf_counter() - start
     return summary
 

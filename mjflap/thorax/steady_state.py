@@ -262,17 +262,6 @@ class ThoraxResult(SavedAsFolder):
                 "steady.csv": csv_text(header, columns)}
 
 
-    def save_recording(self, path: str) -> None:
-        """Write the rerun recording of ``mjflap thorax --rerun PATH``.
-
-        Raises:
-            InputError: ``path`` is not a .rrd file that can be created.
-            OutputError: the recording did not read back whole (a full disk); none was kept.
-        """
-        from mjflap.output.recorder import record_thorax, save, thorax_blueprint
-        save(path, lambda rec: record_thorax(self, rec), thorax_blueprint())
-
-
 def _motion(rec: ThoraxRecording, beta: float = 0.0) -> WingMotion:
     """The recorded beat as a WingMotion; ``beta`` (rad) is the stroke plane's tilt, which F_v and
     F_h depend on."""

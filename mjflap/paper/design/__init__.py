@@ -43,7 +43,7 @@ from mjflap.paper.design.config import (
     SearchRecord,
     baseline_label,
 )
-from mjflap.paper.design.drawing import GENERATION, design_blueprint, design_figure, record_design, stderr_progress
+from mjflap.paper.design.drawing import design_figure, stderr_progress
 from mjflap.paper.design.flapper import FIT_DELTA_T_MAX, FlapperCheck, ForceRatio, fitted_kinematics, flapper_check
 from mjflap.paper.design.result import (
     EVALUATIONS,
@@ -74,5 +74,5 @@ __all__ = [
     "FlapperCheck", "ForceRatio", "EvaluationRecord", "CandidateRotation", "SearchRecord", "SearchBound",
     "METRIC_UNITS", "MARKER", "SEARCH_FILE", "EVALUATIONS", "baseline_label",
     # drawing
-    "stderr_progress", "design_figure", "record_design", "design_blueprint", "GENERATION",
+    "stderr_progress", "design_figure",
 ]

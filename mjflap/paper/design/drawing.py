@@ -10,13 +10,12 @@ from __future__ import annotations
 import sys
 import time
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from mjflap.paper.design.candidate import eligible_as_best, id_parts
+from mjflap.paper.design.candidate import eligible_as_best
 from mjflap.paper.design.config import baseline_label
-from mjflap.paper.design.space import encode
 
 if TYPE_CHECKING:            # the result is drawn, never built, here: result.py's save() calls in
     from mjflap.paper.design.result import DesignResult
@@ -117,56 +116,3 @@ def design_figure(result: DesignResult) -> bytes:
 
 
 # ----------------------------------------------------------------------------- rerun recording
-GENERATION = "generation"
-"""The rerun timeline of a design search (sequence: one step per generation)."""
-
-
-def record_design(result: DesignResult, rec: Any) -> None:
-    """The search on the ``generation`` timeline: design/objective/{best_so_far, generation_best}
-    (the objective of the best candidate chosen as design.json's ``best`` is: verifiable when the
-    carry-over rule is on), design/feasible (feasible candidates per generation), design/params/NAME
-    (the best-so-far design's searched parameters, scaled to [0, 1] within their bounds) and
-    design/candidates/K/objective (each candidate's objective, feasible ones only)."""
-    import rerun as rr
-
-    def send(path, index, values):
-        rec.send_columns(path, indexes=[rr.TimeColumn(GENERATION, sequence=np.asarray(index, dtype=np.int64))],
-                         columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)), strict=True)
-
-    by_gen = {}
-    for e in result.evaluations:
-        by_gen.setdefault(id_parts(e["id"])[0], []).append(e)
-    gens = sorted(by_gen)
-    names = result.config["searched"]
-    best, rows = None, []
-    carry = result.config.get("carry_over")
-    for g in gens:
-        feas = [e for e in by_gen[g] if e["feasible"]]
-        pick = [e for e in feas if eligible_as_best(e, carry)]   # chosen as design.json's best is
-        gbest = min(pick, key=lambda e: e["objective"]) if pick else None
-        if gbest is not None and (best is None or gbest["objective"] < best["objective"]):
-            best = gbest
-        rows.append((g, len(feas), gbest, best))
-    send("design/feasible", gens, [r[1] for r in rows])
-    have = [r for r in rows if r[3] is not None]
-    if have:
-        send("design/objective/best_so_far", [r[0] for r in have], [r[3]["objective"] for r in have])
-        for name in names:
-            send(f"design/params/{name}", [r[0] for r in have],
-                 [encode(name, r[3]["params"][name]) for r in have])
-    gb = [r for r in rows if r[2] is not None]
-    if gb:
-        send("design/objective/generation_best", [r[0] for r in gb], [r[2]["objective"] for r in gb])
-    for k in range(result.config["popsize"]):
-        pts = [(g, e["objective"]) for g in gens for e in by_gen[g] if id_parts(e["id"])[1] == k and e["feasible"]]
-        if pts:
-            send(f"design/candidates/{k}/objective", [p[0] for p in pts], [p[1] for p in pts])
-
-
-def design_blueprint() -> Any:
-    """The rerun blueprint of ``record_design``'s recording: objective, scaled parameters, feasible counts."""
-    import rerun.blueprint as rrb
-    return rrb.Blueprint(rrb.Vertical(rrb.TimeSeriesView(origin="/design/objective", name="objective"),
-                                      rrb.TimeSeriesView(origin="/design/params",
-                                                         name="best design, scaled parameters"),
-                                      rrb.TimeSeriesView(origin="/design/feasible", name="feasible candidates")))

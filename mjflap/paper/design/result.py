@@ -260,18 +260,6 @@ class DesignResult:
             "design.png": design_figure(self),
             MARKER: records.dumps(self.record())})
 
-    def save_recording(self, path: str) -> None:
-        """Write the rerun recording of ``mjflap design --rerun PATH``: the search on the
-        ``generation`` timeline (``record_design``; a .rrd file, complete or absent).
-
-        Raises:
-            InputError: ``path`` is not a .rrd file that can be created.
-        """
-        from mjflap.output.recorder import save
-        from mjflap.paper.design.drawing import design_blueprint, record_design
-        save(path, lambda rec: record_design(self, rec), design_blueprint())
-
-
 def steady_curves(r: ThoraxResult) -> dict:
     """{t_over_T, theta_f_deg, theta_r_deg} of a steady beat, at most ~400 samples of each."""
     th = r.steady.theta
