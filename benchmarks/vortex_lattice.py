@@ -10,13 +10,10 @@ convection, far-wake velocity) with the near rows. Prints, last lines:
     vortex-lattice/paper flight wall ratio: X
 
 --convergence flies the nominal case (10 beats) at the defaults and with M doubled, N doubled and
-the wake step halved, and prints the change of mean C_L, C_D and L/D (the issue's < 3 %).
+the wake step halved, and prints the change of mean C_L, C_D and L/D (the aim: within 3 %).
 --thorax times `simulate_thorax(physics="vortex-lattice")` to steady state.
---sheet flies the kernel alone along the recorded motion of the nominal 10-beat flight (paper air), with
-the default air and with the experimental leading-edge sheet (`edge=sheet`), and prints the cost per wake
-step and where the sheet's flight stopped (the README's "free leading-edge sheet").
 
-Run: python benchmarks/vortex_lattice.py [--convergence] [--thorax] [--sheet]
+Run: python benchmarks/vortex_lattice.py [--convergence] [--thorax]
 """
 import os
 import sys
@@ -27,7 +24,6 @@ import numpy as np
 from mjflap import KinematicParams, RunConfig
 from mjflap.aero import get_model
 from mjflap.aero import uvlm_core as core
-from mjflap.errors import SimulationError
 from mjflap.lab.runner import run_flapper
 
 
@@ -115,32 +111,10 @@ def thorax():
           f"wall {time.perf_counter() - t0:.1f} s")
 
 
-def sheet():
-    tr = run_flapper(KinematicParams(), config=RunConfig(physics="paper", cycles=10)).trace
-    for spec in ("vortex-lattice", "vortex-lattice:edge=sheet"):
-        m = get_model(spec)
-        _fly_kernel(m, tr, 50)                     # compile
-        t0 = time.perf_counter()
-        try:
-            _fly_kernel(m, tr)
-            stopped = None
-        except SimulationError as e:
-            stopped = e
-        wall = time.perf_counter() - t0
-        w = m.wake()
-        if stopped is None:
-            cost = f" ({1e3 * (wall - _wall_without_wake_steps(m, tr)) / max(w['sheds'], 1):.1f} ms per wake step)"
-        else:
-            cost = f"; stopped: {stopped}"
-        print(f"{spec}: {w['steps']} of {tr.t.size} samples flown, {w['sheds']} wake steps, {wall:.2f} s{cost}")
-
-
 if __name__ == "__main__":
     if "--convergence" in sys.argv:
         convergence()
     elif "--thorax" in sys.argv:
         thorax()
-    elif "--sheet" in sys.argv:
-        sheet()
     else:
         speed()

@@ -227,48 +227,6 @@ def test_kelvin_the_wake_holds_the_bound_circulation_history():
     np.testing.assert_allclose(shed, w["gamma"][M - 1], rtol=0, atol=1e-14)
 
 
-def test_kelvin_with_the_leading_edge_sheet():
-    """The experimental leading-edge sheet (``vortex-lattice:edge=sheet``, experimental): at every step
-    the sheet's near ring cancels the lattice's leading segment (Kutta at the leading edge: -Gamma_0j,
-    so the sharp edge carries no suction) and the trailing-edge ring carries Gamma_{M-1,j}; each older
-    ring holds its edge's value at the step before its wake step. So the spanwise vorticity that left
-    through both edges plus the plate's own is zero. Flown on the revolving wing at 45 deg for 1 chord,
-    wake step 0.1 mean chords (the sheet blows up at the default 0.5: README)."""
-    st = load_planform().strips(40)
-    m = VortexLatticeModel(separation="sheet", wake_step=0.1)
-    buf = m.kernel_data(st)
-    m.reset()
-    omega, thr = 20.0, math.radians(45.0)
-    t = np.arange(120) * 3e-4
-    out, state = np.zeros(6), np.zeros(7)
-    M = m.M
-    hist_le, hist_te = [], []
-    for k in range(t.size):
-        sheds = buf[core.I_NSHED]
-        before = wake_state(buf)["gamma"]
-        state[:] = thr, -omega, 0.0, 0.0, 0.0, -omega * t[k], t[k]
-        core.vortex_lattice_kernel(state, st.r, st.c, st.dr, 1.2, buf, out)
-        if buf[core.I_NSHED] > sheds:
-            hist_le.append(-before[0])
-            hist_te.append(before[M - 1])
-    assert m.failure() is None
-    w = wake_state(buf)
-    K = w["le_gamma"].shape[0]
-    assert K == len(hist_le) > 10
-    np.testing.assert_array_equal(w["le_gamma"][0], -w["gamma"][0])
-    np.testing.assert_array_equal(w["te_gamma"][0], w["gamma"][M - 1])
-    np.testing.assert_allclose(w["le_gamma"][1:], np.array(hist_le[::-1][:K - 1]), rtol=0, atol=1e-15)
-    np.testing.assert_allclose(w["te_gamma"][1:], np.array(hist_te[::-1][:K - 1]), rtol=0, atol=1e-15)
-    # free spanwise segments (rows 1..K) of each sheet, and the plate's inner segments (its edge
-    # segments are cancelled by the sheets' near rings)
-    def free(g):
-        return np.sum(g[:-1] - g[1:], axis=0) + g[-1]
-    plate = np.sum(w["gamma"][:-1] - w["gamma"][1:], axis=0)
-    scale = np.abs(w["gamma"]).max()
-    assert scale > 0.05
-    np.testing.assert_allclose(free(w["le_gamma"]) + free(w["te_gamma"]) + plate, 0.0, rtol=0, atol=1e-13 * scale)
-
-
 def test_stateful_model_is_deterministic_and_reset_per_flight():
     st = load_planform().strips(40)
     m = get_model("vortex-lattice")
@@ -450,7 +408,8 @@ def test_bad_lattice_and_revolve_input_exit_2(capsys, tmp_path):
                  ["run", "--physics", "vortex-lattice:colour=red"],
                  ["revolve", "--physics", "vortex-lattice:edge=sharp"],
                  ["revolve", "--physics", "vortex-lattice-attached:edge=polhamus"],
-                 ["revolve", "--physics", "vortex-lattice:edge=sheet,edge=polhamus"],
+                 ["revolve", "--physics", "vortex-lattice:edge=sheet"],
+                 ["revolve", "--physics", "vortex-lattice:edge=no-suction,edge=polhamus"],
                  ["revolve", "--physics", "vortex-lattice:M=4,M=8"],
                  ["revolve", "--physics", "vortex-lattice:friction=turbulent"], ["revolve", "--re", "0"],
                  ["revolve", "--re", "-5"], ["revolve", "--re", "inf"]):

@@ -243,31 +243,25 @@ def _move_off_plate(P, v, dtw, Rm, X0, verts, N, hmin):
 @numba.njit(cache=True)
 def _wake_step(buf, Rm, X0, V0, om, dtw):
     M, N, Kmax, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_KMAX]), int(buf[I_S])
-    use_le = buf[I_LE] > 0.5 and buf[I_LE] < 1.5
     K = int(buf[I_K])
     core2 = buf[I_CORE2]
     col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
     MN = M * N
     np1 = N + 1
     if K > 0 and dtw > 0.0:
-        n = K * np1
-        npts = 2 * n if use_le else n
+        npts = K * np1
         pts = work[:npts]
         vel = work[npts:2 * npts]
         for k in range(K):
             for j in range(np1):
                 for i in range(3):
                     pts[k * np1 + j, i] = te[k + 1, j, i]
-                    if use_le:
-                        pts[n + k * np1 + j, i] = le[k + 1, j, i]
         vel[:, :] = 0.0
         # bound lattice in inertial coordinates (its vertices go to the tail of work)
         bv = work[2 * npts:2 * npts + (M + 1) * np1].reshape(((M + 1) * np1, 3))
         _to_inertial(Rm, X0, verts.reshape(((M + 1) * np1, 3)), bv, (M + 1) * np1)
         grid_induce(bv.reshape((M + 1, np1, 3)), G[0].reshape((M, N)), N, 0, M, pts, npts, core2, vel)
         grid_induce(te, teG, N, 0, K, pts, npts, core2, vel)
-        if use_le:
-            grid_induce(le, leG, N, 0, K, pts, npts, core2, vel)
         bound = buf[I_VFAC] * max(buf[I_VMAX], 1e-3)
         for k in range(npts):
             v2 = vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1] + vel[k, 2] * vel[k, 2]
@@ -284,25 +278,19 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
             dt_k = (1.0 - FORMING_FRACTION) * dtw if k == 0 else dtw
             for j in range(np1):
                 _move_off_plate(te[k + 1, j], vel[k * np1 + j], dt_k, Rm, X0, verts, N, hmin)
-                if use_le:
-                    _move_off_plate(le[k + 1, j], vel[n + k * np1 + j], dt_k, Rm, X0, verts, N, hmin)
     newK = min(K + 1, Kmax)
     for p in range(newK, 1, -1):
         for j in range(np1):
             for i in range(3):
                 te[p, j, i] = te[p - 1, j, i]
-                le[p, j, i] = le[p - 1, j, i]
     for k in range(newK - 1, 0, -1):
         for j in range(N):
             teG[k, j] = teG[k - 1, j]
-            leG[k, j] = leG[k - 1, j]
     for j in range(np1):
         for i in range(3):
             te[1, j, i] = te[0, j, i]
-            le[1, j, i] = le[0, j, i]
     for j in range(N):
         teG[0, j] = G[0, (M - 1) * N + j]
-        leG[0, j] = -G[0, j] if use_le else 0.0
     buf[I_K] = newK
     buf[I_NSHED] += 1
     # far wake (rows 1..K-1) at the lattice points, held until the next wake step
@@ -312,8 +300,6 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
         pts = work[:MN + S]
         _lattice_points_inertial(buf, Rm, X0, pts)
         grid_induce(te, teG, N, nn, newK, pts, MN + S, core2, far, True)
-        if use_le:
-            grid_induce(le, leG, N, nn, newK, pts, MN + S, core2, far, True)
         # the same far wake at the lattice points one interval ahead (the wing's current
         # velocity), so the step can interpolate instead of holding
         f1 = far_next(buf)
@@ -330,8 +316,6 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
             for a in range(3):
                 pts[k, a] += (Rm[a, 0] * vx + Rm[a, 1] * vy + Rm[a, 2] * vz) * dtw
         grid_induce(te, teG, N, nn, newK, pts, MN + S, core2, f1, True)
-        if use_le:
-            grid_induce(le, leG, N, nn, newK, pts, MN + S, core2, f1, True)
     else:
         far_next(buf)[:, :] = 0.0
     buf[I_DTW] = dtw
@@ -388,7 +372,6 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
             out[i] = math.nan
         return
     M, N, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_S])
-    use_le = buf[I_LE] > 0.5 and buf[I_LE] < 1.5
     polhamus = buf[I_LE] > 1.5 and buf[I_LE] < 2.5
     no_suction = buf[I_LE] > 2.5
     MN = M * N
@@ -405,10 +388,6 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
             if forming:
                 te[1, j, a] += FORMING_FRACTION * (e - te[0, j, a])
             te[0, j, a] = e
-            e = X0[a] + Rm[a, 0] * verts[0, j, 0] + Rm[a, 1] * verts[0, j, 1] + Rm[a, 2] * verts[0, j, 2]
-            if forming and use_le:
-                le[1, j, a] += FORMING_FRACTION * (e - le[0, j, a])
-            le[0, j, a] = e
     corners = np.empty((4, 3))
     _corners(buf, Rm, X0, corners)
     # fastest lattice-corner speed so far: the scale of the blow-up bound
@@ -461,23 +440,19 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     # ring 0 of each shedding edge (edge to its last shed row) carries the edge ring's current
     # circulation (Kutta at every step): its unit influence joins the solve. Columns [0, N): the
     # trailing edge; [N, 2N): the leading edge (with the sheet).
-    NE = 2 * N if use_le else N
-    u0 = np.zeros((MN + S, 3, NE))
+    u0 = np.zeros((MN + S, 3, N))
     if K > 0:
         nn = min(int(buf[I_NEAR]), K)
         _lattice_points_inertial(buf, Rm, X0, pts)
         _near_known(te, teG, N, nn, K, pts, MN + S, core2, vw)
         _ring0_unit(te, N, pts, MN + S, core2, u0, 0)
-        if use_le:
-            _near_known(le, leG, N, nn, K, pts, MN + S, core2, vw)
-            _ring0_unit(le, N, pts, MN + S, core2, u0, N)
     for k in range(MN + S):
         x = Rm[0, 0] * vw[k, 0] + Rm[1, 0] * vw[k, 1] + Rm[2, 0] * vw[k, 2]
         y = Rm[0, 1] * vw[k, 0] + Rm[1, 1] * vw[k, 1] + Rm[2, 1] * vw[k, 2]
         z = Rm[0, 2] * vw[k, 0] + Rm[1, 2] * vw[k, 1] + Rm[2, 2] * vw[k, 2]
         vw[k, 0], vw[k, 1], vw[k, 2] = x, y, z
         if K > 0:
-            for j in range(NE):
+            for j in range(N):
                 x = Rm[0, 0] * u0[k, 0, j] + Rm[1, 0] * u0[k, 1, j] + Rm[2, 0] * u0[k, 2, j]
                 y = Rm[0, 1] * u0[k, 0, j] + Rm[1, 1] * u0[k, 1, j] + Rm[2, 1] * u0[k, 2, j]
                 z = Rm[0, 2] * u0[k, 0, j] + Rm[1, 2] * u0[k, 1, j] + Rm[2, 2] * u0[k, 2, j]
@@ -499,51 +474,47 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         # strengths: +g of the trailing-edge rings, -g of the leading-edge rings (the sheet's
         # ring 0 cancels the lattice's leading segment, strength -G_0j); Woodbury on A^-1
         te0 = (M - 1) * N
-        Z = np.zeros((MN, NE))
+        Z = np.zeros((MN, N))
         for k in range(MN):
-            for j in range(NE):
+            for j in range(N):
                 acc = 0.0
                 for m in range(MN):
                     acc += ainv[k, m] * u0[m, 0, j]
                 Z[k, j] = acc
-        Sm = np.eye(NE)
-        yb = np.empty(NE)
-        held = np.empty(NE)
-        for i in range(NE):
-            r_ = te0 + i if i < N else i - N
-            sg = 1.0 if i < N else -1.0
-            yb[i] = sg * g[r_]
-            held[i] = teG[0, i] if i < N else leG[0, i - N]
-            for j in range(NE):
-                Sm[i, j] += sg * Z[r_, j]
+        Sm = np.eye(N)
+        yb = np.empty(N)
+        held = np.empty(N)
+        for i in range(N):
+            yb[i] = g[te0 + i]
+            held[i] = teG[0, i]
+            for j in range(N):
+                Sm[i, j] += Z[te0 + i, j]
         y = np.linalg.solve(Sm, yb)
         # A ring folded back over the plate (the edge reversing over its last shed row) can make
         # the update near-singular: then this step keeps the rings' strengths (the explicit scheme).
         big = 0.0
-        for j in range(NE):
+        for j in range(N):
             big = max(big, abs(yb[j]), abs(held[j]))
         folded = False
-        for j in range(NE):
+        for j in range(N):
             if not abs(y[j]) <= FOLD_GAIN * big + 1e-300:
                 folded = True
         if folded:
             # Z = A^-1 U: the rings' known strengths move to the right-hand side
             for k in range(MN):
-                for j in range(NE):
+                for j in range(N):
                     g[k] -= Z[k, j] * held[j]
         else:
             for k in range(MN):
                 acc = 0.0
-                for j in range(NE):
+                for j in range(N):
                     acc += Z[k, j] * y[j]
                 g[k] -= acc
             for j in range(N):
                 teG[0, j] = g[te0 + j]
-                if use_le:
-                    leG[0, j] = -g[j]
         for k in range(MN + S):
-            for j in range(NE):
-                gj = teG[0, j] if j < N else leG[0, j - N]
+            for j in range(N):
+                gj = teG[0, j]
                 vw[k, 0] += u0[k, 0, j] * gj
                 vw[k, 1] += u0[k, 1, j] * gj
                 vw[k, 2] += u0[k, 2, j] * gj
@@ -555,8 +526,6 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
             s += scoef[s_, m] * g[m]
         if s_ >= M * N and s_ < M * N + N and K > 0:
             s -= teG[0, s_ - M * N]
-        if use_le and s_ < N and K > 0:
-            s -= leG[0, s_]
         px, py, pz = smid[s_, 0], smid[s_, 1], smid[s_, 2]
         ux = -(V0[0] + om[1] * pz - om[2] * py) + vw[MN + s_, 0]
         uy = -(V0[1] + om[2] * px - om[0] * pz) + vw[MN + s_, 1]

@@ -17,15 +17,7 @@ and wraps it as an ``AeroModel``. The leading edge (``vortex-lattice:edge=...``)
   for flapping and revolving wings, Nabawy & Crowther, J. R. Soc. Interface 11, 2014): the suction
   that Kutta-Joukowski puts on the leading-edge segment acts normal to the plate instead. Its C_L
   on the revolving wing was 25-72 % above Dickinson's with the fourth pass's wake (+64 % at 45 deg
-  now);
-- ``edge=sheet`` (experimental): a second free sheet shed from the leading edge (Roccia,
-  Preidikman, Massa & Mook, AIAA J. 51, 2013), with the Kutta condition at the leading edge at
-  every step exactly as at the trailing edge: the sheet's near ring (edge to its last shed row,
-  released at the edge and following it at half its motion) takes -Gamma_0j in the same Woodbury
-  solve (rank 2N), so the lattice's leading segment carries nothing. Kelvin holds (tested). It is
-  not usable: on the revolving wing its coefficients saw-tooth at the wake clock (standard deviation
-  of C_L 0.6-9.6 over the last half chord at wake steps 0.1-0.5) and do not converge; with the earlier
-  core 0.05 it blew up within 3 chords at the flapping wake step (README).
+  now).
 
 Choices:
 - M = 4 chordwise x N = 8 spanwise panels, uniform, quarter-panel rule, the last ring's rear on the
@@ -33,7 +25,7 @@ Choices:
 - vortex cores: Scully (Vatistas n = 1) regularisation, denominator |r1 x r2|^2 + r_c^2 |r0|^2 (a core
   of radius r_c whatever the segment's length: both terms scale with |r0|^2), core radius
   r_c = ``core`` = 0.2 mean chords on every wake segment; the lattice's own influence and the
-  sheet's edge row (which cancels the lattice's edge) are unregularised (1e-6 segment lengths).
+  wake's edge row (on the lattice's trailing edge) are unregularised (1e-6 segment lengths).
   The radius is set by the wake's filament spacing h (``wake_step`` = 0.5 mean chords between rows,
   about the same spanwise at N = 8), not by the physical core: a vortex sheet cut into filaments is
   unstable at the grid scale (Kelvin-Helmholtz, growth ~ k), and the regularisation damps a
@@ -112,9 +104,8 @@ def check_params(M, N, core, wake_step, wake_chords, blowup_factor):
                          f"the allowed range [1, 5000]")
 
 
-SEPARATION = {"none": 0.0, "sheet": 1.0, "polhamus": 2.0, "no-suction": 3.0}
-"""Leading-edge treatment: attached flow, a free leading-edge sheet (experimental), Polhamus' analogy,
-no suction and none given back (experimental)."""
+SEPARATION = {"none": 0.0, "polhamus": 2.0, "no-suction": 3.0}
+"""Leading-edge treatment: attached flow, Polhamus' analogy (experimental), no suction and none given back."""
 
 
 FRICTION = ("laminar", "none")
@@ -138,8 +129,8 @@ OPTIONS = (
 )
 """The options of both vortex-lattice specs (``vortex-lattice:M=8,N=16``)."""
 
-EDGE_OPTION = ModelOption("edge", str, "no-suction", choices=("no-suction", "polhamus", "sheet"),
-                          doc="the separated leading edge of vortex-lattice (polhamus and sheet: experimental)")
+EDGE_OPTION = ModelOption("edge", str, "no-suction", choices=("no-suction", "polhamus"),
+                          doc="the separated leading edge of vortex-lattice (polhamus: experimental)")
 """``vortex-lattice``'s own option: how its leading edge separates."""
 
 
@@ -214,15 +205,13 @@ def buffer_status(buf) -> str | None:
 
 
 def wake_state(buf) -> dict:
-    """Copies of the wake: ``te``/``le`` (K+1, N+1, 3) m inertial sheet points (row 0 on the edge),
-    ``te_gamma``/``le_gamma`` (K, N) m^2/s ring strengths, ``gamma`` (M, N) bound ring strengths."""
+    """Copies of the wake: ``te`` (K+1, N+1, 3) m inertial points of the trailing-edge wake (row 0 on
+    the edge), ``te_gamma`` (K, N) m^2/s its ring strengths, ``gamma`` (M, N) bound ring strengths,
+    ``sheds`` wake steps and ``steps`` physics steps since the reset."""
     col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = core.views(buf)
     K, M, N = int(buf[core.I_K]), int(buf[core.I_M]), int(buf[core.I_N])
-    out = {"te": te[:K + 1].copy(), "te_gamma": teG[:K].copy(), "gamma": G[0].reshape(M, N).copy(),
-           "sheds": int(buf[core.I_NSHED]), "steps": int(buf[core.I_NSTEP])}
-    if buf[core.I_LE] == SEPARATION["sheet"]:
-        out["le"], out["le_gamma"] = le[:K + 1].copy(), leG[:K].copy()
-    return out
+    return {"te": te[:K + 1].copy(), "te_gamma": teG[:K].copy(), "gamma": G[0].reshape(M, N).copy(),
+            "sheds": int(buf[core.I_NSHED]), "steps": int(buf[core.I_NSTEP])}
 
 
 class VortexLatticeModel(AeroModel):
@@ -231,11 +220,9 @@ class VortexLatticeModel(AeroModel):
     Args:
         separation: the leading edge: ``"no-suction"`` (``vortex-lattice``: the separated sharp
             edge holds no suction; the plate carries its pressure jump alone, normal to it),
-            ``"none"`` (``vortex-lattice-attached``: attached flow, with leading-edge suction),
-            ``"polhamus"`` (experimental, ``edge=polhamus``: Polhamus' analogy turns the
-            leading-edge suction into normal force) or ``"sheet"`` (experimental, ``edge=sheet``: a
-            free sheet shed from the leading edge with the Kutta condition there; unstable and
-            unconverged, see the README).
+            ``"none"`` (``vortex-lattice-attached``: attached flow, with leading-edge suction)
+            or ``"polhamus"`` (experimental, ``edge=polhamus``: Polhamus' analogy turns the
+            leading-edge suction into normal force).
         M, N: chordwise and spanwise panels.
         core: vortex-core radius, mean chords.
         wake_step: travel of the fastest lattice corner between wake steps, mean chords.
@@ -264,14 +251,13 @@ class VortexLatticeModel(AeroModel):
         self.core, self.wake_step, self.wake_chords = float(core), float(wake_step), float(wake_chords)
         self.blowup_factor = float(blowup_factor)
         self.name = {"no-suction": "vortex-lattice", "none": "vortex-lattice-attached",
-                     "sheet": "vortex-lattice-sheet", "polhamus": "vortex-lattice-polhamus"}[separation]
+                     "polhamus": "vortex-lattice-polhamus"}[separation]
         uvlm = "unsteady vortex-lattice method (Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 12.3, 13.8-13.12)"
         self.source = uvlm + {
             "polhamus": "; leading-edge separation by the leading-edge-suction analogy of Polhamus "
                         "(NASA TN D-3767, 1966), as applied to flapping and revolving wings by Nabawy & Crowther "
                         "(J. R. Soc. Interface 11, 2014) (experimental)",
             "none": "; attached flow",
-            "sheet": "; a free leading-edge sheet as in Roccia et al. (AIAA J. 51, 2013) (experimental)",
             "no-suction": "; leading-edge separation at the sharp edge: no suction, none given back "
                           "(Polhamus' K_v = 0), pressure-jump loads normal to the plate (Katz & Plotkin Sec. 13.8); "
                           "the resultant normal to the wing as on revolving plates (Dickinson, Lehmann & Sane, "
@@ -280,7 +266,6 @@ class VortexLatticeModel(AeroModel):
             if friction == "laminar" else "")
         edge = {"polhamus": "leading-edge suction turned into normal force (Polhamus, experimental)",
                 "none": "attached leading edge (full suction)",
-                "sheet": "a free leading-edge sheet (experimental)",
                 "no-suction": "separated sharp leading edge: no suction, the plate carries its pressure "
                               "jump alone, normal to it"}[separation]
         self.notes = (f"Flat ring-vortex lattice M x N = {self.M} x {self.N} (quarter-panel rule) on the planform; "
@@ -298,8 +283,7 @@ class VortexLatticeModel(AeroModel):
                          "friction=laminar (or friction=none)."
                          if separation == "none" else
                          "vortex-lattice:M=4,N=8,core=0.2,wake_step=0.5,wake_chords=24,blowup_factor=20,"
-                         "friction=laminar (or friction=none), edge=no-suction (or edge=polhamus, edge=sheet: "
-                         "experimental)."))
+                         "friction=laminar (or friction=none), edge=no-suction (or edge=polhamus: experimental)."))
         self._buf = None
         self._key = None
 
