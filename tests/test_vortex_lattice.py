@@ -227,6 +227,35 @@ def test_kelvin_the_wake_holds_the_bound_circulation_history():
     np.testing.assert_allclose(shed, w["gamma"][M - 1], rtol=0, atol=1e-14)
 
 
+def test_buffer_views_tile_the_buffer_in_order():
+    """``uvlm_core.views``: the ``Views`` arrays follow the header in their order, with ``shapes``' shapes,
+    without gap or overlap, and end with the buffer; reset zeroes the state and keeps the lattice."""
+    st = load_planform().strips(40)
+    buf = build_buffer(st, 3, 5, 0.2, 0.5, 24.0, 20.0, "polhamus", 1.5e-5)
+    v = core.views(buf)
+    assert v._fields == core.Views._fields and int(buf[core.I_EDGE]) == core.EDGE_POLHAMUS
+    sh = core.shapes(3, 5, int(buf[core.I_S]), int(buf[core.I_KMAX]), 40)
+    start = buf.__array_interface__["data"][0]
+    at = core.H
+    for name, a, shape in zip(v._fields, v, sh):
+        assert a.shape == tuple(shape) and a.flags.c_contiguous, name
+        assert (a.__array_interface__["data"][0] - start) // 8 == at, name
+        at += a.size
+    assert at == buf.size
+    np.testing.assert_array_equal(v.strips, [st.r, st.c, st.dr])
+    m = VortexLatticeModel(M=3, N=5, separation="polhamus")
+    b = m.kernel_data(st)
+    fly_rigid(b, np.repeat(np.eye(3)[None], 20, 0), np.zeros((20, 3)), np.tile([1.0, 0.0, 2.0], (20, 1)),
+              np.zeros((20, 3)), np.arange(20) * 1e-3, 1.2)
+    w = core.views(b)
+    assert np.any(w.gamma != 0) and np.any(w.te != 0) and b[core.I_K] > 0
+    lattice = w.ainv.copy()
+    m.reset()
+    for name in ("gamma", "gamma_prev", "dgamma", "te", "te_gamma", "far", "far_next", "work"):
+        assert not np.any(getattr(w, name)), name
+    assert b[core.I_K] == 0 and np.array_equal(w.ainv, lattice)
+
+
 def test_stateful_model_is_deterministic_and_reset_per_flight():
     st = load_planform().strips(40)
     m = get_model("vortex-lattice")

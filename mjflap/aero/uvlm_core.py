@@ -33,21 +33,21 @@ first row (a ring of zero area), so the Kutta condition holds from the start and
 vortex leaves the edge then.
 """
 import math
+from collections import namedtuple
 
 import numba
 import numpy as np
 
 from .skin_friction import add_laminar_friction
 
-H = 64
-# header slots
-I_M, I_N, I_KMAX, I_LE, I_K, I_TPREV, I_TSHED, I_INIT, I_CORE2, I_DS, I_STATUS, I_VMAX, I_VFAC, I_S = range(14)
-I_NSTEP, I_NSHED, I_NU, I_NEAR, I_DTW, I_CBAR = 14, 15, 16, 17, 18, 19
-I_CORN = 20          # 12 slots: the 4 lattice corners (inertial) at the last wake step
-I_OFF = 32           # offsets start here
-N_OFF = 18
-I_NSTRIP = I_OFF + N_OFF   # blade elements of the skin friction
+# The header: one float per slot, then I_CORN's 12 (the 4 lattice corners, inertial, at the last wake step).
+(I_M, I_N, I_KMAX, I_S, I_NSTRIP, I_EDGE, I_CORE2, I_DS, I_VFAC, I_NEAR, I_CBAR, I_NU,
+ I_K, I_TPREV, I_TSHED, I_DTW, I_INIT, I_STATUS, I_VMAX, I_NSTEP, I_NSHED, I_CORN) = range(22)
+H = I_CORN + 12
+"""Floats in the header; the arrays of ``Views`` follow it."""
 STATUS_OK, STATUS_NONFINITE, STATUS_FAST = 0, 1, 2
+EDGE_ATTACHED, EDGE_POLHAMUS, EDGE_NO_SUCTION = 0, 1, 2
+"""``buf[I_EDGE]``, the leading edge's load: attached (full suction), Polhamus' suction analogy, no suction."""
 UNSTEADY_TAU_CHORDS = 0.05
 """Time constant of the dGamma/dt low-pass: the time the fastest wing corner takes to travel 0.05 mean
 chords (0.4 ms, 8 physics steps, on the nominal flapper; 5 steps on the thorax)."""
@@ -136,53 +136,63 @@ def front_row(X, G, N, p, pts, n, core2, out):
                  s, pts, n, core2, out)
 
 
+Views = namedtuple("Views", ("col", "area", "cent", "verts", "ainv", "smid", "slen", "scoef", "bmat", "gamma",
+                             "gamma_prev", "dgamma", "te", "te_gamma", "far", "far_next", "work", "strips"))
+"""The buffer's arrays after its header, in their order there (``views``; shapes in ``shapes``)."""
+
+
 @numba.njit(cache=True)
-def work_rows(M, N, Kmax, S):
-    """Rows (of 3) of scratch space: wake points and their velocities, the bound vertices,
-    the lattice points and their wake velocities."""
-    return 4 * (Kmax + 1) * (N + 1) + (M + 1) * (N + 1) + 2 * (M * N + S)
+def shapes(M, N, S, Kmax, P):
+    """The shapes of the ``Views`` arrays of an M x N lattice with S bound segments, a wake of at most Kmax
+    rows and P blade elements."""
+    MN = M * N
+    work = 2 * (Kmax + 1) * (N + 1) + (M + 1) * (N + 1) + 2 * (MN + S)
+    return Views(
+        (MN, 3), (MN,), (MN, 3),      # col, area, cent: collocation points m, panel areas m^2, centroids m
+        (M + 1, N + 1, 3),            # verts: ring-vortex corners m (lattice.py)
+        (MN, MN),                     # ainv: the inverse of the normal-wash influence matrix
+        (S, 3), (S, 3), (S, MN),      # smid, slen, scoef: segment midpoints m, vectors m, strengths per ring
+        (S * 3, MN),                  # bmat: segment-midpoint velocity per unit ring strength
+        (MN,), (MN,), (MN,),          # gamma, gamma_prev, dgamma: ring strengths m^2/s, at the last step, d/dt
+        (Kmax + 1, N + 1, 3),         # te: wake points m, inertial, row 0 on the trailing edge
+        (Kmax, N),                    # te_gamma: wake ring strengths m^2/s, ring 0 next to the edge
+        (MN + S, 3), (MN + S, 3),     # far, far_next: the held far wake's velocity now and a wake interval on
+        (work, 3),                    # work: scratch (wake points and velocities, bound vertices, lattice points)
+        (3, P))                       # strips: the blade elements' r, c, dr m (skin friction)
+
+
+@numba.njit(cache=True)
+def _take(buf, o, shape):
+    n = 1
+    for d in shape:
+        n *= d
+    return buf[o:o + n].reshape(shape), o + n
 
 
 @numba.njit(cache=True)
 def views(buf):
-    """The buffer's named arrays (all views into ``buf``)."""
-    M, N, Kmax, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_KMAX]), int(buf[I_S])
-    MN = M * N
-    o = buf[I_OFF:I_OFF + N_OFF]
-    col = buf[int(o[0]):int(o[0]) + MN * 3].reshape((MN, 3))
-    area = buf[int(o[1]):int(o[1]) + MN]
-    cent = buf[int(o[2]):int(o[2]) + MN * 3].reshape((MN, 3))
-    verts = buf[int(o[3]):int(o[3]) + (M + 1) * (N + 1) * 3].reshape((M + 1, N + 1, 3))
-    ainv = buf[int(o[4]):int(o[4]) + MN * MN].reshape((MN, MN))
-    smid = buf[int(o[5]):int(o[5]) + S * 3].reshape((S, 3))
-    slen = buf[int(o[6]):int(o[6]) + S * 3].reshape((S, 3))
-    scoef = buf[int(o[7]):int(o[7]) + S * MN].reshape((S, MN))
-    bmat = buf[int(o[8]):int(o[8]) + S * 3 * MN].reshape((S * 3, MN))
-    G = buf[int(o[9]):int(o[9]) + 4 * MN].reshape((4, MN))
-    te = buf[int(o[10]):int(o[10]) + (Kmax + 1) * (N + 1) * 3].reshape((Kmax + 1, N + 1, 3))
-    teG = buf[int(o[11]):int(o[11]) + Kmax * N].reshape((Kmax, N))
-    le = buf[int(o[12]):int(o[12]) + (Kmax + 1) * (N + 1) * 3].reshape((Kmax + 1, N + 1, 3))
-    leG = buf[int(o[13]):int(o[13]) + Kmax * N].reshape((Kmax, N))
-    far = buf[int(o[14]):int(o[14]) + (MN + S) * 3].reshape((MN + S, 3))
-    nw = work_rows(M, N, Kmax, S)
-    work = buf[int(o[15]):int(o[15]) + nw * 3].reshape((nw, 3))
-    return col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work
-
-
-@numba.njit(cache=True)
-def far_next(buf):
-    """(MN+S, 3) the held far-wake velocity one wake interval ahead (linear interpolation in time)."""
-    M, N, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_S])
-    o = int(buf[I_OFF + 16])
-    return buf[o:o + (M * N + S) * 3].reshape((M * N + S, 3))
-
-
-@numba.njit(cache=True)
-def strip_table(buf):
-    """(3, n) the blade elements' r, c, dr (m) of the skin friction."""
-    o = int(buf[I_OFF + 17])
-    n = int(buf[I_NSTRIP])
-    return buf[o:o + 3 * n].reshape((3, n))
+    """The buffer's arrays, ``Views`` of ``buf``."""
+    sh = shapes(int(buf[I_M]), int(buf[I_N]), int(buf[I_S]), int(buf[I_KMAX]), int(buf[I_NSTRIP]))
+    col, o = _take(buf, H, sh.col)
+    area, o = _take(buf, o, sh.area)
+    cent, o = _take(buf, o, sh.cent)
+    verts, o = _take(buf, o, sh.verts)
+    ainv, o = _take(buf, o, sh.ainv)
+    smid, o = _take(buf, o, sh.smid)
+    slen, o = _take(buf, o, sh.slen)
+    scoef, o = _take(buf, o, sh.scoef)
+    bmat, o = _take(buf, o, sh.bmat)
+    gamma, o = _take(buf, o, sh.gamma)
+    gamma_prev, o = _take(buf, o, sh.gamma_prev)
+    dgamma, o = _take(buf, o, sh.dgamma)
+    te, o = _take(buf, o, sh.te)
+    te_gamma, o = _take(buf, o, sh.te_gamma)
+    far, o = _take(buf, o, sh.far)
+    far_next, o = _take(buf, o, sh.far_next)
+    work, o = _take(buf, o, sh.work)
+    strips, o = _take(buf, o, sh.strips)
+    return Views(col, area, cent, verts, ainv, smid, slen, scoef, bmat, gamma, gamma_prev, dgamma, te, te_gamma,
+                 far, far_next, work, strips)
 
 
 @numba.njit(cache=True)
@@ -195,10 +205,10 @@ def _to_inertial(Rm, X0, p, out, n):
 @numba.njit(cache=True)
 def _lattice_points_inertial(buf, Rm, X0, pts):
     """Collocation points then segment midpoints, inertial, into pts[:MN+S]."""
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
-    MN = col.shape[0]
-    _to_inertial(Rm, X0, col, pts, MN)
-    _to_inertial(Rm, X0, smid, pts[MN:], smid.shape[0])
+    v = views(buf)
+    MN = v.col.shape[0]
+    _to_inertial(Rm, X0, v.col, pts, MN)
+    _to_inertial(Rm, X0, v.smid, pts[MN:], v.smid.shape[0])
 
 
 @numba.njit(cache=True)
@@ -245,7 +255,8 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
     M, N, Kmax, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_KMAX]), int(buf[I_S])
     K = int(buf[I_K])
     core2 = buf[I_CORE2]
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
+    v = views(buf)
+    verts, te, teG, far, work = v.verts, v.te, v.te_gamma, v.far, v.work
     MN = M * N
     np1 = N + 1
     if K > 0 and dtw > 0.0:
@@ -260,7 +271,7 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
         # bound lattice in inertial coordinates (its vertices go to the tail of work)
         bv = work[2 * npts:2 * npts + (M + 1) * np1].reshape(((M + 1) * np1, 3))
         _to_inertial(Rm, X0, verts.reshape(((M + 1) * np1, 3)), bv, (M + 1) * np1)
-        grid_induce(bv.reshape((M + 1, np1, 3)), G[0].reshape((M, N)), N, 0, M, pts, npts, core2, vel)
+        grid_induce(bv.reshape((M + 1, np1, 3)), v.gamma.reshape((M, N)), N, 0, M, pts, npts, core2, vel)
         grid_induce(te, teG, N, 0, K, pts, npts, core2, vel)
         bound = buf[I_VFAC] * max(buf[I_VMAX], 1e-3)
         for k in range(npts):
@@ -290,7 +301,7 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
         for i in range(3):
             te[1, j, i] = te[0, j, i]
     for j in range(N):
-        teG[0, j] = G[0, (M - 1) * N + j]
+        teG[0, j] = v.gamma[(M - 1) * N + j]
     buf[I_K] = newK
     buf[I_NSHED] += 1
     # far wake (rows 1..K-1) at the lattice points, held until the next wake step
@@ -302,14 +313,13 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
         grid_induce(te, teG, N, nn, newK, pts, MN + S, core2, far, True)
         # the same far wake at the lattice points one interval ahead (the wing's current
         # velocity), so the step can interpolate instead of holding
-        f1 = far_next(buf)
+        f1 = v.far_next
         f1[:, :] = 0.0
-        col_, area_, cent_, verts_, ainv_, smid_, slen_, scoef_, bmat_, G_, te_, teG_, le_, leG_, far_, work_ = \
-            views(buf)
+        col, smid = v.col, v.smid
         for k in range(MN + S):
-            px = col_[k, 0] if k < MN else smid_[k - MN, 0]
-            py = col_[k, 1] if k < MN else smid_[k - MN, 1]
-            pz = col_[k, 2] if k < MN else smid_[k - MN, 2]
+            px = col[k, 0] if k < MN else smid[k - MN, 0]
+            py = col[k, 1] if k < MN else smid[k - MN, 1]
+            pz = col[k, 2] if k < MN else smid[k - MN, 2]
             vx = V0[0] + om[1] * pz - om[2] * py
             vy = V0[1] + om[2] * px - om[0] * pz
             vz = V0[2] + om[0] * py - om[1] * px
@@ -317,13 +327,13 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
                 pts[k, a] += (Rm[a, 0] * vx + Rm[a, 1] * vy + Rm[a, 2] * vz) * dtw
         grid_induce(te, teG, N, nn, newK, pts, MN + S, core2, f1, True)
     else:
-        far_next(buf)[:, :] = 0.0
+        v.far_next[:, :] = 0.0
     buf[I_DTW] = dtw
 
 
 @numba.njit(cache=True)
 def _corners(buf, Rm, X0, out4):
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
+    verts = views(buf).verts
     M, N = int(buf[I_M]), int(buf[I_N])
     for q in range(4):
         i = 0 if q < 2 else M
@@ -372,12 +382,15 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
             out[i] = math.nan
         return
     M, N, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_S])
-    polhamus = buf[I_LE] > 1.5 and buf[I_LE] < 2.5
-    no_suction = buf[I_LE] > 2.5
+    polhamus = int(buf[I_EDGE]) == EDGE_POLHAMUS
+    no_suction = int(buf[I_EDGE]) == EDGE_NO_SUCTION
     MN = M * N
     np1 = N + 1
     core2 = buf[I_CORE2]
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
+    v = views(buf)
+    col, area, cent, verts, ainv = v.col, v.area, v.cent, v.verts, v.ainv
+    smid, slen, scoef, bmat = v.smid, v.slen, v.scoef, v.bmat
+    te, teG, far, work = v.te, v.te_gamma, v.far, v.work
     # 1. the edges carry the sheets' attachment rows; each sheet's forming row (row 1, released at
     # the last wake step) moves with its edge at FORMING_FRACTION of the edge's speed, so it stays
     # halfway along the edge's path since then (te[0] still holds the last step's edge)
@@ -432,7 +445,7 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     # 3. wake velocity at the lattice points: held far part + the near ring, inertial -> wing
     pts = work[:MN + S]
     vw = work[MN + S:2 * (MN + S)]
-    f1 = far_next(buf)
+    f1 = v.far_next
     lam = (t - buf[I_TSHED]) / buf[I_DTW] if buf[I_DTW] > 0.0 else 0.0
     for k in range(MN + S):
         for a in range(3):
@@ -462,8 +475,8 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     for k in range(MN):
         kin_x = V0[0] + om[1] * col[k, 2] - om[2] * col[k, 1]
         rhs[k] = kin_x - vw[k, 0]
-    g = G[0]
-    gp = G[1]
+    g = v.gamma
+    gp = v.gamma_prev
     for k in range(MN):
         acc = 0.0
         for m in range(MN):
@@ -569,7 +582,7 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     # at the step rate); the filter keeps the gain of that loop below 1 (|1 - a (1 + gain)| < 1,
     # a = dt / (tau + dt)).
     dt = t - buf[I_TPREV]
-    gd = G[2]
+    gd = v.dgamma
     if not first and dt > 0.0:
         tau = UNSTEADY_TAU_CHORDS * buf[I_CBAR] / max(buf[I_VMAX], 1e-9)
         a_f = dt / (tau + dt)
@@ -586,8 +599,7 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     buf[I_NSTEP] += 1
     out[0], out[1], out[2], out[3], out[4], out[5] = fx, fy, fz, mx, my, mz
     if buf[I_NU] > 0.0:
-        rcd = strip_table(buf)
-        add_laminar_friction(rcd[0], rcd[1], rcd[2], buf[I_NU], rho, V0, om, out)
+        add_laminar_friction(v.strips[0], v.strips[1], v.strips[2], buf[I_NU], rho, V0, om, out)
     for i in range(6):
         if not math.isfinite(out[i]):
             buf[I_STATUS] = STATUS_NONFINITE

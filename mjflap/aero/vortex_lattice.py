@@ -104,7 +104,7 @@ def check_params(M, N, core, wake_step, wake_chords, blowup_factor):
                          f"the allowed range [1, 5000]")
 
 
-SEPARATION = {"none": 0.0, "polhamus": 2.0, "no-suction": 3.0}
+SEPARATION = {"none": core.EDGE_ATTACHED, "polhamus": core.EDGE_POLHAMUS, "no-suction": core.EDGE_NO_SUCTION}
 """Leading-edge treatment: attached flow, Polhamus' analogy (experimental), no suction and none given back."""
 
 
@@ -134,13 +134,10 @@ EDGE_OPTION = ModelOption("edge", str, "no-suction", choices=("no-suction", "pol
 """``vortex-lattice``'s own option: how its leading edge separates."""
 
 
-def buffer_sizes(M: int, N: int, S: int, Kmax: int, nstrips: int) -> list:
-    """The lengths (floats) of the buffer's arrays after its header, in ``uvlm_core.views`` order, for an
-    M x N lattice of S bound segments, a wake of Kmax rows and ``nstrips`` blade elements."""
-    MN = M * N
-    return [MN * 3, MN, MN * 3, (M + 1) * (N + 1) * 3, MN * MN, S * 3, S * 3, S * MN, S * 3 * MN, 4 * MN,
-            (Kmax + 1) * (N + 1) * 3, Kmax * N, (Kmax + 1) * (N + 1) * 3, Kmax * N, (MN + S) * 3,
-            core.work_rows(M, N, Kmax, S) * 3, (MN + S) * 3, 3 * nstrips]
+def buffer_length(M: int, N: int, S: int, Kmax: int, nstrips: int) -> int:
+    """Floats in the buffer of an M x N lattice of S bound segments, a wake of Kmax rows and ``nstrips``
+    blade elements (header and ``uvlm_core.Views``)."""
+    return core.H + sum(math.prod(shape) for shape in core.shapes(M, N, S, Kmax, nstrips))
 
 
 BUILD_PEAK = 3.0
@@ -149,8 +146,8 @@ numpy temporaries of their size) before they are copied in."""
 
 
 def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, separation, nu=0.0):
-    """The model's flat float64 buffer (layout in ``uvlm_core.views``), reset to rest. ``nu`` m^2/s: the
-    kinematic viscosity of the skin friction on the strips' blade elements (0: none)."""
+    """The model's flat float64 buffer (header slots ``uvlm_core.I_*``, arrays ``uvlm_core.Views``), reset
+    to rest. ``nu`` m^2/s: the kinematic viscosity of the skin friction on the strips' blade elements (0: none)."""
     lat = build_lattice(strips, M, N)
     cbar = float(strips.mean_chord)
     MN = M * N
@@ -161,32 +158,29 @@ def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, se
     ainv = np.linalg.inv(A)
     mid = 0.5 * (start + end)
     B = ring_influence(lat, mid, 0.0)              # (S, 3, MN)
-    sizes = buffer_sizes(M, N, S, Kmax, len(strips.r))
-    offs = core.H + np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    buf = np.zeros(core.H + int(np.sum(sizes)))
-    buf[core.I_M], buf[core.I_N], buf[core.I_KMAX], buf[core.I_LE] = M, N, Kmax, SEPARATION[separation]
+    buf = np.zeros(buffer_length(M, N, S, Kmax, len(strips.r)))
+    buf[core.I_M], buf[core.I_N], buf[core.I_KMAX], buf[core.I_S] = M, N, Kmax, S
+    buf[core.I_NSTRIP] = len(strips.r)
+    buf[core.I_EDGE] = SEPARATION[separation]
     buf[core.I_CORE2] = (core_c * cbar) ** 2
     buf[core.I_DS] = wake_step * cbar
     buf[core.I_VFAC] = blowup_factor
-    buf[core.I_S] = S
     buf[core.I_NEAR] = NEAR_ROWS
     buf[core.I_CBAR] = cbar
     buf[core.I_NU] = nu
-    buf[core.I_NSTRIP] = len(strips.r)
-    buf[core.I_OFF:core.I_OFF + core.N_OFF] = offs
-    core.strip_table(buf)[...] = np.array([strips.r, strips.c, strips.dr], float)
-    for k, arr in enumerate((lat.collocation, lat.area, lat.centre, lat.vertices, ainv, mid, end - start, coef,
-                             B.reshape(S * 3, MN))):
-        buf[offs[k]:offs[k] + arr.size] = np.ascontiguousarray(arr).reshape(-1)
+    v = core.views(buf)
+    v.col[...], v.area[...], v.cent[...], v.verts[...] = lat.collocation, lat.area, lat.centre, lat.vertices
+    v.ainv[...], v.smid[...], v.slen[...], v.scoef[...] = ainv, mid, end - start, coef
+    v.bmat[...] = B.reshape(S * 3, MN)
+    v.strips[...] = np.array([strips.r, strips.c, strips.dr], float)
     return buf
 
 
 def reset_buffer(buf):
     """Back to rest: no circulation, no wake, status OK (the constant lattice data are kept)."""
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = core.views(buf)
-    for a in (G, te, teG, le, leG, far, work):
+    v = core.views(buf)
+    for a in (v.gamma, v.gamma_prev, v.dgamma, v.te, v.te_gamma, v.far, v.far_next, v.work):
         a[...] = 0.0
-    core.far_next(buf)[...] = 0.0
     for i in (core.I_DTW, core.I_K, core.I_TPREV, core.I_TSHED, core.I_INIT, core.I_STATUS, core.I_VMAX, core.I_NSTEP,
               core.I_NSHED):
         buf[i] = 0.0
@@ -208,9 +202,9 @@ def wake_state(buf) -> dict:
     """Copies of the wake: ``te`` (K+1, N+1, 3) m inertial points of the trailing-edge wake (row 0 on
     the edge), ``te_gamma`` (K, N) m^2/s its ring strengths, ``gamma`` (M, N) bound ring strengths,
     ``sheds`` wake steps and ``steps`` physics steps since the reset."""
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = core.views(buf)
+    v = core.views(buf)
     K, M, N = int(buf[core.I_K]), int(buf[core.I_M]), int(buf[core.I_N])
-    return {"te": te[:K + 1].copy(), "te_gamma": teG[:K].copy(), "gamma": G[0].reshape(M, N).copy(),
+    return {"te": v.te[:K + 1].copy(), "te_gamma": v.te_gamma[:K].copy(), "gamma": v.gamma.reshape(M, N).copy(),
             "sheds": int(buf[core.I_NSHED]), "steps": int(buf[core.I_NSTEP])}
 
 
@@ -305,8 +299,7 @@ class VortexLatticeModel(AeroModel):
         M, N = self.M, self.N
         segments = (M + 1) * N + M * (N + 1)
         kmax = max(1, int(round(self.wake_chords / self.wake_step)))
-        floats = core.H + sum(buffer_sizes(M, N, segments, kmax, len(strips.r)))
-        return 8.0 * floats * BUILD_PEAK
+        return 8.0 * buffer_length(M, N, segments, kmax, len(strips.r)) * BUILD_PEAK
 
     def kernel_data(self, strips):
         """The model's mutable buffer for these strips (built once, kept across calls so the wake
