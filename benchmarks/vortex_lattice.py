@@ -12,8 +12,11 @@ convection, far-wake velocity) with the near rows. Prints, last lines:
 --convergence flies the nominal case (10 beats) at the defaults and with M doubled, N doubled and
 the wake step halved, and prints the change of mean C_L, C_D and L/D (the aim: within 3 %).
 --thorax times `simulate_thorax(physics="vortex-lattice")` to steady state.
+--wake-age flies the nominal case (10 beats) at wake_chords = 24 (the default), 48 and 96 and prints mean
+C_L, C_D, L/D and their change, with the CPU time of the kernel alone along the nominal motion of the
+paper air's 10-beat flight (CPU time: less sensitive than wall time to other jobs on the machine).
 
-Run: python benchmarks/vortex_lattice.py [--convergence] [--thorax]
+Run: python benchmarks/vortex_lattice.py [--convergence] [--thorax] [--wake-age]
 """
 import os
 import sys
@@ -103,6 +106,25 @@ def convergence():
               f"L/D {m.L_over_D:.4f} ({ch[2]:+.2f} %)  wall {time.perf_counter() - t0:.1f} s")
 
 
+def wake_age():
+    tr = run_flapper(KinematicParams(), config=RunConfig(physics="paper", cycles=10)).trace
+    base = None
+    for chords in (24, 48, 96):
+        spec = f"vortex-lattice:wake_chords={chords}"
+        m = run_flapper(KinematicParams(), config=RunConfig(physics=spec)).measured
+        row = np.array([m.CL, m.CD, m.L_over_D])
+        base = row if base is None else base
+        ch = 100 * (row / base - 1)
+        model = get_model(spec)
+        _fly_kernel(model, tr, 50)                  # compile
+        t0 = time.process_time()
+        _fly_kernel(model, tr)
+        cpu = time.process_time() - t0
+        print(f"wake_chords {chords:<3} CL {m.CL:.4f} ({ch[0]:+.1f} %)  CD {m.CD:.4f} ({ch[1]:+.1f} %)  "
+              f"L/D {m.L_over_D:.4f} ({ch[2]:+.1f} %)  kernel {cpu:.2f} s CPU, {model.wake()['sheds']} wake steps "
+              f"over {tr.t.size} samples")
+
+
 def thorax():
     from mjflap.thorax.steady_state import simulate_thorax
     t0 = time.perf_counter()
@@ -116,5 +138,7 @@ if __name__ == "__main__":
         convergence()
     elif "--thorax" in sys.argv:
         thorax()
+    elif "--wake-age" in sys.argv:
+        wake_age()
     else:
         speed()

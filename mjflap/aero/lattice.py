@@ -12,10 +12,8 @@ Quarter-panel rule (Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 12.3):
 ring vortex has its leading segment on the panel's quarter chord and its trailing segment on the
 next panel's quarter chord; the collocation point is at the panel's three-quarter chord, mid-span.
 The last ring's trailing segment lies on the trailing edge itself, where the wake leaves (as the
-discrete-vortex method sheds it, Sec. 13.7): a quarter panel behind it, the newest wake vorticity sat
-too far from the last collocation point and the impulsive start overshot Wagner's function (tests).
-The steady solution does not see the change (that segment carries nothing once the wake takes the
-trailing-edge rings' strength; the Helmbold test's slopes moved by < 0.01 %). Ring (i, j) runs
+discrete-vortex method sheds it, Sec. 13.7); in steady flow, where the wake's first rings carry the
+trailing-edge rings' strength, that segment carries nothing. Ring (i, j) runs
 A(i, j) -> A(i+1, j) -> A(i+1, j+1) -> A(i, j+1) over the ring-vertex grid A (M+1, N+1, 3),
 so its right-hand normal is +x_w.
 

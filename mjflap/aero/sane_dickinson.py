@@ -17,9 +17,9 @@ attack alpha = atan2(|Vx|, |Vz|) in [0, pi/2]:
   With the trailing edge leading (Vz < 0, e.g. around the flips) the rotation axis lies a chord
   behind the leading edge of the flow, x_0 = 1, so C_rot = pi (3/4 - 1).
 Properties of the published fits kept as they are: C_L(90 deg) = 0.10, not 0, so the lift flips
-direction as the inflow passes broadside (a step of ~3 % of F_x in F_z once per reversal); and
-the rotational term can exceed the translational force during a fast pitch-down, so the model
-can momentarily put power into the wing.
+direction as the inflow passes broadside (a step in F_z of C_L(90) / C_D(90) = 0.10 / 3.46 of F_x once
+per reversal); and the rotational term can exceed the translational force during a fast pitch-down, so
+the model can momentarily put power into the wing.
 Moments about B follow aero.blade. The added-mass term uses the accelerations of the state; in
 the step loop they are the previous step's (rig.py).
 """

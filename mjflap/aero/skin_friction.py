@@ -10,7 +10,7 @@ the air's velocity relative to the element:
     dF = 2 x 0.5 rho u^2 c dr x 1.328 / sqrt(|u| c / nu) = 1.328 rho sqrt(nu c) |u|^1.5 dr,
 
 along the chord, in the direction of the air's relative motion. Choices (no constant tuned; the velocity
-was chosen with Dickinson's revolving-wing fit in view, README):
+was chosen with Dickinson's revolving-wing fit in view, docs/background/vortex-lattice.md):
 - u is the kinematic chordwise speed, -(V0_z + w_x r): on the plate (x_w = 0, LE on z_w = 0) it is
   the same at every chordwise position, so the element needs no centre of pressure; the force lies
   in the plate along z_w, so its moment about the origin is r dF about x_w alone;
@@ -21,7 +21,7 @@ was chosen with Dickinson's revolving-wing fit in view, README):
 - the induced velocity of the wake and bound vortices is left out of u.
 The force scales as Re^-1/2 in coefficient form: small at the rig's Reynolds numbers (10^4 to
 2 x 10^4), and a large share of the drag at small angles at Robofly's (100-200, where Dickinson et
-al. 1999 measured their fits; README).
+al. 1999 measured their fits).
 """
 import math
 

@@ -1,36 +1,24 @@
-"""The unsteady vortex-lattice method, compiled: one physics step on a flat mutable buffer.
+"""The unsteady vortex-lattice method, compiled (numba): one physics step on a flat float64 buffer.
 
-Everything the model knows lives in one float64 buffer ``buf`` (built by
-``vortex_lattice.build_buffer``): a header, the constant lattice data (rigid in the wing frame, so
-the normal-wash influence matrix is inverted once) and the state (bound circulation, the wake
-sheets, the held far-wake velocity). ``step`` updates it in place, so the compiled step loop can
-carry the model through the generic kernel interface.
-
-Per physics step (time t, wing pose R, origin X0, wing-frame velocity V0 and angular velocity w):
-  1. the sheets' attachment rows follow the trailing (and leading) edge, and each sheet's forming row
-     (released at the last wake step) follows it at FORMING_FRACTION of its motion;
-  2. if any lattice corner has moved ``ds`` since the last wake step: a wake step (below);
-  3. normal wash at the collocation points = kinematics + interpolated far wake + near rows
-     (recomputed every step); the ring between each shedding edge and its last shed row carries
-     the edge ring's current circulation (Kutta at every step: Gamma_{M-1,j} at the trailing
-     edge; -Gamma_{0,j} at the leading edge with the experimental sheet, so the lattice's
-     leading segment carries nothing and the sharp edge no suction), a rank-N (2N with the sheet)
-     update of the constant A solved by Woodbury on A^-1;
-  4. loads: Kutta-Joukowski on every bound segment, F = rho s (V x l), V the local air velocity
-     relative to the wing (kinematic + wake + bound, at the segment midpoint), plus the unsteady
-     term F = -rho dGamma/dt A n per panel (the dphi/dt part of the unsteady Bernoulli pressure
-     jump), plus the laminar skin friction of the blade elements (``skin_friction``, when the
-     buffer's viscosity is positive); moments about B.
-Wake step (every ``ds`` of travel of the fastest lattice corner): every free sheet point moves with
-the local velocity (bound + both sheets, regularised cores) for the time since the last wake step
-(explicit Euler); the rows shift by one; the new row 0 ring starts with zero area at the edge
-(both edges: its free row is released where the edge is and moves on at half the edge's motion, so
-the ring stretches along the edge's path through the air with its free row halfway along it, where
-what was shed since was shed on average, and takes the edge ring's strength every step; at the next
-wake step that row convects for half the interval, the mean age of what it carries); beyond
-``Kmax`` rows the oldest row is dropped (truncation). The first step after a reset releases the
-first row (a ring of zero area), so the Kutta condition holds from the start and the starting
-vortex leaves the edge then.
+The buffer (``vortex_lattice.build_buffer``) is a header (slots ``I_*``) and the arrays of ``Views``
+(``views``; shapes in ``shapes``): the lattice, rigid in the wing frame (its normal-wash influence matrix
+A inverted once), and the state: bound ring strengths, the trailing-edge wake, the far wake's velocity.
+``step`` advances it in place by one physics step and writes the wrench (N, N m about the wing origin,
+wing frame); ``vortex_lattice_kernel`` is the ``AeroModel`` kernel around it. SI units, wake points
+inertial. The method (Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 13.8-13.12), per step:
+  1. the wake's row 0 follows the trailing edge, its forming row at FORMING_FRACTION of that motion;
+  2. once a lattice corner has moved ``buf[I_DS]`` since the last, a wake step: every free wake point
+     moves with the local velocity (bound + wake, Scully cores; explicit Euler over the interval), the
+     rows shift, a ring of zero area is released at the edge, rows beyond Kmax are dropped, and the far
+     wake's velocity at the lattice is evaluated now and an interval ahead (interpolated in between);
+     the first step after a reset is one;
+  3. no penetration at the collocation points, with the Kutta condition at every step (the wake ring
+     next to the edge carries the edge rings' circulation: a rank-N Woodbury update of A^-1);
+  4. loads: Kutta-Joukowski rho s (V x l) on every bound segment (the leading edge as ``buf[I_EDGE]``
+     says), -rho dGamma/dt A n per panel, and the blade elements' laminar skin friction when
+     ``buf[I_NU]`` > 0 (``skin_friction``).
+A wake point faster than ``buf[I_VFAC]`` times the fastest lattice-corner speed, or a non-finite value,
+sets ``buf[I_STATUS]``; every later step writes NaN until the buffer is reset.
 """
 import math
 from collections import namedtuple
@@ -50,28 +38,23 @@ EDGE_ATTACHED, EDGE_POLHAMUS, EDGE_NO_SUCTION = 0, 1, 2
 """``buf[I_EDGE]``, the leading edge's load: attached (full suction), Polhamus' suction analogy, no suction."""
 UNSTEADY_TAU_CHORDS = 0.05
 """Time constant of the dGamma/dt low-pass: the time the fastest wing corner takes to travel 0.05 mean
-chords (0.4 ms, 8 physics steps, on the nominal flapper; 5 steps on the thorax)."""
+chords (see ``step``)."""
 FORMING_FRACTION = 0.5
 """The forming wake row (released at the edge at the last wake step) moves on with its edge at this fraction
 of the edge's motion, so it lies halfway along the edge's path since then: the centroid of vorticity shed at
-a steady rate along that path, where the vorticity it carries was shed. (Held where it was released, with
-the last ring's rear a quarter panel behind the edge, the newest wake vorticity sat on average half a wake
-step, up to a whole one, too far behind the edge, and early lift is very sensitive to vorticity just behind
-it: the impulsive start overshot Wagner's function by 21 % at s = 2 and did not converge with M; the
-classical discrete-vortex method puts its newest wake vortex 0.2-0.3 of the last step's travel behind the
-trailing edge, Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 13.7.)"""
+a steady rate along that path, where the vorticity it carries was shed (the classical discrete-vortex method
+puts its newest wake vortex 0.2-0.3 of the last step's travel behind the trailing edge, Katz & Plotkin,
+Sec. 13.7)."""
 FOLD_GAIN = 10.0
-"""An every-step Kutta solve whose edge circulation exceeds 10 times the last one is refused."""
-# The Kutta condition holds at every physics step (the ring next to each shedding edge takes the
-# edge ring's current circulation), not only at each wake step: with the ring keeping its strength
-# of the wake step, the mean lift converged far worse in M and in the wake step.
+"""The every-step Kutta solve is refused (the wake's ring 0 keeps its strengths) where it would give the
+edge rings more than FOLD_GAIN times the larger of their last strengths and the solve without the wake ring."""
 
 
 @numba.njit(cache=True)
 def _seg(ax, ay, az, bx, by, bz, s, pts, n, core2, out):
     """Add the velocity induced at pts[:n] by the segment a -> b of strength s (Scully core).
-    Branch-free over the points; a point on the segment's line gets 0. (Not fastmath: with it, kernels
-    compiled afresh and loaded from the cache gave different round-off, which a free wake amplifies.)"""
+    Branch-free over the points; a point on the segment's line gets 0. Compiled without fastmath, so that
+    a fresh compile and numba's cache give the same round-off (a free wake amplifies it)."""
     r0x, r0y, r0z = bx - ax, by - ay, bz - az
     l2 = r0x * r0x + r0y * r0y + r0z * r0z
     if l2 == 0.0:
@@ -241,9 +224,7 @@ def _move_off_plate(P, v, dtw, Rm, X0, verts, N, hmin):
         inside = z1 >= zt
     if inside and (x0 * x1 < 0.0 or abs(x1) < hmin):
         side = 1.0 if (x0 > 0.0 or (x0 == 0.0 and x1 >= 0.0)) else -1.0
-        dx = side * hmin - x1 if abs(x1) < hmin or x0 * x1 < 0.0 else 0.0
-        if x0 * x1 < 0.0:
-            dx = side * hmin - x1
+        dx = side * hmin - x1
         for a in range(3):
             q1[a] += Rm[a, 0] * dx
     for a in range(3):
@@ -344,22 +325,20 @@ def _corners(buf, Rm, X0, out4):
 
 @numba.njit(cache=True)
 def _near_known(X, G, N, nn, K, pts, n, core2, out):
-    """The known part of a sheet's near wake at pts[:n]: rings 1..nn-1 and the front row of the
-    held rings (ring 0 joins the solve, see ``_ring0_unit``)."""
+    """The known part of the near wake at pts[:n]: rings 1..nn-1 and the front row of the held
+    rings (ring 0 joins the solve, see ``_ring0_unit``)."""
     if nn >= 2:
         grid_induce(X, G, N, 1, nn, pts, n, core2, out)
     if K > nn:
         front_row(X, G, N, nn, pts, n, core2, out)
-    elif nn == 1 and K > 1:
-        front_row(X, G, N, 1, pts, n, core2, out)
 
 
 @numba.njit(cache=True)
-def _ring0_unit(X, N, pts, n, core2, u0, c0):
-    """Unit-strength velocity of each ring 0 (vertex rows 0-1) of a sheet at pts[:n] into
-    u0[:, :, c0 + j]; the edge row lies on the lattice's edge segment: unregularised, like it."""
+def _ring0_unit(X, N, pts, n, core2, u0):
+    """Unit-strength velocity of each wake ring 0 (vertex rows 0-1) at pts[:n] into u0[:, :, j]; the
+    edge row lies on the lattice's trailing-edge segment: unregularised, like it."""
     for j in range(N):
-        uj = u0[:, :, c0 + j]
+        uj = u0[:, :, j]
         _seg(X[0, j, 0], X[0, j, 1], X[0, j, 2], X[1, j, 0], X[1, j, 1], X[1, j, 2], 1.0, pts, n, core2, uj)
         _seg(X[1, j, 0], X[1, j, 1], X[1, j, 2], X[1, j + 1, 0], X[1, j + 1, 1], X[1, j + 1, 2],
              1.0, pts, n, core2, uj)
@@ -375,11 +354,9 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     (inertial), V0 (3,) m/s its velocity and om (3,) rad/s the angular velocity, both wing frame.
     Writes the wrench (F N, M about the origin N m; wing frame) into out (6,); NaN when the wake
     has blown up (``buf[I_STATUS]`` says why)."""
-    for i in range(6):
-        out[i] = 0.0
+    out[:] = 0.0
     if buf[I_STATUS] != STATUS_OK:
-        for i in range(6):
-            out[i] = math.nan
+        out[:] = math.nan
         return
     M, N, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_S])
     polhamus = int(buf[I_EDGE]) == EDGE_POLHAMUS
@@ -391,9 +368,9 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     col, area, cent, verts, ainv = v.col, v.area, v.cent, v.verts, v.ainv
     smid, slen, scoef, bmat = v.smid, v.slen, v.scoef, v.bmat
     te, teG, far, work = v.te, v.te_gamma, v.far, v.work
-    # 1. the edges carry the sheets' attachment rows; each sheet's forming row (row 1, released at
-    # the last wake step) moves with its edge at FORMING_FRACTION of the edge's speed, so it stays
-    # halfway along the edge's path since then (te[0] still holds the last step's edge)
+    # 1. the trailing edge carries the wake's row 0; the forming row (row 1, released at the last
+    # wake step) moves with it at FORMING_FRACTION of the edge's speed, so it stays halfway along
+    # the edge's path since then (te[0] still holds the last step's edge)
     forming = buf[I_INIT] > 0.5 and buf[I_K] >= 1
     for j in range(np1):
         for a in range(3):
@@ -417,10 +394,8 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         buf[I_INIT] = 1.0
         buf[I_TSHED] = t
         buf[I_TPREV] = t
-        for q in range(4):
-            for a in range(3):
-                buf[I_CORN + 3 * q + a] = corners[q, a]
-        # the impulsive start sheds at once: a ring of zero area at each edge, so the Kutta
+        buf[I_CORN:I_CORN + 12] = corners.reshape(12)
+        # the impulsive start sheds at once: a ring of zero area at the edge, so the Kutta
         # condition holds from the first step and the starting vortex leaves the edge then
         _wake_step(buf, Rm, X0, V0, om, 0.0)
     else:
@@ -434,13 +409,10 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         if moved >= buf[I_DS] * buf[I_DS]:
             _wake_step(buf, Rm, X0, V0, om, t - buf[I_TSHED])
             if buf[I_STATUS] != STATUS_OK:
-                for i in range(6):
-                    out[i] = math.nan
+                out[:] = math.nan
                 return
             buf[I_TSHED] = t
-            for q in range(4):
-                for a in range(3):
-                    buf[I_CORN + 3 * q + a] = corners[q, a]
+            buf[I_CORN:I_CORN + 12] = corners.reshape(12)
     K = int(buf[I_K])
     # 3. wake velocity at the lattice points: held far part + the near ring, inertial -> wing
     pts = work[:MN + S]
@@ -450,15 +422,14 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     for k in range(MN + S):
         for a in range(3):
             vw[k, a] = far[k, a] + lam * (f1[k, a] - far[k, a])
-    # ring 0 of each shedding edge (edge to its last shed row) carries the edge ring's current
-    # circulation (Kutta at every step): its unit influence joins the solve. Columns [0, N): the
-    # trailing edge; [N, 2N): the leading edge (with the sheet).
+    # wake ring 0 (edge to the last shed row) carries the edge rings' current circulation (Kutta
+    # at every step): its unit influence joins the solve, a column per spanwise ring
     u0 = np.zeros((MN + S, 3, N))
     if K > 0:
         nn = min(int(buf[I_NEAR]), K)
         _lattice_points_inertial(buf, Rm, X0, pts)
         _near_known(te, teG, N, nn, K, pts, MN + S, core2, vw)
-        _ring0_unit(te, N, pts, MN + S, core2, u0, 0)
+        _ring0_unit(te, N, pts, MN + S, core2, u0)
     for k in range(MN + S):
         x = Rm[0, 0] * vw[k, 0] + Rm[1, 0] * vw[k, 1] + Rm[2, 0] * vw[k, 2]
         y = Rm[0, 1] * vw[k, 0] + Rm[1, 1] * vw[k, 1] + Rm[2, 1] * vw[k, 2]
@@ -483,9 +454,8 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
             acc += ainv[k, m] * rhs[m]
         g[k] = acc
     if K > 0:
-        # (A + U E^T) g = rhs, U = the near rings' normal wash per edge column, E^T g their
-        # strengths: +g of the trailing-edge rings, -g of the leading-edge rings (the sheet's
-        # ring 0 cancels the lattice's leading segment, strength -G_0j); Woodbury on A^-1
+        # (A + U E^T) g = rhs, U = the wake rings 0's normal wash per column, E^T g their strengths
+        # (those of the trailing-edge rings); Woodbury on A^-1
         te0 = (M - 1) * N
         Z = np.zeros((MN, N))
         for k in range(MN):
@@ -552,18 +522,15 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         f2 = rho * s * (uz * lx - ux * lz)
         f3 = rho * s * (ux * ly - uy * lx)
         if polhamus and s_ < N:
-            # Polhamus' leading-edge-suction analogy: a sharp edge cannot carry the suction
-            # (the in-plane force on the leading-edge vortex); the separated flow turns it into
-            # a normal force of the same size on the side of the potential normal force.
+            # Polhamus' analogy: the sharp edge cannot carry the suction (the in-plane force on the
+            # leading segment); the separated flow turns it normal, on the side of the normal force
             fs = math.sqrt(f2 * f2 + f3 * f3)
             f1 += fs if f1 >= 0.0 else -fs
             f2 = 0.0
             f3 = 0.0
         elif no_suction:
-            # the sharp edge separates and carries no suction, and the separated flow gives none
-            # back (Polhamus' K_v = 0): the plate carries its pressure jump alone, normal to it on
-            # every segment (the discrete lattice spreads the suction over the segments behind
-            # the leading one, so dropping it there alone would leave a share that falls with M)
+            # no suction, none given back (K_v = 0): the pressure jump alone, normal to the plate, on
+            # every segment (the discrete lattice spreads the suction behind the leading one)
             f2 = 0.0
             f3 = 0.0
         fx += f1
@@ -572,15 +539,11 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         mx += py * f3 - pz * f2
         my += pz * f1 - px * f3
         mz += px * f2 - py * f1
-    # the unsteady term: -rho dGamma/dt A n, n = +x_w. A wake step moves the whole wake at
-    # once, a jump in Gamma whose impulse is real (the wake's convection over the interval) but
-    # which the continuous flow would spread over it; dGamma/dt is low-passed over
-    # UNSTEADY_TAU_CHORDS of travel time, which spreads the jump and keeps its impulse. The filter
-    # also stabilises the coupling: the rig applies the load one
-    # step late (explicitly), and dGamma/dt is the added-mass load, which then feeds back with a
-    # gain of (added inertia / wing inertia), above 1 for the light thorax wing (an instability
-    # at the step rate); the filter keeps the gain of that loop below 1 (|1 - a (1 + gain)| < 1,
-    # a = dt / (tau + dt)).
+    # the unsteady term: -rho dGamma/dt A n, n = +x_w, dGamma/dt low-passed over UNSTEADY_TAU_CHORDS
+    # of travel time. It spreads the jump of a wake step (which moves the whole wake at once) and
+    # keeps its impulse; and it keeps the explicit added-mass coupling stable: the rig applies the
+    # load a step late, a feedback of gain (added inertia / wing inertia), above 1 for the light
+    # thorax wing; the filter keeps |1 - a (1 + gain)| < 1, a = dt / (tau + dt).
     dt = t - buf[I_TPREV]
     gd = v.dgamma
     if not first and dt > 0.0:

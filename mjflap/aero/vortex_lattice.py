@@ -1,73 +1,28 @@
-"""Unsteady vortex-lattice models of the flat-plate wing, with and without leading-edge separation.
+"""The unsteady vortex-lattice flat plate as an ``AeroModel``: ``vortex-lattice`` and ``vortex-lattice-attached``.
 
-A ring-vortex lattice (``lattice.py``) rigid in the wing frame and a free wake shed from the
-trailing edge (Kutta condition); the compiled method is ``uvlm_core``, this module builds its buffer
-and wraps it as an ``AeroModel``. The leading edge (``vortex-lattice:edge=...``):
-- ``vortex-lattice`` (``separation="no-suction"``): the sharp edge separates, holds no suction and
-  gets none back (Polhamus' vortex-lift factor K_v = 0): the plate carries its pressure jump alone,
-  normal to it on every bound segment (Katz & Plotkin's pressure-jump load on a flat plate without
-  the leading-edge suction; the resultant of revolving plates stays normal to the wing, Dickinson
-  et al. 1999, Usherwood & Ellington 2002). On the revolving wing at Re 200 (Robofly's range is
-  100-200) its C_L and C_D are within 20 % of Dickinson et al. (1999) for alpha 15-60 deg, with the
-  skin friction (below); without it C_D = C_L tan(alpha) falls short of the fit's viscous
-  C_D(0) = 0.39 at small angles (README). Dropping the suction on the leading segment alone left the
-  share the discrete lattice spreads behind it, which falls with M (doubling M moved C_D -3.2 %);
-- ``vortex-lattice-attached`` (``separation="none"``): attached flow, full leading-edge suction;
-- ``edge=polhamus`` (experimental): Polhamus' leading-edge-suction analogy (NASA TN D-3767, 1966;
-  for flapping and revolving wings, Nabawy & Crowther, J. R. Soc. Interface 11, 2014): the suction
-  that Kutta-Joukowski puts on the leading-edge segment acts normal to the plate instead. Its C_L
-  on the revolving wing was 25-72 % above Dickinson's with the fourth pass's wake (+64 % at 45 deg
-  now).
+A ring-vortex lattice on the rig's planform (``lattice.py``: M x N panels, quarter-panel rule, rigid in the
+wing frame) and a free wake shed from the trailing edge, with the Kutta condition at every physics step
+(Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 12.3, 13.8-13.12). The compiled step is
+``uvlm_core``; this module builds its buffer, returns it to rest and wraps it.
 
-Choices:
-- M = 4 chordwise x N = 8 spanwise panels, uniform, quarter-panel rule, the last ring's rear on the
-  trailing edge (the wake leaves from the edge itself);
-- vortex cores: Scully (Vatistas n = 1) regularisation, denominator |r1 x r2|^2 + r_c^2 |r0|^2 (a core
-  of radius r_c whatever the segment's length: both terms scale with |r0|^2), core radius
-  r_c = ``core`` = 0.2 mean chords on every wake segment; the lattice's own influence and the
-  wake's edge row (on the lattice's trailing edge) are unregularised (1e-6 segment lengths).
-  The radius is set by the wake's filament spacing h (``wake_step`` = 0.5 mean chords between rows,
-  about the same spanwise at N = 8), not by the physical core: a vortex sheet cut into filaments is
-  unstable at the grid scale (Kelvin-Helmholtz, growth ~ k), and the regularisation damps a
-  wavenumber k only for k r_c >~ 1 (Krasny, J. Comput. Phys. 65, 1986); the grid-scale mode has
-  k = pi / h, so r_c >~ h / pi = 0.16 mean chords. With 0.05 (k r_c = 0.3) the wake of a short
-  stroke (Theta_f = 40 deg) turns chaotic within 3 beats (shed circulation growing from ~0.4 to
-  2-6 m^2/s, wake points 1-3 m out) and a filament passing within a core radius of a wake point
-  trips the blow-up bound (README); 0.15 showed a late excursion, 0.2 none;
-- wake clock: a wake step whenever any lattice corner has moved ``wake_step`` = 0.5 mean chords since
-  the last one (about 42 per beat of the nominal flight, one per ~130 physics steps), so the wake
-  panels keep their size whatever the speed; at a wake step every free wake point moves with the
-  local velocity (bound + wake, explicit Euler over the interval) and a new row is released at the
-  edge; until the next wake step it follows the edge at half its motion (``uvlm_core.FORMING_FRACTION``),
-  halfway along the edge's path, and at the next wake step it convects for half the interval, the
-  mean age of what it carries. The first row is released on the first step. With these and the last
-  ring's rear on the edge,
-  the impulsive start converges on Wagner's function with M (tests); the revolving wing flies a
-  wake step of 0.25 (``revolve.REVOLVE_WAKE_STEP``), which its impulsive start needs;
-- Kutta condition at every physics step: the wake ring between the trailing edge and the last shed
-  row takes the edge rings' current circulation (its influence, recomputed every step as it
-  stretches, joins the solve through a rank-N Woodbury update of the constant inverse); the next
-  NEAR_ROWS - 1 = 1 row is recomputed every step too, the rest (the far wake) is evaluated at each
-  wake step at the lattice's present position and one interval ahead, and interpolated in time;
-- wake age: ``wake_chords`` / ``wake_step`` rows (default 24 chords of travel of the fastest corner,
-  about 1.1 beats of the nominal flight); older rows are dropped (truncation). Not converged: twice
-  the age moves the nominal flight's C_L, C_D and L/D by -2.0, -4.8 and +3.0 %, four times by +1.6,
-  +3.2 and -1.5 % (not monotone: the aperiodic wake's scatter is of that size; README);
-- blow-up bound: a wake point faster than ``blowup_factor`` = 20 times the fastest lattice-corner
-  speed so far, or anything non-finite, stops the flight (SimulationError, exit 1);
-- loads: Kutta-Joukowski on every bound segment with the local relative velocity (kinematic + wake
-  + bound; ``vortex-lattice`` keeps its component normal to the plate, so its pressure loads have
-  no F_y, F_z or M_x, and only the skin friction below adds F_z and M_x; in
-  ``vortex-lattice-attached`` they need not vanish), plus the unsteady term -rho dGamma/dt A n of the
-  unsteady Bernoulli pressure jump. dGamma/dt is low-passed with the time the fastest corner
-  takes to travel 0.05 mean chords (stability of the explicit added-mass coupling, see uvlm_core;
-  it also spreads the jump of a wake step), and is absent on the first step after a reset (the
-  impulsive start's added-mass impulse is left out);
-- skin friction (``friction="laminar"``, default): Blasius' laminar flat-plate shear on both faces of
-  every blade element at its chordwise speed (``skin_friction``), along the chord; the lattice does
-  not feel it, so ``friction="none"`` flies the inviscid lattice alone.
-Cost per physics step grows with (M N)^2 (solve, loads) and with N (M N + S) for the near rows
-(S ~ 2 M N segments); per wake step with (K N)^2, K the wake rows.
+Kernel: the state of ``base.STATE_FIELDS`` (rad, rad/s, s) in, the wing's wrench out (N, N m about the wing
+base B, wing frame). Stateful: the buffer holds the wake, flown from rest after ``reset()``.
+Options (``OPTIONS``, ``EDGE_OPTION``; ``vortex-lattice:M=8,N=16``): the panels M x N; the Scully core
+``core``, a regularisation set by the wake's filament spacing (Krasny, J. Comput. Phys. 65, 1986); the
+wake clock ``wake_step`` and the wake's age ``wake_chords`` (mean chords of travel of the fastest wing
+corner); ``blowup_factor``; ``friction``; and, for ``vortex-lattice``, its separated leading edge ``edge``:
+- ``no-suction`` (default): the sharp edge holds no suction and gets none back (Polhamus' K_v = 0), so
+  the plate carries its pressure jump alone, normal to it on every bound segment (as on revolving
+  plates: Dickinson, Lehmann & Sane 1999; Usherwood & Ellington 2002);
+- ``polhamus`` (experimental): the leading-edge suction turned normal to the plate (Polhamus, NASA TN
+  D-3767, 1966; Nabawy & Crowther, J. R. Soc. Interface 11, 2014).
+``vortex-lattice-attached`` keeps the full suction (attached flow). Loads: Kutta-Joukowski on every bound
+segment and the unsteady term -rho dGamma/dt A n, plus Blasius' laminar skin friction on the blade
+elements (``skin_friction``; ``friction="none"`` leaves it out), which the lattice does not feel.
+Limits: the wake is truncated after ``wake_chords``; a wake point faster than ``blowup_factor`` times the
+fastest wing-corner speed, or anything non-finite, is a blow-up (``failure()``, SimulationError). Cost per
+physics step ~ (M N)^2 + N (M N + S) for S bound segments, per wake step ~ (K N)^2 for K wake rows.
+The choices, their measurements and the commands that reproduce them: docs/background/vortex-lattice.md.
 """
 from __future__ import annotations
 
