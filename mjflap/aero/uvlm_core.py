@@ -1,77 +1,60 @@
-"""The unsteady vortex-lattice method, compiled: one physics step on a flat mutable buffer.
+"""The unsteady vortex-lattice method, compiled (numba): one physics step on a flat float64 buffer.
 
-Everything the model knows lives in one float64 buffer ``buf`` (built by
-``vortex_lattice.build_buffer``): a header, the constant lattice data (rigid in the wing frame, so
-the normal-wash influence matrix is inverted once) and the state (bound circulation, the wake
-sheets, the held far-wake velocity). ``step`` updates it in place, so the compiled step loop can
-carry the model through the generic kernel interface.
-
-Per physics step (time t, wing pose R, origin X0, wing-frame velocity V0 and angular velocity w):
-  1. the sheets' attachment rows follow the trailing (and leading) edge, and each sheet's forming row
-     (released at the last wake step) follows it at FORMING_FRACTION of its motion;
-  2. if any lattice corner has moved ``ds`` since the last wake step: a wake step (below);
-  3. normal wash at the collocation points = kinematics + interpolated far wake + near rows
-     (recomputed every step); the ring between each shedding edge and its last shed row carries
-     the edge ring's current circulation (Kutta at every step: Gamma_{M-1,j} at the trailing
-     edge; -Gamma_{0,j} at the leading edge with the experimental sheet, so the lattice's
-     leading segment carries nothing and the sharp edge no suction), a rank-N (2N with the sheet)
-     update of the constant A solved by Woodbury on A^-1;
-  4. loads: Kutta-Joukowski on every bound segment, F = rho s (V x l), V the local air velocity
-     relative to the wing (kinematic + wake + bound, at the segment midpoint), plus the unsteady
-     term F = -rho dGamma/dt A n per panel (the dphi/dt part of the unsteady Bernoulli pressure
-     jump), plus the laminar skin friction of the blade elements (``skin_friction``, when the
-     buffer's viscosity is positive); moments about B.
-Wake step (every ``ds`` of travel of the fastest lattice corner): every free sheet point moves with
-the local velocity (bound + both sheets, regularised cores) for the time since the last wake step
-(explicit Euler); the rows shift by one; the new row 0 ring starts with zero area at the edge
-(both edges: its free row is released where the edge is and moves on at half the edge's motion, so
-the ring stretches along the edge's path through the air with its free row halfway along it, where
-what was shed since was shed on average, and takes the edge ring's strength every step; at the next
-wake step that row convects for half the interval, the mean age of what it carries); beyond
-``Kmax`` rows the oldest row is dropped (truncation). The first step after a reset releases the
-first row (a ring of zero area), so the Kutta condition holds from the start and the starting
-vortex leaves the edge then.
+The buffer (``vortex_lattice.build_buffer``) is a header (slots ``I_*``) and the arrays of ``Views``
+(``views``; shapes in ``shapes``): the lattice, rigid in the wing frame (its normal-wash influence matrix
+A inverted once), and the state: bound ring strengths, the trailing-edge wake, the far wake's velocity.
+``step`` advances it in place by one physics step and writes the wrench (N, N m about the wing origin,
+wing frame); ``vortex_lattice_kernel`` is the ``AeroModel`` kernel around it. SI units, wake points
+inertial. The method (Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 13.8-13.12), per step:
+  1. the wake's row 0 follows the trailing edge, its forming row at FORMING_FRACTION of that motion;
+  2. once a lattice corner has moved ``buf[I_DS]`` since the last, a wake step: every free wake point
+     moves with the local velocity (bound + wake, Scully cores; explicit Euler over the interval), the
+     rows shift, a ring of zero area is released at the edge, rows beyond Kmax are dropped, and the far
+     wake's velocity at the lattice is evaluated now and an interval ahead (interpolated in between);
+     the first step after a reset is one;
+  3. no penetration at the collocation points, with the Kutta condition at every step (the wake ring
+     next to the edge carries the edge rings' circulation: a rank-N Woodbury update of A^-1);
+  4. loads: Kutta-Joukowski rho s (V x l) on every bound segment (the leading edge as ``buf[I_EDGE]``
+     says), -rho dGamma/dt A n per panel, and the blade elements' laminar skin friction when
+     ``buf[I_NU]`` > 0 (``skin_friction``).
+A wake point faster than ``buf[I_VFAC]`` times the fastest lattice-corner speed, or a non-finite value,
+sets ``buf[I_STATUS]``; every later step writes NaN until the buffer is reset.
 """
 import math
+from collections import namedtuple
 
 import numba
 import numpy as np
 
 from .skin_friction import add_laminar_friction
 
-H = 64
-# header slots
-I_M, I_N, I_KMAX, I_LE, I_K, I_TPREV, I_TSHED, I_INIT, I_CORE2, I_DS, I_STATUS, I_VMAX, I_VFAC, I_S = range(14)
-I_NSTEP, I_NSHED, I_NU, I_NEAR, I_DTW, I_CBAR = 14, 15, 16, 17, 18, 19
-I_CORN = 20          # 12 slots: the 4 lattice corners (inertial) at the last wake step
-I_OFF = 32           # offsets start here
-N_OFF = 18
-I_NSTRIP = I_OFF + N_OFF   # blade elements of the skin friction
+# The header: one float per slot, then I_CORN's 12 (the 4 lattice corners, inertial, at the last wake step).
+(I_M, I_N, I_KMAX, I_S, I_NSTRIP, I_EDGE, I_CORE2, I_DS, I_VFAC, I_NEAR, I_CBAR, I_NU,
+ I_K, I_TPREV, I_TSHED, I_DTW, I_INIT, I_STATUS, I_VMAX, I_NSTEP, I_NSHED, I_CORN) = range(22)
+H = I_CORN + 12
+"""Floats in the header; the arrays of ``Views`` follow it."""
 STATUS_OK, STATUS_NONFINITE, STATUS_FAST = 0, 1, 2
+EDGE_ATTACHED, EDGE_POLHAMUS, EDGE_NO_SUCTION = 0, 1, 2
+"""``buf[I_EDGE]``, the leading edge's load: attached (full suction), Polhamus' suction analogy, no suction."""
 UNSTEADY_TAU_CHORDS = 0.05
 """Time constant of the dGamma/dt low-pass: the time the fastest wing corner takes to travel 0.05 mean
-chords (0.4 ms, 8 physics steps, on the nominal flapper; 5 steps on the thorax)."""
+chords (see ``step``)."""
 FORMING_FRACTION = 0.5
 """The forming wake row (released at the edge at the last wake step) moves on with its edge at this fraction
 of the edge's motion, so it lies halfway along the edge's path since then: the centroid of vorticity shed at
-a steady rate along that path, where the vorticity it carries was shed. (Held where it was released, with
-the last ring's rear a quarter panel behind the edge, the newest wake vorticity sat on average half a wake
-step, up to a whole one, too far behind the edge, and early lift is very sensitive to vorticity just behind
-it: the impulsive start overshot Wagner's function by 21 % at s = 2 and did not converge with M; the
-classical discrete-vortex method puts its newest wake vortex 0.2-0.3 of the last step's travel behind the
-trailing edge, Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 13.7.)"""
+a steady rate along that path, where the vorticity it carries was shed (the classical discrete-vortex method
+puts its newest wake vortex 0.2-0.3 of the last step's travel behind the trailing edge, Katz & Plotkin,
+Sec. 13.7)."""
 FOLD_GAIN = 10.0
-"""An every-step Kutta solve whose edge circulation exceeds 10 times the last one is refused."""
-# The Kutta condition holds at every physics step (the ring next to each shedding edge takes the
-# edge ring's current circulation), not only at each wake step: with the ring keeping its strength
-# of the wake step, the mean lift converged far worse in M and in the wake step.
+"""The every-step Kutta solve is refused (the wake's ring 0 keeps its strengths) where it would give the
+edge rings more than FOLD_GAIN times the larger of their last strengths and the solve without the wake ring."""
 
 
 @numba.njit(cache=True)
 def _seg(ax, ay, az, bx, by, bz, s, pts, n, core2, out):
     """Add the velocity induced at pts[:n] by the segment a -> b of strength s (Scully core).
-    Branch-free over the points; a point on the segment's line gets 0. (Not fastmath: with it, kernels
-    compiled afresh and loaded from the cache gave different round-off, which a free wake amplifies.)"""
+    Branch-free over the points; a point on the segment's line gets 0. Compiled without fastmath, so that
+    a fresh compile and numba's cache give the same round-off (a free wake amplifies it)."""
     r0x, r0y, r0z = bx - ax, by - ay, bz - az
     l2 = r0x * r0x + r0y * r0y + r0z * r0z
     if l2 == 0.0:
@@ -136,53 +119,63 @@ def front_row(X, G, N, p, pts, n, core2, out):
                  s, pts, n, core2, out)
 
 
+Views = namedtuple("Views", ("col", "area", "cent", "verts", "ainv", "smid", "slen", "scoef", "bmat", "gamma",
+                             "gamma_prev", "dgamma", "te", "te_gamma", "far", "far_next", "work", "strips"))
+"""The buffer's arrays after its header, in their order there (``views``; shapes in ``shapes``)."""
+
+
 @numba.njit(cache=True)
-def work_rows(M, N, Kmax, S):
-    """Rows (of 3) of scratch space: wake points and their velocities, the bound vertices,
-    the lattice points and their wake velocities."""
-    return 4 * (Kmax + 1) * (N + 1) + (M + 1) * (N + 1) + 2 * (M * N + S)
+def shapes(M, N, S, Kmax, P):
+    """The shapes of the ``Views`` arrays of an M x N lattice with S bound segments, a wake of at most Kmax
+    rows and P blade elements."""
+    MN = M * N
+    work = 2 * (Kmax + 1) * (N + 1) + (M + 1) * (N + 1) + 2 * (MN + S)
+    return Views(
+        (MN, 3), (MN,), (MN, 3),      # col, area, cent: collocation points m, panel areas m^2, centroids m
+        (M + 1, N + 1, 3),            # verts: ring-vortex corners m (lattice.py)
+        (MN, MN),                     # ainv: the inverse of the normal-wash influence matrix
+        (S, 3), (S, 3), (S, MN),      # smid, slen, scoef: segment midpoints m, vectors m, strengths per ring
+        (S * 3, MN),                  # bmat: segment-midpoint velocity per unit ring strength
+        (MN,), (MN,), (MN,),          # gamma, gamma_prev, dgamma: ring strengths m^2/s, at the last step, d/dt
+        (Kmax + 1, N + 1, 3),         # te: wake points m, inertial, row 0 on the trailing edge
+        (Kmax, N),                    # te_gamma: wake ring strengths m^2/s, ring 0 next to the edge
+        (MN + S, 3), (MN + S, 3),     # far, far_next: the held far wake's velocity now and a wake interval on
+        (work, 3),                    # work: scratch (wake points and velocities, bound vertices, lattice points)
+        (3, P))                       # strips: the blade elements' r, c, dr m (skin friction)
+
+
+@numba.njit(cache=True)
+def _take(buf, o, shape):
+    n = 1
+    for d in shape:
+        n *= d
+    return buf[o:o + n].reshape(shape), o + n
 
 
 @numba.njit(cache=True)
 def views(buf):
-    """The buffer's named arrays (all views into ``buf``)."""
-    M, N, Kmax, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_KMAX]), int(buf[I_S])
-    MN = M * N
-    o = buf[I_OFF:I_OFF + N_OFF]
-    col = buf[int(o[0]):int(o[0]) + MN * 3].reshape((MN, 3))
-    area = buf[int(o[1]):int(o[1]) + MN]
-    cent = buf[int(o[2]):int(o[2]) + MN * 3].reshape((MN, 3))
-    verts = buf[int(o[3]):int(o[3]) + (M + 1) * (N + 1) * 3].reshape((M + 1, N + 1, 3))
-    ainv = buf[int(o[4]):int(o[4]) + MN * MN].reshape((MN, MN))
-    smid = buf[int(o[5]):int(o[5]) + S * 3].reshape((S, 3))
-    slen = buf[int(o[6]):int(o[6]) + S * 3].reshape((S, 3))
-    scoef = buf[int(o[7]):int(o[7]) + S * MN].reshape((S, MN))
-    bmat = buf[int(o[8]):int(o[8]) + S * 3 * MN].reshape((S * 3, MN))
-    G = buf[int(o[9]):int(o[9]) + 4 * MN].reshape((4, MN))
-    te = buf[int(o[10]):int(o[10]) + (Kmax + 1) * (N + 1) * 3].reshape((Kmax + 1, N + 1, 3))
-    teG = buf[int(o[11]):int(o[11]) + Kmax * N].reshape((Kmax, N))
-    le = buf[int(o[12]):int(o[12]) + (Kmax + 1) * (N + 1) * 3].reshape((Kmax + 1, N + 1, 3))
-    leG = buf[int(o[13]):int(o[13]) + Kmax * N].reshape((Kmax, N))
-    far = buf[int(o[14]):int(o[14]) + (MN + S) * 3].reshape((MN + S, 3))
-    nw = work_rows(M, N, Kmax, S)
-    work = buf[int(o[15]):int(o[15]) + nw * 3].reshape((nw, 3))
-    return col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work
-
-
-@numba.njit(cache=True)
-def far_next(buf):
-    """(MN+S, 3) the held far-wake velocity one wake interval ahead (linear interpolation in time)."""
-    M, N, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_S])
-    o = int(buf[I_OFF + 16])
-    return buf[o:o + (M * N + S) * 3].reshape((M * N + S, 3))
-
-
-@numba.njit(cache=True)
-def strip_table(buf):
-    """(3, n) the blade elements' r, c, dr (m) of the skin friction."""
-    o = int(buf[I_OFF + 17])
-    n = int(buf[I_NSTRIP])
-    return buf[o:o + 3 * n].reshape((3, n))
+    """The buffer's arrays, ``Views`` of ``buf``."""
+    sh = shapes(int(buf[I_M]), int(buf[I_N]), int(buf[I_S]), int(buf[I_KMAX]), int(buf[I_NSTRIP]))
+    col, o = _take(buf, H, sh.col)
+    area, o = _take(buf, o, sh.area)
+    cent, o = _take(buf, o, sh.cent)
+    verts, o = _take(buf, o, sh.verts)
+    ainv, o = _take(buf, o, sh.ainv)
+    smid, o = _take(buf, o, sh.smid)
+    slen, o = _take(buf, o, sh.slen)
+    scoef, o = _take(buf, o, sh.scoef)
+    bmat, o = _take(buf, o, sh.bmat)
+    gamma, o = _take(buf, o, sh.gamma)
+    gamma_prev, o = _take(buf, o, sh.gamma_prev)
+    dgamma, o = _take(buf, o, sh.dgamma)
+    te, o = _take(buf, o, sh.te)
+    te_gamma, o = _take(buf, o, sh.te_gamma)
+    far, o = _take(buf, o, sh.far)
+    far_next, o = _take(buf, o, sh.far_next)
+    work, o = _take(buf, o, sh.work)
+    strips, o = _take(buf, o, sh.strips)
+    return Views(col, area, cent, verts, ainv, smid, slen, scoef, bmat, gamma, gamma_prev, dgamma, te, te_gamma,
+                 far, far_next, work, strips)
 
 
 @numba.njit(cache=True)
@@ -195,10 +188,10 @@ def _to_inertial(Rm, X0, p, out, n):
 @numba.njit(cache=True)
 def _lattice_points_inertial(buf, Rm, X0, pts):
     """Collocation points then segment midpoints, inertial, into pts[:MN+S]."""
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
-    MN = col.shape[0]
-    _to_inertial(Rm, X0, col, pts, MN)
-    _to_inertial(Rm, X0, smid, pts[MN:], smid.shape[0])
+    v = views(buf)
+    MN = v.col.shape[0]
+    _to_inertial(Rm, X0, v.col, pts, MN)
+    _to_inertial(Rm, X0, v.smid, pts[MN:], v.smid.shape[0])
 
 
 @numba.njit(cache=True)
@@ -231,9 +224,7 @@ def _move_off_plate(P, v, dtw, Rm, X0, verts, N, hmin):
         inside = z1 >= zt
     if inside and (x0 * x1 < 0.0 or abs(x1) < hmin):
         side = 1.0 if (x0 > 0.0 or (x0 == 0.0 and x1 >= 0.0)) else -1.0
-        dx = side * hmin - x1 if abs(x1) < hmin or x0 * x1 < 0.0 else 0.0
-        if x0 * x1 < 0.0:
-            dx = side * hmin - x1
+        dx = side * hmin - x1
         for a in range(3):
             q1[a] += Rm[a, 0] * dx
     for a in range(3):
@@ -243,31 +234,26 @@ def _move_off_plate(P, v, dtw, Rm, X0, verts, N, hmin):
 @numba.njit(cache=True)
 def _wake_step(buf, Rm, X0, V0, om, dtw):
     M, N, Kmax, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_KMAX]), int(buf[I_S])
-    use_le = buf[I_LE] > 0.5 and buf[I_LE] < 1.5
     K = int(buf[I_K])
     core2 = buf[I_CORE2]
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
+    v = views(buf)
+    verts, te, teG, far, work = v.verts, v.te, v.te_gamma, v.far, v.work
     MN = M * N
     np1 = N + 1
     if K > 0 and dtw > 0.0:
-        n = K * np1
-        npts = 2 * n if use_le else n
+        npts = K * np1
         pts = work[:npts]
         vel = work[npts:2 * npts]
         for k in range(K):
             for j in range(np1):
                 for i in range(3):
                     pts[k * np1 + j, i] = te[k + 1, j, i]
-                    if use_le:
-                        pts[n + k * np1 + j, i] = le[k + 1, j, i]
         vel[:, :] = 0.0
         # bound lattice in inertial coordinates (its vertices go to the tail of work)
         bv = work[2 * npts:2 * npts + (M + 1) * np1].reshape(((M + 1) * np1, 3))
         _to_inertial(Rm, X0, verts.reshape(((M + 1) * np1, 3)), bv, (M + 1) * np1)
-        grid_induce(bv.reshape((M + 1, np1, 3)), G[0].reshape((M, N)), N, 0, M, pts, npts, core2, vel)
+        grid_induce(bv.reshape((M + 1, np1, 3)), v.gamma.reshape((M, N)), N, 0, M, pts, npts, core2, vel)
         grid_induce(te, teG, N, 0, K, pts, npts, core2, vel)
-        if use_le:
-            grid_induce(le, leG, N, 0, K, pts, npts, core2, vel)
         bound = buf[I_VFAC] * max(buf[I_VMAX], 1e-3)
         for k in range(npts):
             v2 = vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1] + vel[k, 2] * vel[k, 2]
@@ -284,25 +270,19 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
             dt_k = (1.0 - FORMING_FRACTION) * dtw if k == 0 else dtw
             for j in range(np1):
                 _move_off_plate(te[k + 1, j], vel[k * np1 + j], dt_k, Rm, X0, verts, N, hmin)
-                if use_le:
-                    _move_off_plate(le[k + 1, j], vel[n + k * np1 + j], dt_k, Rm, X0, verts, N, hmin)
     newK = min(K + 1, Kmax)
     for p in range(newK, 1, -1):
         for j in range(np1):
             for i in range(3):
                 te[p, j, i] = te[p - 1, j, i]
-                le[p, j, i] = le[p - 1, j, i]
     for k in range(newK - 1, 0, -1):
         for j in range(N):
             teG[k, j] = teG[k - 1, j]
-            leG[k, j] = leG[k - 1, j]
     for j in range(np1):
         for i in range(3):
             te[1, j, i] = te[0, j, i]
-            le[1, j, i] = le[0, j, i]
     for j in range(N):
-        teG[0, j] = G[0, (M - 1) * N + j]
-        leG[0, j] = -G[0, j] if use_le else 0.0
+        teG[0, j] = v.gamma[(M - 1) * N + j]
     buf[I_K] = newK
     buf[I_NSHED] += 1
     # far wake (rows 1..K-1) at the lattice points, held until the next wake step
@@ -312,34 +292,29 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
         pts = work[:MN + S]
         _lattice_points_inertial(buf, Rm, X0, pts)
         grid_induce(te, teG, N, nn, newK, pts, MN + S, core2, far, True)
-        if use_le:
-            grid_induce(le, leG, N, nn, newK, pts, MN + S, core2, far, True)
         # the same far wake at the lattice points one interval ahead (the wing's current
         # velocity), so the step can interpolate instead of holding
-        f1 = far_next(buf)
+        f1 = v.far_next
         f1[:, :] = 0.0
-        col_, area_, cent_, verts_, ainv_, smid_, slen_, scoef_, bmat_, G_, te_, teG_, le_, leG_, far_, work_ = \
-            views(buf)
+        col, smid = v.col, v.smid
         for k in range(MN + S):
-            px = col_[k, 0] if k < MN else smid_[k - MN, 0]
-            py = col_[k, 1] if k < MN else smid_[k - MN, 1]
-            pz = col_[k, 2] if k < MN else smid_[k - MN, 2]
+            px = col[k, 0] if k < MN else smid[k - MN, 0]
+            py = col[k, 1] if k < MN else smid[k - MN, 1]
+            pz = col[k, 2] if k < MN else smid[k - MN, 2]
             vx = V0[0] + om[1] * pz - om[2] * py
             vy = V0[1] + om[2] * px - om[0] * pz
             vz = V0[2] + om[0] * py - om[1] * px
             for a in range(3):
                 pts[k, a] += (Rm[a, 0] * vx + Rm[a, 1] * vy + Rm[a, 2] * vz) * dtw
         grid_induce(te, teG, N, nn, newK, pts, MN + S, core2, f1, True)
-        if use_le:
-            grid_induce(le, leG, N, nn, newK, pts, MN + S, core2, f1, True)
     else:
-        far_next(buf)[:, :] = 0.0
+        v.far_next[:, :] = 0.0
     buf[I_DTW] = dtw
 
 
 @numba.njit(cache=True)
 def _corners(buf, Rm, X0, out4):
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
+    verts = views(buf).verts
     M, N = int(buf[I_M]), int(buf[I_N])
     for q in range(4):
         i = 0 if q < 2 else M
@@ -350,22 +325,20 @@ def _corners(buf, Rm, X0, out4):
 
 @numba.njit(cache=True)
 def _near_known(X, G, N, nn, K, pts, n, core2, out):
-    """The known part of a sheet's near wake at pts[:n]: rings 1..nn-1 and the front row of the
-    held rings (ring 0 joins the solve, see ``_ring0_unit``)."""
+    """The known part of the near wake at pts[:n]: rings 1..nn-1 and the front row of the held
+    rings (ring 0 joins the solve, see ``_ring0_unit``)."""
     if nn >= 2:
         grid_induce(X, G, N, 1, nn, pts, n, core2, out)
     if K > nn:
         front_row(X, G, N, nn, pts, n, core2, out)
-    elif nn == 1 and K > 1:
-        front_row(X, G, N, 1, pts, n, core2, out)
 
 
 @numba.njit(cache=True)
-def _ring0_unit(X, N, pts, n, core2, u0, c0):
-    """Unit-strength velocity of each ring 0 (vertex rows 0-1) of a sheet at pts[:n] into
-    u0[:, :, c0 + j]; the edge row lies on the lattice's edge segment: unregularised, like it."""
+def _ring0_unit(X, N, pts, n, core2, u0):
+    """Unit-strength velocity of each wake ring 0 (vertex rows 0-1) at pts[:n] into u0[:, :, j]; the
+    edge row lies on the lattice's trailing-edge segment: unregularised, like it."""
     for j in range(N):
-        uj = u0[:, :, c0 + j]
+        uj = u0[:, :, j]
         _seg(X[0, j, 0], X[0, j, 1], X[0, j, 2], X[1, j, 0], X[1, j, 1], X[1, j, 2], 1.0, pts, n, core2, uj)
         _seg(X[1, j, 0], X[1, j, 1], X[1, j, 2], X[1, j + 1, 0], X[1, j + 1, 1], X[1, j + 1, 2],
              1.0, pts, n, core2, uj)
@@ -381,23 +354,23 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     (inertial), V0 (3,) m/s its velocity and om (3,) rad/s the angular velocity, both wing frame.
     Writes the wrench (F N, M about the origin N m; wing frame) into out (6,); NaN when the wake
     has blown up (``buf[I_STATUS]`` says why)."""
-    for i in range(6):
-        out[i] = 0.0
+    out[:] = 0.0
     if buf[I_STATUS] != STATUS_OK:
-        for i in range(6):
-            out[i] = math.nan
+        out[:] = math.nan
         return
     M, N, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_S])
-    use_le = buf[I_LE] > 0.5 and buf[I_LE] < 1.5
-    polhamus = buf[I_LE] > 1.5 and buf[I_LE] < 2.5
-    no_suction = buf[I_LE] > 2.5
+    polhamus = int(buf[I_EDGE]) == EDGE_POLHAMUS
+    no_suction = int(buf[I_EDGE]) == EDGE_NO_SUCTION
     MN = M * N
     np1 = N + 1
     core2 = buf[I_CORE2]
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = views(buf)
-    # 1. the edges carry the sheets' attachment rows; each sheet's forming row (row 1, released at
-    # the last wake step) moves with its edge at FORMING_FRACTION of the edge's speed, so it stays
-    # halfway along the edge's path since then (te[0] still holds the last step's edge)
+    v = views(buf)
+    col, area, cent, verts, ainv = v.col, v.area, v.cent, v.verts, v.ainv
+    smid, slen, scoef, bmat = v.smid, v.slen, v.scoef, v.bmat
+    te, teG, far, work = v.te, v.te_gamma, v.far, v.work
+    # 1. the trailing edge carries the wake's row 0; the forming row (row 1, released at the last
+    # wake step) moves with it at FORMING_FRACTION of the edge's speed, so it stays halfway along
+    # the edge's path since then (te[0] still holds the last step's edge)
     forming = buf[I_INIT] > 0.5 and buf[I_K] >= 1
     for j in range(np1):
         for a in range(3):
@@ -405,10 +378,6 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
             if forming:
                 te[1, j, a] += FORMING_FRACTION * (e - te[0, j, a])
             te[0, j, a] = e
-            e = X0[a] + Rm[a, 0] * verts[0, j, 0] + Rm[a, 1] * verts[0, j, 1] + Rm[a, 2] * verts[0, j, 2]
-            if forming and use_le:
-                le[1, j, a] += FORMING_FRACTION * (e - le[0, j, a])
-            le[0, j, a] = e
     corners = np.empty((4, 3))
     _corners(buf, Rm, X0, corners)
     # fastest lattice-corner speed so far: the scale of the blow-up bound
@@ -425,10 +394,8 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         buf[I_INIT] = 1.0
         buf[I_TSHED] = t
         buf[I_TPREV] = t
-        for q in range(4):
-            for a in range(3):
-                buf[I_CORN + 3 * q + a] = corners[q, a]
-        # the impulsive start sheds at once: a ring of zero area at each edge, so the Kutta
+        buf[I_CORN:I_CORN + 12] = corners.reshape(12)
+        # the impulsive start sheds at once: a ring of zero area at the edge, so the Kutta
         # condition holds from the first step and the starting vortex leaves the edge then
         _wake_step(buf, Rm, X0, V0, om, 0.0)
     else:
@@ -442,42 +409,34 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         if moved >= buf[I_DS] * buf[I_DS]:
             _wake_step(buf, Rm, X0, V0, om, t - buf[I_TSHED])
             if buf[I_STATUS] != STATUS_OK:
-                for i in range(6):
-                    out[i] = math.nan
+                out[:] = math.nan
                 return
             buf[I_TSHED] = t
-            for q in range(4):
-                for a in range(3):
-                    buf[I_CORN + 3 * q + a] = corners[q, a]
+            buf[I_CORN:I_CORN + 12] = corners.reshape(12)
     K = int(buf[I_K])
     # 3. wake velocity at the lattice points: held far part + the near ring, inertial -> wing
     pts = work[:MN + S]
     vw = work[MN + S:2 * (MN + S)]
-    f1 = far_next(buf)
+    f1 = v.far_next
     lam = (t - buf[I_TSHED]) / buf[I_DTW] if buf[I_DTW] > 0.0 else 0.0
     for k in range(MN + S):
         for a in range(3):
             vw[k, a] = far[k, a] + lam * (f1[k, a] - far[k, a])
-    # ring 0 of each shedding edge (edge to its last shed row) carries the edge ring's current
-    # circulation (Kutta at every step): its unit influence joins the solve. Columns [0, N): the
-    # trailing edge; [N, 2N): the leading edge (with the sheet).
-    NE = 2 * N if use_le else N
-    u0 = np.zeros((MN + S, 3, NE))
+    # wake ring 0 (edge to the last shed row) carries the edge rings' current circulation (Kutta
+    # at every step): its unit influence joins the solve, a column per spanwise ring
+    u0 = np.zeros((MN + S, 3, N))
     if K > 0:
         nn = min(int(buf[I_NEAR]), K)
         _lattice_points_inertial(buf, Rm, X0, pts)
         _near_known(te, teG, N, nn, K, pts, MN + S, core2, vw)
-        _ring0_unit(te, N, pts, MN + S, core2, u0, 0)
-        if use_le:
-            _near_known(le, leG, N, nn, K, pts, MN + S, core2, vw)
-            _ring0_unit(le, N, pts, MN + S, core2, u0, N)
+        _ring0_unit(te, N, pts, MN + S, core2, u0)
     for k in range(MN + S):
         x = Rm[0, 0] * vw[k, 0] + Rm[1, 0] * vw[k, 1] + Rm[2, 0] * vw[k, 2]
         y = Rm[0, 1] * vw[k, 0] + Rm[1, 1] * vw[k, 1] + Rm[2, 1] * vw[k, 2]
         z = Rm[0, 2] * vw[k, 0] + Rm[1, 2] * vw[k, 1] + Rm[2, 2] * vw[k, 2]
         vw[k, 0], vw[k, 1], vw[k, 2] = x, y, z
         if K > 0:
-            for j in range(NE):
+            for j in range(N):
                 x = Rm[0, 0] * u0[k, 0, j] + Rm[1, 0] * u0[k, 1, j] + Rm[2, 0] * u0[k, 2, j]
                 y = Rm[0, 1] * u0[k, 0, j] + Rm[1, 1] * u0[k, 1, j] + Rm[2, 1] * u0[k, 2, j]
                 z = Rm[0, 2] * u0[k, 0, j] + Rm[1, 2] * u0[k, 1, j] + Rm[2, 2] * u0[k, 2, j]
@@ -487,63 +446,58 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     for k in range(MN):
         kin_x = V0[0] + om[1] * col[k, 2] - om[2] * col[k, 1]
         rhs[k] = kin_x - vw[k, 0]
-    g = G[0]
-    gp = G[1]
+    g = v.gamma
+    gp = v.gamma_prev
     for k in range(MN):
         acc = 0.0
         for m in range(MN):
             acc += ainv[k, m] * rhs[m]
         g[k] = acc
     if K > 0:
-        # (A + U E^T) g = rhs, U = the near rings' normal wash per edge column, E^T g their
-        # strengths: +g of the trailing-edge rings, -g of the leading-edge rings (the sheet's
-        # ring 0 cancels the lattice's leading segment, strength -G_0j); Woodbury on A^-1
+        # (A + U E^T) g = rhs, U = the wake rings 0's normal wash per column, E^T g their strengths
+        # (those of the trailing-edge rings); Woodbury on A^-1
         te0 = (M - 1) * N
-        Z = np.zeros((MN, NE))
+        Z = np.zeros((MN, N))
         for k in range(MN):
-            for j in range(NE):
+            for j in range(N):
                 acc = 0.0
                 for m in range(MN):
                     acc += ainv[k, m] * u0[m, 0, j]
                 Z[k, j] = acc
-        Sm = np.eye(NE)
-        yb = np.empty(NE)
-        held = np.empty(NE)
-        for i in range(NE):
-            r_ = te0 + i if i < N else i - N
-            sg = 1.0 if i < N else -1.0
-            yb[i] = sg * g[r_]
-            held[i] = teG[0, i] if i < N else leG[0, i - N]
-            for j in range(NE):
-                Sm[i, j] += sg * Z[r_, j]
+        Sm = np.eye(N)
+        yb = np.empty(N)
+        held = np.empty(N)
+        for i in range(N):
+            yb[i] = g[te0 + i]
+            held[i] = teG[0, i]
+            for j in range(N):
+                Sm[i, j] += Z[te0 + i, j]
         y = np.linalg.solve(Sm, yb)
         # A ring folded back over the plate (the edge reversing over its last shed row) can make
         # the update near-singular: then this step keeps the rings' strengths (the explicit scheme).
         big = 0.0
-        for j in range(NE):
+        for j in range(N):
             big = max(big, abs(yb[j]), abs(held[j]))
         folded = False
-        for j in range(NE):
+        for j in range(N):
             if not abs(y[j]) <= FOLD_GAIN * big + 1e-300:
                 folded = True
         if folded:
             # Z = A^-1 U: the rings' known strengths move to the right-hand side
             for k in range(MN):
-                for j in range(NE):
+                for j in range(N):
                     g[k] -= Z[k, j] * held[j]
         else:
             for k in range(MN):
                 acc = 0.0
-                for j in range(NE):
+                for j in range(N):
                     acc += Z[k, j] * y[j]
                 g[k] -= acc
             for j in range(N):
                 teG[0, j] = g[te0 + j]
-                if use_le:
-                    leG[0, j] = -g[j]
         for k in range(MN + S):
-            for j in range(NE):
-                gj = teG[0, j] if j < N else leG[0, j - N]
+            for j in range(N):
+                gj = teG[0, j]
                 vw[k, 0] += u0[k, 0, j] * gj
                 vw[k, 1] += u0[k, 1, j] * gj
                 vw[k, 2] += u0[k, 2, j] * gj
@@ -555,8 +509,6 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
             s += scoef[s_, m] * g[m]
         if s_ >= M * N and s_ < M * N + N and K > 0:
             s -= teG[0, s_ - M * N]
-        if use_le and s_ < N and K > 0:
-            s -= leG[0, s_]
         px, py, pz = smid[s_, 0], smid[s_, 1], smid[s_, 2]
         ux = -(V0[0] + om[1] * pz - om[2] * py) + vw[MN + s_, 0]
         uy = -(V0[1] + om[2] * px - om[0] * pz) + vw[MN + s_, 1]
@@ -570,18 +522,15 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         f2 = rho * s * (uz * lx - ux * lz)
         f3 = rho * s * (ux * ly - uy * lx)
         if polhamus and s_ < N:
-            # Polhamus' leading-edge-suction analogy: a sharp edge cannot carry the suction
-            # (the in-plane force on the leading-edge vortex); the separated flow turns it into
-            # a normal force of the same size on the side of the potential normal force.
+            # Polhamus' analogy: the sharp edge cannot carry the suction (the in-plane force on the
+            # leading segment); the separated flow turns it normal, on the side of the normal force
             fs = math.sqrt(f2 * f2 + f3 * f3)
             f1 += fs if f1 >= 0.0 else -fs
             f2 = 0.0
             f3 = 0.0
         elif no_suction:
-            # the sharp edge separates and carries no suction, and the separated flow gives none
-            # back (Polhamus' K_v = 0): the plate carries its pressure jump alone, normal to it on
-            # every segment (the discrete lattice spreads the suction over the segments behind
-            # the leading one, so dropping it there alone would leave a share that falls with M)
+            # no suction, none given back (K_v = 0): the pressure jump alone, normal to the plate, on
+            # every segment (the discrete lattice spreads the suction behind the leading one)
             f2 = 0.0
             f3 = 0.0
         fx += f1
@@ -590,17 +539,13 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
         mx += py * f3 - pz * f2
         my += pz * f1 - px * f3
         mz += px * f2 - py * f1
-    # the unsteady term: -rho dGamma/dt A n, n = +x_w. A wake step moves the whole wake at
-    # once, a jump in Gamma whose impulse is real (the wake's convection over the interval) but
-    # which the continuous flow would spread over it; dGamma/dt is low-passed over
-    # UNSTEADY_TAU_CHORDS of travel time, which spreads the jump and keeps its impulse. The filter
-    # also stabilises the coupling: the rig applies the load one
-    # step late (explicitly), and dGamma/dt is the added-mass load, which then feeds back with a
-    # gain of (added inertia / wing inertia), above 1 for the light thorax wing (an instability
-    # at the step rate); the filter keeps the gain of that loop below 1 (|1 - a (1 + gain)| < 1,
-    # a = dt / (tau + dt)).
+    # the unsteady term: -rho dGamma/dt A n, n = +x_w, dGamma/dt low-passed over UNSTEADY_TAU_CHORDS
+    # of travel time. It spreads the jump of a wake step (which moves the whole wake at once) and
+    # keeps its impulse; and it keeps the explicit added-mass coupling stable: the rig applies the
+    # load a step late, a feedback of gain (added inertia / wing inertia), above 1 for the light
+    # thorax wing; the filter keeps |1 - a (1 + gain)| < 1, a = dt / (tau + dt).
     dt = t - buf[I_TPREV]
-    gd = G[2]
+    gd = v.dgamma
     if not first and dt > 0.0:
         tau = UNSTEADY_TAU_CHORDS * buf[I_CBAR] / max(buf[I_VMAX], 1e-9)
         a_f = dt / (tau + dt)
@@ -617,8 +562,7 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     buf[I_NSTEP] += 1
     out[0], out[1], out[2], out[3], out[4], out[5] = fx, fy, fz, mx, my, mz
     if buf[I_NU] > 0.0:
-        rcd = strip_table(buf)
-        add_laminar_friction(rcd[0], rcd[1], rcd[2], buf[I_NU], rho, V0, om, out)
+        add_laminar_friction(v.strips[0], v.strips[1], v.strips[2], buf[I_NU], rho, V0, om, out)
     for i in range(6):
         if not math.isfinite(out[i]):
             buf[I_STATUS] = STATUS_NONFINITE

@@ -1,81 +1,28 @@
-"""Unsteady vortex-lattice models of the flat-plate wing, with and without leading-edge separation.
+"""The unsteady vortex-lattice flat plate as an ``AeroModel``: ``vortex-lattice`` and ``vortex-lattice-attached``.
 
-A ring-vortex lattice (``lattice.py``) rigid in the wing frame and a free wake shed from the
-trailing edge (Kutta condition); the compiled method is ``uvlm_core``, this module builds its buffer
-and wraps it as an ``AeroModel``. The leading edge (``vortex-lattice:edge=...``):
-- ``vortex-lattice`` (``separation="no-suction"``): the sharp edge separates, holds no suction and
-  gets none back (Polhamus' vortex-lift factor K_v = 0): the plate carries its pressure jump alone,
-  normal to it on every bound segment (Katz & Plotkin's pressure-jump load on a flat plate without
-  the leading-edge suction; the resultant of revolving plates stays normal to the wing, Dickinson
-  et al. 1999, Usherwood & Ellington 2002). On the revolving wing at Re 200 (Robofly's range is
-  100-200) its C_L and C_D are within 20 % of Dickinson et al. (1999) for alpha 15-60 deg, with the
-  skin friction (below); without it C_D = C_L tan(alpha) falls short of the fit's viscous
-  C_D(0) = 0.39 at small angles (README). Dropping the suction on the leading segment alone left the
-  share the discrete lattice spreads behind it, which falls with M (doubling M moved C_D -3.2 %);
-- ``vortex-lattice-attached`` (``separation="none"``): attached flow, full leading-edge suction;
-- ``edge=polhamus`` (experimental): Polhamus' leading-edge-suction analogy (NASA TN D-3767, 1966;
-  for flapping and revolving wings, Nabawy & Crowther, J. R. Soc. Interface 11, 2014): the suction
-  that Kutta-Joukowski puts on the leading-edge segment acts normal to the plate instead. Its C_L
-  on the revolving wing was 25-72 % above Dickinson's with the fourth pass's wake (+64 % at 45 deg
-  now);
-- ``edge=sheet`` (experimental): a second free sheet shed from the leading edge (Roccia,
-  Preidikman, Massa & Mook, AIAA J. 51, 2013), with the Kutta condition at the leading edge at
-  every step exactly as at the trailing edge: the sheet's near ring (edge to its last shed row,
-  released at the edge and following it at half its motion) takes -Gamma_0j in the same Woodbury
-  solve (rank 2N), so the lattice's leading segment carries nothing. Kelvin holds (tested). It is
-  not usable: on the revolving wing its coefficients saw-tooth at the wake clock (standard deviation
-  of C_L 0.6-9.6 over the last half chord at wake steps 0.1-0.5) and do not converge; with the earlier
-  core 0.05 it blew up within 3 chords at the flapping wake step (README).
+A ring-vortex lattice on the rig's planform (``lattice.py``: M x N panels, quarter-panel rule, rigid in the
+wing frame) and a free wake shed from the trailing edge, with the Kutta condition at every physics step
+(Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 12.3, 13.8-13.12). The compiled step is
+``uvlm_core``; this module builds its buffer, returns it to rest and wraps it.
 
-Choices:
-- M = 4 chordwise x N = 8 spanwise panels, uniform, quarter-panel rule, the last ring's rear on the
-  trailing edge (the wake leaves from the edge itself);
-- vortex cores: Scully (Vatistas n = 1) regularisation, denominator |r1 x r2|^2 + r_c^2 |r0|^2 (a core
-  of radius r_c whatever the segment's length: both terms scale with |r0|^2), core radius
-  r_c = ``core`` = 0.2 mean chords on every wake segment; the lattice's own influence and the
-  sheet's edge row (which cancels the lattice's edge) are unregularised (1e-6 segment lengths).
-  The radius is set by the wake's filament spacing h (``wake_step`` = 0.5 mean chords between rows,
-  about the same spanwise at N = 8), not by the physical core: a vortex sheet cut into filaments is
-  unstable at the grid scale (Kelvin-Helmholtz, growth ~ k), and the regularisation damps a
-  wavenumber k only for k r_c >~ 1 (Krasny, J. Comput. Phys. 65, 1986); the grid-scale mode has
-  k = pi / h, so r_c >~ h / pi = 0.16 mean chords. With 0.05 (k r_c = 0.3) the wake of a short
-  stroke (Theta_f = 40 deg) turns chaotic within 3 beats (shed circulation growing from ~0.4 to
-  2-6 m^2/s, wake points 1-3 m out) and a filament passing within a core radius of a wake point
-  trips the blow-up bound (README); 0.15 showed a late excursion, 0.2 none;
-- wake clock: a wake step whenever any lattice corner has moved ``wake_step`` = 0.5 mean chords since
-  the last one (about 42 per beat of the nominal flight, one per ~130 physics steps), so the wake
-  panels keep their size whatever the speed; at a wake step every free wake point moves with the
-  local velocity (bound + wake, explicit Euler over the interval) and a new row is released at the
-  edge; until the next wake step it follows the edge at half its motion (``uvlm_core.FORMING_FRACTION``),
-  halfway along the edge's path, and at the next wake step it convects for half the interval, the
-  mean age of what it carries. The first row is released on the first step. With these and the last
-  ring's rear on the edge,
-  the impulsive start converges on Wagner's function with M (tests); the revolving wing flies a
-  wake step of 0.25 (``revolve.REVOLVE_WAKE_STEP``), which its impulsive start needs;
-- Kutta condition at every physics step: the wake ring between the trailing edge and the last shed
-  row takes the edge rings' current circulation (its influence, recomputed every step as it
-  stretches, joins the solve through a rank-N Woodbury update of the constant inverse); the next
-  NEAR_ROWS - 1 = 1 row is recomputed every step too, the rest (the far wake) is evaluated at each
-  wake step at the lattice's present position and one interval ahead, and interpolated in time;
-- wake age: ``wake_chords`` / ``wake_step`` rows (default 24 chords of travel of the fastest corner,
-  about 1.1 beats of the nominal flight); older rows are dropped (truncation). Not converged: twice
-  the age moves the nominal flight's C_L, C_D and L/D by -2.0, -4.8 and +3.0 %, four times by +1.6,
-  +3.2 and -1.5 % (not monotone: the aperiodic wake's scatter is of that size; README);
-- blow-up bound: a wake point faster than ``blowup_factor`` = 20 times the fastest lattice-corner
-  speed so far, or anything non-finite, stops the flight (SimulationError, exit 1);
-- loads: Kutta-Joukowski on every bound segment with the local relative velocity (kinematic + wake
-  + bound; ``vortex-lattice`` keeps its component normal to the plate, so its pressure loads have
-  no F_y, F_z or M_x, and only the skin friction below adds F_z and M_x; in
-  ``vortex-lattice-attached`` they need not vanish), plus the unsteady term -rho dGamma/dt A n of the
-  unsteady Bernoulli pressure jump. dGamma/dt is low-passed with the time the fastest corner
-  takes to travel 0.05 mean chords (stability of the explicit added-mass coupling, see uvlm_core;
-  it also spreads the jump of a wake step), and is absent on the first step after a reset (the
-  impulsive start's added-mass impulse is left out);
-- skin friction (``friction="laminar"``, default): Blasius' laminar flat-plate shear on both faces of
-  every blade element at its chordwise speed (``skin_friction``), along the chord; the lattice does
-  not feel it, so ``friction="none"`` flies the inviscid lattice alone.
-Cost per physics step grows with (M N)^2 (solve, loads) and with N (M N + S) for the near rows
-(S ~ 2 M N segments); per wake step with (K N)^2, K the wake rows.
+Kernel: the state of ``base.STATE_FIELDS`` (rad, rad/s, s) in, the wing's wrench out (N, N m about the wing
+base B, wing frame). Stateful: the buffer holds the wake, flown from rest after ``reset()``.
+Options (``OPTIONS``, ``EDGE_OPTION``; ``vortex-lattice:M=8,N=16``): the panels M x N; the Scully core
+``core``, a regularisation set by the wake's filament spacing (Krasny, J. Comput. Phys. 65, 1986); the
+wake clock ``wake_step`` and the wake's age ``wake_chords`` (mean chords of travel of the fastest wing
+corner); ``blowup_factor``; ``friction``; and, for ``vortex-lattice``, its separated leading edge ``edge``:
+- ``no-suction`` (default): the sharp edge holds no suction and gets none back (Polhamus' K_v = 0), so
+  the plate carries its pressure jump alone, normal to it on every bound segment (as on revolving
+  plates: Dickinson, Lehmann & Sane 1999; Usherwood & Ellington 2002);
+- ``polhamus`` (experimental): the leading-edge suction turned normal to the plate (Polhamus, NASA TN
+  D-3767, 1966; Nabawy & Crowther, J. R. Soc. Interface 11, 2014).
+``vortex-lattice-attached`` keeps the full suction (attached flow). Loads: Kutta-Joukowski on every bound
+segment and the unsteady term -rho dGamma/dt A n, plus Blasius' laminar skin friction on the blade
+elements (``skin_friction``; ``friction="none"`` leaves it out), which the lattice does not feel.
+Limits: the wake is truncated after ``wake_chords``; a wake point faster than ``blowup_factor`` times the
+fastest wing-corner speed, or anything non-finite, is a blow-up (``failure()``, SimulationError). Cost per
+physics step ~ (M N)^2 + N (M N + S) for S bound segments, per wake step ~ (K N)^2 for K wake rows.
+The choices, their measurements and the commands that reproduce them: docs/background/vortex-lattice.md.
 """
 from __future__ import annotations
 
@@ -112,9 +59,8 @@ def check_params(M, N, core, wake_step, wake_chords, blowup_factor):
                          f"the allowed range [1, 5000]")
 
 
-SEPARATION = {"none": 0.0, "sheet": 1.0, "polhamus": 2.0, "no-suction": 3.0}
-"""Leading-edge treatment: attached flow, a free leading-edge sheet (experimental), Polhamus' analogy,
-no suction and none given back (experimental)."""
+SEPARATION = {"none": core.EDGE_ATTACHED, "polhamus": core.EDGE_POLHAMUS, "no-suction": core.EDGE_NO_SUCTION}
+"""Leading-edge treatment: attached flow, Polhamus' analogy (experimental), no suction and none given back."""
 
 
 FRICTION = ("laminar", "none")
@@ -138,18 +84,15 @@ OPTIONS = (
 )
 """The options of both vortex-lattice specs (``vortex-lattice:M=8,N=16``)."""
 
-EDGE_OPTION = ModelOption("edge", str, "no-suction", choices=("no-suction", "polhamus", "sheet"),
-                          doc="the separated leading edge of vortex-lattice (polhamus and sheet: experimental)")
+EDGE_OPTION = ModelOption("edge", str, "no-suction", choices=("no-suction", "polhamus"),
+                          doc="the separated leading edge of vortex-lattice (polhamus: experimental)")
 """``vortex-lattice``'s own option: how its leading edge separates."""
 
 
-def buffer_sizes(M: int, N: int, S: int, Kmax: int, nstrips: int) -> list:
-    """The lengths (floats) of the buffer's arrays after its header, in ``uvlm_core.views`` order, for an
-    M x N lattice of S bound segments, a wake of Kmax rows and ``nstrips`` blade elements."""
-    MN = M * N
-    return [MN * 3, MN, MN * 3, (M + 1) * (N + 1) * 3, MN * MN, S * 3, S * 3, S * MN, S * 3 * MN, 4 * MN,
-            (Kmax + 1) * (N + 1) * 3, Kmax * N, (Kmax + 1) * (N + 1) * 3, Kmax * N, (MN + S) * 3,
-            core.work_rows(M, N, Kmax, S) * 3, (MN + S) * 3, 3 * nstrips]
+def buffer_length(M: int, N: int, S: int, Kmax: int, nstrips: int) -> int:
+    """Floats in the buffer of an M x N lattice of S bound segments, a wake of Kmax rows and ``nstrips``
+    blade elements (header and ``uvlm_core.Views``)."""
+    return core.H + sum(math.prod(shape) for shape in core.shapes(M, N, S, Kmax, nstrips))
 
 
 BUILD_PEAK = 3.0
@@ -158,8 +101,8 @@ numpy temporaries of their size) before they are copied in."""
 
 
 def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, separation, nu=0.0):
-    """The model's flat float64 buffer (layout in ``uvlm_core.views``), reset to rest. ``nu`` m^2/s: the
-    kinematic viscosity of the skin friction on the strips' blade elements (0: none)."""
+    """The model's flat float64 buffer (header slots ``uvlm_core.I_*``, arrays ``uvlm_core.Views``), reset
+    to rest. ``nu`` m^2/s: the kinematic viscosity of the skin friction on the strips' blade elements (0: none)."""
     lat = build_lattice(strips, M, N)
     cbar = float(strips.mean_chord)
     MN = M * N
@@ -170,32 +113,29 @@ def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, se
     ainv = np.linalg.inv(A)
     mid = 0.5 * (start + end)
     B = ring_influence(lat, mid, 0.0)              # (S, 3, MN)
-    sizes = buffer_sizes(M, N, S, Kmax, len(strips.r))
-    offs = core.H + np.concatenate([[0], np.cumsum(sizes)[:-1]])
-    buf = np.zeros(core.H + int(np.sum(sizes)))
-    buf[core.I_M], buf[core.I_N], buf[core.I_KMAX], buf[core.I_LE] = M, N, Kmax, SEPARATION[separation]
+    buf = np.zeros(buffer_length(M, N, S, Kmax, len(strips.r)))
+    buf[core.I_M], buf[core.I_N], buf[core.I_KMAX], buf[core.I_S] = M, N, Kmax, S
+    buf[core.I_NSTRIP] = len(strips.r)
+    buf[core.I_EDGE] = SEPARATION[separation]
     buf[core.I_CORE2] = (core_c * cbar) ** 2
     buf[core.I_DS] = wake_step * cbar
     buf[core.I_VFAC] = blowup_factor
-    buf[core.I_S] = S
     buf[core.I_NEAR] = NEAR_ROWS
     buf[core.I_CBAR] = cbar
     buf[core.I_NU] = nu
-    buf[core.I_NSTRIP] = len(strips.r)
-    buf[core.I_OFF:core.I_OFF + core.N_OFF] = offs
-    core.strip_table(buf)[...] = np.array([strips.r, strips.c, strips.dr], float)
-    for k, arr in enumerate((lat.collocation, lat.area, lat.centre, lat.vertices, ainv, mid, end - start, coef,
-                             B.reshape(S * 3, MN))):
-        buf[offs[k]:offs[k] + arr.size] = np.ascontiguousarray(arr).reshape(-1)
+    v = core.views(buf)
+    v.col[...], v.area[...], v.cent[...], v.verts[...] = lat.collocation, lat.area, lat.centre, lat.vertices
+    v.ainv[...], v.smid[...], v.slen[...], v.scoef[...] = ainv, mid, end - start, coef
+    v.bmat[...] = B.reshape(S * 3, MN)
+    v.strips[...] = np.array([strips.r, strips.c, strips.dr], float)
     return buf
 
 
 def reset_buffer(buf):
     """Back to rest: no circulation, no wake, status OK (the constant lattice data are kept)."""
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = core.views(buf)
-    for a in (G, te, teG, le, leG, far, work):
+    v = core.views(buf)
+    for a in (v.gamma, v.gamma_prev, v.dgamma, v.te, v.te_gamma, v.far, v.far_next, v.work):
         a[...] = 0.0
-    core.far_next(buf)[...] = 0.0
     for i in (core.I_DTW, core.I_K, core.I_TPREV, core.I_TSHED, core.I_INIT, core.I_STATUS, core.I_VMAX, core.I_NSTEP,
               core.I_NSHED):
         buf[i] = 0.0
@@ -214,15 +154,13 @@ def buffer_status(buf) -> str | None:
 
 
 def wake_state(buf) -> dict:
-    """Copies of the wake: ``te``/``le`` (K+1, N+1, 3) m inertial sheet points (row 0 on the edge),
-    ``te_gamma``/``le_gamma`` (K, N) m^2/s ring strengths, ``gamma`` (M, N) bound ring strengths."""
-    col, area, cent, verts, ainv, smid, slen, scoef, bmat, G, te, teG, le, leG, far, work = core.views(buf)
+    """Copies of the wake: ``te`` (K+1, N+1, 3) m inertial points of the trailing-edge wake (row 0 on
+    the edge), ``te_gamma`` (K, N) m^2/s its ring strengths, ``gamma`` (M, N) bound ring strengths,
+    ``sheds`` wake steps and ``steps`` physics steps since the reset."""
+    v = core.views(buf)
     K, M, N = int(buf[core.I_K]), int(buf[core.I_M]), int(buf[core.I_N])
-    out = {"te": te[:K + 1].copy(), "te_gamma": teG[:K].copy(), "gamma": G[0].reshape(M, N).copy(),
-           "sheds": int(buf[core.I_NSHED]), "steps": int(buf[core.I_NSTEP])}
-    if buf[core.I_LE] == SEPARATION["sheet"]:
-        out["le"], out["le_gamma"] = le[:K + 1].copy(), leG[:K].copy()
-    return out
+    return {"te": v.te[:K + 1].copy(), "te_gamma": v.te_gamma[:K].copy(), "gamma": v.gamma.reshape(M, N).copy(),
+            "sheds": int(buf[core.I_NSHED]), "steps": int(buf[core.I_NSTEP])}
 
 
 class VortexLatticeModel(AeroModel):
@@ -231,11 +169,9 @@ class VortexLatticeModel(AeroModel):
     Args:
         separation: the leading edge: ``"no-suction"`` (``vortex-lattice``: the separated sharp
             edge holds no suction; the plate carries its pressure jump alone, normal to it),
-            ``"none"`` (``vortex-lattice-attached``: attached flow, with leading-edge suction),
-            ``"polhamus"`` (experimental, ``edge=polhamus``: Polhamus' analogy turns the
-            leading-edge suction into normal force) or ``"sheet"`` (experimental, ``edge=sheet``: a
-            free sheet shed from the leading edge with the Kutta condition there; unstable and
-            unconverged, see the README).
+            ``"none"`` (``vortex-lattice-attached``: attached flow, with leading-edge suction)
+            or ``"polhamus"`` (experimental, ``edge=polhamus``: Polhamus' analogy turns the
+            leading-edge suction into normal force).
         M, N: chordwise and spanwise panels.
         core: vortex-core radius, mean chords.
         wake_step: travel of the fastest lattice corner between wake steps, mean chords.
@@ -264,14 +200,13 @@ class VortexLatticeModel(AeroModel):
         self.core, self.wake_step, self.wake_chords = float(core), float(wake_step), float(wake_chords)
         self.blowup_factor = float(blowup_factor)
         self.name = {"no-suction": "vortex-lattice", "none": "vortex-lattice-attached",
-                     "sheet": "vortex-lattice-sheet", "polhamus": "vortex-lattice-polhamus"}[separation]
+                     "polhamus": "vortex-lattice-polhamus"}[separation]
         uvlm = "unsteady vortex-lattice method (Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 12.3, 13.8-13.12)"
         self.source = uvlm + {
             "polhamus": "; leading-edge separation by the leading-edge-suction analogy of Polhamus "
                         "(NASA TN D-3767, 1966), as applied to flapping and revolving wings by Nabawy & Crowther "
                         "(J. R. Soc. Interface 11, 2014) (experimental)",
             "none": "; attached flow",
-            "sheet": "; a free leading-edge sheet as in Roccia et al. (AIAA J. 51, 2013) (experimental)",
             "no-suction": "; leading-edge separation at the sharp edge: no suction, none given back "
                           "(Polhamus' K_v = 0), pressure-jump loads normal to the plate (Katz & Plotkin Sec. 13.8); "
                           "the resultant normal to the wing as on revolving plates (Dickinson, Lehmann & Sane, "
@@ -280,7 +215,6 @@ class VortexLatticeModel(AeroModel):
             if friction == "laminar" else "")
         edge = {"polhamus": "leading-edge suction turned into normal force (Polhamus, experimental)",
                 "none": "attached leading edge (full suction)",
-                "sheet": "a free leading-edge sheet (experimental)",
                 "no-suction": "separated sharp leading edge: no suction, the plate carries its pressure "
                               "jump alone, normal to it"}[separation]
         self.notes = (f"Flat ring-vortex lattice M x N = {self.M} x {self.N} (quarter-panel rule) on the planform; "
@@ -298,8 +232,7 @@ class VortexLatticeModel(AeroModel):
                          "friction=laminar (or friction=none)."
                          if separation == "none" else
                          "vortex-lattice:M=4,N=8,core=0.2,wake_step=0.5,wake_chords=24,blowup_factor=20,"
-                         "friction=laminar (or friction=none), edge=no-suction (or edge=polhamus, edge=sheet: "
-                         "experimental)."))
+                         "friction=laminar (or friction=none), edge=no-suction (or edge=polhamus: experimental)."))
         self._buf = None
         self._key = None
 
@@ -321,8 +254,7 @@ class VortexLatticeModel(AeroModel):
         M, N = self.M, self.N
         segments = (M + 1) * N + M * (N + 1)
         kmax = max(1, int(round(self.wake_chords / self.wake_step)))
-        floats = core.H + sum(buffer_sizes(M, N, segments, kmax, len(strips.r)))
-        return 8.0 * floats * BUILD_PEAK
+        return 8.0 * buffer_length(M, N, segments, kmax, len(strips.r)) * BUILD_PEAK
 
     def kernel_data(self, strips):
         """The model's mutable buffer for these strips (built once, kept across calls so the wake
