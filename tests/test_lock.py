@@ -41,3 +41,16 @@ def test_the_locked_mujoco_is_in_the_compiled_loops_tested_range():
     assert TESTED_MUJOCO[0] <= (major, minor) <= TESTED_MUJOCO[1]
     assert f"{TESTED_MUJOCO[0][0]}.{TESTED_MUJOCO[0][1]} to {TESTED_MUJOCO[1][0]}.{TESTED_MUJOCO[1][1]}" \
         in _read("README.md")
+
+
+def test_the_version_is_stated_once():
+    """pyproject.toml holds the version; CITATION.cff and the CHANGELOG's newest release must say the same."""
+    import re
+    import tomllib
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    with open(os.path.join(root, "pyproject.toml"), "rb") as fh:
+        version = tomllib.load(fh)["project"]["version"]
+    cff = open(os.path.join(root, "CITATION.cff"), encoding="utf-8").read()
+    assert re.search(rf"^version: {re.escape(version)}$", cff, re.M)
+    log = open(os.path.join(root, "CHANGELOG.md"), encoding="utf-8").read()
+    assert re.search(r"^## \[([^\]]+)\]", log, re.M).group(1) == version
