@@ -23,4 +23,4 @@ from rerun.chunk import RrdReader  # noqa: E402
 
 for entry in RrdReader(path).recordings():
     print("recording", entry.recording_id, "of application", entry.application_id)
-# Its entity paths (the world frame, the time series, the averaged beat) are listed in mjflap/output/recorder.py.
+# Its entity paths (the world frame, the time series, the averaged beat) are listed in mjflap/present/recording.py.

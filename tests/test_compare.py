@@ -14,7 +14,7 @@ from mjflap.paper.calibration import calibrate
 @pytest.fixture(scope="module")
 def paper_calibration():
     # The ideal lab (--lab-truth): the sensor chain alone. With the default lab the CAD inertia's
-    # errors move C_my (README, "Lab error budget").
+    # errors move C_my (docs/background/measurement-chain.md, "Lab error budget").
     return calibrate("paper", cycles=2, base=RunConfig.ideal_lab())
 
 

@@ -53,4 +53,5 @@ def test_the_version_is_stated_once():
     cff = open(os.path.join(root, "CITATION.cff"), encoding="utf-8").read()
     assert re.search(rf"^version: {re.escape(version)}$", cff, re.M)
     log = open(os.path.join(root, "CHANGELOG.md"), encoding="utf-8").read()
-    assert re.search(r"^## \[([^\]]+)\]", log, re.M).group(1) == version
+    releases = [v for v in re.findall(r"^## \[([^\]]+)\]", log, re.M) if v != "Unreleased"]
+    assert releases[0] == version

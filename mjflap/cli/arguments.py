@@ -222,7 +222,8 @@ def add_thorax_args(p):
 
 
 def add_design_args(p):
-    from mjflap.paper.design import BASELINE, OBJECTIVES, SEARCH_SPACE, DesignConfig
+    from mjflap.paper.design import ALIASES, BASELINE, OBJECTIVES, SEARCH_SPACE, DesignConfig
+    shown_names = {full: short for short, full in ALIASES.items()}     # the names --fix takes, in deg
     d = DesignConfig    # its class attributes are the search's defaults
     p.add_argument("--budget", type=integer, default=d.budget, metavar="N",
                    help="evaluations (whole generations; default %(default)s)")
@@ -236,10 +237,11 @@ def add_design_args(p):
     p.add_argument("--beta", type=finite, default=d.beta_deg, metavar="DEG",
                    help="stroke-plane inclination, deg (default %(default)g)")
     p.add_argument("--fix", action="append", default=[], metavar="NAME=VALUE",
-                   help=f"hold a parameter fixed (repeatable; one of {', '.join(SEARCH_SPACE)})")
+                   help="hold a parameter fixed (repeatable; one of "
+                        f"{', '.join(shown_names.get(n, n) for n in SEARCH_SPACE)}; angles in deg)")
     p.add_argument("--objective", choices=OBJECTIVES, default=d.objective,
                    help="cost (Eq. 22, w2/w1 = 3000), fv-over-d, power-per-lift (default %(default)s)")
-    p.add_argument("--min-fv", type=min_fv, default=d.min_fv, metavar="N",
+    p.add_argument("--min-fv", type=min_fv, default=d.min_fv, metavar="NEWTONS",
                    help=f"lower bound on mean F_v: N, '{BASELINE}' (the Fig. 4 baseline's F_v; default) or 'none'")
     p.add_argument("--carry-over", type=tolerance, default=d.carry_over, metavar="TOL",
                    help="best = the best design whose fitted Eq. 17-18 kinematics keep F_v/D within TOL "

@@ -23,7 +23,7 @@ import numpy as np
 
 from mjflap import records
 from mjflap.aero import AeroModel, get_model, model_label, parse_model_spec
-from mjflap.errors import InputError, require_range
+from mjflap.errors import InputError, require_int, require_range
 from mjflap.geometry.wing import (
     AIR_DENSITY,
     AIR_VISCOSITY,
@@ -144,8 +144,7 @@ def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str | Aero
         if (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo < v <= hi
                 or (close[0] == ")" and v >= hi)):
             raise InputError(f"{name} = {v!r} is outside the allowed range ({lo:g}, {hi:g}{close}")
-    if isinstance(steps_per_chord, bool) or not isinstance(steps_per_chord, int) or not 10 <= steps_per_chord <= 10000:
-        raise InputError(f"steps_per_chord = {steps_per_chord!r} is outside the allowed range [10, 10000]")
+    require_int("steps_per_chord", steps_per_chord, 10, 10000)
     require_range("rho", rho, RHO_MIN, RHO_MAX, "kg/m^3")
     require_range("re", re, 0.0, 1e7, lo_open=True)
     physics = revolve_physics(physics)

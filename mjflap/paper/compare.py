@@ -17,7 +17,7 @@ from typing import ClassVar
 from mjflap import records
 from mjflap.aero import check_sweep_model, model_names
 from mjflap.engine.sweep import EngineConfig, check_engine, finished_points, open_engine, run_points
-from mjflap.errors import InputError
+from mjflap.errors import InputError, require_int
 from mjflap.geometry.kinematics import KinematicParams
 from mjflap.geometry.wing import load_planform
 from mjflap.lab.imperfections import point_seed
@@ -173,8 +173,7 @@ def compare_models(physics: Sequence[str] | None = None, *, model: str = "paper"
     """
     lab = lab_task(lab_config)          # a bad lab is refused before any engine starts
     start = time.perf_counter()
-    if isinstance(cycles, bool) or not isinstance(cycles, int) or not 1 <= cycles <= 100:
-        raise InputError(f"cycles = {cycles!r} is outside the allowed range [1, 100]")
+    require_int("cycles", cycles, 1, 100)
     names = tuple(physics) if physics else tuple(model_names())
     for n in names + (model,):
         check_sweep_model(n)

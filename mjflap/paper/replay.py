@@ -50,7 +50,7 @@ class SummaryRecord(records.Record):
     TITLE: ClassVar[str] = "summary.json: the verdicts of mjflap replay / mjflap experiment"
     physics: str = records.quantity("", "the air the flights flew in")
     model_name: str = records.quantity("", "the analysis model")
-    quick: bool = records.quantity("", "the quick (regression-test) sweeps")
+    quick: bool = records.quantity("", "each experiment's quick variant (coarse grids, few beats)")
     versions: dict[str, str] = records.quantity("", "the code the replay ran")
     lab: dict = records.quantity("", "the lab every flight was measured with")
     experiments: list[str] = records.quantity("", "the experiments this folder holds")

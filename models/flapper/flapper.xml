@@ -63,7 +63,7 @@
           <geom class="visual_frame" fromto="0 -0.045 0 0 -0.015 0" size="0.008"/>
           <body name="wing">
             <joint name="rotation" axis="0 1 0"/>
-            <!-- Carbon-tube frame + Mylar membrane, 12 g (the brief's 10-20 g), modelled as a
+            <!-- Carbon-tube frame + Mylar membrane, 12 g (a project choice in the 10-20 g of a wing of this size), modelled as a
                  uniform lamina of wing.csv: mjflap.geometry.mass.lamina_mass_properties(planform,
                  0.012) to 7 digits, checked against this element by tests/test_models.py. A
                  planform with wing.csv's numbers flies this element; any other planform flies its
