@@ -20,8 +20,8 @@ def notice(text):
 
 
 def sweep_progress():
-    from mjflap.engine.sweep import stderr_progress
-    return stderr_progress()
+    from mjflap.present.progress import sweep_progress
+    return sweep_progress()
 
 
 def run(a):
@@ -133,8 +133,9 @@ def thorax(a):
 
 def design(a):
     from mjflap import records
-    from mjflap.paper.design import DesignConfig, design, parse_fix, stderr_progress
+    from mjflap.paper.design import DesignConfig, design, parse_fix
     from mjflap.present import text
+    from mjflap.present.progress import design_progress
     fix = parse_fix(a.fix)
     args.check_rerun(a.rerun, a.out)
     if a.resume and a.out is None:
@@ -144,7 +145,7 @@ def design(a):
                           fix=fix, objective=a.objective, min_fv=a.min_fv, carry_over=a.carry_over,
                           verify_weight=a.verify_weight, elitist=a.elitist, max_cycles=a.max_cycles)
     result = design(config, out=a.out, resume=a.resume, workers=a.workers, engine=engine, notice=notice,
-                    lab_config=args.lab_config(a), progress=stderr_progress())
+                    lab_config=args.lab_config(a), progress=design_progress())
     if a.rerun is not None:       # after --out: a recording failure never costs the search's files
         from mjflap.present.recording import record
         record(result, a.rerun)

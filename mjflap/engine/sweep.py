@@ -13,8 +13,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import sys
-import time
 from collections.abc import Callable, Iterator
 
 from mjflap.engine.config import (  # noqa: F401 - the sweep's settings, importable from here too
@@ -200,20 +198,3 @@ def _run_points(tasks, directory, fly, resume, progress, label, check, eng, vali
 
 def results_in_order(tasks: list, results: dict) -> list:
     return [results[t["id"]] for t in tasks]
-
-
-def stderr_progress():
-    """A progress reporter: a bar on a terminal, one line per point otherwise."""
-    tty = sys.stderr.isatty()
-    start = time.perf_counter()
-
-    def report(done, total, text):
-        el = time.perf_counter() - start
-        if tty:
-            bar = "#" * int(30 * done / max(total, 1))
-            print(f"\r  [{bar:<30}] {done}/{total} {el:6.1f} s {text[:48]:<48}", end="", file=sys.stderr, flush=True)
-            if done >= total:
-                print(file=sys.stderr)
-        else:
-            print(f"  {done}/{total} {el:.1f} s {text}", file=sys.stderr, flush=True)
-    return report

@@ -11,7 +11,7 @@ never on fitted kinematics. The modules, one concept each:
   held to;
 - ``search``: the CMA-ES loop, ``design()``;
 - ``result``: the finished search and its files (design.json, history.csv, the folder);
-- ``drawing``: its progress bar, design.png and rerun recording.
+- ``drawing``: its design.png (the progress bar and the recording are mjflap/present's).
 
 The names below are the package's; each module's docstring states its contract.
 """
@@ -43,7 +43,7 @@ from mjflap.paper.design.config import (
     SearchRecord,
     baseline_label,
 )
-from mjflap.paper.design.drawing import design_figure, stderr_progress
+from mjflap.paper.design.drawing import design_figure
 from mjflap.paper.design.flapper import FIT_DELTA_T_MAX, FlapperCheck, ForceRatio, fitted_kinematics, flapper_check
 from mjflap.paper.design.result import (
     EVALUATIONS,
@@ -74,5 +74,5 @@ __all__ = [
     "FlapperCheck", "ForceRatio", "EvaluationRecord", "CandidateRotation", "SearchRecord", "SearchBound",
     "METRIC_UNITS", "MARKER", "SEARCH_FILE", "EVALUATIONS", "baseline_label",
     # drawing
-    "stderr_progress", "design_figure",
+    "design_figure",
 ]

@@ -1,15 +1,10 @@
-"""How a design search is shown: its progress on stderr, design.png, and its rerun recording.
-
-Inputs: a ``DesignResult`` (or, for the progress, what ``search.Progress`` is called with).
-Outputs: lines on stderr, PNG bytes, and the ``generation`` timeline of a rerun recording
-(objectives in the objective's unit, parameters on their scaled variable in [0, 1]). Nothing here
-flies or decides anything.
+"""design.png, the figure a design search's folder holds (``DesignResult.save`` writes it): the
+search's convergence, the design's steady beat beside Fig. 4's, and its fitted kinematics beside
+the Exp. 4 optimum. Input: a ``DesignResult``; output: PNG bytes. Nothing here flies or decides
+anything. (Its progress on stderr and its rerun recording are drawn by mjflap/present/.)
 """
 from __future__ import annotations
 
-import sys
-import time
-from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -19,25 +14,6 @@ from mjflap.paper.design.config import baseline_label
 
 if TYPE_CHECKING:            # the result is drawn, never built, here: result.py's save() calls in
     from mjflap.paper.design.result import DesignResult
-
-
-def stderr_progress() -> Callable[..., None]:
-    """A ``design`` progress (``search.Progress``) drawing a bar per generation with the best so far:
-    redrawn on a terminal, one line per finished generation otherwise."""
-    tty = sys.stderr.isatty()
-    start = time.perf_counter()
-
-    def report(g, G, done, pop, best_text, finished=False):
-        el = time.perf_counter() - start
-        if tty:
-            bar = "#" * int(20 * done / max(pop, 1))
-            print(f"\r  generation {g + 1}/{G} [{bar:<20}] {done}/{pop} {el:6.1f} s {best_text[:40]:<40}",
-                  end="", file=sys.stderr, flush=True)
-            if finished:
-                print(file=sys.stderr)
-        elif finished:
-            print(f"  generation {g + 1}/{G} {el:.1f} s {best_text}", file=sys.stderr, flush=True)
-    return report
 
 
 # ----------------------------------------------------------------------------- figure

@@ -62,7 +62,7 @@ Progress = Callable[..., None]
 """``progress(generation, generations, done, popsize, best_text, finished=False)``: after each
 evaluation of a generation (0-based), with the evaluations done of ``popsize`` and a line on the
 best so far, and with ``finished=True`` once the generation has been told to CMA-ES
-(``drawing.stderr_progress`` draws it)."""
+(``mjflap.present.progress.design_progress`` draws it)."""
 CMA_OWN_LIMITS = ("maxfevals", "maxiter")
 """cma's stop reasons that are the budget, not its own convergence."""
 
