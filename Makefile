@@ -10,7 +10,7 @@ DOCS_STAMP := $(DOCS_VENV)/.installed
 DOCS_LOCK := requirements/docs.lock
 PYTEST := $(BIN)/python -m pytest -n auto --dist loadfile
 
-.PHONY: test test-fast replay lock lock-docs docs examples figures pictures bench harmonics golden designed clean \
+.PHONY: test test-fast replay lock lock-docs docs examples figures pictures bench harmonics golden designed help-text clean \
 	uvlm-crosscheck
 
 # The test environment: exactly the lock (every package pinned with its hashes), then mjflap itself
@@ -108,6 +108,11 @@ uvlm-crosscheck: $(STAMP) $(PTERA_STAMP)
 # Regenerates the flapper's default flap shape (models/flapper/flap_harmonics.json) from the thorax.
 harmonics: $(STAMP)
 	$(BIN)/mjflap thorax --write-harmonics models/flapper/flap_harmonics.json
+
+# Regenerates mjflap/cli/help.json, each command's --help as the parser prints it (never edit it by hand;
+# tests/test_cli.py holds it equal to the parser).
+help-text: $(STAMP)
+	$(BIN)/python -m mjflap.cli.help_text
 
 # Regenerates tests/golden/quick_replay.json and its README from a fresh quick replay (never edit them by hand).
 golden: $(STAMP)

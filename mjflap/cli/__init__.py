@@ -95,6 +95,12 @@ def _main(argv=None) -> int:
     from mjflap.cli.commands import COMMANDS
     runs = {c.name: c.run for c in COMMANDS}
     name = next((w for w in argv if not w.startswith("-")), None)
+    if name in runs and any(w in ("-h", "--help") for w in argv):
+        from mjflap.cli.help_text import stored_help
+        text = stored_help(name)            # without loading the library the defaults come from
+        if text is not None:
+            print(text, end="")
+            return 0
     import signal
     import threading
     main_thread = threading.current_thread() is threading.main_thread()
