@@ -112,7 +112,7 @@ harmonics: $(STAMP)
 # Regenerates mjflap/cli/help.json, each command's --help as the parser prints it (never edit it by hand;
 # tests/test_cli.py holds it equal to the parser).
 help-text: $(STAMP)
-	$(BIN)/python -m mjflap.cli.help_text
+	$(BIN)/python -c 'import mjflap.cli as c, mjflap.cli.help_text as h; print("wrote", h.write(c.help_texts()))'
 
 # Regenerates tests/golden/quick_replay.json and its README from a fresh quick replay (never edit them by hand).
 golden: $(STAMP)

@@ -325,15 +325,16 @@ def test_a_python_caller_s_switches_are_checked_before_anything_flies(tmp_path):
 
 
 def test_the_stored_help_is_the_parsers_and_answers_without_the_library():
-    """`mjflap COMMAND --help` prints mjflap/cli/help.json (written by `python -m mjflap.cli.help_text`):
+    """`mjflap COMMAND --help` prints mjflap/cli/help.json (written by `make help-text`):
     it must be the real parser's text, command by command, and print before numba, mujoco or scipy load."""
     import json
     import subprocess
     import sys
 
-    from mjflap.cli.help_text import HELP_FILE, live_help
+    from mjflap.cli import help_texts
+    from mjflap.cli.help_text import HELP_FILE
     stored = json.load(open(HELP_FILE, encoding="utf-8"))
-    assert stored == live_help(), "help.json is stale: run `python -m mjflap.cli.help_text`"
+    assert stored == help_texts(), "help.json is stale: run `make help-text`"
     code = ("import sys\nfrom mjflap.cli import main\nassert main(['design', '--help']) == 0\n"
             "print(sorted(m for m in ('numpy', 'numba', 'mujoco', 'scipy') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

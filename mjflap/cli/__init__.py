@@ -71,6 +71,24 @@ def build_parser(command: str | None = "*") -> argparse.ArgumentParser:
     return parser
 
 
+def help_texts() -> dict[str, str]:
+    """{command: its --help text} from the real parser, wrapped at WIDTH columns."""
+    import os
+
+    from mjflap.cli.help_text import WIDTH
+    old = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = str(WIDTH)
+    try:
+        parser = build_parser()
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        return {name: p.format_help() for name, p in sub.choices.items()}
+    finally:
+        if old is None:
+            os.environ.pop("COLUMNS", None)
+        else:
+            os.environ["COLUMNS"] = old
+
+
 def main(argv=None) -> int:
     """The command line; returns the exit status (0, 1 for a failed run or write, 2 for bad input,
     130 and 143 for Ctrl-C and SIGTERM)."""
