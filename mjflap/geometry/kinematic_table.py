@@ -81,8 +81,8 @@ class KinematicTable:
         steps = np.diff(t)
         if not np.all(steps > 0):
             i = int(np.argmax(steps <= 0))
-            raise InputError(f"kinematics table {self.source}: t must increase; row {i + 2} (t = {t[i + 1]!r} s) "
-                             f"does not follow row {i + 1} (t = {t[i]!r} s)")
+            raise InputError(f"kinematics table {self.source}: t must increase; row {i + 2} "
+                             f"(t = {float(t[i + 1])!r} s) does not follow row {i + 1} (t = {float(t[i])!r} s)")
         span = float(t[-1]) - float(t[0])
         if not math.isfinite(span) or span > MAX_PERIOD_S:
             raise InputError(f"kinematics table {self.source}: its rows span {span:.4g} s; a beat may span at most "

@@ -236,6 +236,15 @@ def load_experiment(name: str, *, quick: bool = False, directory: str | None = N
                              f"it (the table is the kinematics): remove {', '.join(besides)}")
     if TABLE_KEY in grid and TABLE_KEY in fixed:
         raise InputError(f"experiment file {path!r}: kinematics is in both grid and fixed; give it in one")
+    for k in ("title", "section", "description"):
+        if k in d and not isinstance(d[k], str):
+            raise InputError(f"experiment file {path!r}: {k} = {shown(d[k])} must be a string")
+    both = sorted(k for k in ("alpha_d_deg", "alpha_u_deg") if k in grid or k in fixed)
+    if both and ("alpha_deg" in grid or "alpha_deg" in fixed):
+        raise InputError(f"experiment file {path!r}: alpha_deg sets both angles of attack, so it does not go with "
+                         f"{', '.join(both)}: give alpha_deg, or alpha_d_deg and alpha_u_deg")
+    if "harmonics" in d and TABLE_KEY not in grid and TABLE_KEY not in fixed:
+        raise InputError(f"experiment file {path!r}: harmonics fits kinematics tables, and its points name none")
     known = set(FIELDS)
     if own:
         if not grid and not fixed:
