@@ -184,3 +184,19 @@ def test_a_point_id_too_long_for_a_file_name_is_refused_up_front(tmp_path, capsy
     assert main(["experiment", str(path), "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "longer than the 200 bytes" in err[0] and not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("changes, said", [
+    ({"title": 5, "fixed": {"alpha_deg": 35}}, "title = 5 must be a string"),
+    ({"grid": {"alpha_deg": [30, 40]}, "fixed": {"alpha_d_deg": 20}}, "alpha_deg sets both angles"),
+    ({"fixed": {"alpha_deg": 35}, "harmonics": 12}, "its points name none"),
+])
+def test_fields_that_contradict_or_do_nothing_are_refused(tmp_path, changes, said):
+    """A third probe found these accepted silently: a title that is no string, alpha_deg beside
+    alpha_d_deg (the latter won), harmonics with no table to fit."""
+    from mjflap.errors import InputError
+    from mjflap.paper.experiments import load_experiment
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, **changes}))
+    with pytest.raises(InputError, match=said):
+        load_experiment(str(path))
