@@ -13,15 +13,11 @@ from dataclasses import dataclass
 
 from mjflap.cli import arguments as args
 from mjflap.errors import InputError
+from mjflap.present.progress import sweep_progress
 
 
 def notice(text):
     print(f"mjflap: {text}", file=sys.stderr, flush=True)
-
-
-def sweep_progress():
-    from mjflap.present.progress import sweep_progress
-    return sweep_progress()
 
 
 def run(a):

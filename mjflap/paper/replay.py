@@ -35,7 +35,7 @@ from mjflap.paper.experiments import (
     experiment_names,
     replay_order,
 )
-from mjflap.paper.kinds import RunContext, get_kind, kind_names
+from mjflap.paper.kinds import BUILT_IN, RunContext, get_kind
 from mjflap.paper.points import check_point, check_point_lab, lab_record, lab_task
 from mjflap.paper.preflight import check_points
 from mjflap.paper.tables import table_on_disk
@@ -259,7 +259,9 @@ def write_outputs(run: dict, out: str, *, physics: str, model: str, quick: bool,
     verdicts = kept + verdicts
     claims = [records.to_json(c) for c in verdicts]
     # each summary field a kind fills: this run's, else the folder's earlier summary's
-    feeds = {k.summary_field: k for k in map(get_kind, kind_names()) if k.summary_field}
+    # only the paper's kinds fill summary fields (register_kind refuses one that sets any), so a kind of
+    # one's own that fails to load never stops a replay that does not use it
+    feeds = {k.summary_field: k for k in map(get_kind, BUILT_IN) if k.summary_field}
     entries = {f: earlier.get(f, k.summary_empty) for f, k in feeds.items()}
     for exp in exps:
         kind = get_kind(exp.kind)

@@ -458,11 +458,9 @@ def record(result: Any, path: str) -> str:
         OutputError: the write failed or did not read back whole; nothing is left behind.
     """
     from mjflap.lab.runner import RunResult
-    from mjflap.output.recorder import check_rrd_path
     from mjflap.paper.design import DesignResult
     from mjflap.thorax.steady_state import ThoraxResult
-    check_rrd_path(path)
-    if isinstance(result, RunResult):
+    if isinstance(result, RunResult):       # save() checks the path (open_recording) before anything is drawn
         save(path, lambda rec: record_run(result, rec), run_blueprint())
     elif isinstance(result, ThoraxResult):
         save(path, lambda rec: record_thorax(result, rec), thorax_blueprint())
