@@ -88,6 +88,16 @@ def test_bad_lab_files_are_refused(tmp_path):
     bad.write_text(json.dumps(d))
     with pytest.raises(InputError, match="com_m"):
         load_lab(str(bad))
+    d = json.loads(open(DEFAULT_LAB, encoding="utf-8").read())
+    d["wings"] = d.pop("wing")
+    bad.write_text(json.dumps(d))
+    with pytest.raises(InputError, match="'wing' object"):
+        load_lab(str(bad))
+    d["wing"] = d.pop("wings")
+    d["planfrom"] = "wing.csv"
+    bad.write_text(json.dumps(d))
+    with pytest.raises(InputError, match=r"unknown key\(s\) 'planfrom'; the allowed keys are description"):
+        load_lab(str(bad))
 
 
 def test_cli_lab_flags(tmp_path, capsys):
@@ -222,6 +232,8 @@ def _lab_file(tmp_path, **wing):
     ({"mass_kg": True}, "not JSON numbers"),
     ({"com_m": ["0", 0.1, -0.03]}, "not JSON numbers"),
     ({"mass_kg": 1e3}, "allowed range (0, 10] kg"),
+    ({"mass_kg": 10 ** 400}, "beyond the float range"),
+    ({"inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}, "unknown key(s) 'inertia'"),   # misspelt: never silently unused
 ])
 def test_a_lab_file_with_unphysical_mass_properties_is_refused_before_flying(tmp_path, capsys, wing, said):
     from mjflap.cli import main

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mjflap.errors import InputError
+from mjflap.errors import InputError, shown
 from mjflap.geometry.mass import MassProperties, lamina_mass_properties
 from mjflap.geometry.wing import Planform, load_planform, planform_from_table
 from mjflap.input_files import read_json_object
@@ -85,12 +85,29 @@ def _numbers(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
+LAB_KEYS = ("description", "planform", "wing", "units")
+"""The keys a lab file may hold."""
+WING_KEYS = ("mass_kg", "com_m", "inertia_about_B_kg_m2")
+"""The keys of its ``wing`` object."""
+
+
+def _known_keys(d: dict, allowed: tuple, where: str) -> None:
+    # A misspelt key (``inertia`` for ``inertia_about_B_kg_m2``) must not leave a value silently unused.
+    unknown = sorted(set(d) - set(allowed))
+    if unknown:
+        raise InputError(f"{where} has unknown key(s) {', '.join(shown(k) for k in unknown[:5])}; "
+                         f"the allowed keys are {', '.join(allowed)}")
+
+
 def _vector(d, key, shape, path):
     if key not in d or not _numbers(d[key]):
         raise InputError(f"lab file {path!r}: wing.{key} is missing or not JSON numbers")
     try:
         v = np.array(d[key], dtype=float)
-    except (TypeError, ValueError, OverflowError):
+    except OverflowError:
+        raise InputError(f"lab file {path!r}: wing.{key} holds a number beyond the float range (about 1.8e308); "
+                         "it must be finite numbers of shape " + str(shape)) from None
+    except (TypeError, ValueError):
         raise InputError(f"lab file {path!r}: wing.{key} is not numbers of shape {shape}") from None
     if v.shape != shape or not np.all(np.isfinite(v)):
         raise InputError(f"lab file {path!r}: wing.{key} must be finite numbers of shape {shape}")
@@ -160,7 +177,9 @@ def _read_lab(path):
 def _wing(d, path):
     if not isinstance(d, dict) or not isinstance(d.get("wing"), dict):
         raise InputError(f"lab file {path!r} must be a JSON object with a 'wing' object")
+    _known_keys(d, LAB_KEYS, f"lab file {path!r}")
     w = d["wing"]
+    _known_keys(w, WING_KEYS, f"lab file {path!r}: wing")
     mass = _vector(w, "mass_kg", (), path)
     if not 0 < float(mass) <= 10:
         raise InputError(f"lab file {path!r}: wing.mass_kg = {float(mass):g} is outside the allowed range (0, 10] kg")
