@@ -297,7 +297,11 @@ def test_an_address_that_answers_but_is_no_scheduler_is_refused_before_any_work(
 @pytest.mark.parametrize("setting, said", [("CORES=0", "cores = 0"), ("CORES=abc", "cores = 'abc'"),
                                            ("CORES=-4", "cores = -4"), ("CORES=1.5", "cores = 1.5"),
                                            ("MEMORY=0", "memory = 0"), ("MEMORY=abc", "memory = 'abc'"),
-                                           ("MEMORY=1B", "memory = '1B'"), ("MEMORY=1e30GB", "memory = '1e30GB'")])
+                                           ("MEMORY=1B", "memory = '1B'"), ("MEMORY=1e30GB", "memory = '1e30GB'"),
+                                           # a newline in any setting became a command line of the batch script
+                                           ("QUEUE=q\nrm -rf ~", "jobqueue.slurm.queue = 'q\\nrm -rf ~' holds a "
+                                                                 "control character"),
+                                           ("ACCOUNT=a\x1b[2J", "jobqueue.slurm.account = 'a\\x1b[2J'")])
 def test_a_jobqueue_setting_out_of_range_is_one_line(capsys, monkeypatch, setting, said):
     """CORES=0, =abc and MEMORY=0 gave tracebacks; CORES=-4 printed a script with --cpus-per-task=-4."""
     import dask

@@ -149,6 +149,7 @@ def jobqueue_cluster(name: str, **kwargs):
     dask = _require("dask", f"--jobqueue {name}")
     jq = _require("dask_jobqueue", f"--jobqueue {name}")
     _quiet()
+    _no_control_characters(dask.config.get(f"jobqueue.{name}", {}), f"jobqueue.{name}", name)
     conf = {k: dask.config.get(f"jobqueue.{name}.{k}", None) for k in JOB_DEFAULTS}
     options = {k: (v if conf[k] is None else conf[k]) for k, v in JOB_DEFAULTS.items()}
     options["cores"] = _job_cores(options["cores"], name)
@@ -164,6 +165,21 @@ def jobqueue_cluster(name: str, **kwargs):
 MAX_JOB_CORES = 4096
 JOB_MEMORY_RANGE = (2**20, 2**50)
 """B, a job's memory: from 1 MiB (below it the batch systems' units round it to nothing) to 1 PiB."""
+
+
+def _no_control_characters(value, key: str, name: str) -> None:
+    """InputError if a string anywhere in Dask's ``jobqueue.NAME`` settings holds a control
+    character: the values are written into a batch script, where a newline starts a command."""
+    from mjflap.errors import shown
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _no_control_characters(v, f"{key}.{k}", name)
+    elif isinstance(value, (list, tuple)):
+        for i, v in enumerate(value):
+            _no_control_characters(v, f"{key}[{i}]", name)
+    elif isinstance(value, str) and any(ord(ch) < 32 or ord(ch) == 127 for ch in value):
+        raise InputError(f"--jobqueue {name}: Dask's {key} = {shown(value)} holds a control character (a newline "
+                         "would become a command of the batch script); give printable text only")
 
 
 def _job_cores(value, name: str) -> int:
