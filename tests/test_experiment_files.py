@@ -190,13 +190,26 @@ def test_a_point_id_too_long_for_a_file_name_is_refused_up_front(tmp_path, capsy
     ({"title": 5, "fixed": {"alpha_deg": 35}}, "title = 5 must be a string"),
     ({"grid": {"alpha_deg": [30, 40]}, "fixed": {"alpha_d_deg": 20}}, "alpha_deg sets both angles"),
     ({"fixed": {"alpha_deg": 35}, "harmonics": 12}, "its points name none"),
+    ({"title": "A\x1b[2J", "fixed": {"alpha_deg": 35}}, r"title = 'A\\x1b\[2J' holds the control character"),
+    ({"title": "two\nlines", "fixed": {"alpha_deg": 35}}, "title = 'two.*holds the control character"),
+    ({"description": "bell\x07", "fixed": {"alpha_deg": 35}}, r"newlines are allowed"),
+    ({"title": "t" * 201, "fixed": {"alpha_deg": 35}}, "title has 201 characters, over the 200 allowed"),
 ])
 def test_fields_that_contradict_or_do_nothing_are_refused(tmp_path, changes, said):
     """A third probe found these accepted silently: a title that is no string, alpha_deg beside
-    alpha_d_deg (the latter won), harmonics with no table to fit."""
+    alpha_d_deg (the latter won), harmonics with no table to fit, a title whose escape sequence
+    report.md and the terminal then carried."""
     from mjflap.errors import InputError
     from mjflap.paper.experiments import load_experiment
     path = tmp_path / "mine.json"
     path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, **changes}))
     with pytest.raises(InputError, match=said):
         load_experiment(str(path))
+
+
+def test_a_description_may_run_over_lines(tmp_path):
+    from mjflap.paper.experiments import load_experiment
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, "fixed": {"alpha_deg": 35},
+                                "description": "first line\nsecond line"}))
+    assert load_experiment(str(path)).description == "first line\nsecond line"

@@ -173,6 +173,23 @@ def check_experiment_name(name: str) -> None:
                          "give the path of an experiment file of your own (NAME.json)")
 
 
+TEXT_LIMITS = {"title": 200, "section": 100, "description": 5000}
+"""Characters allowed in an experiment file's texts, which report.md and the printed tables carry."""
+
+
+def _check_text(text: str, key: str, path) -> None:
+    # Written as they are into report.md and the terminal: an escape sequence would act there, and a
+    # newline in a title would break the report's headings (a description may run over lines).
+    allowed_newline = key == "description"
+    bad = [ch for ch in text if (ord(ch) < 32 and not (allowed_newline and ch == "\n")) or 127 <= ord(ch) < 160]
+    if bad:
+        raise InputError(f"experiment file {path!r}: {key} = {shown(text)} holds the control character "
+                         f"{bad[0]!r}; give printable text" + (" (newlines are allowed)" if allowed_newline else ""))
+    if len(text) > TEXT_LIMITS[key]:
+        raise InputError(f"experiment file {path!r}: {key} has {len(text):,} characters, over the "
+                         f"{TEXT_LIMITS[key]:,} allowed")
+
+
 def load_experiment(name: str, *, quick: bool = False, directory: str | None = None) -> Experiment:
     """Read experiments/NAME.json, or the experiment file ``name`` of one's own (a path ending in
     .json; module docstring), and apply its ``quick`` block when asked.
@@ -239,6 +256,7 @@ def load_experiment(name: str, *, quick: bool = False, directory: str | None = N
     for k in ("title", "section", "description"):
         if k in d and not isinstance(d[k], str):
             raise InputError(f"experiment file {path!r}: {k} = {shown(d[k])} must be a string")
+        _check_text(d.get(k, ""), k, path)
     both = sorted(k for k in ("alpha_d_deg", "alpha_u_deg") if k in grid or k in fixed)
     if both and ("alpha_deg" in grid or "alpha_deg" in fixed):
         raise InputError(f"experiment file {path!r}: alpha_deg sets both angles of attack, so it does not go with "
