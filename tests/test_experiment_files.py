@@ -116,6 +116,7 @@ def test_a_table_of_a_parametric_reference_gives_the_parametric_points_numbers(t
     ({"kind": "calibration"}, "a file of your own is a sweep"),
     ({"harmonics": "x"}, "harmonics = 'x'"),
     ({"grid": {"kinematics": ["beats/wide.csv", "other/wide.csv"]}}, "come out twice"),
+    ({"grid": {"kinematics": ["beats/wide.csv"], "beta_deg": [10, 10.0]}}, "a value listed twice in the grid"),
     ({"grid": {"kinematics": ["beats/tiny.csv"]}}, "point b0_tiny: kinematics table beats/tiny.csv flies at f ="),
     ({"grid": {"kinematics": ["beats/broken.csv"]}}, "the ends of theta_f do not meet"),
     ({"re": "abc"}, "re = 'abc' must be a number in (0, 1e7]"),
@@ -213,3 +214,14 @@ def test_a_description_may_run_over_lines(tmp_path):
     path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, "fixed": {"alpha_deg": 35},
                                 "description": "first line\nsecond line"}))
     assert load_experiment(str(path)).description == "first line\nsecond line"
+
+
+def test_grid_values_beyond_six_digits_get_distinct_point_ids(tmp_path):
+    """A third probe found 30.0000001 and 30.0000002 sharing one id, refused with a hint about tables."""
+    from mjflap.paper.experiments import load_experiment, point_id
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1,
+                                "grid": {"alpha_deg": [30.0000001, 30.0000002, 35]}}))
+    ids = [pid for pid, _ in load_experiment(str(path)).points()]
+    assert ids == ["a30.0000001", "a30.0000002", "a35"]
+    assert point_id({"alpha_deg": 35.0, "theta_f_deg": 60.0, "phi_r_deg": -12.5}) == "a35_phim12.5_tf60"   # unchanged

@@ -105,8 +105,15 @@ def point_id(p: dict) -> str:
         v = p[k]
         if k == TABLE_KEY:       # a table by its file's stem, safe as a file name and on a terminal
             v = re.sub(r"[^A-Za-z0-9_.+-]", "_", os.path.splitext(os.path.basename(v))[0]) or "_"
-        parts.append(f"{short.get(k, k)}{v:g}" if isinstance(v, (int, float)) else f"{v}")
+        parts.append(f"{short.get(k, k)}{_number(v)}" if isinstance(v, (int, float)) else f"{v}")
     return "_".join(parts).replace("-", "m")
+
+
+def _number(v) -> str:
+    # Six significant digits name every value of the paper's grids; a value they do not name exactly
+    # (30.0000001 beside 30.0000002) gets its shortest exact form, so distinct points never share an id.
+    short = f"{v:g}"
+    return short if float(short) == v else repr(float(v)) if isinstance(v, float) else str(v)
 
 
 def kinematics(p: dict) -> KinematicParams:
@@ -303,8 +310,9 @@ def load_experiment(name: str, *, quick: bool = False, directory: str | None = N
                          "of its results may have: give its tables (or the file) shorter names")
     twice = sorted(i for i, n in collections.Counter(pid for pid, _ in exp.points()).items() if n > 1)
     if twice:
-        raise InputError(f"experiment file {path!r}: points {', '.join(twice[:3])} come out twice (kinematics tables "
-                         "of the same file name in different folders?): give each table its own name")
+        raise InputError(f"experiment file {path!r}: points {', '.join(twice[:3])} come out twice: a value listed twice "
+                         "in the grid, or kinematics tables of the same file name in different folders; give each "
+                         "point once and each table its own name")
     for _, p in exp.points():
         if TABLE_KEY not in p:
             kinematics(p)          # every point must be valid kinematics (raises InputError)
