@@ -225,3 +225,26 @@ def test_grid_values_beyond_six_digits_get_distinct_point_ids(tmp_path):
     ids = [pid for pid, _ in load_experiment(str(path)).points()]
     assert ids == ["a30.0000001", "a30.0000002", "a35"]
     assert point_id({"alpha_deg": 35.0, "theta_f_deg": 60.0, "phi_r_deg": -12.5}) == "a35_phim12.5_tf60"   # unchanged
+
+
+def test_a_point_file_whose_flight_was_edited_is_flown_again_on_resume(tmp_path, capsys):
+    """A third probe found an edited point's table description reused on --resume (in every table
+    and report made from the folder); a parametric point's kinematics the same."""
+    table_file = _experiment(tmp_path, name="beat", cycles=1, grid={"kinematics": ["beats/wide.csv"]})
+    plain_file = tmp_path / "plain.json"
+    plain_file.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, "grid": {"alpha_deg": [35]}}))
+    for path, point, key, field in ((table_file, "beat/b0_wide.json", "table", "frequency_hz"),
+                                    (plain_file, "plain/a35.json", "kinematics", "theta_f_deg")):
+        out = tmp_path / path.stem
+        assert main(["experiment", str(path), "--workers", "1", "--out", str(out)]) == 0
+        stored = out / "points" / point
+        flown = json.loads(stored.read_text())
+        edited = json.loads(stored.read_text())
+        edited[key][field] *= 2
+        stored.write_text(json.dumps(edited))
+        assert main(["experiment", str(path), "--workers", "1", "--out", str(out), "--resume"]) == 0
+        again = json.loads(stored.read_text())
+        assert again[key] == flown[key] and again["wall_s"] != edited["wall_s"], point     # flown again
+        row = json.loads((out / f"{path.stem}.json").read_text())["points"][0]
+        assert row[key][field] == flown[key][field]
+    capsys.readouterr()

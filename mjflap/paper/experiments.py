@@ -310,9 +310,9 @@ def load_experiment(name: str, *, quick: bool = False, directory: str | None = N
                          "of its results may have: give its tables (or the file) shorter names")
     twice = sorted(i for i, n in collections.Counter(pid for pid, _ in exp.points()).items() if n > 1)
     if twice:
-        raise InputError(f"experiment file {path!r}: points {', '.join(twice[:3])} come out twice: a value listed twice "
-                         "in the grid, or kinematics tables of the same file name in different folders; give each "
-                         "point once and each table its own name")
+        raise InputError(f"experiment file {path!r}: points {', '.join(twice[:3])} come out twice: a value listed "
+                         "twice in the grid, or kinematics tables of the same file name in different folders; give "
+                         "each point once and each table its own name")
     for _, p in exp.points():
         if TABLE_KEY not in p:
             kinematics(p)          # every point must be valid kinematics (raises InputError)

@@ -5,6 +5,7 @@ This is what the sweep engine runs in its workers; the engine itself knows nothi
 """
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import dataclass
 from typing import ClassVar
@@ -205,7 +206,17 @@ def is_point(task: dict, d) -> bool:
     flown_table = task.get("table") is not None
     if (p.table is not None) != flown_table or (p.kinematics is None) != flown_table:
         return False
-    return not task.get("beats") or p.beat is not None
+    if p.beat is None and task.get("beats"):
+        return False
+    # What the point says it flew is what its task flies: an edited description would be reused
+    # in every table and report made from the folder.
+    try:
+        config, params, table = _flight(task, task_lab(task))
+    except InputError:
+        return False
+    if flown_table:
+        return p.table == json.loads(json.dumps(table.describe()))
+    return records.to_json(p.kinematics) == records.to_json(params.record())
 
 
 LAB_KEYS = ("lab", "tare", "lab_truth", "ft_bias", "ft_noise")
