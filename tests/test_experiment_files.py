@@ -248,3 +248,17 @@ def test_a_point_file_whose_flight_was_edited_is_flown_again_on_resume(tmp_path,
         row = json.loads((out / f"{path.stem}.json").read_text())["points"][0]
         assert row[key][field] == flown[key][field]
     capsys.readouterr()
+
+
+def test_a_point_over_the_memory_bound_is_refused_before_anything_is_written(tmp_path, capsys, monkeypatch):
+    """A third probe found a sweep's memory estimate made only when a point flew, after the folder
+    was stamped and other points had flown: it is now every point's, before any flies."""
+    from mjflap.lab import runner
+    monkeypatch.setattr(runner, "memory_bound", lambda max_memory_gb=None: 12e9)   # the same on every machine
+    path = tmp_path / "slow.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": 400.0, "cycles": 1000,      # ~0.2 Hz, 25k samples a beat
+                                "grid": {"alpha_deg": [35, 40]}}))
+    assert main(["experiment", str(path), "--workers", "1", "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "point a35: this run needs about" in err[0] and "GB of memory" in err[0], err
+    assert not (tmp_path / "r").exists()

@@ -432,12 +432,32 @@ def _flight_frequency(params, kinematics, config: RunConfig, strips) -> tuple:
     return params, f
 
 
+def _check_memory(config: RunConfig, f: float, strips) -> None:
+    """InputError unless a flight at ``f`` Hz of ``config`` fits ``memory_bound`` (``estimate_memory``
+    plus each air's own state)."""
+    timing = timing_for(f)
+    N, sub = timing.samples_per_cycle, timing.substeps
+    air = get_model(config.physics).state_bytes(strips) + get_model(config.model).state_bytes(strips)
+    need = estimate_memory(N, sub, config.cycles,
+                           tare_samples=hold_samples(timing.sample_interval) if tare_runs(config) else 0) + air
+    bound = memory_bound(config.max_memory_gb)
+    if need > bound:
+        said = f", {air / 1e9:.3g} GB of them the air's own state" if air else ""
+        raise InputError(f"this run needs about {need / 1e9:.3g} GB of memory ({config.cycles} measured beats of {N} "
+                         f"samples at f = {f:.4g} Hz{said}), over the bound of {bound / 1e9:.3g} GB: lower --cycles, "
+                         "raise --re (a faster beat has fewer samples), a coarser air, or raise --max-memory (GB)")
+
+
 def check_flight(params: KinematicParams | None = None, *, config: RunConfig | None = None,
                  kinematics: KinematicTable | None = None) -> float:
-    """The refusals of ``run_flapper`` that need no flight (the frequency within the rig's range),
-    so that a sweep can refuse a bad point before it flies any. Returns f, Hz."""
+    """The refusals of ``run_flapper`` that need no flight (the frequency within the rig's range,
+    the memory estimate within its bound), so that a sweep can refuse a bad point before it flies
+    any. Returns f, Hz."""
     config = config if config is not None else RunConfig()
-    return _flight_frequency(params, kinematics, config, load_planform(config.planform).strips(config.strips))[1]
+    strips = load_planform(config.planform).strips(config.strips)
+    f = _flight_frequency(params, kinematics, config, strips)[1]
+    _check_memory(config, f, strips)
+    return f
 
 
 def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | None = None,
@@ -471,19 +491,11 @@ def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | No
     planform = load_planform(config.planform)
     strips = planform.strips(config.strips)
     params, f = _flight_frequency(params, kinematics, config, strips)
+    _check_memory(config, f, strips)
     timing = timing_for(f)
     N, sub = timing.samples_per_cycle, timing.substeps
     beats = config.settle_cycles + config.cycles
     physics = get_model(config.physics)
-    air = physics.state_bytes(strips) + get_model(config.model).state_bytes(strips)
-    need = estimate_memory(N, sub, config.cycles,
-                           tare_samples=hold_samples(timing.sample_interval) if tare_runs(config) else 0) + air
-    bound = memory_bound(config.max_memory_gb)
-    if need > bound:
-        said = f", {air / 1e9:.3g} GB of them the air's own state" if air else ""
-        raise InputError(f"this run needs about {need / 1e9:.3g} GB of memory ({config.cycles} measured beats of {N} "
-                         f"samples at f = {f:.4g} Hz{said}), over the bound of {bound / 1e9:.3g} GB: lower --cycles, "
-                         "raise --re (a faster beat has fewer samples), a coarser air, or raise --max-memory (GB)")
     # The lab file is read before anything flies: a bad one costs no flight.
     belief = None if config.lab_truth else load_lab(config.lab)
     # One beat of reference at a time, `beats` beats flown, each on its own times (beat_reference:
