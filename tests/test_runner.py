@@ -147,3 +147,21 @@ def test_the_memory_bound_honours_the_process_cgroup_and_its_ancestors(tmp_path,
         runner._cgroup_memory_files(str(v1), str(root))
     monkeypatch.setattr(runner, "_cgroup_memory_files", lambda: files)
     assert runner.memory_bound() <= 1e9
+
+
+def test_a_slow_beat_whose_loads_the_sensor_drift_swamps_says_so(capsys):
+    """A third probe found a 0.05 Hz run giving C_L 57 (the air's 0.83) with no word: the drift the
+    sensor's specification leads one to expect over the flight is now set against the air loads,
+    recorded in run.json and, above DRIFT_SHARE_NOTICE, said in one line on stderr."""
+    import json
+
+    from mjflap.lab.runner import DRIFT_SHARE_NOTICE
+    code, out, err = _cli(capsys, "run", "--re", 2000, "--cycles", 2, "--json")       # ~0.4 Hz
+    drift = json.loads(out)["sensor_drift"]
+    line = _one_line(err)
+    assert code == 0 and drift["share"] > 1 and "F/T sensor's expected drift" in line and "raise --re" in line
+    assert drift["share"] == pytest.approx(drift["expected_N"] / drift["air_force_N"], rel=1e-12)
+    code, out, err = _cli(capsys, "run", "--cycles", 2, "--json")                        # the nominal beat
+    assert code == 0 and err == "" and json.loads(out)["sensor_drift"]["share"] < DRIFT_SHARE_NOTICE
+    code, out, err = _cli(capsys, "run", "--re", 2000, "--cycles", 2, "--no-ft-bias", "--json")
+    assert code == 0 and err == "" and json.loads(out)["sensor_drift"]["share"] == 0.0

@@ -43,6 +43,9 @@ def run(a):
     result = run_flapper(params, config=config, kinematics=table,
                          wake_frames=WAKE_FRAMES_PER_BEAT if a.rerun is not None else 0)
     doc = records.dumps(result.record())
+    drift = text.drift_notice(result)
+    if drift is not None:
+        notice(drift)
     if a.out is not None:
         result.save(a.out)
     if a.rerun is not None:       # after --out: a recording failure never costs the run's files

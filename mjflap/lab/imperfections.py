@@ -37,6 +37,12 @@ NOISE_STREAM, TARE_STREAM, BIAS_STREAM = 0, 1, 2
 so a seed gives the flight the same noise whether or not its lab tares), the tare's noise, the bias."""
 
 
+def expected_force_drift(seconds: float) -> float:
+    """N, the 1-sigma drift of one force axis ``seconds`` s after the tare (FT_DRIFT_COUNTS_PER_S):
+    what a lab expects from its sensor's specification without knowing this run's draw."""
+    return float(FT_DRIFT_COUNTS_PER_S * RESOLUTION[0] * seconds)
+
+
 def stream(seed: int, which: int) -> np.random.Generator:
     """The run's random stream ``which`` (NOISE_STREAM, TARE_STREAM, BIAS_STREAM)."""
     return np.random.default_rng(seed if which == NOISE_STREAM else [int(seed), int(which)])

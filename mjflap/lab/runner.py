@@ -32,7 +32,7 @@ from mjflap.geometry.wing import (
     reduced_frequency,
     reynolds,
 )
-from mjflap.lab import analysis, sensor
+from mjflap.lab import analysis, imperfections, sensor
 from mjflap.lab.belief import DEFAULT_LAB, load_lab
 from mjflap.lab.imperfections import ft_reading
 from mjflap.lab.rig import FlapperRig, timing_for
@@ -278,6 +278,29 @@ class SensorSpec:
     offline_cutoff_Hz: float = records.quantity("Hz", "offline zero-phase Butterworth (15 f)", default=0.0)
 
 
+DRIFT_SHARE_NOTICE = 0.05
+"""The expected drift share (``SensorDrift.share``) above which ``mjflap run`` says the measured
+forces are as much the sensor's drift as the air's."""
+
+
+@dataclass(frozen=True)
+class SensorDrift:
+    """How much of the measured force the F/T sensor's drift after the tare may be, expected from
+    its specification: a slow beat's small air loads meet a long flight's large drift."""
+    expected_N: float = records.quantity("N", "1-sigma offset drift of a force axis at the measured beats' middle")
+    air_force_N: float = records.quantity("N", "the analysis model's larger of mean lift and mean |drag|")
+    share: float = records.quantity("-", "expected_N / air_force_N", nullable=True)
+
+
+def sensor_drift(f: float, config: RunConfig, model: analysis.CycleMetrics) -> SensorDrift:
+    """The expected drift of a flight at ``f`` Hz of ``config`` against its air loads (``model``'s
+    metrics); none without an F/T offset (``config.ft_bias`` off)."""
+    middle = (config.settle_cycles + 0.5 * config.cycles) / f
+    expected = imperfections.expected_force_drift(middle) if config.ft_bias else 0.0
+    air = max(abs(model.L), abs(model.D))
+    return SensorDrift(expected_N=expected, air_force_N=air, share=expected / air if air > 0 else float("nan"))
+
+
 @dataclass(frozen=True)
 class RunRecord(records.Record):
     """One flight of the virtual flapper, measured as the lab did (``mjflap run``)."""
@@ -303,6 +326,8 @@ class RunRecord(records.Record):
     lab: LabRecord | None = records.quantity("", "the lab's state: mass properties, truth, tare")
     rotation_phase: RotationPhase = records.quantity("", "rotation timing")
     versions: dict[str, str] = records.quantity("", "the code the result was made with")
+    sensor_drift: SensorDrift | None = records.quantity("", "the F/T drift expected against the air loads "
+                                                        "(null in a run.json of mjflap before 0.3)", default=None)
 
 
 @dataclass(frozen=True)
@@ -356,6 +381,10 @@ class RunResult(SavedAsFolder):
     rotation_phase: dict = field(default=None)
     kinematics: KinematicTable | None = None
 
+    def sensor_drift(self) -> SensorDrift:
+        """The F/T drift expected over this flight against its air loads (``sensor_drift``)."""
+        return sensor_drift(self.f, self.config, self.model)
+
     def record(self) -> RunRecord:
         """run.json, the record of ``mjflap run --json`` (``mjflap schema run``)."""
         return RunRecord(
@@ -372,6 +401,7 @@ class RunResult(SavedAsFolder):
             wall_s=self.wall_s,
             lab=None if self.lab is None else self.lab.record(),
             rotation_phase=RotationPhase(**self.rotation_phase),
+            sensor_drift=self.sensor_drift(),
             versions=versions())
 
     def files(self) -> dict:

@@ -17,6 +17,19 @@ def num(v) -> float:
     return float("nan") if v is None else v
 
 
+def drift_notice(r) -> str | None:
+    """One line where the sensor's expected drift is a large share of the run's air loads
+    (``runner.DRIFT_SHARE_NOTICE``), else None."""
+    from mjflap.lab.runner import DRIFT_SHARE_NOTICE
+    d = r.sensor_drift()
+    if not (d.share > DRIFT_SHARE_NOTICE):
+        return None
+    return (f"at f = {r.f:.4g} Hz the F/T sensor's expected drift, {1e3 * d.expected_N:.3g} mN, is "
+            f"{100 * d.share:.3g} % of the air loads ({1e3 * d.air_force_N:.3g} mN): the measured forces are as much "
+            "the sensor's as the air's; fly a faster beat (raise --re), fewer --cycles, or --no-ft-bias to see the "
+            "air alone")
+
+
 def lab_lines(r) -> list:
     """The lab's lines of the run table (its belief, the tare, the measured phase)."""
     if r.lab is None:
