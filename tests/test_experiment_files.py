@@ -262,3 +262,28 @@ def test_a_point_over_the_memory_bound_is_refused_before_anything_is_written(tmp
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "point a35: this run needs about" in err[0] and "GB of memory" in err[0], err
     assert not (tmp_path / "r").exists()
+
+
+def test_another_experiment_file_of_the_same_name_is_refused_on_resume(tmp_path, capsys):
+    """A third probe found /b/mine.json resumed into the folder of /a/mine.json: exit 0, and the
+    first file's finished table replaced by the second's. The same file, edited, still resumes."""
+    for folder, alpha in (("a", 35), ("b", 40)):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "mine.json").write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1,
+                                                                 "grid": {"alpha_deg": [alpha]}}))
+    out = tmp_path / "X"
+    assert main(["experiment", str(tmp_path / "a" / "mine.json"), "--workers", "1", "--out", str(out)]) == 0
+    before = (out / "mine.json").read_text()
+    assert json.loads(before)["experiment_file"] == str(tmp_path / "a" / "mine.json")
+    capsys.readouterr()
+    assert main(["experiment", str(tmp_path / "b" / "mine.json"), "--workers", "1", "--out", str(out),
+                 "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "another file of the same name 'mine'" in err[0], err
+    assert (out / "mine.json").read_text() == before and not (out / "points" / "mine" / "a40.json").exists()
+    (tmp_path / "a" / "mine.json").write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1,
+                                                          "grid": {"alpha_deg": [35, 40]}}))
+    assert main(["experiment", str(tmp_path / "a" / "mine.json"), "--workers", "1", "--out", str(out),
+                 "--resume"]) == 0
+    assert [p["id"] for p in json.loads((out / "mine.json").read_text())["points"]] == ["a35", "a40"]
+    capsys.readouterr()

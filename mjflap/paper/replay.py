@@ -129,10 +129,27 @@ def _summary_on_disk(out: str, names=()):
     return summary
 
 
+def _check_same_experiment_file(exp: Experiment, out: str) -> None:
+    """InputError if ``out`` holds the table of another experiment file of ``exp``'s name: the
+    results of /a/mine.json would be replaced by /b/mine.json's (an edited file at the same path resumes)."""
+    if not exp.own:
+        return
+    try:
+        table = tables.table_on_disk(out, exp.name)
+    except InputError:
+        return                      # a damaged table is rebuilt by the resume, which refuses what it must
+    held = None if table is None else table.get("experiment_file")
+    if held is not None and os.path.realpath(held) != os.path.realpath(exp.path):
+        raise InputError(f"{out!r} holds the results of the experiment file {held!r}, and {exp.path!r} is another "
+                         f"file of the same name {exp.name!r}: give another --out, or rename the file")
+
+
 def _preflight(exps, out: str, physics: str, model: str, resume: bool, lab_config=None) -> None:
     """Every refusal of the points, thorax result and optimum in ``out`` (mjflap/paper/preflight.py),
     with the tasks each experiment will fly where they are known up front, and the lab and seed
     (``check_point_lab``) of every point there, also where they are not."""
+    for e in exps:
+        _check_same_experiment_file(e, out)
     tasks = {e.name: planned_tasks(e, out, physics=physics, model=model, resume=resume, lab_config=lab_config)
              for e in exps}
     lab = lab_task(lab_config)

@@ -79,17 +79,20 @@ class TableRecord(records.Record):
         "", "the lab's error budget, or null: effects = measured(lab) / measured(lab without the imperfection) - 1 "
             "(P_rot: the difference, W); measured_vs_model = measured / model - 1 (P_rot: measured - model, W)",
         default=None)
+    experiment_file: str | None = records.quantity(
+        "", "the experiment file of one's own the table is of (its absolute path), or null for the paper's",
+        default=None)
 
 
 def table_record(points: list, *, versions: dict, lab: dict, calibration=None, exp4=None, optima=None,
-                 budget=None) -> TableRecord:
+                 budget=None, experiment_file: str | None = None) -> TableRecord:
     """The table of a sweep's point dicts (point files' JSON); ``calibration``, ``exp4``, ``optima``
     and ``budget`` as the experiment's runner returned them (records or their JSON). Raises
     InputError naming the first field that does not fit its type."""
     doc = {"schema_version": records.SCHEMA_VERSION,
            "points": [{k: p[k] for k in TABLE_POINT_KEYS} for p in points],
            "versions": versions, "lab": lab, "calibration": calibration, "exp4": exp4, "optima": optima,
-           "budget": budget}
+           "budget": budget, "experiment_file": experiment_file}
     return records.from_json(TableRecord, records.to_json(doc))
 
 

@@ -70,7 +70,8 @@ class ExperimentKind:
             return {}
         table = tables.table_record(result["points"], versions=versions, lab=lab,
                                     calibration=result.get("calibration"), exp4=result.get("exp4"),
-                                    optima=result.get("optima"), budget=result.get("budget"))
+                                    optima=result.get("optima"), budget=result.get("budget"),
+                                    experiment_file=exp.path if exp.own else None)
         return {f"{exp.name}.json": records.dumps(table, indent=1),
                 f"{exp.name}.csv": tables.table_csv(result["points"])}
 
