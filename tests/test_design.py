@@ -423,3 +423,17 @@ def test_a_search_without_a_folder_leaves_no_temporary_one(tmp_path, monkeypatch
     with pytest.raises(RuntimeError, match="the engine broke"):
         _fast(budget=2, popsize=2, seed=5, fix=fix, max_cycles=60)
     assert os.listdir(tmp_path) == []
+
+
+def test_a_resume_with_another_lab_records_that_lab_also_without_a_feasible_design(tmp_path):
+    """The lab only flies the flapper check, so a resume may change it; design.json must say the
+    lab of the run that wrote it, also where no design was feasible and no check flew (a probe
+    reported the earlier lab kept)."""
+    fix = {k: getattr(FAST, k) for k in SEARCH_SPACE if k != "theta_r_star_deg"}
+    config = DesignConfig(**{**FAST_SETTINGS, "min_fv": 5.0}, budget=2, popsize=2, fix=fix, max_cycles=60)
+    out = tmp_path / "d"
+    first = design(config, out=str(out), workers=1, exp4=False)
+    assert first.best is None and first.flapper_check is None
+    design(config, out=str(out), resume=True, workers=1, exp4=False, lab_config={"lab_truth": True, "ft_bias": False})
+    saved = json.loads((out / "design.json").read_text())
+    assert saved["config"]["flapper_lab"]["lab_truth"] is True and saved["config"]["flapper_lab"]["ft_bias"] is False
