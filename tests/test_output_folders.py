@@ -130,9 +130,24 @@ def test_the_stale_cleanup_never_removes_a_users_look_alike(tmp_path):
     ours = [tmp_path / f".res.{dead}.zz_9a1b2.tmp", tmp_path / f".res.{dead}.ab_cd123.tmp"]
     ours[0].write_text("recording leftover")
     ours[1].mkdir()
+    (ours[1] / atomic.TEMPORARY_STAMP).write_text("")
+    # A fourth probe: a user's folder whose name fits the pattern exactly (a dead "PID", eight
+    # letters), one of an older pattern a day old, and a symlink were all removed.
+    snapshot = tmp_path / f".res.{dead}.snapshot.tmp"
+    snapshot.mkdir()
+    (snapshot / "data.txt").write_text("precious")
+    previous = tmp_path / ".res.previous.tmp"
+    previous.mkdir()
+    (previous / "data.txt").write_text("precious")
+    os.utime(previous, (time.time() - 3 * 86400,) * 2)
+    target = tmp_path / "target"
+    target.mkdir()
+    link = tmp_path / f".res.{dead}.abcdefgh.tmp"
+    os.symlink(target, link)
     removed = atomic.remove_stale(str(tmp_path), "res")
     assert sorted(removed) == sorted(str(p) for p in ours)
     assert (users / "mine.txt").read_text() == "keep me" and users_file.exists() and users_dead.exists()
+    assert (snapshot / "data.txt").exists() and (previous / "data.txt").exists() and os.path.islink(link)
 
 
 def _make_readonly(path):
@@ -263,12 +278,13 @@ def test_stale_temporaries_are_removed_on_the_next_write(tmp_path):
     atomic.write_dir(str(out), {"run.json": "{}\n"}, marker="run.json")
     dead_dir = tmp_path / f".o.{DEAD_PID}.abcdefgh.tmp"
     dead_dir.mkdir()
+    (dead_dir / atomic.TEMPORARY_STAMP).write_text("")     # what a killed folder writer leaves
     (dead_dir / "run.json").write_text("half")
     dead_file = out / f".run.json.{DEAD_PID}.abcdefgh.tmp"
     dead_file.write_text("half")
     live_file = out / ".run.json.1.abcdefgh.tmp"          # pid 1 is alive: never touched
     live_file.write_text("busy")
-    old = out / ".run.json.zyxwvuts.tmp"                  # an older writer's name, without a pid
+    old = out / ".run.json.1.zyxwvuts.tmp"               # a live pid's, but a day old: stale
     old.write_text("old")
     os.utime(old, (time.time() - 3 * 86400,) * 2)
     atomic.write_dir(str(out), {"run.json": "{}\n"}, marker="run.json")
@@ -280,8 +296,25 @@ def test_stale_temporaries_are_removed_on_the_next_write(tmp_path):
 def test_a_new_out_folder_removes_a_killed_writers_temporary_folder(tmp_path):
     stale = tmp_path / f".o.{DEAD_PID}.abcdefgh.tmp"
     stale.mkdir()
+    (stale / atomic.TEMPORARY_STAMP).write_text("")
     atomic.write_dir(str(tmp_path / "o"), {"run.json": "{}\n"}, marker="run.json")
     assert sorted(os.listdir(tmp_path)) == ["o"]
+
+
+def test_a_killed_folder_writer_leaves_a_stamped_temporary(tmp_path, monkeypatch):
+    """The stamp is made before anything else in the temporary folder, so a writer killed at any
+    moment leaves a folder the next write recognises as mjflap's."""
+    seen = []
+    real_replace = os.replace
+
+    def killed(src, dst):
+        seen.append(sorted(os.listdir(src)))
+        raise KeyboardInterrupt                      # killed just before the rename
+    monkeypatch.setattr(os, "replace", killed)
+    with pytest.raises(KeyboardInterrupt):
+        atomic.write_dir(str(tmp_path / "o"), {"run.json": "{}\n"}, marker="run.json")
+    monkeypatch.setattr(os, "replace", real_replace)
+    assert seen and atomic.STAMP in seen[0]
 
 
 def test_every_save_path_keeps_the_output_guarantees(tmp_path, monkeypatch, thorax_default):

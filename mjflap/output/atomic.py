@@ -14,6 +14,7 @@ import json
 import os
 import re
 import shutil
+import stat
 import tempfile
 import time
 
@@ -109,11 +110,16 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
+TEMPORARY_STAMP = ".mjflap-temporary"
+"""File made first in every temporary folder: only a folder that holds it (or ``STAMP``) is one of
+mjflap's leftovers, so a user's folder that happens to match the name pattern is never removed."""
+
+
 def remove_stale(folder: str, name: str) -> list:
     """Remove the temporary leftovers of ``name`` in ``folder`` whose writer is dead (its PID is
     gone) or that are older than STALE_AGE_S; returns the paths removed. Temporaries of live
-    writers are never touched. Matches ``.NAME.PID.XXXXXXXX.tmp`` (files, folders) and the
-    recordings' ``.NAME.PID.tmp``."""
+    writers are never touched, nor is a symlink, nor a folder without ``TEMPORARY_STAMP`` or
+    ``STAMP`` (not mjflap's). Matches ``.NAME.PID.XXXXXXXX.tmp`` (files, folders)."""
     removed = []
     start = f".{name}."
     try:
@@ -130,18 +136,21 @@ def remove_stale(folder: str, name: str) -> list:
             st = os.lstat(p)
         except OSError:
             continue
-        if len(middle) == 2 and middle[0].isdigit() and _RANDOM.fullmatch(middle[1]):
-            pid = int(middle[0])                     # .NAME.PID.XXXXXXXX.tmp
-        elif len(middle) == 1 and _RANDOM.fullmatch(middle[0]):
-            pid = None                               # an older mjflap's .NAME.XXXXXXXX.tmp: by age alone
-        else:
-            continue
+        if not (len(middle) == 2 and middle[0].isdigit() and _RANDOM.fullmatch(middle[1])):
+            continue                                 # only .NAME.PID.XXXXXXXX.tmp
+        if stat.S_ISLNK(st.st_mode):
+            continue                                 # mjflap never makes a link
+        is_dir = stat.S_ISDIR(st.st_mode)
+        if is_dir and not any(os.path.isfile(os.path.join(p, f)) and not os.path.islink(os.path.join(p, f))
+                              for f in (TEMPORARY_STAMP, STAMP)):
+            continue                                 # a folder mjflap did not make
+        pid = int(middle[0])
         age = now - st.st_mtime
         if pid == os.getpid():
             continue
-        if (pid is not None and not _pid_alive(pid)) or age > STALE_AGE_S:
+        if not _pid_alive(pid) or age > STALE_AGE_S:
             try:
-                if os.path.isdir(p) and not os.path.islink(p):
+                if is_dir:
                     shutil.rmtree(p)
                 else:
                     os.unlink(p)
@@ -372,12 +381,14 @@ def write_dir(path: str, files: dict, marker: str) -> str:
             os.makedirs(parent, exist_ok=True)
             remove_stale(parent, os.path.basename(path))
             tmp = tempfile.mkdtemp(dir=parent, prefix=temp_prefix(os.path.basename(path)), suffix=".tmp")
+            open(os.path.join(tmp, TEMPORARY_STAMP), "w").close()     # ours, should this writer be killed
             for name in names + [STAMP]:
                 content = stamp_text(marker) if name == STAMP else files[name]
                 os.makedirs(os.path.dirname(os.path.join(tmp, name)), exist_ok=True)
                 with open(os.path.join(tmp, name), "wb" if isinstance(content, bytes) else "w",
                           encoding=None if isinstance(content, bytes) else "utf-8") as fh:
                     fh.write(content)
+            os.unlink(os.path.join(tmp, TEMPORARY_STAMP))
             os.chmod(tmp, 0o777 & ~_umask())
             os.replace(tmp, path)
             return path
