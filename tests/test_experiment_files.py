@@ -261,6 +261,7 @@ def test_a_point_over_the_memory_bound_is_refused_before_anything_is_written(tmp
     assert main(["experiment", str(path), "--workers", "1", "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "point a35: this run needs about" in err[0] and "GB of memory" in err[0], err
+    assert "lower the experiment's cycles" in err[0] and "--max-memory" not in err[0]   # flags experiment lacks
     assert not (tmp_path / "r").exists()
 
 
@@ -287,3 +288,16 @@ def test_another_experiment_file_of_the_same_name_is_refused_on_resume(tmp_path,
                  "--resume"]) == 0
     assert [p["id"] for p in json.loads((out / "mine.json").read_text())["points"]] == ["a35", "a40"]
     capsys.readouterr()
+
+
+def test_a_sweep_of_beats_the_sensor_drift_swamps_says_so_and_records_it(tmp_path, capsys):
+    """A fourth probe found the drift notice in `run` only: a 0.05 Hz sweep point recorded C_L -690
+    (the air's 0.83) with exit 0 and no word. Every point file records its expected drift now, and
+    the experiment names the swamped points in one line."""
+    path = tmp_path / "slow.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": 1500.0, "cycles": 1, "grid": {"alpha_deg": [35]}}))
+    assert main(["experiment", str(path), "--workers", "1", "--out", str(tmp_path / "r")]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if "drift" in line]
+    assert len(err) == 1 and "slow: at 1 of 1 points the F/T sensor's expected drift" in err[0], err
+    point = json.loads((tmp_path / "r" / "points" / "slow" / "a35.json").read_text())
+    assert point["sensor_drift"]["share"] > 0.05

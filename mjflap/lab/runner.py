@@ -462,9 +462,16 @@ def _flight_frequency(params, kinematics, config: RunConfig, strips) -> tuple:
     return params, f
 
 
-def _check_memory(config: RunConfig, f: float, strips) -> None:
+RUN_REMEDY = "lower --cycles, raise --re (a faster beat has fewer samples), a coarser air, or raise --max-memory (GB)"
+"""What ``mjflap run`` can change when a flight is over the memory bound."""
+SWEEP_REMEDY = ("lower the experiment's cycles, raise its re (a faster beat has fewer samples) or give a coarser "
+                "air")
+"""The same for a sweep's point (an experiment file's fields; sweeps take no --max-memory)."""
+
+
+def _check_memory(config: RunConfig, f: float, strips, remedy: str = RUN_REMEDY) -> None:
     """InputError unless a flight at ``f`` Hz of ``config`` fits ``memory_bound`` (``estimate_memory``
-    plus each air's own state)."""
+    plus each air's own state); its message ends with ``remedy``."""
     timing = timing_for(f)
     N, sub = timing.samples_per_cycle, timing.substeps
     air = get_model(config.physics).state_bytes(strips) + get_model(config.model).state_bytes(strips)
@@ -474,19 +481,18 @@ def _check_memory(config: RunConfig, f: float, strips) -> None:
     if need > bound:
         said = f", {air / 1e9:.3g} GB of them the air's own state" if air else ""
         raise InputError(f"this run needs about {need / 1e9:.3g} GB of memory ({config.cycles} measured beats of {N} "
-                         f"samples at f = {f:.4g} Hz{said}), over the bound of {bound / 1e9:.3g} GB: lower --cycles, "
-                         "raise --re (a faster beat has fewer samples), a coarser air, or raise --max-memory (GB)")
+                         f"samples at f = {f:.4g} Hz{said}), over the bound of {bound / 1e9:.3g} GB: {remedy}")
 
 
 def check_flight(params: KinematicParams | None = None, *, config: RunConfig | None = None,
-                 kinematics: KinematicTable | None = None) -> float:
+                 kinematics: KinematicTable | None = None, remedy: str = RUN_REMEDY) -> float:
     """The refusals of ``run_flapper`` that need no flight (the frequency within the rig's range,
-    the memory estimate within its bound), so that a sweep can refuse a bad point before it flies
-    any. Returns f, Hz."""
+    the memory estimate within its bound, its message ending with ``remedy``), so that a sweep can
+    refuse a bad point before it flies any. Returns f, Hz."""
     config = config if config is not None else RunConfig()
     strips = load_planform(config.planform).strips(config.strips)
     f = _flight_frequency(params, kinematics, config, strips)[1]
-    _check_memory(config, f, strips)
+    _check_memory(config, f, strips, remedy)
     return f
 
 

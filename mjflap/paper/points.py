@@ -21,7 +21,15 @@ from mjflap.lab import sensor
 from mjflap.lab.analysis import TABLE_METRICS, CycleMetrics
 from mjflap.lab.belief import DEFAULT_LAB, content_label, lab_content, load_lab
 from mjflap.lab.inertial import rotation_inertial_power
-from mjflap.lab.runner import RotationPhase, RunConfig, TrackingRms, check_flight, run_flapper
+from mjflap.lab.runner import (
+    SWEEP_REMEDY,
+    RotationPhase,
+    RunConfig,
+    SensorDrift,
+    TrackingRms,
+    check_flight,
+    run_flapper,
+)
 from mjflap.lab.tare import LabRecord
 from mjflap.output.versions import input_hash, versions
 from mjflap.paper.experiments import kinematics
@@ -68,7 +76,7 @@ def fly_point(task: dict) -> dict:
         beat_coarse={"t_over_T": r.beat.t_over_T[idx].tolist(),
                      **{side: {k: getattr(r.beat, side)[k][idx].tolist() for k in ("F_x", "L", "D")}
                         for side in ("measured", "model")}},
-        beat=beat)
+        beat=beat, sensor_drift=r.sensor_drift())
     return records.to_json(record)
 
 
@@ -88,7 +96,7 @@ def check_point(task: dict) -> None:
     flies (``runner.check_flight``): checked for every point of a sweep before any flies."""
     try:
         config, params, table = _flight(task, task_lab(task))
-        check_flight(params, config=config, kinematics=table)
+        check_flight(params, config=config, kinematics=table, remedy=SWEEP_REMEDY)
     except InputError as e:
         raise InputError(f"point {task['id']}: {e}") from None
 
@@ -178,6 +186,8 @@ class PointRecord(TablePoint, records.Record):
     beat_coarse: CoarseBeat = records.quantity("", f"the averaged beat at {COARSE_BEAT_SAMPLES} samples")
     beat: PointBeat | None = records.quantity("", "the whole averaged beat where the sweep keeps it, else null",
                                               default=None)
+    sensor_drift: SensorDrift | None = records.quantity("", "the F/T drift expected against the air loads "
+                                                        "(null in a point file of mjflap before 0.3)", default=None)
 
 
 POINT_METRICS = tuple(m.name for m in TABLE_METRICS)

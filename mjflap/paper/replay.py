@@ -165,6 +165,20 @@ def _preflight(exps, out: str, physics: str, model: str, resume: bool, lab_confi
             check_point(t)
 
 
+def drift_notice(name: str, points) -> str | None:
+    """One line naming the points of experiment ``name`` (point dicts) whose F/T drift expected over
+    the flight is over ``runner.DRIFT_SHARE_NOTICE`` of their air loads, else None."""
+    from mjflap.lab.runner import DRIFT_SHARE_NOTICE
+    shares = [((p.get("sensor_drift") or {}).get("share"), p["id"]) for p in points]
+    swamped = [(s, pid) for s, pid in shares if s is not None and s > DRIFT_SHARE_NOTICE]
+    if not swamped:
+        return None
+    share, worst = max(swamped)
+    return (f"{name}: at {len(swamped)} of {len(points)} points the F/T sensor's expected drift is over "
+            f"{100 * DRIFT_SHARE_NOTICE:g} % of the air loads (worst {worst}: {100 * share:.3g} %), so their measured "
+            "forces are as much the sensor's as the air's; fly faster beats (a higher re) or fewer cycles")
+
+
 def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", model: str = "paper",
                     workers: int | None = None, resume: bool = False, quick: bool = False,
                     progress: Callable[[int, int, str], None] | None = None,
@@ -220,6 +234,9 @@ def run_experiments(names: Sequence[str], out: str, *, physics: str = "paper", m
             t0 = time.perf_counter()
             context[exp.name] = get_kind(exp.kind).run(exp, ctx)
             timings[exp.name] = time.perf_counter() - t0
+            said = drift_notice(exp.name, context[exp.name].get("points", ()))
+            if said is not None and notice is not None:
+                notice(said)
             if progress is not None:
                 progress(1, 1, f"{exp.name} done in {timings[exp.name]:.1f} s")
     return {"experiments": exps, "results": context, "timings": timings}
