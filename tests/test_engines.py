@@ -216,6 +216,7 @@ def test_dask_without_its_packages_names_what_to_install(tmp_path, capsys, monke
     for argv in (["--engine", "spark"], ["--scheduler", "tcp://x:1"], ["--engine", "dask", "--jobqueue", "condor"],
                  ["--engine", "dask", "--jobs", "3"], ["--engine", "dask", "--scheduler", "notanaddress"],
                  ["--engine", "dask", "--scheduler", "tcp://host:99999"], ["--engine", "dask", "--scheduler", "x://h:1"],
+                 ["--engine", "dask", "--scheduler", "inproc://x"],     # failed after the folder was stamped
                  ["--engine", "dask", "--scheduler", "tcp://x:1", "--workers", "2"],
                  ["--engine", "dask", "--jobqueue", "slurm", "--workers", "2"]):
         for cmd in (["compare"], ["experiment", "exp1", "--quick"]):

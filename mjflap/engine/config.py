@@ -50,6 +50,9 @@ def check_scheduler(address) -> None:
         scheme, _ = parse_address(text)
         if scheme not in backends:
             raise ValueError(f"unknown scheme {scheme!r}; known: {', '.join(sorted(backends))}")
+        if scheme == "inproc":
+            # A scheduler inside this very process: mjflap starts none there, so nothing would answer.
+            raise ValueError("inproc:// names a scheduler inside this process, and there is none")
         if scheme in HOST_PORT_SCHEMES:
             host, port = get_address_host_port(text)
             if not host or not 1 <= int(port) <= 65535:
