@@ -98,7 +98,8 @@ def fake_point(task: dict, **changes) -> dict:
          "versions": versions(), "input_hash": input_hash(task), "inertial": {}, "beat_coarse": {},
          "rotation_phase": {}, "tracking_rms_deg": {}, **({"beat": {}} if task.get("beats") else {})}
     d.update(changes)
-    return d
+    from mjflap.output.versions import with_digest
+    return with_digest(d)          # stamped like a written file: the tests change fields, never the stamp
 
 
 def wait_for_handler(pid: int, signum: int, timeout: float = 60.0) -> None:

@@ -106,7 +106,7 @@ def test_search_counts_infeasible_and_never_picks_them(tmp_path):
 
 
 def _strip(evals):
-    return [{k: v for k, v in e.items() if k != "wall_s"} for e in evals]
+    return [{k: v for k, v in e.items() if k not in ("wall_s", "content_sha256")} for e in evals]   # stamp: wall_s too
 
 
 @pytest.mark.slow
@@ -437,3 +437,22 @@ def test_a_resume_with_another_lab_records_that_lab_also_without_a_feasible_desi
     design(config, out=str(out), resume=True, workers=1, exp4=False, lab_config={"lab_truth": True, "ft_bias": False})
     saved = json.loads((out / "design.json").read_text())
     assert saved["config"]["flapper_lab"]["lab_truth"] is True and saved["config"]["flapper_lab"]["ft_bias"] is False
+
+
+
+def test_an_edited_evaluation_is_evaluated_again_on_resume(tmp_path, capsys):
+    """A fourth probe set feasible = true in an infeasible candidate's file: --resume gave a
+    traceback after rewriting search.json. Each evaluation carries the digest of its content, and
+    one that no longer matches it is evaluated again."""
+    from mjflap.cli import main
+    out = tmp_path / "d"
+    argv = ["design", "--budget", "2", "--popsize", "2", "--workers", "1", "--min-fv", "5", "--out", str(out)]
+    assert main(argv) == 0
+    path = out / "evaluations" / "g0000-00.json"
+    written = json.loads(path.read_text())
+    assert written["feasible"] is False
+    path.write_text(json.dumps({**written, "feasible": True}))
+    capsys.readouterr()
+    assert main([*argv, "--resume"]) == 0
+    assert json.loads(path.read_text())["feasible"] is False
+    assert "Traceback" not in capsys.readouterr().err

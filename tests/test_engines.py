@@ -44,6 +44,7 @@ def _numbers(out) -> dict:
     for t in tables.values():
         for p in t.values():
             p.pop("wall_s", None)
+            p.pop("content_sha256", None)     # it covers wall_s
     return {"summary": s, "tables": tables}
 
 
@@ -145,6 +146,7 @@ def test_a_task_needs_no_file_of_the_drivers(tmp_path):
     after = run_points(tasks, None, fly_point, workers=1)
     for p in (before["p0"], after["p0"]):
         p.pop("wall_s")
+        p.pop("content_sha256")           # it covers wall_s
     assert after == before
     default = fly_point(_tasks(1)[0])
     assert default["measured"] != before["p0"]["measured"]       # the lab's content was flown
@@ -198,7 +200,7 @@ def test_a_design_search_on_the_dask_engine_equals_the_local_one():
                   exp4=False)
 
     def strip(r):
-        return [{k: v for k, v in e.items() if k != "wall_s"} for e in r.evaluations]
+        return [{k: v for k, v in e.items() if k not in ("wall_s", "content_sha256")} for e in r.evaluations]
     assert strip(dask) == strip(local) and dask.best == local.best and len(local.evaluations) == 6
 
 

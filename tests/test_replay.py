@@ -506,7 +506,7 @@ def test_a_point_file_of_valid_json_but_the_wrong_shape_is_flown_again(finished_
     for name in names:
         again = json.loads((pdir / name).read_text())
         first = json.loads((finished_exp1 / "points" / "exp1" / name).read_text())
-        assert again == {**first, "wall_s": again["wall_s"]}, name
+        assert again == {**first, "wall_s": again["wall_s"], "content_sha256": again["content_sha256"]}, name
     table = json.loads((out / "exp1.json").read_text())
     assert [p["measured"] for p in table["points"]] == \
         [p["measured"] for p in json.loads((finished_exp1 / "exp1.json").read_text())["points"]]

@@ -84,6 +84,27 @@ def input_hash(task: dict) -> str:
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=str).encode()).hexdigest()
 
 
+DIGEST_KEY = "content_sha256"
+"""The field of a stored result (a point file, a design evaluation) that holds ``content_digest``."""
+
+
+def content_digest(doc: dict) -> str:
+    """sha256 of a JSON-plain result without its ``DIGEST_KEY``: the stamp by which ``--resume`` tells
+    a result as it was written from one edited since (which is computed again, never reused)."""
+    body = {k: v for k, v in doc.items() if k != DIGEST_KEY}
+    return hashlib.sha256(json.dumps(body, sort_keys=True, separators=(",", ":")).encode()).hexdigest()
+
+
+def with_digest(doc: dict) -> dict:
+    """``doc`` with its ``DIGEST_KEY`` set to ``content_digest(doc)``."""
+    return {**doc, DIGEST_KEY: content_digest(doc)}
+
+
+def digest_holds(doc) -> bool:
+    """Whether ``doc`` (parsed JSON) carries the digest of its own content."""
+    return isinstance(doc, dict) and doc.get(DIGEST_KEY) == content_digest(doc)
+
+
 CODE_KEYS = ("mjflap", "mujoco", "numba", "numpy", "scipy", "git_commit")
 """The ``versions`` entries that must match for stored results to be reused (``git_commit`` only
 where both the stored result and this process run from a checkout)."""

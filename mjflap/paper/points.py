@@ -31,7 +31,7 @@ from mjflap.lab.runner import (
     run_flapper,
 )
 from mjflap.lab.tare import LabRecord
-from mjflap.output.versions import input_hash, versions
+from mjflap.output.versions import digest_holds, input_hash, versions, with_digest
 from mjflap.paper.experiments import kinematics
 
 BEAT_SIGNALS = ("F_x", "F_z", "M_y", "M_z", "L", "D")
@@ -77,7 +77,7 @@ def fly_point(task: dict) -> dict:
                      **{side: {k: getattr(r.beat, side)[k][idx].tolist() for k in ("F_x", "L", "D")}
                         for side in ("measured", "model")}},
         beat=beat, sensor_drift=r.sensor_drift())
-    return records.to_json(record)
+    return with_digest(records.to_json(record))
 
 
 def _flight(task: dict, lab_entries: dict) -> tuple:
@@ -188,6 +188,8 @@ class PointRecord(TablePoint, records.Record):
                                               default=None)
     sensor_drift: SensorDrift | None = records.quantity("", "the F/T drift expected against the air loads "
                                                         "(null in a point file of mjflap before 0.3)", default=None)
+    content_sha256: str = records.quantity("", "SHA-256 of the file's other fields: --resume flies an edited file "
+                                               "again", default="")
 
 
 POINT_METRICS = tuple(m.name for m in TABLE_METRICS)
@@ -206,6 +208,8 @@ def is_point(task: dict, d) -> bool:
     this schema version, every field of its type (only a ratio may be null, when undefined), of the
     task's own id and params, its kinematics numbers, and its beat where the task keeps one.
     One that is not (a field dropped or of another type, edited or damaged) is flown again."""
+    if not digest_holds(d):
+        return False                # edited since it was written (or by no mjflap): flown again
     try:
         p = records.from_json(PointRecord, d)
     except InputError:

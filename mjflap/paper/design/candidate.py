@@ -32,7 +32,7 @@ from mjflap import records
 from mjflap.errors import InputError, SimulationError
 from mjflap.geometry.wing import AIR_DENSITY
 from mjflap.lab.analysis import CycleMetrics
-from mjflap.output.versions import input_hash, versions
+from mjflap.output.versions import digest_holds, input_hash, versions, with_digest
 from mjflap.paper.design.flapper import fitted_kinematics
 from mjflap.thorax.params import ThoraxParams
 from mjflap.thorax.steady_state import ThoraxResult, simulate_thorax
@@ -136,12 +136,14 @@ class EvaluationRecord(records.Record):
     wall_s: float = records.quantity("s", "wall time of the evaluation", default=0.0)
     versions: dict[str, str] = records.quantity("", "the code that evaluated it", default_factory=dict)
     input_hash: str = records.quantity("", "SHA-256 of the task (what --resume checks)", default="")
+    content_sha256: str = records.quantity("", "SHA-256 of the file's other fields: --resume evaluates an edited file "
+                                               "again", default="")
 
 
 def is_evaluation(task: dict, stored: Any) -> bool:
     """Whether ``stored`` (a parsed evaluation file of ``task``) is an ``EvaluationRecord`` of this
     schema version; any other is evaluated again on --resume."""
-    return records.parses(EvaluationRecord, stored)
+    return digest_holds(stored) and records.parses(EvaluationRecord, stored)
 
 
 def evaluate_candidate(task: dict) -> dict:
@@ -178,7 +180,7 @@ def evaluate_candidate(task: dict) -> dict:
     # the sweep engine's --resume refuses an evaluation of other code or other inputs with these
     out["versions"] = versions()
     out["input_hash"] = input_hash(task)
-    return records.to_json(EvaluationRecord(**out))
+    return with_digest(records.to_json(EvaluationRecord(**out)))
 
 
 def _score(r: ThoraxResult, task: dict, out: dict) -> None:
