@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import stat
 import warnings
 
 import numpy as np
@@ -170,11 +171,19 @@ def read_json_object(path: str, what: str):
         raise InputError(f"{what} {path!r} is not a JSON object (invalid JSON{where})") from None
 
 
+MAX_STORED_JSON_BYTES = 256 << 20
+"""B, the largest result file mjflap reads back (a 100,000-point table is well under it): a larger
+one is not one mjflap wrote, and is judged by its size before a byte of it is read."""
+
+
 def read_stored_json(path: str):
     """The JSON value in ``path``, a file mjflap wrote earlier (a point, a result, a table), or None
-    where it cannot be read or parsed (absent, truncated, damaged): the caller then computes it
-    again or refuses it in its own words."""
+    where it cannot be read or parsed (absent, not a regular file, over MAX_STORED_JSON_BYTES,
+    truncated, damaged): the caller then computes it again or refuses it in its own words."""
     try:
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_STORED_JSON_BYTES:
+            return None
         with open(path, encoding="utf-8") as fh:
             return json.load(fh)
     except (OSError, ValueError, RecursionError):

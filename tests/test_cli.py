@@ -339,3 +339,12 @@ def test_the_stored_help_is_the_parsers_and_answers_without_the_library():
             "print(sorted(m for m in ('numpy', 'numba', 'mujoco', 'scipy') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip().splitlines()[-1] == "[]" and "--search-seed N" in r.stdout
+
+
+
+def test_numba_disable_jit_is_refused_in_one_line(capsys, monkeypatch):
+    """A fourth probe: NUMBA_DISABLE_JIT=1 gave a 28-line traceback."""
+    monkeypatch.setenv("NUMBA_DISABLE_JIT", "1")
+    assert main(["run", "--cycles", "1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "NUMBA_DISABLE_JIT = '1'" in err[0], err

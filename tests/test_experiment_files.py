@@ -301,3 +301,62 @@ def test_a_sweep_of_beats_the_sensor_drift_swamps_says_so_and_records_it(tmp_pat
     assert len(err) == 1 and "slow: at 1 of 1 points the F/T sensor's expected drift" in err[0], err
     point = json.loads((tmp_path / "r" / "points" / "slow" / "a35.json").read_text())
     assert point["sensor_drift"]["share"] > 0.05
+
+
+@pytest.mark.parametrize("edit", [("f", 99.0), ("Re", 1.0), ("rho", 2.0), ("strips", 7)])
+def test_a_point_file_with_any_field_edited_is_flown_again_on_resume(tmp_path, capsys, edit):
+    """A fourth probe found edited f, Re, rho and strips (and model.CL) reused on --resume: every
+    point file carries the digest of its content, and one whose content no longer matches it is
+    flown again."""
+    path = tmp_path / "plain.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, "grid": {"alpha_deg": [35]}}))
+    out = tmp_path / "r"
+    assert main(["experiment", str(path), "--workers", "1", "--out", str(out)]) == 0
+    stored = out / "points" / "plain" / "a35.json"
+    flown = json.loads(stored.read_text())
+    key, value = edit
+    stored.write_text(json.dumps({**flown, key: value}))
+    assert main(["experiment", str(path), "--workers", "1", "--out", str(out), "--resume"]) == 0
+    again = json.loads(stored.read_text())
+    assert again[key] == flown[key] and again["content_sha256"] != flown["content_sha256"]   # flown anew
+    row = json.loads((out / "plain.json").read_text())["points"][0]
+    assert row.get(key, flown[key]) == flown[key]              # the table holds f and Re, not rho or strips
+    capsys.readouterr()
+
+
+def test_a_huge_stored_file_is_judged_by_its_size_before_it_is_read(tmp_path, capsys):
+    """A fourth probe grew a point file and summary.json to 2 GB (sparse): --resume read each whole
+    (4.4 GB, 30-80 s) before flying it again or refusing it. Over MAX_STORED_JSON_BYTES a stored
+    file is damaged without being read."""
+    import os
+    import time
+
+    from mjflap.input_files import MAX_STORED_JSON_BYTES
+    path = tmp_path / "plain.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, "grid": {"alpha_deg": [35]}}))
+    out = tmp_path / "r"
+    assert main(["experiment", str(path), "--workers", "1", "--out", str(out)]) == 0
+    stored = out / "points" / "plain" / "a35.json"
+    flown = json.loads(stored.read_text())
+    os.truncate(stored, MAX_STORED_JSON_BYTES + 1)                 # sparse: no disk, no memory
+    t0 = time.perf_counter()
+    assert main(["experiment", str(path), "--workers", "1", "--out", str(out), "--resume"]) == 0
+    assert json.loads(stored.read_text())["id"] == flown["id"] and time.perf_counter() - t0 < 30
+    os.truncate(out / "summary.json", MAX_STORED_JSON_BYTES + 1)
+    capsys.readouterr()
+    t0 = time.perf_counter()
+    assert main(["experiment", str(path), "--workers", "1", "--out", str(out), "--resume"]) in (0, 2)
+    assert time.perf_counter() - t0 < 30
+    capsys.readouterr()
+
+
+
+def test_minus_zero_is_the_same_point_as_zero(tmp_path):
+    """A fourth probe: grid [-0.0, 0.0] flew the same flight twice, as phim0 and phi0."""
+    from mjflap.errors import InputError
+    from mjflap.paper.experiments import load_experiment, point_id
+    assert point_id({"phi_r_deg": -0.0}) == point_id({"phi_r_deg": 0.0}) == "phi0"
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, "grid": {"phi_r_deg": [-0.0, 0.0]}}))
+    with pytest.raises(InputError, match="a value listed twice"):
+        load_experiment(str(path))

@@ -428,3 +428,26 @@ def test_damaged_json_nested_thousands_deep_is_read_as_damaged(tmp_path, capsys)
     code, _, err = _cli(capsys, "experiment", tmp_path / "s.json", "--workers", "1", "--out", out, "--resume")
     assert code == 0 and "Traceback" not in err
     assert json.loads((out / "points" / "s" / "a35.json").read_text())["measured"]["CL"] > 0
+
+
+
+def test_an_output_folder_inside_another_commands_folder_is_refused(tmp_path, capsys):
+    """A fourth probe wrote a run folder into a replay's points/ and an experiment into an
+    evaluate folder: --out (and the library's save) refuses a folder inside any mjflap output
+    folder, and mjflap.record a recording inside one other than the result's own."""
+    from mjflap.lab.runner import RunConfig, run_flapper
+    from mjflap.present.recording import record
+    outer = tmp_path / "outer"
+    atomic.write_dir(str(outer), {"summary.json": "{}\n"}, marker="summary.json")
+    assert main(["run", "--cycles", "1", "--out", str(outer / "points" / "x")]) == 2
+    err = _one_error(capsys)
+    assert "lies inside" in err and "another mjflap command" in err, err
+    assert not (outer / "points").exists()
+    r = run_flapper(config=RunConfig(cycles=1, settle_cycles=1))
+    with pytest.raises(InputError, match="lies inside"):
+        r.save(str(outer / "run"))
+    with pytest.raises(InputError, match="lies inside"):
+        record(r, str(outer / "x.rrd"))
+    own = tmp_path / "own"
+    r.save(str(own))
+    assert record(r, str(own / "run.rrd"), out=str(own)) == str(own / "run.rrd")    # into its own folder

@@ -29,6 +29,11 @@ def _check_environment() -> None:
     if threads is not None and not (threads.strip().isdigit() and int(threads) >= 1):
         raise InputError(f"NUMBA_NUM_THREADS = {one_line(threads, 40)!r} must be a whole number of threads, at least 1 "
                          "(or unset: numba then uses every core)")
+    disabled = os.environ.get("NUMBA_DISABLE_JIT", "").strip()
+    if disabled not in ("", "0"):
+        # numba then hands back plain functions, which the aero models' kernels are not built for
+        raise InputError(f"NUMBA_DISABLE_JIT = {one_line(disabled, 40)!r} switches off the compiler mjflap's flights "
+                         "are built on; unset it (or set it to 0)")
 
 
 class _Version(argparse.Action):

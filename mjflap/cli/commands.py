@@ -50,7 +50,7 @@ def run(a):
         result.save(a.out)
     if a.rerun is not None:       # after --out: a recording failure never costs the run's files
         from mjflap.present.recording import record
-        record(result, a.rerun)
+        record(result, a.rerun, out=a.out)
     if a.json:
         print(doc, end="")
     else:
@@ -123,7 +123,7 @@ def thorax(a):
             print(f"mjflap thorax: wrote the steady beat's kinematics to {table_path}", file=sys.stderr)
     if a.rerun is not None:
         from mjflap.present.recording import record
-        record(result, a.rerun)
+        record(result, a.rerun, out=a.out)
     if a.json:
         print(doc, end="")
     else:
@@ -147,7 +147,7 @@ def design(a):
                     lab_config=args.lab_config(a), progress=design_progress())
     if a.rerun is not None:       # after --out: a recording failure never costs the search's files
         from mjflap.present.recording import record
-        record(result, a.rerun)
+        record(result, a.rerun, out=a.out)
     if a.json:
         print(records.dumps(result.record()), end="")
     else:
@@ -186,7 +186,7 @@ def _replay(a, names):
                      engine=engine, notice=notice, against=a.against)
     if a.rerun is not None:
         from mjflap.present.recording import record
-        record(a.out, a.rerun)
+        record(a.out, a.rerun, out=a.out)
     if a.json:                    # exactly summary.json (replay() adds its wall time to what it returns)
         print(json.dumps({k: v for k, v in summary.items() if k != "wall_s"}, indent=2, allow_nan=False))
     else:

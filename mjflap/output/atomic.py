@@ -269,6 +269,7 @@ def check_out_dir(path: str, marker: str = "", names=()) -> str:
     check_path_length(path, "--out", FOLDER_ROOM)
     check_not_package(path, "--out")
     path = os.path.abspath(path)
+    check_not_in_other_output(path, "--out")      # a folder inside another's is that command's results
     names = [n for n in names] or ([marker] if marker else [])
     if os.path.islink(path) and not os.path.exists(path):
         raise InputError(f"--out {path!r} is a symlink to {os.readlink(path)!r}, which does not exist")
@@ -381,7 +382,8 @@ def write_dir(path: str, files: dict, marker: str) -> str:
             os.makedirs(parent, exist_ok=True)
             remove_stale(parent, os.path.basename(path))
             tmp = tempfile.mkdtemp(dir=parent, prefix=temp_prefix(os.path.basename(path)), suffix=".tmp")
-            open(os.path.join(tmp, TEMPORARY_STAMP), "w").close()     # ours, should this writer be killed
+            with open(os.path.join(tmp, TEMPORARY_STAMP), "w"):        # ours, should this writer be killed
+                pass
             for name in names + [STAMP]:
                 content = stamp_text(marker) if name == STAMP else files[name]
                 os.makedirs(os.path.dirname(os.path.join(tmp, name)), exist_ok=True)

@@ -112,6 +112,8 @@ def point_id(p: dict) -> str:
 def _number(v) -> str:
     # Six significant digits name every value of the paper's grids; a value they do not name exactly
     # (30.0000001 beside 30.0000002) gets its shortest exact form, so distinct points never share an id.
+    if v == 0:
+        return "0"                   # -0.0 is the same point as 0.0, and gets the same id
     short = f"{v:g}"
     return short if float(short) == v else repr(float(v)) if isinstance(v, float) else str(v)
 

@@ -447,19 +447,24 @@ def _points_of(folder: str, name: str, table: dict) -> list:
     return points
 
 
-def record(result: Any, path: str) -> str:
+def record(result: Any, path: str, *, out: str | None = None) -> str:
     """Write the rerun recording of ``result`` to ``path`` (a .rrd file, written under a temporary name
     and read back whole before it is renamed): a ``RunResult`` (what ``mjflap run --rerun`` writes), a
     ``ThoraxResult`` (``thorax --rerun``), a ``DesignResult`` (``design --rerun``), or the folder of a
-    finished replay (``replay --rerun``: its sweeps). Returns the path.
+    finished replay (``replay --rerun``: its sweeps). Returns the path. ``path`` may lie in ``out``
+    (the folder ``result`` was saved to; a replay's own folder), never in another mjflap output folder.
 
     Raises:
-        InputError: a bad path, or something that is none of these.
+        InputError: a bad path (one inside another command's output folder included), or something
+            that is none of these.
         OutputError: the write failed or did not read back whole; nothing is left behind.
     """
     from mjflap.lab.runner import RunResult
+    from mjflap.output.atomic import check_not_in_other_output
     from mjflap.paper.design import DesignResult
     from mjflap.thorax.steady_state import ThoraxResult
+    own = os.fspath(result) if isinstance(result, (str, os.PathLike)) and out is None else out
+    check_not_in_other_output(path, "record", own)
     if isinstance(result, RunResult):       # save() checks the path (open_recording) before anything is drawn
         save(path, lambda rec: record_run(result, rec), run_blueprint())
     elif isinstance(result, ThoraxResult):
