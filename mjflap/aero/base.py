@@ -8,18 +8,23 @@ the analysis model cannot drift apart.
 Kernel signature (all float64)::
 
     kernel(state, r, c, dr, rho, coeffs, out) -> None
-      state  (7,)  theta_r rad, dtheta_f rad/s, dtheta_r rad/s, ddtheta_f rad/s^2, ddtheta_r rad/s^2,
-                   theta_f rad, t s (the last two only matter to stateful models)
+      state  (13,) theta_r rad, dtheta_f rad/s, dtheta_r rad/s, ddtheta_f rad/s^2, ddtheta_r rad/s^2,
+                   theta_f rad, t s (these two only matter to stateful models), then the body's
+                   motion: u_x, u_y, u_z m/s, the velocity of the wing base B relative to the air,
+                   and w_x, w_y, w_z rad/s, the angular velocity of the stroke-plane frame (the body
+                   carrying the wing), both in the wing frame; all six are 0 on a rig bolted to the
+                   ground. The wing's angular velocity is w + dtheta_f z_s + dtheta_r y_w.
       r, c, dr (N,) m, strip centres, chords and widths
       rho    kg/m^3
       coeffs (k,)  ``kernel_data(strips)``: the model's coefficients in the order of
                    ``coefficient_names``, then any per-strip constants the model needs
       out    (6,)  written: F_x, F_y, F_z (N) and M_x, M_y, M_z (N m, about B), wing frame
 
-``state`` is version ``KERNEL_API`` of the layout ``STATE_FIELDS``. A later version only appends
-fields (the wing root's velocity relative to the air, for free flight), so a kernel that reads the
-fields it knows keeps working; a model states the version it was written for (``kernel_api``) and is
-refused where that version lacks what the flight needs.
+``state`` is version ``KERNEL_API`` of the layout ``STATE_FIELDS``. A version only appends fields
+(version 2 appended the body's motion, for free flight), so a kernel that reads the fields it knows
+keeps working; a model states the version it was written for (``kernel_api``) and is refused where
+that version lacks what the flight needs (a version-1 kernel flies the fixed rigs, never a free body:
+``FREE_FLIGHT_API``).
 
 ``kernel()`` is normally a ``numba.njit`` function. A plain Python function of the same signature
 also flies, through the plain step loop, after a one-line notice (much slower: the README's
@@ -118,10 +123,16 @@ class WingWrench:
     moment: np.ndarray
 
 
-STATE_FIELDS = ("theta_r", "dtheta_f", "dtheta_r", "ddtheta_f", "ddtheta_r", "theta_f", "t")
+STATE_FIELDS = ("theta_r", "dtheta_f", "dtheta_r", "ddtheta_f", "ddtheta_r", "theta_f", "t",
+                "u_x", "u_y", "u_z", "w_x", "w_y", "w_z")
 """The kernel's ``state``, in order (units in the module docstring): version ``KERNEL_API``."""
-KERNEL_API = 1
+KERNEL_API = 2
 """The version of the kernel contract (``STATE_FIELDS``, the signature) this mjflap calls kernels with."""
+FREE_FLIGHT_API = 2
+"""The first version whose state carries the body's motion: a model written for an older one cannot fly
+on a free body (it would not see the body move)."""
+BODY_MOTION = 7
+"""Index in ``state`` of u_x, the first of the body-motion fields (u then w, 3 each)."""
 
 
 class AeroModel(ABC):
@@ -179,10 +190,13 @@ class AeroModel(ABC):
 
     def wrench(self, strips: Strips, rho: float, theta_r: ArrayLike, dtheta_f: ArrayLike, dtheta_r: ArrayLike,
                ddtheta_f: ArrayLike | None = None, ddtheta_r: ArrayLike | None = None,
-               theta_f: ArrayLike | None = None, t: ArrayLike | None = None) -> WingWrench:
+               theta_f: ArrayLike | None = None, t: ArrayLike | None = None, u: ArrayLike | None = None,
+               w: ArrayLike | None = None) -> WingWrench:
         """Evaluate the kernel over a time series; every angle argument is (n,) in rad, rad/s, rad/s^2,
-        ``t`` (n,) s. A stateful model needs ``theta_f`` and ``t`` and is flown from rest along the
-        series (reset first); raises SimulationError if its state blows up."""
+        ``t`` (n,) s; ``u`` (n, 3) or (3,) m/s and ``w`` (n, 3) or (3,) rad/s the body's motion in the
+        wing frame (module docstring; default 0: a fixed rig). A stateful model needs ``theta_f`` and
+        ``t`` and is flown from rest along the series (reset first); raises SimulationError if its state
+        blows up."""
         theta_r = np.atleast_1d(np.asarray(theta_r, dtype=float))
         zeros = np.zeros_like(theta_r)
         if self.stateful and (theta_f is None or t is None):
@@ -190,8 +204,12 @@ class AeroModel(ABC):
 
         def col(x):
             return zeros if x is None else np.broadcast_to(np.atleast_1d(np.asarray(x, float)), theta_r.shape)
-        state = np.ascontiguousarray(np.stack([
-            theta_r, col(dtheta_f), col(dtheta_r), col(ddtheta_f), col(ddtheta_r), col(theta_f), col(t)], axis=-1))
+        def vec(x):
+            return np.zeros(theta_r.shape + (3,)) if x is None else \
+                np.broadcast_to(np.asarray(x, float), theta_r.shape + (3,))
+        state = np.ascontiguousarray(np.concatenate([np.stack([
+            theta_r, col(dtheta_f), col(dtheta_r), col(ddtheta_f), col(ddtheta_r), col(theta_f), col(t)], axis=-1),
+            vec(u), vec(w)], axis=-1))
         data = kernel_coeffs(self, strips)
         self.reset()
         out = np.empty((state.shape[0], 6))

@@ -8,7 +8,9 @@ applies this port's wrench through ``xfrc_applied`` like every other model.
 The wing is the strips themselves as thin boxes: strip i is a box geom of half-sizes
 (h, dr_i / 2, c_i / 2) centred at (0, r_i, -c_i / 2) in the wing frame, h the membrane's
 half-thickness. For each box, exactly as MuJoCo 4's ``mj_ellipsoidFluidModel``:
-- the box's local 6-D velocity (B is fixed, so v = omega x p);
+- the box's local 6-D velocity, v = u + omega x p with omega the wing's angular velocity and u the
+  velocity of B relative to the air (aero.base, kernel API 2: u = 0 and omega = the hinges' on a
+  fixed rig, where the body's terms add exactly 0);
 - added-mass forces from the virtual mass and inertia (the velocity terms; MuJoCo leaves out the
   acceleration terms because they depend on qacc);
 - Magnus lift, Kutta lift, blunt and slender quadratic drag, angular drag and Stokes viscosity,
@@ -51,8 +53,11 @@ def mujoco_fluid_kernel(state, r, c, dr, rho, coeffs, out):
     theta_r, dthf, dthr = state[0], state[1], state[2]
     blunt, slender, angdrag, kutta, magnus = coeffs[0], coeffs[1], coeffs[2], coeffs[3], coeffs[4]
     mu, h = coeffs[5], coeffs[6]
-    # wing angular velocity in the wing (= box) frame
-    wx, wy, wz = -math.sin(theta_r) * dthf, dthr, math.cos(theta_r) * dthf
+    # wing angular velocity in the wing (= box) frame: the hinges' plus the body's
+    wx = -math.sin(theta_r) * dthf + state[10]
+    wy = dthr + state[11]
+    wz = math.cos(theta_r) * dthf + state[12]
+    ux, uy, uz = state[7], state[8], state[9]
     for i in range(6):
         out[i] = 0.0
     n = r.shape[0]
@@ -60,6 +65,7 @@ def mujoco_fluid_kernel(state, r, c, dr, rho, coeffs, out):
         s0, s1, s2 = h, 0.5 * dr[i], 0.5 * c[i]
         px, py, pz = 0.0, r[i], -0.5 * c[i]
         vx, vy, vz = _cross(wx, wy, wz, px, py, pz)
+        vx, vy, vz = vx + ux, vy + uy, vz + uz
         vm0, vm1, vm2 = coeffs[N_SCALARS + 6 * i], coeffs[N_SCALARS + 6 * i + 1], coeffs[N_SCALARS + 6 * i + 2]
         vi0, vi1, vi2 = coeffs[N_SCALARS + 6 * i + 3], coeffs[N_SCALARS + 6 * i + 4], coeffs[N_SCALARS + 6 * i + 5]
         # added mass (velocity terms)

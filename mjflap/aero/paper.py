@@ -8,6 +8,10 @@ C2 c behind the leading edge (docs/conventions.md, "Blade elements"):
     dF = -sign(Vx) C1(alpha_i) rho/2 (Vx^2 + Vz^2) c dr            (along x_w)
     M = sum (r y_w - C_my c z_w) x dF x_w = (0, -C_my sum c dF, -sum r dF)
 
+On a free body (aero.base, kernel API 2) the body's motion adds u + w x p1 to the velocity of
+p1 = (0, r, -C2 c): Vx += u_x - w_y C2 c - w_z r, Vz += u_z + w_x r (the spanwise part is left out,
+as every blade element does); on a fixed rig it adds exactly 0.
+
 Coefficients from Sec. III.C: dC1/dalpha = 6/pi per rad, C2 = 0.65, C_my = 0.5. The truncated
 model sets C2 = 0: then |V|^2 = r^2 dtheta_f^2, alpha_i is the geometric angle of attack on
 every strip and F_x = C1 F1 exactly (F2 of Eq. 7 vanishes).
@@ -24,13 +28,15 @@ from .base import AeroModel
 def paper_kernel(state, r, c, dr, rho, coeffs, out):
     theta_r, dthf, dthr = state[0], state[1], state[2]
     dc1, c2, cmy = coeffs[0], coeffs[1], coeffs[2]
+    ux, uz, wx, wy, wz = state[7], state[9], state[10], state[11], state[12]
     ct, st = math.cos(theta_r), math.sin(theta_r)
     fx = 0.0
     my = 0.0
     mz = 0.0
     for i in range(r.shape[0]):
-        vx = -(c2 * c[i] * dthr + r[i] * dthf * ct)
-        vz = -r[i] * dthf * st
+        # the body's part is added last: x + 0.0 is x, so a fixed rig's numbers stay bit for bit
+        vx = -(c2 * c[i] * dthr + r[i] * dthf * ct) + (ux - wy * c2 * c[i] - wz * r[i])
+        vz = -r[i] * dthf * st + (uz + wx * r[i])
         alpha = math.atan2(abs(vx), abs(vz))
         mag = dc1 * alpha * 0.5 * rho * (vx * vx + vz * vz) * c[i] * dr[i]
         df = -mag if vx > 0.0 else (mag if vx < 0.0 else 0.0)

@@ -20,6 +20,11 @@ Properties of the published fits kept as they are: C_L(90 deg) = 0.10, not 0, so
 direction as the inflow passes broadside (a step in F_z of C_L(90) / C_D(90) = 0.10 / 3.46 of F_x once
 per reversal); and the rotational term can exceed the translational force during a fast pitch-down, so
 the model can momentarily put power into the wing.
+On a free body (aero.base, kernel API 2) each strip's leading-edge velocity also carries the body's
+u + w x (0, r, 0): Vx += u_x - w_z r, Vz += u_z + w_x r, so alpha and the force directions differ
+from strip to strip, and the pitch-up rate is the wing's whole rate about its span, dtheta_r + w_y;
+the added mass keeps the hinges' accelerations (the state carries no body acceleration). A fixed
+rig (all six body fields 0) takes the path that shares one direction over the span.
 Moments about B follow aero.blade. The added-mass term uses the accelerations of the state; in
 the step loop they are the previous step's (rig.py).
 """
@@ -49,7 +54,50 @@ def sane_dickinson_cd(alpha):
 
 
 @numba.njit(cache=True)
+def _strip_translation(vx, vz, c_rot, rho, alpha_rate):
+    """(dir_x, dir_z, x_cp / c, rotational factor) of one strip whose leading edge moves at (vx, 0, vz)
+    m/s relative to the air: force per q = dir (N per N of rho/2 U^2 c dr), and the rotational
+    force n C_rot rho U dalpha/dt per c^2 dr."""
+    e = math.sqrt(vx * vx + vz * vz)
+    alpha = math.atan2(abs(vx), abs(vz))
+    cl, cd = sane_dickinson_cl(alpha), sane_dickinson_cd(alpha)
+    n = normal_direction(vx)
+    s = 0.0 if vz == 0.0 else (1.0 if n * vz > 0.0 else -1.0)
+    x_cp_frac = 0.05 + 0.82 * alpha / math.pi
+    c_rot_here = c_rot
+    if vz < 0.0:
+        x_cp_frac = 1.0 - x_cp_frac
+        c_rot_here = c_rot - math.pi
+    return (cl * s * vz / e - cd * vx / e, -cl * s * vx / e - cd * vz / e, x_cp_frac,
+            n * c_rot_here * rho * e * alpha_rate)
+
+
+@numba.njit(cache=True)
+def _free_body(state, r, c, dr, rho, coeffs, out):
+    """The kernel on a moving body: each strip's own inflow (module docstring)."""
+    theta_r, dthf, dthr, ddthf, ddthr = state[0], state[1], state[2], state[3], state[4]
+    ux, uz, wx, wy, wz = state[7], state[9], state[10], state[11], state[12]
+    c_rot, xi_am = coeffs[0], coeffs[1]
+    ct, st = math.cos(theta_r), math.sin(theta_r)
+    alpha_rate = pitch_up_rate(theta_r, dthr + wy)
+    clear(out)
+    for i in range(r.shape[0]):
+        vx = -r[i] * dthf * ct + ux - wz * r[i]
+        vz = -r[i] * dthf * st + uz + wx * r[i]
+        if vx * vx + vz * vz > 0.0:
+            dir_x, dir_z, x_cp_frac, rot = _strip_translation(vx, vz, c_rot, rho, alpha_rate)
+            q = 0.5 * rho * (vx * vx + vz * vz) * c[i] * dr[i]
+            add_strip_load(out, r[i], x_cp_frac * c[i], q * dir_x + rot * c[i] * c[i] * dr[i], q * dir_z)
+        fam = added_mass_normal_force(rho, r[i], c[i], dr[i], ct, st, dthf, dthr, ddthf, ddthr, xi_am)
+        add_strip_load(out, r[i], 0.5 * c[i], fam, 0.0)
+
+
+@numba.njit(cache=True)
 def sane_dickinson_kernel(state, r, c, dr, rho, coeffs, out):
+    for k in range(7, 13):
+        if state[k] != 0.0:
+            _free_body(state, r, c, dr, rho, coeffs, out)
+            return
     theta_r, dthf, dthr, ddthf, ddthr = state[0], state[1], state[2], state[3], state[4]
     c_rot, xi_am = coeffs[0], coeffs[1]
     ct, st = math.cos(theta_r), math.sin(theta_r)

@@ -182,6 +182,9 @@ class VortexLatticeModel(AeroModel):
     """
 
     stateful = True
+    kernel_api = 1
+    """Its wake lives in the stroke-plane frame of a wing bolted to the ground: it reads no body motion,
+    so it flies the fixed rigs only (aero.base ``FREE_FLIGHT_API``)."""
     coefficient_names = ("M", "N", "core_chords", "wake_step_chords", "wake_age_chords", "blowup_factor",
                          "friction_nu_m2_s")
 

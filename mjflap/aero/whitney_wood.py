@@ -11,6 +11,12 @@ Per strip, with the leading-edge velocity V of aero.blade, U = |V| and alpha = a
   (1/8) C_rd rho dtheta_r |dtheta_r| c^4 dr, opposing the rotation;
 - added mass: -m_a d(Vx)/dt of the mid-chord point, m_a = rho pi c^2 dr / 4, at mid-chord.
 
+On a free body (aero.base, kernel API 2) each strip's leading-edge velocity also carries the body's
+u + w x (0, r, 0): Vx += u_x - w_z r, Vz += u_z + w_x r (alpha then differs from strip to strip), and
+the rotational damping acts on the wing's whole rate about its span, dtheta_r + w_y; the added mass
+keeps the hinges' accelerations (the state carries no body acceleration). A fixed rig (all six body
+fields 0) takes the path that shares one direction over the span.
+
 Constant chosen where implementations differ: W&W write the rotational damping as C_rd times
 an integral whose normalisation varies (some codes use 1/2 C_rd on the mid-chord velocity, some
 fold the 1/6 into C_rd). Here C_rd multiplies the local dynamic pressure rho/2 (x dtheta_r)^2 of
@@ -27,7 +33,48 @@ from .blade import add_strip_load, added_mass_normal_force, clear, normal_direct
 
 
 @numba.njit(cache=True)
+def _translational(vx, vz, rho):
+    """(normal force per c dr, N/m^2; x_cp / c) of a strip whose leading edge moves at (vx, 0, vz) m/s."""
+    e2 = vx * vx + vz * vz
+    alpha = math.atan2(abs(vx), abs(vz))
+    cl, cd = 1.8 * math.sin(2.0 * alpha), 1.9 - 1.5 * math.cos(2.0 * alpha)
+    x_cp_frac = 0.82 * alpha / math.pi + 0.05
+    if vz < 0.0:
+        x_cp_frac = 1.0 - x_cp_frac
+    return normal_direction(vx) * 0.5 * rho * e2 * math.sqrt(cl * cl + cd * cd), x_cp_frac
+
+
+@numba.njit(cache=True)
+def _free_body(state, r, c, dr, rho, coeffs, out):
+    """The kernel on a moving body: each strip's own inflow (module docstring)."""
+    theta_r, dthf, dthr, ddthf, ddthr = state[0], state[1], state[2], state[3], state[4]
+    ux, uz, wx, wy, wz = state[7], state[9], state[10], state[11], state[12]
+    c_rd, xi_am = coeffs[0], coeffs[1]
+    ct, st = math.cos(theta_r), math.sin(theta_r)
+    pitch = dthr + wy
+    clear(out)
+    for i in range(r.shape[0]):
+        vx = -r[i] * dthf * ct + ux - wz * r[i]
+        vz = -r[i] * dthf * st + uz + wx * r[i]
+        if vx * vx + vz * vz > 0.0:
+            k_tr, x_cp_frac = _translational(vx, vz, rho)
+            add_strip_load(out, r[i], x_cp_frac * c[i], k_tr * c[i] * dr[i], 0.0)
+        if pitch != 0.0:
+            k = c_rd * rho * pitch * abs(pitch) * dr[i]
+            f_rd = k * c[i] ** 3 / 6.0
+            out[0] += f_rd
+            out[4] -= k * c[i] ** 4 / 8.0
+            out[5] -= r[i] * f_rd
+        fam = added_mass_normal_force(rho, r[i], c[i], dr[i], ct, st, dthf, dthr, ddthf, ddthr, xi_am)
+        add_strip_load(out, r[i], 0.5 * c[i], fam, 0.0)
+
+
+@numba.njit(cache=True)
 def whitney_wood_kernel(state, r, c, dr, rho, coeffs, out):
+    for k in range(7, 13):
+        if state[k] != 0.0:
+            _free_body(state, r, c, dr, rho, coeffs, out)
+            return
     theta_r, dthf, dthr, ddthf, ddthr = state[0], state[1], state[2], state[3], state[4]
     c_rd, xi_am = coeffs[0], coeffs[1]
     ct, st = math.cos(theta_r), math.sin(theta_r)

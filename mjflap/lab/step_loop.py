@@ -170,7 +170,7 @@ def _compiled_loop(mj_step1, mj_step2, maddr, daddr, kernel, use_aero, substeps,
     stateful model the times of one call bit for bit (MjData.time, a running sum, does not)."""
     q_f, q_r, v_f, v_r, wing = ids[0], ids[1], ids[2], ids[3], ids[4]
     nu = ctrl_cmd.shape[1]
-    state = np.zeros(7)
+    state = np.zeros(13)   # the body-motion fields stay 0: the rig is bolted down
     w = np.zeros(6)
     for k in range(ctrl_cmd.shape[0]):
         for a in range(nu):
@@ -229,7 +229,7 @@ def _python_loop(m, d, kernel, use_aero, substeps, ctrl_cmd, ids, r, c, dr, rho,
                  out_theta, out_dtheta, out_sensor, out_aero, out_act):
     """The plain reference for ``_compiled_loop``: same steps through the Python bindings."""
     q_f, q_r, v_f, v_r, wing = (int(i) for i in ids)
-    state, w = np.zeros(7), np.zeros(6)
+    state, w = np.zeros(13), np.zeros(6)
     for k in range(ctrl_cmd.shape[0]):
         d.ctrl[:] = ctrl_cmd[k]
         mujoco.mj_step1(m, d)
@@ -238,7 +238,7 @@ def _python_loop(m, d, kernel, use_aero, substeps, ctrl_cmd, ids, r, c, dr, rho,
         if not (np.all(np.isfinite(th)) and np.all(np.isfinite(dth))):
             return k
         if use_aero:
-            state[:] = th[1], dth[0], dth[1], d.qacc[v_f], d.qacc[v_r], th[0], (k0 + k) * dt
+            state[:7] = th[1], dth[0], dth[1], d.qacc[v_f], d.qacc[v_r], th[0], (k0 + k) * dt
             kernel(state, r, c, dr, rho, coeffs, w)
             if not np.all(np.isfinite(w)):
                 return k
