@@ -6,6 +6,7 @@ import os
 import mjflap
 
 LAYERS = ["errors", "resources", "input_files", "records", "geometry", "aero", "output", "engine", "lab", "thorax",
+          "vehicle",
           "paper", "schemas", "present", "cli"]
 """Bottom to top. ``mjflap/__init__.py`` and ``__main__.py`` sit above them all."""
 PACKAGE = os.path.dirname(mjflap.__file__)

@@ -34,7 +34,7 @@ def _steps_without_warnings(m, steps=2000):
 @pytest.mark.parametrize("scene", SCENES, ids=os.path.dirname)
 def test_every_scene_steps_without_warnings(scene):
     """Each model folder follows MuJoCo Menagerie's habits: README, scene.xml, a rest keyframe."""
-    assert len(SCENES) == 2
+    assert len(SCENES) == 3
     m = mujoco.MjModel.from_xml_path(scene)
     assert m.opt.density == 0 and m.opt.viscosity == 0  # our aero only, never MuJoCo's fluid model
     assert os.path.isfile(os.path.join(os.path.dirname(scene), "README.md"))

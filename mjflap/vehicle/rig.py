@@ -1,0 +1,346 @@
+"""The free-flight rig: the vehicle's MJCF flown by a step loop that puts each wing's air on it.
+
+Each physics step runs
+
+    ctrl <- servo command;  mj_step1  (positions, velocities of the current state)
+    for each wing: the body's motion at the wing base B (velocity relative to still air, angular
+        velocity), in the wing frame -> the aero kernel (``mjflap.aero.base``, API 2) -> wrench ->
+        world frame, about the wing's COM -> xfrc_applied of that wing
+    mj_step2  (accelerations, integration)
+
+as the fixed rigs' loop (``mjflap.lab.step_loop``) does for one bolted wing. Two implementations of the
+same loop: ``loop="compiled"`` (numba, MuJoCo's C ``mj_step1``/``mj_step2``; the default) and
+``loop="python"`` (the plain reference through the bindings, where the body's motion at B comes from
+``mj_objectVelocity``). tests/test_vehicle.py checks they agree. Only this module touches the
+vehicle's ``MjData``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numba
+import numpy as np
+
+from mjflap.aero import AeroModel, get_model
+from mjflap.aero.base import BODY_MOTION, FREE_FLIGHT_API, compiled_for, in_chunks, is_compiled, kernel_coeffs
+from mjflap.errors import InputError, SimulationError
+from mjflap.geometry.wing import AIR_DENSITY
+from mjflap.lab import mujoco_native
+
+from .model import BODY, FREE_JOINT, SIDES, Vehicle
+
+
+@dataclass(frozen=True)
+class FlightRecord:
+    """What one stretch of free flight recorded, every ``every``-th physics step; row j is the state at
+    step j * every, before it is integrated.
+
+    Attributes:
+        t: (n,) s, simulation time.
+        qpos: (n, nq) MuJoCo's positions: the body's (x, y, z m; quaternion w, x, y, z), then the wing
+            joints (rad) in ``Vehicle.joint_names()`` order.
+        qvel: (n, nv) the body's linear velocity (m/s, world frame) and angular velocity (rad/s, body
+            frame), then the wing joints' rates (rad/s).
+        aero: (n, 2, 6) each wing's aerodynamic wrench (left, right), wing frame: F N, M N m about B.
+        force: (n, 3) N, both wings' aerodynamic force, world frame.
+        moment: (n, 3) N m, both wings' aerodynamic moment about the body's origin, world frame.
+        sensordata: (n, nsensordata) the model's sensors (gyro, accelerometer), read by name.
+        mean_force: (3,) N, the aerodynamic force averaged over every physics step of the stretch, world frame.
+        mean_moment: (3,) N m, likewise the moment about the body's origin, world frame.
+    """
+    t: np.ndarray
+    qpos: np.ndarray
+    qvel: np.ndarray
+    aero: np.ndarray
+    force: np.ndarray
+    moment: np.ndarray
+    sensordata: np.ndarray
+    mean_force: np.ndarray
+    mean_moment: np.ndarray
+
+
+@numba.njit(cache=True)
+def _air_on_wing(kernel, use_aero, wing, xb, Rb, vb, wb, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, r, c, dr, rho,
+                 coeffs, t, state, w, force, moment):
+    """One wing's air: the kernel's wrench from this wing's joints and the body's motion at its base B,
+    applied through xfrc_applied; adds its world force and moment about the body's origin ``xb`` to
+    ``force``, ``moment``. ``wing`` = (qadr_flap, qadr_rot, dof_flap, dof_rot, wing body, stroke-plane
+    body). False when the wrench is not finite."""
+    q_f, q_r, v_f, v_r, wid, sp = wing[0], wing[1], wing[2], wing[3], wing[4], wing[5]
+    if not use_aero:
+        for i in range(6):
+            w[i] = 0.0
+        return True
+    # the velocity of B: the body's at its origin plus omega x (B - origin), world frame
+    ax, ay, az = xpos[sp, 0] - xb[0], xpos[sp, 1] - xb[1], xpos[sp, 2] - xb[2]
+    vx = vb[0] + wb[1] * az - wb[2] * ay
+    vy = vb[1] + wb[2] * ax - wb[0] * az
+    vz = vb[2] + wb[0] * ay - wb[1] * ax
+    R = xmat[wid]
+    state[0] = qpos[q_r]
+    state[1] = qvel[v_f]
+    state[2] = qvel[v_r]
+    # the previous step's accelerations, as on the fixed rigs (the current ones need these forces)
+    state[3] = qacc[v_f]
+    state[4] = qacc[v_r]
+    state[5] = qpos[q_f]
+    state[6] = t
+    for i in range(3):                      # world -> wing frame: R^T
+        state[7 + i] = R[i] * vx + R[3 + i] * vy + R[6 + i] * vz
+        state[10 + i] = R[i] * wb[0] + R[3 + i] * wb[1] + R[6 + i] * wb[2]
+    kernel(state, r, c, dr, rho, coeffs, w)
+    for i in range(6):
+        if not math.isfinite(w[i]):
+            return False
+    fx = R[0] * w[0] + R[1] * w[1] + R[2] * w[2]
+    fy = R[3] * w[0] + R[4] * w[1] + R[5] * w[2]
+    fz = R[6] * w[0] + R[7] * w[1] + R[8] * w[2]
+    mx = R[0] * w[3] + R[1] * w[4] + R[2] * w[5]
+    my = R[3] * w[3] + R[4] * w[4] + R[5] * w[5]
+    mz = R[6] * w[3] + R[7] * w[4] + R[8] * w[5]
+    xfrc[wid, 0], xfrc[wid, 1], xfrc[wid, 2] = fx, fy, fz
+    # xfrc_applied acts at the wing's COM: move the moment from B there
+    ex, ey, ez = xpos[wid, 0] - xipos[wid, 0], xpos[wid, 1] - xipos[wid, 1], xpos[wid, 2] - xipos[wid, 2]
+    xfrc[wid, 3] = mx + ey * fz - ez * fy
+    xfrc[wid, 4] = my + ez * fx - ex * fz
+    xfrc[wid, 5] = mz + ex * fy - ey * fx
+    bx, by, bz = xpos[wid, 0] - xb[0], xpos[wid, 1] - xb[1], xpos[wid, 2] - xb[2]
+    force[0] += fx
+    force[1] += fy
+    force[2] += fz
+    moment[0] += mx + by * fz - bz * fy
+    moment[1] += my + bz * fx - bx * fz
+    moment[2] += mz + bx * fy - by * fx
+    return True
+
+
+@numba.njit(cache=True)
+def _compiled_loop(mj_step1, mj_step2, maddr, daddr, kernel, use_aero, ctrl_cmd, wings, free, r, c, dr, rho,
+                   coeffs, k0, dt, every, ctrl, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, sensordata,
+                   out_qpos, out_qvel, out_aero, out_force, out_moment, out_sensor, sums):
+    """The free-flight loop, compiled (module docstring). ``ctrl_cmd`` (n, nu) per step; ``wings`` (2, 6)
+    as ``_air_on_wing`` takes them; ``free`` = (qposadr, dofadr, body id) of the free joint. Step k runs
+    at t = (k0 + k) dt. Records every ``every``-th step; ``sums`` (6,) accumulates every step's world
+    force and moment. Returns the steps completed (fewer when the state or a wrench became non-finite)."""
+    nu = ctrl_cmd.shape[1]
+    dof, bid = free[1], free[2]
+    state = np.zeros(13)
+    w = np.zeros(6)
+    vb, wl, wb = np.zeros(3), np.zeros(3), np.zeros(3)
+    force, moment = np.zeros(3), np.zeros(3)
+    for k in range(ctrl_cmd.shape[0]):
+        for a in range(nu):
+            ctrl[a] = ctrl_cmd[k, a]
+        mj_step1(maddr, daddr)
+        for i in range(qvel.shape[0]):
+            if not math.isfinite(qvel[i]):
+                return k
+        for i in range(qpos.shape[0]):
+            if not math.isfinite(qpos[i]):
+                return k
+        Rb = xmat[bid]
+        xb = xpos[bid]
+        for i in range(3):
+            vb[i] = qvel[dof + i]           # free joint: linear velocity, world frame
+            wl[i] = qvel[dof + 3 + i]       # angular velocity, body frame
+        for i in range(3):
+            wb[i] = Rb[3 * i] * wl[0] + Rb[3 * i + 1] * wl[1] + Rb[3 * i + 2] * wl[2]
+        for i in range(3):
+            force[i] = 0.0
+            moment[i] = 0.0
+        j = k // every
+        record = k % every == 0
+        for s in range(wings.shape[0]):
+            if not _air_on_wing(kernel, use_aero, wings[s], xb, Rb, vb, wb, qpos, qvel, qacc, xmat, xpos, xipos,
+                                xfrc, r, c, dr, rho, coeffs, (k0 + k) * dt, state, w, force, moment):
+                return k
+            if record:
+                for i in range(6):
+                    out_aero[j, s, i] = w[i]
+        if record:
+            for i in range(qpos.shape[0]):
+                out_qpos[j, i] = qpos[i]
+            for i in range(qvel.shape[0]):
+                out_qvel[j, i] = qvel[i]
+            for i in range(3):
+                out_force[j, i] = force[i]
+                out_moment[j, i] = moment[i]
+            for i in range(sensordata.shape[0]):
+                out_sensor[j, i] = sensordata[i]
+        for i in range(3):
+            sums[i] += force[i]
+            sums[3 + i] += moment[i]
+        mj_step2(maddr, daddr)
+    return ctrl_cmd.shape[0]
+
+
+def _python_loop(m, d, kernel, use_aero, ctrl_cmd, wings, free, r, c, dr, rho, coeffs, k0, dt, every,
+                 out_qpos, out_qvel, out_aero, out_force, out_moment, out_sensor, sums):
+    """The plain reference for ``_compiled_loop``: the same steps through the bindings, the body's motion
+    at each wing base from ``mj_objectVelocity`` (world orientation)."""
+    state, w, vel = np.zeros(13), np.zeros(6), np.zeros(6)
+    xb = None
+    for k in range(ctrl_cmd.shape[0]):
+        d.ctrl[:] = ctrl_cmd[k]
+        mujoco.mj_step1(m, d)
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            return k
+        xb = d.xpos[int(free[2])].copy()
+        F, M = np.zeros(3), np.zeros(3)
+        record = k % every == 0
+        for s, wing in enumerate(wings):
+            q_f, q_r, v_f, v_r, wid, sp = (int(i) for i in wing)
+            if use_aero:
+                mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_XBODY, sp, vel, 0)
+                R = d.xmat[wid].reshape(3, 3)
+                state[:7] = (d.qpos[q_r], d.qvel[v_f], d.qvel[v_r], d.qacc[v_f], d.qacc[v_r], d.qpos[q_f],
+                             (k0 + k) * dt)
+                state[BODY_MOTION:BODY_MOTION + 3] = R.T @ vel[3:]
+                state[BODY_MOTION + 3:] = R.T @ vel[:3]
+                kernel(state, r, c, dr, rho, coeffs, w)
+                if not np.all(np.isfinite(w)):
+                    return k
+                f, mB = R @ w[:3], R @ w[3:]
+                d.xfrc_applied[wid, :3] = f
+                d.xfrc_applied[wid, 3:] = mB + np.cross(d.xpos[wid] - d.xipos[wid], f)
+                F += f
+                M += mB + np.cross(d.xpos[wid] - xb, f)
+            else:
+                w[:] = 0.0
+            if record:
+                out_aero[k // every, s] = w
+        if record:
+            j = k // every
+            out_qpos[j], out_qvel[j], out_force[j], out_moment[j] = d.qpos, d.qvel, F, M
+            out_sensor[j] = d.sensordata
+        sums[:3] += F
+        sums[3:] += M
+        mujoco.mj_step2(m, d)
+    return ctrl_cmd.shape[0]
+
+
+class FreeFlightRig:
+    """A vehicle in free flight, in still air.
+
+    Args:
+        vehicle: what flies (``Vehicle``).
+        air: the aero model (a spec or an instance; default: the vehicle preset's), or None for vacuum.
+            It must be written for kernel API >= ``FREE_FLIGHT_API`` (it sees the body move) and be
+            stateless (each wing would need its own wake).
+        rho: kg/m^3, air density.
+    """
+
+    def __init__(self, vehicle: Vehicle, air: str | AeroModel | None = "", *, rho: float = AIR_DENSITY):
+        self.vehicle = vehicle
+        spec = air if air != "" else vehicle.preset.air
+        self.air = None if spec is None else (spec if isinstance(spec, AeroModel) else get_model(spec))
+        if self.air is not None:
+            name = getattr(self.air, "name", "") or type(self.air).__name__
+            if self.air.kernel_api < FREE_FLIGHT_API or self.air.stateful:
+                raise InputError(f"air = {name!r} cannot fly on a free body (its kernel does not see the body "
+                                 f"move{' and it keeps a wake' if self.air.stateful else ''}); the allowed airs are "
+                                 f"the quasi-steady models: paper, paper-truncated, sane-dickinson, whitney-wood, "
+                                 f"mujoco-fluid")
+            if not is_compiled(self.air.kernel()):
+                raise InputError(f"air = {name!r} has a plain Python kernel; free flight needs a numba kernel")
+        self.rho = float(rho)
+        self.model = vehicle.spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        j = m.joint(FREE_JOINT)
+        self._free = np.array([j.qposadr[0], j.dofadr[0], m.body(BODY).id], dtype=np.int64)
+        rows = []
+        for side in SIDES:
+            jf, jr = m.joint(f"{side}_flap"), m.joint(f"{side}_rotation")
+            rows.append([jf.qposadr[0], jr.qposadr[0], jf.dofadr[0], jr.dofadr[0], m.body(f"{side}_wing").id,
+                         m.body(f"{side}_stroke_plane").id])
+        self._wings = np.array(rows, dtype=np.int64)
+        self._joint_q = self._wings[:, :2].ravel()      # left flap, left rot, right flap, right rot
+        self._joint_v = self._wings[:, 2:4].ravel()
+        self._steps = 0
+
+    @property
+    def timestep(self) -> float:
+        """s, physics step."""
+        return float(self.model.opt.timestep)
+
+    @property
+    def mass(self) -> float:
+        """kg, the whole vehicle's."""
+        return float(self.model.body_subtreemass[self.model.body(BODY).id])
+
+    @property
+    def weight(self) -> float:
+        """N, the vehicle's weight, m |g|."""
+        return self.mass * float(np.linalg.norm(self.model.opt.gravity))
+
+    def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
+        """Put the vehicle in state (qpos (nq,), qvel (nv,)) (``FlightRecord`` explains the layout) at t = 0,
+        with the accelerations of that state (``mj_forward``), which the first step's air sees."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = qpos
+        self.data.qvel[:] = qvel
+        mujoco.mj_forward(self.model, self.data)
+        self._steps = 0
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        """(qpos (nq,), qvel (nv,)) now, copies."""
+        return self.data.qpos.copy(), self.data.qvel.copy()
+
+    def joint_indices(self) -> tuple[np.ndarray, np.ndarray]:
+        """(qpos addresses (4,), dof addresses (4,)) of the wing joints, ``Vehicle.joint_names()`` order."""
+        return self._joint_q.copy(), self._joint_v.copy()
+
+    def fly(self, ctrl: np.ndarray, *, every: int = 1, loop: str = "compiled") -> FlightRecord:
+        """Fly ``ctrl.shape[0]`` physics steps from the current state with the servo commands ``ctrl``
+        (n, nu), recording every ``every``-th step. Raises SimulationError on a non-finite state or wrench,
+        or on any MuJoCo warning."""
+        if loop not in ("compiled", "python"):
+            raise InputError(f"loop = {loop!r} must be 'compiled' or 'python'")
+        m, d = self.model, self.data
+        ctrl = np.ascontiguousarray(ctrl, dtype=float)
+        n, every = ctrl.shape[0], int(every)
+        ns = -(-n // every)
+        outs = (np.zeros((ns, m.nq)), np.zeros((ns, m.nv)), np.zeros((ns, 2, 6)), np.zeros((ns, 3)),
+                np.zeros((ns, 3)), np.zeros((ns, m.nsensordata)))
+        sums = np.zeros(6)
+        air = self.air if self.air is not None else get_model("paper")
+        st = self.vehicle.strips
+        geo = (np.ascontiguousarray(st.r, dtype=float), np.ascontiguousarray(st.c, dtype=float),
+               np.ascontiguousarray(st.dr, dtype=float), self.rho, kernel_coeffs(air, st))
+        warned = [int(d.warning[i].number) for i in range(len(d.warning))]
+        k0, dt = float(self._steps), self.timestep
+        native = mujoco_native.load() if loop == "compiled" and mujoco_native.available() else None
+        if native is not None:
+            head = (native.mj_step1, native.mj_step2, *mujoco_native.addresses(m, d), air.kernel(),
+                    self.air is not None)
+            data = (d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos, d.xfrc_applied, d.sensordata)
+            fn = compiled_for(_compiled_loop, (*head, ctrl, self._wings, self._free, *geo, k0, dt, every, *data,
+                                               *outs, sums))
+            done = [0]
+
+            def piece(a, b):
+                # whole recording periods a..b, so the record's rows and the clock continue across pieces
+                s0, s1 = a * every, min(n, b * every)
+                k = fn(*head, ctrl[s0:s1], self._wings, self._free, *geo, k0 + s0, dt, every, *data,
+                       *(o[a:b] for o in outs), sums)
+                done[0] = s0 + k
+                return (b - a) if k == s1 - s0 else k // every
+            in_chunks(ns, piece)
+            done = done[0]
+        else:
+            done = _python_loop(m, d, air.kernel(), self.air is not None, ctrl, self._wings, self._free, *geo, k0,
+                                dt, every, *outs, sums)
+        self._steps += done
+        if done < n:
+            raise SimulationError(f"the free flight diverged at t = {(k0 + done) * dt:.6f} s (step {done} of {n}): "
+                                  f"the state or the air's wrench became non-finite")
+        warnings = {mujoco.mjtWarning(i).name: int(d.warning[i].number) - warned[i]
+                    for i in range(len(d.warning)) if d.warning[i].number > warned[i]}
+        if warnings:
+            raise SimulationError(f"the free flight diverged: MuJoCo warnings {warnings}")
+        t = (k0 + np.arange(ns) * every) * dt
+        return FlightRecord(t=t, qpos=outs[0], qvel=outs[1], aero=outs[2], force=outs[3], moment=outs[4],
+                            sensordata=outs[5], mean_force=sums[:3] / n, mean_moment=sums[3:] / n)

@@ -1,0 +1,165 @@
+"""The free-flight vehicle and its rig: the presets state what they claim, the body falls at g in vacuum,
+momentum follows the applied forces, a symmetric beat neither rolls nor yaws, a differential one rolls
+the right way, and the compiled loop flies as its plain reference does, the same way every time."""
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from mjflap.errors import InputError
+from mjflap.geometry.mass import lamina_mass_properties
+from mjflap.resources import model_file
+from mjflap.vehicle.model import PRESETS, Vehicle, WingDrive
+from mjflap.vehicle.rig import FreeFlightRig
+from tests.test_models import _steps_without_warnings
+
+
+def _start(rig, drive):
+    """The rest keyframe with the wings on their references' first sample."""
+    m = rig.model
+    th, dth = rig.vehicle.beat_references(drive)
+    q, v = m.key("rest").qpos.copy(), np.zeros(m.nv)
+    jq, jv = rig.joint_indices()
+    q[jq], v[jv] = th[0], dth[0]
+    rig.set_state(q, v)
+    return rig.vehicle.beat_commands(m, drive)
+
+
+def _euler_angles(quat):
+    """(roll, pitch, yaw) rad of a body quaternion (w, x, y, z), z-y-x order."""
+    w, x, y, z = quat
+    return (math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y)),
+            math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x)))),
+            math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+
+
+def test_the_hummingbird_preset_is_purdues_numbers():
+    v = Vehicle("hummingbird")
+    rig = FreeFlightRig(v)
+    assert rig.mass == pytest.approx(12.45e-3, rel=1e-12)
+    assert v.strips.length == pytest.approx(0.070, rel=1e-12)
+    assert v.strips.mean_chord == pytest.approx(0.0212, rel=1e-3)       # strips of the piecewise-linear table
+    assert 1.0 / (rig.timestep * v.steps_per_beat) == pytest.approx(34.0, rel=1e-12)
+    # its wings are the lamina of the scaled planform, as the MJCF states them (7 digits)
+    lam = lamina_mass_properties(v.planform, float(rig.model.body("left_wing").mass[0]))
+    b = rig.model.body("left_wing")
+    np.testing.assert_allclose(b.ipos, lam.com, rtol=1e-6)
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, b.iquat)
+    R = R.reshape(3, 3)
+    np.testing.assert_allclose(R @ np.diag(b.inertia) @ R.T, lam.inertia, rtol=1e-5, atol=1e-6 * lam.inertia.max())
+
+
+def test_the_paper_scale_vehicle_is_the_designed_thorax_with_a_stated_margin():
+    import json
+    v = Vehicle("paper-scale")
+    rig = FreeFlightRig(v)
+    designed = json.load(open(model_file("thorax", "designed.json")))
+    assert v.f == pytest.approx(designed["omega_e"] / (2 * math.pi), rel=1e-12)
+    assert v.strips.length == pytest.approx(designed["span"], rel=1e-12)
+    I = rig.model.body("left_wing").inertia
+    J = np.array([[designed["jx"], 0, 0], [0, designed["jy"], designed["jyz"]], [0, designed["jyz"], designed["jz"]]])
+    assert sorted(I) == pytest.approx(sorted(np.linalg.eigvalsh(J)), rel=1e-9)
+    # 54.8 g: 80 % of the weight the designed thorax's F_v of 0.3361 N per wing lifts (README)
+    assert rig.weight == pytest.approx(0.8 * 2 * 0.3361, rel=2e-3)
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_each_vehicle_scene_steps_without_warnings_and_its_servos_are_stiff(name):
+    v = Vehicle(name)
+    m = mujoco.MjModel.from_xml_path(model_file("vehicle", v.preset.model))
+    assert m.opt.density == 0 and m.opt.viscosity == 0
+    _steps_without_warnings(m)
+    rig = FreeFlightRig(v)
+    d = mujoco.MjData(rig.model)
+    mujoco.mj_resetDataKeyframe(rig.model, d, rig.model.key("rest").id)
+    mujoco.mj_forward(rig.model, d)
+    M = np.zeros((rig.model.nv, rig.model.nv))
+    mujoco.mj_fullM(rig.model, d, M)
+    _, dofs = rig.joint_indices()
+    for (kp, kv), dof in zip(v.servo_gains(rig.model), dofs):
+        wn = math.sqrt(kp / M[dof, dof])
+        assert wn > 10 * 2 * math.pi * v.f          # the servos follow the beat's first harmonics closely
+        assert 0.7 < kv / (2 * M[dof, dof] * wn) < 1.5
+
+
+def test_a_vehicle_in_vacuum_falls_at_g():
+    """Wings held still, no air: semi-implicit Euler's exact fall z_n = z_0 - g dt^2 n (n + 1) / 2, no turn."""
+    rig = FreeFlightRig(Vehicle("hummingbird"), None)
+    m = rig.model
+    rig.set_state(m.key("rest").qpos, np.zeros(m.nv))
+    n = 2000
+    rec = rig.fly(np.zeros((n, m.nu)))
+    q, _ = rig.state()
+    dt, g = rig.timestep, 9.81
+    assert q[2] == pytest.approx(1.0 - g * dt * dt * n * (n + 1) / 2, rel=1e-12)
+    np.testing.assert_allclose(q[3:7], [1, 0, 0, 0], atol=1e-12)
+    assert np.all(rec.force == 0) and np.all(rec.aero == 0)
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_momentum_follows_the_air_and_gravity(name):
+    """The whole vehicle's momentum changes by the time integral of the wings' air and its weight (to the
+    integrator's O(dt) over two beats)."""
+    rig = FreeFlightRig(Vehicle(name))
+    cmd = _start(rig, WingDrive(60.0))
+    m, d = rig.model, rig.data
+
+    def momentum():
+        mujoco.mj_forward(m, d)
+        mujoco.mj_subtreeVel(m, d)
+        return rig.mass * d.subtree_linvel[m.body("body").id].copy()
+    p0 = momentum()
+    rec = rig.fly(np.tile(cmd, (2, 1)))
+    T = 2 * cmd.shape[0] * rig.timestep
+    impulse = (rec.mean_force + rig.mass * m.opt.gravity) * T
+    scale = rig.weight * T
+    assert np.abs(rec.mean_force).max() > 0.5 * rig.weight        # the air did work here
+    np.testing.assert_allclose(momentum() - p0, impulse, atol=2e-3 * scale)
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_a_symmetric_beat_neither_rolls_nor_yaws_and_a_differential_one_rolls(name):
+    """Mirror-symmetric wings keep the body in its plane of symmetry (y, roll, yaw and their rates ~ round-off);
+    a larger left amplitude lifts the left side (roll rate > 0 about x forward), and the mirrored
+    differential rolls the other way by the same amount."""
+    rig = FreeFlightRig(Vehicle(name))
+    rig.fly(np.tile(_start(rig, WingDrive(60.0)), (3, 1)))
+    q, v = rig.state()
+    roll, _, yaw = _euler_angles(q[3:7])
+    assert max(abs(q[1]), abs(roll), abs(yaw), abs(v[1]), abs(v[3]), abs(v[5])) < 1e-10
+    rates = []
+    for diff in (10.0, -10.0):
+        rig.fly(_start(rig, WingDrive(60.0, differential_deg=diff)))
+        rates.append(rig.state()[1][3])
+    assert rates[0] > 0.1
+    assert rates[1] == pytest.approx(-rates[0], rel=1e-9)
+
+
+def test_the_compiled_loop_flies_as_the_plain_reference_and_repeats():
+    rig = FreeFlightRig(Vehicle("paper-scale"), "sane-dickinson")
+    runs = []
+    for loop in ("compiled", "python", "compiled"):
+        cmd = _start(rig, WingDrive(60.0, offset_deg=5.0, differential_deg=4.0))
+        rec = rig.fly(np.tile(cmd, (2, 1)), every=7, loop=loop)
+        runs.append((rec, rig.state()))
+    (a, sa), (b, sb), (c, sc) = runs
+    for field in ("qpos", "qvel", "aero", "force", "moment", "mean_force", "mean_moment"):
+        x, y = getattr(a, field), getattr(b, field)
+        np.testing.assert_allclose(x, y, rtol=1e-9, atol=1e-9 * np.abs(x).max(), err_msg=field)
+        assert np.array_equal(x, getattr(c, field)), field                   # the same flight, bit for bit
+    assert np.array_equal(sa[0], sc[0]) and np.array_equal(sa[1], sc[1])
+    assert a.t[1] - a.t[0] == pytest.approx(7 * rig.timestep)
+
+
+def test_bad_vehicle_input_is_refused_in_one_line():
+    with pytest.raises(InputError, match=r"vehicle = 'bat' must be one of paper-scale, hummingbird"):
+        Vehicle("bat")
+    with pytest.raises(InputError, match=r"air = 'vortex-lattice' cannot fly on a free body") as e:
+        FreeFlightRig(Vehicle("hummingbird"), "vortex-lattice")
+    assert "\n" not in str(e.value)
+    with pytest.raises(InputError, match=r"amplitude = 95.0 deg is outside the allowed range \(0, 90\] deg"):
+        WingDrive(95.0)
+    with pytest.raises(InputError, match=r"a wing's amplitude .* = 95 deg is outside"):
+        WingDrive(85.0, differential_deg=20.0)
