@@ -1,0 +1,159 @@
+"""Stability of a trimmed hover orbit: its Floquet multipliers and cycle-averaged stability derivatives.
+
+Both come from central finite differences of the one-beat map about the orbit's start state s*
+(``trim.Trim``), in the perturbation coordinates of ``trim.periodicity_error``: position (3) m, attitude
+(3) rad (a rotation in the body frame), the wing joints' angles (4) rad, the body's velocity (3) m/s,
+world frame, and angular velocity (3) rad/s, body frame, the joints' rates (4) rad/s.
+
+- The monodromy matrix Phi (20, 20): column j is the change of P(s* + h e_j) - P(s* - h e_j) over 2 h.
+  Its eigenvalues are the orbit's Floquet multipliers (|mu| > 1: a mode that grows beat by beat). Four
+  are 1 by symmetry: the three positions and the turn about the vertical (the still air is the same
+  everywhere and in every direction).
+- The stability derivatives (6, 6): the change of the wings' aerodynamic force (N) and moment about the
+  body's origin (N m), averaged over the beat and resolved in the body frame at the start of the beat,
+  per unit change of the body's initial velocity (u, v, w, m/s, body frame) and angular velocity (p, q, r,
+  rad/s): rows X, Y, Z, L, M, N, columns u, v, w, p, q, r. The body flies freely during that beat (a
+  derivative of the beat map, not of a body held at a constant speed).
+- The drive derivatives: the state's change over one beat per unit change of stroke amplitude and stroke
+  offset (rad), B (20, 2), for a beat-averaged linear model s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field, replace
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+
+from mjflap import records
+from mjflap.output.versions import versions
+
+from .rig import FreeFlightRig
+from .trim import Trim, periodicity_error
+
+COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw", "left_flap", "left_rotation", "right_flap",
+               "right_rotation", "vx", "vy", "vz", "p", "q", "r", "left_flap_rate", "left_rotation_rate",
+               "right_flap_rate", "right_rotation_rate")
+"""The perturbation coordinates, in order (module docstring)."""
+DERIVATIVE_ROWS = ("X", "Y", "Z", "L", "M", "N")
+DERIVATIVE_COLUMNS = ("u", "v", "w", "p", "q", "r")
+STEP = 1e-6
+"""The finite-difference step, in units of each coordinate's scale (``trim.scales``)."""
+
+
+@dataclass(frozen=True)
+class Multiplier:
+    """One Floquet multiplier mu."""
+    real: float = records.quantity("-", "Re mu")
+    imag: float = records.quantity("-", "Im mu")
+    modulus: float = records.quantity("-", "|mu|: > 1 grows beat by beat")
+    rate: float = records.quantity("1/s", "ln |mu| / T: the mode's growth rate (< 0 decays)", nullable=True)
+
+
+@dataclass(frozen=True)
+class StabilityRecord(records.Record):
+    """stability.json: Floquet multipliers and stability derivatives of a hover orbit."""
+    SCHEMA: ClassVar[str] = "stability"
+    TITLE: ClassVar[str] = "stability.json: Floquet multipliers and stability derivatives of a hover orbit"
+    vehicle: str = records.quantity("", "the vehicle preset")
+    air: str = records.quantity("", "the aero model")
+    f: float = records.quantity("Hz", "flapping frequency")
+    coordinates: list[str] = records.quantity("", "the perturbation coordinates of the monodromy matrix")
+    multipliers: list[Multiplier] = records.quantity("", "the Floquet multipliers, largest modulus first")
+    unstable: int = records.quantity("", "multipliers with |mu| > 1 + 1e-6")
+    monodromy: list[list[float]] = records.quantity("", "Phi (20, 20), the beat map's Jacobian in the coordinates")
+    drive: list[list[float]] = records.quantity("", "B (20, 2): d(state after a beat) / d(amplitude, offset), per rad")
+    derivative_rows: list[str] = records.quantity("", "X, Y, Z (N), L, M, N (N m): beat-averaged aero, body frame")
+    derivative_columns: list[str] = records.quantity("", "u, v, w (m/s), p, q, r (rad/s): initial body motion")
+    derivatives: list[list[float]] = records.quantity("", "(6, 6) stability derivatives, N/(m/s), N/(rad/s), "
+                                                          "N m/(m/s), N m/(rad/s)")
+    beat_maps: int = records.quantity("", "beat maps flown")
+    cpu_s: float = records.quantity("s", "process CPU time")
+    versions: dict[str, str] = records.quantity("", "the code the result was made with")
+
+
+@dataclass(frozen=True)
+class Stability:
+    """Stability of a hover orbit.
+
+    Attributes:
+        record: its ``StabilityRecord``.
+        monodromy: (20, 20) Phi. drive: (20, 2) B. derivatives: (6, 6). multipliers: (20,) complex.
+    """
+    record: StabilityRecord
+    monodromy: np.ndarray = field(repr=False)
+    drive: np.ndarray = field(repr=False)
+    derivatives: np.ndarray = field(repr=False)
+    multipliers: np.ndarray = field(repr=False)
+
+
+def _perturbed(rig: FreeFlightRig, q0: np.ndarray, v0: np.ndarray, d: np.ndarray) -> tuple:
+    """(qpos, qvel) of the state s* + d (d in the coordinates)."""
+    q, v = q0.copy(), v0.copy()
+    q[:3] += d[:3]
+    mujoco.mju_quatIntegrate(q[3:7], d[3:6].copy(), 1.0)        # a turn d[3:6] rad in the body frame
+    q[7:] += d[6:10]
+    v += d[10:]
+    return q, v
+
+
+def _beat(rig: FreeFlightRig, cmd: np.ndarray, q0, v0, d) -> tuple:
+    """(the state's change in the coordinates, mean force (3,) N and moment (3,) N m, world frame)."""
+    q, v = _perturbed(rig, q0, v0, d)
+    rig.set_state(q, v)
+    rec = rig.fly(cmd)
+    q1, v1 = rig.state()
+    return periodicity_error(rig, q0, v0, q1, v1), rec.mean_force, rec.mean_moment
+
+
+def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
+    """The Floquet multipliers, drive matrix and stability derivatives of ``orbit`` (flown by ``rig``, the
+    rig it was trimmed with: the same vehicle and air)."""
+    cpu = time.process_time()
+    q0, v0, s = orbit.qpos, orbit.qvel, orbit.scales
+    cmd = rig.vehicle.beat_commands(rig.model, orbit.drive)
+    n = s.size
+    Phi = np.empty((n, n))
+    R0 = np.zeros(9)
+    mujoco.mju_quat2Mat(R0, q0[3:7])
+    R0 = R0.reshape(3, 3)
+    D = np.empty((6, 6))
+    maps = 0
+    for j in range(n):
+        d = np.zeros(n)
+        d[j] = STEP * s[j]
+        if j in (10, 11, 12):           # a body-frame velocity column: the world-frame change R0 e_j
+            d[10:13] = R0[:, j - 10] * STEP * s[j]
+        ep, fp, mp = _beat(rig, cmd, q0, v0, d)
+        em, fm, mm = _beat(rig, cmd, q0, v0, -d)
+        maps += 2
+        h = 2.0 * STEP * s[j]
+        Phi[:, j] = (ep - em) / h
+        if j >= 10 and j < 16:
+            D[:3, j - 10] = R0.T @ (fp - fm) / h
+            D[3:, j - 10] = R0.T @ (mp - mm) / h
+    # Phi's velocity columns were taken along the body axes: back to the world axes of the coordinates
+    Phi[:, 10:13] = Phi[:, 10:13] @ R0.T
+    B = np.empty((n, 2))
+    for k, name in enumerate(("amplitude_deg", "offset_deg")):
+        h_deg = math.degrees(STEP)
+        cols = []
+        for sign in (1.0, -1.0):
+            drive = replace(orbit.drive, **{name: getattr(orbit.drive, name) + sign * h_deg})
+            c = rig.vehicle.beat_commands(rig.model, drive)
+            cols.append(_beat(rig, c, q0, v0, np.zeros(n))[0])
+            maps += 1
+        B[:, k] = (cols[0] - cols[1]) / (2.0 * STEP)
+    mu = np.linalg.eigvals(Phi)
+    mu = mu[np.argsort(-np.abs(mu), kind="stable")]
+    f = rig.vehicle.f
+    mult = [Multiplier(real=float(z.real), imag=float(z.imag), modulus=float(abs(z)),
+                       rate=float(math.log(abs(z)) * f) if abs(z) > 0 else float("nan")) for z in mu]
+    rec = StabilityRecord(
+        vehicle=rig.vehicle.preset.name, air=rig.air.name, f=f, coordinates=list(COORDINATES), multipliers=mult,
+        unstable=int(np.sum(np.abs(mu) > 1.0 + 1e-6)), monodromy=Phi.tolist(), drive=B.tolist(),
+        derivative_rows=list(DERIVATIVE_ROWS), derivative_columns=list(DERIVATIVE_COLUMNS), derivatives=D.tolist(),
+        beat_maps=maps, cpu_s=time.process_time() - cpu, versions=versions())
+    return Stability(record=rec, monodromy=Phi, drive=B, derivatives=D, multipliers=mu)

@@ -1,0 +1,242 @@
+"""Hover trim: the periodic orbit of a free-flight vehicle, by shooting on the one-beat map.
+
+The beat map P takes the vehicle's state at the start of a beat to its state one beat later, under the
+servo commands of a ``WingDrive`` (``FreeFlightRig.fly``; each evaluation starts from the state with its
+own accelerations, ``FreeFlightRig.set_state``). A hover orbit is a state s and a drive u with
+
+    P(s, u) = s,  the body's position included (zero mean drift over the beat),
+
+found by ``scipy.optimize.root`` (``hybr``, a central-difference Jacobian). A mirror-symmetric beat keeps
+the body in its plane of symmetry, so the unknowns are the longitudinal ones: the body's pitch, its
+forward and vertical velocity and pitch rate, the left wing's joint angles and rates (the right wing's
+are their mirror, ``model.MIRROR``), and the drive's stroke amplitude and stroke offset; the body's
+start is x = y = 0 at the preset's rest height, level in roll and yaw. The residual of the orbit is the
+largest periodicity error over the *whole* state (lateral components included), each component divided
+by its scale (``scales``): lengths by the wing length R, velocities by 2 pi f R, rates by 2 pi f,
+angles in rad.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import mujoco
+import numpy as np
+from scipy.optimize import root
+
+from mjflap import records
+from mjflap.errors import InputError, SimulationError
+from mjflap.output.versions import versions
+
+from .model import MIRROR, Vehicle, WingDrive
+from .rig import FlightRecord, FreeFlightRig
+
+UNKNOWNS = ("pitch", "u", "w", "q", "flap", "rotation", "flap_rate", "rotation_rate", "amplitude", "offset")
+"""The shooting unknowns, in order: body pitch (rad), forward and vertical velocity (world x, z), pitch
+rate (body y), the left wing's flap and rotation angles and rates, stroke amplitude and offset (rad)."""
+RESIDUAL_TOLERANCE = 1e-8
+"""The largest scaled periodicity error a trim accepts (module docstring)."""
+MAX_BEAT_MAPS = 2000
+"""Most beat-map evaluations one trim may spend before it reports failure."""
+
+
+@dataclass(frozen=True)
+class TrimRecord(records.Record):
+    """trim.json: the periodic hover orbit of a vehicle."""
+    SCHEMA: ClassVar[str] = "trim"
+    TITLE: ClassVar[str] = "trim.json: the periodic hover orbit of a free-flight vehicle (mjflap.vehicle.trim)"
+    vehicle: str = records.quantity("", "the vehicle preset")
+    air: str = records.quantity("", "the aero model both wings fly in")
+    f: float = records.quantity("Hz", "flapping frequency")
+    steps_per_beat: int = records.quantity("", "physics steps in one beat")
+    mass: float = records.quantity("kg", "the whole vehicle's mass")
+    weight: float = records.quantity("N", "its weight")
+    amplitude_deg: float = records.quantity("deg", "trimmed stroke amplitude Theta_f")
+    offset_deg: float = records.quantity("deg", "trimmed stroke offset (> 0 towards the tail)")
+    pitch_deg: float = records.quantity("deg", "body pitch at the start of the beat (> 0 nose down)")
+    qpos: list[float] = records.quantity("", "the orbit's MuJoCo positions at the start of the beat (m, "
+                                              "quaternion, rad)")
+    qvel: list[float] = records.quantity("", "the orbit's MuJoCo velocities at the start of the beat (m/s world, "
+                                              "rad/s body, rad/s)")
+    residual: float = records.quantity("-", "largest scaled periodicity error of the whole state after one beat")
+    drift: float = records.quantity("m", "the body's displacement over the beat")
+    iterations: int = records.quantity("", "the solver's Jacobian evaluations")
+    beat_maps: int = records.quantity("", "beat maps flown, Jacobians included")
+    converged: bool = records.quantity("", "residual <= RESIDUAL_TOLERANCE")
+    mean_force: list[float] = records.quantity("N", "both wings' aerodynamic force averaged over the beat, world frame")
+    vertical_force_over_weight: float = records.quantity("-", "mean vertical aerodynamic force / weight")
+    pitch_range_deg: list[float] = records.quantity("deg", "least and greatest body pitch over the beat")
+    cpu_s: float = records.quantity("s", "process CPU time of the trim")
+    versions: dict[str, str] = records.quantity("", "the code the result was made with")
+
+
+@dataclass(frozen=True)
+class Trim:
+    """A trimmed hover orbit.
+
+    Attributes:
+        record: its ``TrimRecord``.
+        drive: the trimmed ``WingDrive``.
+        qpos, qvel: (nq,), (nv,) the orbit's state at the start of a beat.
+        beat: the orbit's beat, every physics step (``FlightRecord``).
+        scales: (nq - 1 + nv,) the periodicity error's scales (module docstring).
+    """
+    record: TrimRecord
+    drive: WingDrive
+    qpos: np.ndarray = field(repr=False)
+    qvel: np.ndarray = field(repr=False)
+    beat: FlightRecord = field(repr=False)
+    scales: np.ndarray = field(repr=False)
+
+
+def _pitch(quat: np.ndarray) -> float:
+    """rad, the pitch of a body quaternion (w, x, y, z) turned about y only."""
+    return 2.0 * math.atan2(quat[2], quat[0])
+
+
+def periodicity_error(rig: FreeFlightRig, q0, v0, q1, v1) -> np.ndarray:
+    """(nq - 1 + nv,) the change of the whole state over a beat: position (3) m, orientation (3) rad (the
+    rotation from the start's to the end's attitude, body frame), then the wing joints' angles (4) rad,
+    the body's velocity (3) m/s and angular velocity (3) rad/s, the joints' rates (4) rad/s."""
+    rot = np.zeros(3)
+    dq = np.zeros(4)
+    neg = np.zeros(4)
+    mujoco.mju_negQuat(neg, q0[3:7])
+    mujoco.mju_mulQuat(dq, neg, q1[3:7])
+    mujoco.mju_quat2Vel(rot, dq, 1.0)
+    return np.concatenate([q1[:3] - q0[:3], rot, q1[7:] - q0[7:], v1 - v0])
+
+
+def scales(rig: FreeFlightRig) -> np.ndarray:
+    """The periodicity error's scales, as ``periodicity_error`` orders it (module docstring)."""
+    v = rig.vehicle
+    L, W = v.strips.length, 2.0 * math.pi * v.f
+    return np.array([L] * 3 + [1.0] * 3 + [1.0] * 4 + [W * L] * 3 + [W] * 3 + [W] * 4)
+
+
+class _Shooting:
+    """The beat map in the shooting unknowns (scaled to O(1)) and the residual."""
+
+    def __init__(self, rig: FreeFlightRig):
+        self.rig, self.v = rig, rig.vehicle
+        m = rig.model
+        self.rest = m.key("rest").qpos.copy()
+        self.jq, self.jv = rig.joint_indices()
+        L, W = self.v.strips.length, 2.0 * math.pi * self.v.f
+        self.x_scale = np.array([1.0, W * L, W * L, W, 1.0, 1.0, W, W, 1.0, 1.0])
+        self.scales = scales(rig)
+        self.evaluations = 0
+        self._cmd = {}
+
+    def state(self, x) -> tuple[np.ndarray, np.ndarray, WingDrive]:
+        p = np.asarray(x) * self.x_scale
+        q, v = self.rest.copy(), np.zeros(self.rig.model.nv)
+        q[3:7] = (math.cos(0.5 * p[0]), 0.0, math.sin(0.5 * p[0]), 0.0)
+        v[0], v[2], v[4] = p[1], p[2], p[3]
+        for w, sign in enumerate(MIRROR):
+            q[self.jq[2 * w]], q[self.jq[2 * w + 1]] = sign * p[4], sign * p[5]
+            v[self.jv[2 * w]], v[self.jv[2 * w + 1]] = sign * p[6], sign * p[7]
+        drive = WingDrive(amplitude_deg=math.degrees(p[8]), offset_deg=math.degrees(p[9]))
+        return q, v, drive
+
+    def commands(self, drive: WingDrive) -> np.ndarray:
+        key = (drive.amplitude_deg, drive.offset_deg)
+        if key not in self._cmd:
+            self._cmd = {key: self.v.beat_commands(self.rig.model, drive)}
+        return self._cmd[key]
+
+    def fly(self, x) -> tuple:
+        q0, v0, drive = self.state(x)
+        self.rig.set_state(q0, v0)
+        rec = self.rig.fly(self.commands(drive))
+        self.evaluations += 1
+        q1, v1 = self.rig.state()
+        return q0, v0, q1, v1, rec, drive
+
+    def residual(self, x) -> np.ndarray:
+        """(10,) the longitudinal periodicity errors, scaled: x, z, pitch, u, w, q, the left wing's four."""
+        try:
+            q0, v0, q1, v1, _, _ = self.fly(x)
+        except (InputError, SimulationError):
+            return np.full(10, 1e3)         # outside the drive's range or diverged: far from an orbit
+        e = periodicity_error(self.rig, q0, v0, q1, v1) / self.scales
+        j = self.jq - 7 + 6                  # the joints' place in e's angle block
+        jv = 13 + 3 + (self.jv - 6)
+        return np.array([e[0], e[2], e[4], e[10], e[12], e[14], e[j[0]], e[j[1]], e[jv[0]], e[jv[1]]])
+
+    def jacobian(self, x, h=1e-6) -> np.ndarray:
+        J = np.empty((10, 10))
+        for i in range(10):
+            dx = np.zeros(10)
+            dx[i] = h
+            J[:, i] = (self.residual(x + dx) - self.residual(x - dx)) / (2 * h)
+        return J
+
+
+def _start(shoot: _Shooting) -> np.ndarray:
+    """The first guess: level and still, the wings on their references' first sample, the amplitude that
+    lifts the weight if the mean lift of a body held still grows as Theta_f^2."""
+    v, rig = shoot.v, shoot.rig
+    drive = v.nominal_drive()
+    th, dth = v.beat_references(drive)
+    x = np.zeros(10)
+    x[4], x[5] = th[0, 0], th[0, 1]
+    x[6], x[7] = dth[0, 0] / shoot.x_scale[6], dth[0, 1] / shoot.x_scale[7]
+    x[8] = math.radians(drive.amplitude_deg)
+    if rig.air is not None:
+        w = rig.air.wrench(v.strips, rig.rho, th[:, 1], dth[:, 0], dth[:, 1], theta_f=th[:, 0],
+                           t=np.arange(th.shape[0]) * rig.timestep)
+        up = -np.sin(th[:, 1]) * w.force[:, 0] + np.cos(th[:, 1]) * w.force[:, 2]
+        lift = 2.0 * float(np.mean(up))
+        if lift > 0:
+            x[8] = min(math.radians(89.0), x[8] * math.sqrt(rig.weight / lift))
+    return x
+
+
+def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolerance: float = RESIDUAL_TOLERANCE,
+         rig: FreeFlightRig | None = None) -> Trim:
+    """The hover orbit of ``vehicle`` (a preset name or a ``Vehicle``) in ``air`` (an aero model spec;
+    default the preset's). Raises SimulationError (one line, with the residual reached) when no orbit
+    within ``tolerance`` is found in ``MAX_BEAT_MAPS`` beat maps."""
+    cpu = time.process_time()
+    if rig is None:
+        rig = FreeFlightRig(vehicle if isinstance(vehicle, Vehicle) else Vehicle(vehicle), air)
+    if rig.air is None:
+        raise InputError("air = none: a vehicle in vacuum has no hover orbit; give an aero model")
+    shoot = _Shooting(rig)
+    x = _start(shoot)
+    iterations = 0
+    best = (np.inf, x)
+    while shoot.evaluations < MAX_BEAT_MAPS:
+        iterations += 1
+        sol = root(shoot.residual, x, jac=shoot.jacobian, method="hybr",
+                   options={"xtol": 1e-14, "maxfev": 200})
+        x = sol.x
+        r = float(np.max(np.abs(shoot.residual(x))))
+        if r < best[0]:
+            best = (r, x)
+        if r <= 0.1 * tolerance or sol.success:
+            break
+    x = best[1]
+    q0, v0, q1, v1, beat, drive = shoot.fly(x)
+    err = periodicity_error(rig, q0, v0, q1, v1) / shoot.scales
+    residual = float(np.max(np.abs(err)))
+    if not residual <= tolerance:
+        raise SimulationError(f"trim found no hover orbit of {rig.vehicle.preset.name} in {rig.air.name}: the "
+                              f"residual reached {residual:.3g} (tolerance {tolerance:g}) in {shoot.evaluations} "
+                              f"beat maps")
+    # the whole beat, every step, for the orbit's figures
+    rig.set_state(q0, v0)
+    beat = rig.fly(shoot.commands(drive))
+    pitch = [math.degrees(_pitch(q)) for q in beat.qpos[:, 3:7]]
+    rec = TrimRecord(
+        vehicle=rig.vehicle.preset.name, air=rig.air.name, f=rig.vehicle.f, steps_per_beat=rig.vehicle.steps_per_beat,
+        mass=rig.mass, weight=rig.weight, amplitude_deg=drive.amplitude_deg, offset_deg=drive.offset_deg,
+        pitch_deg=math.degrees(_pitch(q0[3:7])), qpos=q0.tolist(), qvel=v0.tolist(), residual=residual,
+        drift=float(np.linalg.norm(q1[:3] - q0[:3])), iterations=iterations, beat_maps=shoot.evaluations,
+        converged=True, mean_force=beat.mean_force.tolist(),
+        vertical_force_over_weight=float(beat.mean_force[2] / rig.weight),
+        pitch_range_deg=[min(pitch), max(pitch)], cpu_s=time.process_time() - cpu, versions=versions())
+    return Trim(record=rec, drive=drive, qpos=q0, qvel=v0, beat=beat, scales=shoot.scales)

@@ -1,0 +1,92 @@
+"""Hover trim and its stability: the orbit is periodic to 1e-8 within a minute of CPU, its mean lift is the
+weight (the momentum over a periodic beat cannot change), the same every time; its monodromy matrix has
+the four multipliers of 1 that the still air's symmetries demand, predicts a perturbed beat, and its
+damping derivatives oppose the motion with the longitudinal and lateral motions uncoupled."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mjflap import records
+from mjflap.errors import InputError
+from mjflap.vehicle.model import PRESETS, Vehicle
+from mjflap.vehicle.rig import FreeFlightRig
+from mjflap.vehicle.stability import COORDINATES, StabilityRecord, _perturbed, stability
+from mjflap.vehicle.trim import TrimRecord, periodicity_error, trim
+
+_ORBITS = {}
+
+
+def _orbit(name):
+    if name not in _ORBITS:
+        rig = FreeFlightRig(Vehicle(name))
+        _ORBITS[name] = (rig, trim(rig=rig))
+    return _ORBITS[name]
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_the_hover_orbit_is_periodic_and_lifts_the_weight(name):
+    rig, o = _orbit(name)
+    r = o.record
+    assert r.converged and r.residual <= 1e-8 and r.cpu_s < 60.0
+    assert abs(r.vertical_force_over_weight - 1.0) < 1e-3
+    assert np.abs(r.mean_force[:2]).max() < 1e-3 * r.weight
+    assert r.drift < 1e-8 * rig.vehicle.strips.length
+    assert 0.0 < r.amplitude_deg <= 90.0
+    # flown again from its start, the beat ends where it began (the whole state, lateral parts included)
+    rig.set_state(o.qpos, o.qvel)
+    rig.fly(rig.vehicle.beat_commands(rig.model, o.drive))
+    e = periodicity_error(rig, o.qpos, o.qvel, *rig.state()) / o.scales
+    assert np.abs(e).max() <= 1e-8
+    # a record that round-trips through its JSON
+    back = records.from_json(TrimRecord, json.loads(records.dumps(r)))
+    assert back.amplitude_deg == r.amplitude_deg and back.qpos == r.qpos
+
+
+def test_trim_is_deterministic():
+    rig, o = _orbit("hummingbird")
+    again = trim(rig=FreeFlightRig(Vehicle("hummingbird")))
+    for f in ("amplitude_deg", "offset_deg", "pitch_deg", "qpos", "qvel", "residual", "beat_maps", "mean_force"):
+        assert getattr(again.record, f) == getattr(o.record, f), f
+
+
+def test_a_vehicle_with_no_air_has_no_orbit():
+    with pytest.raises(InputError, match="air = none"):
+        trim(rig=FreeFlightRig(Vehicle("hummingbird"), None))
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_the_orbit_stability_respects_the_symmetries_of_still_air(name):
+    rig, o = _orbit(name)
+    s = stability(o, rig)
+    Phi, D = s.monodromy, s.derivatives
+    # moving the vehicle anywhere changes nothing but its place: those columns are the identity
+    np.testing.assert_allclose(Phi[:, :3], np.eye(len(COORDINATES))[:, :3], atol=1e-6)
+    assert np.sum(np.abs(s.multipliers - 1.0) < 1e-5) >= 4        # x, y, z and the turn about the vertical
+    # the damping derivatives oppose the motion (flapping counter-force and counter-torque)
+    for i in range(6):
+        assert D[i, i] < 0.0, (i, D[i, i])
+    # mirror symmetry: the longitudinal forces (X, Z, M) do not feel v, p, r, nor the lateral ones u, w, q
+    scale = np.abs(D).max()
+    for row, cols in (((0, 2, 4), (1, 3, 5)), ((1, 3, 5), (0, 2, 4))):
+        assert np.abs(D[np.ix_(row, cols)]).max() < 1e-6 * scale
+    back = records.from_json(StabilityRecord, json.loads(records.dumps(s.record)))
+    assert back.unstable == s.record.unstable and len(back.multipliers) == len(COORDINATES)
+
+
+def test_the_monodromy_matrix_predicts_a_perturbed_beat():
+    """A small random perturbation d flown for one beat ends at Phi d, to second order in d."""
+    rig, o = _orbit("paper-scale")
+    s = stability(o, rig)
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=len(COORDINATES)) * o.scales * 1e-5
+    q, v = _perturbed(rig, o.qpos, o.qvel, d)
+    rig.set_state(q, v)
+    rig.fly(rig.vehicle.beat_commands(rig.model, o.drive))
+    got = periodicity_error(rig, o.qpos, o.qvel, *rig.state())
+    base = periodicity_error(rig, o.qpos, o.qvel, o.qpos, o.qvel)       # zeros
+    predicted = base + s.monodromy @ d
+    err = np.abs(got - predicted) / o.scales
+    assert err.max() < 1e-3 * (np.abs(d) / o.scales).max()
+    assert math.isfinite(s.record.cpu_s)
