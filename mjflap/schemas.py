@@ -24,6 +24,8 @@ RECORDS = {
     "search": ("mjflap.paper.design", "SearchRecord"),
     "revolve": ("mjflap.lab.revolve", "RevolveRecord"),
     "compare": ("mjflap.paper.compare", "CompareRecord"),
+    "trim": ("mjflap.vehicle.trim", "TrimRecord"),
+    "stability": ("mjflap.vehicle.stability", "StabilityRecord"),
 }
 """{schema name: (module, record class)}; imported only when asked for."""
 

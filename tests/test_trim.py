@@ -14,6 +14,7 @@ from mjflap.vehicle.model import PRESETS, Vehicle
 from mjflap.vehicle.rig import FreeFlightRig
 from mjflap.vehicle.stability import COORDINATES, StabilityRecord, _perturbed, stability
 from mjflap.vehicle.trim import TrimRecord, periodicity_error, trim
+from tests.test_schemas import validate
 
 _ORBITS = {}
 
@@ -39,7 +40,8 @@ def test_the_hover_orbit_is_periodic_and_lifts_the_weight(name):
     rig.fly(rig.vehicle.beat_commands(rig.model, o.drive))
     e = periodicity_error(rig, o.qpos, o.qvel, *rig.state()) / o.scales
     assert np.abs(e).max() <= 1e-8
-    # a record that round-trips through its JSON
+    # a record that round-trips through its JSON and validates against its published schema
+    validate("trim", json.loads(records.dumps(r)))
     back = records.from_json(TrimRecord, json.loads(records.dumps(r)))
     assert back.amplitude_deg == r.amplitude_deg and back.qpos == r.qpos
 
@@ -71,6 +73,7 @@ def test_the_orbit_stability_respects_the_symmetries_of_still_air(name):
     scale = np.abs(D).max()
     for row, cols in (((0, 2, 4), (1, 3, 5)), ((1, 3, 5), (0, 2, 4))):
         assert np.abs(D[np.ix_(row, cols)]).max() < 1e-6 * scale
+    validate("stability", json.loads(records.dumps(s.record)))
     back = records.from_json(StabilityRecord, json.loads(records.dumps(s.record)))
     assert back.unstable == s.record.unstable and len(back.multipliers) == len(COORDINATES)
 
