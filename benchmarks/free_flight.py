@@ -1,0 +1,59 @@
+"""Speed of free flight: physics steps per second of the free-flight rig with both wings' air, and the time
+of a hover trim (and of its stability analysis), for each vehicle preset in its own air.
+
+The step rate flies 200 beats of the nominal drive from the rest keyframe on one core, after a warm-up beat
+(numba compilation excluded). The trim and stability times are process CPU seconds, each from a fresh rig.
+
+Run: python benchmarks/free_flight.py [--beats N]
+"""
+import argparse
+import time
+
+import numpy as np
+
+from mjflap.vehicle.model import PRESETS, Vehicle
+from mjflap.vehicle.rig import FreeFlightRig
+from mjflap.vehicle.stability import stability
+from mjflap.vehicle.trim import trim
+
+
+def _steps_per_second(rig: FreeFlightRig, beats: int) -> float:
+    m, v = rig.model, rig.vehicle
+    drive = v.nominal_drive()
+    cmd = v.beat_commands(m, drive)
+    th, dth = v.beat_references(drive)
+    q, qv = m.key("rest").qpos.copy(), np.zeros(m.nv)
+    jq, jv = rig.joint_indices()
+    q[jq], qv[jv] = th[0], dth[0]
+    rig.set_state(q, qv)
+    rig.fly(cmd)                                   # compiles (or loads) the loop
+    rig.set_state(q, qv)
+    many = np.tile(cmd, (beats, 1))
+    t = time.perf_counter()
+    rig.fly(many, every=v.steps_per_beat)
+    return many.shape[0] / (time.perf_counter() - t)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--beats", type=int, default=200)
+    a = ap.parse_args()
+    for name in PRESETS:
+        rig = FreeFlightRig(Vehicle(name))
+        rate = _steps_per_second(rig, a.beats)
+        o = trim(rig=FreeFlightRig(Vehicle(name)))
+        r = o.record
+        cpu = time.process_time()
+        s = stability(o, rig)
+        print(f"{name} ({rig.air.name} air, {rig.mass * 1e3:.2f} g, {rig.vehicle.f:.3f} Hz): "
+              f"physics steps per second: {rate:,.0f}")
+        print(f"  trim: {r.cpu_s:.2f} s CPU, residual {r.residual:.2e}, {r.iterations} solver pass(es), "
+              f"{r.beat_maps} beat maps; Theta_f {r.amplitude_deg:.3f} deg, offset {r.offset_deg:.4f} deg, "
+              f"pitch {r.pitch_deg:.3f} deg; mean vertical force / weight - 1 = {r.vertical_force_over_weight - 1:.2e}")
+        mu = np.abs(s.multipliers)
+        print(f"  stability: {time.process_time() - cpu:.2f} s CPU, {s.record.beat_maps} beat maps; "
+              f"|Floquet multipliers| > 1: {s.record.unstable} (largest {mu.max():.4f})")
+
+
+if __name__ == "__main__":
+    main()
