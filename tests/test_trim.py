@@ -93,3 +93,42 @@ def test_the_monodromy_matrix_predicts_a_perturbed_beat():
     err = np.abs(got - predicted) / o.scales
     assert err.max() < 1e-3 * (np.abs(d) / o.scales).max()
     assert math.isfinite(s.record.cpu_s)
+
+
+def test_mjflap_trim_writes_its_folder_and_prints_trim_json(tmp_path, capsys):
+    from mjflap.cli import main
+    out = tmp_path / "trim"
+    assert main(["trim", "--vehicle", "hummingbird", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "residual" in printed and "Floquet" in printed
+    doc = json.loads((out / "trim.json").read_text())
+    validate("trim", doc)
+    validate("stability", json.loads((out / "stability.json").read_text()))
+    rows = (out / "orbit.csv").read_text().splitlines()
+    assert rows[0].startswith("t,x,y,z,qw") and len(rows) == 1 + doc["steps_per_beat"]
+    assert doc["residual"] <= 1e-8 and doc["vehicle"] == "hummingbird" and doc["air"] == "whitney-wood"
+    assert main(["trim", "--air", "sane-dickinson", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["air"] == "sane-dickinson" and doc["vehicle"] == "paper-scale" and doc["residual"] <= 1e-8
+
+
+def test_a_vehicle_its_air_cannot_lift_is_reported_in_one_line(capsys):
+    """The paper's normal-force coefficients lift the 12.45 g hummingbird only past Theta_f = 90 deg."""
+    from mjflap.cli import main
+    assert main(["trim", "--vehicle", "hummingbird", "--air", "paper"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "found no hover orbit of hummingbird in paper" in err[0]
+    assert "reached its 90 deg bound" in err[0]
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["--vehicle", "bat"], "vehicle = 'bat' must be one of paper-scale, hummingbird"),
+    (["--air", "vortex-lattice"], "air = 'vortex-lattice' cannot fly on a free body"),
+    (["--strips", "0"], "strips = 0 is outside the allowed range [1, 10000]"),
+])
+def test_mjflap_trim_refuses_bad_input_in_one_line(capsys, argv, says):
+    from mjflap.cli import main
+    assert main(["trim", *argv]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and says in err[0] and "Traceback" not in captured.err

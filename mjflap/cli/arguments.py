@@ -360,6 +360,21 @@ def add_revolve_args(p):
     p.add_argument("--json", action="store_true", help="print revolve.json")
 
 
+def add_trim_args(p):
+    from mjflap.geometry.wing import DEFAULT_STRIPS
+    from mjflap.vehicle.model import PRESETS, Vehicle
+    lib = defaults(Vehicle)
+    p.add_argument("--vehicle", default=lib.name, metavar="NAME",
+                   help=f"the vehicle preset: {', '.join(PRESETS)} (default %(default)s)")
+    p.add_argument("--air", default=None, metavar="SPEC",
+                   help="aero model of both wings, a quasi-steady one (default: the preset's, "
+                        + ", ".join(f"{k}: {v.air}" for k, v in PRESETS.items()) + ")")
+    p.add_argument("--strips", type=integer, default=DEFAULT_STRIPS, metavar="N",
+                   help="blade elements per wing, [1, 10000] (default %(default)s)")
+    p.add_argument("--out", default=None, metavar="DIR", help="writes trim.json, stability.json and orbit.csv there")
+    p.add_argument("--json", action="store_true", help="print trim.json")
+
+
 def add_evaluate_args(p):
     from mjflap.lab.encoder_log import evaluate
     lib = defaults(evaluate)

@@ -230,6 +230,28 @@ def revolve(a):
     print(f"  after {r.travel_chords:g} chords of travel at r2:  C_L = {r.CL:.4f}   C_D = {r.CD:.4f}")
 
 
+def trim(a):
+    from mjflap import records
+    from mjflap.output.atomic import check_out_dir
+    from mjflap.present import text
+    from mjflap.vehicle.model import Vehicle
+    from mjflap.vehicle.result import TRIM_MARKER, TrimResult
+    from mjflap.vehicle.rig import FreeFlightRig
+    from mjflap.vehicle.stability import stability
+    from mjflap.vehicle.trim import trim
+    if a.out is not None:
+        check_out_dir(a.out, TRIM_MARKER)
+    rig = FreeFlightRig(Vehicle(a.vehicle, strips=a.strips), a.air if a.air is not None else "")
+    orbit = trim(rig=rig)
+    result = TrimResult(orbit=orbit, stability=stability(orbit, rig))
+    if a.out is not None:
+        result.save(a.out)
+    if a.json:
+        print(records.dumps(orbit.record), end="")
+    else:
+        print(text.trim_table(result, a.out))
+
+
 def export_model(a):
     from mjflap.lab.export import export_model
     path = export_model(a.out, planform=a.planform, beta_deg=a.beta)
@@ -284,6 +306,11 @@ COMMANDS = (
             "The wing started impulsively into a constant revolution at a fixed angle of attack, as in Dickinson's "
             "revolving-wing experiments; C_L and C_D after a travel of some mean chords.",
             "mjflap revolve --alpha 45 --json", args.add_revolve_args, revolve),
+    Command("trim", "fly", "the periodic hover orbit of a free-flight vehicle and its stability",
+            "Shoot on the one-beat map for the stroke amplitude, stroke offset and start state whose beat returns "
+            "the vehicle to where it began; report the orbit, its Floquet multipliers and its cycle-averaged "
+            "stability derivatives.",
+            "mjflap trim --vehicle hummingbird --out runs/trim", args.add_trim_args, trim),
     Command("evaluate", "analyse", "the analysis model on an encoder log",
             "Read a recorded motion (an encoder log or a kinematics table) and evaluate the analysis model on it: "
             "its cycle-averaged forces and power.",

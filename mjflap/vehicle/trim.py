@@ -128,6 +128,7 @@ class _Shooting:
         self.x_scale = np.array([1.0, W * L, W * L, W, 1.0, 1.0, W, W, 1.0, 1.0])
         self.scales = scales(rig)
         self.evaluations = 0
+        self.out_of_range = 0
         self._cmd = {}
 
     def state(self, x) -> tuple[np.ndarray, np.ndarray, WingDrive]:
@@ -159,8 +160,11 @@ class _Shooting:
         """(10,) the longitudinal periodicity errors, scaled: x, z, pitch, u, w, q, the left wing's four."""
         try:
             q0, v0, q1, v1, _, _ = self.fly(x)
-        except (InputError, SimulationError):
-            return np.full(10, 1e3)         # outside the drive's range or diverged: far from an orbit
+        except InputError:                  # outside the drive's range: far from an orbit
+            self.out_of_range += 1
+            return np.full(10, 1e3)
+        except SimulationError:             # diverged: far from an orbit
+            return np.full(10, 1e3)
         e = periodicity_error(self.rig, q0, v0, q1, v1) / self.scales
         j = self.jq - 7 + 6                  # the joints' place in e's angle block
         jv = 13 + 3 + (self.jv - 6)
@@ -199,7 +203,8 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
          rig: FreeFlightRig | None = None) -> Trim:
     """The hover orbit of ``vehicle`` (a preset name or a ``Vehicle``) in ``air`` (an aero model spec;
     default the preset's). Raises SimulationError (one line, with the residual reached) when no orbit
-    within ``tolerance`` is found in ``MAX_BEAT_MAPS`` beat maps."""
+    within ``tolerance`` is found: within ``MAX_BEAT_MAPS`` beat maps, or once a solver pass from a fresh
+    Jacobian gains less than a factor 10 on the best residual."""
     cpu = time.process_time()
     if rig is None:
         rig = FreeFlightRig(vehicle if isinstance(vehicle, Vehicle) else Vehicle(vehicle), air)
@@ -215,18 +220,21 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
                    options={"xtol": 1e-14, "maxfev": 200})
         x = sol.x
         r = float(np.max(np.abs(shoot.residual(x))))
+        improved = r < 0.1 * best[0]
         if r < best[0]:
             best = (r, x)
-        if r <= 0.1 * tolerance or sol.success:
-            break
+        if r <= 0.1 * tolerance or sol.success or not improved:
+            break               # converged, or a fresh Jacobian no longer helps
     x = best[1]
     q0, v0, q1, v1, beat, drive = shoot.fly(x)
     err = periodicity_error(rig, q0, v0, q1, v1) / shoot.scales
     residual = float(np.max(np.abs(err)))
     if not residual <= tolerance:
+        hint = (" (the stroke amplitude reached its 90 deg bound: this air may not lift the vehicle's weight)"
+                if shoot.out_of_range else "")
         raise SimulationError(f"trim found no hover orbit of {rig.vehicle.preset.name} in {rig.air.name}: the "
                               f"residual reached {residual:.3g} (tolerance {tolerance:g}) in {shoot.evaluations} "
-                              f"beat maps")
+                              f"beat maps{hint}")
     # the whole beat, every step, for the orbit's figures
     rig.set_state(q0, v0)
     beat = rig.fly(shoot.commands(drive))
