@@ -21,7 +21,7 @@ def _steps_per_second(rig: FreeFlightRig, beats: int) -> float:
     m, v = rig.model, rig.vehicle
     drive = v.nominal_drive()
     cmd = v.beat_commands(m, drive)
-    th, dth = v.beat_references(drive)
+    th, dth, _ = v.beat_references(drive)
     q, qv = m.key("rest").qpos.copy(), np.zeros(m.nv)
     jq, jv = rig.joint_indices()
     q[jq], qv[jv] = th[0], dth[0]

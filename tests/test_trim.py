@@ -36,10 +36,15 @@ def test_the_hover_orbit_is_periodic_and_lifts_the_weight(name):
     assert r.drift < 1e-8 * rig.vehicle.strips.length
     assert 0.0 < r.amplitude_deg <= 90.0
     # flown again from its start, the beat ends where it began (the whole state, lateral parts included)
-    rig.set_state(o.qpos, o.qvel)
+    s0 = (o.qpos, o.qvel, o.joint_acc)
+    rig.set_state(*s0)
     rig.fly(rig.vehicle.beat_commands(rig.model, o.drive))
-    e = periodicity_error(rig, o.qpos, o.qvel, *rig.state()) / o.scales
+    e = periodicity_error(s0, rig.flight_state()) / o.scales
     assert np.abs(e).max() <= 1e-8
+    # ... and flown on without a stop, the next beats stay on it (their start is the state the first left)
+    rig.fly(np.tile(rig.vehicle.beat_commands(rig.model, o.drive), (3, 1)))
+    e = periodicity_error(s0, rig.flight_state()) / o.scales
+    assert np.abs(e).max() <= 1e-5
     # a record that round-trips through its JSON and validates against its published schema
     validate("trim", json.loads(records.dumps(r)))
     back = records.from_json(TrimRecord, json.loads(records.dumps(r)))
@@ -64,7 +69,8 @@ def test_the_orbit_stability_respects_the_symmetries_of_still_air(name):
     s = stability(o, rig)
     Phi, D = s.monodromy, s.derivatives
     # moving the vehicle anywhere changes nothing but its place: those columns are the identity
-    np.testing.assert_allclose(Phi[:, :3], np.eye(len(COORDINATES))[:, :3], atol=1e-6)
+    scaled = Phi * o.scales[None, :] / o.scales[:, None]          # in units of each coordinate's scale
+    np.testing.assert_allclose(scaled[:, :3], np.eye(len(COORDINATES))[:, :3], atol=1e-6)
     assert np.sum(np.abs(s.multipliers - 1.0) < 1e-5) >= 4        # x, y, z and the turn about the vertical
     # the damping derivatives oppose the motion (flapping counter-force and counter-torque)
     for i in range(6):
@@ -84,12 +90,11 @@ def test_the_monodromy_matrix_predicts_a_perturbed_beat():
     s = stability(o, rig)
     rng = np.random.default_rng(3)
     d = rng.normal(size=len(COORDINATES)) * o.scales * 1e-5
-    q, v = _perturbed(rig, o.qpos, o.qvel, d)
-    rig.set_state(q, v)
+    s0 = (o.qpos, o.qvel, o.joint_acc)
+    rig.set_state(*_perturbed(s0, d))
     rig.fly(rig.vehicle.beat_commands(rig.model, o.drive))
-    got = periodicity_error(rig, o.qpos, o.qvel, *rig.state())
-    base = periodicity_error(rig, o.qpos, o.qvel, o.qpos, o.qvel)       # zeros
-    predicted = base + s.monodromy @ d
+    got = periodicity_error(s0, rig.flight_state())
+    predicted = s.monodromy @ d
     err = np.abs(got - predicted) / o.scales
     assert err.max() < 1e-3 * (np.abs(d) / o.scales).max()
     assert math.isfinite(s.record.cpu_s)

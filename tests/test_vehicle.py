@@ -18,7 +18,7 @@ from tests.test_models import _steps_without_warnings
 def _start(rig, drive):
     """The rest keyframe with the wings on their references' first sample."""
     m = rig.model
-    th, dth = rig.vehicle.beat_references(drive)
+    th, dth, _ = rig.vehicle.beat_references(drive)
     q, v = m.key("rest").qpos.copy(), np.zeros(m.nv)
     jq, jv = rig.joint_indices()
     q[jq], v[jv] = th[0], dth[0]

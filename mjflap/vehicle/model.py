@@ -160,19 +160,21 @@ class Vehicle:
         """The preset's nominal beat: its kinematics' Theta_f, no offset, no differential."""
         return WingDrive(amplitude_deg=self.preset.kinematics.theta_f_deg)
 
-    def beat_references(self, drive: WingDrive) -> tuple[np.ndarray, np.ndarray]:
-        """One beat of joint references on the physics grid t_k = k / (f N), k = 0..N-1: (angles, rates),
-        each (N, 4) rad and rad/s in the order left flap, left rotation, right flap, right rotation
-        (the right wing's mirrored: ``MIRROR``)."""
+    def beat_references(self, drive: WingDrive) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One beat of joint references on the physics grid t_k = k / (f N), k = 0..N-1: (angles, rates,
+        accelerations), each (N, 4) rad, rad/s, rad/s^2 in the order left flap, left rotation, right flap,
+        right rotation (the right wing's mirrored: ``MIRROR``)."""
         N, k = self.steps_per_beat, self.preset.kinematics
-        th, dth = np.empty((N, 4)), np.empty((N, 4))
+        th, dth, ddth = np.empty((N, 4)), np.empty((N, 4)), np.empty((N, 4))
         for w, (side_sign, amp) in enumerate(zip(MIRROR, drive.amplitudes_deg())):
             m = beat_reference(replace(k, theta_f_deg=amp), self.f, N, 0)
             th[:, 2 * w] = side_sign * (m.theta_f + math.radians(drive.offset_deg))
             th[:, 2 * w + 1] = side_sign * m.theta_r
             dth[:, 2 * w] = side_sign * m.dtheta_f
             dth[:, 2 * w + 1] = side_sign * m.dtheta_r
-        return th, dth
+            ddth[:, 2 * w] = side_sign * m.ddtheta_f
+            ddth[:, 2 * w + 1] = side_sign * m.ddtheta_r
+        return th, dth, ddth
 
     def servo_gains(self, model: mujoco.MjModel) -> np.ndarray:
         """(4, 2) (kp N m/rad, kv N m s/rad) of each joint's servo, read from ``model``."""
@@ -187,7 +189,7 @@ class Vehicle:
         """(N, nu) ctrl for one beat: each position servo (force kp (ctrl - q) - kv dq) gets
         ctrl = theta_ref + kv dtheta_ref / kp, so it acts as PD on the tracking error. Beats repeat:
         the same array flies every beat."""
-        th, dth = self.beat_references(drive)
+        th, dth, _ = self.beat_references(drive)
         g = self.servo_gains(model)
         cmd = np.zeros((th.shape[0], model.nu))
         for j, name in enumerate(self.joint_names()):

@@ -276,18 +276,32 @@ class FreeFlightRig:
         """N, the vehicle's weight, m |g|."""
         return self.mass * float(np.linalg.norm(self.model.opt.gravity))
 
-    def set_state(self, qpos: np.ndarray, qvel: np.ndarray) -> None:
-        """Put the vehicle in state (qpos (nq,), qvel (nv,)) (``FlightRecord`` explains the layout) at t = 0,
-        with the accelerations of that state (``mj_forward``), which the first step's air sees."""
+    def set_state(self, qpos: np.ndarray, qvel: np.ndarray, joint_acc: np.ndarray | None = None) -> None:
+        """Put the vehicle in state (qpos (nq,), qvel (nv,)) (``FlightRecord`` explains the layout) at t = 0.
+
+        The air of a step reads the wing joints' accelerations of the step before (the current ones need the
+        very forces being computed), so those four are part of a flight's state too: ``joint_acc`` (4,)
+        rad/s^2 (``joint_accelerations``; ``Vehicle.joint_names()`` order), or None for those of the state
+        itself in vacuum (``mj_forward``)."""
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = qpos
         self.data.qvel[:] = qvel
         mujoco.mj_forward(self.model, self.data)
+        if joint_acc is not None:
+            self.data.qacc[self._joint_v] = joint_acc
         self._steps = 0
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """(qpos (nq,), qvel (nv,)) now, copies."""
         return self.data.qpos.copy(), self.data.qvel.copy()
+
+    def flight_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(qpos, qvel, joint accelerations): everything the next step depends on (``set_state``), copies."""
+        return self.data.qpos.copy(), self.data.qvel.copy(), self.joint_accelerations()
+
+    def joint_accelerations(self) -> np.ndarray:
+        """(4,) rad/s^2, the wing joints' accelerations of the last step, which the next step's air reads."""
+        return self.data.qacc[self._joint_v].copy()
 
     def joint_indices(self) -> tuple[np.ndarray, np.ndarray]:
         """(qpos addresses (4,), dof addresses (4,)) of the wing joints, ``Vehicle.joint_names()`` order."""

@@ -3,9 +3,10 @@
 Both come from central finite differences of the one-beat map about the orbit's start state s*
 (``trim.Trim``), in the perturbation coordinates of ``trim.periodicity_error``: position (3) m, attitude
 (3) rad (a rotation in the body frame), the wing joints' angles (4) rad, the body's velocity (3) m/s,
-world frame, and angular velocity (3) rad/s, body frame, the joints' rates (4) rad/s.
+world frame, and angular velocity (3) rad/s, body frame, the joints' rates (4) rad/s and their
+accelerations of the step before (4) rad/s^2, which the air's added mass reads.
 
-- The monodromy matrix Phi (20, 20): column j is the change of P(s* + h e_j) - P(s* - h e_j) over 2 h.
+- The monodromy matrix Phi (24, 24): column j is the change of P(s* + h e_j) - P(s* - h e_j) over 2 h.
   Its eigenvalues are the orbit's Floquet multipliers (|mu| > 1: a mode that grows beat by beat). Four
   are 1 by symmetry: the three positions and the turn about the vertical (the still air is the same
   everywhere and in every direction).
@@ -15,7 +16,7 @@ world frame, and angular velocity (3) rad/s, body frame, the joints' rates (4) r
   rad/s): rows X, Y, Z, L, M, N, columns u, v, w, p, q, r. The body flies freely during that beat (a
   derivative of the beat map, not of a body held at a constant speed).
 - The drive derivatives: the state's change over one beat per unit change of stroke amplitude and stroke
-  offset (rad), B (20, 2), for a beat-averaged linear model s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*).
+  offset (rad), B (24, 2), for a beat-averaged linear model s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*).
 """
 from __future__ import annotations
 
@@ -35,7 +36,8 @@ from .trim import Trim, periodicity_error
 
 COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw", "left_flap", "left_rotation", "right_flap",
                "right_rotation", "vx", "vy", "vz", "p", "q", "r", "left_flap_rate", "left_rotation_rate",
-               "right_flap_rate", "right_rotation_rate")
+               "right_flap_rate", "right_rotation_rate", "left_flap_acc", "left_rotation_acc", "right_flap_acc",
+               "right_rotation_acc")
 """The perturbation coordinates, in order (module docstring)."""
 DERIVATIVE_ROWS = ("X", "Y", "Z", "L", "M", "N")
 DERIVATIVE_COLUMNS = ("u", "v", "w", "p", "q", "r")
@@ -63,8 +65,8 @@ class StabilityRecord(records.Record):
     coordinates: list[str] = records.quantity("", "the perturbation coordinates of the monodromy matrix")
     multipliers: list[Multiplier] = records.quantity("", "the Floquet multipliers, largest modulus first")
     unstable: int = records.quantity("", "multipliers with |mu| > 1 + 1e-6")
-    monodromy: list[list[float]] = records.quantity("", "Phi (20, 20), the beat map's Jacobian in the coordinates")
-    drive: list[list[float]] = records.quantity("", "B (20, 2): d(state after a beat) / d(amplitude, offset), per rad")
+    monodromy: list[list[float]] = records.quantity("", "Phi (24, 24), the beat map's Jacobian in the coordinates")
+    drive: list[list[float]] = records.quantity("", "B (24, 2): d(state after a beat) / d(amplitude, offset), per rad")
     derivative_rows: list[str] = records.quantity("", "X, Y, Z (N), L, M, N (N m): beat-averaged aero, body frame")
     derivative_columns: list[str] = records.quantity("", "u, v, w (m/s), p, q, r (rad/s): initial body motion")
     derivatives: list[list[float]] = records.quantity("", "(6, 6) stability derivatives, N/(m/s), N/(rad/s), "
@@ -80,7 +82,7 @@ class Stability:
 
     Attributes:
         record: its ``StabilityRecord``.
-        monodromy: (20, 20) Phi. drive: (20, 2) B. derivatives: (6, 6). multipliers: (20,) complex.
+        monodromy: (24, 24) Phi. drive: (24, 2) B. derivatives: (6, 6). multipliers: (24,) complex.
     """
     record: StabilityRecord
     monodromy: np.ndarray = field(repr=False)
@@ -89,30 +91,30 @@ class Stability:
     multipliers: np.ndarray = field(repr=False)
 
 
-def _perturbed(rig: FreeFlightRig, q0: np.ndarray, v0: np.ndarray, d: np.ndarray) -> tuple:
-    """(qpos, qvel) of the state s* + d (d in the coordinates)."""
-    q, v = q0.copy(), v0.copy()
+def _perturbed(s0: tuple, d: np.ndarray) -> tuple:
+    """(qpos, qvel, joint_acc) of the state s* + d (d in the coordinates)."""
+    q, v, a = (x.copy() for x in s0)
     q[:3] += d[:3]
     mujoco.mju_quatIntegrate(q[3:7], d[3:6].copy(), 1.0)        # a turn d[3:6] rad in the body frame
     q[7:] += d[6:10]
-    v += d[10:]
-    return q, v
+    v += d[10:20]
+    a += d[20:]
+    return q, v, a
 
 
-def _beat(rig: FreeFlightRig, cmd: np.ndarray, q0, v0, d) -> tuple:
+def _beat(rig: FreeFlightRig, cmd: np.ndarray, s0: tuple, d) -> tuple:
     """(the state's change in the coordinates, mean force (3,) N and moment (3,) N m, world frame)."""
-    q, v = _perturbed(rig, q0, v0, d)
-    rig.set_state(q, v)
+    rig.set_state(*_perturbed(s0, d))
     rec = rig.fly(cmd)
-    q1, v1 = rig.state()
-    return periodicity_error(rig, q0, v0, q1, v1), rec.mean_force, rec.mean_moment
+    return periodicity_error(s0, rig.flight_state()), rec.mean_force, rec.mean_moment
 
 
 def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
     """The Floquet multipliers, drive matrix and stability derivatives of ``orbit`` (flown by ``rig``, the
     rig it was trimmed with: the same vehicle and air)."""
     cpu = time.process_time()
-    q0, v0, s = orbit.qpos, orbit.qvel, orbit.scales
+    s0, s = (orbit.qpos, orbit.qvel, orbit.joint_acc), orbit.scales
+    q0 = orbit.qpos
     cmd = rig.vehicle.beat_commands(rig.model, orbit.drive)
     n = s.size
     Phi = np.empty((n, n))
@@ -126,8 +128,8 @@ def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
         d[j] = STEP * s[j]
         if j in (10, 11, 12):           # a body-frame velocity column: the world-frame change R0 e_j
             d[10:13] = R0[:, j - 10] * STEP * s[j]
-        ep, fp, mp = _beat(rig, cmd, q0, v0, d)
-        em, fm, mm = _beat(rig, cmd, q0, v0, -d)
+        ep, fp, mp = _beat(rig, cmd, s0, d)
+        em, fm, mm = _beat(rig, cmd, s0, -d)
         maps += 2
         h = 2.0 * STEP * s[j]
         Phi[:, j] = (ep - em) / h
@@ -143,7 +145,7 @@ def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
         for sign in (1.0, -1.0):
             drive = replace(orbit.drive, **{name: getattr(orbit.drive, name) + sign * h_deg})
             c = rig.vehicle.beat_commands(rig.model, drive)
-            cols.append(_beat(rig, c, q0, v0, np.zeros(n))[0])
+            cols.append(_beat(rig, c, s0, np.zeros(n))[0])
             maps += 1
         B[:, k] = (cols[0] - cols[1]) / (2.0 * STEP)
     mu = np.linalg.eigvals(Phi)

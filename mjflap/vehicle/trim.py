@@ -1,19 +1,20 @@
 """Hover trim: the periodic orbit of a free-flight vehicle, by shooting on the one-beat map.
 
 The beat map P takes the vehicle's state at the start of a beat to its state one beat later, under the
-servo commands of a ``WingDrive`` (``FreeFlightRig.fly``; each evaluation starts from the state with its
-own accelerations, ``FreeFlightRig.set_state``). A hover orbit is a state s and a drive u with
+servo commands of a ``WingDrive`` (``FreeFlightRig.fly``). The state is everything a step depends on
+(``FreeFlightRig.flight_state``): positions, velocities and the wing joints' accelerations of the step
+before, which the air's added mass reads. A hover orbit is a state s and a drive u with
 
     P(s, u) = s,  the body's position included (zero mean drift over the beat),
 
 found by ``scipy.optimize.root`` (``hybr``, a central-difference Jacobian). A mirror-symmetric beat keeps
 the body in its plane of symmetry, so the unknowns are the longitudinal ones: the body's pitch, its
-forward and vertical velocity and pitch rate, the left wing's joint angles and rates (the right wing's
-are their mirror, ``model.MIRROR``), and the drive's stroke amplitude and stroke offset; the body's
+forward and vertical velocity and pitch rate, the left wing's joint angles, rates and lagged accelerations
+(the right wing's are their mirror, ``model.MIRROR``), and the drive's stroke amplitude and stroke offset; the body's
 start is x = y = 0 at the preset's rest height, level in roll and yaw. The residual of the orbit is the
 largest periodicity error over the *whole* state (lateral components included), each component divided
 by its scale (``scales``): lengths by the wing length R, velocities by 2 pi f R, rates by 2 pi f,
-angles in rad.
+accelerations by (2 pi f)^2, angles in rad.
 """
 from __future__ import annotations
 
@@ -33,9 +34,12 @@ from mjflap.output.versions import versions
 from .model import MIRROR, Vehicle, WingDrive
 from .rig import FlightRecord, FreeFlightRig
 
-UNKNOWNS = ("pitch", "u", "w", "q", "flap", "rotation", "flap_rate", "rotation_rate", "amplitude", "offset")
+UNKNOWNS = ("pitch", "u", "w", "q", "flap", "rotation", "flap_rate", "rotation_rate", "flap_acc", "rotation_acc",
+            "amplitude", "offset")
 """The shooting unknowns, in order: body pitch (rad), forward and vertical velocity (world x, z), pitch
-rate (body y), the left wing's flap and rotation angles and rates, stroke amplitude and offset (rad)."""
+rate (body y), the left wing's flap and rotation angles, rates and lagged accelerations, stroke amplitude
+and offset (rad)."""
+N_UNKNOWNS = len(UNKNOWNS)
 RESIDUAL_TOLERANCE = 1e-8
 """The largest scaled periodicity error a trim accepts (module docstring)."""
 MAX_BEAT_MAPS = 2000
@@ -60,6 +64,8 @@ class TrimRecord(records.Record):
                                               "quaternion, rad)")
     qvel: list[float] = records.quantity("", "the orbit's MuJoCo velocities at the start of the beat (m/s world, "
                                               "rad/s body, rad/s)")
+    joint_acc: list[float] = records.quantity("rad/s^2", "the wing joints' accelerations of the step before the beat "
+                                                         "(the first step's air reads them)")
     residual: float = records.quantity("-", "largest scaled periodicity error of the whole state after one beat")
     drift: float = records.quantity("m", "the body's displacement over the beat")
     iterations: int = records.quantity("", "the solver's Jacobian evaluations")
@@ -79,14 +85,16 @@ class Trim:
     Attributes:
         record: its ``TrimRecord``.
         drive: the trimmed ``WingDrive``.
-        qpos, qvel: (nq,), (nv,) the orbit's state at the start of a beat.
+        qpos, qvel, joint_acc: (nq,), (nv,), (4,) the orbit's state at the start of a beat
+            (``FreeFlightRig.set_state``).
         beat: the orbit's beat, every physics step (``FlightRecord``).
-        scales: (nq - 1 + nv,) the periodicity error's scales (module docstring).
+        scales: (nq - 1 + nv + 4,) the periodicity error's scales (module docstring).
     """
     record: TrimRecord
     drive: WingDrive
     qpos: np.ndarray = field(repr=False)
     qvel: np.ndarray = field(repr=False)
+    joint_acc: np.ndarray = field(repr=False)
     beat: FlightRecord = field(repr=False)
     scales: np.ndarray = field(repr=False)
 
@@ -96,24 +104,26 @@ def _pitch(quat: np.ndarray) -> float:
     return 2.0 * math.atan2(quat[2], quat[0])
 
 
-def periodicity_error(rig: FreeFlightRig, q0, v0, q1, v1) -> np.ndarray:
-    """(nq - 1 + nv,) the change of the whole state over a beat: position (3) m, orientation (3) rad (the
-    rotation from the start's to the end's attitude, body frame), then the wing joints' angles (4) rad,
-    the body's velocity (3) m/s and angular velocity (3) rad/s, the joints' rates (4) rad/s."""
+def periodicity_error(s0: tuple, s1: tuple) -> np.ndarray:
+    """(nq - 1 + nv + 4,) the change of the whole state from ``s0`` to ``s1`` (each ``(qpos, qvel,
+    joint_acc)``, ``FreeFlightRig.flight_state``): position (3) m, orientation (3) rad (the rotation from
+    the start's to the end's attitude, body frame), the wing joints' angles (4) rad, the body's velocity (3)
+    m/s and angular velocity (3) rad/s, the joints' rates (4) rad/s, their lagged accelerations (4) rad/s^2."""
+    (q0, v0, a0), (q1, v1, a1) = s0, s1
     rot = np.zeros(3)
     dq = np.zeros(4)
     neg = np.zeros(4)
     mujoco.mju_negQuat(neg, q0[3:7])
     mujoco.mju_mulQuat(dq, neg, q1[3:7])
     mujoco.mju_quat2Vel(rot, dq, 1.0)
-    return np.concatenate([q1[:3] - q0[:3], rot, q1[7:] - q0[7:], v1 - v0])
+    return np.concatenate([q1[:3] - q0[:3], rot, q1[7:] - q0[7:], v1 - v0, a1 - a0])
 
 
 def scales(rig: FreeFlightRig) -> np.ndarray:
     """The periodicity error's scales, as ``periodicity_error`` orders it (module docstring)."""
     v = rig.vehicle
     L, W = v.strips.length, 2.0 * math.pi * v.f
-    return np.array([L] * 3 + [1.0] * 3 + [1.0] * 4 + [W * L] * 3 + [W] * 3 + [W] * 4)
+    return np.array([L] * 3 + [1.0] * 3 + [1.0] * 4 + [W * L] * 3 + [W] * 3 + [W] * 4 + [W * W] * 4)
 
 
 class _Shooting:
@@ -125,22 +135,23 @@ class _Shooting:
         self.rest = m.key("rest").qpos.copy()
         self.jq, self.jv = rig.joint_indices()
         L, W = self.v.strips.length, 2.0 * math.pi * self.v.f
-        self.x_scale = np.array([1.0, W * L, W * L, W, 1.0, 1.0, W, W, 1.0, 1.0])
+        self.x_scale = np.array([1.0, W * L, W * L, W, 1.0, 1.0, W, W, W * W, W * W, 1.0, 1.0])
         self.scales = scales(rig)
         self.evaluations = 0
         self.out_of_range = 0
         self._cmd = {}
 
-    def state(self, x) -> tuple[np.ndarray, np.ndarray, WingDrive]:
+    def state(self, x) -> tuple[tuple, WingDrive]:
         p = np.asarray(x) * self.x_scale
-        q, v = self.rest.copy(), np.zeros(self.rig.model.nv)
+        q, v, a = self.rest.copy(), np.zeros(self.rig.model.nv), np.zeros(4)
         q[3:7] = (math.cos(0.5 * p[0]), 0.0, math.sin(0.5 * p[0]), 0.0)
         v[0], v[2], v[4] = p[1], p[2], p[3]
         for w, sign in enumerate(MIRROR):
             q[self.jq[2 * w]], q[self.jq[2 * w + 1]] = sign * p[4], sign * p[5]
             v[self.jv[2 * w]], v[self.jv[2 * w + 1]] = sign * p[6], sign * p[7]
-        drive = WingDrive(amplitude_deg=math.degrees(p[8]), offset_deg=math.degrees(p[9]))
-        return q, v, drive
+            a[2 * w], a[2 * w + 1] = sign * p[8], sign * p[9]
+        drive = WingDrive(amplitude_deg=math.degrees(p[10]), offset_deg=math.degrees(p[11]))
+        return (q, v, a), drive
 
     def commands(self, drive: WingDrive) -> np.ndarray:
         key = (drive.amplitude_deg, drive.offset_deg)
@@ -149,31 +160,30 @@ class _Shooting:
         return self._cmd[key]
 
     def fly(self, x) -> tuple:
-        q0, v0, drive = self.state(x)
-        self.rig.set_state(q0, v0)
+        s0, drive = self.state(x)
+        self.rig.set_state(*s0)
         rec = self.rig.fly(self.commands(drive))
         self.evaluations += 1
-        q1, v1 = self.rig.state()
-        return q0, v0, q1, v1, rec, drive
+        return s0, self.rig.flight_state(), rec, drive
 
     def residual(self, x) -> np.ndarray:
-        """(10,) the longitudinal periodicity errors, scaled: x, z, pitch, u, w, q, the left wing's four."""
+        """(12,) the longitudinal periodicity errors, scaled: x, z, pitch, u, w, q, the left wing's six."""
         try:
-            q0, v0, q1, v1, _, _ = self.fly(x)
+            s0, s1, _, _ = self.fly(x)
         except InputError:                  # outside the drive's range: far from an orbit
             self.out_of_range += 1
-            return np.full(10, 1e3)
+            return np.full(N_UNKNOWNS, 1e3)
         except SimulationError:             # diverged: far from an orbit
-            return np.full(10, 1e3)
-        e = periodicity_error(self.rig, q0, v0, q1, v1) / self.scales
+            return np.full(N_UNKNOWNS, 1e3)
+        e = periodicity_error(s0, s1) / self.scales
         j = self.jq - 7 + 6                  # the joints' place in e's angle block
         jv = 13 + 3 + (self.jv - 6)
-        return np.array([e[0], e[2], e[4], e[10], e[12], e[14], e[j[0]], e[j[1]], e[jv[0]], e[jv[1]]])
+        return np.array([e[0], e[2], e[4], e[10], e[12], e[14], e[j[0]], e[j[1]], e[jv[0]], e[jv[1]], e[20], e[21]])
 
     def jacobian(self, x, h=1e-6) -> np.ndarray:
-        J = np.empty((10, 10))
-        for i in range(10):
-            dx = np.zeros(10)
+        J = np.empty((N_UNKNOWNS, N_UNKNOWNS))
+        for i in range(N_UNKNOWNS):
+            dx = np.zeros(N_UNKNOWNS)
             dx[i] = h
             J[:, i] = (self.residual(x + dx) - self.residual(x - dx)) / (2 * h)
         return J
@@ -184,18 +194,19 @@ def _start(shoot: _Shooting) -> np.ndarray:
     lifts the weight if the mean lift of a body held still grows as Theta_f^2."""
     v, rig = shoot.v, shoot.rig
     drive = v.nominal_drive()
-    th, dth = v.beat_references(drive)
-    x = np.zeros(10)
+    th, dth, ddth = v.beat_references(drive)
+    x = np.zeros(N_UNKNOWNS)
     x[4], x[5] = th[0, 0], th[0, 1]
     x[6], x[7] = dth[0, 0] / shoot.x_scale[6], dth[0, 1] / shoot.x_scale[7]
-    x[8] = math.radians(drive.amplitude_deg)
+    x[8], x[9] = ddth[-1, 0] / shoot.x_scale[8], ddth[-1, 1] / shoot.x_scale[9]
+    x[10] = math.radians(drive.amplitude_deg)
     if rig.air is not None:
         w = rig.air.wrench(v.strips, rig.rho, th[:, 1], dth[:, 0], dth[:, 1], theta_f=th[:, 0],
                            t=np.arange(th.shape[0]) * rig.timestep)
         up = -np.sin(th[:, 1]) * w.force[:, 0] + np.cos(th[:, 1]) * w.force[:, 2]
         lift = 2.0 * float(np.mean(up))
         if lift > 0:
-            x[8] = min(math.radians(89.0), x[8] * math.sqrt(rig.weight / lift))
+            x[10] = min(math.radians(89.0), x[10] * math.sqrt(rig.weight / lift))
     return x
 
 
@@ -226,8 +237,9 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
         if r <= 0.1 * tolerance or sol.success or not improved:
             break               # converged, or a fresh Jacobian no longer helps
     x = best[1]
-    q0, v0, q1, v1, beat, drive = shoot.fly(x)
-    err = periodicity_error(rig, q0, v0, q1, v1) / shoot.scales
+    s0, s1, beat, drive = shoot.fly(x)
+    (q0, v0, a0), q1 = s0, s1[0]
+    err = periodicity_error(s0, s1) / shoot.scales
     residual = float(np.max(np.abs(err)))
     if not residual <= tolerance:
         hint = (" (the stroke amplitude reached its 90 deg bound: this air may not lift the vehicle's weight)"
@@ -236,15 +248,16 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
                               f"residual reached {residual:.3g} (tolerance {tolerance:g}) in {shoot.evaluations} "
                               f"beat maps{hint}")
     # the whole beat, every step, for the orbit's figures
-    rig.set_state(q0, v0)
+    rig.set_state(*s0)
     beat = rig.fly(shoot.commands(drive))
     pitch = [math.degrees(_pitch(q)) for q in beat.qpos[:, 3:7]]
     rec = TrimRecord(
         vehicle=rig.vehicle.preset.name, air=rig.air.name, f=rig.vehicle.f, steps_per_beat=rig.vehicle.steps_per_beat,
         mass=rig.mass, weight=rig.weight, amplitude_deg=drive.amplitude_deg, offset_deg=drive.offset_deg,
-        pitch_deg=math.degrees(_pitch(q0[3:7])), qpos=q0.tolist(), qvel=v0.tolist(), residual=residual,
+        pitch_deg=math.degrees(_pitch(q0[3:7])), qpos=q0.tolist(), qvel=v0.tolist(), joint_acc=a0.tolist(),
+        residual=residual,
         drift=float(np.linalg.norm(q1[:3] - q0[:3])), iterations=iterations, beat_maps=shoot.evaluations,
         converged=True, mean_force=beat.mean_force.tolist(),
         vertical_force_over_weight=float(beat.mean_force[2] / rig.weight),
         pitch_range_deg=[min(pitch), max(pitch)], cpu_s=time.process_time() - cpu, versions=versions())
-    return Trim(record=rec, drive=drive, qpos=q0, qvel=v0, beat=beat, scales=shoot.scales)
+    return Trim(record=rec, drive=drive, qpos=q0, qvel=v0, joint_acc=a0, beat=beat, scales=shoot.scales)
