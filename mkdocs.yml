@@ -70,6 +70,7 @@ nav:
       - From the thorax to the flapper: tutorials/thorax-to-flapper.md
       - A rerun recording: tutorials/rerun-recording.md
       - A small design search: tutorials/design-search.md
+      - Trimming a vehicle in hover: tutorials/hover-trim.md
   - How-to guides:
       - A planform of your own: how-to/planform.md
       - A kinematics table: how-to/kinematics-table.md
@@ -91,6 +92,7 @@ nav:
       - The thorax model: background/thorax.md
       - The design method: background/design.md
       - The vortex-lattice air: background/vortex-lattice.md
+      - Free flight: background/free-flight.md
       - Conventions: conventions.md
   - Validation and limits:
       - validation.md
