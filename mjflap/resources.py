@@ -54,9 +54,9 @@ def model_file(*parts: str) -> str:
 
 
 KERNEL_SOURCES = (os.path.join(PACKAGE_DIR, "aero"), os.path.join(PACKAGE_DIR, "lab", "step_loop.py"),
-                  os.path.join(PACKAGE_DIR, "lab", "iir.py"))
-"""The compiled (numba, on-disk cached) kernels' sources: the aero package's files, the step loop's
-and the lab's filters'."""
+                  os.path.join(PACKAGE_DIR, "lab", "iir.py"), os.path.join(PACKAGE_DIR, "vehicle", "rig.py"))
+"""The compiled (numba, on-disk cached) kernels' sources: the aero package's files, the step loop's,
+the lab's filters' and the free-flight loop's."""
 
 
 def kernel_digest(sources: tuple = KERNEL_SOURCES) -> str:

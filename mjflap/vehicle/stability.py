@@ -15,8 +15,9 @@ accelerations of the step before (4) rad/s^2, which the air's added mass reads.
   per unit change of the body's initial velocity (u, v, w, m/s, body frame) and angular velocity (p, q, r,
   rad/s): rows X, Y, Z, L, M, N, columns u, v, w, p, q, r. The body flies freely during that beat (a
   derivative of the beat map, not of a body held at a constant speed).
-- The drive derivatives: the state's change over one beat per unit change of stroke amplitude and stroke
-  offset (rad), B (24, 2), for a beat-averaged linear model s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*).
+- The drive derivatives: the state's change over one beat per unit change of stroke amplitude, stroke
+  offset and differential amplitude (rad, ``DRIVE_INPUTS``), B (24, 3), for a beat-averaged linear model
+  s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*) (``control``).
 """
 from __future__ import annotations
 
@@ -41,6 +42,8 @@ COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw", "left_flap", "left_rotatio
 """The perturbation coordinates, in order (module docstring)."""
 DERIVATIVE_ROWS = ("X", "Y", "Z", "L", "M", "N")
 DERIVATIVE_COLUMNS = ("u", "v", "w", "p", "q", "r")
+DRIVE_INPUTS = ("amplitude_deg", "offset_deg", "differential_deg")
+"""The ``WingDrive`` fields the drive matrix B differentiates, in its columns' order (per rad)."""
 STEP = 1e-6
 """The finite-difference step, in units of each coordinate's scale (``trim.scales``)."""
 
@@ -66,7 +69,8 @@ class StabilityRecord(records.Record):
     multipliers: list[Multiplier] = records.quantity("", "the Floquet multipliers, largest modulus first")
     unstable: int = records.quantity("", "multipliers with |mu| > 1 + 1e-6")
     monodromy: list[list[float]] = records.quantity("", "Phi (24, 24), the beat map's Jacobian in the coordinates")
-    drive: list[list[float]] = records.quantity("", "B (24, 2): d(state after a beat) / d(amplitude, offset), per rad")
+    drive: list[list[float]] = records.quantity("", "B (24, 3): d(state after a beat) / d(amplitude, offset, "
+                                                         "differential amplitude), per rad")
     derivative_rows: list[str] = records.quantity("", "X, Y, Z (N), L, M, N (N m): beat-averaged aero, body frame")
     derivative_columns: list[str] = records.quantity("", "u, v, w (m/s), p, q, r (rad/s): initial body motion")
     derivatives: list[list[float]] = records.quantity("", "(6, 6) stability derivatives, N/(m/s), N/(rad/s), "
@@ -82,7 +86,7 @@ class Stability:
 
     Attributes:
         record: its ``StabilityRecord``.
-        monodromy: (24, 24) Phi. drive: (24, 2) B. derivatives: (6, 6). multipliers: (24,) complex.
+        monodromy: (24, 24) Phi. drive: (24, 3) B. derivatives: (6, 6). multipliers: (24,) complex.
     """
     record: StabilityRecord
     monodromy: np.ndarray = field(repr=False)
@@ -138,8 +142,8 @@ def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
             D[3:, j - 10] = R0.T @ (mp - mm) / h
     # Phi's velocity columns were taken along the body axes: back to the world axes of the coordinates
     Phi[:, 10:13] = Phi[:, 10:13] @ R0.T
-    B = np.empty((n, 2))
-    for k, name in enumerate(("amplitude_deg", "offset_deg")):
+    B = np.empty((n, len(DRIVE_INPUTS)))
+    for k, name in enumerate(DRIVE_INPUTS):
         h_deg = math.degrees(STEP)
         cols = []
         for sign in (1.0, -1.0):
