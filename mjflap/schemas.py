@@ -26,6 +26,7 @@ RECORDS = {
     "compare": ("mjflap.paper.compare", "CompareRecord"),
     "trim": ("mjflap.vehicle.trim", "TrimRecord"),
     "stability": ("mjflap.vehicle.stability", "StabilityRecord"),
+    "hover": ("mjflap.vehicle.hover", "HoverRecord"),
 }
 """{schema name: (module, record class)}; imported only when asked for."""
 

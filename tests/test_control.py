@@ -63,3 +63,39 @@ def test_bad_hover_input_is_refused():
     rig, o, lqr = _setup("hummingbird")
     with pytest.raises(InputError, match=r"beats = 0 is outside the allowed range \[1, 100000\]"):
         fly_hover(o, rig, (o.qpos, o.qvel, o.joint_acc), 0, lqr)
+
+
+def test_mjflap_hover_writes_its_folder_and_holds_the_kicked_vehicle(tmp_path, capsys):
+    import json
+
+    from mjflap import records
+    from mjflap.cli import main
+    from mjflap.vehicle.hover import HoverRecord
+    from tests.test_schemas import validate
+    out = tmp_path / "hover"
+    assert main(["hover", "--vehicle", "hummingbird", "--seconds", "1", "--out", str(out)]) == 0
+    assert "position error" in capsys.readouterr().out
+    doc = json.loads((out / "hover.json").read_text())
+    validate("hover", doc)
+    h = records.from_json(HoverRecord, doc)
+    assert h.beats == 34 and h.controller == "lqr" and h.trim_residual <= 1e-8
+    assert h.position_max >= 3e-3 and h.final_position_error < 1e-4        # kicked 3 mm, and back
+    rows = (out / "path.csv").read_text().splitlines()
+    assert rows[0] == "t,x,y,z" and len(rows) == 1 + 34 * 400 // 10
+    assert main(["hover", "--vehicle", "hummingbird", "--seconds", "1", "--controller", "none", "--json"]) == 0
+    free = json.loads(capsys.readouterr().out)
+    assert free["final_position_error"] > 10 * h.final_position_error
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["--seconds", "0"], "seconds = 0.0 s is outside the allowed range (0, 600] s"),
+    (["--tilt", "31"], "tilt = 31.0 deg is outside the allowed range [0, 30] deg"),
+    (["--offset", "-1"], "offset = -1.0 mm is outside the allowed range [0, 50] mm"),
+    (["--controller", "pid"], "controller = 'pid' must be one of lqr, none"),
+])
+def test_mjflap_hover_refuses_bad_input_in_one_line(capsys, argv, says):
+    from mjflap.cli import main
+    assert main(["hover", *argv]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and says in err[0] and "Traceback" not in captured.err

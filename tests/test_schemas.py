@@ -19,7 +19,8 @@ DESIGN_FIX = [f"--fix={k}" for k in ("kf1=0.016", "kf2=0.016", "kr1=1e-4", "kr2=
 FILES = ["run", "thorax", "replay-thorax", "summary", "table", "design", "evaluation", "search"]
 """The outputs the ``outputs`` fixture makes; evaluate and point are validated by their own tests below."""
 ELSEWHERE = {"compare": "tests/test_compare.py", "revolve": "tests/test_vortex_lattice.py",
-             "optimum": "tests/test_replay.py", "trim": "tests/test_trim.py", "stability": "tests/test_trim.py"}
+             "optimum": "tests/test_replay.py", "trim": "tests/test_trim.py", "stability": "tests/test_trim.py",
+             "hover": "tests/test_control.py"}
 """Besides: every table and the summary of a whole quick replay, in tests/test_replay.py."""
 """Outputs that take their own flights, validated where those flights already are (``validate``)."""
 

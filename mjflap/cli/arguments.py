@@ -375,6 +375,25 @@ def add_trim_args(p):
     p.add_argument("--json", action="store_true", help="print trim.json")
 
 
+def add_hover_args(p):
+    from mjflap.vehicle.hover import hover
+    lib = defaults(hover)
+    add_trim_args(p)
+    for action in p._actions:           # trim's --out and --json say what hover writes
+        if action.dest == "out":
+            action.help = "writes hover.json and path.csv there"
+        elif action.dest == "json":
+            action.help = "print hover.json"
+    p.add_argument("--seconds", type=finite, default=lib.seconds, metavar="S",
+                   help="flight duration, s, (0, 600] (whole beats; default %(default)g)")
+    p.add_argument("--offset", type=finite, default=lib.offset_mm, metavar="MM",
+                   help="the start's displacement along x from the orbit, mm, [0, 50] (default %(default)g)")
+    p.add_argument("--tilt", type=finite, default=lib.tilt_deg, metavar="DEG",
+                   help="the start's roll and pitch from the orbit, deg, [0, 30] (default %(default)g)")
+    p.add_argument("--controller", default=lib.controller, metavar="NAME",
+                   help="lqr or none (the orbit's drive every beat) (default %(default)s)")
+
+
 def add_evaluate_args(p):
     from mjflap.lab.encoder_log import evaluate
     lib = defaults(evaluate)

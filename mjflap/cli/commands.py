@@ -252,6 +252,26 @@ def trim(a):
         print(text.trim_table(result, a.out))
 
 
+def hover(a):
+    from mjflap import records
+    from mjflap.output.atomic import check_out_dir
+    from mjflap.vehicle.hover import HOVER_MARKER, hover
+    if a.out is not None:
+        check_out_dir(a.out, HOVER_MARKER)
+    r = hover(a.vehicle, a.air if a.air is not None else "", seconds=a.seconds, offset_mm=a.offset,
+              tilt_deg=a.tilt, controller=a.controller)
+    if a.out is not None:
+        r.save(a.out)
+    if a.json:
+        print(records.dumps(r.record), end="")
+        return
+    h = r.record
+    print(f"mjflap hover: {h.vehicle} in {h.air} air, {h.controller}, {h.beats} beats ({h.seconds:.3f} s) from "
+          f"{h.offset_mm:g} mm and {h.tilt_deg:g} deg off the orbit")
+    print(f"  position error: RMS {1e3 * h.position_rms:.3f} mm, largest {1e3 * h.position_max:.3f} mm, at the end "
+          f"{1e3 * h.final_position_error:.4f} mm; tilt RMS {h.tilt_rms_deg:.3f} deg")
+
+
 def export_model(a):
     from mjflap.lab.export import export_model
     path = export_model(a.out, planform=a.planform, beta_deg=a.beta)
@@ -311,6 +331,11 @@ COMMANDS = (
             "the vehicle to where it began; report the orbit, its Floquet multipliers and its cycle-averaged "
             "stability derivatives.",
             "mjflap trim --vehicle hummingbird --out runs/trim", args.add_trim_args, trim),
+    Command("hover", "fly", "a free-flight vehicle kicked off its hover orbit and held by the per-beat LQR",
+            "Trim the vehicle, move its start off the orbit (--offset along x, --tilt in roll and pitch) and fly "
+            "it for --seconds with the stroke amplitude, offset and differential amplitude set once per beat by a "
+            "discrete LQR on the orbit's linear beat map (or open loop); report the position and tilt errors.",
+            "mjflap hover --vehicle hummingbird --seconds 2 --out runs/hover", args.add_hover_args, hover),
     Command("evaluate", "analyse", "the analysis model on an encoder log",
             "Read a recorded motion (an encoder log or a kinematics table) and evaluate the analysis model on it: "
             "its cycle-averaged forces and power.",

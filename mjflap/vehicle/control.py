@@ -71,9 +71,13 @@ class HoverFlight:
     Attributes:
         deviation: (beats + 1, 24) the state's deviation from the orbit's start, ``COORDINATES`` (their units).
         drive: (beats, 3) deg, each beat's amplitude, offset and differential amplitude.
+        t: (n,) s, the times of ``qpos``: every ``every``-th physics step.
+        qpos: (n, nq) the vehicle's positions then (``FlightRecord``).
     """
     deviation: np.ndarray
     drive: np.ndarray
+    t: np.ndarray = field(repr=False, default=None)
+    qpos: np.ndarray = field(repr=False, default=None)
 
     @property
     def position_error(self) -> np.ndarray:
@@ -115,15 +119,19 @@ def heading_orbit(orbit: Trim, quat: np.ndarray) -> tuple:
     return q, v, orbit.joint_acc.copy()
 
 
-def fly_hover(orbit: Trim, rig: FreeFlightRig, start: tuple, beats: int, controller: BeatLqr | None) -> HoverFlight:
+def fly_hover(orbit: Trim, rig: FreeFlightRig, start: tuple, beats: int, controller: BeatLqr | None, *,
+              every: int = 0) -> HoverFlight:
     """Fly ``beats`` beats from the state ``start`` ((qpos, qvel, joint_acc), ``FreeFlightRig.set_state``)
     with ``controller`` setting each beat's drive (None: the orbit's drive every beat, open loop). The
-    deviations recorded are from the orbit at the orbit's own heading."""
+    deviations recorded are from the orbit at the orbit's own heading. ``every`` > 0 also records the
+    positions every ``every``-th physics step (``HoverFlight.qpos``)."""
     if not (isinstance(beats, int) and 1 <= beats <= 100000):
         raise InputError(f"beats = {beats!r} is outside the allowed range [1, 100000] (an integer)")
     s_star = (orbit.qpos, orbit.qvel, orbit.joint_acc)
     rig.set_state(*start)
-    dev, drives = [periodicity_error(s_star, rig.flight_state())], []
+    dev, drives, ts, qs = [periodicity_error(s_star, rig.flight_state())], [], [], []
+    n = rig.vehicle.steps_per_beat
+    every = int(every) if every else n
     for _ in range(beats):
         drive = orbit.drive
         if controller is not None:
@@ -131,6 +139,8 @@ def fly_hover(orbit: Trim, rig: FreeFlightRig, start: tuple, beats: int, control
             e = periodicity_error(heading_orbit(orbit, here[0][3:7]), here)
             drive = _clipped(orbit.drive, -controller.gain @ e[controller.kept])
         drives.append([drive.amplitude_deg, drive.offset_deg, drive.differential_deg])
-        rig.fly(rig.vehicle.beat_commands(rig.model, drive))
+        rec = rig.fly(rig.vehicle.beat_commands(rig.model, drive), every=every)
+        ts.append(rec.t)
+        qs.append(rec.qpos)
         dev.append(periodicity_error(s_star, rig.flight_state()))
-    return HoverFlight(deviation=np.array(dev), drive=np.array(drives))
+    return HoverFlight(deviation=np.array(dev), drive=np.array(drives), t=np.concatenate(ts), qpos=np.concatenate(qs))
