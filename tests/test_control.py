@@ -7,7 +7,7 @@ from mjflap.errors import InputError
 from mjflap.vehicle.control import beat_lqr, fly_hover, heading_orbit
 from mjflap.vehicle.model import PRESETS, Vehicle
 from mjflap.vehicle.rig import FreeFlightRig
-from mjflap.vehicle.stability import COORDINATES, _perturbed, stability
+from mjflap.vehicle.stability import COORDINATES, perturbed_state, stability
 from mjflap.vehicle.trim import periodicity_error, trim
 
 _SETUPS = {}
@@ -26,7 +26,7 @@ def _kicked(o):
     d = np.zeros(len(COORDINATES))
     d[:3] = 0.003, -0.002, 0.002
     d[3], d[4], d[10] = np.radians(3.0), np.radians(-3.0), 0.05
-    return _perturbed((o.qpos, o.qvel, o.joint_acc), d)
+    return perturbed_state((o.qpos, o.qvel, o.joint_acc), d)
 
 
 @pytest.mark.parametrize("name", PRESETS)

@@ -12,7 +12,7 @@ from mjflap import records
 from mjflap.errors import InputError
 from mjflap.vehicle.model import PRESETS, Vehicle
 from mjflap.vehicle.rig import FreeFlightRig
-from mjflap.vehicle.stability import COORDINATES, StabilityRecord, _perturbed, stability
+from mjflap.vehicle.stability import COORDINATES, StabilityRecord, perturbed_state, stability
 from mjflap.vehicle.trim import TrimRecord, periodicity_error, trim
 from tests.test_schemas import validate
 
@@ -91,7 +91,7 @@ def test_the_monodromy_matrix_predicts_a_perturbed_beat():
     rng = np.random.default_rng(3)
     d = rng.normal(size=len(COORDINATES)) * o.scales * 1e-5
     s0 = (o.qpos, o.qvel, o.joint_acc)
-    rig.set_state(*_perturbed(s0, d))
+    rig.set_state(*perturbed_state(s0, d))
     rig.fly(rig.vehicle.beat_commands(rig.model, o.drive))
     got = periodicity_error(s0, rig.flight_state())
     predicted = s.monodromy @ d

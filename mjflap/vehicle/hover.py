@@ -25,7 +25,7 @@ from mjflap.output.versions import versions
 from .control import HoverFlight, beat_lqr, fly_hover
 from .model import Vehicle
 from .rig import FreeFlightRig
-from .stability import COORDINATES, _perturbed, stability
+from .stability import COORDINATES, perturbed_state, stability
 from .trim import trim
 
 HOVER_MARKER = "hover.json"
@@ -88,7 +88,7 @@ def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float 
     d = np.zeros(len(COORDINATES))
     d[0] = 1e-3 * offset_mm
     d[3] = d[4] = math.radians(tilt_deg)
-    start = _perturbed((orbit.qpos, orbit.qvel, orbit.joint_acc), d)
+    start = perturbed_state((orbit.qpos, orbit.qvel, orbit.joint_acc), d)
     flight = fly_hover(orbit, rig, start, beats, lqr, every=PATH_EVERY)
     dist = np.linalg.norm(flight.qpos[:, :3] - orbit.qpos[:3], axis=1)
     tilt = np.degrees(np.linalg.norm(flight.deviation[:, 3:5], axis=1))

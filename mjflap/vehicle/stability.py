@@ -95,7 +95,7 @@ class Stability:
     multipliers: np.ndarray = field(repr=False)
 
 
-def _perturbed(s0: tuple, d: np.ndarray) -> tuple:
+def perturbed_state(s0: tuple, d: np.ndarray) -> tuple:
     """(qpos, qvel, joint_acc) of the state s* + d (d in the coordinates)."""
     q, v, a = (x.copy() for x in s0)
     q[:3] += d[:3]
@@ -108,7 +108,7 @@ def _perturbed(s0: tuple, d: np.ndarray) -> tuple:
 
 def _beat(rig: FreeFlightRig, cmd: np.ndarray, s0: tuple, d) -> tuple:
     """(the state's change in the coordinates, mean force (3,) N and moment (3,) N m, world frame)."""
-    rig.set_state(*_perturbed(s0, d))
+    rig.set_state(*perturbed_state(s0, d))
     rec = rig.fly(cmd)
     return periodicity_error(s0, rig.flight_state()), rec.mean_force, rec.mean_moment
 
