@@ -24,6 +24,9 @@ RECORDS = {
     "search": ("mjflap.paper.design", "SearchRecord"),
     "revolve": ("mjflap.lab.revolve", "RevolveRecord"),
     "compare": ("mjflap.paper.compare", "CompareRecord"),
+    "trim": ("mjflap.vehicle.trim", "TrimRecord"),
+    "stability": ("mjflap.vehicle.stability", "StabilityRecord"),
+    "hover": ("mjflap.vehicle.hover", "HoverRecord"),
 }
 """{schema name: (module, record class)}; imported only when asked for."""
 

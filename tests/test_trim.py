@@ -1,0 +1,139 @@
+"""Hover trim and its stability: the orbit is periodic to 1e-8 within a minute of CPU, its mean lift is the
+weight (the momentum over a periodic beat cannot change), the same every time; its monodromy matrix has
+the four multipliers of 1 that the still air's symmetries demand, predicts a perturbed beat, and its
+damping derivatives oppose the motion with the longitudinal and lateral motions uncoupled."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from mjflap import records
+from mjflap.errors import InputError
+from mjflap.vehicle.model import PRESETS, Vehicle
+from mjflap.vehicle.rig import FreeFlightRig
+from mjflap.vehicle.stability import COORDINATES, StabilityRecord, perturbed_state, stability
+from mjflap.vehicle.trim import TrimRecord, periodicity_error, trim
+from tests.test_schemas import validate
+
+_ORBITS = {}
+
+
+def _orbit(name):
+    if name not in _ORBITS:
+        rig = FreeFlightRig(Vehicle(name))
+        _ORBITS[name] = (rig, trim(rig=rig))
+    return _ORBITS[name]
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_the_hover_orbit_is_periodic_and_lifts_the_weight(name):
+    rig, o = _orbit(name)
+    r = o.record
+    assert r.converged and r.residual <= 1e-8 and r.cpu_s < 60.0
+    assert abs(r.vertical_force_over_weight - 1.0) < 1e-3
+    assert np.abs(r.mean_force[:2]).max() < 1e-3 * r.weight
+    assert r.drift < 1e-8 * rig.vehicle.strips.length
+    assert 0.0 < r.amplitude_deg <= 90.0
+    # flown again from its start, the beat ends where it began (the whole state, lateral parts included)
+    s0 = (o.qpos, o.qvel, o.joint_acc)
+    rig.set_state(*s0)
+    rig.fly(rig.vehicle.beat_commands(rig.model, o.drive))
+    e = periodicity_error(s0, rig.flight_state()) / o.scales
+    assert np.abs(e).max() <= 1e-8
+    # ... and flown on without a stop, the next beats stay on it (their start is the state the first left)
+    rig.fly(np.tile(rig.vehicle.beat_commands(rig.model, o.drive), (3, 1)))
+    e = periodicity_error(s0, rig.flight_state()) / o.scales
+    assert np.abs(e).max() <= 1e-5
+    # a record that round-trips through its JSON and validates against its published schema
+    validate("trim", json.loads(records.dumps(r)))
+    back = records.from_json(TrimRecord, json.loads(records.dumps(r)))
+    assert back.amplitude_deg == r.amplitude_deg and back.qpos == r.qpos
+
+
+def test_trim_is_deterministic():
+    rig, o = _orbit("hummingbird")
+    again = trim(rig=FreeFlightRig(Vehicle("hummingbird")))
+    for f in ("amplitude_deg", "offset_deg", "pitch_deg", "qpos", "qvel", "residual", "beat_maps", "mean_force"):
+        assert getattr(again.record, f) == getattr(o.record, f), f
+
+
+def test_a_vehicle_with_no_air_has_no_orbit():
+    with pytest.raises(InputError, match="air = none"):
+        trim(rig=FreeFlightRig(Vehicle("hummingbird"), None))
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_the_orbit_stability_respects_the_symmetries_of_still_air(name):
+    rig, o = _orbit(name)
+    s = stability(o, rig)
+    Phi, D = s.monodromy, s.derivatives
+    # moving the vehicle anywhere changes nothing but its place: those columns are the identity
+    scaled = Phi * o.scales[None, :] / o.scales[:, None]          # in units of each coordinate's scale
+    np.testing.assert_allclose(scaled[:, :3], np.eye(len(COORDINATES))[:, :3], atol=1e-6)
+    assert np.sum(np.abs(s.multipliers - 1.0) < 1e-5) >= 4        # x, y, z and the turn about the vertical
+    # the damping derivatives oppose the motion (flapping counter-force and counter-torque)
+    for i in range(6):
+        assert D[i, i] < 0.0, (i, D[i, i])
+    # mirror symmetry: the longitudinal forces (X, Z, M) do not feel v, p, r, nor the lateral ones u, w, q
+    scale = np.abs(D).max()
+    for row, cols in (((0, 2, 4), (1, 3, 5)), ((1, 3, 5), (0, 2, 4))):
+        assert np.abs(D[np.ix_(row, cols)]).max() < 1e-6 * scale
+    validate("stability", json.loads(records.dumps(s.record)))
+    back = records.from_json(StabilityRecord, json.loads(records.dumps(s.record)))
+    assert back.unstable == s.record.unstable and len(back.multipliers) == len(COORDINATES)
+
+
+def test_the_monodromy_matrix_predicts_a_perturbed_beat():
+    """A small random perturbation d flown for one beat ends at Phi d, to second order in d."""
+    rig, o = _orbit("paper-scale")
+    s = stability(o, rig)
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=len(COORDINATES)) * o.scales * 1e-5
+    s0 = (o.qpos, o.qvel, o.joint_acc)
+    rig.set_state(*perturbed_state(s0, d))
+    rig.fly(rig.vehicle.beat_commands(rig.model, o.drive))
+    got = periodicity_error(s0, rig.flight_state())
+    predicted = s.monodromy @ d
+    err = np.abs(got - predicted) / o.scales
+    assert err.max() < 1e-3 * (np.abs(d) / o.scales).max()
+    assert math.isfinite(s.record.cpu_s)
+
+
+def test_mjflap_trim_writes_its_folder_and_prints_trim_json(tmp_path, capsys):
+    from mjflap.cli import main
+    out = tmp_path / "trim"
+    assert main(["trim", "--vehicle", "hummingbird", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "residual" in printed and "Floquet" in printed
+    doc = json.loads((out / "trim.json").read_text())
+    validate("trim", doc)
+    validate("stability", json.loads((out / "stability.json").read_text()))
+    rows = (out / "orbit.csv").read_text().splitlines()
+    assert rows[0].startswith("t,x,y,z,qw") and len(rows) == 1 + doc["steps_per_beat"]
+    assert doc["residual"] <= 1e-8 and doc["vehicle"] == "hummingbird" and doc["air"] == "whitney-wood"
+    assert main(["trim", "--air", "sane-dickinson", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["air"] == "sane-dickinson" and doc["vehicle"] == "paper-scale" and doc["residual"] <= 1e-8
+
+
+def test_a_vehicle_its_air_cannot_lift_is_reported_in_one_line(capsys):
+    """The paper's normal-force coefficients lift the 12.45 g hummingbird only past Theta_f = 90 deg."""
+    from mjflap.cli import main
+    assert main(["trim", "--vehicle", "hummingbird", "--air", "paper"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "found no hover orbit of hummingbird in paper" in err[0]
+    assert "reached its 90 deg bound" in err[0]
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["--vehicle", "bat"], "vehicle = 'bat' must be one of paper-scale, hummingbird"),
+    (["--air", "vortex-lattice"], "air = 'vortex-lattice' cannot fly on a free body"),
+    (["--strips", "0"], "strips = 0 is outside the allowed range [1, 10000]"),
+])
+def test_mjflap_trim_refuses_bad_input_in_one_line(capsys, argv, says):
+    from mjflap.cli import main
+    assert main(["trim", *argv]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and says in err[0] and "Traceback" not in captured.err
