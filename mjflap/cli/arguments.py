@@ -103,6 +103,9 @@ def add_lab_args(p):
                    help="lab file: the lab's CAD estimate of the wing (default models/flapper/lab.json)")
     p.add_argument("--tare", action=argparse.BooleanOptionalAction, default=True,
                    help="identify mass and COM from the sensor at rest before flying (default on)")
+    p.add_argument("--inertia-id", action=argparse.BooleanOptionalAction, default=True,
+                   help="with the tare, identify the wing's inertia about B from a small multi-sine flight "
+                        "(default on; --no-inertia-id keeps the CAD inertia)")
     p.add_argument("--lab-truth", action="store_true",
                    help="the ideal lab: the simulator's own mass properties, no F/T offset or drift (noise stays)")
     p.add_argument("--no-ft-bias", action="store_true", help="no F/T offset and drift")
@@ -118,7 +121,7 @@ def lab_config(a) -> dict:
                          "mass properties, not a lab file")
     if not a.lab_truth:
         load_lab(lab)
-    return {"lab": lab, "tare": bool(a.tare), "lab_truth": bool(a.lab_truth),
+    return {"lab": lab, "tare": bool(a.tare), "inertia_id": bool(a.inertia_id), "lab_truth": bool(a.lab_truth),
             "ft_bias": not (a.no_ft_bias or a.lab_truth), "ft_noise": not a.no_ft_noise}
 
 

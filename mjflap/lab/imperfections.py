@@ -32,13 +32,14 @@ FT_DRIFT_COUNTS_PER_S = 0.1
 RESOLUTION = np.array([sensor.FORCE_RESOLUTION] * 3 + [sensor.TORQUE_RESOLUTION] * 3)
 """(6,) N, N m: one resolution step per axis, [F, M]."""
 
-NOISE_STREAM, TARE_STREAM, BIAS_STREAM = 0, 1, 2
+NOISE_STREAM, TARE_STREAM, BIAS_STREAM, INERTIA_ID_STREAM = 0, 1, 2, 3
 """Independent random streams of one run's seed: the flight's noise (numpy default_rng(seed) itself,
-so a seed gives the flight the same noise whether or not its lab tares), the tare's noise, the bias."""
+so a seed gives the flight the same noise whether or not its lab tares), the tare's noise, the bias,
+the identification flight's noise (lab/inertia_id.py)."""
 
 
 def stream(seed: int, which: int) -> np.random.Generator:
-    """The run's random stream ``which`` (NOISE_STREAM, TARE_STREAM, BIAS_STREAM)."""
+    """The run's random stream ``which`` (NOISE_STREAM, TARE_STREAM, BIAS_STREAM, INERTIA_ID_STREAM)."""
     return np.random.default_rng(seed if which == NOISE_STREAM else [int(seed), int(which)])
 
 

@@ -35,8 +35,9 @@ from mjflap.geometry.wing import (
 from mjflap.lab import analysis, sensor
 from mjflap.lab.belief import DEFAULT_LAB, load_lab
 from mjflap.lab.imperfections import ft_reading
+from mjflap.lab.inertia_id import segment_samples
 from mjflap.lab.rig import FlapperRig, timing_for
-from mjflap.lab.tare import LabRecord, hold_samples, prepare_lab, tare_runs
+from mjflap.lab.tare import LabRecord, hold_samples, inertia_id_runs, prepare_lab, tare_runs
 from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
 
@@ -63,8 +64,9 @@ the whole-record spectral pipeline and the model: the tracemalloc peak with a ma
 def estimate_memory(samples_per_cycle: int, substeps: int, cycles: int, tare_samples: int = 0) -> float:
     """B, the peak memory a run needs: one beat of physics steps plus the measured beats'
     samples (settling beats are flown but not recorded), plus, when the lab tares, one held pose
-    of ``tare_samples`` DAQ samples (``tare.hold_samples``; flown while the flight's record is held;
-    at most ~0.3 MB, so it matters only to the smallest runs)."""
+    or identification segment of ``tare_samples`` DAQ samples (``tare.hold_samples``,
+    ``inertia_id.segment_samples``; flown while the flight's record is held; a few MB at most, so
+    it matters only to the smallest runs)."""
     per_sample = BYTES_PER_STEP * substeps + BYTES_PER_MEASURED_SAMPLE
     return float(BYTES_PER_STEP * samples_per_cycle * substeps + BYTES_PER_MEASURED_SAMPLE * samples_per_cycle * cycles
                  + per_sample * tare_samples)
@@ -155,6 +157,9 @@ class RunConfig:
             or that file's content (``belief.lab_content``), as a sweep task carries it to a worker.
         tare: run the tare (lab/tare.py): identify mass and COM from the sensor at rest; otherwise the
             lab keeps the CAD mass and COM (the rest poses still zero the sensor's offset).
+        inertia_id: fly the identification flight before the tare's rest poses (lab/inertia_id.py) and
+            use the inertia about B it finds; otherwise the lab keeps the CAD inertia. Only where the
+            lab tares and has a lab file (not with ``lab_truth``).
         lab_truth: the lab uses the simulator's own mass properties instead of the lab file.
         ft_bias: the F/T sensor has an offset that drifts after the tare (lab/imperfections.py).
         ft_noise: the F/T sensor's white noise and quantisation (off: exact readings plus the offset).
@@ -172,6 +177,7 @@ class RunConfig:
     max_memory_gb: float | None = None
     lab: str | dict = DEFAULT_LAB
     tare: bool = True
+    inertia_id: bool = True
     lab_truth: bool = False
     ft_bias: bool = True
     ft_noise: bool = True
@@ -187,7 +193,7 @@ class RunConfig:
             require_int(name, getattr(self, name), lo, hi)
         get_model(self.physics)
         get_model(self.model)
-        for name in ("tare", "lab_truth", "ft_bias", "ft_noise"):
+        for name in ("tare", "inertia_id", "lab_truth", "ft_bias", "ft_noise"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(f"{name} = {getattr(self, name)!r} must be true or false")
 
@@ -476,8 +482,10 @@ def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | No
     beats = config.settle_cycles + config.cycles
     physics = get_model(config.physics)
     air = physics.state_bytes(strips) + get_model(config.model).state_bytes(strips)
-    need = estimate_memory(N, sub, config.cycles,
-                           tare_samples=hold_samples(timing.sample_interval) if tare_runs(config) else 0) + air
+    held = hold_samples(timing.sample_interval) if tare_runs(config) else 0
+    if inertia_id_runs(config):
+        held = max(held, segment_samples(timing.sample_interval))
+    need = estimate_memory(N, sub, config.cycles, tare_samples=held) + air
     bound = memory_bound(config.max_memory_gb)
     if need > bound:
         said = f", {air / 1e9:.3g} GB of them the air's own state" if air else ""

@@ -9,10 +9,13 @@ in the wing frame about the sensor site,
 
 with g_i the gravity vector in the wing frame at pose i (from the encoder angles), p the sensor
 site: the unknowns are the mass m, the COM c and the sensor offset b = (b_F, b_M). The identified
-mass and COM replace the CAD values; the inertia about B stays the CAD one (the tare cannot see
-it: at rest there is no angular motion). The offset estimate is subtracted from every reading of
+mass and COM replace the CAD values. The rest poses cannot see the inertia about B (at rest there
+is no angular motion): before them the lab flies the identification flight (lab/inertia_id.py),
+whose fit, with this mass and COM and this offset, replaces the CAD inertia about B
+(``--no-inertia-id`` keeps the CAD one). The offset estimate is subtracted from every reading of
 the flight that follows. Without the tare (``--no-tare``) the lab keeps the CAD mass and COM and
-the rest poses only zero the offset (fitted with the CAD values).
+the rest poses only zero the offset (fitted with the CAD values); it flies no identification flight
+either (the fit needs the tare's mass and COM), so the lab keeps every CAD value.
 
 The poses span theta_r on both sides (the COM's chordwise and normal components and the offset
 separate only if gravity turns in the wing frame) and, for an inclined stroke plane, theta_f.
@@ -30,6 +33,8 @@ from mjflap.geometry.kinematics import WingMotion
 from mjflap.geometry.mass import MassProperties
 from mjflap.lab import imperfections, sensor
 from mjflap.lab.belief import about_origin, from_origin
+from mjflap.lab.inertia_id import InertiaId, InertiaIdRecord, identify
+from mjflap.lab.inertia_id import record as inertia_id_record
 
 TARE_POSES_DEG = ((0.0, -90.0), (0.0, -45.0), (0.0, 0.0), (0.0, 45.0), (0.0, 90.0),
                   (40.0, -60.0), (-40.0, 60.0), (40.0, 30.0), (-40.0, -30.0))
@@ -152,6 +157,7 @@ class LabState:
         truth: the simulator's wing (reported, never used by the pipeline unless ``lab_truth``).
         cad: the lab file's estimate for this wing (None with ``lab_truth``).
         tare: the tare's result (None if no tare was run).
+        inertia_id: the identification flight's result (None if none was flown).
         bias: the sensor's true offset and drift for this run.
         bias_estimate: (6,) the offset subtracted from each reading [F N, M N m], site frame.
         source: the lab file, or "truth".
@@ -163,6 +169,7 @@ class LabState:
     bias: imperfections.FTBias
     bias_estimate: np.ndarray
     source: str
+    inertia_id: InertiaId | None = None
 
     def inertia_error(self) -> list:
         """Relative error of each diagonal term of the inertia about B (lab / truth - 1)."""
@@ -181,6 +188,8 @@ class LabState:
         return LabRecord(source=self.source, mass_properties=mass_record(self.mass_properties),
                          truth=mass_record(self.truth), cad=None if self.cad is None else mass_record(self.cad),
                          tare=t, inertia_error=self.inertia_error(),
+                         inertia_id=None if self.inertia_id is None else inertia_id_record(
+                             self.inertia_id, about_origin(self.truth)),
                          ft_bias=FTBiasRecord(b0=self.bias.b0.tolist(), rate_per_s=self.bias.rate.tolist()),
                          bias_estimate=self.bias_estimate.tolist())
 
@@ -239,10 +248,20 @@ class LabRecord:
     inertia_error: list[float] = records.quantity("-", "lab / truth - 1 of the inertia about B's diagonal")
     ft_bias: FTBiasRecord = records.quantity("", "the sensor's offset and drift")
     bias_estimate: list[float] = records.quantity("N, N m", "the offset subtracted from each reading, site frame")
+    inertia_id: InertiaIdRecord | None = records.quantity(
+        "", "the identification flight's inertia about B, or null without one (CAD inertia)", default=None)
+
+
+def inertia_id_runs(config) -> bool:
+    """Whether the lab of ``config`` (a RunConfig) flies the identification flight: where it
+    identifies mass and COM at rest (``tare`` on, a lab file: the ideal lab has the truth, and the
+    fit needs the tare's mass and COM), unless ``inertia_id`` is off."""
+    return bool(config.inertia_id and config.tare and not config.lab_truth)
 
 
 def prepare_lab(rig, *, config, planform_path, physics, strips, substeps, belief=None) -> LabState:
-    """The lab before the flight: its belief (``config.lab`` or the truth), its tare, the sensor's offset.
+    """The lab before the flight: its belief (``config.lab`` or the truth), its identification
+    flight and tare, the sensor's offset.
     ``belief``: ``config.lab`` already read (a caller that checks the lab file before flying)."""
     from mjflap.lab.belief import load_lab
     truth = rig.wing_mass_properties()
@@ -258,8 +277,13 @@ def prepare_lab(rig, *, config, planform_path, physics, strips, substeps, belief
                         source=source)
     tare = run_tare(rig, physics, strips, config.rho, substeps, bias, config.seed, noise=config.ft_noise,
                     identify=config.tare and cad is not None, cad=start)
-    final = start
+    final, found = start, None
     if tare.identified:
-        final = from_origin(tare.mass, tare.com, about_origin(start))
+        inertia_B = about_origin(start)
+        if inertia_id_runs(config):
+            found = identify(rig, physics, strips, config.rho, substeps, bias, tare.bias, tare.mass, tare.com,
+                             config.seed, -tare.duration_s, noise=config.ft_noise)
+            inertia_B = found.inertia_B
+        final = from_origin(tare.mass, tare.com, inertia_B)
     return LabState(mass_properties=final, truth=truth, cad=cad, tare=tare, bias=bias, bias_estimate=tare.bias,
-                    source=source)
+                    source=source, inertia_id=found)

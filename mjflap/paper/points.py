@@ -208,7 +208,7 @@ def is_point(task: dict, d) -> bool:
     return not task.get("beats") or p.beat is not None
 
 
-LAB_KEYS = ("lab", "tare", "lab_truth", "ft_bias", "ft_noise")
+LAB_KEYS = ("lab", "tare", "inertia_id", "lab_truth", "ft_bias", "ft_noise")
 """The RunConfig keywords of the lab a task's ``lab`` entry holds."""
 
 
