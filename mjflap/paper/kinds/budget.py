@@ -6,10 +6,12 @@ at a time, then with none, every flight with the same noise seed, so they differ
 switched. An imperfection's effect is measured(lab) / measured(lab without it) - 1 (P_rot, near 0
 at the nominal point: measured(lab) - measured(lab without it), W).
 
-Imperfections: the mass-property error left after the tare (off: the simulator's own mass
-properties, the tare still zeroing the offset), the F/T white noise with its quantisation, the F/T
-offset drift after the tare (off: no offset at all). A compliant sensor mount is not among them:
-the rig does not model one.
+Imperfections: the mass-property error left after the tare and its identification flight (off: the
+simulator's own mass properties, the tare still zeroing the offset), the F/T white noise with its
+quantisation, the F/T offset drift after the tare (off: no offset at all). Beside them, the same
+mass-property line for a lab that keeps the CAD inertia (``--no-inertia-id``): measured(that lab) /
+measured(lab without mass-property error) - 1, what the identification flight removes. A compliant
+sensor mount is not among them: the rig does not model one.
 """
 from __future__ import annotations
 
@@ -25,11 +27,14 @@ CASES = (("lab", "the lab (every imperfection)", {}),
          ("no_mass_error", "without the mass-property error after the tare", {"lab_truth": True}),
          ("no_noise", "without F/T noise and quantisation", {"ft_noise": False}),
          ("no_bias_drift", "without F/T offset and drift", {"ft_bias": False}),
+         ("cad_inertia", "with the CAD inertia (--no-inertia-id)", {"inertia_id": False}),
          ("ideal", "with none of them (--lab-truth --no-ft-noise)", {"lab_truth": True, "ft_bias": False,
                                                                  "ft_noise": False}))
 """(id, label, RunConfig changes against the replay's lab)."""
 IMPERFECTIONS = (("no_mass_error", "mass-property error after the tare"), ("no_noise", "F/T noise and quantisation"),
                  ("no_bias_drift", "F/T offset and its drift"))
+CAD_INERTIA = ("cad_inertia", "the same with the CAD inertia (--no-inertia-id)")
+"""The mass-property line of a lab that keeps the CAD inertia: against the lab without mass-property error."""
 
 
 class BudgetKind(ExperimentKind):
@@ -69,6 +74,9 @@ def budget(points: dict) -> dict:
             return a - b
         return None if b == 0 else a / b - 1.0
     effects = {cid: {k: rel(lab[k], points[cid]["measured"][k], k) for k in METRICS} for cid, _ in IMPERFECTIONS}
+    if CAD_INERTIA[0] in points:
+        cad = points[CAD_INERTIA[0]]["measured"]
+        effects[CAD_INERTIA[0]] = {k: rel(cad[k], points["no_mass_error"]["measured"][k], k) for k in METRICS}
     vs_model = {cid: {k: rel(points[cid]["measured"][k], points[cid]["model"][k], k) for k in METRICS}
                 for cid in ("lab", "ideal")}
     tare = points["lab"]["lab"]["tare"]
@@ -77,6 +85,9 @@ def budget(points: dict) -> dict:
             "model": {k: points["lab"]["model"][k] for k in METRICS},
             "tare": None if tare is None else {k: tare.get(k) for k in ("mass_error", "com_error_norm_m")},
             "inertia_error": points["lab"]["lab"]["inertia_error"],
+            "inertia_identified": points["lab"]["lab"].get("inertia_id") is not None,
+            "cad_inertia_error": (points[CAD_INERTIA[0]]["lab"]["inertia_error"] if CAD_INERTIA[0] in points
+                                  else None),
             "seed": points["lab"]["seed"], "params": points["lab"]["params"]}
 
 
@@ -93,13 +104,20 @@ def markdown(b: dict) -> str:
              f"the model's P_rot here is {1e3 * b['model']['P_rot']:.3f} mW).", ""]
     t = b.get("tare")
     if t is not None and t.get("mass_error") is not None:
+        how = "identified" if b.get("inertia_identified") else "CAD"
         lines += [f"After the tare the lab's wing mass is off by {100 * t['mass_error']:+.3f} % and its COM by "
-                  f"{1e3 * t['com_error_norm_m']:.3f} mm; its inertia about B (CAD) by "
-                  + ", ".join(f"{100 * e:+.1f} %" for e in b["inertia_error"]) + " (diagonal).", ""]
+                  f"{1e3 * t['com_error_norm_m']:.3f} mm; its inertia about B ({how}) by "
+                  + ", ".join(f"{100 * e:+.2f} %" for e in b["inertia_error"]) + " (diagonal)"
+                  + ("" if not b.get("cad_inertia_error") or how == "CAD" else
+                     "; the CAD inertia is off by " + ", ".join(f"{100 * e:+.2f} %" for e in b["cad_inertia_error"]))
+                  + ".", ""]
     lines += ["| imperfection | C_L | L/D | P_total | P_rot |", "| --- | --- | --- | --- | --- |"]
     for cid, label in IMPERFECTIONS:
         e = b["effects"][cid]
         lines.append(f"| {label} | " + " | ".join(pct(e[k], k) for k in METRICS) + " |")
+    if CAD_INERTIA[0] in b["effects"] and b.get("inertia_identified"):
+        e = b["effects"][CAD_INERTIA[0]]
+        lines.append(f"| {CAD_INERTIA[1]} | " + " | ".join(pct(e[k], k) for k in METRICS) + " |")
     lines.append("| compliant sensor mount | not modelled: the physics step cannot hold the Nano17's stiffness "
                  "(docs: measurement chain) | | | |")
     lines += ["", "| measured / model - 1 (P_rot: measured - model) | C_L | L/D | P_total | P_rot |",
