@@ -28,9 +28,10 @@ def test_the_default_lab_believes_cad_not_the_truth_and_its_tare_recovers_mass_a
     assert t["identified"]
     assert abs(t["mass_error"]) < 0.005                      # issue 14: within 0.5 %
     assert t["com_error_norm_m"] < 0.3e-3                    # and 0.3 mm
-    assert d["mass_properties"]["mass_kg"] == t["mass_kg"]   # the identified values replace CAD ...
-    assert np.allclose(d["mass_properties"]["inertia_about_B_kg_m2"], d["cad"]["inertia_about_B_kg_m2"])  # not I
-    assert d["inertia_error"] == pytest.approx([0.024, -0.05, 0.03], abs=2e-3)
+    assert d["mass_properties"]["mass_kg"] == t["mass_kg"]   # the identified values replace CAD, the inertia
+    # the identification flight's (tests/test_inertia_id.py), CAD's errors gone
+    assert np.allclose(d["mass_properties"]["inertia_about_B_kg_m2"], d["inertia_id"]["inertia_about_B_kg_m2"])
+    assert max(abs(e) for e in d["inertia_error"]) < 0.01
     # the offset the tare removed is the sensor's own, to within its drift and noise
     est, b0 = np.array(d["bias_estimate"]), np.array(d["ft_bias"]["b0"])
     assert np.all(np.abs(est - b0) < 2 * imperfections.RESOLUTION)
