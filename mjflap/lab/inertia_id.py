@@ -37,7 +37,7 @@ from mjflap.lab import imperfections, sensor
 ID_ROTATION_POSES_DEG = (-60.0, 0.0, 60.0)
 """deg, the mean rotation angle of each segment (theta_f about 0): the flap axis lies along z_w
 at 0 and turns towards x_w at +-60, so the segments together separate I_xx, I_zz and I_xz."""
-ID_AMPLITUDE_DEG = 2.0
+ID_AMPLITUDE_DEG = 0.5
 """deg, the peak excursion of each hinge from its mean in a segment."""
 ID_PERIOD_S = 0.1
 """s, the multi-sine period (a whole number of DAQ samples near it is flown)."""
