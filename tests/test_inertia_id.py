@@ -123,12 +123,15 @@ def test_the_flight_recovers_the_inertia_in_vacuum_and_the_air_leaks_little():
     T = np.diag(truth.inertia_about_origin())
     bias = imperfections.FTBias(0, enabled=False)
     out = {}
-    for name, air in (("vacuum", None), ("paper", get_model("paper"))):
+    for name, air, amp in (("vacuum", None, ii.ID_AMPLITUDE_DEG), ("paper", get_model("paper"), ii.ID_AMPLITUDE_DEG),
+                           ("vacuum 4", None, 4.0), ("paper 4", get_model("paper"), 4.0)):
         out[name] = ii.identify(rig, air, strips, 1.2, timing.substeps, bias, np.zeros(6), truth.mass, truth.com,
-                                0, 0.0)
-    assert np.max(np.abs(np.diag(out["vacuum"].inertia_B) / T - 1)) < 1e-3
-    assert np.max(np.abs(np.diag(out["paper"].inertia_B) / T - 1)) < 3e-3
-    assert out["paper"].residual_ratio > out["vacuum"].residual_ratio    # the air shows in the residual
+                                0, 0.0, excitation=ii.Excitation(amplitude_deg=amp))
+    for name in out:
+        assert np.max(np.abs(np.diag(out[name].inertia_B) / T - 1)) < 1e-3, name
+    # at the default amplitude the air hides below the noise floor of the residual; at 4 deg it shows
+    assert out["paper"].residual_ratio == pytest.approx(out["vacuum"].residual_ratio, rel=0.1)
+    assert out["paper 4"].residual_ratio > 2 * out["vacuum 4"].residual_ratio
 
 
 def test_cli_no_inertia_id_keeps_cad_inertia(capsys):
