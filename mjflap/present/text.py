@@ -26,9 +26,14 @@ def lab_lines(r) -> list:
     src = "the simulator's own values (--lab-truth)" if d.source == "truth" else d.source
     out = [f"  lab: mass properties from {src}"]
     if t is not None and t.identified:
+        how = "CAD" if d.inertia_id is None else "identified"
         out.append(f"  tare: mass {1e3 * t.mass_kg:.4f} g ({100 * t.mass_error:+.3f} % vs truth), COM off by "
-                   f"{1e3 * t.com_error_norm_m:.3f} mm; inertia about B (CAD) diagonal error "
-                   + ", ".join(f"{100 * e:+.1f} %" for e in d.inertia_error))
+                   f"{1e3 * t.com_error_norm_m:.3f} mm; inertia about B ({how}) diagonal error "
+                   + ", ".join(f"{100 * e:+.2f} %" for e in d.inertia_error))
+        if d.inertia_id is not None:
+            i = d.inertia_id
+            out.append(f"  identification flight: {i.amplitude_deg:g} deg multi-sine, {i.duration_s:.2f} s; residual "
+                       f"{100 * i.residual_ratio:.2f} % of the inertial moment, condition {i.condition:.3f}")
     elif t is not None:
         out.append("  tare: F/T offset only (mass and COM kept)")
     ph, forcing = r.rotation_phase["measured_deg"], r.rotation_phase["forcing_deg"]
