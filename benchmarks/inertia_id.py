@@ -10,7 +10,7 @@ relative to the truth) are what the residual should bound. Last, the wall time o
 identification flight (median of 5, after one that compiles) and of a nominal run with and
 without it.
 
-Run: python benchmarks/inertia_id.py [--amplitudes 1,2,4,8] [--periods 0.05,0.1,0.2] [--airs paper]
+Run: python benchmarks/inertia_id.py [--amplitudes 0.25,0.5,1,2,4,8] [--periods 0.05,0.1,0.2] [--airs paper]
 """
 import argparse
 import statistics
@@ -33,7 +33,7 @@ def _floats(s):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--amplitudes", default="1,2,4,8")
+    ap.add_argument("--amplitudes", default="0.25,0.5,1,2,4,8")
     ap.add_argument("--periods", default="0.05,0.1,0.2")
     ap.add_argument("--airs", default="paper")
     a = ap.parse_args()
