@@ -149,3 +149,8 @@ def test_a_bad_inertia_id_keyword_is_refused_in_one_line():
     from mjflap import InputError
     with pytest.raises(InputError, match="inertia_id = 'yes' must be true or false"):
         RunConfig(inertia_id="yes")
+
+
+def test_the_identification_works_on_an_inclined_stroke_plane():
+    r = run_flapper(KinematicParams(beta_deg=60.0), config=RunConfig(cycles=1, settle_cycles=1))
+    assert max(abs(e) for e in r.lab.inertia_error()) < 0.01
