@@ -138,7 +138,8 @@ def test_a_task_needs_no_file_of_the_drivers(tmp_path):
     text = open(DEFAULT_LAB, encoding="utf-8").read().replace("2.3107e-4", "2.3e-4")   # a lab of its own
     (lab_dir / "lab.json").write_text(text)
     shutil.copy(os.path.join(os.path.dirname(DEFAULT_LAB), "wing.csv"), lab_dir / "wing.csv")
-    tasks = [{**t, **lab_task({"lab": str(lab_dir / "lab.json")})} for t in _tasks(1)]
+    # the CAD inertia it changes is flown only by a lab that keeps it (the identification flight replaces it)
+    tasks = [{**t, **lab_task({"lab": str(lab_dir / "lab.json"), "inertia_id": False})} for t in _tasks(1)]
     assert str(tmp_path) not in json.dumps(tasks)
     before = run_points(tasks, None, fly_point, workers=1)
     shutil.rmtree(lab_dir)
@@ -146,7 +147,7 @@ def test_a_task_needs_no_file_of_the_drivers(tmp_path):
     for p in (before["p0"], after["p0"]):
         p.pop("wall_s")
     assert after == before
-    default = fly_point(_tasks(1)[0])
+    default = fly_point({**_tasks(1)[0], **lab_task({"inertia_id": False})})
     assert default["measured"] != before["p0"]["measured"]       # the lab's content was flown
 
 
