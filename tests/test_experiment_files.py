@@ -116,6 +116,7 @@ def test_a_table_of_a_parametric_reference_gives_the_parametric_points_numbers(t
     ({"kind": "calibration"}, "a file of your own is a sweep"),
     ({"harmonics": "x"}, "harmonics = 'x'"),
     ({"grid": {"kinematics": ["beats/wide.csv", "other/wide.csv"]}}, "come out twice"),
+    ({"grid": {"kinematics": ["beats/wide.csv"], "beta_deg": [10, 10.0]}}, "a value listed twice in the grid"),
     ({"grid": {"kinematics": ["beats/tiny.csv"]}}, "point b0_tiny: kinematics table beats/tiny.csv flies at f ="),
     ({"grid": {"kinematics": ["beats/broken.csv"]}}, "the ends of theta_f do not meet"),
     ({"re": "abc"}, "re = 'abc' must be a number in (0, 1e7]"),
@@ -190,13 +191,99 @@ def test_a_point_id_too_long_for_a_file_name_is_refused_up_front(tmp_path, capsy
     ({"title": 5, "fixed": {"alpha_deg": 35}}, "title = 5 must be a string"),
     ({"grid": {"alpha_deg": [30, 40]}, "fixed": {"alpha_d_deg": 20}}, "alpha_deg sets both angles"),
     ({"fixed": {"alpha_deg": 35}, "harmonics": 12}, "its points name none"),
+    ({"title": "A\x1b[2J", "fixed": {"alpha_deg": 35}}, r"title = 'A\\x1b\[2J' holds the control character"),
+    ({"title": "two\nlines", "fixed": {"alpha_deg": 35}}, "title = 'two.*holds the control character"),
+    ({"description": "bell\x07", "fixed": {"alpha_deg": 35}}, r"newlines are allowed"),
+    ({"title": "t" * 201, "fixed": {"alpha_deg": 35}}, "title has 201 characters, over the 200 allowed"),
 ])
 def test_fields_that_contradict_or_do_nothing_are_refused(tmp_path, changes, said):
     """A third probe found these accepted silently: a title that is no string, alpha_deg beside
-    alpha_d_deg (the latter won), harmonics with no table to fit."""
+    alpha_d_deg (the latter won), harmonics with no table to fit, a title whose escape sequence
+    report.md and the terminal then carried."""
     from mjflap.errors import InputError
     from mjflap.paper.experiments import load_experiment
     path = tmp_path / "mine.json"
     path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, **changes}))
     with pytest.raises(InputError, match=said):
         load_experiment(str(path))
+
+
+def test_a_description_may_run_over_lines(tmp_path):
+    from mjflap.paper.experiments import load_experiment
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, "fixed": {"alpha_deg": 35},
+                                "description": "first line\nsecond line"}))
+    assert load_experiment(str(path)).description == "first line\nsecond line"
+
+
+def test_grid_values_beyond_six_digits_get_distinct_point_ids(tmp_path):
+    """A third probe found 30.0000001 and 30.0000002 sharing one id, refused with a hint about tables."""
+    from mjflap.paper.experiments import load_experiment, point_id
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1,
+                                "grid": {"alpha_deg": [30.0000001, 30.0000002, 35]}}))
+    ids = [pid for pid, _ in load_experiment(str(path)).points()]
+    assert ids == ["a30.0000001", "a30.0000002", "a35"]
+    assert point_id({"alpha_deg": 35.0, "theta_f_deg": 60.0, "phi_r_deg": -12.5}) == "a35_phim12.5_tf60"   # unchanged
+
+
+def test_a_point_file_whose_flight_was_edited_is_flown_again_on_resume(tmp_path, capsys):
+    """A third probe found an edited point's table description reused on --resume (in every table
+    and report made from the folder); a parametric point's kinematics the same."""
+    table_file = _experiment(tmp_path, name="beat", cycles=1, grid={"kinematics": ["beats/wide.csv"]})
+    plain_file = tmp_path / "plain.json"
+    plain_file.write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1, "grid": {"alpha_deg": [35]}}))
+    for path, point, key, field in ((table_file, "beat/b0_wide.json", "table", "frequency_hz"),
+                                    (plain_file, "plain/a35.json", "kinematics", "theta_f_deg")):
+        out = tmp_path / path.stem
+        assert main(["experiment", str(path), "--workers", "1", "--out", str(out)]) == 0
+        stored = out / "points" / point
+        flown = json.loads(stored.read_text())
+        edited = json.loads(stored.read_text())
+        edited[key][field] *= 2
+        stored.write_text(json.dumps(edited))
+        assert main(["experiment", str(path), "--workers", "1", "--out", str(out), "--resume"]) == 0
+        again = json.loads(stored.read_text())
+        assert again[key] == flown[key] and again["wall_s"] != edited["wall_s"], point     # flown again
+        row = json.loads((out / f"{path.stem}.json").read_text())["points"][0]
+        assert row[key][field] == flown[key][field]
+    capsys.readouterr()
+
+
+def test_a_point_over_the_memory_bound_is_refused_before_anything_is_written(tmp_path, capsys, monkeypatch):
+    """A third probe found a sweep's memory estimate made only when a point flew, after the folder
+    was stamped and other points had flown: it is now every point's, before any flies."""
+    from mjflap.lab import runner
+    monkeypatch.setattr(runner, "memory_bound", lambda max_memory_gb=None: 12e9)   # the same on every machine
+    path = tmp_path / "slow.json"
+    path.write_text(json.dumps({"kind": "sweep", "re": 400.0, "cycles": 1000,      # ~0.2 Hz, 25k samples a beat
+                                "grid": {"alpha_deg": [35, 40]}}))
+    assert main(["experiment", str(path), "--workers", "1", "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "point a35: this run needs about" in err[0] and "GB of memory" in err[0], err
+    assert not (tmp_path / "r").exists()
+
+
+def test_another_experiment_file_of_the_same_name_is_refused_on_resume(tmp_path, capsys):
+    """A third probe found /b/mine.json resumed into the folder of /a/mine.json: exit 0, and the
+    first file's finished table replaced by the second's. The same file, edited, still resumes."""
+    for folder, alpha in (("a", 35), ("b", 40)):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "mine.json").write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1,
+                                                                 "grid": {"alpha_deg": [alpha]}}))
+    out = tmp_path / "X"
+    assert main(["experiment", str(tmp_path / "a" / "mine.json"), "--workers", "1", "--out", str(out)]) == 0
+    before = (out / "mine.json").read_text()
+    assert json.loads(before)["experiment_file"] == str(tmp_path / "a" / "mine.json")
+    capsys.readouterr()
+    assert main(["experiment", str(tmp_path / "b" / "mine.json"), "--workers", "1", "--out", str(out),
+                 "--resume"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "another file of the same name 'mine'" in err[0], err
+    assert (out / "mine.json").read_text() == before and not (out / "points" / "mine" / "a40.json").exists()
+    (tmp_path / "a" / "mine.json").write_text(json.dumps({"kind": "sweep", "re": RE, "cycles": 1,
+                                                          "grid": {"alpha_deg": [35, 40]}}))
+    assert main(["experiment", str(tmp_path / "a" / "mine.json"), "--workers", "1", "--out", str(out),
+                 "--resume"]) == 0
+    assert [p["id"] for p in json.loads((out / "mine.json").read_text())["points"]] == ["a35", "a40"]
+    capsys.readouterr()

@@ -32,7 +32,7 @@ from mjflap.geometry.wing import (
     reduced_frequency,
     reynolds,
 )
-from mjflap.lab import analysis, sensor
+from mjflap.lab import analysis, imperfections, sensor
 from mjflap.lab.belief import DEFAULT_LAB, load_lab
 from mjflap.lab.imperfections import ft_reading
 from mjflap.lab.inertia_id import segment_samples
@@ -284,6 +284,29 @@ class SensorSpec:
     offline_cutoff_Hz: float = records.quantity("Hz", "offline zero-phase Butterworth (15 f)", default=0.0)
 
 
+DRIFT_SHARE_NOTICE = 0.05
+"""The expected drift share (``SensorDrift.share``) above which ``mjflap run`` says the measured
+forces are as much the sensor's drift as the air's."""
+
+
+@dataclass(frozen=True)
+class SensorDrift:
+    """How much of the measured force the F/T sensor's drift after the tare may be, expected from
+    its specification: a slow beat's small air loads meet a long flight's large drift."""
+    expected_N: float = records.quantity("N", "1-sigma offset drift of a force axis at the measured beats' middle")
+    air_force_N: float = records.quantity("N", "the analysis model's larger of mean lift and mean |drag|")
+    share: float = records.quantity("-", "expected_N / air_force_N", nullable=True)
+
+
+def sensor_drift(f: float, config: RunConfig, model: analysis.CycleMetrics) -> SensorDrift:
+    """The expected drift of a flight at ``f`` Hz of ``config`` against its air loads (``model``'s
+    metrics); none without an F/T offset (``config.ft_bias`` off)."""
+    middle = (config.settle_cycles + 0.5 * config.cycles) / f
+    expected = imperfections.expected_force_drift(middle) if config.ft_bias else 0.0
+    air = max(abs(model.L), abs(model.D))
+    return SensorDrift(expected_N=expected, air_force_N=air, share=expected / air if air > 0 else float("nan"))
+
+
 @dataclass(frozen=True)
 class RunRecord(records.Record):
     """One flight of the virtual flapper, measured as the lab did (``mjflap run``)."""
@@ -309,6 +332,8 @@ class RunRecord(records.Record):
     lab: LabRecord | None = records.quantity("", "the lab's state: mass properties, truth, tare")
     rotation_phase: RotationPhase = records.quantity("", "rotation timing")
     versions: dict[str, str] = records.quantity("", "the code the result was made with")
+    sensor_drift: SensorDrift | None = records.quantity("", "the F/T drift expected against the air loads "
+                                                        "(null in a run.json of mjflap before 0.3)", default=None)
 
 
 @dataclass(frozen=True)
@@ -362,6 +387,10 @@ class RunResult(SavedAsFolder):
     rotation_phase: dict = field(default=None)
     kinematics: KinematicTable | None = None
 
+    def sensor_drift(self) -> SensorDrift:
+        """The F/T drift expected over this flight against its air loads (``sensor_drift``)."""
+        return sensor_drift(self.f, self.config, self.model)
+
     def record(self) -> RunRecord:
         """run.json, the record of ``mjflap run --json`` (``mjflap schema run``)."""
         return RunRecord(
@@ -378,6 +407,7 @@ class RunResult(SavedAsFolder):
             wall_s=self.wall_s,
             lab=None if self.lab is None else self.lab.record(),
             rotation_phase=RotationPhase(**self.rotation_phase),
+            sensor_drift=self.sensor_drift(),
             versions=versions())
 
     def files(self) -> dict:
@@ -438,12 +468,34 @@ def _flight_frequency(params, kinematics, config: RunConfig, strips) -> tuple:
     return params, f
 
 
+def _check_memory(config: RunConfig, f: float, strips) -> None:
+    """InputError unless a flight at ``f`` Hz of ``config`` fits ``memory_bound`` (``estimate_memory``
+    plus each air's own state)."""
+    timing = timing_for(f)
+    N, sub = timing.samples_per_cycle, timing.substeps
+    air = get_model(config.physics).state_bytes(strips) + get_model(config.model).state_bytes(strips)
+    held = hold_samples(timing.sample_interval) if tare_runs(config) else 0
+    if inertia_id_runs(config):
+        held = max(held, segment_samples(timing.sample_interval))
+    need = estimate_memory(N, sub, config.cycles, tare_samples=held) + air
+    bound = memory_bound(config.max_memory_gb)
+    if need > bound:
+        said = f", {air / 1e9:.3g} GB of them the air's own state" if air else ""
+        raise InputError(f"this run needs about {need / 1e9:.3g} GB of memory ({config.cycles} measured beats of {N} "
+                         f"samples at f = {f:.4g} Hz{said}), over the bound of {bound / 1e9:.3g} GB: lower --cycles, "
+                         "raise --re (a faster beat has fewer samples), a coarser air, or raise --max-memory (GB)")
+
+
 def check_flight(params: KinematicParams | None = None, *, config: RunConfig | None = None,
                  kinematics: KinematicTable | None = None) -> float:
-    """The refusals of ``run_flapper`` that need no flight (the frequency within the rig's range),
-    so that a sweep can refuse a bad point before it flies any. Returns f, Hz."""
+    """The refusals of ``run_flapper`` that need no flight (the frequency within the rig's range,
+    the memory estimate within its bound), so that a sweep can refuse a bad point before it flies
+    any. Returns f, Hz."""
     config = config if config is not None else RunConfig()
-    return _flight_frequency(params, kinematics, config, load_planform(config.planform).strips(config.strips))[1]
+    strips = load_planform(config.planform).strips(config.strips)
+    f = _flight_frequency(params, kinematics, config, strips)[1]
+    _check_memory(config, f, strips)
+    return f
 
 
 def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | None = None,
@@ -477,21 +529,11 @@ def run_flapper(params: KinematicParams | None = None, *, config: RunConfig | No
     planform = load_planform(config.planform)
     strips = planform.strips(config.strips)
     params, f = _flight_frequency(params, kinematics, config, strips)
+    _check_memory(config, f, strips)
     timing = timing_for(f)
     N, sub = timing.samples_per_cycle, timing.substeps
     beats = config.settle_cycles + config.cycles
     physics = get_model(config.physics)
-    air = physics.state_bytes(strips) + get_model(config.model).state_bytes(strips)
-    held = hold_samples(timing.sample_interval) if tare_runs(config) else 0
-    if inertia_id_runs(config):
-        held = max(held, segment_samples(timing.sample_interval))
-    need = estimate_memory(N, sub, config.cycles, tare_samples=held) + air
-    bound = memory_bound(config.max_memory_gb)
-    if need > bound:
-        said = f", {air / 1e9:.3g} GB of them the air's own state" if air else ""
-        raise InputError(f"this run needs about {need / 1e9:.3g} GB of memory ({config.cycles} measured beats of {N} "
-                         f"samples at f = {f:.4g} Hz{said}), over the bound of {bound / 1e9:.3g} GB: lower --cycles, "
-                         "raise --re (a faster beat has fewer samples), a coarser air, or raise --max-memory (GB)")
     # The lab file is read before anything flies: a bad one costs no flight.
     belief = None if config.lab_truth else load_lab(config.lab)
     # One beat of reference at a time, `beats` beats flown, each on its own times (beat_reference:

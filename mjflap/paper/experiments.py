@@ -105,8 +105,15 @@ def point_id(p: dict) -> str:
         v = p[k]
         if k == TABLE_KEY:       # a table by its file's stem, safe as a file name and on a terminal
             v = re.sub(r"[^A-Za-z0-9_.+-]", "_", os.path.splitext(os.path.basename(v))[0]) or "_"
-        parts.append(f"{short.get(k, k)}{v:g}" if isinstance(v, (int, float)) else f"{v}")
+        parts.append(f"{short.get(k, k)}{_number(v)}" if isinstance(v, (int, float)) else f"{v}")
     return "_".join(parts).replace("-", "m")
+
+
+def _number(v) -> str:
+    # Six significant digits name every value of the paper's grids; a value they do not name exactly
+    # (30.0000001 beside 30.0000002) gets its shortest exact form, so distinct points never share an id.
+    short = f"{v:g}"
+    return short if float(short) == v else repr(float(v)) if isinstance(v, float) else str(v)
 
 
 def kinematics(p: dict) -> KinematicParams:
@@ -171,6 +178,23 @@ def check_experiment_name(name: str) -> None:
     if name not in experiment_names() and not is_experiment_file(name):
         raise InputError(f"experiment {shown(name)} is unknown; choose one of {', '.join(experiment_names())}, or "
                          "give the path of an experiment file of your own (NAME.json)")
+
+
+TEXT_LIMITS = {"title": 200, "section": 100, "description": 5000}
+"""Characters allowed in an experiment file's texts, which report.md and the printed tables carry."""
+
+
+def _check_text(text: str, key: str, path) -> None:
+    # Written as they are into report.md and the terminal: an escape sequence would act there, and a
+    # newline in a title would break the report's headings (a description may run over lines).
+    allowed_newline = key == "description"
+    bad = [ch for ch in text if (ord(ch) < 32 and not (allowed_newline and ch == "\n")) or 127 <= ord(ch) < 160]
+    if bad:
+        raise InputError(f"experiment file {path!r}: {key} = {shown(text)} holds the control character "
+                         f"{bad[0]!r}; give printable text" + (" (newlines are allowed)" if allowed_newline else ""))
+    if len(text) > TEXT_LIMITS[key]:
+        raise InputError(f"experiment file {path!r}: {key} has {len(text):,} characters, over the "
+                         f"{TEXT_LIMITS[key]:,} allowed")
 
 
 def load_experiment(name: str, *, quick: bool = False, directory: str | None = None) -> Experiment:
@@ -239,6 +263,7 @@ def load_experiment(name: str, *, quick: bool = False, directory: str | None = N
     for k in ("title", "section", "description"):
         if k in d and not isinstance(d[k], str):
             raise InputError(f"experiment file {path!r}: {k} = {shown(d[k])} must be a string")
+        _check_text(d.get(k, ""), k, path)
     both = sorted(k for k in ("alpha_d_deg", "alpha_u_deg") if k in grid or k in fixed)
     if both and ("alpha_deg" in grid or "alpha_deg" in fixed):
         raise InputError(f"experiment file {path!r}: alpha_deg sets both angles of attack, so it does not go with "
@@ -285,8 +310,9 @@ def load_experiment(name: str, *, quick: bool = False, directory: str | None = N
                          "of its results may have: give its tables (or the file) shorter names")
     twice = sorted(i for i, n in collections.Counter(pid for pid, _ in exp.points()).items() if n > 1)
     if twice:
-        raise InputError(f"experiment file {path!r}: points {', '.join(twice[:3])} come out twice (kinematics tables "
-                         "of the same file name in different folders?): give each table its own name")
+        raise InputError(f"experiment file {path!r}: points {', '.join(twice[:3])} come out twice: a value listed "
+                         "twice in the grid, or kinematics tables of the same file name in different folders; give "
+                         "each point once and each table its own name")
     for _, p in exp.points():
         if TABLE_KEY not in p:
             kinematics(p)          # every point must be valid kinematics (raises InputError)
