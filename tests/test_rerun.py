@@ -254,6 +254,30 @@ def test_a_recording_on_a_really_full_disk_is_one_line_and_keeps_the_out_files(t
     assert os.listdir(full_disk) == [] and (tmp_path / "r" / "run.json").is_file()
 
 
+def test_a_recording_on_an_already_full_disk_is_one_line_exit_1_and_leaves_nothing(tmp_path, full_disk):
+    """A fourth probe: on a disk already full, rerun's own save failed, giving its raw message with
+    exit 2 (the bad-input code) and a 0-byte temporary beside the target."""
+    import errno
+    import subprocess
+    import sys
+    fd = os.open(full_disk / "filler", os.O_WRONLY | os.O_CREAT)     # fill the disk to its last byte
+    try:
+        while True:
+            os.write(fd, b"x" * 512)
+    except OSError as e:
+        assert e.errno == errno.ENOSPC
+    finally:
+        os.close(fd)
+    cmd = [sys.executable, "-m", "mjflap", "run", "--cycles", "1", "--settle-cycles", "1", "--out",
+           str(tmp_path / "r"), "--rerun", str(full_disk / "r.rrd")]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    err = done.stderr.strip().splitlines()
+    assert done.returncode in (1, 2) and len(err) == 1 and "Failed to" not in err[0], err   # never rerun's words
+    if done.returncode == 1:                                     # the probe of the target may pass or fail
+        assert "the disk is full" in err[0], err
+    assert os.listdir(full_disk) == ["filler"], os.listdir(full_disk)
+
+
 def test_rerun_on_a_full_disk_fails_and_keeps_the_out_files(tmp_path, capsys, monkeypatch):
     _truncating_disconnect(monkeypatch, tmp_path)
     out, rrd = tmp_path / "run", tmp_path / "run.rrd"

@@ -103,6 +103,10 @@ def open_recording(path: str) -> rr.RecordingStream:
         rec.save(tmp)
     except RuntimeError as e:
         rr.set_strict_mode(previous)
+        if os.path.exists(tmp):
+            os.unlink(tmp)            # rerun may have made it before the write failed
+        if _disk_full(folder):        # a fault of the machine, not of the input: exit 1, in mjflap's words
+            raise OutputError(f"--rerun {path!r} cannot be written: the disk is full; no recording was saved") from None
         raise InputError(f"--rerun {path!r}: {str(e).splitlines()[0]}") from None
     _PENDING[rec.get_recording_id()] = (tmp, final, previous)
     # The recording's properties say which code made it (as every output file's "versions").
