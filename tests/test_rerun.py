@@ -174,7 +174,8 @@ def test_a_stateful_air_records_its_wake_without_changing_the_flight():
     assert times == sorted(times) and abs(times[-1] - (pieces.t[-1] + pieces.timestep)) < 1e-12
     P, gamma = pieces.wake[-1].sheets["te"]
     assert P.shape[0] == gamma.shape[0] + 1 >= 2 and np.all(np.isfinite(P)) and np.any(gamma != 0)
-    edge = build_lattice(st, air.M, air.N).vertices[air.M] @ wing_to_world(0.0, *pieces.theta[-1]).T
+    lat = build_lattice(st, air.M, air.N, air.spacing, air.span_spacing)
+    edge = lat.vertices[air.M] @ wing_to_world(0.0, *pieces.theta[-1]).T
     np.testing.assert_allclose(P[0], edge, rtol=0, atol=1e-12)
 
 

@@ -46,6 +46,45 @@ def test_steady_lift_slope_within_5_percent_of_helmbold(aspect):
     assert a < hd          # lattice values for rectangular plates sit below the formula
 
 
+@pytest.mark.parametrize("spacing, span_spacing", [("cosine", "cosine"), ("uniform", "tip"), ("uniform", "uniform")])
+def test_spaced_lattice_tiles_the_planform_by_the_quarter_panel_rule(spacing, span_spacing):
+    """Every spacing tiles the planform (panel areas sum to its area; edges from the root to the tip, the
+    leading to the trailing edge), keeps the quarter-panel rule per panel (ring fronts a quarter, collocation
+    three quarters of each panel's chord; the last ring's rear on the trailing edge) and puts each spanwise
+    collocation station inside its panel (at the mid-angle of a cosine map: nearer the free end)."""
+    from mjflap.aero.lattice import build_lattice, chord_fractions, span_fractions
+    st = Strips(r=np.array([0.25, 0.75]), c=np.array([1.0, 0.5]), dr=np.array([0.5, 0.5]))   # tapered, R = 1
+    M, N = 5, 7
+    lat = build_lattice(st, M, N, spacing, span_spacing)
+    assert lat.area.sum() == pytest.approx(0.5 * (lat.chord_edges[0] + lat.chord_edges[-1]), rel=1e-12)
+    np.testing.assert_allclose(lat.span_edges, span_fractions(N, span_spacing), rtol=0, atol=1e-15)
+    xi = chord_fractions(M, spacing)
+    assert xi[0] == 0.0 and xi[-1] == 1.0 and np.all(np.diff(xi) > 0)
+    frac = -lat.vertices[:, :, 2] / lat.chord_edges[None, :]
+    np.testing.assert_allclose(frac, np.r_[xi[:-1] + 0.25 * np.diff(xi), 1.0][:, None] + 0 * frac, atol=1e-12)
+    col = lat.collocation.reshape(M, N, 3)
+    y = col[0, :, 1]
+    assert np.all((lat.span_edges[:-1] < y) & (y < lat.span_edges[1:]))
+    w = (y - lat.span_edges[:-1]) / np.diff(lat.span_edges)
+    c_here = (1 - w) * lat.chord_edges[:-1] + w * lat.chord_edges[1:]
+    np.testing.assert_allclose(-col[:, :, 2] / c_here[None, :],
+                               np.repeat((xi[:-1] + 0.75 * np.diff(xi))[:, None], N, 1), atol=1e-12)
+    if span_spacing == "uniform":
+        np.testing.assert_allclose(w, 0.5, atol=1e-12)
+    else:
+        assert w[-1] > 0.5                      # the tip panel's station lies nearer the tip
+
+
+def test_cosine_span_spacing_converges_the_steady_lattice_in_n():
+    """The steady AR 4 plate with cosine spanwise edges (collocation at the panels' mid-angles) is converged
+    in N from N = 8: N = 8, 16 and 32 agree within 0.2 %, where uniform edges move it by more than 1.5 % a
+    doubling still at N = 16 (docs/background/vortex-lattice.md, Convergence)."""
+    cos = [steady_lift_slope(_rect(4), 4, n, span_spacing="cosine") for n in (8, 16, 32)]
+    np.testing.assert_allclose(cos, cos[-1], rtol=0.002)
+    uni = [steady_lift_slope(_rect(4), 4, n) for n in (16, 32)]
+    assert uni[0] / uni[1] - 1 > 0.015
+
+
 def _translate(strips, M, N, alpha, wake_step, s_max, steps_per_wake=8.3, core_c=0.05):
     buf = build_buffer(strips, M, N, core_c, wake_step, 200.0, 20.0, "none")
     dt = wake_step / steps_per_wake
@@ -440,13 +479,17 @@ def test_bad_lattice_and_revolve_input_exit_2(capsys, tmp_path):
                  ["revolve", "--physics", "vortex-lattice:edge=sheet"],
                  ["revolve", "--physics", "vortex-lattice:edge=no-suction,edge=polhamus"],
                  ["revolve", "--physics", "vortex-lattice:M=4,M=8"],
-                 ["revolve", "--physics", "vortex-lattice:friction=turbulent"], ["revolve", "--re", "0"],
+                 ["revolve", "--physics", "vortex-lattice:friction=turbulent"],
+                 ["revolve", "--physics", "vortex-lattice:spacing=sine"],
+                 ["revolve", "--physics", "vortex-lattice-attached:span_spacing=root"], ["revolve", "--re", "0"],
                  ["revolve", "--re", "-5"], ["revolve", "--re", "inf"]):
         assert main(argv) == 2, argv
         err = capsys.readouterr().err
         assert err.count("\n") == 1 and err.startswith("mjflap: error:"), (argv, err)
     with pytest.raises(InputError):
         VortexLatticeModel(M=50, N=50)
+    with pytest.raises(InputError):
+        VortexLatticeModel(spacing="tip")
 
 
 def test_a_blown_up_wake_exits_1_with_one_line(capsys):

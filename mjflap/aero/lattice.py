@@ -3,14 +3,21 @@
 Wing frame (docs/conventions.md): x_w is the wing normal, y_w the span along the leading edge, the
 chord runs from the leading edge towards -z_w. The flat plate is the plane x_w = 0.
 
-Panels: M chordwise (uniform in chord fraction) x N spanwise (uniform in span) on the planform.
+Panels: M chordwise x N spanwise on the planform. Chordwise panel edges (``CHORD_SPACINGS``) are uniform in
+chord fraction or cosine-spaced (x/c = (1 - cos(pi i / M)) / 2, fine at both edges). Spanwise edges
+(``SPAN_SPACINGS``) are uniform in span, cosine-spaced (y/R = (1 - cos(pi j / N)) / 2, fine at the root
+and the tip, the two free ends of the one wing, where its circulation falls to 0 as a square root) or
+half-cosine-spaced towards the tip alone (y/R = sin(pi j / 2N)).
 The chord at each spanwise panel edge is linearly interpolated from the strips' chords (strip
 centres), extrapolated linearly to the root and tip and clipped at 0, so the lattice follows the
 rig's own planform table (a rounded tip ends in a chord near 0).
 
-Quarter-panel rule (Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 12.3): each panel's
-ring vortex has its leading segment on the panel's quarter chord and its trailing segment on the
-next panel's quarter chord; the collocation point is at the panel's three-quarter chord, mid-span.
+Quarter-panel rule (Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 12.3), per panel whatever
+the spacing: each panel's ring vortex has its leading segment on the panel's quarter chord and its
+trailing segment on the next panel's quarter chord; the collocation point is at the panel's
+three-quarter chord and, spanwise, at mid-span (uniform) or at the panel's mid-angle of the same cosine
+map (cosine, tip: y/R at j + 1/2), which is what makes the lattice converge in N near a free end
+(docs/background/vortex-lattice.md, Convergence).
 The last ring's trailing segment lies on the trailing edge itself, where the wake leaves (as the
 discrete-vortex method sheds it, Sec. 13.7); in steady flow, where the wake's first rings carry the
 trailing-edge rings' strength, that segment carries nothing. Ring (i, j) runs
@@ -32,6 +39,11 @@ from mjflap.errors import InputError
 
 MAX_PANELS = 2000
 """Upper bound on M x N: the dense influence matrix is (M N)^2."""
+CHORD_SPACINGS = ("uniform", "cosine")
+"""Chordwise panel edges: uniform in chord fraction, or cosine (fine at the leading and trailing edges)."""
+SPAN_SPACINGS = ("uniform", "tip", "cosine")
+"""Spanwise panel edges: uniform in span, half-cosine towards the tip (y/R = sin(pi j / 2N)), or cosine (fine
+at the root and the tip, y/R = (1 - cos(pi j / N)) / 2)."""
 
 
 @dataclass(frozen=True)
@@ -79,32 +91,80 @@ def chord_at(strips, y: np.ndarray) -> np.ndarray:
     return np.maximum(out, 0.0)
 
 
-def build_lattice(strips, M: int, N: int) -> Lattice:
-    """The M x N lattice on the planform of ``strips`` (span from 0 to the strips' length)."""
+def chord_fractions(M: int, spacing: str = "uniform") -> np.ndarray:
+    """(M+1,) the chordwise panel edges as fractions of the local chord, 0 (leading edge) to 1
+    (trailing edge), spaced as ``spacing`` (one of ``CHORD_SPACINGS``) says."""
+    i = np.arange(M + 1) / M
+    if spacing == "uniform":
+        return i
+    if spacing == "cosine":
+        xi = 0.5 * (1.0 - np.cos(np.pi * i))
+        xi[0], xi[-1] = 0.0, 1.0
+        return xi
+    raise InputError(f"chordwise spacing = {spacing!r} must be one of {', '.join(CHORD_SPACINGS)}")
+
+
+def span_fractions(N: int, spacing: str = "uniform") -> np.ndarray:
+    """(N+1,) the spanwise panel edges as fractions of the span, 0 (root) to 1 (tip), spaced as
+    ``spacing`` (one of ``SPAN_SPACINGS``) says."""
+    return _span_map(np.arange(N + 1) / N, spacing)
+
+
+def _span_map(j, spacing):
+    if spacing == "uniform":
+        return j
+    if spacing == "tip":
+        eta = np.sin(0.5 * np.pi * j)
+    elif spacing == "cosine":
+        eta = 0.5 * (1.0 - np.cos(np.pi * j))
+    else:
+        raise InputError(f"spanwise spacing = {spacing!r} must be one of {', '.join(SPAN_SPACINGS)}")
+    if j[0] == 0.0:
+        eta[0] = 0.0
+    if j[-1] == 1.0:
+        eta[-1] = 1.0
+    return eta
+
+
+
+def build_lattice(strips, M: int, N: int, spacing: str = "uniform", span_spacing: str = "uniform") -> Lattice:
+    """The M x N lattice on the planform of ``strips`` (span from 0 to the strips' length), chordwise
+    panel edges as ``spacing`` and spanwise ones as ``span_spacing`` say (``chord_fractions``,
+    ``span_fractions``)."""
     check_sizes(M, N)
     R = float(strips.length)
-    y = np.linspace(0.0, R, N + 1)
+    y = np.linspace(0.0, R, N + 1) if span_spacing == "uniform" else R * span_fractions(N, span_spacing)
     c = chord_at(strips, y)
     if not np.all(np.isfinite(c)) or c.max() <= 0:
         raise InputError("the planform gives no positive chord for the vortex lattice")
     # A zero chord makes a degenerate ring; keep a sliver so every panel has an area.
     c = np.maximum(c, 1e-4 * c.max())
-    xi = np.arange(M + 1) / M
-    xr = np.minimum(xi + 0.25 / M, 1.0)
+    xi = chord_fractions(M, spacing)
+    # uniform: the panel length exactly 1 / M (the same round-off as the uniform lattice always had)
+    dxi = np.full(M, 1.0 / M) if spacing == "uniform" else np.diff(xi)
+    xr = np.concatenate([xi[:-1] + 0.25 * dxi, [1.0]])
     corners = np.zeros((M + 1, N + 1, 3))
     corners[:, :, 1] = y[None, :]
     corners[:, :, 2] = -xi[:, None] * c[None, :]
     verts = np.zeros((M + 1, N + 1, 3))
     verts[:, :, 1] = y[None, :]
     verts[:, :, 2] = -xr[:, None] * c[None, :]
-    xc = (np.arange(M) + 0.75) / M
+    xc = (np.arange(M) + 0.75) / M if spacing == "uniform" else xi[:-1] + 0.75 * dxi
     ym = 0.5 * (y[1:] + y[:-1])
     cm = 0.5 * (c[1:] + c[:-1])
+    if span_spacing != "uniform":
+        # collocation at the panel's mid-angle of the same map (not its mid-span): the station that
+        # converges with N where the loading falls as a square root to a free end
+        ym = R * _span_map((np.arange(N) + 0.5) / N, span_spacing)
+        w = (ym - y[:-1]) / np.diff(y)
+        cm = (1 - w) * c[:-1] + w * c[1:]
     col = np.zeros((M, N, 3))
     col[:, :, 1] = ym[None, :]
     col[:, :, 2] = -xc[:, None] * cm[None, :]
-    # Trapezoid panel (i, j): parallel sides along z of lengths c_j / M and c_{j+1} / M.
-    area = np.repeat((0.5 * (c[1:] + c[:-1]) * np.diff(y))[None, :] / M, M, axis=0)
+    # Trapezoid panel (i, j): parallel sides along z of lengths dxi_i c_j and dxi_i c_{j+1}.
+    area = (0.5 * (c[1:] + c[:-1]) * np.diff(y))[None, :] / M if spacing == "uniform" else \
+        dxi[:, None] * (0.5 * (c[1:] + c[:-1]) * np.diff(y))[None, :]
+    area = np.broadcast_to(area, (M, N))
     centre = 0.25 * (corners[:-1, :-1] + corners[1:, :-1] + corners[1:, 1:] + corners[:-1, 1:])
     return Lattice(M=int(M), N=int(N), vertices=verts, panel_corners=corners, collocation=col.reshape(-1, 3),
                    area=area.reshape(-1), centre=centre.reshape(-1, 3), chord_edges=c, span_edges=y)

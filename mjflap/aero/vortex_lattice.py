@@ -7,7 +7,8 @@ wing frame) and a free wake shed from the trailing edge, with the Kutta conditio
 
 Kernel: the state of ``base.STATE_FIELDS`` (rad, rad/s, s) in, the wing's wrench out (N, N m about the wing
 base B, wing frame). Stateful: the buffer holds the wake, flown from rest after ``reset()``.
-Options (``OPTIONS``, ``EDGE_OPTION``; ``vortex-lattice:M=8,N=16``): the panels M x N; the Scully core
+Options (``OPTIONS``, ``EDGE_OPTION``; ``vortex-lattice:M=8,N=16``): the panels M x N and their spacing,
+chordwise ``spacing`` and spanwise ``span_spacing`` (``lattice.CHORD_SPACINGS``, ``SPAN_SPACINGS``); the Scully core
 ``core``, a regularisation set by the wake's filament spacing (Krasny, J. Comput. Phys. 65, 1986); the
 wake clock ``wake_step`` and the wake's age ``wake_chords`` (mean chords of travel of the fastest wing
 corner); ``blowup_factor``; ``friction``; and, for ``vortex-lattice``, its separated leading edge ``edge``:
@@ -35,13 +36,22 @@ from mjflap.geometry.wing import AIR_VISCOSITY
 
 from . import uvlm_core as core
 from .base import AeroModel, ModelOption
-from .lattice import build_lattice, check_sizes, ring_influence, segment_tables, segment_velocity
+from .lattice import (
+    CHORD_SPACINGS,
+    SPAN_SPACINGS,
+    build_lattice,
+    check_sizes,
+    ring_influence,
+    segment_tables,
+    segment_velocity,
+)
 
 NEAR_ROWS = 2
 """Wake rows next to the edges recomputed every physics step (the rest is interpolated between wake steps).
 At least 2: the forming row (vertex row 1) moves at every step, so no held ring may use it."""
 assert NEAR_ROWS >= 2
-DEFAULTS = dict(M=4, N=8, core=0.2, wake_step=0.5, wake_chords=24.0, blowup_factor=20.0)
+DEFAULTS = dict(M=4, N=8, core=0.2, wake_step=0.5, wake_chords=24.0, blowup_factor=20.0, spacing="uniform",
+                span_spacing="uniform")
 RANGES = dict(core=(1e-3, 1.0, "mean chords"), wake_step=(0.02, 4.0, "mean chords"),
               wake_chords=(0.5, 200.0, "mean chords"), blowup_factor=(0.01, 1e6, ""))
 
@@ -81,6 +91,10 @@ OPTIONS = (
                 doc="a wake velocity above this times the fastest wing speed is a blow-up"),
     ModelOption("friction", str, "laminar", choices=FRICTION,
                 doc="Blasius' laminar skin friction per blade element, or none"),
+    ModelOption("spacing", str, DEFAULTS["spacing"], choices=CHORD_SPACINGS,
+                doc="chordwise panel edges: uniform in chord fraction, or cosine (fine at both edges)"),
+    ModelOption("span_spacing", str, DEFAULTS["span_spacing"], choices=SPAN_SPACINGS,
+                doc="spanwise panel edges: uniform, cosine (fine at root and tip), or half-cosine towards the tip"),
 )
 """The options of both vortex-lattice specs (``vortex-lattice:M=8,N=16``)."""
 
@@ -100,10 +114,12 @@ BUILD_PEAK = 3.0
 numpy temporaries of their size) before they are copied in."""
 
 
-def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, separation, nu=0.0):
+def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, separation, nu=0.0,
+                 spacing="uniform", span_spacing="uniform"):
     """The model's flat float64 buffer (header slots ``uvlm_core.I_*``, arrays ``uvlm_core.Views``), reset
-    to rest. ``nu`` m^2/s: the kinematic viscosity of the skin friction on the strips' blade elements (0: none)."""
-    lat = build_lattice(strips, M, N)
+    to rest. ``nu`` m^2/s: the kinematic viscosity of the skin friction on the strips' blade elements (0: none);
+    ``spacing``, ``span_spacing``: the panel edges (``lattice.build_lattice``)."""
+    lat = build_lattice(strips, M, N, spacing, span_spacing)
     cbar = float(strips.mean_chord)
     MN = M * N
     start, end, coef = segment_tables(lat)
@@ -173,6 +189,8 @@ class VortexLatticeModel(AeroModel):
             or ``"polhamus"`` (experimental, ``edge=polhamus``: Polhamus' analogy turns the
             leading-edge suction into normal force).
         M, N: chordwise and spanwise panels.
+        spacing, span_spacing: their edges, chordwise (``"uniform"`` or ``"cosine"``) and spanwise
+            (``"cosine"``: fine at root and tip, ``"uniform"`` or ``"tip"``); ``lattice.build_lattice``.
         core: vortex-core radius, mean chords.
         wake_step: travel of the fastest lattice corner between wake steps, mean chords.
         wake_chords: wake age kept, in the same travel, mean chords.
@@ -187,11 +205,16 @@ class VortexLatticeModel(AeroModel):
 
     def __init__(self, separation="no-suction", M=DEFAULTS["M"], N=DEFAULTS["N"], core=DEFAULTS["core"],
                  wake_step=DEFAULTS["wake_step"], wake_chords=DEFAULTS["wake_chords"],
-                 blowup_factor=DEFAULTS["blowup_factor"], friction="laminar", nu=AIR_VISCOSITY):
+                 blowup_factor=DEFAULTS["blowup_factor"], friction="laminar", nu=AIR_VISCOSITY,
+                 spacing=DEFAULTS["spacing"], span_spacing=DEFAULTS["span_spacing"]):
         if separation not in SEPARATION:
             raise InputError(f"vortex-lattice separation = {separation!r} must be one of {', '.join(SEPARATION)}")
         if friction not in FRICTION:
             raise InputError(f"vortex-lattice friction = {friction!r} must be one of {', '.join(FRICTION)}")
+        for name, v, allowed in (("spacing", spacing, CHORD_SPACINGS), ("span_spacing", span_spacing, SPAN_SPACINGS)):
+            if v not in allowed:
+                raise InputError(f"vortex-lattice {name} = {v!r} must be one of {', '.join(allowed)}")
+        self.spacing, self.span_spacing = spacing, span_spacing
         nu = require_range("vortex-lattice nu", nu, 0.0, 1.0, "m^2/s", lo_open=True)
         check_params(M, N, core, wake_step, wake_chords, blowup_factor)
         self.friction, self.nu = friction, nu
@@ -217,7 +240,8 @@ class VortexLatticeModel(AeroModel):
                 "none": "attached leading edge (full suction)",
                 "no-suction": "separated sharp leading edge: no suction, the plate carries its pressure "
                               "jump alone, normal to it"}[separation]
-        self.notes = (f"Flat ring-vortex lattice M x N = {self.M} x {self.N} (quarter-panel rule) on the planform; "
+        self.notes = (f"Flat ring-vortex lattice M x N = {self.M} x {self.N} (quarter-panel rule) on the planform, "
+                      f"{self.spacing} chordwise and {self.span_spacing} spanwise panel edges; "
                       f"free wake leaving the trailing edge (Kutta condition at every step; the forming row halfway "
                       f"along the edge's path, the first row released on the first step); {edge}; Scully cores of "
                       f"{self.core:g} mean chords on every "
@@ -228,11 +252,11 @@ class VortexLatticeModel(AeroModel):
                          f"m^2/s)" if friction == "laminar" else ", no skin friction")
                       + f"; stateful: flown from rest, reset per "
                       f"flight; blow-up bound {self.blowup_factor:g} x the fastest wing speed. Options: "
-                      + ("vortex-lattice-attached:M=4,N=8,core=0.2,wake_step=0.5,wake_chords=24,blowup_factor=20,"
-                         "friction=laminar (or friction=none)."
-                         if separation == "none" else
-                         "vortex-lattice:M=4,N=8,core=0.2,wake_step=0.5,wake_chords=24,blowup_factor=20,"
-                         "friction=laminar (or friction=none), edge=no-suction (or edge=polhamus: experimental)."))
+                      + ("vortex-lattice-attached:" if separation == "none" else "vortex-lattice:")
+                      + ",".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in DEFAULTS.items())
+                      + ",friction=laminar (or friction=none), spacing=uniform|cosine, span_spacing=uniform|tip"
+                      + ("." if separation == "none" else
+                         ", edge=no-suction (or edge=polhamus: experimental)."))
         self._buf = None
         self._key = None
 
@@ -262,7 +286,8 @@ class VortexLatticeModel(AeroModel):
         key = (np.asarray(strips.r).tobytes(), np.asarray(strips.c).tobytes(), np.asarray(strips.dr).tobytes())
         if self._buf is None or key != self._key:
             self._buf = build_buffer(strips, self.M, self.N, self.core, self.wake_step, self.wake_chords,
-                                     self.blowup_factor, self.separation, self.friction_nu)
+                                     self.blowup_factor, self.separation, self.friction_nu, self.spacing,
+                                     self.span_spacing)
             self._key = key
         return self._buf
 
@@ -305,12 +330,14 @@ STEADY_ALPHA = math.radians(2.0)
 """rad, the small angle of attack of ``steady_lift_slope``."""
 
 
-def steady_lift_slope(strips, M, N, alpha=STEADY_ALPHA, wake_length=2000.0):
+def steady_lift_slope(strips, M, N, alpha=STEADY_ALPHA, wake_length=2000.0, spacing="uniform",
+                      span_spacing="uniform"):
     """Steady attached-flow lift-curve slope (per rad) of the lattice at small ``alpha`` (rad):
     a flat wake of ring vortices from the trailing-edge rings, ``wake_length`` mean chords long
     along the free stream (the classical steady VLM), loads by Kutta-Joukowski on the bound
-    segments. Wing area = the strips' area (one wing; the span is the strips' length)."""
-    lat = build_lattice(strips, M, N)
+    segments; panel edges as ``spacing`` and ``span_spacing`` say (``lattice.build_lattice``).
+    Wing area = the strips' area (one wing; the span is the strips' length)."""
+    lat = build_lattice(strips, M, N, spacing, span_spacing)
     cbar = strips.mean_chord
     # free stream relative to the wing: along the chord (from leading to trailing edge, -z_w)
     # and through the plate along +x_w at angle alpha
