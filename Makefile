@@ -11,7 +11,7 @@ DOCS_LOCK := requirements/docs.lock
 PYTEST := $(BIN)/python -m pytest -n auto --dist loadfile
 
 .PHONY: test test-fast replay lock lock-docs docs examples figures pictures bench harmonics golden designed help-text clean \
-	uvlm-crosscheck
+	uvlm-crosscheck lattice-convergence
 
 # The test environment: exactly the lock (every package pinned with its hashes), then mjflap itself
 # as an editable install with the locked setuptools; `pip check` proves the set is consistent.
@@ -104,6 +104,11 @@ $(PTERA_STAMP):
 # ARGS=--diagnose adds the sensitivity studies.
 uvlm-crosscheck: $(STAMP) $(PTERA_STAMP)
 	$(BIN)/python benchmarks/uvlm_crosscheck.py $(ARGS)
+
+# The vortex lattice's mesh convergence (M, N, spacing) on the cross-check family and the rig's flight
+# (docs/background/vortex-lattice.md, Convergence); ARGS=--family or --rig for one part.
+lattice-convergence: $(STAMP)
+	$(BIN)/python benchmarks/lattice_convergence.py $(ARGS)
 
 # Regenerates the flapper's default flap shape (models/flapper/flap_harmonics.json) from the thorax.
 harmonics: $(STAMP)

@@ -78,7 +78,7 @@ def test_spaced_lattice_tiles_the_planform_by_the_quarter_panel_rule(spacing, sp
 def test_cosine_span_spacing_converges_the_steady_lattice_in_n():
     """The steady AR 4 plate with cosine spanwise edges (collocation at the panels' mid-angles) is converged
     in N from N = 8: N = 8, 16 and 32 agree within 0.2 %, where uniform edges move it by more than 1.5 % a
-    doubling still at N = 16 (docs/background/vortex-lattice.md, Convergence)."""
+    doubling still at N = 16 (docs/background/vortex-lattice.md, Mesh and spacing)."""
     cos = [steady_lift_slope(_rect(4), 4, n, span_spacing="cosine") for n in (8, 16, 32)]
     np.testing.assert_allclose(cos, cos[-1], rtol=0.002)
     uni = [steady_lift_slope(_rect(4), 4, n) for n in (16, 32)]

@@ -17,7 +17,7 @@ the spacing: each panel's ring vortex has its leading segment on the panel's qua
 trailing segment on the next panel's quarter chord; the collocation point is at the panel's
 three-quarter chord and, spanwise, at mid-span (uniform) or at the panel's mid-angle of the same cosine
 map (cosine, tip: y/R at j + 1/2), which is what makes the lattice converge in N near a free end
-(docs/background/vortex-lattice.md, Convergence).
+(docs/background/vortex-lattice.md, Mesh and spacing).
 The last ring's trailing segment lies on the trailing edge itself, where the wake leaves (as the
 discrete-vortex method sheds it, Sec. 13.7); in steady flow, where the wake's first rings carry the
 trailing-edge rings' strength, that segment carries nothing. Ring (i, j) runs

@@ -1,0 +1,148 @@
+"""Mesh convergence of the vortex lattice: mean lift and drag against M, N and the panel spacing.
+
+The criterion (issue 27): doubling M and N moves mean lift and drag by at most 2 %. For each spacing
+(``chordwise/spanwise``, the ``spacing`` and ``span_spacing`` options) this flies the base mesh M x N and
+M x 2, N x 2 and both x 2, and prints each one's value, its change from the base in %, and the wall and
+CPU time of the flight (CPU time: less sensitive than wall time to other jobs on a shared machine):
+
+- ``--family``: the cross-check family of benchmarks/uvlm_crosscheck.py (its ``CASES``, flown as there
+  through ``vortex_lattice.fly_rigid``, ``vortex-lattice-attached:friction=none``, 3 beats from rest):
+  lift L and mean |D| over beat 3, N;
+- ``--rig``: the rig's own flight, as ``mjflap run --physics SPEC --cycles 10`` (``run_flapper``, 2
+  settling + 10 measured beats), in ``vortex-lattice`` and ``vortex-lattice-attached``: the run's measured
+  C_L and C_D (mean |drag| coefficient).
+
+Without ``--family`` or ``--rig`` both run. Every flight is one process after another (never in parallel);
+numba's kernels are compiled (or loaded from its disk cache) by a short flight first, so the times are
+the flights' own.
+
+Run:  .venv/bin/python benchmarks/lattice_convergence.py [--family] [--rig] [--cases A,E]
+          [--spacings uniform/uniform,uniform/cosine] [--base 4x8] [--meshes M,N,MN] [--airs vortex-lattice]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+import uvlm_crosscheck as xc  # noqa: E402
+
+from mjflap import KinematicParams, RunConfig  # noqa: E402
+from mjflap.lab.runner import run_flapper  # noqa: E402
+
+CRITERION = 2.0
+"""%, the largest change of mean lift or drag that doubling M and N may make."""
+
+
+MESHES = {"base": (1, 1), "M": (2, 1), "N": (1, 2), "MN": (2, 2)}
+"""The meshes flown, as factors on the base mesh's (M, N): the base, M doubled, N doubled, both doubled."""
+
+
+def meshes(M, N, which=tuple(MESHES)):
+    """(label, M, N) of the meshes ``which`` (keys of MESHES; the base always first)."""
+    return tuple((k, M * MESHES[k][0], N * MESHES[k][1]) for k in MESHES if k == "base" or k in which)
+
+
+def spec_of(air, M, N, spacing, extra=""):
+    chord, span = spacing.split("/")
+    return f"{air}:M={M},N={N},spacing={chord},span_spacing={span}{extra}"
+
+
+def timed(fn, *args):
+    """(result, wall s, CPU s) of fn(*args)."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    out = fn(*args)
+    return out, time.perf_counter() - w0, time.process_time() - c0
+
+
+def family_case(name, spec):
+    """(L, mean |D|) N over beat 3 of the cross-check case ``name`` flown with ``spec``."""
+    pc = dict(xc.ptera_case(xc.CASES[name]), vInf_G=[xc.V_INF, 0.0, 0.0])
+    t, L, D, Dopp, _ = xc.fly_mjflap(pc, spec)
+    m = xc.beat_means(t, L, D, Dopp, xc.BEATS - 1)
+    return m["L"], m["absD"]
+
+
+def rig_flight(spec, cycles=10):
+    """(C_L, C_D) measured on the rig's nominal flight in ``spec``."""
+    m = run_flapper(KinematicParams(), config=RunConfig(physics=spec, cycles=cycles)).measured
+    return m.CL, m.CD
+
+
+def study(label, names, flight, spacings, M, N, value_names, which=tuple(MESHES)):
+    """Fly every mesh of every spacing for each name; print a table; return the rows."""
+    rows = []
+    print(f"\n{label}: change from the base mesh in %; wall / CPU s per flight")
+    print(f"{'case':<24} {'spacing':<16} {'mesh':<7} {value_names[0]:>9} {'%':>7} {value_names[1]:>9} {'%':>7} "
+          f"{'wall s':>7} {'CPU s':>7}")
+    for name in names:
+        for spacing in spacings:
+            base = None
+            for mesh, m, n in meshes(M, N, which):
+                (a, b), wall, cpu = timed(flight, name, m, n, spacing)
+                base = (a, b) if base is None else base
+                da, db = 100 * (a / base[0] - 1), 100 * (b / base[1] - 1)
+                rows.append(dict(case=name, spacing=spacing, mesh=f"{m}x{n}", label=mesh, values=(a, b),
+                                 change=(da, db), wall_s=wall, cpu_s=cpu))
+                print(f"{name:<24} {spacing:<16} {f'{m}x{n}':<7} {a:9.4f} {da:+7.2f} {b:9.4f} {db:+7.2f} {wall:7.1f} "
+                      f"{cpu:7.1f}", flush=True)
+    return rows
+
+
+def verdict(rows, spacings):
+    """Print, per spacing, the largest change of both doublings together and whether it meets CRITERION."""
+    print(f"\nlargest |change| with M and N doubled together (criterion {CRITERION:g} %), and with each alone:")
+    for spacing in spacings:
+        sel = [r for r in rows if r["spacing"] == spacing]
+        worst = {lab: max((max(abs(c) for c in r["change"]), r["case"]) for r in sel if r["label"] == lab)
+                 for lab in ("M", "N", "MN") if any(r["label"] == lab for r in sel)}
+        line = f"  {spacing:<16}"
+        if "MN" in worst:
+            line += (f" M, N x 2: {worst['MN'][0]:5.2f} % ({worst['MN'][1]}) -> "
+                     f"{'meets' if worst['MN'][0] <= CRITERION else 'misses'} it;")
+        for lab in ("M", "N"):
+            if lab in worst:
+                line += f" {lab} x 2 alone {worst[lab][0]:.2f} % ({worst[lab][1]})"
+        print(line)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--family", action="store_true", help="the cross-check family (fly_rigid)")
+    ap.add_argument("--rig", action="store_true", help="the rig's own 10-beat flight (run_flapper)")
+    ap.add_argument("--cases", default=",".join(xc.CASES), help="family cases (default: all)")
+    ap.add_argument("--airs", default="vortex-lattice,vortex-lattice-attached", help="airs of the rig flights")
+    ap.add_argument("--spacings", default="uniform/uniform,uniform/cosine,cosine/cosine",
+                    help="chordwise/spanwise spacings (the spacing and span_spacing options)")
+    ap.add_argument("--base", default="4x8", help="the base mesh MxN")
+    ap.add_argument("--meshes", default=",".join(MESHES),
+                    help="which meshes besides the base: M (M x 2), N (N x 2), MN (both x 2); default all")
+    a = ap.parse_args(argv)
+    M, N = (int(v) for v in a.base.split("x"))
+    spacings, which = a.spacings.split(","), tuple(a.meshes.split(","))
+    both = not (a.family or a.rig)
+    load = os.getloadavg()[0]
+    print(f"machine: {os.cpu_count()} cores, 1-minute load average {load:.2f} at the start")
+    t0 = time.perf_counter()
+    if a.family or both:
+        family_case("A", spec_of("vortex-lattice-attached", 2, 2, spacings[0], ",friction=none"))   # compile
+        rows = study("family (fly_rigid, vortex-lattice-attached:friction=none, beat 3)", a.cases.split(","),
+                     lambda name, m, n, sp: family_case(name, spec_of("vortex-lattice-attached", m, n, sp,
+                                                                      ",friction=none")),
+                     spacings, M, N, ("L N", "|D| N"), which)
+        verdict(rows, spacings)
+    if a.rig or both:
+        rig_flight("vortex-lattice", cycles=1)                                                   # compile
+        rows = study("rig flight (mjflap run --physics SPEC --cycles 10, measured)", a.airs.split(","),
+                     lambda air, m, n, sp: rig_flight(spec_of(air, m, n, sp)), spacings, M, N, ("C_L", "C_D"), which)
+        verdict(rows, spacings)
+    print(f"\ntotal wall {time.perf_counter() - t0:.0f} s; 1-minute load average {os.getloadavg()[0]:.2f} at the end")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
