@@ -8,15 +8,18 @@ CPU time of the flight (CPU time: less sensitive than wall time to other jobs on
 - ``--family``: the cross-check family of benchmarks/uvlm_crosscheck.py (its ``CASES``, flown as there
   through ``vortex_lattice.fly_rigid``, ``vortex-lattice-attached:friction=none``, 3 beats from rest):
   lift L and mean |D| over beat 3, N;
+- ``--steady``: the steady lift slope of rectangular AR 4 and 8 plates (``vortex_lattice.steady_lift_slope``)
+  at N = 8, 16, 32 for each spanwise spacing, and for uvlm_crosscheck's ``cosine_lattice`` (cosine edges
+  both ways, collocation at mid-span), /rad;
 - ``--rig``: the rig's own flight, as ``mjflap run --physics SPEC --cycles 10`` (``run_flapper``, 2
   settling + 10 measured beats), in ``vortex-lattice`` and ``vortex-lattice-attached``: the run's measured
   C_L and C_D (mean |drag| coefficient).
 
-Without ``--family`` or ``--rig`` both run. Every flight is one process after another (never in parallel);
-numba's kernels are compiled (or loaded from its disk cache) by a short flight first, so the times are
-the flights' own.
+Without ``--family``, ``--steady`` or ``--rig`` all three run. The flights fly one after another (never
+in parallel); numba's kernels are compiled (or loaded from its disk cache) by a short flight first, so
+the times are the flights' own.
 
-Run:  .venv/bin/python benchmarks/lattice_convergence.py [--family] [--rig] [--cases A,E]
+Run:  .venv/bin/python benchmarks/lattice_convergence.py [--family] [--steady] [--rig] [--cases A,E]
           [--spacings uniform/uniform,uniform/cosine] [--base 4x8] [--meshes M,N,MN] [--airs vortex-lattice]
 """
 from __future__ import annotations
@@ -67,6 +70,25 @@ def family_case(name, spec):
     return m["L"], m["absD"]
 
 
+def steady(aspects=(4, 8), M=4, Ns=(8, 16, 32)):
+    """Print the steady lift slope (/rad) against N for each spanwise spacing and the mid-span cosine lattice."""
+    import numpy as np
+
+    from mjflap.aero import vortex_lattice as vl
+    from mjflap.geometry.wing import Strips
+    print(f"\nsteady lift slope (/rad), rectangular plates, M = {M}; Helmbold 2 pi A / (2 + sqrt(A^2 + 4))")
+    for A in aspects:
+        st = Strips(r=(np.arange(40) + 0.5) * A / 40, c=np.ones(40), dr=np.full(40, A / 40))
+        print(f"AR {A}: Helmbold {2 * np.pi * A / (2 + np.sqrt(A * A + 4)):.4f}")
+        for span in ("uniform", "tip", "cosine"):
+            a = [vl.steady_lift_slope(st, M, n, span_spacing=span) for n in Ns]
+            print(f"  span_spacing={span:<8} " + "  ".join(f"N={n}: {v:.4f}" for n, v in zip(Ns, a)), flush=True)
+        with xc._replaced(vl, "build_lattice", xc.cosine_lattice):
+            a = [vl.steady_lift_slope(st, M, n) for n in Ns]
+        print("  cosine both ways, mid-span collocation (uvlm_crosscheck.cosine_lattice) "
+              + "  ".join(f"N={n}: {v:.4f}" for n, v in zip(Ns, a)), flush=True)
+
+
 def rig_flight(spec, cycles=10):
     """(C_L, C_D) measured on the rig's nominal flight in ``spec``."""
     m = run_flapper(KinematicParams(), config=RunConfig(physics=spec, cycles=cycles)).measured
@@ -113,6 +135,7 @@ def verdict(rows, spacings):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--family", action="store_true", help="the cross-check family (fly_rigid)")
+    ap.add_argument("--steady", action="store_true", help="the steady lift slope against N and the spacing")
     ap.add_argument("--rig", action="store_true", help="the rig's own 10-beat flight (run_flapper)")
     ap.add_argument("--cases", default=",".join(xc.CASES), help="family cases (default: all)")
     ap.add_argument("--airs", default="vortex-lattice,vortex-lattice-attached", help="airs of the rig flights")
@@ -124,18 +147,20 @@ def main(argv=None):
     a = ap.parse_args(argv)
     M, N = (int(v) for v in a.base.split("x"))
     spacings, which = a.spacings.split(","), tuple(a.meshes.split(","))
-    both = not (a.family or a.rig)
+    every = not (a.family or a.steady or a.rig)
     load = os.getloadavg()[0]
     print(f"machine: {os.cpu_count()} cores, 1-minute load average {load:.2f} at the start")
     t0 = time.perf_counter()
-    if a.family or both:
+    if a.family or every:
         family_case("A", spec_of("vortex-lattice-attached", 2, 2, spacings[0], ",friction=none"))   # compile
         rows = study("family (fly_rigid, vortex-lattice-attached:friction=none, beat 3)", a.cases.split(","),
                      lambda name, m, n, sp: family_case(name, spec_of("vortex-lattice-attached", m, n, sp,
                                                                       ",friction=none")),
                      spacings, M, N, ("L N", "|D| N"), which)
         verdict(rows, spacings)
-    if a.rig or both:
+    if a.steady or every:
+        steady()
+    if a.rig or every:
         rig_flight("vortex-lattice", cycles=1)                                                   # compile
         rows = study("rig flight (mjflap run --physics SPEC --cycles 10, measured)", a.airs.split(","),
                      lambda air, m, n, sp: rig_flight(spec_of(air, m, n, sp)), spacings, M, N, ("C_L", "C_D"), which)

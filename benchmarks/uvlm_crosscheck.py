@@ -220,9 +220,11 @@ def recompiled_fly(**constants):
     return fly
 
 
-def cosine_lattice(strips, M, N):
+def cosine_lattice(strips, M, N, *spacings):
     """vl.build_lattice with cosine chordwise and spanwise panel edges (PteraSoftware's default
-    spacing), the same quarter-panel rule per panel (last ring's rear on the trailing edge)."""
+    spacing), the same quarter-panel rule per panel (last ring's rear on the trailing edge) and the
+    collocation points at mid-span (not at the mid-angles of ``span_spacing=cosine``); the
+    ``spacings`` build_lattice is given are ignored."""
     from mjflap.aero.lattice import Lattice, chord_at
     R = float(strips.length)
     y = R * 0.5 * (1.0 - np.cos(np.pi * np.arange(N + 1) / N))
