@@ -254,7 +254,8 @@ class VortexLatticeModel(AeroModel):
                       f"flight; blow-up bound {self.blowup_factor:g} x the fastest wing speed. Options: "
                       + ("vortex-lattice-attached:" if separation == "none" else "vortex-lattice:")
                       + ",".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in DEFAULTS.items())
-                      + ",friction=laminar (or friction=none), spacing=uniform|cosine, span_spacing=uniform|tip"
+                      + ",friction=laminar (or friction=none; spacing: " + " or ".join(CHORD_SPACINGS)
+                      + ", span_spacing: " + " or ".join(SPAN_SPACINGS) + ")"
                       + ("." if separation == "none" else
                          ", edge=no-suction (or edge=polhamus: experimental)."))
         self._buf = None
