@@ -530,6 +530,7 @@ def test_a_truncated_summary_is_refused_before_its_verdicts_are_lost(finished_ex
     assert main(["experiment", "exp2", "--quick", "--resume", "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "is missing" in err[0] and "exp1" in err[0], err
+    assert "`mjflap experiment exp1 --resume`" in err[0] and "--quick included" in err[0], err   # not replay
     assert not (out / "points" / "exp2").exists()
     # the remedy, for the experiment it held
     assert main(["experiment", "exp1", "--quick", "--resume", "--out", str(out)]) == 0

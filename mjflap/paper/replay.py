@@ -103,6 +103,17 @@ def _check_earlier(doc: dict, path: str, physics: str, model: str, quick: bool |
                          f"{physics!r}, {model!r}{asks}: they are never mixed; use the same settings or another --out")
 
 
+def _rebuild_remedy(out: str) -> str:
+    """How a lost summary.json is rebuilt from the finished points of ``out``: the same command again
+    with --resume, naming the experiments whose tables the folder holds (a folder ``experiment`` made
+    holds some, and ``replay --resume`` would fly the rest)."""
+    held = [n for n in experiment_names() if os.path.isfile(os.path.join(out, f"{n}.json"))]
+    which = f"for each of {', '.join(held)} " if len(held) > 1 else ""
+    name = held[0] if len(held) == 1 else "NAME"
+    return (f"run `mjflap experiment {name} --resume` {which}(with the flags the folder was made with, --quick "
+            "included) into the same --out to rebuild it from the finished points (nothing is flown again)")
+
+
 def _summary_on_disk(out: str, names=()):
     """summary.json in ``out`` (None where there is none). InputError, one line, where it is not the
     summary mjflap wrote (truncated, edited), or is missing beside the tables of experiments other than
@@ -113,8 +124,7 @@ def _summary_on_disk(out: str, names=()):
         others = [n for n in experiment_names() if n not in names and os.path.isfile(os.path.join(out, f"{n}.json"))]
         if others:
             raise InputError(f"{path!r} is missing while --out holds the tables of {', '.join(others)}, whose verdicts "
-                             "it held would be lost: run `mjflap replay --resume` into the same --out to rebuild it "
-                             "from the finished points (nothing is flown again), or use another --out")
+                             f"it held would be lost: {_rebuild_remedy(out)}, or use another --out")
         return None
     summary = read_stored_json(path)
     said = records.other_version(summary)
@@ -124,8 +134,7 @@ def _summary_on_disk(out: str, names=()):
         records.from_json(SummaryRecord, summary)
     except InputError:
         raise InputError(f"{path!r} is corrupted (not the summary mjflap wrote), so the verdicts of the experiments "
-                         "it held would be lost: remove it and run `mjflap replay --resume` into the same --out to "
-                         "rebuild it from the finished points (nothing is flown again), or use another --out") from None
+                         f"it held would be lost: remove it and {_rebuild_remedy(out)}, or use another --out") from None
     return summary
 
 
