@@ -24,6 +24,16 @@ def add_strip_load(out, r, x, fx, fz):
 
 
 @numba.njit(cache=True)
+def on_moving_body(state) -> bool:
+    """Whether ``state`` (KERNEL_API 2) carries any body motion: the six fields after ``t`` (the wing
+    base's velocity and the body's angular velocity); all zero on a fixed rig."""
+    for k in range(7, 13):
+        if state[k] != 0.0:
+            return True
+    return False
+
+
+@numba.njit(cache=True)
 def clear(out):
     for i in range(6):
         out[i] = 0.0

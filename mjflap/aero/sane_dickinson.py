@@ -34,7 +34,7 @@ import numba
 import numpy as np
 
 from .base import AeroModel
-from .blade import add_strip_load, added_mass_normal_force, clear, normal_direction, pitch_up_rate
+from .blade import add_strip_load, added_mass_normal_force, clear, normal_direction, on_moving_body, pitch_up_rate
 
 CL_OFFSET = math.radians(7.20)
 CD_OFFSET = math.radians(9.82)
@@ -94,10 +94,9 @@ def _free_body(state, r, c, dr, rho, coeffs, out):
 
 @numba.njit(cache=True)
 def sane_dickinson_kernel(state, r, c, dr, rho, coeffs, out):
-    for k in range(7, 13):
-        if state[k] != 0.0:
-            _free_body(state, r, c, dr, rho, coeffs, out)
-            return
+    if on_moving_body(state):
+        _free_body(state, r, c, dr, rho, coeffs, out)
+        return
     theta_r, dthf, dthr, ddthf, ddthr = state[0], state[1], state[2], state[3], state[4]
     c_rot, xi_am = coeffs[0], coeffs[1]
     ct, st = math.cos(theta_r), math.sin(theta_r)

@@ -29,7 +29,7 @@ import numba
 import numpy as np
 
 from .base import AeroModel
-from .blade import add_strip_load, added_mass_normal_force, clear, normal_direction
+from .blade import add_strip_load, added_mass_normal_force, clear, normal_direction, on_moving_body
 
 
 @numba.njit(cache=True)
@@ -40,8 +40,19 @@ def _translational(vx, vz, rho):
     cl, cd = 1.8 * math.sin(2.0 * alpha), 1.9 - 1.5 * math.cos(2.0 * alpha)
     x_cp_frac = 0.82 * alpha / math.pi + 0.05
     if vz < 0.0:
-        x_cp_frac = 1.0 - x_cp_frac
+        x_cp_frac = 1.0 - x_cp_frac      # trailing edge first: measured from the edge that leads
     return normal_direction(vx) * 0.5 * rho * e2 * math.sqrt(cl * cl + cd * cd), x_cp_frac
+
+
+@numba.njit(cache=True)
+def _rotational_damping(out, r, c, dr, rho, rate, c_rd):
+    """Add one strip's rotational damping: pressure c_rd rho rate |rate| x^2 along the chord (x from
+    the leading edge), for a pitch rate ``rate`` rad/s; wing frame, moment about B."""
+    k = c_rd * rho * rate * abs(rate) * dr
+    f_rd = k * c ** 3 / 6.0
+    out[0] += f_rd
+    out[4] -= k * c ** 4 / 8.0
+    out[5] -= r * f_rd
 
 
 @numba.njit(cache=True)
@@ -60,21 +71,16 @@ def _free_body(state, r, c, dr, rho, coeffs, out):
             k_tr, x_cp_frac = _translational(vx, vz, rho)
             add_strip_load(out, r[i], x_cp_frac * c[i], k_tr * c[i] * dr[i], 0.0)
         if pitch != 0.0:
-            k = c_rd * rho * pitch * abs(pitch) * dr[i]
-            f_rd = k * c[i] ** 3 / 6.0
-            out[0] += f_rd
-            out[4] -= k * c[i] ** 4 / 8.0
-            out[5] -= r[i] * f_rd
+            _rotational_damping(out, r[i], c[i], dr[i], rho, pitch, c_rd)
         fam = added_mass_normal_force(rho, r[i], c[i], dr[i], ct, st, dthf, dthr, ddthf, ddthr, xi_am)
         add_strip_load(out, r[i], 0.5 * c[i], fam, 0.0)
 
 
 @numba.njit(cache=True)
 def whitney_wood_kernel(state, r, c, dr, rho, coeffs, out):
-    for k in range(7, 13):
-        if state[k] != 0.0:
-            _free_body(state, r, c, dr, rho, coeffs, out)
-            return
+    if on_moving_body(state):
+        _free_body(state, r, c, dr, rho, coeffs, out)
+        return
     theta_r, dthf, dthr, ddthf, ddthr = state[0], state[1], state[2], state[3], state[4]
     c_rd, xi_am = coeffs[0], coeffs[1]
     ct, st = math.cos(theta_r), math.sin(theta_r)
@@ -84,21 +90,12 @@ def whitney_wood_kernel(state, r, c, dr, rho, coeffs, out):
     e2 = ex * ex + ez * ez
     k_tr, x_cp_frac = 0.0, 0.5
     if e2 > 0.0:
-        alpha = math.atan2(abs(ex), abs(ez))
-        cl, cd = 1.8 * math.sin(2.0 * alpha), 1.9 - 1.5 * math.cos(2.0 * alpha)
-        k_tr = normal_direction(ex) * 0.5 * rho * e2 * math.sqrt(cl * cl + cd * cd)
-        x_cp_frac = 0.82 * alpha / math.pi + 0.05
-        if ez < 0.0:
-            x_cp_frac = 1.0 - x_cp_frac      # trailing edge first: measured from the edge that leads
+        k_tr, x_cp_frac = _translational(ex, ez, rho)
     for i in range(r.shape[0]):
         if e2 > 0.0:
             add_strip_load(out, r[i], x_cp_frac * c[i], k_tr * r[i] * r[i] * c[i] * dr[i], 0.0)
         if dthr != 0.0:
-            k = c_rd * rho * dthr * abs(dthr) * dr[i]
-            f_rd = k * c[i] ** 3 / 6.0
-            out[0] += f_rd
-            out[4] -= k * c[i] ** 4 / 8.0
-            out[5] -= r[i] * f_rd
+            _rotational_damping(out, r[i], c[i], dr[i], rho, dthr, c_rd)
         fam = added_mass_normal_force(rho, r[i], c[i], dr[i], ct, st, dthf, dthr, ddthf, ddthr, xi_am)
         add_strip_load(out, r[i], 0.5 * c[i], fam, 0.0)
 

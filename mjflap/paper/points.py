@@ -5,7 +5,6 @@ This is what the sweep engine runs in its workers; the engine itself knows nothi
 """
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 from typing import ClassVar
@@ -206,8 +205,9 @@ def _number(v, maybe_none=False) -> bool:
 def is_point(task: dict, d) -> bool:
     """Whether ``d``, read back from a point file, is ``fly_point(task)``'s result: a ``PointRecord`` of
     this schema version, every field of its type (only a ratio may be null, when undefined), of the
-    task's own id and params, its kinematics numbers, and its beat where the task keeps one.
-    One that is not (a field dropped or of another type, edited or damaged) is flown again."""
+    task's own id and params, its kinematics numbers, its beat where the task keeps one, and the
+    digest of its own content (``versions.content_digest``). One that is not (a field dropped or of
+    another type, edited or damaged) is flown again."""
     if not digest_holds(d):
         return False                # edited since it was written (or by no mjflap): flown again
     try:
@@ -220,17 +220,9 @@ def is_point(task: dict, d) -> bool:
     flown_table = task.get("table") is not None
     if (p.table is not None) != flown_table or (p.kinematics is None) != flown_table:
         return False
-    if p.beat is None and task.get("beats"):
-        return False
-    # What the point says it flew is what its task flies: an edited description would be reused
-    # in every table and report made from the folder.
-    try:
-        config, params, table = _flight(task, task_lab(task))
-    except InputError:
-        return False
-    if flown_table:
-        return p.table == json.loads(json.dumps(table.describe()))
-    return records.to_json(p.kinematics) == records.to_json(params.record())
+    # An edited description or kinematics fails the digest above; another task's the input hash
+    # (the sweep engine's check).
+    return not task.get("beats") or p.beat is not None
 
 
 LAB_KEYS = ("lab", "tare", "inertia_id", "lab_truth", "ft_bias", "ft_noise")
