@@ -62,10 +62,13 @@ def _strip_translation(vx, vz, c_rot, rho, alpha_rate):
     alpha = math.atan2(abs(vx), abs(vz))
     cl, cd = sane_dickinson_cl(alpha), sane_dickinson_cd(alpha)
     n = normal_direction(vx)
+    # lift direction: perpendicular to V in the x-z plane, on the normal force's side
     s = 0.0 if vz == 0.0 else (1.0 if n * vz > 0.0 else -1.0)
     x_cp_frac = 0.05 + 0.82 * alpha / math.pi
     c_rot_here = c_rot
     if vz < 0.0:
+        # Trailing edge first: the centre of pressure is measured from the edge that leads,
+        # and the rotation axis (our leading edge) sits a whole chord behind it (x0 = 1).
         x_cp_frac = 1.0 - x_cp_frac
         c_rot_here = c_rot - math.pi
     return (cl * s * vz / e - cd * vx / e, -cl * s * vx / e - cd * vz / e, x_cp_frac,
@@ -108,21 +111,7 @@ def sane_dickinson_kernel(state, r, c, dr, rho, coeffs, out):
     e = math.sqrt(ex * ex + ez * ez)
     moving = e > 0.0
     if moving:
-        alpha = math.atan2(abs(ex), abs(ez))
-        cl, cd = sane_dickinson_cl(alpha), sane_dickinson_cd(alpha)
-        n = normal_direction(ex)
-        # lift direction: perpendicular to V in the x-z plane, on the normal force's side
-        s = 0.0 if ez == 0.0 else (1.0 if n * ez > 0.0 else -1.0)
-        dir_x = cl * s * ez / e - cd * ex / e
-        dir_z = -cl * s * ex / e - cd * ez / e
-        x_cp_frac = 0.05 + 0.82 * alpha / math.pi
-        c_rot_here = c_rot
-        if ez < 0.0:
-            # Trailing edge first: the centre of pressure is measured from the edge that leads,
-            # and the rotation axis (our leading edge) sits a whole chord behind it (x0 = 1).
-            x_cp_frac = 1.0 - x_cp_frac
-            c_rot_here = c_rot - math.pi
-        rot = n * c_rot_here * rho * e * alpha_rate
+        dir_x, dir_z, x_cp_frac, rot = _strip_translation(ex, ez, c_rot, rho, alpha_rate)
     for i in range(r.shape[0]):
         if moving:
             q = 0.5 * rho * (r[i] * e) ** 2 * c[i] * dr[i]
@@ -141,6 +130,7 @@ class SaneDickinsonModel(AeroModel):
         xi_added_mass: chord fraction whose normal acceleration drives the added mass (1/4).
     """
 
+    kernel_api = 2                   # reads the body's motion (free flight)
     name = "sane-dickinson"
     source = ("Dickinson, Lehmann & Sane, Science 284 (1999): C_L = 0.225 + 1.58 sin(2.13 a - 7.20), "
               "C_D = 1.92 - 1.55 cos(2.04 a - 9.82) (a in deg); Sane & Dickinson, J. Exp. Biol. 205 (2002): "
