@@ -31,6 +31,8 @@ def test_the_state_layout_appends_the_body_motion():
     for name in QUASI_STEADY:
         assert get_model(name).kernel_api >= FREE_FLIGHT_API, name
     assert get_model("vortex-lattice").kernel_api < FREE_FLIGHT_API     # its wake is not yet a free body's
+    from mjflap.aero import AeroModel
+    assert AeroModel.kernel_api < FREE_FLIGHT_API     # a plugin that states no version reads no body motion
 
 
 @pytest.mark.parametrize("name", QUASI_STEADY)

@@ -140,8 +140,9 @@ class AeroModel(ABC):
     ``kernel`` (module docstring), and register it (``mjflap.aero.register_model`` or an entry point)."""
 
     name: str = ""
-    kernel_api: int = KERNEL_API
-    """The version of the kernel contract the model was written for."""
+    kernel_api: int = 1
+    """The version of the kernel contract the model was written for: a model that states none was
+    written for the first (it reads no body motion, so no free body may fly it)."""
     options: tuple = ()
     """The ``ModelOption`` s its spec takes (``NAME:key=value``), passed to its factory as keywords."""
     source: str = ""

@@ -164,6 +164,7 @@ class MujocoFluidModel(AeroModel):
         half_thickness: m, half-thickness of the strip boxes.
     """
 
+    kernel_api = 2                   # reads the body's motion (free flight)
     name = "mujoco-fluid"
     source = ("MuJoCo 4 ellipsoid fluid model (mj_ellipsoidFluidModel: added mass, Magnus and Kutta lift, "
               "blunt/slender/angular drag, Stokes viscosity), fluidcoef 0.5 0.25 1.5 1.0 1.0")

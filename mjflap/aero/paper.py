@@ -61,6 +61,7 @@ class PaperModel(AeroModel):
         truncated: drop the rotational term (C2 = 0, i.e. F_x = C1 F1).
     """
 
+    kernel_api = 2                   # reads the body's motion (free flight)
     source = ("Sec. II.B.2 and III.C of 'Optimal Hovering Kinematics of Flapping Wings for Micro Air "
               "Vehicles': Eqs. 3-7, 9; dC1/dalpha = 6/pi, C2 = 0.65, C_my = 0.5")
     coefficient_names = ("dC1_dalpha", "C2", "C_my")

@@ -108,6 +108,7 @@ class WhitneyWoodModel(AeroModel):
         xi_added_mass: chord fraction whose normal acceleration drives the added mass (1/2).
     """
 
+    kernel_api = 2                   # reads the body's motion (free flight)
     name = "whitney-wood"
     source = ("Whitney & Wood, J. Fluid Mech. 660 (2010): C_L = 1.8 sin 2a, C_D = 1.9 - 1.5 cos 2a, "
               "x_cp/c = 0.82 |a|/pi + 0.05, rotational damping, added mass")

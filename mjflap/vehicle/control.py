@@ -95,7 +95,8 @@ def _clipped(base: WingDrive, u: np.ndarray) -> WingDrive:
     [-45, 45] deg."""
     amp, off, diff = (getattr(base, n) + math.degrees(x) for n, x in zip(DRIVE_INPUTS, u))
     off = min(45.0, max(-45.0, off))
-    diff = max(-90.0, min(90.0, diff))
+    # below 90 deg, so that the amplitude's bounds below never cross (each wing keeps > 0 deg)
+    diff = max(-90.0 + 2e-3, min(90.0 - 2e-3, diff))
     amp = min(90.0 - 0.5 * abs(diff), max(1e-3 + 0.5 * abs(diff), amp))
     return replace(base, amplitude_deg=amp, offset_deg=off, differential_deg=diff)
 
@@ -107,10 +108,26 @@ def _heading(quat: np.ndarray) -> float:
     return math.atan2(R[3], R[0])
 
 
+def heading_change(orbit: Trim, quat: np.ndarray) -> float:
+    """rad, the heading of the attitude ``quat`` less the orbit's."""
+    return _heading(quat) - _heading(orbit.qpos[3:7])
+
+
+def in_orbit_axes(e: np.ndarray, psi: float) -> np.ndarray:
+    """``periodicity_error`` ``e`` with its world-frame parts (position, linear velocity) turned by
+    -``psi`` about the vertical: the axes of the orbit's own heading, which the gain was built in
+    (orientation and rates are body-frame already)."""
+    e = e.copy()
+    c, s = math.cos(psi), math.sin(psi)
+    for i in (0, 10):
+        e[i], e[i + 1] = c * e[i] + s * e[i + 1], -s * e[i] + c * e[i + 1]
+    return e
+
+
 def heading_orbit(orbit: Trim, quat: np.ndarray) -> tuple:
     """The orbit's start state (qpos, qvel, joint_acc) turned about the vertical through its start position to
     the heading of the attitude ``quat``: the same hover, facing where the vehicle faces."""
-    psi = _heading(quat) - _heading(orbit.qpos[3:7])
+    psi = heading_change(orbit, quat)
     turn = np.array([math.cos(0.5 * psi), 0.0, 0.0, math.sin(0.5 * psi)])
     q, v = orbit.qpos.copy(), orbit.qvel.copy()
     mujoco.mju_mulQuat(q[3:7], turn, orbit.qpos[3:7].copy())
@@ -136,7 +153,8 @@ def fly_hover(orbit: Trim, rig: FreeFlightRig, start: tuple, beats: int, control
         drive = orbit.drive
         if controller is not None:
             here = rig.flight_state()
-            e = periodicity_error(heading_orbit(orbit, here[0][3:7]), here)
+            quat = here[0][3:7]
+            e = in_orbit_axes(periodicity_error(heading_orbit(orbit, quat), here), heading_change(orbit, quat))
             drive = _clipped(orbit.drive, -controller.gain @ e[controller.kept])
         drives.append([drive.amplitude_deg, drive.offset_deg, drive.differential_deg])
         rec = rig.fly(rig.vehicle.beat_commands(rig.model, drive), every=every)

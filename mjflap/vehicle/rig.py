@@ -25,7 +25,7 @@ import numpy as np
 
 from mjflap.aero import AeroModel, get_model
 from mjflap.aero.base import BODY_MOTION, FREE_FLIGHT_API, compiled_for, in_chunks, is_compiled, kernel_coeffs
-from mjflap.errors import InputError, SimulationError
+from mjflap.errors import InputError, SimulationError, require_int
 from mjflap.geometry.wing import AIR_DENSITY
 from mjflap.lab import mujoco_native
 
@@ -62,7 +62,7 @@ class FlightRecord:
 
 
 @numba.njit(cache=True)
-def _air_on_wing(kernel, use_aero, wing, xb, Rb, vb, wb, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, r, c, dr, rho,
+def _air_on_wing(kernel, use_aero, wing, xb, vb, wb, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, r, c, dr, rho,
                  coeffs, t, state, w, force, moment):
     """One wing's air: the kernel's wrench from this wing's joints and the body's motion at its base B,
     applied through xfrc_applied; adds its world force and moment about the body's origin ``xb`` to
@@ -153,7 +153,7 @@ def _compiled_loop(mj_step1, mj_step2, maddr, daddr, kernel, use_aero, ctrl_cmd,
         j = k // every
         record = k % every == 0
         for s in range(wings.shape[0]):
-            if not _air_on_wing(kernel, use_aero, wings[s], xb, Rb, vb, wb, qpos, qvel, qacc, xmat, xpos, xipos,
+            if not _air_on_wing(kernel, use_aero, wings[s], xb, vb, wb, qpos, qvel, qacc, xmat, xpos, xipos,
                                 xfrc, r, c, dr, rho, coeffs, (k0 + k) * dt, state, w, force, moment):
                 return k
             if record:
@@ -181,7 +181,6 @@ def _python_loop(m, d, kernel, use_aero, ctrl_cmd, wings, free, r, c, dr, rho, c
     """The plain reference for ``_compiled_loop``: the same steps through the bindings, the body's motion
     at each wing base from ``mj_objectVelocity`` (world orientation)."""
     state, w, vel = np.zeros(13), np.zeros(6), np.zeros(6)
-    xb = None
     for k in range(ctrl_cmd.shape[0]):
         d.ctrl[:] = ctrl_cmd[k]
         mujoco.mj_step1(m, d)
@@ -315,7 +314,9 @@ class FreeFlightRig:
             raise InputError(f"loop = {loop!r} must be 'compiled' or 'python'")
         m, d = self.model, self.data
         ctrl = np.ascontiguousarray(ctrl, dtype=float)
-        n, every = ctrl.shape[0], int(every)
+        if ctrl.ndim != 2 or ctrl.shape[0] < 1:
+            raise InputError(f"ctrl must be (n, nu) servo commands with n >= 1, not of shape {ctrl.shape}")
+        n, every = ctrl.shape[0], require_int("every", every, 1, max(1, ctrl.shape[0]))
         ns = -(-n // every)
         outs = (np.zeros((ns, m.nq)), np.zeros((ns, m.nv)), np.zeros((ns, 2, 6)), np.zeros((ns, 3)),
                 np.zeros((ns, 3)), np.zeros((ns, m.nsensordata)))

@@ -68,7 +68,7 @@ class TrimRecord(records.Record):
                                                          "(the first step's air reads them)")
     residual: float = records.quantity("-", "largest scaled periodicity error of the whole state after one beat")
     drift: float = records.quantity("m", "the body's displacement over the beat")
-    iterations: int = records.quantity("", "the solver's Jacobian evaluations")
+    iterations: int = records.quantity("", "solver passes (scipy root calls, each from a fresh Jacobian)")
     beat_maps: int = records.quantity("", "beat maps flown, Jacobians included")
     converged: bool = records.quantity("", "residual <= RESIDUAL_TOLERANCE")
     mean_force: list[float] = records.quantity("N", "both wings' aerodynamic force averaged over the beat, world frame")
@@ -247,9 +247,7 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
         raise SimulationError(f"trim found no hover orbit of {rig.vehicle.preset.name} in {rig.air.name}: the "
                               f"residual reached {residual:.3g} (tolerance {tolerance:g}) in {shoot.evaluations} "
                               f"beat maps{hint}")
-    # the whole beat, every step, for the orbit's figures
-    rig.set_state(*s0)
-    beat = rig.fly(shoot.commands(drive))
+    # ``beat``: the whole beat, every step (shoot.fly records each), for the orbit's figures
     pitch = [math.degrees(_pitch(q)) for q in beat.qpos[:, 3:7]]
     rec = TrimRecord(
         vehicle=rig.vehicle.preset.name, air=rig.air.name, f=rig.vehicle.f, steps_per_beat=rig.vehicle.steps_per_beat,
