@@ -174,6 +174,20 @@ def kinematics_from(a):
     return table
 
 
+def vehicle_from(a):
+    """The ``Vehicle`` of trim's and hover's flags (``add_trim_args``; trim's --actuation and --thorax)."""
+    from mjflap.vehicle.model import Vehicle
+    if a.kinematics is None and a.harmonics is not None:
+        raise InputError("--harmonics applies to --kinematics only")
+    table = None
+    if a.kinematics is not None:
+        from mjflap.geometry.kinematic_table import DEFAULT_HARMONICS, read_kinematics_table
+        table = read_kinematics_table(a.kinematics, harmonics=DEFAULT_HARMONICS if a.harmonics is None
+                                      else a.harmonics)
+    return Vehicle(a.vehicle, strips=a.strips, actuation=getattr(a, "actuation", "servo"),
+                   thorax=getattr(a, "thorax", None), kinematics=table)
+
+
 THORAX_FLAGS = (("jx", "--jx"), ("jy", "--jy"), ("jz", "--jz"), ("jyz", "--jyz"), ("kf1", "--kf1"),
                 ("kf2", "--kf2"), ("kr1", "--kr1"), ("kr2", "--kr2"), ("kr3", "--kr3"), ("mu_r", "--mu-r"),
                 ("theta_e_deg", "--theta-e"), ("omega_e", "--omega-e"), ("theta_r_star_deg", "--theta-r-star"),
@@ -374,6 +388,13 @@ def add_trim_args(p):
                         + ", ".join(f"{k}: {v.air}" for k, v in PRESETS.items()) + ")")
     p.add_argument("--strips", type=integer, default=DEFAULT_STRIPS, metavar="N",
                    help="blade elements per wing, [1, 10000] (default %(default)s)")
+    from mjflap.geometry.kinematic_table import DEFAULT_HARMONICS
+    p.add_argument("--kinematics", default=None, metavar="FILE.csv",
+                   help="the servos track one measured beat instead of Eqs. 17-18 (columns t (s), theta_f, theta_r "
+                        "(rad), optional dtheta_f, dtheta_r (rad/s); last row the same instant as the first): its "
+                        "shape only, flown at the vehicle's frequency, the flap scaled by the trim")
+    p.add_argument("--harmonics", type=integer, default=None, metavar="N",
+                   help=f"with --kinematics: Fourier harmonics fitted to the table (default {DEFAULT_HARMONICS})")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="writes trim.json, stability.json, stability.png and orbit.csv there")
     p.add_argument("--json", action="store_true", help="print trim.json")

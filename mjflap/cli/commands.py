@@ -246,14 +246,13 @@ def revolve(a):
 def trim(a):
     from mjflap import records
     from mjflap.present import text
-    from mjflap.vehicle.model import Vehicle
     from mjflap.vehicle.result import TRIM_MARKER, TrimResult
     from mjflap.vehicle.rig import FreeFlightRig
     from mjflap.vehicle.stability import stability
     from mjflap.vehicle.trim import trim
+    vehicle = args.vehicle_from(a)             # a bad table is refused before the folder is made
     with held(a.out, TRIM_MARKER):
-        rig = FreeFlightRig(Vehicle(a.vehicle, strips=a.strips, actuation=a.actuation, thorax=a.thorax),
-                            a.air if a.air is not None else "")
+        rig = FreeFlightRig(vehicle, a.air if a.air is not None else "")
         orbit = trim(rig=rig)
         # the stability analysis knows the servo vehicle's coordinates only (a thorax vehicle's: not yet)
         result = TrimResult(orbit=orbit, stability=stability(orbit, rig) if a.actuation == "servo" else None)
@@ -269,8 +268,9 @@ def hover(a):
     from mjflap import records
     from mjflap.vehicle.hover import HOVER_MARKER, hover
     args.check_rerun(a.rerun, a.out)
+    vehicle = args.vehicle_from(a)
     with held(a.out, HOVER_MARKER):
-        r = hover(a.vehicle, a.air if a.air is not None else "", seconds=a.seconds, offset_mm=a.offset,
+        r = hover(vehicle, a.air if a.air is not None else "", seconds=a.seconds, offset_mm=a.offset,
                   tilt_deg=a.tilt, controller=a.controller, sensors=a.sensors, latency_ms=a.latency, seed=a.seed)
         if a.out is not None:
             r.save(a.out)
@@ -283,8 +283,9 @@ def hover(a):
     h = r.record
     sensed = (f"noisy sensors ({h.latency_ms:g} ms latency, seed {h.seed})" if h.sensors == "noisy"
               else "ideal sensors")
-    print(f"mjflap hover: {h.vehicle} in {h.air} air, {h.controller}, {sensed}, {h.beats} beats ({h.seconds:.3f} s) "
-          f"from {h.offset_mm:g} mm and {h.tilt_deg:g} deg off the orbit")
+    tracked = f", the servos tracking {h.kinematics['source']}" if h.kinematics is not None else ""
+    print(f"mjflap hover: {h.vehicle} in {h.air} air{tracked}, {h.controller}, {sensed}, {h.beats} beats "
+          f"({h.seconds:.3f} s) from {h.offset_mm:g} mm and {h.tilt_deg:g} deg off the orbit")
     print(f"  position error: RMS {1e3 * h.position_rms:.3f} mm, largest {1e3 * h.position_max:.3f} mm, at the end "
           f"{1e3 * h.final_position_error:.4f} mm; tilt RMS {h.tilt_rms_deg:.3f} deg")
     if h.sensors == "noisy" and h.controller != "none":

@@ -262,6 +262,8 @@ def trim_table(result, out) -> str:
             f"(beat range {r.pitch_range_deg[0]:.2f} to {r.pitch_range_deg[1]:.2f})",
             f"  residual {r.residual:.2e} after {r.beat_maps} beat maps ({r.cpu_s:.2f} s CPU); "
             f"mean vertical force / weight = {r.vertical_force_over_weight:.6f}"]
+    if r.kinematics is not None:
+        head[0] += f", the servos tracking {r.kinematics['source']}"
     if result.stability is None:        # a thorax vehicle: its drive, no stability analysis
         head[0] += f", thorax actuation ({r.thorax_design})"
         head.insert(2, f"  thorax drive: Theta_e {r.excitation_amplitude_deg:.4f} deg, bias "

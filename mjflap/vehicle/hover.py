@@ -23,6 +23,7 @@ import numpy as np
 
 from mjflap import records
 from mjflap.errors import InputError
+from mjflap.geometry.kinematics import KinematicsRecord
 from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
 
@@ -68,6 +69,10 @@ class HoverRecord(records.Record):
     trim_residual: float = records.quantity("-", "the orbit's trim residual")
     wall_s: float = records.quantity("s", "wall time, trim and stability included")
     versions: dict[str, str] = records.quantity("", "the code the result was made with")
+    params: KinematicsRecord | None = records.quantity("", "the Eqs. 17-18 beat the servos track (trim.json's); null "
+                                                          "for a kinematics table", default=None)
+    kinematics: dict | None = records.quantity("", "the measured beat the servos track (KinematicTable.describe()), "
+                                                   "or null", default=None)
 
 
 @dataclass(frozen=True)
@@ -91,10 +96,11 @@ CONTROLLER_DESIGNS = {
 """Each controller's design (``control.CONTROLLERS``) from a trimmed orbit and the rig it was trimmed with."""
 
 
-def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float = 10.0, offset_mm: float = 3.0,
-          tilt_deg: float = 3.0, controller: str = "lqr", sensors: str = "ideal", latency_ms: float = 5.0,
-          seed: int = 0) -> HoverResult:
-    """Trim ``vehicle`` in ``air`` (default the preset's), kick it (module docstring) and fly it for
+def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, seconds: float = 10.0,
+          offset_mm: float = 3.0, tilt_deg: float = 3.0, controller: str = "lqr", sensors: str = "ideal",
+          latency_ms: float = 5.0, seed: int = 0) -> HoverResult:
+    """Trim ``vehicle`` (a preset name, or a ``Vehicle``: e.g. one tracking a kinematics table) in ``air``
+    (default the preset's), kick it (module docstring) and fly it for
     ``seconds`` ((0, 600] s) under ``controller`` ("lqr", "pid" or "none") reading ``sensors`` ("ideal" or
     "noisy", with ``latency_ms`` in [0, 50] ms and ``seed`` >= 0). ``offset_mm`` in [0, 50] mm,
     ``tilt_deg`` in [0, 30] deg."""
@@ -114,7 +120,7 @@ def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float 
     if not (isinstance(seed, int) and 0 <= seed < 2 ** 63):
         raise InputError(f"seed = {seed!r} is outside the allowed range [0, 2^63) (an integer)")
     wall = time.perf_counter()
-    rig = FreeFlightRig(Vehicle(vehicle), air)
+    rig = FreeFlightRig(vehicle if isinstance(vehicle, Vehicle) else Vehicle(vehicle), air)
     orbit = trim(rig=rig)
     law = CONTROLLER_DESIGNS[controller](orbit, rig)
     noisy = sensors == "noisy" and law is not None
@@ -139,5 +145,6 @@ def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float 
         estimate_position_rms=float(np.sqrt(np.mean(est[:, 0] ** 2))) if est is not None else math.nan,
         estimate_attitude_rms_deg=float(np.degrees(np.sqrt(np.mean(est[:, 1] ** 2)))) if est is not None else math.nan,
         amplitude_range_deg=[float(flight.drive[:, 0].min()), float(flight.drive[:, 0].max())],
-        trim_residual=orbit.record.residual, wall_s=time.perf_counter() - wall, versions=versions())
+        trim_residual=orbit.record.residual, wall_s=time.perf_counter() - wall, versions=versions(),
+        params=orbit.record.params, kinematics=orbit.record.kinematics)
     return HoverResult(record=rec, flight=flight)

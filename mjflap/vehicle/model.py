@@ -10,6 +10,12 @@ A ``WingDrive`` modulates the beat: the stroke amplitude Theta_f, a stroke offse
 angles, and a differential amplitude (left minus right). ``Vehicle.beat_commands`` turns one into the
 servos' ctrl for one beat. This module builds the model (``MjSpec``); only the rig flies it.
 
+The servos track the preset's Eqs. 17-18 beat unless ``Vehicle(kinematics=)`` gives another: Eqs. 17-18
+parameters of one's own (``KinematicParams``), or a measured beat (``KinematicTable``, e.g. ``mjflap thorax
+--write-kinematics``). A table gives the beat's shape only: it is flown at the vehicle's frequency, its
+rotation as it is, its flap scaled about its mean so that the first harmonic's amplitude (the table's
+``amplitude``, Eq. 17's c_1) is the drive's Theta_f; the offset is added as to Eqs. 17-18.
+
 ``thorax`` actuation (``Vehicle(actuation="thorax")``) drives each wing instead through the paper's
 thorax (Sec. II.B, ``models/thorax``): an excitation hinge on the stroke plane, turned by a position
 drive, pulls the flap hinge through the nonlinear flapping spring; the rotation hinge has no actuator
@@ -28,7 +34,8 @@ import mujoco
 import numpy as np
 
 from mjflap.errors import InputError
-from mjflap.geometry.kinematics import FIRST_HARMONIC, KinematicParams, beat_reference
+from mjflap.geometry.kinematic_table import KinematicTable
+from mjflap.geometry.kinematics import FIRST_HARMONIC, KinematicParams, WingMotion, beat_reference
 from mjflap.geometry.wing import DEFAULT_PLANFORM, DEFAULT_STRIPS, Planform, Strips, load_planform
 from mjflap.lab.step_loop import MEMBRANE_HALF_THICKNESS, ROTATION_JOINT, membrane_boxes
 from mjflap.resources import model_file
@@ -206,10 +213,14 @@ class Vehicle:
             ``THORAX_PRESETS`` only).
         thorax: with ``thorax`` actuation, the design (``thorax_design``: a ``ThoraxParams`` or a design
             file's path; default ``THORAX_DESIGN``).
+        kinematics: with ``servo`` actuation, the beat the servos track (module docstring): a
+            ``KinematicParams`` (its theta_f_deg starts the trim) or a ``KinematicTable``; None: the
+            preset's. Its stroke plane is the body's, so its beta must be 0.
     """
 
     def __init__(self, name: str = "paper-scale", *, strips: int = DEFAULT_STRIPS, actuation: str = "servo",
-                 thorax: str | ThoraxParams | None = None):
+                 thorax: str | ThoraxParams | None = None,
+                 kinematics: KinematicParams | KinematicTable | None = None):
         self.preset = preset(name)
         p = self.preset
         if actuation not in ACTUATIONS:
@@ -217,6 +228,8 @@ class Vehicle:
         if actuation == "servo" and thorax is not None:
             raise InputError("a thorax design is given but actuation = 'servo': the design drives only "
                              "actuation = 'thorax'")
+        self.kinematics = self._servo_kinematics(kinematics, actuation)
+        self._table_beat: WingMotion | None = None
         if actuation == "thorax" and name not in THORAX_PRESETS:
             raise InputError(f"actuation = 'thorax' drives the {', '.join(THORAX_PRESETS)} vehicle only, not "
                              f"{name!r} (its wing is no thorax design's)")
@@ -317,6 +330,33 @@ class Vehicle:
                               size=[MEMBRANE_HALF_THICKNESS, half, 0.5 * chord], pos=[0.0, r0 + half, -0.5 * chord])
         self.spec = spec
 
+    def _servo_kinematics(self, kinematics, actuation: str) -> KinematicParams | KinematicTable:
+        """The beat the servos track: ``kinematics`` checked (``__init__``), or the preset's."""
+        if kinematics is None:
+            return self.preset.kinematics
+        if actuation != "servo":
+            raise InputError("kinematics are given but actuation = 'thorax': the thorax's passive beat is its own; "
+                             "kinematics drive only actuation = 'servo'")
+        if not isinstance(kinematics, (KinematicParams, KinematicTable)):
+            raise InputError(f"kinematics must be a KinematicParams or a KinematicTable, not a "
+                             f"{type(kinematics).__name__}")
+        if kinematics.beta_deg != 0.0:
+            raise InputError(f"kinematics beta = {kinematics.beta_deg:g} deg must be 0: the vehicle's stroke plane "
+                             f"is its body's (tilt the body instead)")
+        if isinstance(kinematics, KinematicTable) and not 0.0 < math.degrees(kinematics.amplitude) <= 90.0:
+            raise InputError(f"kinematics table {kinematics.source}: its flap's first-harmonic amplitude "
+                             f"{math.degrees(kinematics.amplitude):.3g} deg is outside the allowed range (0, 90] deg")
+        return kinematics
+
+    def kinematics_record(self) -> dict:
+        """{"params": KinematicsRecord or None, "kinematics": KinematicTable.describe() at the vehicle's
+        frequency, or None}: what the servos track, as run.json records it; both None for a thorax vehicle."""
+        if self.thorax is not None:
+            return {"params": None, "kinematics": None}
+        if isinstance(self.kinematics, KinematicTable):     # described at the frequency it is flown at
+            return {"params": None, "kinematics": replace(self.kinematics, frequency=self.f).describe()}
+        return {"params": self.kinematics.record(), "kinematics": None}
+
     @property
     def f(self) -> float:
         """Hz, flapping frequency (a thorax vehicle's: its design's omega_e / 2 pi)."""
@@ -332,7 +372,9 @@ class Vehicle:
         vehicle's: its design's Theta_e, no bias."""
         if self.thorax is not None:
             return ThoraxDrive(amplitude_deg=self.thorax.theta_e_deg)
-        return WingDrive(amplitude_deg=self.preset.kinematics.theta_f_deg)
+        if isinstance(self.kinematics, KinematicTable):
+            return WingDrive(amplitude_deg=math.degrees(self.kinematics.amplitude))
+        return WingDrive(amplitude_deg=self.kinematics.theta_f_deg)
 
     @staticmethod
     def excitation_names() -> tuple:
@@ -364,10 +406,10 @@ class Vehicle:
         """One beat of joint references on the physics grid t_k = k / (f N), k = 0..N-1: (angles, rates,
         accelerations), each (N, 4) rad, rad/s, rad/s^2 in the order left flap, left rotation, right flap,
         right rotation (the right wing's mirrored: ``MIRROR``)."""
-        N, k = self.steps_per_beat, self.preset.kinematics
+        N = self.steps_per_beat
         th, dth, ddth = np.empty((N, 4)), np.empty((N, 4)), np.empty((N, 4))
         for w, (side_sign, amp) in enumerate(zip(MIRROR, drive.amplitudes_deg())):
-            m = beat_reference(replace(k, theta_f_deg=amp), self.f, N, 0)
+            m = self._wing_motion(amp)
             th[:, 2 * w] = side_sign * (m.theta_f + math.radians(drive.offset_deg))
             th[:, 2 * w + 1] = side_sign * m.theta_r
             dth[:, 2 * w] = side_sign * m.dtheta_f
@@ -375,6 +417,19 @@ class Vehicle:
             ddth[:, 2 * w] = side_sign * m.ddtheta_f
             ddth[:, 2 * w + 1] = side_sign * m.ddtheta_r
         return th, dth, ddth
+
+    def _wing_motion(self, amplitude_deg: float) -> WingMotion:
+        """One wing's beat on the physics grid at Theta_f = ``amplitude_deg``, before the offset and the
+        mirror: Eqs. 17-18, or the table's beat scaled (module docstring)."""
+        N, k = self.steps_per_beat, self.kinematics
+        if not isinstance(k, KinematicTable):
+            return beat_reference(replace(k, theta_f_deg=amplitude_deg), self.f, N, 0)
+        if self._table_beat is None:
+            self._table_beat = replace(k, frequency=self.f).beat(N)
+        b = self._table_beat
+        # on a uniform grid of N >= 2 H + 1 samples the samples' mean is the series' constant term
+        mean, s = float(np.mean(b.theta_f)), math.radians(amplitude_deg) / k.amplitude
+        return replace(b, theta_f=mean + s * (b.theta_f - mean), dtheta_f=s * b.dtheta_f, ddtheta_f=s * b.ddtheta_f)
 
     def servo_gains(self, model: mujoco.MjModel) -> np.ndarray:
         """(4, 2) (kp N m/rad, kv N m s/rad) of each joint's servo, read from ``model``."""

@@ -35,6 +35,7 @@ from scipy.optimize import root
 
 from mjflap import records
 from mjflap.errors import InputError, SimulationError
+from mjflap.geometry.kinematics import KinematicsRecord
 from mjflap.output.versions import versions
 from mjflap.thorax.params import THETA_E_MIN_DEG
 
@@ -107,6 +108,12 @@ class TrimRecord(records.Record):
     rotation_range_deg: list[float] | None = records.quantity("deg", "least and greatest passive rotation of the "
                                                                      "left wing over the beat (thorax; null for "
                                                                      "servo)", default=None)
+    params: KinematicsRecord | None = records.quantity("", "the Eqs. 17-18 beat the servos track (its theta_f_deg the "
+                                                          "trim's start; amplitude_deg the trimmed one); null for a "
+                                                          "kinematics table or thorax actuation", default=None)
+    kinematics: dict | None = records.quantity("", "the measured beat the servos track (KinematicTable.describe(); "
+                                                   "flown at f, its flap scaled to amplitude_deg), or null",
+                                               default=None)
 
 
 @dataclass(frozen=True)
@@ -415,7 +422,7 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
                      excitation_amplitude_deg=drive.amplitude_deg, excitation_bias_deg=drive.bias_deg,
                      rotation_range_deg=[float(rot.min()), float(rot.max())])
     else:
-        amplitude, offset, extra = drive.amplitude_deg, drive.offset_deg, {}
+        amplitude, offset, extra = drive.amplitude_deg, drive.offset_deg, rig.vehicle.kinematics_record()
     rec = TrimRecord(
         vehicle=rig.vehicle.preset.name, air=rig.air.name, f=rig.vehicle.f, steps_per_beat=rig.vehicle.steps_per_beat,
         mass=rig.mass, weight=rig.weight, amplitude_deg=amplitude, offset_deg=offset,
