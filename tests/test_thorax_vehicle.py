@@ -88,19 +88,19 @@ def test_a_thorax_drive_mirrors_the_right_wing_and_refuses_out_of_range_inputs()
             ThoraxDrive(**bad)
 
 
-def test_the_servo_vehicles_analyses_refuse_a_thorax_vehicle_in_one_line():
+def test_the_cascaded_pid_refuses_a_thorax_vehicle_in_one_line(capsys, tmp_path):
+    """The PID pairs its loops with the servo drive's inputs; the thorax's four are the LQR's. Refused before
+    any trim (the library's check and the command's, exit 2, nothing written)."""
     from types import SimpleNamespace
 
-    from mjflap.vehicle.control import fly_hover
-    from mjflap.vehicle.rig import FreeFlightRig
-    from mjflap.vehicle.stability import stability
-    rig = FreeFlightRig(Vehicle("paper-scale", actuation="thorax"))
-    q, v = rig.state()
-    orbit = SimpleNamespace(qpos=q, qvel=v, joint_acc=np.zeros(4), scales=np.ones(24))
-    with pytest.raises(InputError, match="servo vehicle's coordinates only"):
-        stability(orbit, rig)
-    with pytest.raises(InputError, match="servo vehicle's wingbeat"):
-        fly_hover(orbit, rig, (q, v, None), 1)
+    from mjflap.vehicle.pid import cascaded_pid
+    with pytest.raises(InputError, match="servo drive's amplitude, offset"):
+        cascaded_pid(None, SimpleNamespace(record=SimpleNamespace(actuation="thorax")))
+    out = tmp_path / "out"
+    code, _, err = _cli(capsys, "hover", "--actuation", "thorax", "--controller", "pid", "--out", out)
+    assert code == 2 and "lqr or none" in _one_line(err) and not out.exists()
+    code, _, err = _cli(capsys, "hover", "--actuation", "thorax", "--rerun", tmp_path / "f.rrd", "--out", out)
+    assert code == 2 and "--rerun draws the servo vehicle's flight only" in _one_line(err) and not out.exists()
 
 
 @pytest.mark.parametrize("beta_deg", [0.0, 20.0])

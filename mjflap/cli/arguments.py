@@ -381,8 +381,13 @@ def add_trim_args(p):
 
 def add_trim_command_args(p):
     """``mjflap trim``'s: the vehicle's (``add_trim_args``) and how its wings are driven."""
-    from mjflap.vehicle.model import ACTUATIONS, THORAX_PRESETS
     add_trim_args(p)
+    add_actuation_args(p)
+
+
+def add_actuation_args(p):
+    """--actuation and --thorax: how the vehicle's wings are driven (trim, hover)."""
+    from mjflap.vehicle.model import ACTUATIONS, THORAX_PRESETS
     p.add_argument("--actuation", default="servo", metavar="KIND",
                    help=f"how the wings are driven: {' or '.join(ACTUATIONS)} (servo: both hinges on position "
                         f"servos; thorax: the paper's thorax, the rotation passive; {', '.join(THORAX_PRESETS)} "
@@ -396,6 +401,7 @@ def add_hover_args(p):
     from mjflap.vehicle.hover import hover
     lib = defaults(hover)
     add_trim_args(p)
+    add_actuation_args(p)
     for action in p._actions:           # trim's --out and --json say what hover writes
         if action.dest == "out":
             action.help = "writes hover.json and path.csv there"

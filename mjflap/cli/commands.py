@@ -255,8 +255,7 @@ def trim(a):
         rig = FreeFlightRig(Vehicle(a.vehicle, strips=a.strips, actuation=a.actuation, thorax=a.thorax),
                             a.air if a.air is not None else "")
         orbit = trim(rig=rig)
-        # the stability analysis knows the servo vehicle's coordinates only (a thorax vehicle's: not yet)
-        result = TrimResult(orbit=orbit, stability=stability(orbit, rig) if a.actuation == "servo" else None)
+        result = TrimResult(orbit=orbit, stability=stability(orbit, rig))
         if a.out is not None:
             result.save(a.out)
     if a.json:
@@ -269,9 +268,12 @@ def hover(a):
     from mjflap import records
     from mjflap.vehicle.hover import HOVER_MARKER, hover
     args.check_rerun(a.rerun, a.out)
+    if a.rerun is not None and a.actuation != "servo":
+        raise InputError(f"--rerun draws the servo vehicle's flight only, not a {a.actuation!r} vehicle's")
     with held(a.out, HOVER_MARKER):
         r = hover(a.vehicle, a.air if a.air is not None else "", seconds=a.seconds, offset_mm=a.offset,
-                  tilt_deg=a.tilt, controller=a.controller, sensors=a.sensors, latency_ms=a.latency, seed=a.seed)
+                  tilt_deg=a.tilt, controller=a.controller, sensors=a.sensors, latency_ms=a.latency, seed=a.seed,
+                  actuation=a.actuation, thorax=a.thorax)
         if a.out is not None:
             r.save(a.out)
         if a.rerun is not None:       # after --out: a recording failure never costs the flight's files
@@ -374,13 +376,15 @@ COMMANDS = (
             "Shoot on the one-beat map for the stroke amplitude, stroke offset and start state whose beat returns "
             "the vehicle to where it began; report the orbit, its Floquet multipliers and its cycle-averaged "
             "stability derivatives. With --actuation thorax the unknowns are the thorax drive's excitation "
-            "amplitude and bias and the start state, passive rotation included (no stability analysis yet).",
+            "amplitude and bias and the start state, passive rotation included, and its stability is taken in its "
+            "own state (the excitation hinges too) with the drive matrix on each wing's amplitude and bias.",
             "mjflap trim --vehicle hummingbird --out runs/trim", args.add_trim_command_args, trim),
     Command("hover", "fly", "a free-flight vehicle kicked off its hover orbit and held by a per-beat controller",
             "Trim the vehicle, move its start off the orbit (--offset along x, --tilt in roll and pitch) and fly "
             "it for --seconds with the stroke amplitude, offset and differential amplitude set once per beat by a "
             "discrete LQR on the orbit's linear beat map, a cascaded PID, or open loop, reading the exact state "
-            "or the estimate from noisy, late sensors (--sensors noisy); report the position and tilt errors.",
+            "or the estimate from noisy, late sensors (--sensors noisy); report the position and tilt errors. "
+            "With --actuation thorax the LQR sets the thorax drive's excitation amplitude and bias per wing.",
             "mjflap hover --vehicle hummingbird --seconds 2 --out runs/hover", args.add_hover_args, hover),
     Command("trials", "fly", "robustness or recovery trials of a hover controller over many seeds",
             "Fly many seeded hovers of a vehicle whose mass, centre of mass and wings differ from its model "

@@ -262,13 +262,14 @@ def trim_table(result, out) -> str:
             f"(beat range {r.pitch_range_deg[0]:.2f} to {r.pitch_range_deg[1]:.2f})",
             f"  residual {r.residual:.2e} after {r.beat_maps} beat maps ({r.cpu_s:.2f} s CPU); "
             f"mean vertical force / weight = {r.vertical_force_over_weight:.6f}"]
-    if result.stability is None:        # a thorax vehicle: its drive, no stability analysis
+    if r.actuation == "thorax":         # its drive, as the thorax sets it
         head[0] += f", thorax actuation ({r.thorax_design})"
         head.insert(2, f"  thorax drive: Theta_e {r.excitation_amplitude_deg:.4f} deg, bias "
                        f"{r.excitation_bias_deg:.4f} deg; passive rotation {r.rotation_range_deg[0]:.2f} to "
                        f"{r.rotation_range_deg[1]:.2f} deg")
+    if result.stability is None:
         if out is not None:
-            head.append(f"  wrote {out}/trim.json, orbit.csv (no stability analysis for thorax actuation yet)")
+            head.append(f"  wrote {out}/trim.json, orbit.csv")
         return "\n".join(head)
     s = result.stability.record
     unstable = [m for m in s.multipliers if m.modulus > 1.0 + 1e-6]

@@ -14,10 +14,14 @@ modelled). The LQR sets
 
     u_k = u* - K (s_k - s*),   u = (amplitude, offset, differential amplitude) rad (``stability.DRIVE_INPUTS``),
 
-each wing's amplitude kept in (0, 90] deg and the offset in [-45, 45] deg. K is the gain of the discrete
+each wing's amplitude kept in (0, 90] deg and the offset in [-45, 45] deg; a thorax vehicle's u is its
+drive's excitation amplitude, bias and their left-minus-right differentials (``stability.THORAX_DRIVE_INPUTS``:
+each wing's amplitude and bias), kept in the ``ThoraxDrive``'s ranges (``_clipped_thorax``), and its state
+holds the excitation hinges too (``stability.coordinates``: 28 coordinates). K is the gain of the discrete
 LQR of the linear beat map s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*) (``stability``) with the yaw angle
-left out: nothing in the map depends on it, and no input of this drive turns the body about the vertical,
-so it is a neutral mode no gain could stabilise (the vehicle keeps its heading open loop). The weights are
+left out: nothing in the map depends on it, and no input of the servo drive turns the body about the
+vertical, so it is a neutral mode no gain could stabilise (the vehicle keeps its heading open loop; a thorax
+vehicle's too, though its differentials could turn it: the heading is no hover target). The weights are
 Q = diag(1 / scale_i^2), each coordinate in units of its scale (``trim.scales``), except the position's,
 weighted by Bryson's rule against ``POSITION_SCALE`` (the largest position error the robustness trials
 allow, ``trials``) unless ``position_scale=None`` asks for the trim's scale (the wing length R); R = I / U^2
@@ -35,12 +39,22 @@ import numpy as np
 from scipy.linalg import solve_discrete_are
 
 from mjflap.errors import InputError
+from mjflap.thorax.params import THETA_E_MIN_DEG
 
 from .estimation import Estimator
-from .model import WingDrive
+from .model import ThoraxDrive, WingDrive
 from .rig import FreeFlightRig
 from .sensors import Sensors, SensorSpec
-from .stability import COORDINATES, DRIVE_INPUTS, Stability
+from .stability import (
+    COORDINATES,
+    DRIVE_INPUTS,
+    THORAX_DRIVE_INPUTS,
+    Stability,
+    drive_inputs,
+    finite_difference_step,
+    perturbed_state,
+    velocity_start,
+)
 from .trim import Trim, periodicity_error
 
 YAW = COORDINATES.index("yaw")
@@ -59,21 +73,25 @@ class BeatLqr:
     """A per-beat LQR about a hover orbit.
 
     Attributes:
-        gain: (3, 23) rad per coordinate: K, the columns ``COORDINATES`` less yaw.
-        kept: (23,) the coordinates K reads (indices into ``COORDINATES``).
-        closed_loop: (23,) or (26,) complex, the eigenvalues of the closed loop on those coordinates (and
-            the position's sums, with integral action; all inside the unit circle).
-        integral_gain: (3, 3) rad per m beat on the sums of x, y, z over the beats' starts (in the orbit's
+        gain: (m, n - 1) rad per coordinate: K, the columns of the coordinates (``stability.coordinates``, n)
+            less yaw, for the m drive inputs (``stability.drive_inputs``; servo: (3, 23)).
+        kept: (n - 1,) the coordinates K reads (indices into the coordinates).
+        closed_loop: (n - 1,) or (n + 2,) complex, the eigenvalues of the closed loop on those coordinates
+            (and the position's sums, with integral action; all inside the unit circle).
+        integral_gain: (m, 3) rad per m beat on the sums of x, y, z over the beats' starts (in the orbit's
             heading axes), or None without integral action.
+        holds_heading: K reads yaw too (then ``kept`` is every coordinate) and the deviation is taken from
+            the orbit at its own heading, not turned to the vehicle's (``fly_hover``).
     """
     gain: np.ndarray = field(repr=False)
     kept: np.ndarray = field(repr=False)
     closed_loop: np.ndarray = field(repr=False)
     integral_gain: np.ndarray | None = field(repr=False, default=None)
+    holds_heading: bool = False
 
     def law(self):
-        """The control law of one flight (its sums start at 0): a function of the deviation e (24,)
-        (``fly_hover``) returning the drive change (3,) rad, ``DRIVE_INPUTS``."""
+        """The control law of one flight (its sums start at 0): a function of the deviation e (n,)
+        (``fly_hover``) returning the drive change (m,) rad, ``stability.drive_inputs``."""
         if self.integral_gain is None:
             return lambda e: -self.gain @ e[self.kept]
         sums = np.zeros(3)
@@ -87,17 +105,21 @@ class BeatLqr:
 
 def beat_lqr(orbit: Trim, stability: Stability, *, input_scale: float = INPUT_SCALE,
              position_scale: float | None = POSITION_SCALE,
-             integral_beats: float | None = INTEGRAL_BEATS) -> BeatLqr:
+             integral_beats: float | None = INTEGRAL_BEATS, hold_heading: bool | None = None) -> BeatLqr:
     """The LQR of ``orbit``'s linear beat map (``stability`` of the same orbit); module docstring.
     ``integral_beats`` > 0 adds integral action (None: none): the map is augmented with the sums of x, y, z
     over the beats' starts (s_{k+1} = s_k + position_k), each weighed against the position's scale times
     ``integral_beats``. ``position_scale=None, integral_beats=None`` is the LQR as first shipped
-    (docs/background/free-flight.md)."""
+    (docs/background/free-flight.md). ``hold_heading``: keep yaw in the model and hold the orbit's heading
+    (a drive that turns the body about the vertical: a thorax vehicle's differentials); None: for a thorax
+    vehicle only."""
     if not (math.isfinite(input_scale) and input_scale > 0):
         raise InputError(f"input_scale = {input_scale!r} rad must be a positive number")
     if position_scale is not None and not (math.isfinite(position_scale) and position_scale > 0):
         raise InputError(f"position_scale = {position_scale!r} m must be a positive number")
-    keep = np.array([i for i in range(len(COORDINATES)) if i != YAW])
+    if hold_heading is None:
+        hold_heading = stability.record.actuation == "thorax"
+    keep = np.array([i for i in range(stability.monodromy.shape[0]) if hold_heading or i != YAW])
     A = stability.monodromy[np.ix_(keep, keep)]
     B = stability.drive[keep]
     scale = orbit.scales.copy()
@@ -116,7 +138,7 @@ def beat_lqr(orbit: Trim, stability: Stability, *, input_scale: float = INPUT_SC
     K = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)
     n = keep.size
     return BeatLqr(gain=K[:, :n], kept=keep, closed_loop=np.linalg.eigvals(A - B @ K),
-                   integral_gain=K[:, n:] if integral_beats is not None else None)
+                   integral_gain=K[:, n:] if integral_beats is not None else None, holds_heading=bool(hold_heading))
 
 
 @dataclass(frozen=True)
@@ -124,12 +146,14 @@ class HoverFlight:
     """A flight of whole beats about a hover orbit, sampled at each beat's start.
 
     Attributes:
-        deviation: (beats + 1, 24) the state's deviation from the orbit's start, ``COORDINATES`` (their units).
-        drive: (beats, 3) deg, each beat's amplitude, offset and differential amplitude.
+        deviation: (beats + 1, n) the state's deviation from the orbit's start, ``stability.coordinates``
+            (their units; the servo vehicle's ``COORDINATES``).
+        drive: (beats, m) deg, each beat's drive inputs (``stability.drive_inputs``: the servo vehicle's
+            amplitude, offset and differential amplitude).
         t: (n,) s, the times of ``qpos``: every ``every``-th physics step.
         qpos: (n, nq) the vehicle's positions then (``FlightRecord``).
         force: (n, 3) N, both wings' aerodynamic force then, world frame (``FlightRecord.force``).
-        seen: (beats, 24) the deviation each beat's controller read (in the orbit's heading axes, the
+        seen: (beats, n) the deviation each beat's controller read (in the orbit's heading axes, the
             ``in_orbit_axes`` of the exact one when the sensors are ideal), or None open loop.
         estimate_error: (beats, 2) with sensors, the estimate's position error (m) and attitude error
             (rad) at the time it refers to, at each beat's start; None without.
@@ -166,6 +190,19 @@ def _clipped(base: WingDrive, u: np.ndarray) -> WingDrive:
     return replace(base, amplitude_deg=amp, offset_deg=off, differential_deg=diff)
 
 
+def _clipped_thorax(base: ThoraxDrive, u: np.ndarray) -> ThoraxDrive:
+    """A thorax vehicle's ``_clipped``: ``base`` changed by u (rad, ``stability.THORAX_DRIVE_INPUTS``), the
+    excitation amplitude kept 1e-3 deg inside [THETA_E_MIN_DEG, 90] and the bias in [-45, 45] deg first, then
+    each differential limited to what leaves both wings' within those ranges."""
+    amp, bias, diff, bdiff = (getattr(base, n) + math.degrees(x) for n, x in zip(THORAX_DRIVE_INPUTS, u))
+    lo = THETA_E_MIN_DEG + 1e-3
+    amp = min(90.0 - 1e-3, max(lo, amp))
+    bias = min(45.0 - 1e-3, max(-45.0 + 1e-3, bias))
+    room, broom = 2.0 * min(90.0 - 1e-3 - amp, amp - lo), 2.0 * (45.0 - 1e-3 - abs(bias))
+    return replace(base, amplitude_deg=amp, bias_deg=bias, differential_deg=max(-room, min(room, diff)),
+                   bias_differential_deg=max(-broom, min(broom, bdiff)))
+
+
 def _heading(quat: np.ndarray) -> float:
     """rad, the heading of the body's x axis in the horizontal plane."""
     R = np.zeros(9)
@@ -184,7 +221,7 @@ def in_orbit_axes(e: np.ndarray, psi: float) -> np.ndarray:
     (orientation and rates are body-frame already)."""
     e = e.copy()
     c, s = math.cos(psi), math.sin(psi)
-    for i in (0, 10):
+    for i in (0, velocity_start(e.size)):
         e[i], e[i + 1] = c * e[i] + s * e[i + 1], -s * e[i] + c * e[i + 1]
     return e
 
@@ -208,8 +245,15 @@ def heading_orbit(orbit: Trim, quat: np.ndarray) -> tuple:
     return q, v, orbit.joint_acc.copy()
 
 
-JOINT_PARTS = np.r_[6:10, 16:24]
-"""The wing joints' entries of a deviation (angles, rates, lagged accelerations): read exactly."""
+def joint_parts(n: int) -> np.ndarray:
+    """The hinges' entries of a deviation of ``n`` coordinates (angles, rates, lagged accelerations): read
+    exactly."""
+    iv = velocity_start(n)
+    return np.r_[6:iv, iv + 6:n]
+
+
+JOINT_PARTS = joint_parts(len(COORDINATES))
+"""The servo vehicle's ``joint_parts``."""
 
 
 @dataclass(frozen=True)
@@ -220,7 +264,7 @@ class LatencyMap:
     (rad, ``DRIVE_INPUTS``).
 
     Attributes:
-        maps: {steps: (24, 24)}. drives: {steps: (24, 3)}.
+        maps: {steps: (n, n)}. drives: {steps: (n, m)} (``stability.coordinates``, ``stability.drive_inputs``).
     """
     maps: dict = field(repr=False)
     drives: dict = field(repr=False)
@@ -229,9 +273,10 @@ class LatencyMap:
 def latency_map(orbit: Trim, rig: FreeFlightRig, latency: float, sample_period: float) -> LatencyMap:
     """The ``LatencyMap`` of ``orbit`` flown by ``rig`` (the nominal vehicle: it is the controller's model)
     for every age an estimate may have at a beat's start: ``latency`` s plus up to one ``sample_period`` s
-    (the IMU's), by central differences of the partial beat (``stability.STEP`` of each coordinate's scale)."""
-    from .stability import STEP, perturbed_state
+    (the IMU's), by central differences of the partial beat (``stability.finite_difference_step`` of each
+    coordinate's scale)."""
     dt, n = rig.timestep, rig.vehicle.steps_per_beat
+    nc, inputs, step = orbit.scales.size, drive_inputs(rig.vehicle), finite_difference_step(rig.vehicle)
     cmd = rig.vehicle.beat_commands(rig.model, orbit.drive)
     lo, hi = int(math.floor(latency / dt + 1e-9)), int(math.ceil((latency + sample_period) / dt - 1e-9))
     if hi > n - 1:
@@ -251,20 +296,20 @@ def latency_map(orbit: Trim, rig: FreeFlightRig, latency: float, sample_period: 
             rig.fly(c[n - steps:])
             return rig.flight_state()
         end = rest(s0)
-        M = np.empty((len(COORDINATES), len(COORDINATES)))
-        for k in range(len(COORDINATES)):
-            d = np.zeros(len(COORDINATES))
-            d[k] = STEP * orbit.scales[k]
+        M = np.empty((nc, nc))
+        for k in range(nc):
+            d = np.zeros(nc)
+            d[k] = step * orbit.scales[k]
             ep = periodicity_error(end, rest(perturbed_state(s0, d)))
             em = periodicity_error(end, rest(perturbed_state(s0, -d)))
             M[:, k] = (ep - em) / (2.0 * d[k])
-        G = np.empty((len(COORDINATES), len(DRIVE_INPUTS)))
-        for k, name in enumerate(DRIVE_INPUTS):
+        G = np.empty((nc, len(inputs)))
+        for k, name in enumerate(inputs):
             cols = []
             for sign in (1.0, -1.0):
-                drv = replace(orbit.drive, **{name: getattr(orbit.drive, name) + sign * math.degrees(STEP)})
+                drv = replace(orbit.drive, **{name: getattr(orbit.drive, name) + sign * math.degrees(step)})
                 cols.append(periodicity_error(end, rest(s0, rig.vehicle.beat_commands(rig.model, drv))))
-            G[:, k] = (cols[0] - cols[1]) / (2.0 * STEP)
+            G[:, k] = (cols[0] - cols[1]) / (2.0 * step)
         maps[steps], drives[steps] = M, G
     return LatencyMap(maps=maps, drives=drives)
 
@@ -283,12 +328,17 @@ def _estimate_error(estimate: tuple, t: np.ndarray, qpos: np.ndarray, dt: float)
 
 
 def _seen(orbit: Trim, here: tuple, estimator: Estimator | None, now: float, dt: float, last: tuple | None,
-          carry: LatencyMap | None) -> tuple:
-    """(the deviation the controller reads (24,), in the orbit's heading axes; the estimate (t_e s, position,
+          carry: LatencyMap | None, heading: bool = False) -> tuple:
+    """(the deviation the controller reads (n,), in the orbit's heading axes; the estimate (t_e s, position,
     quaternion) or None) at the beat's start ``now`` s, the true state being ``here`` (module docstring).
-    ``last``: the previous beat's (record every step, drive change u - u* rad), or None at the start."""
+    ``last``: the previous beat's (record every step, drive change u - u* rad), or None at the start.
+    ``heading``: the controller holds the orbit's heading, so the deviation is from the orbit itself, not
+    the orbit turned to the vehicle's heading."""
     quat = here[0][3:7]
-    exact = in_orbit_axes(periodicity_error(heading_orbit(orbit, quat), here), heading_change(orbit, quat))
+    if heading:
+        exact = periodicity_error((orbit.qpos, orbit.qvel, orbit.joint_acc), here)
+    else:
+        exact = in_orbit_axes(periodicity_error(heading_orbit(orbit, quat), here), heading_change(orbit, quat))
     if estimator is None:
         return exact, None
     estimator.update(now)
@@ -296,7 +346,7 @@ def _seen(orbit: Trim, here: tuple, estimator: Estimator | None, now: float, dt:
     n = orbit.beat.t.size
     age = int(round((now - t_e) / dt))
     j = (n - age) % n
-    psi = heading_change(orbit, q)
+    psi = 0.0 if heading else heading_change(orbit, q)
     ref_q, ref_v = _turned(orbit, orbit.beat.qpos[j], orbit.beat.qvel[j], psi)
     est_q, est_v = ref_q.copy(), ref_v.copy()
     est_q[:3], est_q[3:7], est_v[:3], est_v[3:6] = p, q, v, w
@@ -309,9 +359,11 @@ def _seen(orbit: Trim, here: tuple, estimator: Estimator | None, now: float, dt:
     if age > 0 and last is not None and carry is not None and age in carry.maps:
         e = carry.maps[age] @ e + carry.drives[age] @ last[1]
     elif age > 0:
-        e[0:3] += e[10:13] * (now - t_e)
-        e[3:6] += e[13:16] * (now - t_e)
-    e[JOINT_PARTS] = exact[JOINT_PARTS]
+        iv = velocity_start(e.size)
+        e[0:3] += e[iv:iv + 3] * (now - t_e)
+        e[3:6] += e[iv + 3:iv + 6] * (now - t_e)
+    joints = joint_parts(e.size)
+    e[joints] = exact[joints]
     return e, (t_e, p, q)
 
 
@@ -326,9 +378,6 @@ def fly_hover(orbit: Trim, rig: FreeFlightRig, start: tuple, beats: int, control
     records the positions every ``every``-th physics step (``HoverFlight.qpos``)."""
     if not (isinstance(beats, int) and 1 <= beats <= 100000):
         raise InputError(f"beats = {beats!r} is outside the allowed range [1, 100000] (an integer)")
-    if rig.vehicle.actuation != "servo":
-        raise InputError(f"the hover controllers drive the servo vehicle's wingbeat, not a {rig.vehicle.actuation!r} "
-                         f"vehicle's")
     if not (isinstance(seed, int | np.integer) and 0 <= seed < 2 ** 63):
         raise InputError(f"seed = {seed!r} is outside the allowed range [0, 2^63) (an integer)")
     s_star = (orbit.qpos, orbit.qvel, orbit.joint_acc)
@@ -338,6 +387,9 @@ def fly_hover(orbit: Trim, rig: FreeFlightRig, start: tuple, beats: int, control
     every = int(every) if every else n
     dt = rig.timestep
     law = controller.law() if controller is not None else None
+    heading = bool(getattr(controller, "holds_heading", False))
+    inputs = drive_inputs(rig.vehicle)
+    clipped = _clipped_thorax if rig.vehicle.actuation == "thorax" else _clipped
     sense = estimator = last = None
     if sensors is not None and law is not None:
         sense = Sensors(sensors, rig.model, int(seed))
@@ -345,14 +397,14 @@ def fly_hover(orbit: Trim, rig: FreeFlightRig, start: tuple, beats: int, control
     for b in range(beats):
         drive = orbit.drive
         if law is not None:
-            e, err = _seen(orbit, rig.flight_state(), estimator, b * n * dt, dt, last, carry)
+            e, err = _seen(orbit, rig.flight_state(), estimator, b * n * dt, dt, last, carry, heading)
             seen.append(e)
             if err is not None:
                 truth = (last[0].t, last[0].qpos) if last is not None else (np.zeros(1), start[0][None, :])
                 est_err.append(_estimate_error(err, *truth, dt))
-            drive = _clipped(orbit.drive, law(e))
-        drives.append([drive.amplitude_deg, drive.offset_deg, drive.differential_deg])
-        change = np.radians([getattr(drive, k) - getattr(orbit.drive, k) for k in DRIVE_INPUTS])
+            drive = clipped(orbit.drive, law(e))
+        drives.append([getattr(drive, k) for k in inputs])
+        change = np.radians([getattr(drive, k) - getattr(orbit.drive, k) for k in inputs])
         cmd = rig.vehicle.beat_commands(rig.model, drive)
         if sense is None:
             rec = rig.fly(cmd, every=every)

@@ -9,8 +9,11 @@ The flight starts from the orbit's start state moved by ``offset_mm`` along x an
 in roll and in pitch, and lasts the whole beats in ``seconds``. The position error is the body's distance
 from the orbit's start position at every 10th physics step (the orbit's own motion within a beat is part
 of it); the tilt error is the roll-and-pitch part of the rotation from the orbit's start attitude at each
-beat's start. Files: ``hover.json`` (``HoverRecord``, the marker) and ``path.csv`` (t s, the body's x, y,
-z m, world frame).
+beat's start, the attitude error the whole rotation (yaw included, which no controller holds: the vehicle
+keeps its heading open loop, ``control``). A thorax vehicle (``actuation="thorax"``, ``thorax`` its design)
+flies the LQR on its drive's excitation amplitude, bias and their differentials (``control``); the cascaded
+PID, paired with the servo drive's inputs, is refused for it. Files: ``hover.json`` (``HoverRecord``, the
+marker) and ``path.csv`` (t s, the body's x, y, z m, world frame).
 """
 from __future__ import annotations
 
@@ -31,7 +34,7 @@ from .model import Vehicle
 from .pid import cascaded_pid
 from .rig import FreeFlightRig
 from .sensors import SENSOR_MODES, SensorSpec
-from .stability import COORDINATES, perturbed_state, stability
+from .stability import perturbed_state, stability
 from .trim import trim
 
 HOVER_MARKER = "hover.json"
@@ -64,10 +67,17 @@ class HoverRecord(records.Record):
                                                     nullable=True)
     estimate_attitude_rms_deg: float = records.quantity("deg", "likewise its attitude error (NaN: ideal sensors)",
                                                         nullable=True)
-    amplitude_range_deg: list[float] = records.quantity("deg", "least and greatest stroke amplitude the controller set")
+    amplitude_range_deg: list[float] = records.quantity("deg", "least and greatest stroke amplitude the controller set "
+                                                               "(thorax: excitation amplitude Theta_e)")
     trim_residual: float = records.quantity("-", "the orbit's trim residual")
     wall_s: float = records.quantity("s", "wall time, trim and stability included")
     versions: dict[str, str] = records.quantity("", "the code the result was made with")
+    actuation: str = records.quantity("", "how the wings are driven: servo or thorax", default="servo")
+    thorax_design: str | None = records.quantity("", "the thorax design file (thorax actuation; null for servo)",
+                                                 default=None)
+    attitude_rms_deg: float = records.quantity("deg", "RMS of the whole attitude error (roll, pitch and yaw) at the "
+                                                      "beats' starts (NaN: not recorded)", default=math.nan,
+                                               nullable=True)
 
 
 @dataclass(frozen=True)
@@ -93,11 +103,11 @@ CONTROLLER_DESIGNS = {
 
 def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float = 10.0, offset_mm: float = 3.0,
           tilt_deg: float = 3.0, controller: str = "lqr", sensors: str = "ideal", latency_ms: float = 5.0,
-          seed: int = 0) -> HoverResult:
+          seed: int = 0, actuation: str = "servo", thorax=None) -> HoverResult:
     """Trim ``vehicle`` in ``air`` (default the preset's), kick it (module docstring) and fly it for
     ``seconds`` ((0, 600] s) under ``controller`` ("lqr", "pid" or "none") reading ``sensors`` ("ideal" or
     "noisy", with ``latency_ms`` in [0, 50] ms and ``seed`` >= 0). ``offset_mm`` in [0, 50] mm,
-    ``tilt_deg`` in [0, 30] deg."""
+    ``tilt_deg`` in [0, 30] deg. ``actuation`` and ``thorax`` build the vehicle (``Vehicle``)."""
     for name, v, lo, hi, unit in (("seconds", seconds, 0.0, 600.0, "s"), ("offset", offset_mm, 0.0, 50.0, "mm"),
                                   ("tilt", tilt_deg, 0.0, 30.0, "deg")):
         if not (math.isfinite(v) and lo <= v <= hi) or (name == "seconds" and v == 0.0):
@@ -113,14 +123,18 @@ def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float 
     spec = SensorSpec.with_latency(1e-3 * latency_ms)
     if not (isinstance(seed, int) and 0 <= seed < 2 ** 63):
         raise InputError(f"seed = {seed!r} is outside the allowed range [0, 2^63) (an integer)")
+    vehicle_built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
+    if actuation == "thorax" and controller == "pid":
+        raise InputError("controller = 'pid' pairs its loops with the servo drive's amplitude, offset and "
+                         "differential; a thorax vehicle flies lqr or none")
     wall = time.perf_counter()
-    rig = FreeFlightRig(Vehicle(vehicle), air)
+    rig = FreeFlightRig(vehicle_built, air)
     orbit = trim(rig=rig)
     law = CONTROLLER_DESIGNS[controller](orbit, rig)
     noisy = sensors == "noisy" and law is not None
     carry = latency_map(orbit, rig, spec.imu.latency, 1.0 / spec.imu.rate) if noisy else None
     beats = max(1, int(round(seconds * rig.vehicle.f)))
-    d = np.zeros(len(COORDINATES))
+    d = np.zeros(orbit.scales.size)
     d[0] = 1e-3 * offset_mm
     d[3] = d[4] = math.radians(tilt_deg)
     start = perturbed_state((orbit.qpos, orbit.qvel, orbit.joint_acc), d)
@@ -129,6 +143,7 @@ def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float 
     est = flight.estimate_error
     dist = np.linalg.norm(flight.qpos[:, :3] - orbit.qpos[:3], axis=1)
     tilt = np.degrees(np.linalg.norm(flight.deviation[:, 3:5], axis=1))
+    attitude = np.degrees(flight.attitude_error)
     rec = HoverRecord(
         vehicle=rig.vehicle.preset.name, air=rig.air.name, controller=controller,
         sensors="noisy" if noisy else "ideal",       # open loop ("none"), no sensor is read
@@ -139,5 +154,7 @@ def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float 
         estimate_position_rms=float(np.sqrt(np.mean(est[:, 0] ** 2))) if est is not None else math.nan,
         estimate_attitude_rms_deg=float(np.degrees(np.sqrt(np.mean(est[:, 1] ** 2)))) if est is not None else math.nan,
         amplitude_range_deg=[float(flight.drive[:, 0].min()), float(flight.drive[:, 0].max())],
-        trim_residual=orbit.record.residual, wall_s=time.perf_counter() - wall, versions=versions())
+        trim_residual=orbit.record.residual, wall_s=time.perf_counter() - wall, versions=versions(),
+        actuation=rig.vehicle.actuation, thorax_design=rig.vehicle.thorax_source,
+        attitude_rms_deg=float(np.sqrt(np.mean(attitude ** 2))))
     return HoverResult(record=rec, flight=flight)

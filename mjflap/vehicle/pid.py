@@ -33,6 +33,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from mjflap.errors import InputError
+
 from .stability import COORDINATES, DRIVE_INPUTS, Stability
 from .trim import Trim
 
@@ -112,7 +114,12 @@ def cascaded_pid(orbit: Trim, stability: Stability, *, attitude_beats: float | N
                  position_beats: float | None = None) -> CascadedPid:
     """The cascaded PID of ``orbit`` tuned on its linear beat map (``stability`` of the same orbit) by the
     module docstring's rule; ``attitude_beats`` and ``position_beats`` (N_a, N_p, both or neither) set the
-    poles instead of the choice among the candidates."""
+    poles instead of the choice among the candidates. A thorax vehicle's orbit is refused (InputError): its
+    loops are paired with the servo drive's amplitude, offset and differential."""
+    if stability.record.actuation != "servo":
+        raise InputError(f"the cascaded PID pairs its loops with the servo drive's amplitude, offset and "
+                         f"differential, not a {stability.record.actuation!r} vehicle's drive; fly it with the LQR "
+                         f"(controller = 'lqr')")
     if attitude_beats is None or position_beats is None:
         designs = [_design(orbit, stability, a, r * a) for a in ATTITUDE_BEATS for r in SEPARATIONS]
         return min(designs, key=lambda d: float(np.abs(d.closed_loop).max()))

@@ -2,8 +2,8 @@
 as one output folder.
 
 Files: ``trim.json`` (``TrimRecord``, the marker), ``stability.json`` (``StabilityRecord``) and its
-figure ``stability.png`` (``stability_figure``), both absent when the orbit has no stability analysis
-(a thorax vehicle's), and
+figure ``stability.png`` (``stability_figure``), both absent when the result holds no stability analysis,
+and
 ``orbit.csv``, the orbit's beat at every physics step: t (s), the body's position (m, world frame), its
 attitude quaternion (w, x, y, z), velocity (m/s, world frame) and angular velocity (rad/s, body frame),
 the four wing joints' angles (rad) and the wings' aerodynamic force (N, world frame); a thorax vehicle's

@@ -1,12 +1,14 @@
 """Stability of a trimmed hover orbit: its Floquet multipliers and cycle-averaged stability derivatives.
 
 Both come from central finite differences of the one-beat map about the orbit's start state s*
-(``trim.Trim``), in the perturbation coordinates of ``trim.periodicity_error``: position (3) m, attitude
-(3) rad (a rotation in the body frame), the wing joints' angles (4) rad, the body's velocity (3) m/s,
-world frame, and angular velocity (3) rad/s, body frame, the joints' rates (4) rad/s and their
-accelerations of the step before (4) rad/s^2, which the air's added mass reads.
+(``trim.Trim``), in the perturbation coordinates of ``trim.periodicity_error`` (``coordinates``): position
+(3) m, attitude (3) rad (a rotation in the body frame), the hinges' angles (nj = nq - 7) rad, the body's
+velocity (3) m/s, world frame, and angular velocity (3) rad/s, body frame, the hinges' rates (nj) rad/s
+and the four wing joints' accelerations of the step before (4) rad/s^2, which the air's added mass reads.
+The servo vehicle's hinges are its four wing joints (n = 24 coordinates, ``COORDINATES``); a thorax
+vehicle's are its six (each wing's excitation, flap and rotation, in MuJoCo's qpos order; n = 28).
 
-- The monodromy matrix Phi (24, 24): column j is the change of P(s* + h e_j) - P(s* - h e_j) over 2 h.
+- The monodromy matrix Phi (n, n): column j is the change of P(s* + h e_j) - P(s* - h e_j) over 2 h.
   Its eigenvalues are the orbit's Floquet multipliers (|mu| > 1: a mode that grows beat by beat). Four
   are 1 by symmetry: the three positions and the turn about the vertical (the still air is the same
   everywhere and in every direction).
@@ -23,9 +25,11 @@ accelerations of the step before (4) rad/s^2, which the air's added mass reads.
   these derivatives leave both out, as a quasi-steady model of the air (force as a function of the
   body's present motion) defines them, and they are what ``damping`` compares with Cheng & Deng's
   analytic flapping counter-force and counter-torque (``DampingComparison``).
-- The drive derivatives: the state's change over one beat per unit change of stroke amplitude, stroke
-  offset and differential amplitude (rad, ``DRIVE_INPUTS``), B (24, 3), for a beat-averaged linear model
-  s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*) (``control``).
+- The drive derivatives: the state's change over one beat per unit change of each drive input
+  (``drive_inputs``, rad): the servo vehicle's stroke amplitude, stroke offset and differential amplitude
+  (``DRIVE_INPUTS``), a thorax vehicle's excitation amplitude, bias and their left-minus-right
+  differentials (``THORAX_DRIVE_INPUTS``: each wing's amplitude and bias), B (n, m), for a beat-averaged
+  linear model s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*) (``control``).
 """
 from __future__ import annotations
 
@@ -49,13 +53,53 @@ COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw", "left_flap", "left_rotatio
                "right_rotation", "vx", "vy", "vz", "p", "q", "r", "left_flap_rate", "left_rotation_rate",
                "right_flap_rate", "right_rotation_rate", "left_flap_acc", "left_rotation_acc", "right_flap_acc",
                "right_rotation_acc")
-"""The perturbation coordinates, in order (module docstring)."""
+"""The servo vehicle's perturbation coordinates, in order (module docstring; ``coordinates`` for any vehicle)."""
+BODY_COORDINATES = 6
+"""Position and attitude: the coordinates before the hinges' angles."""
 DERIVATIVE_ROWS = ("X", "Y", "Z", "L", "M", "N")
 DERIVATIVE_COLUMNS = ("u", "v", "w", "p", "q", "r")
 DRIVE_INPUTS = ("amplitude_deg", "offset_deg", "differential_deg")
 """The ``WingDrive`` fields the drive matrix B differentiates, in its columns' order (per rad)."""
+THORAX_DRIVE_INPUTS = ("amplitude_deg", "bias_deg", "differential_deg", "bias_differential_deg")
+"""The ``ThoraxDrive`` fields B differentiates for a thorax vehicle: with the differentials, each wing's
+excitation amplitude and bias."""
 STEP = 1e-6
-"""The finite-difference step, in units of each coordinate's scale (``trim.scales``)."""
+"""The finite-difference step of the servo vehicle, in units of each coordinate's scale (``trim.scales``;
+rad for a drive input)."""
+THORAX_STEP = 1e-2
+"""A thorax vehicle's finite-difference step, in the same units. Its passive rotation strikes the clamp's
+damped wall, which MuJoCo's soft limit engages at the first physics step past it: a change of the state or
+the drive moves that step, and the beat map jumps a little each time it does. Below about 1e-3 a central
+difference sees the slope between two such jumps, not the map's; from about 1e-2 it spans enough of them to
+converge (docs/background/free-flight.md#thorax-stability measures both)."""
+
+
+def coordinates(model: mujoco.MjModel) -> tuple:
+    """The perturbation coordinates of a vehicle's ``model``, in order (module docstring): its hinges named
+    by their joints in qpos order (their rates in dof order, the same for hinges), the lagged accelerations
+    by ``Vehicle.joint_names()``. The servo vehicle's are ``COORDINATES``."""
+    from .model import Vehicle
+    hinges = [model.joint(j).name for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+    hinges.sort(key=lambda name: model.joint(name).qposadr[0])
+    return ("x", "y", "z", "roll", "pitch", "yaw", *hinges, "vx", "vy", "vz", "p", "q", "r",
+            *(f"{h}_rate" for h in hinges), *(f"{j}_acc" for j in Vehicle.joint_names()))
+
+
+def drive_inputs(vehicle) -> tuple:
+    """The drive fields B differentiates for ``vehicle`` (a ``Vehicle``): ``DRIVE_INPUTS`` or, for a thorax
+    vehicle, ``THORAX_DRIVE_INPUTS``."""
+    return THORAX_DRIVE_INPUTS if vehicle.actuation == "thorax" else DRIVE_INPUTS
+
+
+def finite_difference_step(vehicle) -> float:
+    """The central differences' step for ``vehicle`` (a ``Vehicle``): ``STEP`` or, for a thorax vehicle,
+    ``THORAX_STEP``."""
+    return THORAX_STEP if vehicle.actuation == "thorax" else STEP
+
+
+def velocity_start(n: int) -> int:
+    """The index of vx in a deviation of ``n`` coordinates: 6 + nj, nj = (n - 16) / 2 hinges."""
+    return BODY_COORDINATES + (n - 16) // 2
 
 
 @dataclass(frozen=True)
@@ -91,12 +135,12 @@ class StabilityRecord(records.Record):
     vehicle: str = records.quantity("", "the vehicle preset")
     air: str = records.quantity("", "the aero model")
     f: float = records.quantity("Hz", "flapping frequency")
-    coordinates: list[str] = records.quantity("", "the perturbation coordinates of the monodromy matrix")
+    coordinates: list[str] = records.quantity("", "the perturbation coordinates of the monodromy matrix (n: 24 "
+                                                  "for the servo vehicle, 28 for a thorax vehicle)")
     multipliers: list[Multiplier] = records.quantity("", "the Floquet multipliers, largest modulus first")
     unstable: int = records.quantity("", "multipliers with |mu| > 1 + 1e-6")
-    monodromy: list[list[float]] = records.quantity("", "Phi (24, 24), the beat map's Jacobian in the coordinates")
-    drive: list[list[float]] = records.quantity("", "B (24, 3): d(state after a beat) / d(amplitude, offset, "
-                                                         "differential amplitude), per rad")
+    monodromy: list[list[float]] = records.quantity("", "Phi (n, n), the beat map's Jacobian in the coordinates")
+    drive: list[list[float]] = records.quantity("", "B (n, m): d(state after a beat) / d(drive_inputs), per rad")
     derivative_rows: list[str] = records.quantity("", "X, Y, Z (N), L, M, N (N m): beat-averaged aero, body frame")
     derivative_columns: list[str] = records.quantity("", "u, v, w (m/s), p, q, r (rad/s): initial body motion")
     derivatives: list[list[float]] = records.quantity("", "(6, 6) stability derivatives, N/(m/s), N/(rad/s), "
@@ -117,6 +161,13 @@ class StabilityRecord(records.Record):
     damping: list[DampingComparison] = records.quantity(
         "", "the damping derivatives and the longitudinal couplings compared with Cheng & Deng's",
         default_factory=list)
+    actuation: str = records.quantity("", "how the wings are driven: servo or thorax", default="servo")
+    step: float = records.quantity("-", "the central differences' step, in units of each coordinate's scale (rad "
+                                        "for a drive input)", default=STEP)
+    drive_inputs: list[str] = records.quantity(
+        "", "the columns of drive, in order: the drive's fields (amplitude_deg, offset_deg, differential_deg for "
+            "servo; amplitude_deg, bias_deg, differential_deg, bias_differential_deg for thorax), per rad",
+        default_factory=lambda: list(DRIVE_INPUTS))
 
 
 @dataclass(frozen=True)
@@ -125,8 +176,8 @@ class Stability:
 
     Attributes:
         record: its ``StabilityRecord``.
-        monodromy: (24, 24) Phi. drive: (24, 3) B. derivatives: (6, 6), per unit initial motion.
-        multipliers: (24,) complex. aero_derivatives: (6, 6), per unit beat-averaged motion.
+        monodromy: (n, n) Phi (``coordinates``). drive: (n, m) B (``drive_inputs``). derivatives: (6, 6),
+        per unit initial motion. multipliers: (n,) complex. aero_derivatives: (6, 6), per unit beat-averaged motion.
         analytic: (6, 6) Cheng & Deng's, or None (the air has no coefficients in ``damping``).
     """
     record: StabilityRecord
@@ -139,13 +190,14 @@ class Stability:
 
 
 def perturbed_state(s0: tuple, d: np.ndarray) -> tuple:
-    """(qpos, qvel, joint_acc) of the state s* + d (d in the coordinates)."""
+    """(qpos, qvel, joint_acc) of the state s* + d (d in the coordinates, ``coordinates``)."""
     q, v, a = (x.copy() for x in s0)
+    nj, nv = q.size - 7, v.size
     q[:3] += d[:3]
     mujoco.mju_quatIntegrate(q[3:7], d[3:6].copy(), 1.0)        # a turn d[3:6] rad in the body frame
-    q[7:] += d[6:10]
-    v += d[10:20]
-    a += d[20:]
+    q[7:] += d[6:6 + nj]
+    v += d[6 + nj:6 + nj + nv]
+    a += d[6 + nj + nv:]
     return q, v, a
 
 
@@ -196,14 +248,13 @@ def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
     beat-averaged motion) of ``orbit`` (flown by ``rig``, the rig it was trimmed with: the same vehicle and
     air), and, for an air ``damping.coefficients_of`` knows, Cheng & Deng's analytic damping derivatives on
     the orbit's kinematics compared with them (``compare_damping``)."""
-    if rig.vehicle.actuation != "servo":
-        raise InputError(f"the stability analysis knows the servo vehicle's coordinates only, not a "
-                         f"{rig.vehicle.actuation!r} vehicle's")
     cpu = time.process_time()
     s0, s = (orbit.qpos, orbit.qvel, orbit.joint_acc), orbit.scales
+    step = finite_difference_step(rig.vehicle)
     q0 = orbit.qpos
     cmd = rig.vehicle.beat_commands(rig.model, orbit.drive)
     n = s.size
+    iv = velocity_start(n)              # vx: the velocity block starts after the nj hinges' angles
     Phi = np.empty((n, n))
     R0 = np.zeros(9)
     mujoco.mju_quat2Mat(R0, q0[3:7])
@@ -213,32 +264,33 @@ def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
     maps = 0
     for j in range(n):
         d = np.zeros(n)
-        d[j] = STEP * s[j]
-        if j in (10, 11, 12):           # a body-frame velocity column: the world-frame change R0 e_j
-            d[10:13] = R0[:, j - 10] * STEP * s[j]
+        d[j] = step * s[j]
+        if iv <= j < iv + 3:            # a body-frame velocity column: the world-frame change R0 e_j
+            d[iv:iv + 3] = R0[:, j - iv] * step * s[j]
         ep, fp, mp, bp = _beat(rig, cmd, s0, d)
         em, fm, mm, bm = _beat(rig, cmd, s0, -d)
         maps += 2
-        h = 2.0 * STEP * s[j]
+        h = 2.0 * step * s[j]
         Phi[:, j] = (ep - em) / h
-        if j >= 10 and j < 16:
-            D[:3, j - 10] = R0.T @ (fp - fm) / h
-            D[3:, j - 10] = R0.T @ (mp - mm) / h
-            AF[:, j - 10] = (bp[0] - bm[0]) / h
-            AV[:, j - 10] = (bp[1] - bm[1]) / h
+        if iv <= j < iv + 6:
+            D[:3, j - iv] = R0.T @ (fp - fm) / h
+            D[3:, j - iv] = R0.T @ (mp - mm) / h
+            AF[:, j - iv] = (bp[0] - bm[0]) / h
+            AV[:, j - iv] = (bp[1] - bm[1]) / h
     aero = AF @ np.linalg.inv(AV)
     # Phi's velocity columns were taken along the body axes: back to the world axes of the coordinates
-    Phi[:, 10:13] = Phi[:, 10:13] @ R0.T
-    B = np.empty((n, len(DRIVE_INPUTS)))
-    for k, name in enumerate(DRIVE_INPUTS):
-        h_deg = math.degrees(STEP)
+    Phi[:, iv:iv + 3] = Phi[:, iv:iv + 3] @ R0.T
+    inputs = drive_inputs(rig.vehicle)
+    B = np.empty((n, len(inputs)))
+    for k, name in enumerate(inputs):
+        h_deg = math.degrees(step)
         cols = []
         for sign in (1.0, -1.0):
             drive = replace(orbit.drive, **{name: getattr(orbit.drive, name) + sign * h_deg})
             c = rig.vehicle.beat_commands(rig.model, drive)
             cols.append(_beat(rig, c, s0, np.zeros(n))[0])
             maps += 1
-        B[:, k] = (cols[0] - cols[1]) / (2.0 * STEP)
+        B[:, k] = (cols[0] - cols[1]) / (2.0 * step)
     try:
         analytic = damping.orbit_damping(orbit, rig)
     except InputError:                      # an air without translational coefficients: nothing to compare
@@ -249,11 +301,13 @@ def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
     mult = [Multiplier(real=float(z.real), imag=float(z.imag), modulus=float(abs(z)),
                        rate=float(math.log(abs(z)) * f) if abs(z) > 0 else float("nan")) for z in mu]
     rec = StabilityRecord(
-        vehicle=rig.vehicle.preset.name, air=rig.air.name, f=f, coordinates=list(COORDINATES), multipliers=mult,
+        vehicle=rig.vehicle.preset.name, air=rig.air.name, f=f, coordinates=list(coordinates(rig.model)),
+        multipliers=mult,
         unstable=int(np.sum(np.abs(mu) > 1.0 + 1e-6)), monodromy=Phi.tolist(), drive=B.tolist(),
         derivative_rows=list(DERIVATIVE_ROWS), derivative_columns=list(DERIVATIVE_COLUMNS), derivatives=D.tolist(),
         beat_maps=maps, cpu_s=time.process_time() - cpu, versions=versions(), mean_motion=AV.tolist(),
         aero_derivatives=aero.tolist(), analytic_derivatives=None if analytic is None else analytic.tolist(),
-        damping=[] if analytic is None else compare_damping(aero, D, analytic))
+        damping=[] if analytic is None else compare_damping(aero, D, analytic), actuation=rig.vehicle.actuation,
+        step=step, drive_inputs=list(inputs))
     return Stability(record=rec, monodromy=Phi, drive=B, derivatives=D, multipliers=mu, aero_derivatives=aero,
                      analytic=analytic)

@@ -75,7 +75,8 @@ def stability_figure(stability: Stability) -> bytes:
         ax.text(0.5, 0.5, f"no analytic counter-force for the {r.air} air", ha="center", va="center",
                 transform=ax.transAxes)
         ax.set_axis_off()
-    fig.suptitle(f"{r.vehicle} in {r.air} air, {r.f:.4g} Hz: stability of the hover orbit", fontsize=11)
+    drive = ", thorax actuation" if r.actuation == "thorax" else ""
+    fig.suptitle(f"{r.vehicle}{drive} in {r.air} air, {r.f:.4g} Hz: stability of the hover orbit", fontsize=11)
     return png(fig)
 
 
