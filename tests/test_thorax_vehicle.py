@@ -11,7 +11,7 @@ from fault_helpers import _cli, _one_line
 
 from mjflap import records
 from mjflap.errors import InputError
-from mjflap.thorax.params import load_thorax_params
+from mjflap.thorax.params import THETA_E_MIN_DEG, load_thorax_params
 from mjflap.thorax.steady_state import simulate_thorax
 from mjflap.vehicle.model import THORAX_DESIGN, ThoraxDrive, Vehicle, WingDrive
 from mjflap.vehicle.rig import FreeFlightRig
@@ -217,3 +217,164 @@ def test_the_thorax_trims_newton_step_finishes_from_near_the_orbit(thorax_orbit)
     assert np.abs(shoot.residual(moved)).max() > 1e3 * RESIDUAL_TOLERANCE
     x1, steps = shoot.solve(moved, RESIDUAL_TOLERANCE)
     assert np.abs(shoot.residual(x1)).max() <= 0.1 * RESIDUAL_TOLERANCE and steps <= MAX_NEWTON
+
+
+@pytest.fixture(scope="module")
+def thorax_stability(thorax_orbit):
+    from mjflap.vehicle.stability import stability
+    rig, o = thorax_orbit
+    return stability(o, rig)
+
+
+def _body_rows(n):
+    from mjflap.vehicle.stability import velocity_start
+    iv = velocity_start(n)
+    return np.r_[0:6, iv:iv + 6]
+
+
+@pytest.mark.slow
+def test_the_thorax_vehicles_stability_is_taken_in_its_own_state(thorax_orbit, thorax_stability):
+    """28 coordinates (each wing's excitation hinge too), 4 drive inputs; the still air's symmetries: the
+    position columns are the identity, and the mirror-symmetric orbit keeps the longitudinal and lateral
+    derivatives apart; the record validates against its schema."""
+    from mjflap.vehicle.stability import THORAX_DRIVE_INPUTS, THORAX_STEP, StabilityRecord, coordinates
+    rig, o = thorax_orbit
+    s = thorax_stability
+    names = coordinates(rig.model)
+    assert len(names) == 28 == o.scales.size and {"left_excitation", "right_excitation_rate"} <= set(names)
+    assert s.monodromy.shape == (28, 28) and s.drive.shape == (28, 4) and s.multipliers.shape == (28,)
+    scaled = s.monodromy * o.scales[None, :] / o.scales[:, None]
+    np.testing.assert_allclose(scaled[:, :3], np.eye(28)[:, :3], atol=1e-6)
+    assert np.sum(np.abs(s.multipliers - 1.0) < 1e-5) >= 3        # x, y, z
+    D = s.derivatives
+    for i in range(3):                                              # X_u, Y_v, Z_w oppose the motion
+        assert D[i, i] < 0.0
+    scale = np.abs(D).max()
+    for row, cols in (((0, 2, 4), (1, 3, 5)), ((1, 3, 5), (0, 2, 4))):
+        assert np.abs(D[np.ix_(row, cols)]).max() < 1e-6 * scale
+    # a mirror-symmetric drive change moves no lateral coordinate, a differential no longitudinal one
+    lateral = [names.index(c) for c in ("y", "roll", "yaw", "vy", "p", "r")]
+    longitudinal = [names.index(c) for c in ("x", "z", "pitch", "vx", "vz", "q")]
+    Bs = s.drive / o.scales[:, None]
+    assert np.abs(Bs[np.ix_(lateral, [0, 1])]).max() < 1e-6 * np.abs(Bs[:, :2]).max()
+    assert np.abs(Bs[np.ix_(longitudinal, [2, 3])]).max() < 1e-6 * np.abs(Bs[:, 2:]).max()
+    r = s.record
+    assert r.actuation == "thorax" and r.coordinates == list(names) and r.step == THORAX_STEP
+    assert r.drive_inputs == list(THORAX_DRIVE_INPUTS) and r.beat_maps == 2 * 28 + 2 * 4
+    doc = json.loads(records.dumps(r))
+    validate("stability", doc)
+    assert records.from_json(StabilityRecord, doc).drive_inputs == list(THORAX_DRIVE_INPUTS)
+
+
+@pytest.mark.slow
+def test_the_thorax_step_sees_the_maps_slope_where_a_tiny_one_sees_the_clamps_steps(thorax_orbit, thorax_stability):
+    """Why THORAX_STEP: the beat map's change under a 1 deg bias (a secant, the size a controller uses) is
+    the drive matrix's at THORAX_STEP within 10 % on the body's coordinates, while a central difference at
+    the servo vehicle's 1e-6 is off by more than half of it (the clamp's soft limit engages at a physics
+    step that the tiny change does not move)."""
+    from dataclasses import replace
+
+    from mjflap.vehicle.stability import STEP
+    rig, o = thorax_orbit
+    s0, body = (o.qpos, o.qvel, o.joint_acc), _body_rows(o.scales.size)
+
+    def beat(bias_deg):
+        rig.set_state(*s0)
+        rig.fly(rig.vehicle.beat_commands(rig.model, replace(o.drive, bias_deg=bias_deg)))
+        return periodicity_error(s0, rig.flight_state())[body] / o.scales[body]
+    secant = (beat(1.0) - beat(-1.0)) / (2.0 * math.radians(1.0))
+    tiny = (beat(math.degrees(STEP)) - beat(-math.degrees(STEP))) / (2.0 * STEP)
+    at_step = thorax_stability.drive[body, 1] / o.scales[body]
+    big = np.abs(secant).max()
+    assert np.abs(at_step - secant).max() < 0.1 * big
+    assert np.abs(tiny - secant).max() > 0.5 * big
+
+
+@pytest.mark.slow
+def test_the_monodromy_matrix_predicts_a_thorax_beat_kicked_in_the_bodys_motion(thorax_orbit, thorax_stability):
+    """A kick of 2e-2 of each scale in the body's velocity and angular velocity, flown for a beat, ends at
+    Phi d on the body's coordinates within 5 % of the largest change (the clamp's steps make the map rough
+    below THORAX_STEP, so this is a secant check, not a second-order one)."""
+    from mjflap.vehicle.stability import perturbed_state, velocity_start
+    rig, o = thorax_orbit
+    n, body = o.scales.size, _body_rows(o.scales.size)
+    iv = velocity_start(n)
+    d = np.zeros(n)
+    d[iv:iv + 6] = 2e-2 * o.scales[iv:iv + 6] * np.array([1.0, -1.0, 0.5, 1.0, -1.0, 0.5])
+    s0 = (o.qpos, o.qvel, o.joint_acc)
+    rig.set_state(*perturbed_state(s0, d))
+    rig.fly(rig.vehicle.beat_commands(rig.model, o.drive))
+    got = periodicity_error(s0, rig.flight_state())[body] / o.scales[body]
+    predicted = (thorax_stability.monodromy @ d)[body] / o.scales[body]
+    assert np.abs(got - predicted).max() < 0.05 * np.abs(got).max()
+
+
+@pytest.mark.slow
+def test_the_thorax_lqr_sets_each_wings_amplitude_and_bias_and_holds_a_longitudinal_kick(thorax_orbit,
+                                                                                        thorax_stability):
+    """The LQR on the thorax's four inputs, heading held: its linear closed loop is stable, and flown from 3 mm
+    off the orbit along x it comes back within 1 mm in 40 beats (2.1 s), its attitude error 1 deg RMS and
+    2 deg at most, every drive in its ThoraxDrive range; the same flight twice is the same flight. (A roll kick it does not
+    hold: docs/background/free-flight.md#thorax-hover.)"""
+    from mjflap.vehicle.control import beat_lqr, fly_hover
+    from mjflap.vehicle.stability import perturbed_state
+    rig, o = thorax_orbit
+    lqr = beat_lqr(o, thorax_stability)
+    assert lqr.gain.shape == (4, 28) and lqr.holds_heading and np.abs(lqr.closed_loop).max() < 1.0
+    d = np.zeros(o.scales.size)
+    d[0] = 3e-3
+    start = perturbed_state((o.qpos, o.qvel, o.joint_acc), d)
+    f = fly_hover(o, rig, start, 40, lqr)
+    assert f.deviation.shape == (41, 28) and f.drive.shape == (40, 4)
+    att = np.degrees(f.attitude_error)
+    assert f.position_error[-1] < 1e-3 and np.sqrt(np.mean(att ** 2)) < 1.0 and att.max() < 2.0
+    for row in f.drive:
+        ThoraxDrive(*row)                       # raises outside the drive's ranges
+    assert np.ptp(f.drive[:, 0]) > 0.05 and np.ptp(f.drive[:, 1]) > 0.05     # it does steer the drive
+    again = fly_hover(o, rig, start, 40, lqr)
+    np.testing.assert_array_equal(again.deviation, f.deviation)
+
+
+@pytest.mark.slow
+def test_mjflap_hover_flies_the_thorax_vehicle_and_writes_its_folder(thorax_orbit, thorax_stability, monkeypatch,
+                                                                     tmp_path, capsys):
+    """`mjflap hover --actuation thorax` (the orbit and its stability from this module's fixtures, a 0.5 s
+    flight): hover.json says thorax and validates against its schema; path.csv has its rows."""
+    import mjflap.vehicle.hover as hover_module
+    from mjflap.vehicle.hover import HoverRecord
+    rig, o = thorax_orbit
+    monkeypatch.setattr(hover_module, "trim", lambda rig: o)
+    monkeypatch.setattr(hover_module, "stability", lambda orbit, rig: thorax_stability)
+    out = tmp_path / "hover"
+    code, printed, _ = _cli(capsys, "hover", "--actuation", "thorax", "--tilt", "0", "--seconds", "0.5", "--out", out)
+    assert code == 0 and "position error" in printed
+    doc = json.loads((out / "hover.json").read_text())
+    validate("hover", doc)
+    r = records.from_json(HoverRecord, doc)
+    assert r.actuation == "thorax" and r.thorax_design == "models/thorax/designed.json" and r.beats == 9
+    assert r.position_max >= 3e-3 and r.attitude_rms_deg < 1.0
+    assert lo_hi_within(r.amplitude_range_deg, THETA_E_MIN_DEG, 90.0)
+    rows = (out / "path.csv").read_text().splitlines()
+    assert rows[0] == "t,x,y,z" and len(rows) == 1 + 9 * rig.vehicle.steps_per_beat // 10
+
+
+def lo_hi_within(pair, lo, hi):
+    return lo <= pair[0] <= pair[1] <= hi
+
+
+@pytest.mark.slow
+def test_mjflap_trim_writes_the_thorax_vehicles_stability(thorax_orbit, thorax_stability, monkeypatch, tmp_path,
+                                                          capsys):
+    """`mjflap trim --actuation thorax --out` writes stability.json and stability.png beside trim.json (the
+    orbit and its stability from this module's fixtures)."""
+    import mjflap.vehicle.stability
+    import mjflap.vehicle.trim
+    rig, o = thorax_orbit
+    monkeypatch.setattr(mjflap.vehicle.trim, "trim", lambda rig: o)
+    monkeypatch.setattr(mjflap.vehicle.stability, "stability", lambda orbit, rig: thorax_stability)
+    out = tmp_path / "trim"
+    code, printed, _ = _cli(capsys, "trim", "--actuation", "thorax", "--out", out)
+    assert code == 0 and "Floquet" in printed and "thorax drive" in printed
+    validate("stability", json.loads((out / "stability.json").read_text()))
+    assert json.loads((out / "stability.json").read_text())["actuation"] == "thorax"
+    assert (out / "stability.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
