@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from mjflap.errors import SimulationError
+from mjflap.errors import InputError, SimulationError
 from mjflap.vehicle import damping
 from mjflap.vehicle.model import PRESETS, Vehicle
 from mjflap.vehicle.rig import FreeFlightRig
@@ -55,7 +55,7 @@ def main():
             rig = FreeFlightRig(Vehicle(name), air)
             try:
                 orbit = trim(rig=rig)
-            except SimulationError as e:
+            except (SimulationError, InputError) as e:       # no orbit, or an air this vehicle's loop refuses
                 print(f"{name:12s} {air:16s} no orbit: {e}")
                 continue
             s = stability(orbit, rig)

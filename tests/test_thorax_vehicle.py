@@ -314,8 +314,8 @@ def test_the_thorax_lqr_sets_each_wings_amplitude_and_bias_and_holds_a_longitudi
                                                                                         thorax_stability):
     """The LQR on the thorax's four inputs, heading held: its linear closed loop is stable, and flown from 3 mm
     off the orbit along x it comes back within 1 mm in 40 beats (2.1 s), its attitude error 1 deg RMS and
-    2 deg at most, every drive in its ThoraxDrive range; the same flight twice is the same flight. (A roll kick it does not
-    hold: docs/background/free-flight.md#thorax-hover.)"""
+    2 deg at most, every drive in its ThoraxDrive range; the same flight twice is the same flight. (A roll
+    kick it does not hold: docs/background/free-flight.md#thorax-hover.)"""
     from mjflap.vehicle.control import beat_lqr, fly_hover
     from mjflap.vehicle.stability import perturbed_state
     rig, o = thorax_orbit

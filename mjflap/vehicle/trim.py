@@ -38,6 +38,7 @@ from mjflap.errors import InputError, SimulationError
 from mjflap.output.versions import versions
 from mjflap.thorax.params import THETA_E_MIN_DEG
 
+from .coupling import check_added_mass_coupling
 from .model import MIRROR, ThoraxDrive, Vehicle, WingDrive
 from .rig import FlightRecord, FreeFlightRig
 
@@ -366,7 +367,9 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
     """The hover orbit of ``vehicle`` (a preset name or a ``Vehicle``) in ``air`` (an aero model spec;
     default the preset's). ``actuation`` and ``thorax`` (a design file or ``ThoraxParams``) build the
     vehicle from a preset name (``Vehicle``); a ``Vehicle`` or ``rig`` given keeps its own. Raises
-    SimulationError (one line, with the residual reached) when no orbit within ``tolerance`` is found:
+    InputError (one line) for an air whose added mass the free-flight loop cannot carry on this vehicle
+    (``coupling.check_added_mass_coupling``), and SimulationError (one line, with the residual reached) when
+    no orbit within ``tolerance`` is found:
     within ``MAX_BEAT_MAPS`` beat maps, or once a solver pass from a fresh Jacobian gains less than a
     factor 10 on the best residual."""
     cpu = time.process_time()
@@ -375,6 +378,7 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
                             Vehicle(vehicle, actuation=actuation, thorax=thorax), air)
     if rig.air is None:
         raise InputError("air = none: a vehicle in vacuum has no hover orbit; give an aero model")
+    check_added_mass_coupling(rig)          # an air the loop's lagged added mass cannot carry: refused
     thorax = rig.vehicle.actuation == "thorax"
     shoot = _ThoraxShooting(rig) if thorax else _Shooting(rig)
     x = shoot.start() if thorax else _start(shoot)
