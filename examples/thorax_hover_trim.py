@@ -5,9 +5,14 @@
 # and the wing's rotation is passive, held by its spring, damper and clamp. The trim finds the excitation's
 # amplitude and bias and the start state whose beat returns the vehicle to where it began, as
 # `mjflap trim --actuation thorax --out runs/thorax-trim` does; the figure is the orbit's beat of the left
-# wing: the commanded excitation, the flap it drives and the rotation no actuator turns.
+# wing: the commanded excitation, the flap it drives and the rotation no actuator turns. Then the orbit's
+# stability in the vehicle's own 28 coordinates (its stability.png), and the per-beat LQR on the thorax
+# drive's amplitude and bias per wing holding it after a 3 mm kick along x, as
+# `mjflap hover --actuation thorax --tilt 0` does (a roll kick it does not hold: see the docs page).
 
 # %%
+import math
+
 import matplotlib
 
 matplotlib.use("Agg")
@@ -16,8 +21,11 @@ import matplotlib.pyplot as plt
 import numpy as np
 from _common import figure_path
 
+from mjflap.vehicle.control import beat_lqr, fly_hover
 from mjflap.vehicle.model import Vehicle
 from mjflap.vehicle.rig import FreeFlightRig
+from mjflap.vehicle.stability import perturbed_state, stability
+from mjflap.vehicle.stability_figure import save_stability_figure
 from mjflap.vehicle.trim import trim
 
 # %% The thorax vehicle in the paper's air, and its hover orbit.
@@ -48,3 +56,21 @@ ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=3)
 fig.tight_layout()
 fig.savefig(figure_path("thorax_hover_trim.png"), dpi=100)
 print("wrote", figure_path("thorax_hover_trim.png"))
+
+# %% The orbit's stability: Floquet multipliers and damping derivatives (stability.json's figure).
+s = stability(orbit, rig)
+grows = [f"{m.modulus:.4f}" for m in s.record.multipliers if m.modulus > 1.0 + 1e-6]
+print(f"{len(s.record.coordinates)} coordinates, drive inputs {', '.join(s.record.drive_inputs)}; multipliers "
+      f"outside the unit circle: {', '.join(grows)} ({s.record.cpu_s:.1f} s CPU, step {s.record.step:g})")
+print("wrote", save_stability_figure(s, figure_path("thorax_hover_stability.png")))
+
+# %% The LQR on the thorax's four inputs, from 3 mm off the orbit along x, for 40 beats (2.1 s).
+lqr = beat_lqr(orbit, s)
+d = np.zeros(orbit.scales.size)
+d[0] = 3e-3
+flight = fly_hover(orbit, rig, perturbed_state((orbit.qpos, orbit.qvel, orbit.joint_acc), d), 40, lqr)
+att = np.degrees(flight.attitude_error)
+print(f"LQR: position error {1e3 * flight.position_error[0]:.2f} mm -> {1e3 * flight.position_error[-1]:.3f} mm "
+      f"in 40 beats; attitude RMS {math.sqrt(np.mean(att ** 2)):.3f} deg; Theta_e "
+      f"{flight.drive[:, 0].min():.3f} to {flight.drive[:, 0].max():.3f} deg, bias {flight.drive[:, 1].min():.3f} "
+      f"to {flight.drive[:, 1].max():.3f} deg")
