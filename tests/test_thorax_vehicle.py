@@ -378,3 +378,26 @@ def test_mjflap_trim_writes_the_thorax_vehicles_stability(thorax_orbit, thorax_s
     validate("stability", json.loads((out / "stability.json").read_text()))
     assert json.loads((out / "stability.json").read_text())["actuation"] == "thorax"
     assert (out / "stability.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_coordinates_follow_each_vehicles_hinges_and_the_servo_ones_are_unchanged():
+    from mjflap.vehicle.control import joint_parts
+    from mjflap.vehicle.stability import COORDINATES, coordinates, velocity_start
+    servo = coordinates(Vehicle("paper-scale").spec.compile())
+    assert servo == COORDINATES and velocity_start(24) == 10
+    np.testing.assert_array_equal(joint_parts(24), np.r_[6:10, 16:24])
+    thorax = coordinates(Vehicle("paper-scale", actuation="thorax").spec.compile())
+    assert len(thorax) == 28 and velocity_start(28) == thorax.index("vx") == 12
+    assert [thorax[i] for i in joint_parts(28)][:6] == [c for c in thorax[6:12]]
+    assert all("excitation" not in c for c in thorax[-4:])      # the air reads the wings' accelerations only
+
+
+def test_the_thorax_lqrs_drive_stays_in_its_ranges_however_large_the_change():
+    from mjflap.vehicle.control import _clipped_thorax
+    base = ThoraxDrive(17.0)
+    for u in ([-10.0, 0.0, 0.0, 0.0], [10.0, 10.0, 10.0, 10.0], [0.0, -10.0, -10.0, 10.0], [-0.29, 0.0, 3.0, 0.0]):
+        d = _clipped_thorax(base, np.array(u))           # constructs: ThoraxDrive refuses anything outside
+        assert THETA_E_MIN_DEG < d.amplitude_deg < 90.0 and abs(d.bias_deg) < 45.0
+    small = _clipped_thorax(base, np.radians([0.5, -0.25, 1.0, -2.0]))
+    assert (small.amplitude_deg, small.bias_deg, small.differential_deg, small.bias_differential_deg) == \
+        pytest.approx((17.5, -0.25, 1.0, -2.0))
