@@ -142,7 +142,8 @@ def _ring_scheme_2d(M, wake_step, dt, s_max):
     released at the trailing edge at t = 0 and at every wake step (the wake at rest in the air), the row
     released last lying halfway between its release point and the edge (FORMING_FRACTION), the ring
     between it and the edge taking the trailing-edge ring's strength at every step (Kutta), loads
-    rho U G_{M-1} + rho sum dG/dt dx, dG/dt low-passed as in the model (time constant
+    rho U G_{M-1} + rho sum dG/dt l over the rings' own chords l (dx, the last one 3/4 dx: the integral of
+    the bound circulation over the chord, ``lattice.ring_areas``), dG/dt low-passed as in the model (time constant
     UNSTEADY_TAU_CHORDS of travel, none on the first step). Returns s (semichords) and C_L / (2 pi alpha)."""
     dx = 1.0 / M
     xv, xc = np.minimum((np.arange(M + 1) + 0.25) * dx, 1.0), (np.arange(M) + 0.75) * dx
@@ -171,7 +172,7 @@ def _ring_scheme_2d(M, wake_step, dt, s_max):
         if G_prev is not None:
             gd += a_f * ((G - G_prev) / dt - gd)
         G_prev = G
-        out[k] = (G[M - 1] + np.sum(gd) * dx) / np.pi
+        out[k] = (G[M - 1] + np.sum(gd * np.diff(xv))) / np.pi
     return 2 * dt * np.arange(n), out
 
 
@@ -211,7 +212,7 @@ def test_impulsive_start_at_the_flight_lattice_is_the_2d_ring_scheme():
     """At the flight's M = 4 (AR 100, N = 40, a quarter chord per wake step) the compiled lattice is the
     independent 2D version of its scheme (``_ring_scheme_2d``) within 3 % for s = 1-20: the early lift is
     quasi-2D and the scheme's. Both overshoot Wagner early at this coarse chord (measured at s = 2: the
-    compiled lattice +13.1 % against its C_L(inf), the 2D scheme +10.5 % against 2 pi alpha; the classical
+    compiled lattice +11.1 % against its C_L(inf), the 2D scheme +8.4 % against 2 pi alpha; the classical
     method is +8.5 % at M = 4, above; before this scheme the lattice was +21 %) and meet it within 5 % from
     s = 6 on (AR 100's C_L(inf) = 0.972 x 2 pi alpha puts +2.9 % of finite span into the ratio)."""
     alpha = math.radians(2.0)
@@ -264,6 +265,42 @@ def test_kelvin_the_wake_holds_the_bound_circulation_history():
     # so the wake's spanwise vorticity, starting vortex included, is minus the bound circulation
     shed = np.sum(w["te_gamma"][:-1] - w["te_gamma"][1:], axis=0) + w["te_gamma"][-1]
     np.testing.assert_allclose(shed, w["gamma"][M - 1], rtol=0, atol=1e-14)
+
+
+def _grid_induce_by_segments(X, G, N, a, b, pts, core2, out, skip_front=False):
+    """Plain reference of ``uvlm_core.grid_induce``: ``_seg`` on each of the grid's segments in turn (the
+    segment rule of lattice.py), spanwise rows first, then chordwise, added to ``out``."""
+    for p in range(a + 1 if skip_front else a, b + 1):
+        for j in range(N):
+            s = (G[p - 1, j] if p - 1 >= a else 0.0) - (G[p, j] if p < b else 0.0)
+            if s != 0.0:
+                core._seg(*X[p, j], *X[p, j + 1], s, pts, len(pts), core2, out)
+    for p in range(a, b):
+        for j in range(N + 1):
+            s = (G[p, j] if j < N else 0.0) - (G[p, j - 1] if j >= 1 else 0.0)
+            if s != 0.0:
+                core._seg(*X[p, j], *X[p + 1, j], s, pts, len(pts), core2, out)
+    return out
+
+
+@pytest.mark.parametrize("a, b, skip_front", [(0, 5, False), (1, 4, True), (2, 3, False), (3, 3, False)])
+def test_grid_induce_is_the_segment_by_segment_sum_bit_for_bit(a, b, skip_front):
+    """The compiled grid sum (a point's vertex distances shared by the segments that meet there) adds the
+    same terms in the same order as ``_seg`` segment by segment: equal to the last bit, also with rings of
+    zero strength, a segment of no length and points on a vertex and on a segment."""
+    rng = np.random.default_rng(7)
+    N = 4
+    X = rng.normal(size=(6, N + 1, 3))
+    X[2, 1] = X[2, 2]                          # a spanwise segment of no length
+    G = rng.normal(size=(5, N))
+    G[1, 2] = G[0, 2]                          # a spanwise segment of zero strength
+    G[3, :] = 0.0
+    pts = np.concatenate([rng.normal(size=(20, 3)), X[3, 1:2], 0.5 * (X[1, 0:1] + X[1, 1:2])])
+    out = np.full((len(pts), 3), 0.25)         # it adds to what is there
+    core.grid_induce(X, G, N, a, b, pts, len(pts), 0.01, out, skip_front)
+    ref = _grid_induce_by_segments(X, G, N, a, b, pts, 0.01, np.full((len(pts), 3), 0.25), skip_front)
+    np.testing.assert_array_equal(out, ref)
+    assert np.abs(ref - 0.25).max() > 0.01 if b > a else np.all(ref == 0.25)
 
 
 def test_buffer_views_tile_the_buffer_in_order():

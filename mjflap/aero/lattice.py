@@ -170,6 +170,29 @@ def build_lattice(strips, M: int, N: int, spacing: str = "uniform", span_spacing
                    area=area.reshape(-1), centre=centre.reshape(-1, 3), chord_edges=c, span_edges=y)
 
 
+def ring_areas(lat: Lattice):
+    """The rings' own areas and centroids, where the unsteady load -rho dGamma/dt acts.
+
+    The bound circulation up to chord station x, Gamma(x), steps by each panel's vorticity at its
+    quarter chord, so on the plate it equals ring (i, j)'s strength between that ring's front and rear
+    segments and is 0 ahead of the first ring's front: the integral of Gamma over the plate is the sum of
+    the ring strengths times the rings' areas (the last ring ends on the trailing edge, 3/4 of its panel),
+    exact for each panel's vorticity lumped at its quarter chord. The panels' areas instead count the last
+    rings' strength over a quarter panel more, an error of order 1/M in the unsteady load.
+
+    Returns:
+        area: (M N,) m^2, ring (i, j) at row i * N + j (the quadrilateral of its four vertices).
+        centre: (M N, 3) m, the mean of its four vertices, wing frame.
+    """
+    V = lat.vertices
+    a, b, c, d = V[:-1, :-1], V[1:, :-1], V[1:, 1:], V[:-1, 1:]
+
+    def cross(p, q):                    # x_w component of p x q: the plate is the plane x_w = 0
+        return p[..., 1] * q[..., 2] - p[..., 2] * q[..., 1]
+    area = 0.5 * np.abs(cross(a, b) + cross(b, c) + cross(c, d) + cross(d, a))
+    return area.reshape(-1), (0.25 * (a + b + c + d)).reshape(-1, 3)
+
+
 def segment_tables(lat: Lattice):
     """The bound lattice's unique segments.
 

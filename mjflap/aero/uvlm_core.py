@@ -15,8 +15,8 @@ inertial. The method (Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 13.8
   3. no penetration at the collocation points, with the Kutta condition at every step (the wake ring
      next to the edge carries the edge rings' circulation: a rank-N Woodbury update of A^-1);
   4. loads: Kutta-Joukowski rho s (V x l) on every bound segment (the leading edge as ``buf[I_EDGE]``
-     says), -rho dGamma/dt A n per panel, and the blade elements' laminar skin friction when
-     ``buf[I_NU]`` > 0 (``skin_friction``).
+     says), -rho dGamma/dt A n per ring (A its own area, ``lattice.ring_areas``), and the blade
+     elements' laminar skin friction when ``buf[I_NU]`` > 0 (``skin_friction``).
 A wake point faster than ``buf[I_VFAC]`` times the fastest lattice-corner speed, or a non-finite value,
 sets ``buf[I_STATUS]``; every later step writes NaN until the buffer is reset.
 """
@@ -85,9 +85,20 @@ def _seg(ax, ay, az, bx, by, bz, s, pts, n, core2, out):
 def grid_induce(X, G, N, a, b, pts, n, core2, out, skip_front=False):
     """Velocity at pts[:n] (added to out) of the rings of rows [a, b) of the ring grid with
     vertices X (rows+1, N+1, 3) and strengths G (rows, N); see lattice.py for the segment rule.
-    ``skip_front`` leaves out the spanwise segments on vertex row a (see ``front_row``)."""
+    ``skip_front`` leaves out the spanwise segments on vertex row a (see ``front_row``).
+
+    The same sum as ``_seg`` over the grid's segments, spanwise rows first and then chordwise, each point
+    adding them in that order with the same arithmetic, so bit for bit the same; but a point's distances
+    to the grid's vertices (and their inverses) are computed once for the up to four segments that share
+    each vertex, not once per segment."""
     if b <= a:
         return
+    np1 = N + 1
+    ns_max = (b - a + 1) * N + (b - a) * np1
+    ia = np.empty(ns_max, np.int64)     # the segment's start and end vertex, row-major from row a
+    ib = np.empty(ns_max, np.int64)
+    seg = np.empty((ns_max, 5))         # r0 (3), the core term c2, the strength / (4 pi)
+    ns = 0
     for p in range(a + 1 if skip_front else a, b + 1):
         for j in range(N):
             s = 0.0
@@ -96,18 +107,57 @@ def grid_induce(X, G, N, a, b, pts, n, core2, out, skip_front=False):
             if p < b:
                 s -= G[p, j]
             if s != 0.0:
-                _seg(X[p, j, 0], X[p, j, 1], X[p, j, 2], X[p, j + 1, 0], X[p, j + 1, 1], X[p, j + 1, 2],
-                     s, pts, n, core2, out)
+                ia[ns], ib[ns] = (p - a) * np1 + j, (p - a) * np1 + j + 1
+                seg[ns, 4] = s
+                ns += 1
     for p in range(a, b):
-        for j in range(N + 1):
+        for j in range(np1):
             s = 0.0
             if j < N:
                 s += G[p, j]
             if j >= 1:
                 s -= G[p, j - 1]
             if s != 0.0:
-                _seg(X[p, j, 0], X[p, j, 1], X[p, j, 2], X[p + 1, j, 0], X[p + 1, j, 1], X[p + 1, j, 2],
-                     s, pts, n, core2, out)
+                ia[ns], ib[ns] = (p - a) * np1 + j, (p + 1 - a) * np1 + j
+                seg[ns, 4] = s
+                ns += 1
+    nv = (b - a + 1) * np1
+    V = X[a:b + 1].reshape((nv, 3))
+    m = 0
+    for q in range(ns):
+        k0, k1 = ia[q], ib[q]
+        r0x, r0y, r0z = V[k1, 0] - V[k0, 0], V[k1, 1] - V[k0, 1], V[k1, 2] - V[k0, 2]
+        l2 = r0x * r0x + r0y * r0y + r0z * r0z
+        if l2 == 0.0:                   # as _seg: a segment of no length induces nothing
+            continue
+        ia[m], ib[m] = k0, k1
+        seg[m, 0], seg[m, 1], seg[m, 2] = r0x, r0y, r0z
+        seg[m, 3] = (core2 + 1e-12 * l2) * l2
+        seg[m, 4] = seg[q, 4] / (4.0 * math.pi)
+        m += 1
+    rv = np.empty((nv, 4))              # point to vertex (3) and its inverse length
+    for k in range(n):
+        px, py, pz = pts[k, 0], pts[k, 1], pts[k, 2]
+        for v in range(nv):
+            rx, ry, rz = px - V[v, 0], py - V[v, 1], pz - V[v, 2]
+            rv[v, 0], rv[v, 1], rv[v, 2] = rx, ry, rz
+            rv[v, 3] = 1.0 / math.sqrt(rx * rx + ry * ry + rz * rz + 1e-300)
+        ox, oy, oz = out[k, 0], out[k, 1], out[k, 2]
+        for q in range(m):
+            k0, k1 = ia[q], ib[q]
+            r1x, r1y, r1z, i1 = rv[k0, 0], rv[k0, 1], rv[k0, 2], rv[k0, 3]
+            r2x, r2y, r2z, i2 = rv[k1, 0], rv[k1, 1], rv[k1, 2], rv[k1, 3]
+            r0x, r0y, r0z = seg[q, 0], seg[q, 1], seg[q, 2]
+            cx = r1y * r2z - r1z * r2y
+            cy = r1z * r2x - r1x * r2z
+            cz = r1x * r2y - r1y * r2x
+            d = cx * cx + cy * cy + cz * cz + seg[q, 3]
+            kk = seg[q, 4] * (r0x * (r1x * i1 - r2x * i2) + r0y * (r1y * i1 - r2y * i2)
+                              + r0z * (r1z * i1 - r2z * i2)) / d
+            ox += cx * kk
+            oy += cy * kk
+            oz += cz * kk
+        out[k, 0], out[k, 1], out[k, 2] = ox, oy, oz
 
 
 @numba.njit(cache=True)
@@ -135,7 +185,7 @@ def shapes(M, N, S, Kmax, P):
     MN = M * N
     work = 2 * (Kmax + 1) * (N + 1) + (M + 1) * (N + 1) + 2 * (MN + S)
     return Views(
-        (MN, 3), (MN,), (MN, 3),      # col, area, cent: collocation points m, panel areas m^2, centroids m
+        (MN, 3), (MN,), (MN, 3),      # col, area, cent: collocation points m, ring areas m^2, centroids m
         (M + 1, N + 1, 3),            # verts: ring-vortex corners m (lattice.py)
         (MN, MN),                     # ainv: the inverse of the normal-wash influence matrix
         (S, 3), (S, 3), (S, MN),      # smid, slen, scoef: segment midpoints m, vectors m, strengths per ring

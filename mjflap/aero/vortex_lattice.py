@@ -19,8 +19,9 @@ corner); ``blowup_factor``; ``friction``; and, for ``vortex-lattice``, its separ
 - ``polhamus`` (experimental): the leading-edge suction turned normal to the plate (Polhamus, NASA TN
   D-3767, 1966; Nabawy & Crowther, J. R. Soc. Interface 11, 2014).
 ``vortex-lattice-attached`` keeps the full suction (attached flow). Loads: Kutta-Joukowski on every bound
-segment and the unsteady term -rho dGamma/dt A n, plus Blasius' laminar skin friction on the blade
-elements (``skin_friction``; ``friction="none"`` leaves it out), which the lattice does not feel.
+segment and the unsteady term -rho dGamma/dt A n (A the ring's own area, ``lattice.ring_areas``), plus
+Blasius' laminar skin friction on the blade elements (``skin_friction``; ``friction="none"`` leaves it out),
+which the lattice does not feel.
 Limits: the wake is truncated after ``wake_chords``; a wake point faster than ``blowup_factor`` times the
 fastest wing-corner speed, or anything non-finite, is a blow-up (``failure()``, SimulationError). Cost per
 physics step ~ (M N)^2 + N (M N + S) for S bound segments, per wake step ~ (K N)^2 for K wake rows.
@@ -42,6 +43,7 @@ from .lattice import (
     SPAN_SPACINGS,
     build_lattice,
     check_sizes,
+    ring_areas,
     ring_influence,
     segment_tables,
     segment_velocity,
@@ -141,7 +143,8 @@ def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, se
     buf[core.I_CBAR] = cbar
     buf[core.I_NU] = nu
     v = core.views(buf)
-    v.col[...], v.area[...], v.cent[...], v.verts[...] = lat.collocation, lat.area, lat.centre, lat.vertices
+    ring_area, ring_centre = ring_areas(lat)     # where -rho dGamma/dt acts (lattice.ring_areas)
+    v.col[...], v.area[...], v.cent[...], v.verts[...] = lat.collocation, ring_area, ring_centre, lat.vertices
     v.ainv[...], v.smid[...], v.slen[...], v.scoef[...] = ainv, mid, end - start, coef
     v.bmat[...] = B.reshape(S * 3, MN)
     v.strips[...] = np.array([strips.r, strips.c, strips.dr], float)
