@@ -139,8 +139,9 @@ def main(argv=None):
     ap.add_argument("--rig", action="store_true", help="the rig's own 10-beat flight (run_flapper)")
     ap.add_argument("--cases", default=",".join(xc.CASES), help="family cases (default: all)")
     ap.add_argument("--airs", default="vortex-lattice,vortex-lattice-attached", help="airs of the rig flights")
-    ap.add_argument("--spacings", default="uniform/uniform,uniform/cosine,cosine/cosine",
-                    help="chordwise/spanwise spacings (the spacing and span_spacing options)")
+    ap.add_argument("--spacings", default="uniform/tip,uniform/cosine,uniform/uniform",
+                    help="chordwise/spanwise spacings (the spacing and span_spacing options; the default lattice's "
+                         "is uniform/tip)")
     ap.add_argument("--base", default="4x8", help="the base mesh MxN")
     ap.add_argument("--meshes", default=",".join(MESHES),
                     help="which meshes besides the base: M (M x 2), N (N x 2), MN (both x 2); default all")

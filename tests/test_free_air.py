@@ -134,12 +134,15 @@ def _digest(*arrays):
     return h.hexdigest()
 
 
-OLD_VL_WRENCH = "27b99f512dbb81a02aae22435979a2320f5101845af82f0df98fcaa69dd80bdb"
-OLD_VL_RIG = "de99acc99ecbfcf9d63340134b9f686093d1a532167557b4a0773a39f61942cb"
+OLD_VL_WRENCH = "7fba3d40d4b77bbcfb66511be07d7d2a481dffffa94072aced3d0220e633eedf"
+OLD_VL_RIG = "e4d344aa488b869bce581c0b622f87005855d880b9879c0b22b3cf309deb0825"
 """sha256 of the vortex lattice's wrench along ``_vl()``'s flap, and of the fixed rig's one-cycle
-vortex-lattice flight (``tests.test_rig._setup``), computed on the code before the lattice read the
-body's motion (commit c88045a). IEEE round-off of the same operations on x86-64 with this lock's numba;
-another platform's libm may differ in the last bit, and then this test names that."""
+vortex-lattice flight (``tests.test_rig._setup``), computed by these tests' own functions on the commit that
+changed the default lattice (the unsteady load on the rings' areas, ``span_spacing=tip``). Before it, the
+former default gave 27b99f51... and de99acc9..., the code's before the lattice read the body's motion
+(commit c88045a), also with the wake sums of ``uvlm_core.grid_induce`` shared per vertex. IEEE round-off
+of the same operations on x86-64 with this lock's numba; another platform's libm may differ in the last
+bit, and then this test names that."""
 
 
 def test_the_fixed_rigs_vortex_lattice_wrench_is_the_old_codes_bit_for_bit():

@@ -54,7 +54,10 @@ NEAR_ROWS = 2
 At least 2: the forming row (vertex row 1) moves at every step, so no held ring may use it."""
 assert NEAR_ROWS >= 2
 DEFAULTS = dict(M=4, N=8, core=0.2, wake_step=0.5, wake_chords=24.0, blowup_factor=20.0, spacing="uniform",
-                span_spacing="uniform")
+                span_spacing="tip")
+"""The default lattice: 4 x 8 panels, spanwise edges fine towards the tip (the one loaded free end of a
+flapping wing; the root turns on the stroke axis), the mesh chosen for its convergence at a 10-beat
+flight's cost (docs/background/vortex-lattice.md, Mesh and spacing)."""
 RANGES = dict(core=(1e-3, 1.0, "mean chords"), wake_step=(0.02, 4.0, "mean chords"),
               wake_chords=(0.5, 200.0, "mean chords"), blowup_factor=(0.01, 1e6, ""))
 
@@ -97,7 +100,7 @@ OPTIONS = (
     ModelOption("spacing", str, DEFAULTS["spacing"], choices=CHORD_SPACINGS,
                 doc="chordwise panel edges: uniform in chord fraction, or cosine (fine at both edges)"),
     ModelOption("span_spacing", str, DEFAULTS["span_spacing"], choices=SPAN_SPACINGS,
-                doc="spanwise panel edges: uniform, cosine (fine at root and tip), or half-cosine towards the tip"),
+                doc="spanwise panel edges: half-cosine towards the tip, uniform, or cosine (fine at root and tip)"),
 )
 """The options of both vortex-lattice specs (``vortex-lattice:M=8,N=16``)."""
 
@@ -221,7 +224,8 @@ class VortexLatticeModel(AeroModel):
             leading-edge suction into normal force).
         M, N: chordwise and spanwise panels.
         spacing, span_spacing: their edges, chordwise (``"uniform"`` or ``"cosine"``) and spanwise
-            (``"cosine"``: fine at root and tip, ``"uniform"`` or ``"tip"``); ``lattice.build_lattice``.
+            (``"tip"``: fine towards the tip, ``"uniform"`` or ``"cosine"``: fine at root and tip);
+            ``lattice.build_lattice``.
         core: vortex-core radius, mean chords.
         wake_step: travel of the fastest lattice corner between wake steps, mean chords.
         wake_chords: wake age kept, in the same travel, mean chords.
