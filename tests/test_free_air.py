@@ -225,7 +225,7 @@ def test_a_plate_carried_through_still_air_meets_the_freestream_lattice():
     u = np.array([-math.sin(alpha), 0.0, math.cos(alpha)])
     out = m.wrench(st, RHO, np.zeros(n), np.zeros(n), np.zeros(n), theta_f=np.zeros(n), t=t, u=u)
     lift = out.force @ np.array([math.cos(alpha), 0.0, math.sin(alpha)]) / (0.5 * RHO * st.area)
-    steady = steady_lift_slope(st, 4, 8, alpha=alpha) * alpha
+    steady = steady_lift_slope(st, 4, 8, alpha=alpha, span_spacing=m.span_spacing) * alpha     # the same lattice
     late = t >= 30.0
     print(f"C_L at 30-40 chords / the freestream lattice's - 1: mean {lift[late].mean() / steady - 1:+.4f}, "
           f"{lift[late].min() / steady - 1:+.4f} to {lift[late].max() / steady - 1:+.4f}")
