@@ -196,7 +196,8 @@ def test_impulsive_start_follows_wagner_from_s_2():
     panel per wake step (1/32 chord), core 0.01 chords (the README's rule r_c >~ h / pi for a filament
     spacing h = 1/32). Measured -0.7 to +4.1 % (+3.9 % at s = 2). C_L(inf) is the lattice's steady value.
     Converged in M, not tuned: at one panel per wake step the error at s = 2 is +10.3, +6.0, +5.5, +3.9 %
-    at M = 4, 8, 16, 32 (the classical discrete-vortex method: +8.5, +5.4, +3.7, +2.7 %). AR 1000 rather
+    at M = 4, 8, 16, 32 (the classical discrete-vortex method: +8.5, +5.4, +3.7, +2.7 %; the lattice's
+    figures measured before its unsteady load moved to the rings' areas). AR 1000 rather
     than 100: early on the plate is 2D (its tips are far away) while C_L(inf) is the finite wing's, 0.972 x
     2 pi alpha at AR 100 against 0.998 here, which would put 2.9 % of finite span into the comparison."""
     alpha = math.radians(2.0)
