@@ -212,8 +212,8 @@ def test_a_plate_carried_through_still_air_meets_the_freestream_lattice():
     (``steady_lift_slope``: the classical steady lattice, a flat wake 2000 chords along the freestream, an
     independent code path) within 1 % once it has travelled 30-40 chords (attached flow, no friction; the
     unsteady wake keeps 60 chords) on average, and within 2 % at every step: the lift has a sawtooth of a
-    wake step's period (8 physics steps), 1.3 % peak to peak. At larger angles and AR 4 the free wake's
-    roll-up, which the flat steady wake lacks, moves it by 2-3 % (4 deg, AR 4)."""
+    wake step's period (8 physics steps), 1.0 % peak to peak at the default lattice. At larger angles and
+    AR 4 the free wake's roll-up, which the flat steady wake lacks, moves it by 2-3 % (4 deg, AR 4)."""
     alpha = math.radians(1.0)
     b, n_s = 8.0, 16
     st = Strips(r=(np.arange(n_s) + 0.5) * b / n_s, c=np.ones(n_s), dr=np.full(n_s, b / n_s))
