@@ -134,12 +134,15 @@ def _digest(*arrays):
     return h.hexdigest()
 
 
-OLD_VL_WRENCH = "27b99f512dbb81a02aae22435979a2320f5101845af82f0df98fcaa69dd80bdb"
-OLD_VL_RIG = "de99acc99ecbfcf9d63340134b9f686093d1a532167557b4a0773a39f61942cb"
+OLD_VL_WRENCH = "7fba3d40d4b77bbcfb66511be07d7d2a481dffffa94072aced3d0220e633eedf"
+OLD_VL_RIG = "e4d344aa488b869bce581c0b622f87005855d880b9879c0b22b3cf309deb0825"
 """sha256 of the vortex lattice's wrench along ``_vl()``'s flap, and of the fixed rig's one-cycle
-vortex-lattice flight (``tests.test_rig._setup``), computed on the code before the lattice read the
-body's motion (commit c88045a). IEEE round-off of the same operations on x86-64 with this lock's numba;
-another platform's libm may differ in the last bit, and then this test names that."""
+vortex-lattice flight (``tests.test_rig._setup``), computed by these tests' own functions on the commit that
+changed the default lattice (the unsteady load on the rings' areas, ``span_spacing=tip``). Before it, the
+former default gave 27b99f51... and de99acc9..., the code's before the lattice read the body's motion
+(commit c88045a), also with the wake sums of ``uvlm_core.grid_induce`` shared per vertex. IEEE round-off
+of the same operations on x86-64 with this lock's numba; another platform's libm may differ in the last
+bit, and then this test names that."""
 
 
 def test_the_fixed_rigs_vortex_lattice_wrench_is_the_old_codes_bit_for_bit():
@@ -209,8 +212,8 @@ def test_a_plate_carried_through_still_air_meets_the_freestream_lattice():
     (``steady_lift_slope``: the classical steady lattice, a flat wake 2000 chords along the freestream, an
     independent code path) within 1 % once it has travelled 30-40 chords (attached flow, no friction; the
     unsteady wake keeps 60 chords) on average, and within 2 % at every step: the lift has a sawtooth of a
-    wake step's period (8 physics steps), 1.3 % peak to peak. At larger angles and AR 4 the free wake's
-    roll-up, which the flat steady wake lacks, moves it by 2-3 % (4 deg, AR 4)."""
+    wake step's period (8 physics steps), 1.0 % peak to peak at the default lattice. At larger angles and
+    AR 4 the free wake's roll-up, which the flat steady wake lacks, moves it by 2-3 % (4 deg, AR 4)."""
     alpha = math.radians(1.0)
     b, n_s = 8.0, 16
     st = Strips(r=(np.arange(n_s) + 0.5) * b / n_s, c=np.ones(n_s), dr=np.full(n_s, b / n_s))
@@ -222,7 +225,7 @@ def test_a_plate_carried_through_still_air_meets_the_freestream_lattice():
     u = np.array([-math.sin(alpha), 0.0, math.cos(alpha)])
     out = m.wrench(st, RHO, np.zeros(n), np.zeros(n), np.zeros(n), theta_f=np.zeros(n), t=t, u=u)
     lift = out.force @ np.array([math.cos(alpha), 0.0, math.sin(alpha)]) / (0.5 * RHO * st.area)
-    steady = steady_lift_slope(st, 4, 8, alpha=alpha) * alpha
+    steady = steady_lift_slope(st, 4, 8, alpha=alpha, span_spacing=m.span_spacing) * alpha     # the same lattice
     late = t >= 30.0
     print(f"C_L at 30-40 chords / the freestream lattice's - 1: mean {lift[late].mean() / steady - 1:+.4f}, "
           f"{lift[late].min() / steady - 1:+.4f} to {lift[late].max() / steady - 1:+.4f}")

@@ -19,8 +19,9 @@ corner); ``blowup_factor``; ``friction``; and, for ``vortex-lattice``, its separ
 - ``polhamus`` (experimental): the leading-edge suction turned normal to the plate (Polhamus, NASA TN
   D-3767, 1966; Nabawy & Crowther, J. R. Soc. Interface 11, 2014).
 ``vortex-lattice-attached`` keeps the full suction (attached flow). Loads: Kutta-Joukowski on every bound
-segment and the unsteady term -rho dGamma/dt A n, plus Blasius' laminar skin friction on the blade
-elements (``skin_friction``; ``friction="none"`` leaves it out), which the lattice does not feel.
+segment and the unsteady term -rho dGamma/dt A n (A the ring's own area, ``lattice.ring_areas``), plus
+Blasius' laminar skin friction on the blade elements (``skin_friction``; ``friction="none"`` leaves it out),
+which the lattice does not feel.
 Limits: the wake is truncated after ``wake_chords``; a wake point faster than ``blowup_factor`` times the
 fastest wing-corner speed, or anything non-finite, is a blow-up (``failure()``, SimulationError). Cost per
 physics step ~ (M N)^2 + N (M N + S) for S bound segments, per wake step ~ (K N)^2 for K wake rows.
@@ -42,6 +43,7 @@ from .lattice import (
     SPAN_SPACINGS,
     build_lattice,
     check_sizes,
+    ring_areas,
     ring_influence,
     segment_tables,
     segment_velocity,
@@ -52,7 +54,10 @@ NEAR_ROWS = 2
 At least 2: the forming row (vertex row 1) moves at every step, so no held ring may use it."""
 assert NEAR_ROWS >= 2
 DEFAULTS = dict(M=4, N=8, core=0.2, wake_step=0.5, wake_chords=24.0, blowup_factor=20.0, spacing="uniform",
-                span_spacing="uniform")
+                span_spacing="tip")
+"""The default lattice: 4 x 8 panels, spanwise edges fine towards the tip (the one loaded free end of a
+flapping wing; the root turns on the stroke axis), the mesh chosen for its convergence at a 10-beat
+flight's cost (docs/background/vortex-lattice.md, Mesh and spacing)."""
 RANGES = dict(core=(1e-3, 1.0, "mean chords"), wake_step=(0.02, 4.0, "mean chords"),
               wake_chords=(0.5, 200.0, "mean chords"), blowup_factor=(0.01, 1e6, ""))
 
@@ -95,7 +100,7 @@ OPTIONS = (
     ModelOption("spacing", str, DEFAULTS["spacing"], choices=CHORD_SPACINGS,
                 doc="chordwise panel edges: uniform in chord fraction, or cosine (fine at both edges)"),
     ModelOption("span_spacing", str, DEFAULTS["span_spacing"], choices=SPAN_SPACINGS,
-                doc="spanwise panel edges: uniform, cosine (fine at root and tip), or half-cosine towards the tip"),
+                doc="spanwise panel edges: half-cosine towards the tip, uniform, or cosine (fine at root and tip)"),
 )
 """The options of both vortex-lattice specs (``vortex-lattice:M=8,N=16``)."""
 
@@ -141,7 +146,8 @@ def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, se
     buf[core.I_CBAR] = cbar
     buf[core.I_NU] = nu
     v = core.views(buf)
-    v.col[...], v.area[...], v.cent[...], v.verts[...] = lat.collocation, lat.area, lat.centre, lat.vertices
+    ring_area, ring_centre = ring_areas(lat)     # where -rho dGamma/dt acts (lattice.ring_areas)
+    v.col[...], v.area[...], v.cent[...], v.verts[...] = lat.collocation, ring_area, ring_centre, lat.vertices
     v.ainv[...], v.smid[...], v.slen[...], v.scoef[...] = ainv, mid, end - start, coef
     v.bmat[...] = B.reshape(S * 3, MN)
     v.strips[...] = np.array([strips.r, strips.c, strips.dr], float)
@@ -218,7 +224,8 @@ class VortexLatticeModel(AeroModel):
             leading-edge suction into normal force).
         M, N: chordwise and spanwise panels.
         spacing, span_spacing: their edges, chordwise (``"uniform"`` or ``"cosine"``) and spanwise
-            (``"cosine"``: fine at root and tip, ``"uniform"`` or ``"tip"``); ``lattice.build_lattice``.
+            (``"tip"``: fine towards the tip, ``"uniform"`` or ``"cosine"``: fine at root and tip);
+            ``lattice.build_lattice``.
         core: vortex-core radius, mean chords.
         wake_step: travel of the fastest lattice corner between wake steps, mean chords.
         wake_chords: wake age kept, in the same travel, mean chords.
