@@ -225,3 +225,58 @@ def test_a_wake_to_carry_on_needs_a_stateful_air_that_has_flown():
     from mjflap.aero.vortex_lattice import VortexLatticeModel
     with pytest.raises(ValueError, match="has flown nothing yet"):
         VortexLatticeModel().rebased(0.0)
+
+
+QUASI_STEADY_FLIGHT_SHA256 = {
+    "sane-dickinson": "f7fadfe142cfb5e64e62f7ed6f047b1bda403337479785810656f0711e07a91f",
+    "paper": "d36060b23ec1c7b54fa9f467b5cbf6664f9707333cbd8e5426c04b9a82850606",
+}
+"""sha256 of two beats of free flight (qpos, qvel, aero, force, moment) from the rest keyframe, computed on the
+code before the rig could split the rotation hinges' added inertia (commit 46ab385)."""
+
+
+@pytest.mark.parametrize("air", sorted(QUASI_STEADY_FLIGHT_SHA256))
+def test_a_quasi_steady_free_flight_is_the_old_codes_bit_for_bit(air):
+    import hashlib
+    rig = FreeFlightRig(Vehicle("paper-scale"), air)
+    assert rig.split == 0.0 and not np.any(rig.model.dof_armature)
+    rig.set_state(rig.model.key("rest").qpos, np.zeros(rig.model.nv))
+    cmd = rig.vehicle.beat_commands(rig.model, WingDrive(60.0, offset_deg=5.0, differential_deg=4.0))
+    rec = rig.fly(np.tile(cmd, (2, 1)))
+    h = hashlib.sha256()
+    for a in (rec.qpos, rec.qvel, rec.aero, rec.force, rec.moment):
+        h.update(np.ascontiguousarray(a).tobytes())
+    assert h.hexdigest() == QUASI_STEADY_FLIGHT_SHA256[air]
+
+
+def test_the_split_added_inertia_damps_the_rotation_hinges_step_rate_ringing():
+    """``split_added_inertia=True`` puts Theodorsen's flat-plate added inertia about the leading edge on each
+    rotation hinge's armature (and M a_{k-1} on its qfrc_applied): the compiled loop flies it as the plain
+    reference does (to 1e-4 of each signal's scale, as the lattice's other loop test), and the rotation hinge's
+    step-to-step ringing from the lattice's explicit added mass (the RMS of its acceleration's second
+    difference over the RMS of the acceleration, 150 steps from rest into a 60 deg beat) falls by more than
+    half (measured 1.82 plain, 0.57 split)."""
+    from mjflap.vehicle.rig import rotation_added_inertia
+    ringing, runs = {}, []
+    for split, loop in ((False, "compiled"), (True, "compiled"), (True, "python")):
+        rig = FreeFlightRig(Vehicle("paper-scale"), "vortex-lattice", split_added_inertia=split)
+        st = rig.vehicle.strips
+        M = 9.0 * math.pi / 128.0 * rig.rho * sum(c ** 4 * dr for c, dr in zip(st.c, st.dr))
+        assert rotation_added_inertia(st, rig.rho) == pytest.approx(M, rel=1e-12)
+        jq, jv = rig.joint_indices()
+        expect = np.zeros(rig.model.nv)
+        if split:
+            expect[jv[[1, 3]]] = M
+        np.testing.assert_allclose(rig.model.dof_armature, expect, rtol=1e-12, atol=0)
+        assert rig.split == pytest.approx(M if split else 0.0, rel=1e-12)
+        rig.set_state(rig.model.key("rest").qpos, np.zeros(rig.model.nv))
+        rec = rig.fly(rig.vehicle.beat_commands(rig.model, WingDrive(60.0))[:150], loop=loop)
+        a = np.diff(rec.qvel[:, jv[1]]) / rig.timestep
+        ringing[split] = np.sqrt(np.mean(np.diff(a, 2) ** 2)) / np.sqrt(np.mean(a ** 2))
+        if split:
+            runs.append(rec)
+    assert ringing[True] < 0.5 * ringing[False]
+    a, b = runs
+    for field in ("qpos", "qvel", "aero", "force", "moment"):
+        x, y = getattr(a, field), getattr(b, field)
+        np.testing.assert_allclose(x, y, rtol=0, atol=1e-4 * np.abs(x).max(), err_msg=field)

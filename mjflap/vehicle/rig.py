@@ -8,7 +8,19 @@ Each physics step runs
         world frame, about the wing's COM -> xfrc_applied of that wing
     mj_step2  (accelerations, integration)
 
-as the fixed rigs' loop (``mjflap.lab.step_loop``) does for one bolted wing. Two implementations of the
+as the fixed rigs' loop (``mjflap.lab.step_loop``) does for one bolted wing. The coupling is explicit: a step's
+air reads the hinges' accelerations of the step before, so a hinge whose air's added inertia m_a is about its
+own inertia I rings at the step rate (a_k ~ -(m_a / I) a_{k-1}), and grows once m_a > I. The estimate M of
+a rotation hinge's added inertia is the 2-D flat plate's about its leading edge, (9 pi / 128) rho c^4 per unit
+span, summed over the strips (``rotation_added_inertia``). A rig with ``split_added_inertia=True`` moves M to
+the hinge's side: M joins the rotation hinge's armature
+and M times the hinge's acceleration of the step before is applied to it (``qfrc_applied``), so
+
+    (I + M) a_k - M a_{k-1} = torque + air(a_{k-1}),   i.e.   I a_k = torque + air(a_{k-1}) - M (a_k - a_{k-1}),
+
+the same equation as the plain coupling but for M (a_k - a_{k-1}), a step's change of the acceleration, while
+the ringing's ratio becomes (m_a - M) / (I + M) (the "added-mass partitioned" idea of Banks, Henshaw &
+Schwendeman, J. Comput. Phys. 269, 2014). No sub-iterations. Two implementations of the
 same loop: ``loop="compiled"`` (numba, MuJoCo's C ``mj_step1``/``mj_step2``; the default) and
 ``loop="python"`` (the plain reference through the bindings, where the body's motion at B comes from
 ``mj_objectVelocity``). tests/test_vehicle.py checks they agree. Only this module touches the
@@ -119,13 +131,14 @@ def _air_on_wing(kernel, use_aero, wing, gain, xb, vb, wb, qpos, qvel, qacc, xma
 
 
 @numba.njit(cache=True)
-def _compiled_loop(mj_step1, mj_step2, maddr, daddr, kernel, use_aero, ctrl_cmd, wings, gains, free, r, c, dr, rho,
-                   coeffs_l, coeffs_r, k0, dt, every, ctrl, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, sensordata,
-                   out_qpos, out_qvel, out_aero, out_force, out_moment, out_sensor, sums):
+def _compiled_loop(mj_step1, mj_step2, maddr, daddr, kernel, use_aero, ctrl_cmd, wings, gains, split, free, r, c, dr,
+                   rho, coeffs_l, coeffs_r, k0, dt, every, ctrl, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, qfrc,
+                   sensordata, out_qpos, out_qvel, out_aero, out_force, out_moment, out_sensor, sums):
     """The free-flight loop, compiled (module docstring). ``ctrl_cmd`` (n, nu) per step; ``wings`` (2, 6)
-    as ``_air_on_wing`` takes them, ``gains`` (2,) each one's wrench factor; ``coeffs_l``, ``coeffs_r`` each
-    wing's kernel data (one array twice for a stateless air; a stateful one keeps each wing's own state);
-    ``free`` = (qposadr, dofadr, body id) of the free joint. Step k runs
+    as ``_air_on_wing`` takes them, ``gains`` (2,) each one's wrench factor, ``split`` (2,) kg m^2 each
+    rotation hinge's added-inertia split (module docstring; 0: none, ``qfrc`` left alone); ``coeffs_l``,
+    ``coeffs_r`` each wing's kernel data (one array twice for a stateless air; a stateful one keeps each
+    wing's own state); ``free`` = (qposadr, dofadr, body id) of the free joint. Step k runs
     at t = (k0 + k) dt. Records every ``every``-th step; ``sums`` (6,) accumulates every step's world
     force and moment. Returns the steps completed (fewer when the state or a wrench became non-finite)."""
     nu = ctrl_cmd.shape[1]
@@ -164,6 +177,8 @@ def _compiled_loop(mj_step1, mj_step2, maddr, daddr, kernel, use_aero, ctrl_cmd,
             if record:
                 for i in range(6):
                     out_aero[j, s, i] = w[i]
+            if split[s] != 0.0:
+                qfrc[wings[s, 3]] = split[s] * qacc[wings[s, 3]]
         if record:
             for i in range(qpos.shape[0]):
                 out_qpos[j, i] = qpos[i]
@@ -181,8 +196,8 @@ def _compiled_loop(mj_step1, mj_step2, maddr, daddr, kernel, use_aero, ctrl_cmd,
     return ctrl_cmd.shape[0]
 
 
-def _python_loop(m, d, kernel, use_aero, ctrl_cmd, wings, gains, free, r, c, dr, rho, coeffs_l, coeffs_r, k0, dt,
-                 every,
+def _python_loop(m, d, kernel, use_aero, ctrl_cmd, wings, gains, split, free, r, c, dr, rho, coeffs_l, coeffs_r, k0,
+                 dt, every,
                  out_qpos, out_qvel, out_aero, out_force, out_moment, out_sensor, sums):
     """The plain reference for ``_compiled_loop``: the same steps through the bindings, the body's motion
     at each wing base from ``mj_objectVelocity`` (world orientation)."""
@@ -215,6 +230,8 @@ def _python_loop(m, d, kernel, use_aero, ctrl_cmd, wings, gains, free, r, c, dr,
                 M += mB + np.cross(d.xpos[wid] - xb, f)
             else:
                 w[:] = 0.0
+            if split[s] != 0.0:
+                d.qfrc_applied[v_r] = split[s] * d.qacc[v_r]
             if record:
                 out_aero[k // every, s] = w
         if record:
@@ -227,6 +244,14 @@ def _python_loop(m, d, kernel, use_aero, ctrl_cmd, wings, gains, free, r, c, dr,
     return ctrl_cmd.shape[0]
 
 
+def rotation_added_inertia(strips, rho: float) -> float:
+    """kg m^2, the added inertia of a wing turning about its leading edge as 2-D flat-plate strips: the sum of
+    pi rho b^4 (1/8 + a^2) dr with b = c / 2 and the axis a = -1 half-chords from mid-chord (Theodorsen, NACA
+    Report 496, 1935), (9 pi / 128) rho c^4 dr; ``strips`` (c, dr m), ``rho`` kg/m^3."""
+    c, dr = np.asarray(strips.c, dtype=float), np.asarray(strips.dr, dtype=float)
+    return float(9.0 * math.pi / 128.0 * rho * np.sum(c ** 4 * dr))
+
+
 class FreeFlightRig:
     """A vehicle in free flight, in still air.
 
@@ -237,9 +262,12 @@ class FreeFlightRig:
             (the vortex lattice) flies one instance per wing (``wing_airs``: ``air`` on the left wing, a copy
             on the right), each with its own wake, returned to rest by ``set_state``.
         rho: kg/m^3, air density.
+        split_added_inertia: move the rotation hinges' added-inertia estimate to their side of the coupling
+            (module docstring); False (default): the plain explicit coupling.
     """
 
-    def __init__(self, vehicle: Vehicle, air: str | AeroModel | None = "", *, rho: float = AIR_DENSITY):
+    def __init__(self, vehicle: Vehicle, air: str | AeroModel | None = "", *, rho: float = AIR_DENSITY,
+                 split_added_inertia: bool = False):
         self.vehicle = vehicle
         spec = air if air != "" else vehicle.preset.air
         self.air = None if spec is None else (spec if isinstance(spec, AeroModel) else get_model(spec))
@@ -273,6 +301,12 @@ class FreeFlightRig:
         self._joint_q = self._wings[:, :2].ravel()      # left flap, left rot, right flap, right rot
         self._joint_v = self._wings[:, 2:4].ravel()
         self._gains = np.ones(2)
+        self._split = np.zeros(2)
+        if split_added_inertia:
+            self._split[:] = rotation_added_inertia(vehicle.strips, self.rho)
+            m.dof_armature[self._wings[:, 3]] += self._split
+        self.split = float(self._split[0])
+        """kg m^2, the added inertia each rotation hinge carries on its side of the coupling (0: none)."""
         self._varied = False
         self._steps = 0
         self._code = None           # (kernel, the compiled loop's machine code for it): typing 33 arguments
@@ -398,27 +432,28 @@ class FreeFlightRig:
         if native is not None:
             head = (native.mj_step1, native.mj_step2, *mujoco_native.addresses(m, d), air.kernel(),
                     self.air is not None)
-            data = (d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos, d.xfrc_applied, d.sensordata)
+            data = (d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos, d.xfrc_applied, d.qfrc_applied,
+                    d.sensordata)
             if self._code is None or self._code[0] is not head[4]:
                 # the argument types are the same every call (shapes are not part of them)
                 self._code = (head[4], compiled_for(_compiled_loop, (*head, ctrl, self._wings, self._gains,
-                                                                     self._free, *geo, k0, dt, every, *data, *outs,
-                                                                     sums)))
+                                                                     self._split, self._free, *geo, k0, dt, every,
+                                                                     *data, *outs, sums)))
             fn = self._code[1]
             done = [0]
 
             def piece(a, b):
                 # whole recording periods a..b, so the record's rows and the clock continue across pieces
                 s0, s1 = a * every, min(n, b * every)
-                k = fn(*head, ctrl[s0:s1], self._wings, self._gains, self._free, *geo, k0 + s0, dt, every, *data,
-                       *(o[a:b] for o in outs), sums)
+                k = fn(*head, ctrl[s0:s1], self._wings, self._gains, self._split, self._free, *geo, k0 + s0, dt,
+                       every, *data, *(o[a:b] for o in outs), sums)
                 done[0] = s0 + k
                 return (b - a) if k == s1 - s0 else k // every
             in_chunks(ns, piece)
             done = done[0]
         else:
-            done = _python_loop(m, d, air.kernel(), self.air is not None, ctrl, self._wings, self._gains, self._free,
-                                *geo, k0, dt, every, *outs, sums)
+            done = _python_loop(m, d, air.kernel(), self.air is not None, ctrl, self._wings, self._gains, self._split,
+                                self._free, *geo, k0, dt, every, *outs, sums)
         self._steps += done
         failures = [a.failure() for a in self.wing_airs if a is not None]
         if any(failures):
