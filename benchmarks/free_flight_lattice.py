@@ -3,8 +3,8 @@ at most 10 min): the hover trim (every beat map from rest), the mean vertical fo
 the orbit as the wake grows, 1 s of hover from ``mjflap hover``'s default kick under the LQR of that orbit's beat
 map (the flight ``mjflap hover --air vortex-lattice --seconds 1`` flies), and the explicit coupling's ringing:
 10 beats from the orbit's own start under the same LQR, and the same hover, on the plain coupling and with the
-rotation hinges' added inertia split (``FreeFlightRig(split_added_inertia=True)``; the orbit and gain are the
-plain rig's), with wall and CPU times.
+rotation hinges' added inertia split (``FreeFlightRig(split_added_inertia=True)``, with its own trim, stability
+and LQR: ``mjflap hover --air vortex-lattice --seconds 1 --split-added-inertia``), with wall and CPU times.
 
 Run: python benchmarks/free_flight_lattice.py [--beats N]
 """
@@ -66,8 +66,17 @@ def main() -> None:
     kick[0], kick[3], kick[4] = 3e-3, math.radians(3.0), math.radians(3.0)      # mjflap hover's default
     beats = int(round(rig.vehicle.f))
     for name, split in (("plain coupling", False), ("split added inertia", True)):
-        flier = rig if not split else FreeFlightRig(Vehicle("paper-scale"), "vortex-lattice",
-                                                    split_added_inertia=True)
+        flier = rig
+        if split:
+            flier = FreeFlightRig(Vehicle("paper-scale"), "vortex-lattice", split_added_inertia=True)
+            t = _clock()
+            orbit = trim(rig=flier)
+            r = orbit.record
+            law = beat_lqr(orbit, stability(orbit, flier))
+            s_star = (orbit.qpos, orbit.qvel, orbit.joint_acc)
+            print(f"{name}: trim (from the plain coupling's orbit, trimmed again) residual {r.residual:.2e}, "
+                  f"{r.beat_maps} beat maps, amplitude {r.amplitude_deg:.3f} deg, offset {r.offset_deg:.3f} deg; "
+                  f"with its stability and LQR {_since(t)}")
         t = _clock()
         try:
             fly_hover(orbit, flier, s_star, 10, law)

@@ -93,6 +93,30 @@ def test_mjflap_hover_writes_its_folder_and_holds_the_kicked_vehicle(tmp_path, c
     assert free["final_position_error"] > 10 * h.final_position_error
 
 
+@pytest.mark.slow
+def test_mjflap_hover_flies_the_vortex_lattice_with_the_split_coupling(tmp_path, capsys):
+    """``mjflap hover --air vortex-lattice --split-added-inertia`` (a few minutes of CPU: the plain coupling's
+    trim, the split rig's from it, its stability, two beats): the split rig's own orbit converges, the
+    records say the split, and hover.json keeps its schema."""
+    import json
+
+    from mjflap.cli import main
+    from mjflap.geometry.wing import AIR_DENSITY
+    from mjflap.vehicle.rig import rotation_added_inertia
+    from tests.test_schemas import validate
+    out = tmp_path / "hover"
+    assert main(["hover", "--air", "vortex-lattice", "--split-added-inertia", "--seconds", "0.1", "--out",
+                 str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "position error" in printed and "kg m^2 of each rotation hinge's added inertia split" in printed
+    doc = json.loads((out / "hover.json").read_text())
+    validate("hover", doc)
+    split = rotation_added_inertia(Vehicle("paper-scale").strips, AIR_DENSITY)
+    assert doc["air"] == "vortex-lattice" and doc["beats"] == 2 and doc["trim_residual"] <= 1e-8
+    assert doc["added_inertia_split"] == pytest.approx(split, rel=1e-12) and split > 0
+    assert np.isfinite(doc["position_rms"]) and doc["position_max"] >= 3e-3
+
+
 @pytest.mark.parametrize("argv, says", [
     (["--seconds", "0"], "seconds = 0.0 s is outside the allowed range (0, 600] s"),
     (["--tilt", "31"], "tilt = 31.0 deg is outside the allowed range [0, 30] deg"),

@@ -16,7 +16,7 @@ from mjflap.vehicle import damping
 from mjflap.vehicle.model import PRESETS, Vehicle
 from mjflap.vehicle.rig import FreeFlightRig
 from mjflap.vehicle.stability import COORDINATES, StabilityRecord, compare_damping, perturbed_state, stability
-from mjflap.vehicle.trim import TrimRecord, periodicity_error, trim
+from mjflap.vehicle.trim import TrimRecord, periodicity_error, scales, trim
 from tests.test_schemas import validate
 
 _ORBITS = {}
@@ -119,6 +119,26 @@ def test_mjflap_trim_writes_its_folder_and_prints_trim_json(tmp_path, capsys):
     assert main(["trim", "--air", "sane-dickinson", "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert doc["air"] == "sane-dickinson" and doc["vehicle"] == "paper-scale" and doc["residual"] <= 1e-8
+
+
+@pytest.mark.slow
+def test_mjflap_trim_finds_the_paper_scale_orbit_in_the_vortex_lattice(capsys):
+    """``mjflap trim --air vortex-lattice --json`` (about a minute of CPU): the orbit of a wake's first beat is
+    periodic to 1e-8 and lifts the weight, in the air named; the same beat flown again from its start repeats
+    it (the lattice starts from rest at every ``set_state``)."""
+    from mjflap.cli import main
+    assert main(["trim", "--air", "vortex-lattice", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    validate("trim", doc)
+    assert doc["air"] == "vortex-lattice" and doc["converged"] and doc["residual"] <= 1e-8
+    assert abs(doc["vertical_force_over_weight"] - 1.0) < 1e-3
+    rig = FreeFlightRig(Vehicle("paper-scale"), "vortex-lattice")
+    from mjflap.vehicle.model import WingDrive
+    start = (np.array(doc["qpos"]), np.array(doc["qvel"]), np.array(doc["joint_acc"]))
+    rig.set_state(*start)
+    rec = rig.fly(rig.vehicle.beat_commands(rig.model, WingDrive(doc["amplitude_deg"], offset_deg=doc["offset_deg"])))
+    err = periodicity_error(start, rig.flight_state()) / scales(rig)
+    assert np.abs(err).max() <= 1e-8 and rec.mean_force[2] == pytest.approx(rig.weight, rel=1e-3)
 
 
 def test_a_vehicle_its_air_cannot_lift_is_reported_in_one_line(capsys):

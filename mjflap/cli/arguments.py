@@ -377,6 +377,10 @@ def add_trim_args(p):
     p.add_argument("--out", default=None, metavar="DIR",
                    help="writes trim.json, stability.json, stability.png and orbit.csv there")
     p.add_argument("--json", action="store_true", help="print trim.json")
+    p.add_argument("--split-added-inertia", action="store_true",
+                   help="move a flat-plate estimate of each rotation hinge's added inertia to its side of the "
+                        "explicit coupling (damps the vortex lattice's step-rate ringing; default: the plain "
+                        "coupling)")
 
 
 def add_trim_command_args(p):

@@ -253,7 +253,7 @@ def trim(a):
     from mjflap.vehicle.trim import trim
     with held(a.out, TRIM_MARKER):
         rig = FreeFlightRig(Vehicle(a.vehicle, strips=a.strips, actuation=a.actuation, thorax=a.thorax),
-                            a.air if a.air is not None else "")
+                            a.air if a.air is not None else "", split_added_inertia=a.split_added_inertia)
         orbit = trim(rig=rig)
         # the stability analysis knows the servo vehicle's coordinates only (a thorax vehicle's: not yet)
         result = TrimResult(orbit=orbit, stability=stability(orbit, rig) if a.actuation == "servo" else None)
@@ -271,7 +271,8 @@ def hover(a):
     args.check_rerun(a.rerun, a.out)
     with held(a.out, HOVER_MARKER):
         r = hover(a.vehicle, a.air if a.air is not None else "", seconds=a.seconds, offset_mm=a.offset,
-                  tilt_deg=a.tilt, controller=a.controller, sensors=a.sensors, latency_ms=a.latency, seed=a.seed)
+                  tilt_deg=a.tilt, controller=a.controller, sensors=a.sensors, latency_ms=a.latency, seed=a.seed,
+                  split_added_inertia=a.split_added_inertia)
         if a.out is not None:
             r.save(a.out)
         if a.rerun is not None:       # after --out: a recording failure never costs the flight's files
@@ -287,6 +288,9 @@ def hover(a):
           f"from {h.offset_mm:g} mm and {h.tilt_deg:g} deg off the orbit")
     print(f"  position error: RMS {1e3 * h.position_rms:.3f} mm, largest {1e3 * h.position_max:.3f} mm, at the end "
           f"{1e3 * h.final_position_error:.4f} mm; tilt RMS {h.tilt_rms_deg:.3f} deg")
+    if h.added_inertia_split:
+        print(f"  coupling: {h.added_inertia_split:.4g} kg m^2 of each rotation hinge's added inertia split "
+              f"to its side")
     if h.sensors == "noisy" and h.controller != "none":
         print(f"  estimate error: position RMS {1e3 * h.estimate_position_rms:.3f} mm, attitude RMS "
               f"{h.estimate_attitude_rms_deg:.3f} deg")

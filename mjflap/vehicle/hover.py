@@ -68,6 +68,9 @@ class HoverRecord(records.Record):
     trim_residual: float = records.quantity("-", "the orbit's trim residual")
     wall_s: float = records.quantity("s", "wall time, trim and stability included")
     versions: dict[str, str] = records.quantity("", "the code the result was made with")
+    added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge carries on its "
+                                                            "side of the coupling (FreeFlightRig.split; 0: the "
+                                                            "plain explicit coupling)", default=0.0)
 
 
 @dataclass(frozen=True)
@@ -93,11 +96,12 @@ CONTROLLER_DESIGNS = {
 
 def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float = 10.0, offset_mm: float = 3.0,
           tilt_deg: float = 3.0, controller: str = "lqr", sensors: str = "ideal", latency_ms: float = 5.0,
-          seed: int = 0) -> HoverResult:
+          seed: int = 0, split_added_inertia: bool = False) -> HoverResult:
     """Trim ``vehicle`` in ``air`` (default the preset's), kick it (module docstring) and fly it for
     ``seconds`` ((0, 600] s) under ``controller`` ("lqr", "pid" or "none") reading ``sensors`` ("ideal" or
     "noisy", with ``latency_ms`` in [0, 50] ms and ``seed`` >= 0). ``offset_mm`` in [0, 50] mm,
-    ``tilt_deg`` in [0, 30] deg."""
+    ``tilt_deg`` in [0, 30] deg. ``split_added_inertia``: the rig's coupling (``FreeFlightRig``), for the trim
+    and the flight alike."""
     for name, v, lo, hi, unit in (("seconds", seconds, 0.0, 600.0, "s"), ("offset", offset_mm, 0.0, 50.0, "mm"),
                                   ("tilt", tilt_deg, 0.0, 30.0, "deg")):
         if not (math.isfinite(v) and lo <= v <= hi) or (name == "seconds" and v == 0.0):
@@ -114,7 +118,7 @@ def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float 
     if not (isinstance(seed, int) and 0 <= seed < 2 ** 63):
         raise InputError(f"seed = {seed!r} is outside the allowed range [0, 2^63) (an integer)")
     wall = time.perf_counter()
-    rig = FreeFlightRig(Vehicle(vehicle), air)
+    rig = FreeFlightRig(Vehicle(vehicle), air, split_added_inertia=bool(split_added_inertia))
     orbit = trim(rig=rig)
     law = CONTROLLER_DESIGNS[controller](orbit, rig)
     noisy = sensors == "noisy" and law is not None
@@ -139,5 +143,6 @@ def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float 
         estimate_position_rms=float(np.sqrt(np.mean(est[:, 0] ** 2))) if est is not None else math.nan,
         estimate_attitude_rms_deg=float(np.degrees(np.sqrt(np.mean(est[:, 1] ** 2)))) if est is not None else math.nan,
         amplitude_range_deg=[float(flight.drive[:, 0].min()), float(flight.drive[:, 0].max())],
-        trim_residual=orbit.record.residual, wall_s=time.perf_counter() - wall, versions=versions())
+        trim_residual=orbit.record.residual, wall_s=time.perf_counter() - wall, versions=versions(),
+        added_inertia_split=rig.split)
     return HoverResult(record=rec, flight=flight)

@@ -24,6 +24,7 @@ design's drive with the body put back level and still at each beat's start (``_T
 """
 from __future__ import annotations
 
+import copy
 import math
 import time
 from dataclasses import dataclass, field
@@ -107,6 +108,9 @@ class TrimRecord(records.Record):
     rotation_range_deg: list[float] | None = records.quantity("deg", "least and greatest passive rotation of the "
                                                                      "left wing over the beat (thorax; null for "
                                                                      "servo)", default=None)
+    added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge carries on its "
+                                                            "side of the coupling (FreeFlightRig.split; 0: the "
+                                                            "plain explicit coupling)", default=0.0)
 
 
 @dataclass(frozen=True)
@@ -361,6 +365,26 @@ def _start(shoot: _Shooting) -> np.ndarray:
     return x
 
 
+def _unknowns(shoot: _Shooting, orbit: Trim) -> np.ndarray:
+    """The shooting unknowns (scaled, ``UNKNOWNS``) of a servo vehicle's ``orbit``."""
+    jq, jv = shoot.jq, shoot.jv
+    p = [_pitch(orbit.qpos[3:7]), orbit.qvel[0], orbit.qvel[2], orbit.qvel[4], orbit.qpos[jq[0]], orbit.qpos[jq[1]],
+         orbit.qvel[jv[0]], orbit.qvel[jv[1]], orbit.joint_acc[0], orbit.joint_acc[1],
+         math.radians(orbit.drive.amplitude_deg), math.radians(orbit.drive.offset_deg)]
+    return np.array(p) / shoot.x_scale
+
+
+def _plain_start(shoot: _Shooting) -> np.ndarray:
+    """The first guess of a rig that splits its rotation hinges' added inertia (``FreeFlightRig.split``): the
+    orbit of the same vehicle and air on the plain coupling (a continuation: the split changes each step by a
+    step's change of the hinges' accelerations times the split, so the two orbits lie close). From
+    ``_start``, the split rig's shooting can stall on a kink of the lattice's beat map (its wake steps are
+    events: docs/background/vortex-lattice.md, "On a free body")."""
+    rig = shoot.rig
+    plain = FreeFlightRig(rig.vehicle, copy.deepcopy(rig.air), rho=rig.rho)
+    return _unknowns(shoot, trim(rig=plain))
+
+
 def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolerance: float = RESIDUAL_TOLERANCE,
          rig: FreeFlightRig | None = None, actuation: str = "servo", thorax=None) -> Trim:
     """The hover orbit of ``vehicle`` (a preset name or a ``Vehicle``) in ``air`` (an aero model spec;
@@ -368,7 +392,8 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
     vehicle from a preset name (``Vehicle``); a ``Vehicle`` or ``rig`` given keeps its own. Raises
     SimulationError (one line, with the residual reached) when no orbit within ``tolerance`` is found:
     within ``MAX_BEAT_MAPS`` beat maps, or once a solver pass from a fresh Jacobian gains less than a
-    factor 10 on the best residual."""
+    factor 10 on the best residual. A rig that splits its added inertia (``FreeFlightRig.split``) starts
+    from the plain coupling's orbit (``_plain_start``; its beat maps are not counted in this trim's)."""
     cpu = time.process_time()
     if rig is None:
         rig = FreeFlightRig(vehicle if isinstance(vehicle, Vehicle) else
@@ -377,7 +402,7 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
         raise InputError("air = none: a vehicle in vacuum has no hover orbit; give an aero model")
     thorax = rig.vehicle.actuation == "thorax"
     shoot = _ThoraxShooting(rig) if thorax else _Shooting(rig)
-    x = shoot.start() if thorax else _start(shoot)
+    x = shoot.start() if thorax else _plain_start(shoot) if rig.split else _start(shoot)
     iterations = 0
     best = (np.inf, x)
     while shoot.evaluations < MAX_BEAT_MAPS:
@@ -424,6 +449,7 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
         drift=float(np.linalg.norm(q1[:3] - q0[:3])), iterations=iterations, beat_maps=shoot.evaluations,
         converged=True, mean_force=beat.mean_force.tolist(),
         vertical_force_over_weight=float(beat.mean_force[2] / rig.weight),
-        pitch_range_deg=[min(pitch), max(pitch)], cpu_s=time.process_time() - cpu, versions=versions(), **extra)
+        pitch_range_deg=[min(pitch), max(pitch)], cpu_s=time.process_time() - cpu, versions=versions(),
+        added_inertia_split=rig.split, **extra)
     return Trim(record=rec, drive=drive, qpos=q0, qvel=v0, joint_acc=a0, beat=beat, scales=shoot.scales,
                 **({"joint_qpos": shoot.jq, "excitation_qpos": shoot.eq} if thorax else {}))
