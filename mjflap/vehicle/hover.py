@@ -83,6 +83,9 @@ class HoverRecord(records.Record):
     attitude_rms_deg: float = records.quantity("deg", "RMS of the whole attitude error (roll, pitch and yaw) at the "
                                                       "beats' starts (NaN: not recorded)", default=math.nan,
                                                nullable=True)
+    added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge carries on its "
+                                                            "side of the coupling (FreeFlightRig.split; 0: the "
+                                                            "plain explicit coupling)", default=0.0)
 
 
 @dataclass(frozen=True)
@@ -108,13 +111,15 @@ CONTROLLER_DESIGNS = {
 
 def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, seconds: float = 10.0,
           offset_mm: float = 3.0, tilt_deg: float = 3.0, controller: str = "lqr", sensors: str = "ideal",
-          latency_ms: float = 5.0, seed: int = 0, actuation: str = "servo", thorax=None) -> HoverResult:
+          latency_ms: float = 5.0, seed: int = 0, actuation: str = "servo", thorax=None,
+          split_added_inertia: bool = False) -> HoverResult:
     """Trim ``vehicle`` (a preset name, or a ``Vehicle``: e.g. one tracking a kinematics table) in ``air``
     (default the preset's), kick it (module docstring) and fly it for
     ``seconds`` ((0, 600] s) under ``controller`` ("lqr", "pid" or "none") reading ``sensors`` ("ideal" or
     "noisy", with ``latency_ms`` in [0, 50] ms and ``seed`` >= 0). ``offset_mm`` in [0, 50] mm,
     ``tilt_deg`` in [0, 30] deg. ``actuation`` and ``thorax`` build the vehicle from a preset's name
-    (``Vehicle``)."""
+    (``Vehicle``). ``split_added_inertia``: the rig's coupling (``FreeFlightRig``), for the trim and the
+    flight alike."""
     for name, v, lo, hi, unit in (("seconds", seconds, 0.0, 600.0, "s"), ("offset", offset_mm, 0.0, 50.0, "mm"),
                                   ("tilt", tilt_deg, 0.0, 30.0, "deg")):
         if not (math.isfinite(v) and lo <= v <= hi) or (name == "seconds" and v == 0.0):
@@ -142,7 +147,7 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
         raise InputError("controller = 'pid' pairs its loops with the servo drive's amplitude, offset and "
                          "differential; a thorax vehicle flies lqr or none")
     wall = time.perf_counter()
-    rig = FreeFlightRig(vehicle_built, air)
+    rig = FreeFlightRig(vehicle_built, air, split_added_inertia=bool(split_added_inertia))
     orbit = trim(rig=rig)
     law = CONTROLLER_DESIGNS[controller](orbit, rig)
     noisy = sensors == "noisy" and law is not None
@@ -171,5 +176,5 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
         trim_residual=orbit.record.residual, wall_s=time.perf_counter() - wall, versions=versions(),
         params=orbit.record.params, kinematics=orbit.record.kinematics,
         actuation=rig.vehicle.actuation, thorax_design=rig.vehicle.thorax_source,
-        attitude_rms_deg=float(np.sqrt(np.mean(attitude ** 2))))
+        attitude_rms_deg=float(np.sqrt(np.mean(attitude ** 2))), added_inertia_split=rig.split)
     return HoverResult(record=rec, flight=flight)
