@@ -407,8 +407,9 @@ def add_hover_args(p):
                    help="the start's displacement along x from the orbit, mm, [0, 50] (default %(default)g)")
     p.add_argument("--tilt", type=finite, default=lib.tilt_deg, metavar="DEG",
                    help="the start's roll and pitch from the orbit, deg, [0, 30] (default %(default)g)")
-    add_controller_args(p, lib, "lqr (the per-beat LQR), pid (the cascaded PID) or none (the orbit's drive every "
-                                "beat)")
+    add_controller_args(p, lib, "lqr (the per-beat LQR), lqr-limited (the LQR with a limited position and "
+                                "velocity demand, for large kicks), pid (the cascaded PID) or none (the orbit's "
+                                "drive every beat)")
     p.add_argument("--seed", type=integer, default=lib.seed, metavar="N",
                    help="the sensors' seed with --sensors noisy, >= 0 (default %(default)s)")
     p.add_argument("--rerun", default=None, metavar="FILE.rrd",
@@ -436,7 +437,8 @@ def add_trials_args(p):
                    help=f"the vehicle preset: {', '.join(PRESETS)} (default %(default)s)")
     p.add_argument("--air", default=None, metavar="SPEC",
                    help="aero model of both wings, a quasi-steady one or the vortex lattice (default: the preset's)")
-    add_controller_args(p, lib, "lqr (the per-beat LQR) or pid (the cascaded PID)")
+    add_controller_args(p, lib, "lqr (the per-beat LQR), lqr-limited (the LQR with a limited position and "
+                                "velocity demand, for large kicks) or pid (the cascaded PID)")
     p.add_argument("--trials", type=integer, default=lib.count, metavar="N",
                    help="trials to fly, [1, 10000] (default %(default)s)")
     p.add_argument("--seed", type=integer, default=lib.seed, metavar="N",

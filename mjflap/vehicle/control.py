@@ -50,8 +50,9 @@ POSITION_SCALE = 0.05
 """m, the position error the LQR weighs as one scale (module docstring)."""
 INTEGRAL_BEATS = 5.0
 """beats, the integral action's weight: each position sum counts as one scale at POSITION_SCALE x this."""
-CONTROLLERS = ("lqr", "pid", "none")
-"""What can hold a hover: the per-beat LQR, the cascaded PID (``pid``), or nothing (the orbit's drive)."""
+CONTROLLERS = ("lqr", "lqr-limited", "pid", "none")
+"""What can hold a hover: the per-beat LQR, the same LQR with its position and velocity demand limited
+(``recovery``), the cascaded PID (``pid``), or nothing (the orbit's drive)."""
 
 
 @dataclass(frozen=True)

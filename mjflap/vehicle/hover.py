@@ -29,6 +29,7 @@ from mjflap.output.versions import versions
 from .control import CONTROLLERS, HoverFlight, beat_lqr, fly_hover, latency_map
 from .model import Vehicle
 from .pid import cascaded_pid
+from .recovery import limited_lqr
 from .rig import FreeFlightRig
 from .sensors import SENSOR_MODES, SensorSpec
 from .stability import COORDINATES, perturbed_state, stability
@@ -46,7 +47,8 @@ class HoverRecord(records.Record):
     TITLE: ClassVar[str] = "hover.json: a free-flight vehicle held in hover by a per-beat controller (mjflap hover)"
     vehicle: str = records.quantity("", "the vehicle preset")
     air: str = records.quantity("", "the aero model")
-    controller: str = records.quantity("", "lqr (the per-beat LQR), pid (the cascaded PID) or none (the orbit's "
+    controller: str = records.quantity("", "lqr (the per-beat LQR), lqr-limited (the LQR with a limited "
+                                           "position and velocity demand), pid (the cascaded PID) or none (the orbit's "
                                            "drive every beat)")
     sensors: str = records.quantity("", "ideal (the controller reads the exact state) or noisy (the estimate)")
     latency_ms: float = records.quantity("ms", "the sensors' latency (noisy sensors)")
@@ -85,6 +87,7 @@ class HoverResult(SavedAsFolder):
 
 CONTROLLER_DESIGNS = {
     "lqr": lambda orbit, rig: beat_lqr(orbit, stability(orbit, rig)),
+    "lqr-limited": lambda orbit, rig: limited_lqr(orbit, stability(orbit, rig)),
     "pid": lambda orbit, rig: cascaded_pid(orbit, stability(orbit, rig)),
     "none": lambda orbit, rig: None,
 }
@@ -95,7 +98,8 @@ def hover(vehicle: str = "paper-scale", air: str | None = "", *, seconds: float 
           tilt_deg: float = 3.0, controller: str = "lqr", sensors: str = "ideal", latency_ms: float = 5.0,
           seed: int = 0) -> HoverResult:
     """Trim ``vehicle`` in ``air`` (default the preset's), kick it (module docstring) and fly it for
-    ``seconds`` ((0, 600] s) under ``controller`` ("lqr", "pid" or "none") reading ``sensors`` ("ideal" or
+    ``seconds`` ((0, 600] s) under ``controller`` ("lqr", "lqr-limited", "pid" or "none")
+    reading ``sensors`` ("ideal" or
     "noisy", with ``latency_ms`` in [0, 50] ms and ``seed`` >= 0). ``offset_mm`` in [0, 50] mm,
     ``tilt_deg`` in [0, 30] deg."""
     for name, v, lo, hi, unit in (("seconds", seconds, 0.0, 600.0, "s"), ("offset", offset_mm, 0.0, 50.0, "mm"),

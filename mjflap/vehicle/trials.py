@@ -90,7 +90,7 @@ class TrialsRecord(records.Record):
     kind: str = records.quantity("", "robustness or recovery")
     vehicle: str = records.quantity("", "the vehicle preset")
     air: str = records.quantity("", "the aero model")
-    controller: str = records.quantity("", "lqr or pid")
+    controller: str = records.quantity("", "lqr, lqr-limited or pid")
     sensors: str = records.quantity("", "ideal or noisy")
     latency_ms: float = records.quantity("ms", "both sensors' latency (noisy sensors)")
     seconds: float = records.quantity("s", "each flight's duration (whole beats)")
@@ -228,7 +228,8 @@ def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | No
            seed: int = 0, seconds: float | None = None, controller: str = "lqr", sensors: str = "noisy",
            latency_ms: float = 5.0, workers: int = 1) -> TrialsResult:
     """``count`` ([1, 10000]) trials of ``kind`` ("robustness" or "recovery"; module docstring) of
-    ``vehicle`` in ``air`` (default the preset's) under ``controller`` ("lqr" or "pid") reading ``sensors``
+    ``vehicle`` in ``air`` (default the preset's) under ``controller`` ("lqr", "lqr-limited" or "pid")
+    reading ``sensors``
     ("noisy" or "ideal", ``latency_ms`` in [0, 50] ms), seeds ``seed`` ... ``seed + count - 1``, each
     ``seconds`` ((0, 600] s; default 10 s for robustness, 3 s for recovery, which must exceed 2 s), in
     ``workers`` ([1, 64]) processes. The same arguments give the same trials, whatever ``workers``."""

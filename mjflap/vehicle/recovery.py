@@ -1,0 +1,91 @@
+"""Recovery from large kicks: the per-beat LQR (``control.beat_lqr``) with its position and velocity demand
+limited, the controller ``lqr-limited``.
+
+The per-beat LQR is linear: a kicked vehicle far from its orbit (tens of mm, tenths of m/s) gets a drive
+change in proportion, which saturates the drive's limits (``control._clipped``) and asks for tilts the
+beat-averaged linear model does not describe; the vehicle can then roll over. This law reads the same
+deviation e (24,) as the LQR (``control.fly_hover``) and sets
+
+    u = -K e',   e' = e with its position part (x, y, z) scaled to a norm of at most ``position_limit`` m
+                 and its velocity part (vx, vy, vz) to at most ``velocity_limit`` m/s,
+    u -= K_i S,  S the sums of the limited position over the beats' starts,
+
+K and K_i the LQR's own gains (``BeatLqr``): attitude, angular velocity and the wing joints are fed back
+at the LQR's full gain, whatever the size of the kick, so the attitude comes first; the position loop asks
+for no more than what ``position_limit`` and ``velocity_limit`` ask, so it pulls the vehicle home at a
+bounded speed once it is upright. While the tilt (the norm of the roll and pitch parts of e, rad) exceeds
+``freeze_tilt``, the sums are not added to (the integral does not wind up during a recovery).
+
+Within the limits (|position| <= ``position_limit``, |velocity| <= ``velocity_limit``, tilt <=
+``freeze_tilt``) the law is the LQR's, term for term: it changes nothing in a hover that stays there.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from mjflap.errors import InputError
+
+from .control import BeatLqr, beat_lqr
+from .stability import Stability
+from .trim import Trim
+
+POSITION_LIMIT = 0.01
+"""m, the largest position error the limited LQR feeds back (module docstring)."""
+VELOCITY_LIMIT = 0.5
+"""m/s, the largest velocity error it feeds back."""
+FREEZE_TILT = math.radians(10.0)
+"""rad, the tilt above which its integral is held."""
+
+
+def _limited(v: np.ndarray, limit: float) -> np.ndarray:
+    """``v`` scaled down to a norm of at most ``limit`` (its direction kept)."""
+    n = float(np.linalg.norm(v))
+    return v * (limit / n) if n > limit else v
+
+
+@dataclass(frozen=True)
+class LimitedLqr:
+    """The per-beat LQR with a limited position and velocity demand (module docstring).
+
+    Attributes:
+        lqr: the LQR whose gains it applies (``control.beat_lqr``, with integral action).
+        position_limit: m. velocity_limit: m/s. freeze_tilt: rad.
+    """
+    lqr: BeatLqr = field(repr=False)
+    position_limit: float = POSITION_LIMIT
+    velocity_limit: float = VELOCITY_LIMIT
+    freeze_tilt: float = FREEZE_TILT
+
+    def law(self):
+        """The control law of one flight (its sums start at 0): a function of the deviation e (24,)
+        (``control.fly_hover``) returning the drive change (3,) rad, ``stability.DRIVE_INPUTS``."""
+        lqr = self.lqr
+        sums = np.zeros(3)
+
+        def u(e):
+            e = np.array(e, dtype=float)
+            e[0:3] = _limited(e[0:3], self.position_limit)
+            e[10:13] = _limited(e[10:13], self.velocity_limit)
+            out = -lqr.gain @ e[lqr.kept]
+            if lqr.integral_gain is not None:
+                out = out - lqr.integral_gain @ sums
+                if float(np.linalg.norm(e[3:5])) <= self.freeze_tilt:
+                    sums[:] += e[:3]
+            return out
+        return u
+
+
+def limited_lqr(orbit: Trim, stability: Stability, *, position_limit: float = POSITION_LIMIT,
+                velocity_limit: float = VELOCITY_LIMIT, freeze_tilt: float = FREEZE_TILT) -> LimitedLqr:
+    """The limited LQR of ``orbit`` (``stability`` of the same orbit): the gains of ``control.beat_lqr``'s
+    defaults, ``position_limit`` m (0, 1], ``velocity_limit`` m/s (0, 10], ``freeze_tilt`` rad (0, pi]."""
+    for name, v, hi, unit in (("position_limit", position_limit, 1.0, "m"),
+                              ("velocity_limit", velocity_limit, 10.0, "m/s"),
+                              ("freeze_tilt", freeze_tilt, math.pi, "rad")):
+        if not (isinstance(v, int | float) and math.isfinite(v) and 0.0 < v <= hi):
+            raise InputError(f"{name} = {v!r} {unit} is outside the allowed range (0, {hi:g}] {unit}")
+    return LimitedLqr(lqr=beat_lqr(orbit, stability), position_limit=float(position_limit),
+                      velocity_limit=float(velocity_limit), freeze_tilt=float(freeze_tilt))
