@@ -1,9 +1,10 @@
 # %% [markdown]
-# # Hover from noisy sensors, and robustness trials
+# # Hover from noisy sensors, robustness and recovery trials
 # The paper-scale vehicle held in hover by the per-beat LQR and by the cascaded PID, each flying from the
 # estimate of a 1 kHz IMU and 200 Hz motion capture with 5 ms of latency (`mjflap hover --sensors noisy
 # --controller lqr|pid`); then a few robustness trials, each vehicle's mass, centre of mass and wings drawn
-# off the model the controller was designed on (`mjflap trials robustness`). The sensors, the estimator,
+# off the model the controller was designed on (`mjflap trials robustness`), and recovery trials from a large
+# kick under the LQR and the limited LQR (`mjflap trials recovery`). The sensors, the estimator,
 # the PID's tuning rule and the trials' definitions are on [free flight](../background/free-flight.md).
 
 # %%
@@ -44,3 +45,14 @@ print(f"{r.passed} of {r.count} passed ({r.criteria})")
 for t in r.trials:
     print(f"  seed {t.seed}: mass x {t.mass_factor:.3f}, COM {np.round(t.com_shift_mm, 2)} mm, wing asymmetry "
           f"{100 * t.wing_asymmetry:+.1f} %: largest distance {1e3 * t.position_max:.1f} mm")
+
+# %% Recovery trials: the vehicle starts 30 deg tilted, turning at 3 rad/s and moving at 0.2 m/s (random
+# directions per seed). The LQR's linear law saturates on such a kick; `lqr-limited` is the same LQR with its
+# position and velocity demand limited (`mjflap trials recovery --controller lqr-limited`). Seeds 103 and 106
+# are two that the LQR fails and the limited LQR passes; the issue's campaign is 100 trials.
+for c in ("lqr", "lqr-limited"):
+    r = trials("recovery", "paper-scale", controller=c, count=2 if SMALL else 10, seed=103 if SMALL else 100).record
+    print(f"recovery, {c}: {r.passed} of {r.count} passed")
+    for t in r.trials:
+        print(f"  seed {t.seed}: tilt after 0.5 s up to {t.tilt_max_judged_deg:.1f} deg, position after 2 s up to "
+              f"{1e3 * t.position_max_judged:.1f} mm")

@@ -1,0 +1,99 @@
+"""The limited LQR (mjflap.vehicle.recovery): the LQR's law within its limits, the demand limited beyond,
+the integral held while tilted, the same hover as the LQR from a small kick, and recovery trials that the
+LQR fails and it passes. The 100-trial campaigns are docs figures (docs/background/free-flight.md)."""
+import math
+
+import numpy as np
+import pytest
+
+from mjflap.errors import InputError
+from mjflap.vehicle import trials as T
+from mjflap.vehicle.control import beat_lqr
+from mjflap.vehicle.model import Vehicle
+from mjflap.vehicle.recovery import LimitedLqr, limited_lqr
+from mjflap.vehicle.rig import FreeFlightRig
+from mjflap.vehicle.stability import stability
+from mjflap.vehicle.trim import trim
+
+
+@pytest.fixture(scope="module")
+def design():
+    """(orbit, stability) of paper-scale."""
+    rig = FreeFlightRig(Vehicle("paper-scale"))
+    orbit = trim(rig=rig)
+    return orbit, stability(orbit, rig)
+
+
+def test_within_its_limits_the_law_is_the_lqrs_and_beyond_it_limits_the_demand(design):
+    orbit, st = design
+    ctl = limited_lqr(orbit, st)
+    lqr = beat_lqr(orbit, st)
+    np.testing.assert_array_equal(ctl.lqr.gain, lqr.gain)
+    rng = np.random.default_rng(3)
+    small, ref = ctl.law(), lqr.law()
+    for _ in range(6):                      # the sums too: six beats of small deviations
+        e = np.zeros(24)
+        e[:3] = rng.uniform(-1, 1, 3) * 2e-3
+        e[3:5] = rng.uniform(-1, 1, 2) * math.radians(3.0)
+        e[10:16] = rng.uniform(-1, 1, 6) * 0.05
+        np.testing.assert_allclose(small(e), ref(e), rtol=0, atol=1e-15)
+    # far off: the position and velocity parts are fed back as if at the limits, in their directions
+    e = np.zeros(24)
+    e[:3] = [0.3, -0.4, 0.0]                # 0.5 m
+    e[10:13] = [0.0, 2.0, 0.0]              # 2 m/s
+    e[3] = math.radians(20.0)               # tilted beyond the freeze: the integral holds
+    seen = e.copy()
+    seen[:3] *= ctl.position_limit / 0.5
+    seen[10:13] *= ctl.velocity_limit / 2.0
+    law = ctl.law()
+    expected = -lqr.gain @ seen[lqr.kept]
+    np.testing.assert_allclose(law(e), expected, rtol=1e-12)
+    np.testing.assert_allclose(law(e), expected, rtol=1e-12)      # no sum was added while tilted
+    upright = e.copy()
+    upright[3] = 0.0
+    lim = _limited_copy(upright, ctl)
+    np.testing.assert_allclose(law(upright), -lqr.gain @ lim[lqr.kept], rtol=1e-12)    # sums still 0
+    np.testing.assert_allclose(law(upright), -lqr.gain @ lim[lqr.kept] - lqr.integral_gain @ lim[:3],
+                               rtol=1e-12)      # upright, its limited position was summed
+
+
+def _limited_copy(e, ctl: LimitedLqr):
+    e = e.copy()
+    for part, limit in ((slice(0, 3), ctl.position_limit), (slice(10, 13), ctl.velocity_limit)):
+        n = np.linalg.norm(e[part])
+        if n > limit:
+            e[part] *= limit / n
+    return e
+
+
+@pytest.mark.parametrize("kw, says", [
+    (dict(position_limit=0.0), "position_limit = 0.0 m is outside the allowed range (0, 1] m"),
+    (dict(velocity_limit=math.inf), "velocity_limit = inf m/s is outside the allowed range (0, 10] m/s"),
+    (dict(freeze_tilt=-1.0), "freeze_tilt = -1.0 rad is outside the allowed range"),
+])
+def test_bad_limits_are_refused(design, kw, says):
+    with pytest.raises(InputError, match=says.replace("(", r"\(").replace(")", r"\)").replace("[", r"\[")
+                       .replace("]", r"\]")):
+        limited_lqr(*design, **kw)
+
+
+@pytest.mark.slow
+def test_from_the_default_kick_it_flies_the_lqrs_hover():
+    """The default kick (3 mm, 3 deg) stays within the limits: the same flight as the LQR's, bit for bit."""
+    from mjflap.vehicle.hover import hover
+    a = hover("paper-scale", seconds=0.5, controller="lqr")
+    b = hover("paper-scale", seconds=0.5, controller="lqr-limited")
+    np.testing.assert_array_equal(a.flight.qpos, b.flight.qpos)
+    assert b.record.controller == "lqr-limited"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [103, 106])
+def test_it_recovers_kicks_that_the_lqr_does_not(seed):
+    """Recovery trials (30 deg, 3 rad/s, 0.2 m/s) of paper-scale from the noisy sensors that the LQR fails
+    (seed 106 rolls over, 103 misses the attitude deadline) and the limited LQR passes."""
+    old = T.run_trial(T._Setup("paper-scale", "", "lqr", "noisy", 5.0, "recovery", 3.0), seed)
+    new = T.run_trial(T._Setup("paper-scale", "", "lqr-limited", "noisy", 5.0, "recovery", 3.0), seed)
+    assert old.kick == new.kick
+    assert not old.passed and new.passed
+    assert new.tilt_max_judged_deg <= 5.0 and new.position_max_judged <= T.ROBUST_BOUND
