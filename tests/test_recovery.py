@@ -87,13 +87,20 @@ def test_from_the_default_kick_it_flies_the_lqrs_hover():
     assert b.record.controller == "lqr-limited"
 
 
+@pytest.fixture(scope="module")
+def kicked():
+    """Recovery trials (30 deg, 3 rad/s, 0.2 m/s) of paper-scale from the noisy sensors, seeds 103 and 106,
+    under each controller (one design each)."""
+    return {c: [T.run_trial(T._Setup("paper-scale", "", c, "noisy", 5.0, "recovery", 3.0), s) for s in (103, 106)]
+            for c in ("lqr", "lqr-limited")}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [103, 106])
-def test_it_recovers_kicks_that_the_lqr_does_not(seed):
-    """Recovery trials (30 deg, 3 rad/s, 0.2 m/s) of paper-scale from the noisy sensors that the LQR fails
-    (seed 106 rolls over, 103 misses the attitude deadline) and the limited LQR passes."""
-    old = T.run_trial(T._Setup("paper-scale", "", "lqr", "noisy", 5.0, "recovery", 3.0), seed)
-    new = T.run_trial(T._Setup("paper-scale", "", "lqr-limited", "noisy", 5.0, "recovery", 3.0), seed)
-    assert old.kick == new.kick
-    assert not old.passed and new.passed
-    assert new.tilt_max_judged_deg <= 5.0 and new.position_max_judged <= T.ROBUST_BOUND
+def test_it_recovers_kicks_that_the_lqr_does_not(kicked):
+    """Two kicks that the LQR fails (seed 103 misses the attitude deadline, 106 rolls over) and the limited
+    LQR passes."""
+    for old, new in zip(kicked["lqr"], kicked["lqr-limited"]):
+        assert old.kick == new.kick
+        assert not old.passed and new.passed
+        assert new.tilt_max_judged_deg <= 5.0 and new.position_max_judged <= T.ROBUST_BOUND
+    assert kicked["lqr"][1].tilt_max_judged_deg > 90.0                  # rolled over

@@ -379,7 +379,8 @@ COMMANDS = (
     Command("hover", "fly", "a free-flight vehicle kicked off its hover orbit and held by a per-beat controller",
             "Trim the vehicle, move its start off the orbit (--offset along x, --tilt in roll and pitch) and fly "
             "it for --seconds with the stroke amplitude, offset and differential amplitude set once per beat by a "
-            "discrete LQR on the orbit's linear beat map, a cascaded PID, or open loop, reading the exact state "
+            "discrete LQR on the orbit's linear beat map (or the same LQR with a limited position and velocity "
+            "demand), a cascaded PID, or open loop, reading the exact state "
             "or the estimate from noisy, late sensors (--sensors noisy); report the position and tilt errors.",
             "mjflap hover --vehicle hummingbird --seconds 2 --out runs/hover", args.add_hover_args, hover),
     Command("trials", "fly", "robustness or recovery trials of a hover controller over many seeds",
