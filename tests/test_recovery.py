@@ -1,6 +1,7 @@
-"""The limited LQR (mjflap.vehicle.recovery): the LQR's law within its limits, the demand limited beyond,
-the integral held while tilted, the same hover as the LQR from a small kick, and recovery trials that the
-LQR fails and it passes. The 100-trial campaigns are docs figures (docs/background/free-flight.md)."""
+"""The limited LQR (mjflap.vehicle.recovery): the LQR's law within its limits and outside a recovery, the
+demand limited during one, the integral held while tilted, the same hover as the LQR from a small kick, and
+recovery trials that the LQR fails and it passes. The 100-trial campaigns are docs figures
+(docs/background/free-flight.md)."""
 import math
 
 import numpy as np
@@ -37,7 +38,14 @@ def test_within_its_limits_the_law_is_the_lqrs_and_beyond_it_limits_the_demand(d
         e[3:5] = rng.uniform(-1, 1, 2) * math.radians(3.0)
         e[10:16] = rng.uniform(-1, 1, 6) * 0.05
         np.testing.assert_allclose(small(e), ref(e), rtol=0, atol=1e-15)
-    # far off: the position and velocity parts are fed back as if at the limits, in their directions
+    # far off but never tilted past the freeze (a robustness flight): still the LQR's law
+    far = np.zeros(24)
+    far[:3], far[10:13] = [0.03, 0.0, 0.0], [0.0, 0.8, 0.0]
+    small, ref = ctl.law(), lqr.law()
+    for _ in range(3):
+        np.testing.assert_allclose(small(far), ref(far), rtol=0, atol=1e-15)
+    # tilted past it, a recovery: the position and velocity parts are fed back as if at the limits, in
+    # their directions, until the vehicle is back within them
     e = np.zeros(24)
     e[:3] = [0.3, -0.4, 0.0]                # 0.5 m
     e[10:13] = [0.0, 2.0, 0.0]              # 2 m/s
@@ -55,6 +63,12 @@ def test_within_its_limits_the_law_is_the_lqrs_and_beyond_it_limits_the_demand(d
     np.testing.assert_allclose(law(upright), -lqr.gain @ lim[lqr.kept], rtol=1e-12)    # sums still 0
     np.testing.assert_allclose(law(upright), -lqr.gain @ lim[lqr.kept] - lqr.integral_gain @ lim[:3],
                                rtol=1e-12)      # upright, its limited position was summed
+    home = np.zeros(24)
+    home[:3] = [2e-3, 0.0, 0.0]                 # within the limits: the recovery ends, the LQR's law again
+    np.testing.assert_allclose(law(home), -lqr.gain @ home[lqr.kept] - lqr.integral_gain @ (2 * lim[:3]),
+                               rtol=1e-12)
+    np.testing.assert_allclose(law(far), -lqr.gain @ far[lqr.kept] - lqr.integral_gain @ (2 * lim[:3] + home[:3]),
+                               rtol=1e-12)
 
 
 def _limited_copy(e, ctl: LimitedLqr):

@@ -1,23 +1,23 @@
 """Recovery from large kicks: the per-beat LQR (``control.beat_lqr``) with its position and velocity demand
-limited, the controller ``lqr-limited``.
+limited during a recovery, the controller ``lqr-limited``.
 
 The per-beat LQR is linear: a kicked vehicle far from its orbit (tens of mm, tenths of m/s) gets a drive
 change in proportion, which saturates the drive's limits (``control._clipped``) and asks for tilts the
 beat-averaged linear model does not describe; the vehicle can then roll over. This law reads the same
-deviation e (24,) as the LQR (``control.fly_hover``) and sets
+deviation e (24,) as the LQR (``control.fly_hover``). A recovery starts at a beat whose tilt (the norm of
+the roll and pitch parts of e, rad) exceeds ``freeze_tilt`` and lasts until a beat whose tilt is back within
+it and whose position and velocity are within the limits below. During a recovery it sets
 
-    u = -K e',   e' = e with its position part (x, y, z) scaled to a norm of at most ``position_limit`` m
-                 and its velocity part (vx, vy, vz) to at most ``velocity_limit`` m/s,
-    u -= K_i S,  S the sums of the limited position over the beats' starts,
+    u = -K e' - K_i S,   e' = e with its position part (x, y, z) scaled to a norm of at most
+                         ``position_limit`` m and its velocity part (vx, vy, vz) to at most ``velocity_limit`` m/s,
 
-K and K_i the LQR's own gains (``BeatLqr``): attitude, angular velocity and the wing joints are fed back
-at the LQR's full gain, whatever the size of the kick, so the attitude comes first; the position loop asks
-for no more than what ``position_limit`` and ``velocity_limit`` ask, so it pulls the vehicle home at a
-bounded speed once it is upright. While the tilt (the norm of the roll and pitch parts of e, rad) exceeds
-``freeze_tilt``, the sums are not added to (the integral does not wind up during a recovery).
-
-Within the limits (|position| <= ``position_limit``, |velocity| <= ``velocity_limit``, tilt <=
-``freeze_tilt``) the law is the LQR's, term for term: it changes nothing in a hover that stays there.
+K and K_i the LQR's own gains (``BeatLqr``), S the sums over the beats' starts of the position fed back,
+not added to while the tilt exceeds ``freeze_tilt`` (the integral does not wind up while the vehicle is
+tilted). Attitude, angular velocity and the wing joints are fed back at the LQR's full gain whatever the
+size of the kick, so the attitude comes first; the position loop asks for no more than the limits ask, so
+it pulls the vehicle home at a bounded speed once it is upright. Outside a recovery the law is the LQR's,
+term for term (the sums of the whole position error): a hover that never tilts past ``freeze_tilt`` flies
+exactly as under the LQR.
 """
 from __future__ import annotations
 
@@ -37,7 +37,7 @@ POSITION_LIMIT = 0.01
 VELOCITY_LIMIT = 0.5
 """m/s, the largest velocity error it feeds back."""
 FREEZE_TILT = math.radians(10.0)
-"""rad, the tilt above which its integral is held."""
+"""rad, the tilt that starts a recovery, above which its integral is held."""
 
 
 def _limited(v: np.ndarray, limit: float) -> np.ndarray:
@@ -48,7 +48,7 @@ def _limited(v: np.ndarray, limit: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class LimitedLqr:
-    """The per-beat LQR with a limited position and velocity demand (module docstring).
+    """The per-beat LQR with a limited position and velocity demand during a recovery (module docstring).
 
     Attributes:
         lqr: the LQR whose gains it applies (``control.beat_lqr``, with integral action).
@@ -64,19 +64,26 @@ class LimitedLqr:
         (``control.fly_hover``) returning the drive change (3,) rad, ``stability.DRIVE_INPUTS``."""
         lqr = self.lqr
         sums = np.zeros(3)
+        recovering = [False]
 
         def u(e):
             e = np.array(e, dtype=float)
-            e[0:3] = _limited(e[0:3], self.position_limit)
-            e[10:13] = _limited(e[10:13], self.velocity_limit)
+            tilt = float(np.linalg.norm(e[3:5]))
+            if tilt > self.freeze_tilt:
+                recovering[0] = True
+            elif (recovering[0] and np.linalg.norm(e[0:3]) <= self.position_limit
+                  and np.linalg.norm(e[10:13]) <= self.velocity_limit):
+                recovering[0] = False
+            if recovering[0]:
+                e[0:3] = _limited(e[0:3], self.position_limit)
+                e[10:13] = _limited(e[10:13], self.velocity_limit)
             out = -lqr.gain @ e[lqr.kept]
             if lqr.integral_gain is not None:
                 out = out - lqr.integral_gain @ sums
-                if float(np.linalg.norm(e[3:5])) <= self.freeze_tilt:
+                if tilt <= self.freeze_tilt:
                     sums[:] += e[:3]
             return out
         return u
-
 
 def limited_lqr(orbit: Trim, stability: Stability, *, position_limit: float = POSITION_LIMIT,
                 velocity_limit: float = VELOCITY_LIMIT, freeze_tilt: float = FREEZE_TILT) -> LimitedLqr:
