@@ -89,7 +89,7 @@ def test_mjflap_trials_writes_its_folder(tmp_path, capsys):
 @pytest.mark.parametrize("kw, says", [
     (dict(kind="sideways"), "kind = 'sideways' must be one of robustness, recovery"),
     (dict(count=0), "trials = 0 is outside the allowed range [1, 10000]"),
-    (dict(controller="none"), "controller = 'none' must be one of lqr, pid"),
+    (dict(controller="none"), "controller = 'none' must be one of lqr, lqr-limited, pid"),
     (dict(kind="recovery", seconds=2.0), "seconds = 2.0 s is outside the allowed range (2, 600] s"),
     (dict(latency_ms=-1.0), "latency = -1.0 ms is outside the allowed range [0, 50] ms"),
     (dict(workers=0), "workers = 0 is outside the allowed range [1, 64]"),
