@@ -33,6 +33,7 @@ from mjflap.output.versions import versions
 from .control import CONTROLLERS, HoverFlight, beat_lqr, fly_hover, latency_map
 from .model import Vehicle
 from .pid import cascaded_pid
+from .recovery import limited_lqr
 from .rig import FreeFlightRig
 from .sensors import SENSOR_MODES, SensorSpec
 from .stability import perturbed_state, stability
@@ -50,7 +51,8 @@ class HoverRecord(records.Record):
     TITLE: ClassVar[str] = "hover.json: a free-flight vehicle held in hover by a per-beat controller (mjflap hover)"
     vehicle: str = records.quantity("", "the vehicle preset")
     air: str = records.quantity("", "the aero model")
-    controller: str = records.quantity("", "lqr (the per-beat LQR), pid (the cascaded PID) or none (the orbit's "
+    controller: str = records.quantity("", "lqr (the per-beat LQR), lqr-limited (the LQR with a limited "
+                                           "position and velocity demand), pid (the cascaded PID) or none (the orbit's "
                                            "drive every beat)")
     sensors: str = records.quantity("", "ideal (the controller reads the exact state) or noisy (the estimate)")
     latency_ms: float = records.quantity("ms", "the sensors' latency (noisy sensors)")
@@ -103,6 +105,7 @@ class HoverResult(SavedAsFolder):
 
 CONTROLLER_DESIGNS = {
     "lqr": lambda orbit, rig: beat_lqr(orbit, stability(orbit, rig)),
+    "lqr-limited": lambda orbit, rig: limited_lqr(orbit, stability(orbit, rig)),
     "pid": lambda orbit, rig: cascaded_pid(orbit, stability(orbit, rig)),
     "none": lambda orbit, rig: None,
 }
@@ -114,9 +117,9 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
           latency_ms: float = 5.0, seed: int = 0, actuation: str = "servo", thorax=None,
           split_added_inertia: bool = False) -> HoverResult:
     """Trim ``vehicle`` (a preset name, or a ``Vehicle``: e.g. one tracking a kinematics table) in ``air``
-    (default the preset's), kick it (module docstring) and fly it for
-    ``seconds`` ((0, 600] s) under ``controller`` ("lqr", "pid" or "none") reading ``sensors`` ("ideal" or
-    "noisy", with ``latency_ms`` in [0, 50] ms and ``seed`` >= 0). ``offset_mm`` in [0, 50] mm,
+    (default the preset's), kick it (module docstring) and fly it for ``seconds`` ((0, 600] s) under
+    ``controller`` ("lqr", "lqr-limited", "pid" or "none") reading ``sensors`` ("ideal" or "noisy", with
+    ``latency_ms`` in [0, 50] ms and ``seed`` >= 0). ``offset_mm`` in [0, 50] mm,
     ``tilt_deg`` in [0, 30] deg. ``actuation`` and ``thorax`` build the vehicle from a preset's name
     (``Vehicle``). ``split_added_inertia``: the rig's coupling (``FreeFlightRig``), for the trim and the
     flight alike."""
@@ -143,8 +146,8 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
     else:
         vehicle_built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
     actuation = vehicle_built.actuation
-    if actuation == "thorax" and controller == "pid":
-        raise InputError("controller = 'pid' pairs its loops with the servo drive's amplitude, offset and "
+    if actuation == "thorax" and controller not in ("lqr", "none"):
+        raise InputError(f"controller = {controller!r} pairs its loops with the servo drive's amplitude, offset and "
                          "differential; a thorax vehicle flies lqr or none")
     wall = time.perf_counter()
     rig = FreeFlightRig(vehicle_built, air, split_added_inertia=bool(split_added_inertia))
