@@ -52,3 +52,16 @@ def test_mjflap_refuses_the_paper_scale_vehicle_in_whitney_wood_air_in_one_line(
     line = _one_line(err)
     assert code == 2 and "air = 'whitney-wood' on the paper-scale vehicle" in line and "stable below 1" in line
     assert not out.exists()
+
+
+def test_a_split_rig_trims_in_an_air_whose_plain_coupling_is_refused(capsys):
+    """The split rig's trim starts from the plain coupling's orbit, but an air the plain loop cannot carry has
+    none: the split rig, which passes the check on its own, trims from its own first guess instead of being
+    refused for the plain rig's coupling."""
+    from mjflap.vehicle.trim import trim
+    split = FreeFlightRig(Vehicle("paper-scale"), "whitney-wood", split_added_inertia=True)
+    assert lagged_acceleration_gain(split)[0] < GAIN_LIMIT
+    orbit = trim(rig=split)
+    assert orbit.record.residual <= 1e-8 and orbit.record.added_inertia_split == split.split > 0
+    code, out, err = _cli(capsys, "trim", "--air", "whitney-wood", "--split-added-inertia")
+    assert code == 0 and "residual" in out and err == ""

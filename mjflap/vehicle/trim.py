@@ -387,9 +387,14 @@ def _plain_start(shoot: _Shooting) -> np.ndarray:
     orbit of the same vehicle and air on the plain coupling (a continuation: the split changes each step by a
     step's change of the hinges' accelerations times the split, so the two orbits lie close). From
     ``_start``, the split rig's shooting can stall on a kink of the lattice's beat map (its wake steps are
-    events: docs/background/vortex-lattice.md, "On a free body")."""
+    events: docs/background/vortex-lattice.md, "On a free body"). An air the plain coupling cannot carry
+    (``check_added_mass_coupling`` refuses it) has no plain orbit: the split rig starts from ``_start``."""
     rig = shoot.rig
     plain = FreeFlightRig(rig.vehicle, copy.deepcopy(rig.air), rho=rig.rho)
+    try:
+        check_added_mass_coupling(plain)
+    except InputError:                  # the split rig itself passed this check (``trim``)
+        return _start(shoot)
     return _unknowns(shoot, trim(rig=plain))
 
 
