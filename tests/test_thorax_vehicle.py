@@ -347,7 +347,7 @@ def test_mjflap_hover_flies_the_thorax_vehicle_and_writes_its_folder(thorax_orbi
     monkeypatch.setattr(hover_module, "stability", lambda orbit, rig: thorax_stability)
     out = tmp_path / "hover"
     code, printed, _ = _cli(capsys, "hover", "--actuation", "thorax", "--tilt", "0", "--seconds", "0.5", "--out", out)
-    assert code == 0 and "position error" in printed
+    assert code == 0 and "position error" in printed and "thorax actuation (models/thorax/designed.json)" in printed
     doc = json.loads((out / "hover.json").read_text())
     validate("hover", doc)
     r = records.from_json(HoverRecord, doc)

@@ -286,6 +286,8 @@ def hover(a):
     sensed = (f"noisy sensors ({h.latency_ms:g} ms latency, seed {h.seed})" if h.sensors == "noisy"
               else "ideal sensors")
     tracked = f", the servos tracking {h.kinematics['source']}" if h.kinematics is not None else ""
+    if h.actuation == "thorax":                 # as mjflap trim's first line says it
+        tracked += f", thorax actuation ({h.thorax_design})"
     print(f"mjflap hover: {h.vehicle} in {h.air} air{tracked}, {h.controller}, {sensed}, {h.beats} beats "
           f"({h.seconds:.3f} s) from {h.offset_mm:g} mm and {h.tilt_deg:g} deg off the orbit")
     print(f"  position error: RMS {1e3 * h.position_rms:.3f} mm, largest {1e3 * h.position_max:.3f} mm, at the end "
