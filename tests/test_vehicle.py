@@ -255,7 +255,7 @@ def test_the_split_added_inertia_damps_the_rotation_hinges_step_rate_ringing():
     reference does (to 1e-4 of each signal's scale, as the lattice's other loop test), and the rotation hinge's
     step-to-step ringing from the lattice's explicit added mass (the RMS of its acceleration's second
     difference over the RMS of the acceleration, 150 steps from rest into a 60 deg beat) falls by more than
-    half (measured 1.82 plain, 0.57 split)."""
+    half (docs/background/vortex-lattice.md, On a free body, gives the figures)."""
     from mjflap.vehicle.rig import rotation_added_inertia
     ringing, runs = {}, []
     for split, loop in ((False, "compiled"), (True, "compiled"), (True, "python")):
