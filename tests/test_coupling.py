@@ -65,3 +65,9 @@ def test_a_split_rig_trims_in_an_air_whose_plain_coupling_is_refused(capsys):
     assert orbit.record.residual <= 1e-8 and orbit.record.added_inertia_split == split.split > 0
     code, out, err = _cli(capsys, "trim", "--air", "whitney-wood", "--split-added-inertia")
     assert code == 0 and "residual" in out and err == ""
+
+
+def test_the_split_is_refused_for_a_thorax_vehicle_in_one_line():
+    with pytest.raises(InputError, match="split_added_inertia is for the servo vehicle") as e:
+        FreeFlightRig(Vehicle("paper-scale", actuation="thorax"), split_added_inertia=True)
+    assert "\n" not in str(e.value)

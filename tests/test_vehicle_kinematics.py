@@ -73,7 +73,11 @@ def test_bad_vehicle_kinematics_are_refused_in_one_line():
              (dict(kinematics=dataclasses.replace(table, beta_deg=30.0)), "must be 0"),
              (dict(kinematics=dataclasses.replace(table, theta_f=2.2 * np.asarray(table.theta_f))),
               "outside the allowed range (0, 90] deg"),
-             (dict(kinematics="table.csv"), "must be a KinematicParams or a KinematicTable")]
+             (dict(kinematics="table.csv"), "must be a KinematicParams or a KinematicTable"),
+             (dict(kinematics=dataclasses.replace(_own_beat_table(50.0), harmonics=None, t=np.linspace(0, 1, 1001),
+                                                  theta_f=0.8 * np.cos(np.linspace(0, 2 * np.pi, 1001)),
+                                                  theta_r=np.zeros(1001))),
+              "harmonics = 500 is outside the allowed range [1, 399]")]
     for kwargs, says in cases:
         with pytest.raises(InputError, match=None) as e:
             Vehicle("paper-scale", **kwargs)

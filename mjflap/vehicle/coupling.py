@@ -13,6 +13,11 @@ turns with the wing), and the largest modulus of its eigenvalues with a negative
 alternates from step to step, which no physical mode of the vehicle is at its step size, and which grows
 once that modulus reaches 1. ``check_added_mass_coupling`` refuses a vehicle and air whose modulus is at
 least ``GAIN_LIMIT``: their flights would diverge within a beat.
+
+The measure sees only an added mass the air computes from the joints' accelerations. A stateful air that
+carries its added mass in its own state (the vortex lattice: -rho dGamma/dt, its wake reset for each
+measure) reads no joint acceleration, so it measures 0 and passes; its step-to-step ringing is not judged
+here (docs/background/free-flight.md, "In the vortex lattice").
 """
 from __future__ import annotations
 

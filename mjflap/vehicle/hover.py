@@ -76,7 +76,7 @@ class HoverRecord(records.Record):
     wall_s: float = records.quantity("s", "wall time, trim and stability included")
     versions: dict[str, str] = records.quantity("", "the code the result was made with")
     params: KinematicsRecord | None = records.quantity("", "the Eqs. 17-18 beat the servos track (trim.json's); null "
-                                                          "for a kinematics table", default=None)
+                                                          "for a kinematics table or thorax actuation", default=None)
     kinematics: dict | None = records.quantity("", "the measured beat the servos track (KinematicTable.describe()), "
                                                    "or null", default=None)
     actuation: str = records.quantity("", "how the wings are driven: servo or thorax", default="servo")

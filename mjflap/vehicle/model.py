@@ -343,6 +343,11 @@ class Vehicle:
         if kinematics.beta_deg != 0.0:
             raise InputError(f"kinematics beta = {kinematics.beta_deg:g} deg must be 0: the vehicle's stroke plane "
                              f"is its body's (tilt the body instead)")
+        if isinstance(kinematics, KinematicTable):
+            fitted, n = kinematics.describe()["harmonics"], self.preset.steps_per_beat
+            if fitted >= n:       # the flap is scaled about its samples' mean, the series' constant for H < N
+                raise InputError(f"kinematics table {kinematics.source}: harmonics = {fitted} is outside the allowed "
+                                 f"range [1, {n - 1}] for the {n} steps of the vehicle's beat")
         if isinstance(kinematics, KinematicTable) and not 0.0 < math.degrees(kinematics.amplitude) <= 90.0:
             raise InputError(f"kinematics table {kinematics.source}: its flap's first-harmonic amplitude "
                              f"{math.degrees(kinematics.amplitude):.3g} deg is outside the allowed range (0, 90] deg")
@@ -427,7 +432,7 @@ class Vehicle:
         if self._table_beat is None:
             self._table_beat = replace(k, frequency=self.f).beat(N)
         b = self._table_beat
-        # on a uniform grid of N >= 2 H + 1 samples the samples' mean is the series' constant term
+        # on a uniform grid of N > H samples the samples' mean is the series' constant term (``_servo_kinematics``)
         mean, s = float(np.mean(b.theta_f)), math.radians(amplitude_deg) / k.amplitude
         return replace(b, theta_f=mean + s * (b.theta_f - mean), dtheta_f=s * b.dtheta_f, ddtheta_f=s * b.ddtheta_f)
 

@@ -303,6 +303,9 @@ class FreeFlightRig:
         self._gains = np.ones(2)
         self._split = np.zeros(2)
         if split_added_inertia:
+            if vehicle.actuation != "servo":
+                raise InputError(f"split_added_inertia is for the servo vehicle; a {vehicle.actuation!r} vehicle's "
+                                 f"passive rotation is not split (its trim does not converge with it)")
             self._split[:] = rotation_added_inertia(vehicle.strips, self.rho)
             m.dof_armature[self._wings[:, 3]] += self._split
         self.split = float(self._split[0])
