@@ -47,6 +47,7 @@ from mjflap.output.versions import versions
 
 from . import damping
 from .rig import FlightRecord, FreeFlightRig
+from .state import perturbed_state
 from .trim import Trim, periodicity_error
 
 COORDINATES = ("x", "y", "z", "roll", "pitch", "yaw", "left_flap", "left_rotation", "right_flap",
@@ -64,7 +65,7 @@ THORAX_DRIVE_INPUTS = ("amplitude_deg", "bias_deg", "differential_deg", "bias_di
 """The ``ThoraxDrive`` fields B differentiates for a thorax vehicle: with the differentials, each wing's
 excitation amplitude and bias."""
 STEP = 1e-6
-"""The finite-difference step of the servo vehicle, in units of each coordinate's scale (``trim.scales``;
+"""The finite-difference step of the servo vehicle, in units of each coordinate's scale (``state.scales``;
 rad for a drive input)."""
 THORAX_STEP = 1e-2
 """A thorax vehicle's finite-difference step, in the same units. Its passive rotation strikes the clamp's
@@ -187,18 +188,6 @@ class Stability:
     multipliers: np.ndarray = field(repr=False)
     aero_derivatives: np.ndarray = field(repr=False, default=None)
     analytic: np.ndarray | None = field(repr=False, default=None)
-
-
-def perturbed_state(s0: tuple, d: np.ndarray) -> tuple:
-    """(qpos, qvel, joint_acc) of the state s* + d (d in the coordinates, ``coordinates``)."""
-    q, v, a = (x.copy() for x in s0)
-    nj, nv = q.size - 7, v.size
-    q[:3] += d[:3]
-    mujoco.mju_quatIntegrate(q[3:7], d[3:6].copy(), 1.0)        # a turn d[3:6] rad in the body frame
-    q[7:] += d[6:6 + nj]
-    v += d[6 + nj:6 + nj + nv]
-    a += d[6 + nj + nv:]
-    return q, v, a
 
 
 def _body_axes(quat: np.ndarray) -> np.ndarray:

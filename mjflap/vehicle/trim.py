@@ -30,7 +30,6 @@ import time
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-import mujoco
 import numpy as np
 from scipy.optimize import root
 
@@ -43,6 +42,7 @@ from mjflap.thorax.params import THETA_E_MIN_DEG
 from .coupling import check_added_mass_coupling
 from .model import MIRROR, ThoraxDrive, Vehicle, WingDrive
 from .rig import FlightRecord, FreeFlightRig
+from .state import periodicity_error, scales
 
 UNKNOWNS = ("pitch", "u", "w", "q", "flap", "rotation", "flap_rate", "rotation_rate", "flap_acc", "rotation_acc",
             "amplitude", "offset")
@@ -150,29 +150,6 @@ class Trim:
 def _pitch(quat: np.ndarray) -> float:
     """rad, the pitch of a body quaternion (w, x, y, z) turned about y only."""
     return 2.0 * math.atan2(quat[2], quat[0])
-
-
-def periodicity_error(s0: tuple, s1: tuple) -> np.ndarray:
-    """(nq - 1 + nv + 4,) the change of the whole state from ``s0`` to ``s1`` (each ``(qpos, qvel,
-    joint_acc)``, ``FreeFlightRig.flight_state``): position (3) m, orientation (3) rad (the rotation from
-    the start's to the end's attitude, body frame), the wing joints' angles (4) rad, the body's velocity (3)
-    m/s and angular velocity (3) rad/s, the joints' rates (4) rad/s, their lagged accelerations (4) rad/s^2."""
-    (q0, v0, a0), (q1, v1, a1) = s0, s1
-    rot = np.zeros(3)
-    dq = np.zeros(4)
-    neg = np.zeros(4)
-    mujoco.mju_negQuat(neg, q0[3:7])
-    mujoco.mju_mulQuat(dq, neg, q1[3:7])
-    mujoco.mju_quat2Vel(rot, dq, 1.0)
-    return np.concatenate([q1[:3] - q0[:3], rot, q1[7:] - q0[7:], v1 - v0, a1 - a0])
-
-
-def scales(rig: FreeFlightRig) -> np.ndarray:
-    """The periodicity error's scales, as ``periodicity_error`` orders it (module docstring)."""
-    v = rig.vehicle
-    L, W = v.strips.length, 2.0 * math.pi * v.f
-    nj = rig.model.nq - 7               # the hinges: the wings' four, and a thorax vehicle's excitations
-    return np.array([L] * 3 + [1.0] * 3 + [1.0] * nj + [W * L] * 3 + [W] * 3 + [W] * nj + [W * W] * 4)
 
 
 class _Shooting:
