@@ -4,7 +4,7 @@ limited during a recovery, the controller ``lqr-limited``.
 The per-beat LQR is linear: a kicked vehicle far from its orbit (tens of mm, tenths of m/s) gets a drive
 change in proportion, which saturates the drive's limits (``control._clipped``) and asks for tilts the
 beat-averaged linear model does not describe; the vehicle can then roll over. This law reads the same
-deviation e (24,) as the LQR (``control.fly_hover``). A recovery starts at a beat whose tilt (the norm of
+deviation e (n,) as the LQR (``control.fly_hover``). A recovery starts at a beat whose tilt (the norm of
 the roll and pitch parts of e, rad) exceeds ``freeze_tilt`` and lasts until a beat whose tilt is back within
 it and whose position and velocity are within the limits below. During a recovery it sets
 
@@ -29,7 +29,7 @@ import numpy as np
 from mjflap.errors import InputError
 
 from .control import BeatLqr, beat_lqr
-from .stability import Stability
+from .stability import Stability, velocity_start
 from .trim import Trim
 
 POSITION_LIMIT = 0.01
@@ -60,7 +60,7 @@ class LimitedLqr:
     freeze_tilt: float = FREEZE_TILT
 
     def law(self):
-        """The control law of one flight (its sums start at 0): a function of the deviation e (24,)
+        """The control law of one flight (its sums start at 0): a function of the deviation e (n,)
         (``control.fly_hover``) returning the drive change (3,) rad, ``stability.DRIVE_INPUTS``."""
         lqr = self.lqr
         sums = np.zeros(3)
@@ -68,15 +68,16 @@ class LimitedLqr:
 
         def u(e):
             e = np.array(e, dtype=float)
+            v = slice(velocity_start(e.size), velocity_start(e.size) + 3)
             tilt = float(np.linalg.norm(e[3:5]))
             if tilt > self.freeze_tilt:
                 recovering[0] = True
             elif (recovering[0] and np.linalg.norm(e[0:3]) <= self.position_limit
-                  and np.linalg.norm(e[10:13]) <= self.velocity_limit):
+                  and np.linalg.norm(e[v]) <= self.velocity_limit):
                 recovering[0] = False
             if recovering[0]:
                 e[0:3] = _limited(e[0:3], self.position_limit)
-                e[10:13] = _limited(e[10:13], self.velocity_limit)
+                e[v] = _limited(e[v], self.velocity_limit)
             out = -lqr.gain @ e[lqr.kept]
             if lqr.integral_gain is not None:
                 out = out - lqr.integral_gain @ sums
@@ -84,6 +85,7 @@ class LimitedLqr:
                     sums[:] += e[:3]
             return out
         return u
+
 
 def limited_lqr(orbit: Trim, stability: Stability, *, position_limit: float = POSITION_LIMIT,
                 velocity_limit: float = VELOCITY_LIMIT, freeze_tilt: float = FREEZE_TILT) -> LimitedLqr:
