@@ -27,6 +27,8 @@ import numpy as np
 
 from mjflap.errors import InputError
 
+from .state import periodicity_error, perturbed_state, scales
+
 ROTATION_GRID_DEG = tuple(range(-80, 81, 20))
 """deg, the rotation angles (both wings, mirrored) at which G is measured; the flap at 0, every rate 0."""
 STEP = 1e-6
@@ -42,7 +44,6 @@ def lagged_acceleration_gain(rig) -> tuple[float, float]:
     physics step in the flight state's coordinates (``stability.coordinates``), the body at its rest pose
     and still, the wings' rotation at each angle of the grid (mirrored), the commands those of the
     vehicle's nominal drive's first step."""
-    from .state import periodicity_error, perturbed_state, scales
     m = rig.model
     jq, _ = rig.joint_indices()
     cmd = rig.vehicle.beat_commands(m, rig.vehicle.nominal_drive())[:1]
