@@ -15,7 +15,7 @@ from mjflap.thorax.params import THETA_E_MIN_DEG, load_thorax_params
 from mjflap.thorax.steady_state import simulate_thorax
 from mjflap.vehicle.model import THORAX_DESIGN, ThoraxDrive, Vehicle, WingDrive
 from mjflap.vehicle.rig import FreeFlightRig
-from mjflap.vehicle.trim import TrimRecord, periodicity_error, trim
+from mjflap.vehicle.trim import TrimRecord, periodicity_error
 from tests.test_schemas import validate
 
 DESIGN = load_thorax_params(THORAX_DESIGN)
@@ -99,8 +99,6 @@ def test_the_cascaded_pid_refuses_a_thorax_vehicle_in_one_line(capsys, tmp_path)
     out = tmp_path / "out"
     code, _, err = _cli(capsys, "hover", "--actuation", "thorax", "--controller", "pid", "--out", out)
     assert code == 2 and "lqr or none" in _one_line(err) and not out.exists()
-    code, _, err = _cli(capsys, "hover", "--actuation", "thorax", "--rerun", tmp_path / "f.rrd", "--out", out)
-    assert code == 2 and "--rerun draws the servo vehicle's flight only" in _one_line(err) and not out.exists()
 
 
 @pytest.mark.parametrize("beta_deg", [0.0, 20.0])
@@ -143,12 +141,6 @@ def test_held_still_the_thorax_vehicle_beats_as_the_fixed_rig_thorax():
     assert rot.max() == pytest.approx(f_rot.max(), abs=0.1) and rot.min() == pytest.approx(f_rot.min(), abs=0.1)
     # one wing's vertical force on the fixed rig; the vehicle has two
     assert beat.mean_force[2] == pytest.approx(2.0 * fixed.metrics.Fv, rel=5e-3)
-
-
-@pytest.fixture(scope="module")
-def thorax_orbit():
-    rig = FreeFlightRig(Vehicle("paper-scale", actuation="thorax"))
-    return rig, trim(rig=rig)
 
 
 @pytest.mark.slow
@@ -217,13 +209,6 @@ def test_the_thorax_trims_newton_step_finishes_from_near_the_orbit(thorax_orbit)
     assert np.abs(shoot.residual(moved)).max() > 1e3 * RESIDUAL_TOLERANCE
     x1, steps = shoot.solve(moved, RESIDUAL_TOLERANCE)
     assert np.abs(shoot.residual(x1)).max() <= 0.1 * RESIDUAL_TOLERANCE and steps <= MAX_NEWTON
-
-
-@pytest.fixture(scope="module")
-def thorax_stability(thorax_orbit):
-    from mjflap.vehicle.stability import stability
-    rig, o = thorax_orbit
-    return stability(o, rig)
 
 
 def _body_rows(n):

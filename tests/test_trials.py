@@ -89,7 +89,12 @@ def test_mjflap_trials_writes_its_folder(tmp_path, capsys):
 @pytest.mark.parametrize("kw, says", [
     (dict(kind="sideways"), "kind = 'sideways' must be one of robustness, recovery"),
     (dict(count=0), "trials = 0 is outside the allowed range [1, 10000]"),
-    (dict(controller="none"), "controller = 'none' must be one of lqr, lqr-limited, pid"),
+    (dict(controller="sideways"), "controller = 'sideways' must be one of lqr, lqr-limited, pid, none"),
+    (dict(actuation="muscle"), "actuation = 'muscle' must be one of servo, thorax"),
+    (dict(actuation="thorax", controller="pid"), "a thorax vehicle flies lqr or none"),
+    (dict(actuation="thorax", controller="lqr-limited"), "a thorax vehicle flies lqr or none"),
+    (dict(actuation="thorax", vehicle="hummingbird"), "drives the paper-scale vehicle only"),
+    (dict(thorax="models/thorax/designed.json"), "actuation = 'servo'"),
     (dict(kind="recovery", seconds=2.0), "seconds = 2.0 s is outside the allowed range (2, 600] s"),
     (dict(latency_ms=-1.0), "latency = -1.0 ms is outside the allowed range [0, 50] ms"),
     (dict(workers=0), "workers = 0 is outside the allowed range [1, 64]"),
@@ -105,3 +110,20 @@ def test_mjflap_trials_refuses_bad_input_in_one_line(capsys):
     assert main(["trials", "recovery", "--seconds", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "seconds = 1.0 s is outside the allowed range (2, 600] s" in err[0]
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["--actuation", "thorax", "--controller", "pid"], "a thorax vehicle flies lqr or none"),
+    (["--actuation", "thorax", "--controller", "lqr-limited"], "a thorax vehicle flies lqr or none"),
+    (["--actuation", "thorax", "--vehicle", "hummingbird"], "drives the paper-scale vehicle only"),
+    (["--actuation", "thorax", "--thorax", "{missing}"], "does not exist"),
+    (["--thorax", "models/thorax/designed.json"], "actuation = 'servo'"),
+], ids=["pid", "lqr-limited", "hummingbird", "missing-design", "servo-with-design"])
+def test_mjflap_trials_refuses_a_bad_thorax_choice_in_one_line_before_any_flight(argv, says, tmp_path, capsys):
+    from mjflap.cli import main
+    out = tmp_path / "out"
+    argv = [a.format(missing=tmp_path / "none.json") for a in argv]
+    assert main(["trials", "robustness", *argv, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("mjflap: error:") and says in err[0]
+    assert not out.exists()

@@ -411,7 +411,7 @@ def add_trim_command_args(p):
 
 
 def add_actuation_args(p):
-    """--actuation and --thorax: how the vehicle's wings are driven (trim, hover)."""
+    """--actuation and --thorax: how the vehicle's wings are driven (trim, hover, trials)."""
     from mjflap.vehicle.model import ACTUATIONS, THORAX_PRESETS
     p.add_argument("--actuation", default="servo", metavar="KIND",
                    help=f"how the wings are driven: {' or '.join(ACTUATIONS)} (servo: both hinges on position "
@@ -468,8 +468,10 @@ def add_trials_args(p):
                    help=f"the vehicle preset: {', '.join(PRESETS)} (default %(default)s)")
     p.add_argument("--air", default=None, metavar="SPEC",
                    help="aero model of both wings, a quasi-steady one or the vortex lattice (default: the preset's)")
+    add_actuation_args(p)
     add_controller_args(p, lib, "lqr (the per-beat LQR), lqr-limited (the LQR with a limited position and "
-                                "velocity demand, for large kicks) or pid (the cascaded PID)")
+                                "velocity demand, for large kicks), pid (the cascaded PID) or none (the orbit's "
+                                "drive every beat); with --actuation thorax lqr or none")
     p.add_argument("--trials", type=integer, default=lib.count, metavar="N",
                    help="trials to fly, [1, 10000] (default %(default)s)")
     p.add_argument("--seed", type=integer, default=lib.seed, metavar="N",

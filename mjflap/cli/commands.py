@@ -306,7 +306,7 @@ def trials(a):
     with held(a.out, TRIALS_MARKER):        # from before the first trial to the last write
         r = trials(a.kind, a.vehicle, a.air if a.air is not None else "", count=a.trials, seed=a.seed,
                    seconds=a.seconds, controller=a.controller, sensors=a.sensors, latency_ms=a.latency,
-                   workers=a.workers)
+                   workers=a.workers, actuation=a.actuation, thorax=a.thorax)
         if a.out is not None:
             r.save(a.out)
     if a.json:
@@ -314,8 +314,11 @@ def trials(a):
         return
     t = r.record
     sensed = f"noisy sensors ({t.latency_ms:g} ms latency)" if t.sensors == "noisy" else "ideal sensors"
-    print(f"mjflap trials: {t.kind} of {t.vehicle} in {t.air} air, {t.controller}, {sensed}, {t.count} trials of "
-          f"{t.seconds:.3f} s (seeds {t.first_seed}..{t.first_seed + t.count - 1})")
+    driven = f", thorax actuation ({t.thorax_design})" if t.actuation == "thorax" else ""
+    print(f"mjflap trials: {t.kind} of {t.vehicle} in {t.air} air{driven}, {t.controller}, {sensed}, {t.count} "
+          f"trials of {t.seconds:.3f} s (seeds {t.first_seed}..{t.first_seed + t.count - 1})")
+    if t.varied:
+        print(f"  varied: {t.varied}")
     print(f"  passed {t.passed} of {t.count} ({100 * t.pass_fraction:.0f} %; {t.diverged} diverged): {t.criteria}")
     done = [x for x in t.trials if not x.diverged]
     if done:
@@ -396,7 +399,8 @@ COMMANDS = (
     Command("trials", "fly", "robustness or recovery trials of a hover controller over many seeds",
             "Fly many seeded hovers of a vehicle whose mass, centre of mass and wings differ from its model "
             "(robustness) or that starts tilted, turning and moving (recovery), the controller reading noisy, "
-            "late sensors; count the flights that stay within the bounds.",
+            "late sensors; count the flights that stay within the bounds. With --actuation thorax the vehicle is "
+            "driven through the paper's thorax and flown by the LQR on its drive (or open loop).",
             "mjflap trials robustness --vehicle paper-scale --trials 100 --workers 2 --out runs/robust",
             args.add_trials_args, trials),
     Command("evaluate", "analyse", "the analysis model on an encoder log",

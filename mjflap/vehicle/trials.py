@@ -11,16 +11,21 @@ or from the exact state (``"ideal"``). Trial i has the seed ``seed + i``: its se
   times 1 + a / 2 and the right's times 1 - a / 2 with a ~ U(-5 %, 5 %) (a wing whose chord is a times
   longer than the other's, to first order in quasi-steady air). It starts on the nominal orbit and passes
   when it stays within ``ROBUST_BOUND`` of the orbit's start position for the whole flight (default 10 s).
+  A thorax vehicle (``actuation="thorax"``) is varied the same three ways: the fuselage's mass and centre
+  of mass, and the air's wrench on each wing; its thorax (springs, clamp, drive) stays the design's. Its
+  wings answer the asymmetric wrench with their own motion (the flap rides its spring, the rotation is
+  passive), where the servo vehicle's wings keep tracking their beat.
 - ``recovery``: the nominal vehicle starts from the orbit's start tilted by ``RECOVERY_TILT`` about a
   horizontal body axis of random direction, with ``RECOVERY_RATE`` of angular velocity about a random
   direction and ``RECOVERY_SPEED`` of velocity in a random direction added (each direction uniform on the
   circle or the sphere). It passes when its tilt stays within ``ATTITUDE_BOUND`` from ``ATTITUDE_TIME`` on
   and its position within ``ROBUST_BOUND`` from ``POSITION_TIME`` on, to the flight's end (default 3 s).
 
-The tilt is the angle between the body's z axis and the orbit's at the same phase of the beat (the heading
-is not held, ``control``); the position error the distance from the orbit's start position; both at every
-``PATH_EVERY``-th physics step. A flight that diverges (``SimulationError``) fails. Files: ``trials.json``
-(``TrialsRecord``, the marker) and ``trials.csv`` (one row per trial: seed, the variation, the measures).
+The tilt is the angle between the body's z axis and the orbit's at the same phase of the beat (the servo
+vehicle's heading is not held, ``control``; a thorax vehicle's LQR holds it); the position error the distance
+from the orbit's start position; both at every ``PATH_EVERY``-th physics step. A flight that diverges
+(``SimulationError``) fails. Files: ``trials.json`` (``TrialsRecord``, the marker: the actuation, the thorax
+design and what was varied too) and ``trials.csv`` (one row per trial: seed, the variation, the measures).
 """
 from __future__ import annotations
 
@@ -44,7 +49,7 @@ from .hover import CONTROLLER_DESIGNS
 from .model import Vehicle
 from .rig import FreeFlightRig
 from .sensors import SENSOR_MODES, SensorSpec
-from .stability import COORDINATES, perturbed_state
+from .stability import perturbed_state, velocity_start
 from .trim import trim
 
 TRIALS_MARKER = "trials.json"
@@ -59,6 +64,9 @@ RECOVERY_TILT, RECOVERY_RATE, RECOVERY_SPEED = math.radians(30.0), 3.0, 0.2
 ATTITUDE_BOUND, ATTITUDE_TIME, POSITION_TIME = math.radians(5.0), 0.5, 2.0
 """The recovery trials' criteria: rad of tilt from s on; the position bound from s on."""
 DEFAULT_SECONDS = {"robustness": 10.0, "recovery": 3.0}
+THORAX_CONTROLLERS = ("lqr", "none")
+"""The controllers a thorax vehicle's trials fly: those ``mjflap hover`` flies it with (the PID and the limited
+LQR pair their loops with the servo drive's inputs)."""
 
 
 @dataclass(frozen=True)
@@ -90,8 +98,9 @@ class TrialsRecord(records.Record):
     kind: str = records.quantity("", "robustness or recovery")
     vehicle: str = records.quantity("", "the vehicle preset")
     air: str = records.quantity("", "the aero model")
-    controller: str = records.quantity("", "lqr, lqr-limited or pid")
-    sensors: str = records.quantity("", "ideal or noisy")
+    controller: str = records.quantity("", "lqr, lqr-limited, pid or none (the orbit's drive every beat, open "
+                                           "loop); a thorax vehicle: lqr or none")
+    sensors: str = records.quantity("", "ideal or noisy (ideal: open loop, no sensor is read)")
     latency_ms: float = records.quantity("ms", "both sensors' latency (noisy sensors)")
     seconds: float = records.quantity("s", "each flight's duration (whole beats)")
     first_seed: int = records.quantity("", "trial i's seed is first_seed + i")
@@ -104,6 +113,10 @@ class TrialsRecord(records.Record):
     workers: int = records.quantity("", "processes the trials ran in")
     wall_s: float = records.quantity("s", "wall time, the designs included")
     versions: dict[str, str] = records.quantity("", "the code the result was made with")
+    actuation: str = records.quantity("", "how the wings are driven: servo or thorax", default="servo")
+    thorax_design: str | None = records.quantity("", "the thorax design file (thorax actuation; null for servo)",
+                                                 default=None)
+    varied: str = records.quantity("", "what a robustness trial varies (empty for recovery)", default="")
 
 
 @dataclass(frozen=True)
@@ -132,6 +145,18 @@ def criteria(kind: str) -> str:
             f"{ROBUST_BOUND * 100:g} cm from {POSITION_TIME:g} s on")
 
 
+def varied(kind: str, actuation: str = "servo") -> str:
+    """What a trial of ``kind`` varies on a vehicle of ``actuation``, in words (module docstring)."""
+    if kind != "robustness":
+        return ""
+    out = (f"mass x (1 + U(-{MASS_SPREAD * 100:g} %, {MASS_SPREAD * 100:g} %)) (the fuselage's), centre of mass "
+           f"moved U(-{COM_SPREAD * 1e3:g}, {COM_SPREAD * 1e3:g}) mm per body axis, left wing's aerodynamic wrench "
+           f"x (1 + a/2) and right's x (1 - a/2), a ~ U(-{WING_SPREAD * 100:g} %, {WING_SPREAD * 100:g} %)")
+    if actuation == "thorax":
+        out += "; the thorax's springs, clamp and drive as designed"
+    return out
+
+
 @dataclass(frozen=True)
 class _Setup:
     vehicle: str
@@ -141,21 +166,29 @@ class _Setup:
     latency_ms: float
     kind: str
     seconds: float
+    actuation: str = "servo"
+    thorax: object = None           # a design file's path or a ThoraxParams (both hashable), or None
+
+
+def _vehicle(setup: _Setup) -> Vehicle:
+    return Vehicle(setup.vehicle, actuation=setup.actuation, thorax=setup.thorax)
 
 
 _DESIGN = {}
 
 
 def _design(setup: _Setup) -> tuple:
-    """(orbit, controller, latency map or None, sensor spec or None), designed once per process."""
+    """(orbit, controller, latency map or None, sensor spec or None, air name, thorax design source or None),
+    designed once per process; open loop (``none``) reads no sensor."""
     if setup not in _DESIGN:
-        rig = FreeFlightRig(Vehicle(setup.vehicle), setup.air)
+        rig = FreeFlightRig(_vehicle(setup), setup.air)
         orbit = trim(rig=rig)
         law = CONTROLLER_DESIGNS[setup.controller](orbit, rig)
-        spec = SensorSpec.with_latency(1e-3 * setup.latency_ms) if setup.sensors == "noisy" else None
+        spec = (SensorSpec.with_latency(1e-3 * setup.latency_ms) if setup.sensors == "noisy" and law is not None
+                else None)
         carry = latency_map(orbit, rig, spec.imu.latency, 1.0 / spec.imu.rate) if spec is not None else None
         _DESIGN.clear()
-        _DESIGN[setup] = (orbit, law, carry, spec, rig.air.name)
+        _DESIGN[setup] = (orbit, law, carry, spec, rig.air.name, rig.vehicle.thorax_source)
     return _DESIGN[setup]
 
 
@@ -177,30 +210,40 @@ def _tilts(orbit, qpos: np.ndarray, every: int) -> np.ndarray:
     return out
 
 
-def run_trial(setup: _Setup, seed: int) -> Trial:
-    """One trial of ``setup`` with ``seed`` (module docstring)."""
-    orbit, law, carry, spec, _ = _design(setup)
+def trial_start(kind: str, orbit, seed: int) -> tuple:
+    """(start state (qpos, qvel, joint_acc), mass factor, COM shift (3,) m, wing asymmetry a, kick (8,)) of the
+    trial of ``kind`` with ``seed`` about ``orbit`` (module docstring; the kick: tilt rad about body x and y,
+    angular velocity rad/s body frame, velocity m/s world frame), in the orbit's own coordinates (a thorax
+    vehicle's 28: ``stability.coordinates``)."""
     rng = np.random.default_rng([seed, 1])          # the variation's stream, apart from the sensors'
-    rig = FreeFlightRig(Vehicle(setup.vehicle), setup.air)
-    mass, com, asym, kick = 1.0, np.zeros(3), 0.0, np.zeros(9)
-    d = np.zeros(len(COORDINATES))
-    if setup.kind == "robustness":
+    mass, com, asym, kick = 1.0, np.zeros(3), 0.0, np.zeros(8)
+    d = np.zeros(orbit.scales.size)
+    iv = velocity_start(d.size)
+    if kind == "robustness":
         mass = 1.0 + rng.uniform(-MASS_SPREAD, MASS_SPREAD)
         com = rng.uniform(-COM_SPREAD, COM_SPREAD, 3)
         asym = rng.uniform(-WING_SPREAD, WING_SPREAD)
-        rig.vary(mass_factor=mass, com_shift=com, wing_gains=(1.0 + 0.5 * asym, 1.0 - 0.5 * asym))
     else:
         a = rng.uniform(0.0, 2.0 * math.pi)
         kick[:2] = RECOVERY_TILT * math.cos(a), RECOVERY_TILT * math.sin(a)
         kick[2:5] = RECOVERY_RATE * _unit(rng)
         kick[5:8] = RECOVERY_SPEED * _unit(rng)
         d[3:5] = kick[:2]
-        d[13:16] = kick[2:5]
-        d[10:13] = kick[5:8]
-    start = perturbed_state((orbit.qpos, orbit.qvel, orbit.joint_acc), d)
+        d[iv + 3:iv + 6] = kick[2:5]
+        d[iv:iv + 3] = kick[5:8]
+    return perturbed_state((orbit.qpos, orbit.qvel, orbit.joint_acc), d), float(mass), com, float(asym), kick
+
+
+def run_trial(setup: _Setup, seed: int) -> Trial:
+    """One trial of ``setup`` with ``seed`` (module docstring)."""
+    orbit, law, carry, spec, _, _ = _design(setup)
+    rig = FreeFlightRig(_vehicle(setup), setup.air)
+    start, mass, com, asym, kick = trial_start(setup.kind, orbit, seed)
+    if setup.kind == "robustness":
+        rig.vary(mass_factor=mass, com_shift=com, wing_gains=(1.0 + 0.5 * asym, 1.0 - 0.5 * asym))
     beats = max(1, int(round(setup.seconds * rig.vehicle.f)))
     common = dict(seed=int(seed), mass_factor=float(mass), com_shift_mm=(1e3 * com).tolist(),
-                  wing_asymmetry=float(asym), kick=kick[:8].tolist())
+                  wing_asymmetry=float(asym), kick=kick.tolist())
     try:
         f = fly_hover(orbit, rig, start, beats, law, every=PATH_EVERY, sensors=spec, seed=int(seed), carry=carry)
     except SimulationError:
@@ -226,18 +269,25 @@ def _run_many(setup: _Setup, seeds: list) -> list:
 
 def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | None = "", *, count: int = 100,
            seed: int = 0, seconds: float | None = None, controller: str = "lqr", sensors: str = "noisy",
-           latency_ms: float = 5.0, workers: int = 1) -> TrialsResult:
+           latency_ms: float = 5.0, workers: int = 1, actuation: str = "servo",
+           thorax=None) -> TrialsResult:
     """``count`` ([1, 10000]) trials of ``kind`` ("robustness" or "recovery"; module docstring) of
-    ``vehicle`` in ``air`` (default the preset's) under ``controller`` ("lqr", "lqr-limited" or "pid")
-    reading ``sensors``
+    ``vehicle`` in ``air`` (default the preset's) under ``controller`` ("lqr", "lqr-limited", "pid" or "none",
+    the orbit's drive every beat) reading ``sensors``
     ("noisy" or "ideal", ``latency_ms`` in [0, 50] ms), seeds ``seed`` ... ``seed + count - 1``, each
     ``seconds`` ((0, 600] s; default 10 s for robustness, 3 s for recovery, which must exceed 2 s), in
-    ``workers`` ([1, 64]) processes. The same arguments give the same trials, whatever ``workers``."""
+    ``workers`` ([1, 64]) processes. ``actuation`` ("servo" or "thorax") and ``thorax`` (a design file's
+    path or a ``ThoraxParams``; None for the shipped design) build the vehicle (``Vehicle``); a thorax vehicle flies
+    ``THORAX_CONTROLLERS``. The same arguments give the same trials, whatever ``workers``."""
     if kind not in TRIAL_KINDS:
         raise InputError(f"kind = {kind!r} must be one of {', '.join(TRIAL_KINDS)}")
-    controllers = tuple(c for c in CONTROLLER_DESIGNS if c != "none")
+    controllers = tuple(CONTROLLER_DESIGNS)
     if controller not in controllers:
         raise InputError(f"controller = {controller!r} must be one of {', '.join(controllers)}")
+    built = Vehicle(vehicle, actuation=actuation, thorax=thorax)     # refuses a bad vehicle or design here
+    if built.actuation == "thorax" and controller not in THORAX_CONTROLLERS:
+        raise InputError(f"controller = {controller!r} pairs its loops with the servo drive's amplitude, offset and "
+                         f"differential; a thorax vehicle flies {' or '.join(THORAX_CONTROLLERS)}")
     if sensors not in SENSOR_MODES:
         raise InputError(f"sensors = {sensors!r} must be one of {', '.join(SENSOR_MODES)}")
     seconds = DEFAULT_SECONDS[kind] if seconds is None else seconds
@@ -250,8 +300,8 @@ def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | No
         if not (isinstance(v, int) and lo <= v <= hi):
             raise InputError(f"{name} = {v!r} is outside the allowed range [{lo}, {hi}] (an integer)")
     wall = time.perf_counter()
-    setup = _Setup(vehicle, air, controller, sensors, float(latency_ms), kind, float(seconds))
-    orbit, _, _, _, air_name = _design(setup)          # refuses a bad vehicle or air before any flight
+    setup = _Setup(vehicle, air, controller, sensors, float(latency_ms), kind, float(seconds), actuation, thorax)
+    orbit, law, _, _, air_name, design = _design(setup)     # refuses a bad air before any flight
     seeds = list(range(seed, seed + count))
     if workers == 1:
         out = _run_many(setup, seeds)
@@ -263,8 +313,10 @@ def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | No
     passed = sum(t.passed for t in out)
     beats = max(1, int(round(seconds * orbit.record.f)))
     rec = TrialsRecord(
-        kind=kind, vehicle=orbit.record.vehicle, air=air_name, controller=controller, sensors=sensors,
+        kind=kind, vehicle=orbit.record.vehicle, air=air_name, controller=controller,
+        sensors=sensors if law is not None else "ideal",
         latency_ms=float(latency_ms), seconds=beats / orbit.record.f, first_seed=seed, criteria=criteria(kind),
         count=count, passed=int(passed), diverged=int(sum(t.diverged for t in out)), pass_fraction=passed / count,
-        trials=out, workers=workers, wall_s=time.perf_counter() - wall, versions=versions())
+        trials=out, workers=workers, wall_s=time.perf_counter() - wall, versions=versions(),
+        actuation=built.actuation, thorax_design=design, varied=varied(kind, built.actuation))
     return TrialsResult(record=rec)
