@@ -408,3 +408,45 @@ def test_a_hover_recording_draws_the_flight_it_saved(tmp_path):
     assert abs(float(np.sqrt(np.mean(dist ** 2))) - hover["position_rms"]) < 1e-6
     assert len(series["/plots/drive/amplitude"][1]) == hover["beats"]
     assert rows.get("/world/body/aero_force", 0) == t.size
+
+
+@pytest.mark.slow
+def test_a_thorax_hover_recording_draws_its_flight_hinges_and_drive(tmp_path, monkeypatch, thorax_orbit,
+                                                                    thorax_stability):
+    """`mjflap hover --actuation thorax --rerun` (the orbit and its stability from the session's fixtures, a
+    0.2 s flight): the body's pose is the saved path, each wing rides on the body at its mount, the thorax
+    drive's four inputs are plotted once a beat within the range hover.json states, and the hinges plotted
+    are the thorax's six: the passive rotation swings past the clamp angle, as on the orbit."""
+    import mjflap.vehicle.hover as hover_module
+    from mjflap.vehicle.model import SIDES
+    from mjflap.vehicle.stability import THORAX_DRIVE_INPUTS
+    rig, orbit = thorax_orbit
+    monkeypatch.setattr(hover_module, "trim", lambda rig: orbit)
+    monkeypatch.setattr(hover_module, "stability", lambda o, rig: thorax_stability)
+    out, rrd = tmp_path / "h", tmp_path / "h.rrd"
+    assert main(["hover", "--actuation", "thorax", "--tilt", "0", "--seconds", "0.2", "--out", str(out),
+                 "--rerun", str(rrd)]) == 0
+    assert RrdReader(str(rrd)).blueprints()
+    series, rows = _columns(rrd)
+    _, path = _csv(out / "path.csv")
+    hover = json.loads((out / "hover.json").read_text())
+    assert hover["actuation"] == "thorax" and hover["beats"] == 4
+    t, body = _transforms(rrd, "/world/body")
+    at = np.searchsorted(path[:, 0], t - 1e-12)
+    assert 40 <= t.size <= path.shape[0]
+    np.testing.assert_allclose(body, path[at, 1:], rtol=0, atol=1e-6)
+    for side, y in (("left", 0.012), ("right", -0.012)):
+        _, wing = _transforms(rrd, f"/world/{side}_wing")
+        np.testing.assert_allclose(np.linalg.norm(wing - body, axis=1), math.hypot(y, 0.03), atol=1e-6)
+    assert rows.get("/world/body/aero_force", 0) == t.size
+    for name in THORAX_DRIVE_INPUTS:
+        assert len(series[f"/plots/drive/{name.removesuffix('_deg')}"][1]) == hover["beats"]
+    amp = series["/plots/drive/amplitude"][1]
+    lo, hi = hover["amplitude_range_deg"]
+    np.testing.assert_allclose([amp.min(), amp.max()], [lo, hi], rtol=0, atol=1e-9)
+    hinges = {e.removeprefix("/plots/hinges/") for e in series if e.startswith("/plots/hinges/")}
+    assert hinges == {f"{s}_{j}" for s in SIDES for j in ("excitation", "flap", "rotation")}
+    star = rig.vehicle.thorax.theta_r_star_deg
+    for side in SIDES:
+        rot = series[f"/plots/hinges/{side}_rotation"][1]
+        assert len(rot) == path.shape[0] and rot.min() < -star and rot.max() > star

@@ -267,8 +267,6 @@ def hover(a):
     from mjflap import records
     from mjflap.vehicle.hover import HOVER_MARKER, hover
     args.check_rerun(a.rerun, a.out)
-    if a.rerun is not None and a.actuation != "servo":
-        raise InputError(f"--rerun draws the servo vehicle's flight only, not a {a.actuation!r} vehicle's")
     vehicle = args.vehicle_from(a)             # a bad table is refused before the folder is made
     with held(a.out, HOVER_MARKER):
         r = hover(vehicle, a.air if a.air is not None else "", seconds=a.seconds, offset_mm=a.offset,

@@ -1,5 +1,6 @@
 """The rerun recording of a free flight (``mjflap hover --rerun``): the vehicle's body and wings in 3D,
-the body's path, the wings' aerodynamic force, and the controller's inputs, beat by beat.
+the body's path, the wings' aerodynamic force, the hinges' angles, and the controller's inputs, beat by beat;
+for the servo vehicle or a thorax vehicle (each wing driven through the paper's thorax).
 
 Entities (world frame z up, SI units, angles in deg in the plots):
     world/start                   static: the orbit's start position (the hover target)
@@ -14,11 +15,18 @@ Entities (world frame z up, SI units, angles in deg in the plots):
     plots/position_error          m, the body's distance from the start position, sim_time
     plots/{x,y,z}                 m, the body's position less the start's, sim_time
     plots/tilt                    deg, the roll-and-pitch error at each beat's start, sim_time
-    plots/drive/{amplitude,offset,differential}   deg, each beat's inputs, at the beat's start, sim_time
+    plots/hinges/JOINT            deg, each hinge's angle at every recorded step, sim_time: the servo
+                                  vehicle's {left,right}_{flap,rotation}; a thorax vehicle's
+                                  {left,right}_{excitation,flap,rotation} (the rotation passive)
+    plots/drive/INPUT             deg, each beat's inputs, at the beat's start, sim_time
+                                  (``stability.drive_inputs``): the servo vehicle's amplitude, offset,
+                                  differential; a thorax vehicle's excitation amplitude, bias,
+                                  differential, bias_differential
 Timeline: ``sim_time`` (duration, s of simulated time, as in path.csv).
 """
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
@@ -39,13 +47,20 @@ def _xyzw(wxyz: np.ndarray) -> np.ndarray:
 
 
 def record_hover(result, rec: rr.RecordingStream) -> None:
-    """A hover flight (``vehicle.hover.HoverResult``) into ``rec`` (module docstring)."""
+    """A hover flight (``vehicle.hover.HoverResult``) into ``rec`` (module docstring): the vehicle the result
+    flew (its ``vehicle``; None: the record's preset, servo-driven)."""
     from mjflap.vehicle.model import SIDES, Vehicle
     from mjflap.vehicle.rig import FreeFlightRig
+    from mjflap.vehicle.stability import drive_inputs
     f, r = result.flight, result.record
     if f.t is None or f.qpos is None:
         raise ValueError("the hover flight holds no path to record (fly it with every > 0)")
-    rig = FreeFlightRig(Vehicle(r.vehicle), None)          # poses only: no air is flown
+    vehicle = getattr(result, "vehicle", None) or Vehicle(r.vehicle)
+    rig = FreeFlightRig(vehicle, None)                      # poses only: no air is flown
+    m = rig.model
+    if f.qpos.shape[1] != m.nq or f.drive.shape[1] != len(drive_inputs(vehicle)):
+        raise ValueError(f"the hover flight's state ({f.qpos.shape[1]} positions, {f.drive.shape[1]} drive inputs) "
+                         f"is not the {vehicle.actuation} vehicle's ({m.nq}, {len(drive_inputs(vehicle))})")
     t = np.asarray(f.t, dtype=float)
     beats = max(1, f.drive.shape[0])
     k = np.arange(0, t.size, max(1, t.size // (beats * FRAMES_PER_BEAT)))
@@ -83,8 +98,11 @@ def record_hover(result, rec: rr.RecordingStream) -> None:
     T = 1.0 / rig.vehicle.f
     tb = np.arange(f.deviation.shape[0]) * T
     scalars(rec, "plots/tilt", SIM_TIME, tb, np.degrees(np.linalg.norm(f.deviation[:, 3:5], axis=1)))
-    for j, name in enumerate(("amplitude", "offset", "differential")):
-        scalars(rec, f"plots/drive/{name}", SIM_TIME, tb[:f.drive.shape[0]], f.drive[:, j])
+    hinges = [j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+    for j in sorted(hinges, key=lambda j: m.jnt_qposadr[j]):
+        scalars(rec, f"plots/hinges/{m.joint(j).name}", SIM_TIME, t, np.degrees(f.qpos[:, m.jnt_qposadr[j]]))
+    for j, name in enumerate(drive_inputs(vehicle)):
+        scalars(rec, f"plots/drive/{name.removesuffix('_deg')}", SIM_TIME, tb[:f.drive.shape[0]], f.drive[:, j])
 
 
 def hover_blueprint() -> rrb.Blueprint:
@@ -92,5 +110,6 @@ def hover_blueprint() -> rrb.Blueprint:
         rrb.Spatial3DView(origin="/world", name="vehicle"),
         rrb.Vertical(rrb.TimeSeriesView(origin="/plots/position_error", name="distance from the start (m)"),
                      rrb.TimeSeriesView(origin="/plots/tilt", name="tilt at each beat's start (deg)"),
+                     rrb.TimeSeriesView(origin="/plots/hinges", name="the hinges' angles (deg)"),
                      rrb.TimeSeriesView(origin="/plots/drive", name="the controller's inputs (deg)")),
         column_shares=[1, 1]))

@@ -5,7 +5,11 @@ Both fly a vehicle preset (``model``) on the free-flight rig (``rig``) about its
 end lies nearest to the environment's clock (``FreeFlightRig.timestep`` need not divide 2 ms: a step is
 ``round(2 ms / timestep)`` physics steps, or one more now and then, so the clock never drifts).
 
-Action (3,), each in [-1, 1]: the wingbeat modulation the per-beat LQR sets (``control``,
+Both take ``actuation``: ``"servo"`` (the default: position servos on both hinges) or ``"thorax"`` (each
+wing driven through the paper's thorax, ``thorax`` its design file; ``Vehicle``). The action and the
+observation's last entries are that drive's.
+
+Servo action (3,), each in [-1, 1]: the wingbeat modulation the per-beat LQR sets (``control``,
 ``stability.DRIVE_INPUTS``), about the orbit's drive:
 
     stroke amplitude = Theta_f* + ACTION_SCALE_DEG[0] a[0]    (both wings)
@@ -17,13 +21,30 @@ The action holds until the next step and takes effect at once, mid-beat: the ser
 Eqs. 17-18 at the beat's phase with the new amplitudes and offset (the position servo's command is
 ``Vehicle.beat_commands``'s, sample by sample).
 
-Observation (17,) float32, each in [-1, 1]: the body's state less the orbit's at the same beat phase,
-the orbit turned about the vertical to the vehicle's heading (no input of this drive turns the body about
-the vertical, so the heading is neutral: ``control``), world-frame parts in that turned frame, each
+Thorax action (4,), each in [-1, 1]: the thorax drive's inputs the per-beat LQR sets
+(``stability.THORAX_DRIVE_INPUTS``), about the orbit's ``ThoraxDrive``:
+
+    excitation amplitude = Theta_e* + THORAX_ACTION_SCALE_DEG[0] a[0]    (both wings)
+    excitation bias      = bias*    + THORAX_ACTION_SCALE_DEG[1] a[1]    (> 0 towards the tail)
+    differential         =            THORAX_ACTION_SCALE_DEG[2] a[2]    (left minus right amplitude)
+    bias differential    =            THORAX_ACTION_SCALE_DEG[3] a[3]    (left minus right bias)
+
+each wing's amplitude kept in [THETA_E_MIN_DEG, 90] deg and its bias in [-45, 45] deg. It takes effect at
+once, mid-beat: each excitation drive's command is ``Vehicle.thorax_commands``'s at the beat's phase with
+the new amplitudes and biases; the flap follows through its spring and the rotation turns passively, so
+the wings' own motion answers the change over the next beats.
+
+Observation (17,) float32 (thorax: (18,)), each in [-1, 1]: the body's state less the orbit's at the same
+beat phase, the orbit turned about the vertical to the vehicle's heading (no input of the servo drive turns
+the body about the vertical, so the heading is neutral: ``control``; the thorax's differentials do turn it,
+so a thorax environment's orbit keeps its own heading and the attitude error holds the yaw), world-frame
+parts in that turned frame, each
 divided by its ``OBSERVATION_SCALES`` entry: position (3) by 0.1 m, attitude (3) by pi rad (the rotation
 vector from the reference attitude to the body's, body frame), velocity (3) by 2 m/s, angular velocity
 (3) by 50 rad/s (body frame), each clipped to [-1, 1]; then the beat phase (cos, sin of 2 pi f t) and the
-drive in effect (3, the last action after its clip to [-1, 1]). An episode terminates when the body strays
+drive in effect (the last action after its clip to [-1, 1]: 3 servo inputs, 4 thorax ones). The wings'
+hinges are not observed (the servos track their beat; a thorax wing's flap and passive rotation are its
+own, and an agent sees them only through the body's motion). An episode terminates when the body strays
 more than ``BOX_POSITION_M`` along any axis or tilts more than ``BOX_TILT_RAD`` from the orbit, or the
 flight diverges (then the last observation stands). A jump of the drive kicks the body's rates for a few
 ms (the wings' inertia reacts on the body), so no rate is part of the box. Truncation: at ``seconds`` of
@@ -36,7 +57,8 @@ Starts (seeded by ``reset(seed=)``, uniform): Hover-v0 from the orbit's start wi
 coordinate moved by up to ``offset_mm`` and turned about each body axis by up to ``tilt_deg``;
 Recover-v0 from the orbit's start tilted by up to ``tilt_deg`` about a horizontal body axis of random
 direction, with an angular velocity of up to ``rate`` rad/s and a velocity of up to ``speed`` m/s, each in
-a random direction. The trim is found once per process for each vehicle and air (``hover_orbit``).
+a random direction. The trim is found once per process for each vehicle, air, actuation and thorax design
+(``hover_orbit``; a thorax trim takes about ten seconds).
 
 Importing this module registers both ids with gymnasium (gymnasium 1.x has no plugin entry point:
 ``gymnasium.make("mjflap.vehicle.env:mjflap/Hover-v0")`` imports it by itself). Only the rig touches the
@@ -58,9 +80,10 @@ except ImportError:             # an optional extra: say which
                       "(pip install '.[gym]' in a checkout)") from None
 
 from mjflap.errors import InputError, SimulationError, require_range, shown
+from mjflap.thorax.params import THETA_E_MIN_DEG
 
 from .control import heading_change
-from .model import MIRROR, PRESETS, Vehicle, WingDrive
+from .model import ACTUATIONS, MIRROR, PRESETS, ThoraxDrive, Vehicle, WingDrive
 from .rig import FreeFlightRig
 from .trim import Trim, trim
 
@@ -68,6 +91,9 @@ CONTROL_HZ = 500.0
 """Hz, environment steps per second of flight."""
 ACTION_SCALE_DEG = np.array([15.0, 15.0, 60.0])
 """deg, the change of stroke amplitude, stroke offset and differential amplitude at an action of 1."""
+THORAX_ACTION_SCALE_DEG = np.array([5.0, 5.0, 5.0, 5.0])
+"""deg, the change of a thorax drive's excitation amplitude, bias, differential amplitude and bias differential
+at an action of 1 (about a third of the designed Theta_e, 22.6 deg, each)."""
 OBSERVATION_SCALES = np.array([0.1] * 3 + [math.pi] * 3 + [2.0] * 3 + [50.0] * 3)
 """The body components' scales: position m, attitude rad, velocity m/s, angular velocity rad/s (module
 docstring)."""
@@ -80,18 +106,27 @@ REWARD_POSITION_M = 0.01
 REWARD_TILT_RAD = math.radians(10.0)
 """rad, likewise the tilt."""
 OBSERVATION_SIZE = 17
+"""The servo environments' observation size (12 of the body, 2 of the phase, 3 of the drive); a thorax
+environment's is one more (its 4 drive inputs)."""
 AMPLITUDE_LIMITS_DEG = (1.0, 90.0)
 OFFSET_LIMIT_DEG = 45.0
 IDS = {"mjflap/Hover-v0": "HoverEnv", "mjflap/Recover-v0": "RecoverEnv"}
 """The registered ids and their classes in this module."""
 
-_ORBITS: dict[tuple[str, str], Trim] = {}
+_ORBITS: dict[tuple, Trim] = {}
+
+
+def orbit_key(rig: FreeFlightRig, air: str) -> tuple:
+    """What a trimmed orbit depends on besides the air spec ``air``: the vehicle preset, its actuation and its
+    thorax design (``ThoraxParams`` or None): the key of ``hover_orbit``'s cache."""
+    v = rig.vehicle
+    return v.preset.name, air, v.actuation, v.thorax
 
 
 def hover_orbit(rig: FreeFlightRig, vehicle: str, air: str) -> Trim:
-    """The trimmed hover orbit of ``vehicle`` in ``air`` (``rig`` flies that pair), trimmed by ``rig`` the
-    first time this process asks for the pair and kept."""
-    key = (vehicle, air)
+    """The trimmed hover orbit of ``vehicle`` in ``air`` flown by ``rig`` (its actuation and thorax design
+    too: ``orbit_key``), trimmed by ``rig`` the first time this process asks for it and kept."""
+    key = orbit_key(rig, air)
     if key not in _ORBITS:
         _ORBITS[key] = trim(rig=rig)
     return _ORBITS[key]
@@ -129,6 +164,35 @@ class DriveBasis:
                 + math.radians(right_deg) * self.flap[1, phases] + math.radians(offset_deg) * self.offset)
 
 
+class ThoraxDriveBasis:
+    """A thorax vehicle's excitation commands of any drive at any beat phase, from two tables per wing: the
+    command (``Vehicle.thorax_commands``) is linear in each wing's excitation amplitude and bias, so the
+    tables are that method's own commands per rad of each, and any ``ThoraxDrive`` is their sum.
+
+    Args:
+        rig: the rig of a thorax vehicle whose model's actuators the commands are for.
+    """
+
+    def __init__(self, rig: FreeFlightRig):
+        v, m = rig.vehicle, rig.model
+        one = math.degrees(1.0)
+        per_amp = v.thorax_commands(m, ThoraxDrive(amplitude_deg=one))                 # (N, nu), 1 rad each wing
+        per_bias = (v.thorax_commands(m, ThoraxDrive(amplitude_deg=one, bias_deg=45.0)) - per_amp) / math.radians(45.0)
+        self.amplitude = np.zeros((2,) + per_amp.shape)     # (2, N, nu): per rad of each wing's amplitude
+        self.bias = np.zeros((2, m.nu))                     # (2, nu): per rad of each wing's bias
+        for w, name in enumerate(v.excitation_names()):
+            a = m.actuator(name).id
+            self.amplitude[w, :, a] = per_amp[:, a]
+            self.bias[w, a] = per_bias[0, a]
+
+    def commands(self, phases: np.ndarray, left_deg: float, left_bias_deg: float, right_deg: float,
+                 right_bias_deg: float) -> np.ndarray:
+        """(len(phases), nu) the commands at the beat samples ``phases`` (ints in [0, N)) of the drive whose
+        left and right wings' excitation amplitudes and biases are the arguments, deg."""
+        return (math.radians(left_deg) * self.amplitude[0, phases] + math.radians(right_deg) * self.amplitude[1, phases]
+                + math.radians(left_bias_deg) * self.bias[0] + math.radians(right_bias_deg) * self.bias[1])
+
+
 def _string(name: str, value, allowed=None) -> str:
     if not isinstance(value, str) or (allowed is not None and value not in allowed):
         raise InputError(f"{name} = {shown(value)} must be " + (f"one of {', '.join(allowed)}" if allowed else
@@ -144,34 +208,46 @@ class FreeFlightEnv(gymnasium.Env):
         vehicle: the preset (``model.PRESETS``).
         air: the aero model of both wings, a spec as ``mjflap hover --air`` takes ('' for the preset's);
             one of kernel API 2 (a quasi-steady one or the vortex lattice).
+        actuation: ``"servo"`` or ``"thorax"`` (``model.ACTUATIONS``; thorax: paper-scale only).
+        thorax: with ``"thorax"``, the design file's path (None: ``model.THORAX_DESIGN``).
         seconds: s, the episode's length before truncation, (0, 600].
         render_mode: None (no rendering).
     """
 
     metadata = {"render_modes": []}
 
-    def __init__(self, vehicle: str = "paper-scale", air: str = "", *, seconds: float = 2.0, render_mode=None):
+    def __init__(self, vehicle: str = "paper-scale", air: str = "", *, actuation: str = "servo",
+                 thorax: str | None = None, seconds: float = 2.0, render_mode=None):
         _string("vehicle", vehicle, tuple(PRESETS))
         _string("air", air)
+        _string("actuation", actuation, ACTUATIONS)
+        if thorax is not None and not isinstance(thorax, str):
+            raise InputError(f"thorax = {shown(thorax)} must be a thorax design file's path (a string) or None")
         seconds = require_range("seconds", seconds, 0.0, 600.0, "s", lo_open=True)
         if render_mode is not None:
             raise InputError(f"render_mode = {shown(render_mode)} must be None (these environments do not render)")
         self.render_mode = None
-        self.rig = FreeFlightRig(Vehicle(vehicle), air)
+        self.rig = FreeFlightRig(Vehicle(vehicle, actuation=actuation, thorax=thorax), air)
+        self.actuation = actuation
         self.vehicle_name, self.air_spec = vehicle, air or self.rig.vehicle.preset.air
         self.orbit = hover_orbit(self.rig, vehicle, self.air_spec)
         self.max_steps = max(1, int(round(seconds * CONTROL_HZ)))
-        self._basis = DriveBasis(self.rig)
+        thorax_driven = actuation == "thorax"
+        self._basis = ThoraxDriveBasis(self.rig) if thorax_driven else DriveBasis(self.rig)
+        self.action_scale_deg = THORAX_ACTION_SCALE_DEG if thorax_driven else ACTION_SCALE_DEG
+        """deg per unit action of each drive input (``ACTION_SCALE_DEG`` or ``THORAX_ACTION_SCALE_DEG``)."""
+        self._turn_reference = not thorax_driven        # the servo drive cannot turn the body: heading neutral
         b = self.orbit.beat
         self._N = self.rig.vehicle.steps_per_beat
         # the orbit at each beat sample: position, attitude, velocity (world), angular velocity (body)
         self._ref = (b.qpos[:, :3].copy(), b.qpos[:, 3:7].copy(), b.qvel[:, :3].copy(), b.qvel[:, 3:6].copy())
         self._p0 = self.orbit.qpos[:3].copy()
         self._steps_per_control = 1.0 / (CONTROL_HZ * self.rig.timestep)
-        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
-        self.observation_space = spaces.Box(-1.0, 1.0, (OBSERVATION_SIZE,), np.float32)
+        m = self.action_scale_deg.size
+        self.action_space = spaces.Box(-1.0, 1.0, (m,), np.float32)
+        self.observation_space = spaces.Box(-1.0, 1.0, (OBSERVATION_SIZE - 3 + m,), np.float32)
         self._k = self._i = self._episode = 0
-        self._action = np.zeros(3)
+        self._action = np.zeros(m)
         self._obs = None
 
     # -- the start, per environment -------------------------------------------------------------------
@@ -198,7 +274,7 @@ class FreeFlightEnv(gymnasium.Env):
         self.rig.set_state(*self._start(self.np_random))
         self._k = self._i = 0
         self._episode += 1
-        self._action = np.zeros(3)
+        self._action = np.zeros(self.action_scale_deg.size)
         body, _ = self._body_error()
         self._obs = self._observation(body)
         return self._obs.copy(), self._info(body, False)
@@ -207,8 +283,9 @@ class FreeFlightEnv(gymnasium.Env):
         if self._obs is None:
             raise gymnasium.error.ResetNeeded("call reset() before step()")
         a = np.asarray(action, dtype=float).reshape(-1)
-        if a.shape != (3,) or not np.all(np.isfinite(a)):
-            raise InputError(f"action = {shown(action)} must be 3 finite numbers in [-1, 1]")
+        m = self.action_scale_deg.size
+        if a.shape != (m,) or not np.all(np.isfinite(a)):
+            raise InputError(f"action = {shown(action)} must be {m} finite numbers in [-1, 1]")
         self._action = np.clip(a, -1.0, 1.0)
         drive = self.drive(self._action)
         end = int(round((self._i + 1) * self._steps_per_control))
@@ -231,10 +308,19 @@ class FreeFlightEnv(gymnasium.Env):
         return None
 
     # -- what the step reads -----------------------------------------------------------------------------
-    def drive(self, action: np.ndarray) -> tuple[float, float, float]:
-        """deg, (left amplitude, right amplitude, stroke offset) of ``action`` (3,) in [-1, 1] (module
-        docstring's mapping and clips)."""
+    def drive(self, action: np.ndarray) -> tuple:
+        """deg, (left amplitude, right amplitude, stroke offset) of a servo ``action`` (3,) in [-1, 1]; a thorax
+        environment's (left excitation amplitude, left bias, right amplitude, right bias) of its (4,) (module
+        docstring's mappings and clips)."""
         base = self.orbit.drive
+        if self.actuation == "thorax":
+            amp, bias, diff, bdiff = ((base.amplitude_deg, base.bias_deg, 0.0, 0.0)
+                                      + THORAX_ACTION_SCALE_DEG * np.clip(action, -1, 1))
+            out = []
+            for sign in (0.5, -0.5):
+                out += [min(90.0, max(THETA_E_MIN_DEG, amp + sign * diff)),
+                        min(OFFSET_LIMIT_DEG, max(-OFFSET_LIMIT_DEG, bias + sign * bdiff))]
+            return tuple(float(x) for x in out)
         amp, off, diff = (base.amplitude_deg, base.offset_deg, 0.0) + ACTION_SCALE_DEG * np.clip(action, -1, 1)
         lo, hi = AMPLITUDE_LIMITS_DEG
         return (min(hi, max(lo, amp + 0.5 * diff)), min(hi, max(lo, amp - 0.5 * diff)),
@@ -245,7 +331,7 @@ class FreeFlightEnv(gymnasium.Env):
         q, v = self.rig.state()
         j = self._k % self._N
         p_ref, q_ref, v_ref, w_ref = (r[j] for r in self._ref)
-        psi = heading_change(self.orbit, q[3:7])
+        psi = heading_change(self.orbit, q[3:7]) if self._turn_reference else 0.0
         c, s = math.cos(psi), math.sin(psi)
         turn = np.array([math.cos(0.5 * psi), 0.0, 0.0, math.sin(0.5 * psi)])
         ref, neg, dq, rot = np.zeros(4), np.zeros(4), np.zeros(4), np.zeros(3)
@@ -286,10 +372,10 @@ class HoverEnv(FreeFlightEnv):
     """
 
     def __init__(self, vehicle: str = "paper-scale", air: str = "", *, offset_mm: float = 3.0, tilt_deg: float = 3.0,
-                 seconds: float = 2.0, render_mode=None):
+                 actuation: str = "servo", thorax: str | None = None, seconds: float = 2.0, render_mode=None):
         self.offset_mm = require_range("offset_mm", offset_mm, 0.0, 50.0, "mm")
         self.tilt_deg = require_range("tilt_deg", tilt_deg, 0.0, 30.0, "deg")
-        super().__init__(vehicle, air, seconds=seconds, render_mode=render_mode)
+        super().__init__(vehicle, air, actuation=actuation, thorax=thorax, seconds=seconds, render_mode=render_mode)
 
     def _start(self, rng):
         dp = 1e-3 * self.offset_mm * rng.uniform(-1.0, 1.0, 3)
@@ -317,11 +403,12 @@ class RecoverEnv(FreeFlightEnv):
     """
 
     def __init__(self, vehicle: str = "paper-scale", air: str = "", *, tilt_deg: float = 30.0, rate: float = 3.0,
-                 speed: float = 0.2, seconds: float = 2.0, render_mode=None):
+                 speed: float = 0.2, actuation: str = "servo", thorax: str | None = None, seconds: float = 2.0,
+                 render_mode=None):
         self.tilt_deg = require_range("tilt_deg", tilt_deg, 0.0, 60.0, "deg")
         self.rate = require_range("rate", rate, 0.0, 10.0, "rad/s")
         self.speed = require_range("speed", speed, 0.0, 0.5, "m/s")
-        super().__init__(vehicle, air, seconds=seconds, render_mode=render_mode)
+        super().__init__(vehicle, air, actuation=actuation, thorax=thorax, seconds=seconds, render_mode=render_mode)
 
     def _start(self, rng):
         axis = np.append(_direction(rng, 2), 0.0)
@@ -341,8 +428,10 @@ class BeatLqrPolicy:
     drive the gain sets, as an action clipped to [-1, 1], for the beat.
 
     Args:
-        env: the environment (``FreeFlightEnv``, or one made by ``gymnasium.make``). Building the gain
-            flies the orbit's stability analysis (``stability.stability``) and one beat on its rig.
+        env: the environment (``FreeFlightEnv``, or one made by ``gymnasium.make``; servo or thorax). Building
+            the gain flies the orbit's stability analysis (``stability.stability``) and one beat on its rig. A
+            thorax environment's gain holds the orbit's heading (``control.beat_lqr``'s default for it), so its
+            deviation is taken from the orbit at its own heading.
     """
 
     def __init__(self, env):
@@ -358,10 +447,10 @@ class BeatLqrPolicy:
             self._states.append(rig.flight_state())
             rig.fly(cmd[k:k + 1])
         env._obs = None                 # the rig was moved: the environment needs a reset
-        self._beat, self._action = None, np.zeros(3)
+        self._beat, self._action = None, np.zeros(env.action_scale_deg.size)
 
     def __call__(self) -> np.ndarray:
-        """(3,) float32, the action for the environment's next step."""
+        """(m,) float32, the action for the environment's next step (m: the environment's drive inputs)."""
         from .control import heading_orbit, in_orbit_axes
         from .trim import periodicity_error
         env = self.env
@@ -371,10 +460,13 @@ class BeatLqrPolicy:
             q, v, a = self._states[env._k % env._N]
             quat = here[0][3:7]
             # the orbit at this sample read as an orbit: its heading is the start's (a symmetric beat does not yaw)
-            ref = heading_orbit(SimpleNamespace(qpos=q, qvel=v, joint_acc=a), quat)
-            e = in_orbit_axes(periodicity_error(ref, here), heading_change(env.orbit, quat))
+            if self.gain.holds_heading:
+                e = periodicity_error((q, v, a), here)
+            else:
+                ref = heading_orbit(SimpleNamespace(qpos=q, qvel=v, joint_acc=a), quat)
+                e = in_orbit_axes(periodicity_error(ref, here), heading_change(env.orbit, quat))
             du = -self.gain.gain @ e[self.gain.kept]
-            self._beat, self._action = beat, np.clip(np.degrees(du) / ACTION_SCALE_DEG, -1.0, 1.0)
+            self._beat, self._action = beat, np.clip(np.degrees(du) / env.action_scale_deg, -1.0, 1.0)
         return self._action.astype(np.float32)
 
 

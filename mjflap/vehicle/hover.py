@@ -92,10 +92,11 @@ class HoverRecord(records.Record):
 
 @dataclass(frozen=True)
 class HoverResult(SavedAsFolder):
-    """A hover flight and its record."""
+    """A hover flight, its record and the vehicle flown (None: the record's preset, servo-driven)."""
     MARKER: ClassVar[str] = HOVER_MARKER
     record: HoverRecord
     flight: HoverFlight = field(repr=False)
+    vehicle: Vehicle | None = field(repr=False, default=None)
 
     def files(self) -> dict:
         f = self.flight
@@ -180,4 +181,4 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
         params=orbit.record.params, kinematics=orbit.record.kinematics,
         actuation=rig.vehicle.actuation, thorax_design=rig.vehicle.thorax_source,
         attitude_rms_deg=float(np.sqrt(np.mean(attitude ** 2))), added_inertia_split=rig.split)
-    return HoverResult(record=rec, flight=flight)
+    return HoverResult(record=rec, flight=flight, vehicle=rig.vehicle)
