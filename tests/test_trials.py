@@ -127,3 +127,82 @@ def test_mjflap_trials_refuses_a_bad_thorax_choice_in_one_line_before_any_flight
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("mjflap: error:") and says in err[0]
     assert not out.exists()
+
+
+@pytest.mark.parametrize("actuation", ["servo", "thorax"])
+def test_a_recovery_kick_lands_in_the_vehicles_own_velocity_coordinates(actuation):
+    """trial_start on each vehicle's state layout (the thorax's 28 coordinates put the body's velocity after
+    six hinges, the servo's after four): the start's body velocity and angular velocity are the kick's, its
+    tilt RECOVERY_TILT, and no hinge is moved."""
+    from types import SimpleNamespace
+
+    import mujoco
+
+    from mjflap.vehicle.model import Vehicle
+    from mjflap.vehicle.rig import FreeFlightRig
+    from mjflap.vehicle.state import scales
+    rig = FreeFlightRig(Vehicle("paper-scale", actuation=actuation))
+    m = rig.model
+    orbit = SimpleNamespace(qpos=m.key("rest").qpos.copy(), qvel=np.zeros(m.nv), joint_acc=np.zeros(4),
+                            scales=scales(rig))
+    (q, v, a), mass, com, asym, kick = T.trial_start("recovery", orbit, 11)
+    assert mass == 1.0 and asym == 0.0 and not com.any()
+    np.testing.assert_allclose(v[:3], kick[5:8], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(v[3:6], kick[2:5], rtol=0, atol=1e-15)
+    assert not v[6:].any() and not a.any() and np.array_equal(q[7:], orbit.qpos[7:])
+    R = np.zeros(9)
+    mujoco.mju_quat2Mat(R, q[3:7])
+    assert math.isclose(math.acos(R[8]), T.RECOVERY_TILT, rel_tol=1e-9)
+    start, mass, com, asym, kick = T.trial_start("robustness", orbit, 11)
+    assert not kick.any() and all(np.array_equal(x, y) for x, y in zip(start, (orbit.qpos, orbit.qvel,
+                                                                               orbit.joint_acc)))
+
+
+@pytest.fixture
+def thorax_design(thorax_orbit, thorax_stability, monkeypatch):
+    """The trials' design from the session's thorax orbit and stability (no trim here), its cache emptied."""
+    import mjflap.vehicle.hover as hover_module
+    rig, orbit = thorax_orbit
+    monkeypatch.setattr(T, "trim", lambda rig: orbit)
+    monkeypatch.setattr(hover_module, "stability", lambda o, rig: thorax_stability)
+    monkeypatch.setattr(T, "_DESIGN", {})
+    return orbit
+
+
+@pytest.mark.slow
+def test_thorax_robustness_trials_vary_the_vehicle_and_say_so(thorax_design, tmp_path):
+    """Two 0.5 s robustness trials of the thorax vehicle under its LQR (ideal sensors): each varied within the
+    stated spreads, trials.json says thorax, the design and what was varied, and validates; a trial flown
+    again alone is the same trial."""
+    from mjflap import records
+    from tests.test_schemas import validate
+    r = T.trials("robustness", actuation="thorax", count=2, seed=3, seconds=0.5, sensors="ideal")
+    rec = r.record
+    assert rec.actuation == "thorax" and rec.thorax_design == "models/thorax/designed.json"
+    assert "thorax's springs, clamp and drive as designed" in rec.varied and rec.count == 2
+    for t in rec.trials:
+        assert abs(t.mass_factor - 1.0) <= T.MASS_SPREAD and abs(t.wing_asymmetry) <= T.WING_SPREAD
+        assert t.mass_factor != 1.0 and not t.diverged and t.position_max > 0.0
+        assert t.passed == (t.position_max_judged <= T.ROBUST_BOUND)
+    doc = json.loads(records.dumps(rec))
+    validate("trials", doc)
+    setup = T._Setup("paper-scale", "", "lqr", "ideal", 5.0, "robustness", 0.5, "thorax", None)
+    assert T.run_trial(setup, 4) == rec.trials[1]
+    r.save(tmp_path / "out")
+    rows = (tmp_path / "out" / "trials.csv").read_text().splitlines()
+    assert len(rows) == 3 and json.loads((tmp_path / "out" / "trials.json").read_text())["actuation"] == "thorax"
+
+
+@pytest.mark.slow
+def test_mjflap_trials_flies_a_thorax_recovery_open_loop(thorax_design, tmp_path, capsys):
+    """`mjflap trials recovery --actuation thorax --controller none`: no sensor is read (the record says
+    ideal), and a 30 deg kick left alone fails its bounds."""
+    from mjflap.cli import main
+    out = tmp_path / "rec"
+    assert main(["trials", "recovery", "--actuation", "thorax", "--controller", "none", "--trials", "1",
+                 "--seconds", "2.1", "--out", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "thorax actuation (models/thorax/designed.json), none, ideal sensors" in printed
+    doc = json.loads((out / "trials.json").read_text())
+    assert doc["controller"] == "none" and doc["sensors"] == "ideal" and doc["varied"] == ""
+    assert doc["passed"] == 0 and doc["trials"][0]["passed"] is False

@@ -2,7 +2,10 @@
 the same seed flies the same rollout bit for bit (in a vector env's workers too), the servo commands are
 ``Vehicle.beat_commands``'s, the observation is zero on the orbit, the clock keeps 500 Hz, and the per-beat
 LQR, driving the vehicle through the action space, holds the hover that open loop (or a mirrored mapping)
-loses. The ids register on import, and gymnasium's module:id form finds them in a fresh process."""
+loses. The ids register on import, and gymnasium's module:id form finds them in a fresh process. With
+actuation="thorax" (the session's one thorax trim, put in the environments' cache): the checker, the same
+seed's rollout, the excitation commands as ``Vehicle.thorax_commands`` gives them, and the LQR on the four
+thorax inputs bringing back an offset that open loop keeps."""
 import math
 import subprocess
 import sys
@@ -159,7 +162,7 @@ def _fly(env, seed, policy, steps, sign=1.0):
     env.reset(seed=seed)
     pos, att = [], []
     for _ in range(steps):
-        a = np.zeros(3, dtype=np.float32) if policy is None else sign * policy()
+        a = np.zeros(env.action_space.shape, dtype=np.float32) if policy is None else sign * policy()
         _, _, term, _, info = env.step(a)
         pos.append(info.get("position_error", np.inf))
         att.append(info.get("attitude_error", np.inf))
@@ -221,3 +224,108 @@ def test_bad_recover_keywords_actions_and_options_are_refused_in_one_line():
             env.step(bad)
     with pytest.raises(InputError, match="take no reset options"):
         env.reset(options={"tilt": 3})
+
+
+# -- the thorax vehicle's environments (actuation="thorax") -------------------------------------------------
+def test_the_thorax_drive_basis_gives_the_vehicles_own_commands_at_every_phase():
+    from mjflap.vehicle.model import ThoraxDrive, Vehicle
+    from mjflap.vehicle.rig import FreeFlightRig
+    rig = FreeFlightRig(Vehicle("paper-scale", actuation="thorax"))
+    basis, N = E.ThoraxDriveBasis(rig), rig.vehicle.steps_per_beat
+    for drive in (ThoraxDrive(17.0), ThoraxDrive(20.0, 3.0, 4.0, -2.0), ThoraxDrive(8.0, -12.0, -6.0, 10.0)):
+        (la, lb), (ra, rb) = drive.per_wing_deg()
+        got = basis.commands(np.arange(N), la, lb, ra, rb)
+        np.testing.assert_allclose(got, rig.vehicle.beat_commands(rig.model, drive), rtol=1e-12, atol=1e-12)
+    phases = np.array([N - 1, 0, 7])            # any samples, in any order
+    np.testing.assert_allclose(basis.commands(phases, 20.0, 1.0, 18.0, -1.0),
+                               rig.vehicle.beat_commands(rig.model, ThoraxDrive(19.0, 0.0, 2.0, 2.0))[phases],
+                               rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("kwargs, says", [
+    ({"actuation": "muscle"}, "actuation = 'muscle' must be one of servo, thorax"),
+    ({"actuation": "thorax", "vehicle": "hummingbird"}, "drives the paper-scale vehicle only"),
+    ({"actuation": "thorax", "thorax": 3}, "thorax = 3 must be a thorax design file's path"),
+    ({"thorax": "models/thorax/designed.json"}, "actuation = 'servo'"),
+])
+def test_a_bad_thorax_choice_is_refused_in_one_line_before_any_trim(kwargs, says):
+    with pytest.raises(InputError) as e:
+        gymnasium.make("mjflap/Hover-v0", **kwargs)
+    assert says in str(e.value) and "\n" not in str(e.value)
+
+
+@pytest.fixture(scope="module")
+def thorax_env(thorax_orbit):
+    """The session's thorax orbit in the environments' cache, so no environment here trims again; yields
+    a Hover-v0 thorax environment's unwrapped instance."""
+    rig, orbit = thorax_orbit
+    key = E.orbit_key(rig, rig.vehicle.preset.air)
+    E._ORBITS[key] = orbit
+    yield gymnasium.make("mjflap/Hover-v0", actuation="thorax").unwrapped
+    E._ORBITS.pop(key, None)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", E.IDS)
+def test_gymnasiums_checker_passes_on_the_thorax_environments_with_no_warning(env_id, thorax_env):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gymnasium.make(env_id, actuation="thorax")
+        check_env(env.unwrapped)
+        assert env.action_space.shape == (4,) and env.observation_space.shape == (E.OBSERVATION_SIZE + 1,)
+        env.close()
+
+
+@pytest.mark.slow
+def test_the_same_seed_flies_the_same_thorax_rollout_bit_for_bit_and_another_seed_does_not(thorax_env):
+    env = gymnasium.make("mjflap/Recover-v0", actuation="thorax")
+    a, b, c = _rollout(env, 3, 30), _rollout(env, 3, 30), _rollout(env, 4, 30)
+    assert a[0].shape == (31, E.OBSERVATION_SIZE + 1) and a[0].dtype == np.float32
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert not np.array_equal(a[0][0], c[0][0])
+    fresh = gymnasium.make("mjflap/Recover-v0", actuation="thorax")        # its own rig, the cached orbit
+    assert all(np.array_equal(x, y) for x, y in zip(a, _rollout(fresh, 3, 30)))
+
+
+@pytest.mark.slow
+def test_the_thorax_action_maps_onto_each_wings_excitation_and_on_the_orbit_the_observation_is_zero(thorax_env):
+    from mjflap.thorax.params import THETA_E_MIN_DEG
+    env = thorax_env
+    d, s = env.orbit.drive, E.THORAX_ACTION_SCALE_DEG
+    assert env.drive(np.zeros(4)) == pytest.approx((d.amplitude_deg, d.bias_deg, d.amplitude_deg, d.bias_deg),
+                                                   abs=1e-12)
+    la, lb, ra, rb = env.drive(np.array([0.5, -1.0, 0.25, 1.0]))
+    assert (la, ra) == pytest.approx((d.amplitude_deg + 0.5 * s[0] + 0.125 * s[2],
+                                      d.amplitude_deg + 0.5 * s[0] - 0.125 * s[2]), abs=1e-12)
+    assert (lb, rb) == pytest.approx((d.bias_deg - s[1] + 0.5 * s[3], d.bias_deg - s[1] - 0.5 * s[3]), abs=1e-12)
+    assert env.drive(np.full(4, -10.0))[0] >= THETA_E_MIN_DEG       # clipped to [-1, 1] first, then each wing
+    on = gymnasium.make("mjflap/Hover-v0", actuation="thorax", offset_mm=0.0, tilt_deg=0.0).unwrapped
+    obs, _ = on.reset(seed=0)
+    assert list(obs[12:]) == [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    body, N = [obs[:12]], on.rig.vehicle.steps_per_beat
+    while True:
+        obs, r, term, _, info = on.step(np.zeros(4, dtype=np.float32))
+        assert not term and r > 1.0 - 1e-6
+        body.append(obs[:12])
+        if info["t"] > 2.0 * N * on.rig.timestep:
+            break
+    # the orbit flown from its start stays on itself, the attitude (yaw too: this orbit keeps its heading) with it
+    assert np.abs(body).max() < 1e-5 and len(body) > 50
+
+
+@pytest.mark.slow
+def test_the_lqr_through_the_thorax_action_space_brings_an_offset_back_that_open_loop_keeps(thorax_env,
+                                                                                            thorax_stability,
+                                                                                            monkeypatch):
+    """From 3 mm off the orbit in each axis, no tilt (the thorax vehicle does not hold a roll kick:
+    docs/background/free-flight.md#thorax-hover), 2 s: the LQR on the four thorax inputs brings the offset
+    below half of it; open loop the offset stays (the position is neutral)."""
+    import mjflap.vehicle.stability
+    monkeypatch.setattr(mjflap.vehicle.stability, "stability", lambda orbit, rig: thorax_stability)
+    env = gymnasium.make("mjflap/Hover-v0", actuation="thorax", tilt_deg=0.0).unwrapped
+    policy = E.BeatLqrPolicy(env)
+    assert policy.gain.holds_heading
+    pos, _, term = _fly(env, 0, policy, 1000)
+    assert not term and pos[-1] < 0.5 * pos[0] and policy().shape == (4,)
+    pos, _, term = _fly(env, 0, None, 1000)
+    assert not term and pos[-1] > 0.9 * pos[0]
