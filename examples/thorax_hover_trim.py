@@ -9,6 +9,8 @@
 # stability in the vehicle's own 28 coordinates (its stability.png), and the per-beat LQR on the thorax
 # drive's amplitude and bias per wing holding it after a 3 mm kick along x, as
 # `mjflap hover --actuation thorax --tilt 0` does (a roll kick it does not hold: see the docs page).
+# Last, the same orbit in the Gymnasium environment `mjflap/Hover-v0` with `actuation="thorax"` (the action:
+# the thorax drive's four inputs), flown by the LQR as a policy and open loop.
 
 # %%
 import math
@@ -74,3 +76,27 @@ print(f"LQR: position error {1e3 * flight.position_error[0]:.2f} mm -> {1e3 * fl
       f"in 40 beats; attitude RMS {math.sqrt(np.mean(att ** 2)):.3f} deg; Theta_e "
       f"{flight.drive[:, 0].min():.3f} to {flight.drive[:, 0].max():.3f} deg, bias {flight.drive[:, 1].min():.3f} "
       f"to {flight.drive[:, 1].max():.3f} deg")
+
+# %% The same orbit as a Gymnasium environment (the `gym` extra): Hover-v0 on the thorax drive's four inputs,
+# from up to 3 mm off the orbit in each axis and no tilt, under the LQR as a policy and open loop.
+try:
+    import gymnasium
+except ImportError:
+    gymnasium = None
+    print("gymnasium is not installed (the gym extra): the environment is left out")
+if gymnasium is not None:
+    from mjflap.vehicle import env as E
+    E.hover_orbit(rig, "paper-scale", rig.vehicle.preset.air, orbit=orbit)   # the environments reuse this trim
+    env = gymnasium.make("mjflap/Hover-v0", actuation="thorax", tilt_deg=0.0).unwrapped
+    policy = E.BeatLqrPolicy(env)
+    for name, act in (("LQR", policy), ("open loop", None)):
+        obs, info = env.reset(seed=0)
+        first = None
+        for _ in range(1000):                                  # 2 s
+            obs, reward, terminated, truncated, info = env.step(np.zeros(4, np.float32) if act is None else act())
+            first = info["position_error"] if first is None else first
+            if terminated:
+                break
+        print(f"Hover-v0 (thorax), {name}: action {env.action_space.shape}, observation "
+              f"{env.observation_space.shape}; position error {1e3 * first:.2f} mm -> "
+              f"{1e3 * info['position_error']:.2f} mm after {info['t']:.2f} s")

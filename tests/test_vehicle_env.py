@@ -256,13 +256,15 @@ def test_a_bad_thorax_choice_is_refused_in_one_line_before_any_trim(kwargs, says
 
 @pytest.fixture(scope="module")
 def thorax_env(thorax_orbit):
-    """The session's thorax orbit in the environments' cache, so no environment here trims again; yields
-    a Hover-v0 thorax environment's unwrapped instance."""
+    """The session's thorax orbit given to the environments' cache (``hover_orbit(orbit=)``), so no environment
+    here trims again; yields a Hover-v0 thorax environment's unwrapped instance."""
     rig, orbit = thorax_orbit
-    key = E.orbit_key(rig, rig.vehicle.preset.air)
-    E._ORBITS[key] = orbit
+    air = rig.vehicle.preset.air
+    assert E.hover_orbit(rig, "paper-scale", air, orbit=orbit) is orbit
+    with pytest.raises(InputError, match="not of this rig's"):         # a servo trim is not the thorax's
+        E.hover_orbit(rig, "paper-scale", air, orbit=gymnasium.make("mjflap/Hover-v0").unwrapped.orbit)
     yield gymnasium.make("mjflap/Hover-v0", actuation="thorax").unwrapped
-    E._ORBITS.pop(key, None)
+    E._ORBITS.pop(E.orbit_key(rig, air), None)
 
 
 @pytest.mark.slow

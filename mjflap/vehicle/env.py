@@ -123,11 +123,21 @@ def orbit_key(rig: FreeFlightRig, air: str) -> tuple:
     return v.preset.name, air, v.actuation, v.thorax
 
 
-def hover_orbit(rig: FreeFlightRig, vehicle: str, air: str) -> Trim:
+def hover_orbit(rig: FreeFlightRig, vehicle: str, air: str, *, orbit: Trim | None = None) -> Trim:
     """The trimmed hover orbit of ``vehicle`` in ``air`` flown by ``rig`` (its actuation and thorax design
-    too: ``orbit_key``), trimmed by ``rig`` the first time this process asks for it and kept."""
+    too: ``orbit_key``), trimmed by ``rig`` the first time this process asks for it and kept. ``orbit``: a
+    trim of that vehicle in that air already made (``trim.trim`` on such a rig), kept instead, so the
+    environments made after it fly it without trimming again (a thorax trim's ten seconds)."""
+    if vehicle != rig.vehicle.preset.name:
+        raise InputError(f"vehicle = {shown(vehicle)} is not the rig's ({rig.vehicle.preset.name!r})")
     key = orbit_key(rig, air)
-    if key not in _ORBITS:
+    if orbit is not None:
+        r, air_name = orbit.record, rig.air.name if rig.air is not None else None
+        if (r.vehicle, r.actuation, r.air) != (key[0], key[2], air_name):
+            raise InputError(f"orbit: a trim of {r.vehicle} ({r.actuation}) in {r.air} air, not of this rig's "
+                             f"{key[0]} ({key[2]}) in {air_name} air")
+        _ORBITS[key] = orbit
+    elif key not in _ORBITS:
         _ORBITS[key] = trim(rig=rig)
     return _ORBITS[key]
 
