@@ -11,8 +11,9 @@ or from the exact state (``"ideal"``). Trial i has the seed ``seed + i``: its se
   times 1 + a / 2 and the right's times 1 - a / 2 with a ~ U(-5 %, 5 %) (a wing whose chord is a times
   longer than the other's, to first order in quasi-steady air). It starts on the nominal orbit and passes
   when it stays within ``ROBUST_BOUND`` of the orbit's start position for the whole flight (default 10 s).
-  A thorax vehicle (``actuation="thorax"``) is varied the same three ways: the fuselage's mass and centre
-  of mass, and the air's wrench on each wing; its thorax (springs, clamp, drive) stays the design's. Its
+  A thorax vehicle (``actuation="thorax"``) is varied the same three ways: its mass and centre of mass
+  (through the fuselage, as above), and the air's wrench on each wing; its thorax (springs, clamp, drive)
+  stays the design's. Its
   wings answer the asymmetric wrench with their own motion (the flap rides its spring, the rotation is
   passive), where the servo vehicle's wings keep tracking their beat.
 - ``recovery``: the nominal vehicle starts from the orbit's start tilted by ``RECOVERY_TILT`` about a
@@ -100,7 +101,7 @@ class TrialsRecord(records.Record):
     air: str = records.quantity("", "the aero model")
     controller: str = records.quantity("", "lqr, lqr-limited, pid or none (the orbit's drive every beat, open "
                                            "loop); a thorax vehicle: lqr or none")
-    sensors: str = records.quantity("", "ideal or noisy (ideal: open loop, no sensor is read)")
+    sensors: str = records.quantity("", "ideal or noisy (open loop reads no sensor: ideal)")
     latency_ms: float = records.quantity("ms", "both sensors' latency (noisy sensors)")
     seconds: float = records.quantity("s", "each flight's duration (whole beats)")
     first_seed: int = records.quantity("", "trial i's seed is first_seed + i")
@@ -149,9 +150,10 @@ def varied(kind: str, actuation: str = "servo") -> str:
     """What a trial of ``kind`` varies on a vehicle of ``actuation``, in words (module docstring)."""
     if kind != "robustness":
         return ""
-    out = (f"mass x (1 + U(-{MASS_SPREAD * 100:g} %, {MASS_SPREAD * 100:g} %)) (the fuselage's), centre of mass "
-           f"moved U(-{COM_SPREAD * 1e3:g}, {COM_SPREAD * 1e3:g}) mm per body axis, left wing's aerodynamic wrench "
-           f"x (1 + a/2) and right's x (1 - a/2), a ~ U(-{WING_SPREAD * 100:g} %, {WING_SPREAD * 100:g} %)")
+    out = (f"whole mass x (1 + U(-{MASS_SPREAD * 100:g} %, {MASS_SPREAD * 100:g} %)) (the fuselage takes the "
+           f"change), centre of mass moved U(-{COM_SPREAD * 1e3:g}, {COM_SPREAD * 1e3:g}) mm per body axis (the "
+           f"fuselage's moved to make it so), left wing's aerodynamic wrench x (1 + a/2) and right's x (1 - a/2), "
+           f"a ~ U(-{WING_SPREAD * 100:g} %, {WING_SPREAD * 100:g} %)")
     if actuation == "thorax":
         out += "; the thorax's springs, clamp and drive as designed"
     return out
