@@ -93,7 +93,7 @@ ACTION_SCALE_DEG = np.array([15.0, 15.0, 60.0])
 """deg, the change of stroke amplitude, stroke offset and differential amplitude at an action of 1."""
 THORAX_ACTION_SCALE_DEG = np.array([5.0, 5.0, 5.0, 5.0])
 """deg, the change of a thorax drive's excitation amplitude, bias, differential amplitude and bias differential
-at an action of 1 (about a third of the designed Theta_e, 22.6 deg, each)."""
+at an action of 1."""
 OBSERVATION_SCALES = np.array([0.1] * 3 + [math.pi] * 3 + [2.0] * 3 + [50.0] * 3)
 """The body components' scales: position m, attitude rad, velocity m/s, angular velocity rad/s (module
 docstring)."""
