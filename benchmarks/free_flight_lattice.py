@@ -8,10 +8,11 @@ and LQR: ``mjflap hover --air vortex-lattice --seconds 1 --split-added-inertia``
 the same LQR about the orbit's set point in its own grown wake (``wake_set_point``: its beats 4-16 flown with
 the body put back each beat, one Newton step, or ``--iterations N``), its mean periodicity error before and
 after, and its hover from the default kick; the LQR's linear closed loop driven by the orbit's grown-wake beat
-errors (with and without their mean, its lateral and longitudinal parts). ``--kicks`` also flies the default
-kick's five sign changes about both set points (plain coupling).
+errors (with and without their mean, the body's lateral part and the rest). ``--kicks`` also flies the default
+kick's five sign changes about both set points (plain coupling); ``--position-scale`` weighs the LQR's position
+error against another scale than ``control.POSITION_SCALE``.
 
-Run: python benchmarks/free_flight_lattice.py [--beats N] [--iterations N] [--kicks]
+Run: python benchmarks/free_flight_lattice.py [--beats N] [--iterations N] [--kicks] [--position-scale M]
 """
 import argparse
 import math
@@ -20,7 +21,7 @@ import time
 import numpy as np
 
 from mjflap.errors import SimulationError
-from mjflap.vehicle.control import _clipped, beat_lqr, fly_hover
+from mjflap.vehicle.control import POSITION_SCALE, _clipped, beat_lqr, fly_hover
 from mjflap.vehicle.hover import PATH_EVERY
 from mjflap.vehicle.model import Vehicle
 from mjflap.vehicle.rig import FreeFlightRig
@@ -134,6 +135,8 @@ def main() -> None:
     ap.add_argument("--beats", type=int, default=3, help="beats flown on from the orbit (default 3)")
     ap.add_argument("--iterations", type=int, default=1, help="the wake set point's Newton steps (default 1)")
     ap.add_argument("--kicks", action="store_true", help="fly the six kicks about both set points")
+    ap.add_argument("--position-scale", type=float, default=POSITION_SCALE,
+                    help=f"m, the LQR's position scale (default {POSITION_SCALE:g}, the LQR's)")
     a = ap.parse_args()
     total = _clock()
     rig = FreeFlightRig(Vehicle("paper-scale"), "vortex-lattice")
@@ -152,7 +155,7 @@ def main() -> None:
               f"{rec.mean_moment[1]:+.2e} N m, {drift:.2f} mm from the start, {_since(t)}")
     t = _clock()
     st = stability(orbit, rig)
-    law = beat_lqr(orbit, st)
+    law = beat_lqr(orbit, st, position_scale=a.position_scale)
     print(f"stability and LQR: {_since(t)}")
     s_star = (orbit.qpos, orbit.qvel, orbit.joint_acc)
     kick = np.zeros(len(COORDINATES))
@@ -166,7 +169,7 @@ def main() -> None:
             t = _clock()
             orbit = trim(rig=flier)
             r = orbit.record
-            law = beat_lqr(orbit, stability(orbit, flier))
+            law = beat_lqr(orbit, stability(orbit, flier), position_scale=a.position_scale)
             s_star = (orbit.qpos, orbit.qvel, orbit.joint_acc)
             print(f"{name}: trim (from the plain coupling's orbit, trimmed again) residual {r.residual:.2e}, "
                   f"{r.beat_maps} beat maps, amplitude {r.amplitude_deg:.3f} deg, offset {r.offset_deg:.3f} deg; "
