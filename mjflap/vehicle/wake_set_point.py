@@ -8,7 +8,7 @@ orbit's beat ``last`` times from the orbit's start, the body put back there at e
 carried on (``FreeFlightRig.wake_start``), and takes the mean periodicity error c (``trim.periodicity_error``,
 the ``stability.coordinates``) of beats ``first`` to ``last``: the beats of a grown wake. Of c it keeps the
 mirror-symmetric part (``mirror_symmetric``): the orbit is symmetric, and the grown wake's asymmetry is
-round-off amplified from beat to beat (docs/background/vortex-lattice.md), no property of the hover. The set
+round-off amplified from beat to beat (docs/background/vortex-lattice.md), noise about a symmetric mean. The set
 point (ds, du) is the steady state of the orbit's linear beat map (``stability``: Phi, B) under that error,
 
     (Phi - I) ds + B du = -c,   ds = 0 for x, y, z and yaw (the yaw row left out),
@@ -35,8 +35,8 @@ from .trim import Trim, periodicity_error
 
 FIRST_BEAT = 4
 """The first beat of the grown wake whose periodicity error ``wake_set_point`` averages (1: the first beat,
-from rest, which the orbit repeats). The lift and pitch moment of the beats before it still change beat by
-beat as the starting vortex moves off (docs/background/vortex-lattice.md)."""
+from rest, which the orbit repeats): the beats before it still carry the start from rest, their starting
+vortex near the wing."""
 LAST_BEAT = 16
 """The last one: the beats averaged are ``FIRST_BEAT`` to ``LAST_BEAT``."""
 LATERAL = ("y", "roll", "yaw", "vy", "p", "r")
