@@ -387,7 +387,8 @@ COMMANDS = (
             "mjflap trim --vehicle hummingbird --out runs/trim", args.add_trim_command_args, trim),
     Command("hover", "fly", "a free-flight vehicle kicked off its hover orbit and held by a per-beat controller",
             "Trim the vehicle, move its start off the orbit (--offset along x, --tilt in roll and pitch) and fly "
-            "it for --seconds with the stroke amplitude, offset and differential amplitude set once per beat by a "
+            "it for --seconds with the stroke amplitude, offset, differential amplitude and differential rotation "
+            "phase (the left wing's flips earlier than the right's, or later) set once per beat by a "
             "discrete LQR on the orbit's linear beat map (or the same LQR with a limited position and velocity "
             "demand), a cascaded PID, or open loop, reading the exact state "
             "or the estimate from noisy, late sensors (--sensors noisy); report the position and tilt errors. "

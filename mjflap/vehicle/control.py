@@ -12,9 +12,12 @@ velocity deviation times t_k - t_e, attitude by the angular-velocity deviation's
 rates and lagged accelerations are read exactly in both cases (the servos' encoders; their noise is not
 modelled). The LQR sets
 
-    u_k = u* - K (s_k - s*),   u = (amplitude, offset, differential amplitude) rad (``stability.DRIVE_INPUTS``),
+    u_k = u* - K (s_k - s*),   u = (amplitude, offset, differential amplitude, differential rotation phase) rad
+                               (``stability.DRIVE_INPUTS``),
 
-each wing's amplitude kept in (0, 90] deg and the offset in [-45, 45] deg; a thorax vehicle's u is its
+each wing's amplitude kept in (0, 90] deg, the offset in [-45, 45] deg and the differential rotation phase in
+[-60, 60] deg (``_clipped``; ``beat_lqr(..., inputs=3)`` designs the gain on the first three alone, the drive
+as first shipped); a thorax vehicle's u is its
 drive's excitation amplitude, bias and their left-minus-right differentials (``stability.THORAX_DRIVE_INPUTS``:
 each wing's amplitude and bias), kept in the ``ThoraxDrive``'s ranges (``_clipped_thorax``), and its state
 holds the excitation hinges too (``stability.coordinates``: 28 coordinates). K is the gain of the discrete
@@ -42,7 +45,7 @@ from mjflap.errors import InputError
 from mjflap.thorax.params import THETA_E_MIN_DEG
 
 from .estimation import Estimator
-from .model import ThoraxDrive, WingDrive
+from .model import ROTATION_PHASE_LIMIT_DEG, ThoraxDrive, WingDrive
 from .rig import FreeFlightRig
 from .sensors import Sensors, SensorSpec
 from .stability import (
@@ -75,7 +78,8 @@ class BeatLqr:
 
     Attributes:
         gain: (m, n - 1) rad per coordinate: K, the columns of the coordinates (``stability.coordinates``, n)
-            less yaw, for the m drive inputs (``stability.drive_inputs``; servo: (3, 23)).
+            less yaw, for the m drive inputs (the first m of ``stability.drive_inputs``; servo: (4, 23), or
+            (3, 23) designed on three).
         kept: (n - 1,) the coordinates K reads (indices into the coordinates).
         closed_loop: (n - 1,) or (n + 2,) complex, the eigenvalues of the closed loop on those coordinates
             (and the position's sums, with integral action; all inside the unit circle).
@@ -92,7 +96,7 @@ class BeatLqr:
 
     def law(self):
         """The control law of one flight (its sums start at 0): a function of the deviation e (n,)
-        (``fly_hover``) returning the drive change (m,) rad, ``stability.drive_inputs``."""
+        (``fly_hover``) returning the drive change (m,) rad, the first m of ``stability.drive_inputs``."""
         if self.integral_gain is None:
             return lambda e: -self.gain @ e[self.kept]
         sums = np.zeros(3)
@@ -106,14 +110,22 @@ class BeatLqr:
 
 def beat_lqr(orbit: Trim, stability: Stability, *, input_scale: float = INPUT_SCALE,
              position_scale: float | None = POSITION_SCALE,
-             integral_beats: float | None = INTEGRAL_BEATS, hold_heading: bool | None = None) -> BeatLqr:
+             integral_beats: float | None = INTEGRAL_BEATS, hold_heading: bool | None = None,
+             inputs: int | None = None) -> BeatLqr:
     """The LQR of ``orbit``'s linear beat map (``stability`` of the same orbit); module docstring.
     ``integral_beats`` > 0 adds integral action (None: none): the map is augmented with the sums of x, y, z
     over the beats' starts (s_{k+1} = s_k + position_k), each weighed against the position's scale times
     ``integral_beats``. ``position_scale=None, integral_beats=None`` is the LQR as first shipped
     (docs/background/free-flight.md). ``hold_heading``: keep yaw in the model and hold the orbit's heading
     (a drive that turns the body about the vertical: a thorax vehicle's differentials); None: for a thorax
-    vehicle only."""
+    vehicle only. ``inputs``: design on the first ``inputs`` drive inputs alone (columns of B), the rest held
+    at the orbit's (None: all of them)."""
+    m_all = stability.drive.shape[1]
+    if inputs is None:
+        inputs = m_all
+    if not (isinstance(inputs, int) and 1 <= inputs <= m_all):
+        raise InputError(f"inputs = {inputs!r} is outside the allowed range [1, {m_all}] (an integer: the first "
+                         f"drive inputs the gain may use)")
     if not (math.isfinite(input_scale) and input_scale > 0):
         raise InputError(f"input_scale = {input_scale!r} rad must be a positive number")
     if position_scale is not None and not (math.isfinite(position_scale) and position_scale > 0):
@@ -122,7 +134,7 @@ def beat_lqr(orbit: Trim, stability: Stability, *, input_scale: float = INPUT_SC
         hold_heading = stability.record.actuation == "thorax"
     keep = np.array([i for i in range(stability.monodromy.shape[0]) if hold_heading or i != YAW])
     A = stability.monodromy[np.ix_(keep, keep)]
-    B = stability.drive[keep]
+    B = stability.drive[np.ix_(keep, np.arange(inputs))]
     scale = orbit.scales.copy()
     if position_scale is not None:
         scale[:3] = position_scale
@@ -179,16 +191,21 @@ class HoverFlight:
 
 
 def _clipped(base: WingDrive, u: np.ndarray) -> WingDrive:
-    """``base`` changed by u (rad, ``DRIVE_INPUTS``), each wing's amplitude kept in (0, 90] deg, the offset in
-    [-45, 45] deg. The stroke amplitude (the lift) comes first: it is kept in [2e-3, 90 - 1e-3] deg, and the
-    differential is then limited to what leaves both wings within (0, 90] deg about it (clipping the
-    amplitude to make room for a large differential would take the lift away in a hard roll)."""
-    amp, off, diff = (getattr(base, n) + math.degrees(x) for n, x in zip(DRIVE_INPUTS, u))
-    off = min(45.0, max(-45.0, off))
-    amp = min(90.0 - 1e-3, max(2e-3, amp))
+    """``base`` changed by u (rad, the first len(u) of ``DRIVE_INPUTS``; the rest left as they are), each wing's
+    amplitude kept in (0, 90] deg, the offset in [-45, 45] deg, the differential rotation phase in
+    [-ROTATION_PHASE_LIMIT_DEG, ROTATION_PHASE_LIMIT_DEG] deg. The stroke amplitude (the lift) comes first: it is
+    kept in [2e-3, 90 - 1e-3] deg, and the differential is then limited to what leaves both wings within (0, 90]
+    deg about it (clipping the amplitude to make room for a large differential would take the lift away in a
+    hard roll)."""
+    new = {n: getattr(base, n) + math.degrees(x) for n, x in zip(DRIVE_INPUTS, u)}
+    amp = min(90.0 - 1e-3, max(2e-3, new["amplitude_deg"]))
     room = 2.0 * min(90.0 - amp, amp - 1e-3)
-    diff = max(-room, min(room, diff))
-    return replace(base, amplitude_deg=amp, offset_deg=off, differential_deg=diff)
+    new.update(amplitude_deg=amp, offset_deg=min(45.0, max(-45.0, new["offset_deg"])),
+               differential_deg=max(-room, min(room, new["differential_deg"])))
+    if "rotation_phase_differential_deg" in new:
+        lim = ROTATION_PHASE_LIMIT_DEG
+        new["rotation_phase_differential_deg"] = max(-lim, min(lim, new["rotation_phase_differential_deg"]))
+    return replace(base, **new)
 
 
 def _clipped_thorax(base: ThoraxDrive, u: np.ndarray) -> ThoraxDrive:

@@ -350,7 +350,8 @@ class BeatLqrPolicy:
         from .stability import stability
         self.env = env = env.unwrapped
         rig, orbit = env.rig, env.orbit
-        self.gain = beat_lqr(orbit, stability(orbit, rig), position_scale=None, integral_beats=None)
+        self.gain = beat_lqr(orbit, stability(orbit, rig), position_scale=None, integral_beats=None,
+                             inputs=len(ACTION_SCALE_DEG))      # the action's inputs only
         rig.set_state(orbit.qpos, orbit.qvel, orbit.joint_acc)
         cmd = rig.vehicle.beat_commands(rig.model, orbit.drive)
         self._states = []               # the orbit's whole state at each beat sample

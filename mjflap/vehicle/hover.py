@@ -88,6 +88,9 @@ class HoverRecord(records.Record):
     added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge carries on its "
                                                             "side of the coupling (FreeFlightRig.split; 0: the "
                                                             "plain explicit coupling)", default=0.0)
+    rotation_phase_differential_range_deg: list[float] | None = records.quantity(
+        "deg", "least and greatest differential rotation phase the controller set (the left wing's rotation "
+               "advance minus the right's, deg of the beat's phase; null: thorax actuation)", default=None)
 
 
 @dataclass(frozen=True)
@@ -179,5 +182,7 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
         trim_residual=orbit.record.residual, wall_s=time.perf_counter() - wall, versions=versions(),
         params=orbit.record.params, kinematics=orbit.record.kinematics,
         actuation=rig.vehicle.actuation, thorax_design=rig.vehicle.thorax_source,
-        attitude_rms_deg=float(np.sqrt(np.mean(attitude ** 2))), added_inertia_split=rig.split)
+        attitude_rms_deg=float(np.sqrt(np.mean(attitude ** 2))), added_inertia_split=rig.split,
+        rotation_phase_differential_range_deg=None if actuation == "thorax" else
+        [float(flight.drive[:, 3].min()), float(flight.drive[:, 3].max())])
     return HoverResult(record=rec, flight=flight)

@@ -7,7 +7,9 @@ its own stroke-plane frame, and the right stroke plane is the left one turned by
 mirror-symmetric beat commands the right wing the negated joint angles of the left.
 
 A ``WingDrive`` modulates the beat: the stroke amplitude Theta_f, a stroke offset added to both flap
-angles, and a differential amplitude (left minus right). ``Vehicle.beat_commands`` turns one into the
+angles, a differential amplitude (left minus right) and a differential rotation phase (the left wing's
+rotation flown earlier in the beat and the right's later, or the reverse: each wing's flips move as Eq. 18's
+phi_r moves them; a table's rotation is moved the same way). ``Vehicle.beat_commands`` turns one into the
 servos' ctrl for one beat. This module builds the model (``MjSpec``); only the rig flies it.
 
 The servos track the preset's Eqs. 17-18 beat unless ``Vehicle(kinematics=)`` gives another: Eqs. 17-18
@@ -50,6 +52,9 @@ ACTUATIONS = ("servo", "thorax")
 """How the wings are driven: position servos on both hinges, or the paper's thorax (module docstring)."""
 THORAX_DESIGN = model_file("thorax", "designed.json")
 """The thorax design a ``thorax`` vehicle flies unless told otherwise: the shipped one (``mjflap design``)."""
+ROTATION_PHASE_LIMIT_DEG = 60.0
+"""deg of the beat's phase, the largest left-minus-right rotation advance (``WingDrive``): each wing's within
+30 deg, the span of Eqs. 17-18's phi_r."""
 THORAX_PRESETS = ("paper-scale",)
 """The presets a thorax drives: the paper-scale vehicle's wing is the designed thorax's; the hummingbird's
 70 mm wing is no thorax design's."""
@@ -113,14 +118,23 @@ class WingDrive:
             body: theta_f > 0 turns each wing aft); [-45, 45].
         differential_deg: deg, left Theta_f minus right Theta_f (each wing's amplitude is
             amplitude_deg +- differential_deg / 2, and each must stay in (0, 90]).
+        rotation_phase_differential_deg: deg of the beat's phase (360 a beat), the left wing's rotation
+            advance minus the right's: each wing's whole rotation theta_r(t) is flown +-
+            rotation_phase_differential_deg / 2 of phase earlier (left +, right -), its flips moved as
+            Eq. 18's phi_r moves them (> 0: the left wing flips earlier, the right later);
+            [-ROTATION_PHASE_LIMIT_DEG, ROTATION_PHASE_LIMIT_DEG], so each wing's advance stays within
+            30 deg, the span of Eqs. 17-18's phi_r.
     """
     amplitude_deg: float
     offset_deg: float = 0.0
     differential_deg: float = 0.0
+    rotation_phase_differential_deg: float = 0.0
 
     def __post_init__(self):
         for name, lo, hi in (("amplitude_deg", 0.0, 90.0), ("offset_deg", -45.0, 45.0),
-                             ("differential_deg", -90.0, 90.0)):
+                             ("differential_deg", -90.0, 90.0),
+                             ("rotation_phase_differential_deg", -ROTATION_PHASE_LIMIT_DEG,
+                              ROTATION_PHASE_LIMIT_DEG)):
             v = float(getattr(self, name))
             if not math.isfinite(v) or v < lo or v > hi or (name == "amplitude_deg" and v == lo):
                 raise InputError(f"{name.replace('_deg', '')} = {v!r} deg is outside the allowed range "
@@ -134,6 +148,11 @@ class WingDrive:
     def amplitudes_deg(self) -> tuple:
         """(left, right) deg, each wing's Theta_f."""
         return (self.amplitude_deg + 0.5 * self.differential_deg, self.amplitude_deg - 0.5 * self.differential_deg)
+
+    def rotation_advances_deg(self) -> tuple:
+        """(left, right) deg of the beat's phase, how much earlier each wing's rotation is flown."""
+        h = 0.5 * self.rotation_phase_differential_deg
+        return (h, -h)
 
 
 @dataclass(frozen=True)
@@ -176,6 +195,22 @@ class ThoraxDrive:
         before the mirror."""
         a, da, b, db = self.amplitude_deg, self.differential_deg, self.bias_deg, self.bias_differential_deg
         return ((a + 0.5 * da, b + 0.5 * db), (a - 0.5 * da, b - 0.5 * db))
+
+
+def _advanced(signals: tuple, phase: float) -> tuple:
+    """Periodic samples over one beat, each (N,), flown ``phase`` rad of the beat earlier: x(t + phase / (2 pi f)),
+    by the shift of their discrete Fourier series: exact for a series the N samples hold (the rotation angle
+    and rate, smooth); a signal with kinks (Eq. 18's acceleration) is interpolated band-limited between its
+    samples."""
+    out = []
+    for x in signals:
+        X = np.fft.rfft(x)
+        k = np.arange(X.size)
+        shift = np.exp(1j * k * phase)
+        if x.size % 2 == 0:
+            shift[-1] = math.cos(x.size // 2 * phase)     # the Nyquist term is real on the grid
+        out.append(np.fft.irfft(X * shift, n=x.size))
+    return tuple(out)
 
 
 def thorax_design(thorax: str | ThoraxParams | None) -> tuple[ThoraxParams, str]:
@@ -413,19 +448,23 @@ class Vehicle:
         right rotation (the right wing's mirrored: ``MIRROR``)."""
         N = self.steps_per_beat
         th, dth, ddth = np.empty((N, 4)), np.empty((N, 4)), np.empty((N, 4))
-        for w, (side_sign, amp) in enumerate(zip(MIRROR, drive.amplitudes_deg())):
+        for w, (side_sign, amp, advance) in enumerate(zip(MIRROR, drive.amplitudes_deg(),
+                                                          drive.rotation_advances_deg())):
             m = self._wing_motion(amp)
+            rot = (m.theta_r, m.dtheta_r, m.ddtheta_r)
+            if advance != 0.0:                  # 0: the nominal rotation bit for bit
+                rot = _advanced(rot, math.radians(advance))
             th[:, 2 * w] = side_sign * (m.theta_f + math.radians(drive.offset_deg))
-            th[:, 2 * w + 1] = side_sign * m.theta_r
+            th[:, 2 * w + 1] = side_sign * rot[0]
             dth[:, 2 * w] = side_sign * m.dtheta_f
-            dth[:, 2 * w + 1] = side_sign * m.dtheta_r
+            dth[:, 2 * w + 1] = side_sign * rot[1]
             ddth[:, 2 * w] = side_sign * m.ddtheta_f
-            ddth[:, 2 * w + 1] = side_sign * m.ddtheta_r
+            ddth[:, 2 * w + 1] = side_sign * rot[2]
         return th, dth, ddth
 
     def _wing_motion(self, amplitude_deg: float) -> WingMotion:
-        """One wing's beat on the physics grid at Theta_f = ``amplitude_deg``, before the offset and the
-        mirror: Eqs. 17-18, or the table's beat scaled (module docstring)."""
+        """One wing's beat on the physics grid at Theta_f = ``amplitude_deg``, before the offset, the rotation's
+        advance and the mirror: Eqs. 17-18, or the table's beat scaled (module docstring)."""
         N, k = self.steps_per_beat, self.kinematics
         if not isinstance(k, KinematicTable):
             return beat_reference(replace(k, theta_f_deg=amplitude_deg), self.f, N, 0)

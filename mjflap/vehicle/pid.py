@@ -2,7 +2,8 @@
 
 Once per beat it reads the same deviation e from the orbit as the LQR (``control.fly_hover``: position,
 attitude, velocity and angular velocity in the orbit's heading axes) and sets the drive change
-u = (amplitude, offset, differential amplitude) rad (``stability.DRIVE_INPUTS``) through three cascades:
+u = (amplitude, offset, differential amplitude) rad (``stability.DRIVE_INPUTS``; the differential rotation
+phase held at the orbit's) through three cascades:
 
     altitude:  u_amplitude    = -K_z . (z, v_z, sum z)
     pitch:     theta_ref      = -K_x . (x, v_x, sum x),          u_offset       = -K_th . (theta - theta_ref, q, sum)
@@ -84,7 +85,7 @@ class CascadedPid:
 
     def law(self):
         """The control law of one flight (its integrators start at 0): a function of the deviation e (24,)
-        returning u (3,) rad."""
+        returning u (m,) rad, ``DRIVE_INPUTS``."""
         sums = np.zeros(5)             # x, y, z, pitch error, roll error
 
         def u(e: np.ndarray) -> np.ndarray:
@@ -94,15 +95,15 @@ class CascadedPid:
         return u
 
     def _step(self, e: np.ndarray, sums: np.ndarray) -> tuple:
-        """(u (3,) rad, the next sums (5,)) for the deviation e and the sums so far (linear but for the
-        tilt references' limit)."""
+        """(u (m,) rad, ``DRIVE_INPUTS``, the next sums (5,)) for the deviation e and the sums so far (linear
+        but for the tilt references' limit)."""
         c = _C
         theta_ref = -float(self.x @ (e[c["x"]], e[c["vx"]], sums[0]))
         phi_ref = -float(self.y @ (e[c["y"]], e[c["vy"]], sums[1]))
         theta_ref = min(TILT_LIMIT, max(-TILT_LIMIT, theta_ref))
         phi_ref = min(TILT_LIMIT, max(-TILT_LIMIT, phi_ref))
         d_theta, d_phi = e[c["pitch"]] - theta_ref, e[c["roll"]] - phi_ref
-        u = np.zeros(3)
+        u = np.zeros(len(DRIVE_INPUTS))         # the differential rotation phase is no loop's: held at 0
         u[_U["amplitude_deg"]] = -self.altitude @ (e[c["z"]], e[c["vz"]], sums[2])
         u[_U["offset_deg"]] = -self.pitch @ (d_theta, e[c["q"]], sums[3])
         u[_U["differential_deg"]] = -self.roll @ (d_phi, e[c["p"]], sums[4])

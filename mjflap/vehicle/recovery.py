@@ -61,7 +61,7 @@ class LimitedLqr:
 
     def law(self):
         """The control law of one flight (its sums start at 0): a function of the deviation e (n,)
-        (``control.fly_hover``) returning the drive change (3,) rad, ``stability.DRIVE_INPUTS``."""
+        (``control.fly_hover``) returning the drive change (m,) rad, as the LQR's (``BeatLqr.law``)."""
         lqr = self.lqr
         sums = np.zeros(3)
         recovering = [False]

@@ -26,10 +26,10 @@ vehicle's are its six (each wing's excitation, flap and rotation, in MuJoCo's qp
   body's present motion) defines them, and they are what ``damping`` compares with Cheng & Deng's
   analytic flapping counter-force and counter-torque (``DampingComparison``).
 - The drive derivatives: the state's change over one beat per unit change of each drive input
-  (``drive_inputs``, rad): the servo vehicle's stroke amplitude, stroke offset and differential amplitude
-  (``DRIVE_INPUTS``), a thorax vehicle's excitation amplitude, bias and their left-minus-right
-  differentials (``THORAX_DRIVE_INPUTS``: each wing's amplitude and bias), B (n, m), for a beat-averaged
-  linear model s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*) (``control``).
+  (``drive_inputs``, rad): the servo vehicle's stroke amplitude, stroke offset, differential amplitude and
+  differential rotation phase (``DRIVE_INPUTS``), a thorax vehicle's excitation amplitude, bias and their
+  left-minus-right differentials (``THORAX_DRIVE_INPUTS``: each wing's amplitude and bias), B (n, m), for a
+  beat-averaged linear model s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*) (``control``).
 """
 from __future__ import annotations
 
@@ -59,7 +59,7 @@ BODY_COORDINATES = 6
 """Position and attitude: the coordinates before the hinges' angles."""
 DERIVATIVE_ROWS = ("X", "Y", "Z", "L", "M", "N")
 DERIVATIVE_COLUMNS = ("u", "v", "w", "p", "q", "r")
-DRIVE_INPUTS = ("amplitude_deg", "offset_deg", "differential_deg")
+DRIVE_INPUTS = ("amplitude_deg", "offset_deg", "differential_deg", "rotation_phase_differential_deg")
 """The ``WingDrive`` fields the drive matrix B differentiates, in its columns' order (per rad)."""
 THORAX_DRIVE_INPUTS = ("amplitude_deg", "bias_deg", "differential_deg", "bias_differential_deg")
 """The ``ThoraxDrive`` fields B differentiates for a thorax vehicle: with the differentials, each wing's
@@ -166,8 +166,9 @@ class StabilityRecord(records.Record):
     step: float = records.quantity("-", "the central differences' step, in units of each coordinate's scale (rad "
                                         "for a drive input)", default=STEP)
     drive_inputs: list[str] = records.quantity(
-        "", "the columns of drive, in order: the drive's fields (amplitude_deg, offset_deg, differential_deg for "
-            "servo; amplitude_deg, bias_deg, differential_deg, bias_differential_deg for thorax), per rad",
+        "", "the columns of drive, in order: the drive's fields (amplitude_deg, offset_deg, differential_deg, "
+            "rotation_phase_differential_deg for servo; amplitude_deg, bias_deg, differential_deg, "
+            "bias_differential_deg for thorax), per rad",
         default_factory=lambda: list(DRIVE_INPUTS))
 
 
