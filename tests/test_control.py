@@ -48,6 +48,25 @@ def test_the_lqr_returns_a_kicked_hover_to_its_orbit(name):
     assert np.array_equal(again.deviation, held.deviation)        # the same flight, bit for bit
 
 
+def test_the_lqr_on_the_first_three_inputs_is_the_design_on_those_columns_alone():
+    """``beat_lqr(..., inputs=3)`` (the drive as first shipped: no differential rotation phase) is the LQR of
+    the same map with B cut to its first three columns, and its law leaves the fourth input alone."""
+    from dataclasses import replace
+    rig, o, lqr = _setup("paper-scale")
+    s = stability(o, rig)
+    three = beat_lqr(o, s, inputs=3)
+    cut = beat_lqr(o, replace(s, drive=s.drive[:, :3]))
+    assert lqr.gain.shape == (4, len(COORDINATES) - 1) and three.gain.shape == (3, len(COORDINATES) - 1)
+    np.testing.assert_allclose(three.gain, cut.gain, rtol=1e-12, atol=0.0)
+    np.testing.assert_allclose(three.integral_gain, cut.integral_gain, rtol=1e-12, atol=0.0)
+    assert np.abs(three.closed_loop).max() < 1.0
+    flown = fly_hover(o, rig, _kicked(o), 4, three)
+    assert np.all(flown.drive[:, 3] == o.drive.rotation_phase_differential_deg)
+    for bad in (0, 5, 2.5):
+        with pytest.raises(InputError, match=r"inputs = .* is outside the allowed range \[1, 4\]"):
+            beat_lqr(o, s, inputs=bad)
+
+
 def test_the_orbit_turned_to_any_heading_is_the_same_hover():
     """heading_orbit(orbit, q) is the orbit's start turned about the vertical: flown for a beat, it returns to
     itself as the orbit does."""

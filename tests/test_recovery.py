@@ -103,18 +103,19 @@ def test_from_the_default_kick_it_flies_the_lqrs_hover():
 
 @pytest.fixture(scope="module")
 def kicked():
-    """Recovery trials (30 deg, 3 rad/s, 0.2 m/s) of paper-scale from the noisy sensors, seeds 103 and 106,
+    """Recovery trials (30 deg, 3 rad/s, 0.2 m/s) of paper-scale from the noisy sensors, seeds 102 and 104,
     under each controller (one design each)."""
-    return {c: [T.run_trial(T._Setup("paper-scale", "", c, "noisy", 5.0, "recovery", 3.0), s) for s in (103, 106)]
+    return {c: [T.run_trial(T._Setup("paper-scale", "", c, "noisy", 5.0, "recovery", 3.0), s) for s in (102, 104)]
             for c in ("lqr", "lqr-limited")}
 
 
 @pytest.mark.slow
 def test_it_recovers_kicks_that_the_lqr_does_not(kicked):
-    """Two kicks that the LQR fails (seed 103 misses the attitude deadline, 106 rolls over) and the limited
-    LQR passes."""
+    """Two kicks that the LQR fails and the limited LQR passes: both mostly in roll, both within the position
+    bound under the LQR too, which misses only the attitude deadline (tilted more than 5 deg after 0.5 s)."""
     for old, new in zip(kicked["lqr"], kicked["lqr-limited"]):
         assert old.kick == new.kick
+        assert abs(old.kick[0]) > 0.7 * np.hypot(old.kick[0], old.kick[1])        # a roll-dominated kick
         assert not old.passed and new.passed
+        assert 5.0 < old.tilt_max_judged_deg < 90.0 and old.position_max_judged <= T.ROBUST_BOUND
         assert new.tilt_max_judged_deg <= 5.0 and new.position_max_judged <= T.ROBUST_BOUND
-    assert kicked["lqr"][1].tilt_max_judged_deg > 90.0                  # rolled over

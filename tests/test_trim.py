@@ -15,7 +15,14 @@ from mjflap.errors import InputError
 from mjflap.vehicle import damping
 from mjflap.vehicle.model import PRESETS, Vehicle
 from mjflap.vehicle.rig import FreeFlightRig
-from mjflap.vehicle.stability import COORDINATES, StabilityRecord, compare_damping, perturbed_state, stability
+from mjflap.vehicle.stability import (
+    COORDINATES,
+    DRIVE_INPUTS,
+    StabilityRecord,
+    compare_damping,
+    perturbed_state,
+    stability,
+)
 from mjflap.vehicle.trim import TrimRecord, periodicity_error, trim
 from tests.test_schemas import validate
 
@@ -82,6 +89,15 @@ def test_the_orbit_stability_respects_the_symmetries_of_still_air(name):
     scale = np.abs(D).max()
     for row, cols in (((0, 2, 4), (1, 3, 5)), ((1, 3, 5), (0, 2, 4))):
         assert np.abs(D[np.ix_(row, cols)]).max() < 1e-6 * scale
+    # and a mirror-symmetric input (amplitude, offset) moves only the longitudinal coordinates, a differential one
+    # (amplitude, rotation phase) only the lateral ones (y, roll, yaw, vy, p, r; the wings' joints either way)
+    assert s.record.drive_inputs == list(DRIVE_INPUTS)
+    B = s.drive / o.scales[:, None]
+    longitudinal = [COORDINATES.index(c) for c in ("x", "z", "pitch", "vx", "vz", "q")]
+    lateral = [COORDINATES.index(c) for c in ("y", "roll", "yaw", "vy", "p", "r")]
+    for cols, rows in (((0, 1), lateral), ((2, 3), longitudinal)):
+        for j in cols:
+            assert np.abs(B[rows, j]).max() < 1e-6 * np.abs(B[:, j]).max(), (DRIVE_INPUTS[j], B[rows, j])
     validate("stability", json.loads(records.dumps(s.record)))
     back = records.from_json(StabilityRecord, json.loads(records.dumps(s.record)))
     assert back.unstable == s.record.unstable and len(back.multipliers) == len(COORDINATES)

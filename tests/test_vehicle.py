@@ -137,6 +137,43 @@ def test_a_symmetric_beat_neither_rolls_nor_yaws_and_a_differential_one_rolls(na
     assert rates[1] == pytest.approx(-rates[0], rel=1e-9)
 
 
+def test_the_differential_rotation_phase_is_eq_18s_phi_r_moved_on_each_wing():
+    """The drive's rotation advance (an exact shift of the sampled rotation's Fourier series) against Eq. 18's
+    own closed form at phi_r = +-10 deg (``beat_reference``, from the forcing's spectrum): the left wing's
+    rotation is the phi_r = +10 beat, the right's the mirrored -10 beat, the flaps untouched; no advance is
+    the nominal beat bit for bit."""
+    from dataclasses import replace
+
+    from mjflap.geometry.kinematics import beat_reference
+    v = Vehicle("paper-scale")
+    nominal = v.beat_references(WingDrive(60.0, differential_deg=4.0))
+    zero = v.beat_references(WingDrive(60.0, differential_deg=4.0, rotation_phase_differential_deg=0.0))
+    assert all(np.array_equal(a, b) for a, b in zip(nominal, zero))
+    th, dth, _ = v.beat_references(WingDrive(60.0, differential_deg=4.0, rotation_phase_differential_deg=20.0))
+    assert np.array_equal(th[:, [0, 2]], nominal[0][:, [0, 2]]) and np.array_equal(dth[:, [0, 2]],
+                                                                                    nominal[1][:, [0, 2]])
+    for col, sign, amp, phi in ((1, 1.0, 62.0, 10.0), (3, -1.0, 58.0, -10.0)):
+        ref = beat_reference(replace(v.kinematics, theta_f_deg=amp, phi_r_deg=phi), v.f, v.steps_per_beat, 0)
+        assert np.abs(sign * th[:, col] - ref.theta_r).max() < 1e-6
+        # Eq. 18's rotation is not band-limited at the 400 samples (test_vehicle_kinematics): its closed-form
+        # rate differs from the shifted series' by what lies above the samples' Nyquist frequency
+        assert np.abs(sign * dth[:, col] - ref.dtheta_r).max() < 1e-4 * np.abs(ref.dtheta_r).max()
+        assert np.abs(ref.theta_r - nominal[0][:, col] * sign).max() > 0.1      # it did move
+
+
+@pytest.mark.parametrize("name", PRESETS)
+def test_a_differential_rotation_phase_rolls_and_its_mirror_rolls_back(name):
+    """Flipping one wing earlier and the other later rolls the body; the mirrored change rolls it the other way
+    by the same amount (mirror symmetry of the vehicle and of the advance)."""
+    rig = FreeFlightRig(Vehicle(name))
+    rates = []
+    for phase in (20.0, -20.0):
+        rig.fly(_start(rig, WingDrive(60.0, rotation_phase_differential_deg=phase)))
+        rates.append(rig.state()[1][3])
+    assert abs(rates[0]) > 0.1
+    assert rates[1] == pytest.approx(-rates[0], rel=1e-9)
+
+
 def test_the_compiled_loop_flies_as_the_plain_reference_and_repeats():
     rig = FreeFlightRig(Vehicle("paper-scale"), "sane-dickinson")
     runs = []
@@ -169,6 +206,10 @@ def test_bad_vehicle_input_is_refused_in_one_line():
         WingDrive(95.0)
     with pytest.raises(InputError, match=r"a wing's amplitude .* = 95 deg is outside"):
         WingDrive(85.0, differential_deg=20.0)
+    for bad in (61.0, -60.5, math.nan):
+        with pytest.raises(InputError, match=r"rotation_phase_differential = .* deg is outside the allowed range "
+                                             r"\[-60, 60\] deg$"):
+            WingDrive(60.0, rotation_phase_differential_deg=bad)
 
 
 def test_the_vortex_lattice_flies_each_wing_with_its_own_wake():
