@@ -49,10 +49,10 @@ for t in r.trials:
 # %% Recovery trials: the vehicle starts 30 deg tilted, turning at 3 rad/s and moving at 0.2 m/s (random
 # directions per seed). The LQR's linear law saturates on such a kick; `lqr-limited` is the same LQR with its
 # position and velocity demand limited (`mjflap trials recovery --controller lqr-limited`). The small run flies
-# seeds 103 and 104 (both tilted mostly in roll), the full one 100-109; the campaign is 100
-# trials (`--trials 100`).
+# seeds 104 and 105 (104 tilted mostly in roll: the LQR misses its attitude deadline), the full one 100-109;
+# the campaign is 100 trials (`--trials 100`).
 for c in ("lqr", "lqr-limited"):
-    r = trials("recovery", "paper-scale", controller=c, count=2 if SMALL else 10, seed=103 if SMALL else 100).record
+    r = trials("recovery", "paper-scale", controller=c, count=2 if SMALL else 10, seed=104 if SMALL else 100).record
     print(f"recovery, {c}: {r.passed} of {r.count} passed")
     for t in r.trials:
         print(f"  seed {t.seed}: tilt after 0.5 s up to {t.tilt_max_judged_deg:.1f} deg, position after 2 s up to "
