@@ -169,7 +169,7 @@ class StabilityRecord(records.Record):
         "", "the columns of drive, in order: the drive's fields (amplitude_deg, offset_deg, differential_deg, "
             "rotation_phase_differential_deg for servo; amplitude_deg, bias_deg, differential_deg, "
             "bias_differential_deg for thorax), per rad",
-        default_factory=lambda: list(DRIVE_INPUTS))
+        default_factory=lambda: list(DRIVE_INPUTS[:3]))    # a file without it holds the first three's columns
 
 
 @dataclass(frozen=True)
