@@ -81,12 +81,17 @@ def plate(AR, taper):
     return c_root, taper * c_root, R
 
 
-def ptera_case(c, M=4, N=8, spacing="uniform", steps_per_beat=40, prescribed=False):
+def ptera_case(c, M=4, N=8, spacing="uniform", steps_per_beat=40, prescribed=False, wake_core_chords=None):
+    """The runner's case dict (uvlm_ptera_runner.py). ``wake_core_chords``: the runner's diagnostic fixed wake
+    core (mean chords); None keeps PteraSoftware's own (and the cache key of the cases flown without it)."""
     c_root, c_tip, R = plate(c["AR"], c["taper"])
-    return dict(c_root=c_root, c_tip=c_tip, R=R, M=M, N=N, spacing=spacing, T=PERIOD, sweep_deg=c["sweep"],
-                pitch_deg=c["pitch"], pitch_phase_deg=90.0, pitch_axis_chords=c["axis"],
-                dt=PERIOD / steps_per_beat, steps=BEATS * steps_per_beat, v_inf=V_INF, rho=RHO, nu=NU,
-                prescribed=prescribed)
+    pc = dict(c_root=c_root, c_tip=c_tip, R=R, M=M, N=N, spacing=spacing, T=PERIOD, sweep_deg=c["sweep"],
+              pitch_deg=c["pitch"], pitch_phase_deg=90.0, pitch_axis_chords=c["axis"],
+              dt=PERIOD / steps_per_beat, steps=BEATS * steps_per_beat, v_inf=V_INF, rho=RHO, nu=NU,
+              prescribed=prescribed)
+    if wake_core_chords is not None:
+        pc["wake_core_chords"] = float(wake_core_chords)
+    return pc
 
 
 def run_ptera(pc, fresh=False):
@@ -159,10 +164,11 @@ def ptera_series(pc, res):
     return t, L, D, Dopp, pose_err
 
 
-def fly_mjflap(pc, spec=MJ_DEFAULT, fly=None, lattice=None):
+def fly_mjflap(pc, spec=MJ_DEFAULT, fly=None, lattice=None, samples_per_beat=None):
     """mjflap's series along the case: t, L, D, Dopp, wall s. ``fly``: a replacement of vl._fly (a
-    recompiled kernel); ``lattice``: a replacement of vl.build_lattice (other panel spacing)."""
-    n = BEATS * MJ_SAMPLES_PER_BEAT + 1
+    recompiled kernel); ``lattice``: a replacement of vl.build_lattice (other panel spacing);
+    ``samples_per_beat``: physics steps a beat (default MJ_SAMPLES_PER_BEAT)."""
+    n = BEATS * (samples_per_beat or MJ_SAMPLES_PER_BEAT) + 1
     t = np.linspace(0.0, BEATS * pc["T"], n)
     R, X0, V0, om, tf, dtf = motion(pc, t)
     m = get_model(spec)
@@ -375,10 +381,90 @@ def diagnose(fresh=False):
     return rows
 
 
+def family_table(rows):
+    """Print the family's table: per case mjflap's and PteraSoftware's mean lift and |D| over the last beat,
+    the difference mjflap - Ptera in % of Ptera's, both wall times and their ratio mjflap / Ptera."""
+    print(f"\nfamily, mean over beat {BEATS} (N); difference = mjflap / Ptera - 1; wall: mjflap's kernel, "
+          f"Ptera's run")
+    print(f"{'case':<5}{'L mjflap':>10}{'L Ptera':>10}{'dL %':>8}{'|D| mjflap':>12}{'|D| Ptera':>11}{'d|D| %':>8}"
+          f"{'wall mjflap s':>15}{'wall Ptera s':>14}{'ratio':>7}")
+    for r in rows:
+        m, p = r["mjflap"], r["ptera"]
+        print(f"{r['case']:<5}{m['L']:10.4f}{p['L']:10.4f}{100 * (m['L'] / p['L'] - 1):+8.1f}{m['absD']:12.4f}"
+              f"{p['absD']:11.4f}{100 * (m['absD'] / p['absD'] - 1):+8.1f}{r['wall_mjflap_s']:15.1f}"
+              f"{r['wall_ptera_s']:14.1f}{r['wall_mjflap_s'] / r['wall_ptera_s']:7.2f}", flush=True)
+
+
+EVIDENCE_STEPS = (20, 40, 80)
+"""PteraSoftware's steps a beat in ``evidence``: its step halved twice from 20."""
+EVIDENCE_CORE = 0.2
+"""Mean chords, the fixed wake core PteraSoftware is also flown with in ``evidence``: mjflap's default core."""
+
+
+def _means(t, L, D, Dopp):
+    return beat_means(t, L, D, Dopp, BEATS - 1)
+
+
+def evidence(names, fresh=False, steps=EVIDENCE_STEPS):
+    """Which of the two numbers is the better one, per case: each code's convergence in time. mjflap at its
+    default, with its physics step halved (2 MJ_SAMPLES_PER_BEAT samples a beat), its wake step halved, both,
+    M and N doubled, and PteraSoftware's release core (0.03 mean chords); PteraSoftware at ``steps`` steps
+    a beat with its own wake core (0.03 mean chords, growing with age)
+    and with a fixed wake core of EVIDENCE_CORE mean chords (the runner's diagnostic ``wake_core_chords``).
+    Prints, per case, each variant's L and mean |D| over the last beat, its change from the coarser step, the
+    rms step-to-step change of PteraSoftware's lift over that beat, and mjflap / each variant; returns rows."""
+    out = []
+    for name in names:
+        c = CASES[name]
+        row = dict(case=name, mjflap={}, ptera={})
+        print(f"\ncase {name} ({c}); mean over beat {BEATS}, N; change from the previous line in %")
+        pcm = dict(ptera_case(c), vInf_G=[V_INF, 0.0, 0.0])
+        for label, spec, spb in (("mjflap default", MJ_DEFAULT, MJ_SAMPLES_PER_BEAT),
+                                 ("mjflap physics step / 2", MJ_DEFAULT, 2 * MJ_SAMPLES_PER_BEAT),
+                                 ("mjflap wake step / 2", MJ_DEFAULT + ",wake_step=0.25", MJ_SAMPLES_PER_BEAT),
+                                 ("mjflap both / 2", MJ_DEFAULT + ",wake_step=0.25", 2 * MJ_SAMPLES_PER_BEAT),
+                                 ("mjflap M, N x 2", MJ_DEFAULT + ",M=8,N=16", MJ_SAMPLES_PER_BEAT),
+                                 ("mjflap core 0.03 (Ptera's at release)", MJ_DEFAULT + ",core=0.03",
+                                  MJ_SAMPLES_PER_BEAT)):
+            t, L, D, Dopp, wall = fly_mjflap(pcm, spec, samples_per_beat=spb)
+            m = _means(t, L, D, Dopp)
+            row["mjflap"][label] = dict(m, wall_s=wall)
+            base = row["mjflap"]["mjflap default"]
+            print(f"  {label:<40} L {m['L']:8.4f} ({100 * (m['L'] / base['L'] - 1):+6.2f} from default)   "
+                  f"|D| {m['absD']:8.4f} ({100 * (m['absD'] / base['absD'] - 1):+6.2f})   wall {wall:6.1f} s",
+                  flush=True)
+        mj = row["mjflap"]["mjflap default"]
+        for core_c in (None, EVIDENCE_CORE):
+            prev = None
+            for spb in steps:
+                pc = ptera_case(c, steps_per_beat=spb, wake_core_chords=core_c)
+                res = run_ptera(pc, fresh)
+                tp, Lp, Dp, Op, _ = ptera_series(pc, res)
+                m = _means(tp, Lp, Dp, Op)
+                last = tp >= (BEATS - 1) * PERIOD - 1e-12
+                m["lift_jitter_N"] = float(np.sqrt(np.mean(np.diff(Lp[last]) ** 2)))
+                m["wall_s"] = res["wall_s"]
+                label = f"Ptera {spb} steps, " + ("own core" if core_c is None else f"fixed core {core_c:g}")
+                row["ptera"][label] = m
+                ch = ("" if prev is None else f"({100 * (m['L'] / prev['L'] - 1):+6.1f})")
+                chd = ("" if prev is None else f"({100 * (m['absD'] / prev['absD'] - 1):+6.1f})")
+                print(f"  {label:<40} L {m['L']:8.4f} {ch:<9} |D| {m['absD']:8.4f} {chd:<9} jitter "
+                      f"{m['lift_jitter_N']:.4f} N   mjflap / it: L {mj['L'] / m['L']:6.3f}, |D| "
+                      f"{mj['absD'] / m['absD']:6.3f}   wall {res['wall_s']:6.1f} s", flush=True)
+                prev = m
+        out.append(row)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(CASES), help="comma-separated case names (default: all)")
     ap.add_argument("--diagnose", action="store_true", help="add the sensitivity studies on case A")
+    ap.add_argument("--evidence", action="store_true",
+                    help="per case, both codes' convergence in time and PteraSoftware with mjflap's fixed wake core")
+    ap.add_argument("--steps", default=",".join(str(k) for k in EVIDENCE_STEPS),
+                    help="PteraSoftware's steps a beat in --evidence (default %(default)s)")
+    ap.add_argument("--no-family", action="store_true", help="skip the family's table (e.g. with --evidence)")
     ap.add_argument("--no-sanity", action="store_true", help="skip the quasi-steady sanity case")
     ap.add_argument("--fresh", action="store_true", help="fly PteraSoftware again (ignore its cache)")
     ap.add_argument("--out", default=os.path.join(CACHE, "uvlm_crosscheck.json"), help="JSON of the histories")
@@ -389,11 +475,17 @@ def main(argv=None):
     if not a.no_sanity:
         out["sanity"] = sanity(a.fresh)
         out["evaluate_check"] = evaluate_check()
-    print(f"{'':<3} {'mjflap spec / variant':<58} mean over beat {BEATS}: mjflap / Ptera (N)")
-    out["family"] = []
-    for name in a.cases.split(","):
-        pc = ptera_case(CASES[name])
-        out["family"].append(compare(name, pc, run_ptera(pc, a.fresh)))
+    # numba's kernels compiled (or loaded from its cache) before any flight is timed
+    fly_mjflap(dict(ptera_case(CASES["A"]), vInf_G=[V_INF, 0.0, 0.0]), samples_per_beat=10)
+    if not a.no_family:
+        print(f"{'':<3} {'mjflap spec / variant':<58} mean over beat {BEATS}: mjflap / Ptera (N)")
+        out["family"] = []
+        for name in a.cases.split(","):
+            pc = ptera_case(CASES[name])
+            out["family"].append(compare(name, pc, run_ptera(pc, a.fresh)))
+        family_table(out["family"])
+    if a.evidence:
+        out["evidence"] = evidence(a.cases.split(","), a.fresh, tuple(int(k) for k in a.steps.split(",")))
     if a.diagnose:
         out["diagnose"] = diagnose(a.fresh)
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)

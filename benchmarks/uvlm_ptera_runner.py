@@ -11,7 +11,12 @@ straight leading edge along +y), the panels (M chordwise, N spanwise, spacing "u
 swept span axis, amplitude pitch_deg and phase pitch_phase_deg, both sine spacing with period T s;
 pitch_axis_chords: the rotation point, chords behind the leading edge), the time steps (dt s,
 steps), a fixed pitch pitch0_deg (optional, about the leading edge), the freestream (v_inf m/s along
-geometry +x), the air (rho kg/m^3, nu m^2/s) and prescribed (False: the free wake).
+geometry +x), the air (rho kg/m^3, nu m^2/s) and prescribed (False: the free wake). Optional, a
+diagnostic of this benchmark only: wake_core_chords, a fixed core radius of every wake vortex in mean
+chords (PteraSoftware's own is 0.03 mean chords at release, growing with age by Lamb-Oseen diffusion and
+Squire's eddy viscosity; with this key the release radius is replaced and the age set to 0, so the core
+stays fixed, as mjflap's Scully core does). It wraps the solver's ``_collapse_geometry``, which sets both
+per step; the bound vortices keep PteraSoftware's 0.03 mean chords.
 
 OUT.json: t (s), the whole wing's force in geometry axes F_G (steps, 3) N (zero before the first
 results step), the tip trailing-edge corner in geometry axes (steps, 3) m (to check the pose), the
@@ -57,11 +62,28 @@ def build_problem(case):
     return ps.problems.UnsteadyProblem(movement=movement, only_final_results=False)
 
 
+def fix_wake_core(core_chords):
+    """Give every wake vortex a fixed core of ``core_chords`` mean chords (see the module docstring): after
+    each ``_collapse_geometry`` the wake's release radii are replaced and its ages zeroed. Patches the
+    solver class, in this process only (one case a process)."""
+    cls = ps.unsteady_ring_vortex_lattice_method.UnsteadyRingVortexLatticeMethodSolver
+    original = cls._collapse_geometry
+
+    def collapse(self):
+        original(self)
+        self._currentStackWakeRc0s[:] = core_chords * float(self.current_airplanes[0].wings[0].standard_mean_chord)
+        self._current_wake_vortex_ages[:] = 0.0
+
+    cls._collapse_geometry = collapse
+
+
 def main(case_path, out_path):
     with open(case_path) as fh:
         case = json.load(fh)
     logging.disable(logging.WARNING)
     problem = build_problem(case)
+    if case.get("wake_core_chords") is not None:
+        fix_wake_core(float(case["wake_core_chords"]))
     solver = ps.unsteady_ring_vortex_lattice_method.UnsteadyRingVortexLatticeMethodSolver(unsteady_problem=problem)
     t0 = time.perf_counter()
     solver.run(prescribed_wake=bool(case["prescribed"]), calculate_streamlines=False, show_progress=False)
