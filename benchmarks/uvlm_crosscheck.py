@@ -45,6 +45,7 @@ import numpy as np
 from mjflap.aero import get_model
 from mjflap.aero import uvlm_core as core
 from mjflap.aero import vortex_lattice as vl
+from mjflap.errors import SimulationError
 from mjflap.geometry.wing import planform_from_table
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -408,6 +409,8 @@ def _means(t, L, D, Dopp):
 def evidence(names, fresh=False, steps=EVIDENCE_STEPS):
     """Which of the two numbers is the better one, per case: each code's convergence in time. mjflap at its
     default, with its physics step halved (2 MJ_SAMPLES_PER_BEAT samples a beat), its wake step halved, both,
+    the wake step and the core halved together and quartered (the regularised sheet refined at its ratio
+    core / spacing),
     M and N doubled, and PteraSoftware's release core (0.03 mean chords); PteraSoftware at ``steps`` steps
     a beat with its own wake core (0.03 mean chords, growing with age)
     and with a fixed wake core of EVIDENCE_CORE mean chords (the runner's diagnostic ``wake_core_chords``).
@@ -423,10 +426,18 @@ def evidence(names, fresh=False, steps=EVIDENCE_STEPS):
                                  ("mjflap physics step / 2", MJ_DEFAULT, 2 * MJ_SAMPLES_PER_BEAT),
                                  ("mjflap wake step / 2", MJ_DEFAULT + ",wake_step=0.25", MJ_SAMPLES_PER_BEAT),
                                  ("mjflap both / 2", MJ_DEFAULT + ",wake_step=0.25", 2 * MJ_SAMPLES_PER_BEAT),
+                                 ("mjflap wake step and core / 2", MJ_DEFAULT + ",wake_step=0.25,core=0.1",
+                                  MJ_SAMPLES_PER_BEAT),
+                                 ("mjflap wake step and core / 4", MJ_DEFAULT + ",wake_step=0.125,core=0.05",
+                                  MJ_SAMPLES_PER_BEAT),
                                  ("mjflap M, N x 2", MJ_DEFAULT + ",M=8,N=16", MJ_SAMPLES_PER_BEAT),
                                  ("mjflap core 0.03 (Ptera's at release)", MJ_DEFAULT + ",core=0.03",
                                   MJ_SAMPLES_PER_BEAT)):
-            t, L, D, Dopp, wall = fly_mjflap(pcm, spec, samples_per_beat=spb)
+            try:
+                t, L, D, Dopp, wall = fly_mjflap(pcm, spec, samples_per_beat=spb)
+            except SimulationError as e:
+                print(f"  {label:<40} stopped: {e}", flush=True)
+                continue
             m = _means(t, L, D, Dopp)
             row["mjflap"][label] = dict(m, wall_s=wall)
             base = row["mjflap"]["mjflap default"]
