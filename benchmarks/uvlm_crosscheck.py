@@ -400,6 +400,8 @@ EVIDENCE_STEPS = (20, 40, 80)
 """PteraSoftware's steps a beat in ``evidence``: its step halved twice from 20."""
 EVIDENCE_CORE = 0.2
 """Mean chords, the fixed wake core PteraSoftware is also flown with in ``evidence``: mjflap's default core."""
+UNSTABLE = 0.5
+"""A refined mjflap flight whose mean |D| is off the default's by more than this fraction has gone unstable."""
 
 
 def _means(t, L, D, Dopp):
@@ -464,7 +466,42 @@ def evidence(names, fresh=False, steps=EVIDENCE_STEPS):
                       f"{mj['absD'] / m['absD']:6.3f}   wall {res['wall_s']:6.1f} s", flush=True)
                 prev = m
         out.append(row)
+    evidence_table(out, steps)
     return out
+
+
+def evidence_table(rows, steps=EVIDENCE_STEPS):
+    """Print one line a case: mjflap's L and |D| at its default and the largest change (in %) any of its
+    refinements makes; PteraSoftware's (own core) at each step and its change over the last halving; and
+    mjflap / PteraSoftware at its finest step, with its own core and with the fixed core."""
+    fine, coarse = steps[-1], steps[-2]
+    print(f"\nper case, mean over beat {BEATS}: mjflap's largest change under refinement, PteraSoftware's change "
+          f"{coarse} -> {fine} steps a beat, and mjflap / PteraSoftware at {fine} steps (L, |D|)")
+    for r in rows:
+        mj = r["mjflap"]
+        base = mj["mjflap default"]
+        refine = [k for k in mj if k not in ("mjflap default", "mjflap core 0.03 (Ptera's at release)")]
+        # a refinement whose |D| is off the default's by more than UNSTABLE is a sheet gone unstable (the
+        # blow-up guard does not stop every one): named, and left out of the largest change
+        unstable = [k for k in refine if abs(mj[k]["absD"] / base["absD"] - 1) > UNSTABLE]
+        stable = [k for k in refine if k not in unstable]
+        big = {q: max((100 * (mj[k][q] / base[q] - 1) for k in stable), key=abs) for q in ("L", "absD")}
+        half = mj.get("mjflap wake step and core / 2")
+        own = {k: r["ptera"][f"Ptera {k} steps, own core"] for k in steps}
+        fixed = r["ptera"][f"Ptera {fine} steps, fixed core {EVIDENCE_CORE:g}"]
+        line = (f"{r['case']:<3} mjflap L {base['L']:.4f} |D| {base['absD']:.4f} (refined: {big['L']:+5.1f}, "
+                f"{big['absD']:+5.1f} %)   Ptera L " + "/".join(f"{own[k]['L']:.4f}" for k in steps)
+                + f" ({100 * (own[fine]['L'] / own[coarse]['L'] - 1):+5.1f} %), |D| "
+                + "/".join(f"{own[k]['absD']:.4f}" for k in steps)
+                + f" ({100 * (own[fine]['absD'] / own[coarse]['absD'] - 1):+5.1f} %)   mjflap / Ptera {fine}: "
+                f"{base['L'] / own[fine]['L']:.3f}, {base['absD'] / own[fine]['absD']:.3f}; fixed core: "
+                f"{base['L'] / fixed['L']:.3f}, {base['absD'] / fixed['absD']:.3f}")
+        if half is not None:
+            line += (f"; mjflap wake step and core / 2 / Ptera {fine}: {half['L'] / own[fine]['L']:.3f}, "
+                     f"{half['absD'] / own[fine]['absD']:.3f}")
+        if unstable:
+            line += "; unstable: " + ", ".join(unstable)
+        print(line, flush=True)
 
 
 def main(argv=None):
