@@ -386,7 +386,8 @@ def family_table(rows):
     """Print the family's table: per case mjflap's and PteraSoftware's mean lift and |D| over the last beat,
     the difference mjflap - Ptera in % of Ptera's, both wall times and their ratio mjflap / Ptera."""
     print(f"\nfamily, mean over beat {BEATS} (N); difference = mjflap / Ptera - 1; wall: mjflap's kernel, "
-          f"Ptera's run")
+          f"Ptera's run (a cached result keeps the wall of the run that made it, at its own load: --fresh "
+          f"times both codes in this run)")
     print(f"{'case':<5}{'L mjflap':>10}{'L Ptera':>10}{'dL %':>8}{'|D| mjflap':>12}{'|D| Ptera':>11}{'d|D| %':>8}"
           f"{'wall mjflap s':>15}{'wall Ptera s':>14}{'ratio':>7}")
     for r in rows:
