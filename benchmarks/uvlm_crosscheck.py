@@ -23,6 +23,10 @@ Run (idle cores; PteraSoftware ~0.5-2 min a case, so coarse meshes, 4 x 8 panels
 
     make uvlm-crosscheck [ARGS=--diagnose]     # installs benchmarks/.venv-ptera once, then the table
     .venv/bin/python benchmarks/uvlm_crosscheck.py [--diagnose] [--cases A,B] [--out FILE]
+    .venv/bin/python benchmarks/uvlm_crosscheck.py --evidence --no-family --no-sanity --cases A,B [--steps 20,40,80]
+
+``--evidence``: per case, which number is the better one (``evidence``): PteraSoftware at several steps a
+beat, with its own and with mjflap's wake core, and mjflap refined in time, mesh and wake regularisation.
 
 PteraSoftware results are cached in benchmarks/results/uvlm/ (keyed by the case's JSON), so a rerun only
 flies mjflap; ``--fresh`` flies PteraSoftware again.
