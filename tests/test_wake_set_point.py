@@ -61,7 +61,7 @@ def test_the_steady_state_recovers_the_set_point_the_error_was_built_from(paper)
     ds = mirror_symmetric(rng.normal(size=len(COORDINATES)) * 1e-2, COORDINATES)
     for h in HELD:
         ds[COORDINATES.index(h)] = 0.0
-    du = np.array([0.02, -0.01, 0.0])
+    du = np.array([0.02, -0.01, 0.0, 0.0])       # the rotation phase differential is held (steady_state)
     c = -((st.monodromy - np.eye(len(COORDINATES))) @ ds + st.drive @ du)
     got_ds, got_du = steady_state(st, c, COORDINATES)
     assert np.allclose(got_ds, ds, rtol=0, atol=1e-8) and np.allclose(got_du, du, rtol=0, atol=1e-8)
@@ -104,14 +104,15 @@ def test_the_controller_about_a_set_point_is_the_lqr_about_it(paper):
     rig, orbit, st = paper
     lqr = beat_lqr(orbit, st)
     n = len(COORDINATES)
-    none = WakeSetPoint(state=np.zeros(n), drive=np.zeros(3), error=np.zeros(n), errors=np.zeros((2, n)))
+    none = WakeSetPoint(state=np.zeros(n), drive=np.zeros(st.drive.shape[1]), error=np.zeros(n),
+                        errors=np.zeros((2, n)))
     d = np.zeros(n)
     d[0], d[3] = 3e-3, np.radians(3.0)
     start = perturbed_state((orbit.qpos, orbit.qvel, orbit.joint_acc), d)
     a = fly_hover(orbit, rig, start, 5, lqr)
     b = fly_hover(orbit, rig, start, 5, WakeLqr(lqr, none))
     assert np.array_equal(a.deviation, b.deviation) and np.array_equal(a.drive, b.drive)
-    ds, du = np.zeros(n), np.array([0.01, -0.02, 0.005])
+    ds, du = np.zeros(n), np.array([0.01, -0.02, 0.005, 0.003])
     ds[COORDINATES.index("pitch")] = 0.03
     law, ref = WakeLqr(lqr, WakeSetPoint(state=ds, drive=du, error=none.error, errors=none.errors)).law(), lqr.law()
     e = np.linspace(-1e-3, 1e-3, n)

@@ -450,7 +450,7 @@ class BeatLqrPolicy:
         self.env = env = env.unwrapped
         rig, orbit = env.rig, env.orbit
         self.gain = beat_lqr(orbit, stability(orbit, rig), position_scale=None, integral_beats=None,
-                             inputs=len(ACTION_SCALE_DEG))      # the action's inputs only
+                             inputs=env.action_scale_deg.size)      # the action's inputs only
         rig.set_state(orbit.qpos, orbit.qvel, orbit.joint_acc)
         cmd = rig.vehicle.beat_commands(rig.model, orbit.drive)
         self._states = []               # the orbit's whole state at each beat sample

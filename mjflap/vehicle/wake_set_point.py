@@ -66,21 +66,28 @@ def mirror_symmetric(e: np.ndarray, names: tuple) -> np.ndarray:
 
 def steady_state(stability: Stability, error: np.ndarray, names: tuple) -> tuple[np.ndarray, np.ndarray]:
     """(ds (n,), du (m,) rad): the solution of (Phi - I) ds + B du = -``error`` with ds = 0 for ``HELD``, the
-    yaw row left out (``stability``'s Phi and B; module docstring). Raises InputError if that system is
-    singular."""
+    yaw row left out (``stability``'s Phi and B; module docstring). Of the m drive inputs the first
+    n - 1 - (n - len(HELD)) = 3 are solved for and the rest held at 0 (the servo vehicle's differential
+    rotation phase, the thorax's bias differential), which keeps the system square. Raises InputError if that
+    system is singular."""
     Phi, B = stability.monodromy, stability.drive
-    n = Phi.shape[0]
+    n, m = B.shape
     held = [names.index(h) for h in HELD]
     free = [i for i in range(n) if i not in held]
     rows = [i for i in range(n) if i != names.index("yaw")]
-    M = np.hstack([(Phi - np.eye(n))[np.ix_(rows, free)], B[rows]])
+    solved = len(rows) - len(free)
+    if not 0 < solved <= m:
+        raise InputError(f"steady_state: {m} drive inputs cannot balance {len(rows)} rows with {len(free)} free "
+                         f"coordinates")
+    M = np.hstack([(Phi - np.eye(n))[np.ix_(rows, free)], B[np.ix_(rows, range(solved))]])
     try:
         z = np.linalg.solve(M, -np.asarray(error, dtype=float)[rows])
     except np.linalg.LinAlgError as exc:
         raise InputError("steady_state: the beat map's steady-state system is singular") from exc
-    ds = np.zeros(n)
+    ds, du = np.zeros(n), np.zeros(m)
     ds[free] = z[:len(free)]
-    return ds, z[len(free):]
+    du[:solved] = z[len(free):]
+    return ds, du
 
 
 @dataclass(frozen=True)
