@@ -1,11 +1,12 @@
 """The vehicle's Gymnasium environments (mjflap.vehicle.env): gymnasium's own checker passes with no warning,
 the same seed flies the same rollout bit for bit (in a vector env's workers too), the servo commands are
-``Vehicle.beat_commands``'s, the observation is zero on the orbit, the clock keeps 500 Hz, and the per-beat
-LQR, driving the vehicle through the action space, holds the hover that open loop (or a mirrored mapping)
-loses. The ids register on import, and gymnasium's module:id form finds them in a fresh process. With
-actuation="thorax" (the session's one thorax trim, put in the environments' cache): the checker, the same
-seed's rollout, the excitation commands as ``Vehicle.thorax_commands`` gives them, and the LQR on the four
-thorax inputs bringing back an offset that open loop keeps."""
+``Vehicle.beat_commands``'s (the differential rotation phase's too), the observation is zero on the orbit, the
+clock keeps 500 Hz, and the per-beat LQR on the four servo inputs, driving the vehicle through the action space,
+holds the hover that open loop (or a mirrored mapping) loses; ``inputs=3`` gives the three-input action. The
+ids register on import, and gymnasium's module:id form finds them in a fresh process. With actuation="thorax"
+(the session's one thorax trim, put in the environments' cache): the checker, the same seed's rollout, the
+excitation commands as ``Vehicle.thorax_commands`` gives them, and the LQR on the four thorax inputs bringing
+back an offset that open loop keeps."""
 import math
 import subprocess
 import sys
@@ -22,8 +23,8 @@ from mjflap.vehicle.model import WingDrive
 
 
 def _rollout(env, seed, steps, actions=None):
-    """(observations (steps + 1, 17), rewards (steps,), info t (steps,)) with actions from the action space
-    seeded by ``seed`` (or the given (steps, 3))."""
+    """(observations (steps + 1, n), rewards (steps,), info t (steps,)) with actions from the action space
+    seeded by ``seed`` (or the given (steps, m))."""
     obs, _ = env.reset(seed=seed)
     env.action_space.seed(seed)
     out, rewards, ts = [obs], [], []
@@ -61,7 +62,7 @@ def test_the_same_seed_flies_the_same_rollout_bit_for_bit_and_another_seed_does_
 
 def test_a_vector_env_of_two_workers_flies_each_seed_as_a_single_env_does():
     single = gymnasium.make("mjflap/Hover-v0")
-    actions = np.random.default_rng(0).uniform(-0.3, 0.3, (12, 2, 3)).astype(np.float32)
+    actions = np.random.default_rng(0).uniform(-0.3, 0.3, (12, 2, 4)).astype(np.float32)
     vec = gymnasium.make_vec("mjflap/Hover-v0", num_envs=2, vectorization_mode="async")
     try:
         obs, _ = vec.reset(seed=7)          # the workers are seeded 7 and 8
@@ -109,19 +110,29 @@ def test_the_servo_commands_are_beat_commands_at_every_phase():
     env = gymnasium.make("mjflap/Hover-v0").unwrapped
     rig, basis = env.rig, env._basis
     N = rig.vehicle.steps_per_beat
-    for drive in (env.orbit.drive, WingDrive(70.0, -8.0, 25.0), WingDrive(40.0, 12.0, -30.0)):
+    for drive in (env.orbit.drive, WingDrive(70.0, -8.0, 25.0), WingDrive(40.0, 12.0, -30.0),
+                  WingDrive(70.0, -8.0, 25.0, 37.5), WingDrive(40.0, 12.0, -30.0, -60.0),
+                  WingDrive(59.0, 0.0, 0.0, 0.1)):
         left, right = drive.amplitudes_deg()
-        got = basis.commands(np.arange(N), left, right, drive.offset_deg)
+        got = basis.commands(np.arange(N), left, right, drive.offset_deg, drive.rotation_phase_differential_deg)
         np.testing.assert_allclose(got, rig.vehicle.beat_commands(rig.model, drive), rtol=1e-12, atol=1e-12)
+    phases = np.array([N - 1, 0, 7])            # any samples, in any order; a phase of 0 is the plain table
+    np.testing.assert_allclose(basis.commands(phases, 50.0, 40.0, 3.0, -20.0),
+                               rig.vehicle.beat_commands(rig.model, WingDrive(45.0, 3.0, 10.0, -20.0))[phases],
+                               rtol=1e-12, atol=1e-12)
+    assert basis.rotation_commands(0.0) is basis.rotation
     # the action's mapping: an action of 0 is the orbit's drive, 1 the stated scales, each wing clipped
     d = env.orbit.drive
-    assert env.drive(np.zeros(3)) == pytest.approx((*d.amplitudes_deg(), d.offset_deg), abs=1e-12)
-    left, right, off = env.drive(np.array([0.5, -1.0, 0.25]))
+    assert env.action_space.shape == (4,) and env.observation_space.shape == (E.OBSERVATION_SIZE,)
+    assert env.drive(np.zeros(4)) == pytest.approx((*d.amplitudes_deg(), d.offset_deg, 0.0), abs=1e-12)
+    left, right, off, phase = env.drive(np.array([0.5, -1.0, 0.25, -0.75]))
     s = E.ACTION_SCALE_DEG
     assert left == pytest.approx(d.amplitude_deg + 0.5 * s[0] + 0.125 * s[2], abs=1e-12)
     assert right == pytest.approx(d.amplitude_deg + 0.5 * s[0] - 0.125 * s[2], abs=1e-12)
     assert off == pytest.approx(d.offset_deg - s[1], abs=1e-12)
-    assert env.drive(np.array([1.0, 0.0, 1.0]))[0] == E.AMPLITUDE_LIMITS_DEG[1]
+    assert phase == pytest.approx(-0.75 * s[3], abs=1e-12) and s[3] == 60.0
+    assert env.drive(np.array([1.0, 0.0, 1.0, 0.0]))[0] == E.AMPLITUDE_LIMITS_DEG[1]
+    assert env.drive(np.array([0.0, 0.0, 0.0, 5.0]))[3] == 60.0           # clipped to [-1, 1]: the phase's bound
 
 
 def test_on_the_orbit_the_observation_is_zero_and_the_reward_one_and_the_clock_keeps_500_hz():
@@ -129,9 +140,9 @@ def test_on_the_orbit_the_observation_is_zero_and_the_reward_one_and_the_clock_k
     obs, info = env.reset(seed=0)
     dt, N = env.rig.timestep, env.rig.vehicle.steps_per_beat
     body = [obs[:12]]
-    assert list(obs[12:]) == [1.0, 0.0, 0.0, 0.0, 0.0]
+    assert list(obs[12:]) == [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     for i in range(300):
-        obs, r, term, trunc, info = env.step(np.zeros(3, dtype=np.float32))
+        obs, r, term, trunc, info = env.step(np.zeros(4, dtype=np.float32))
         assert not term and info["t"] == pytest.approx((i + 1) / E.CONTROL_HZ, abs=0.5 * dt)
         k = round(info["t"] / dt)
         np.testing.assert_allclose(obs[12:14], [math.cos(2 * math.pi * k / N), math.sin(2 * math.pi * k / N)],
@@ -148,11 +159,11 @@ def test_on_the_orbit_the_observation_is_zero_and_the_reward_one_and_the_clock_k
 def test_truncation_and_termination():
     env = gymnasium.make("mjflap/Hover-v0", seconds=0.01)
     env.reset(seed=1)
-    flags = [env.step(np.zeros(3, dtype=np.float32))[2:4] for _ in range(5)]
+    flags = [env.step(np.zeros(4, dtype=np.float32))[2:4] for _ in range(5)]
     assert flags == [(False, False)] * 4 + [(False, True)]
     # open loop from a 3 mm, 3 deg kick the unstable orbit leaves its 0.1 m box: terminated, reward 0
     env = gymnasium.make("mjflap/Hover-v0", seconds=5.0)
-    obs, rewards, _ = _rollout(env, 1, 2500, np.zeros((2500, 3), dtype=np.float32))
+    obs, rewards, _ = _rollout(env, 1, 2500, np.zeros((2500, 4), dtype=np.float32))
     assert len(rewards) < 2500 and rewards[-1] == 0.0 and np.abs(obs[-1][:3]).max() == 1.0
     assert np.all((rewards[:-1] > 0) & (rewards[:-1] <= 1))
 
@@ -174,12 +185,37 @@ def _fly(env, seed, policy, steps, sign=1.0):
 def test_the_lqr_through_the_action_space_holds_the_hover_that_open_loop_loses():
     env = gymnasium.make("mjflap/Hover-v0").unwrapped
     policy = E.BeatLqrPolicy(env)
+    assert policy.gain.gain.shape[0] == 4                   # on the four servo inputs
+    env.reset(seed=0)
+    assert abs(policy()[3]) > 1e-3                          # the kick's roll asks for the rotation phase
     pos, att, term = _fly(env, 0, policy, 500)              # 1 s from a 3 mm, 3 deg kick
     assert not term and pos.max() < 0.01 and pos[-1] < 0.6 * pos[0] and att[-1] < math.radians(0.5)
     # the same second open loop, or with the action's sign reversed, does not hold it
     for p, sign in ((None, 1.0), (policy, -1.0)):
         pos, _, term = _fly(env, 0, p, 500, sign)
         assert term or pos.max() > 0.02
+
+
+def test_inputs_3_gives_the_three_input_action_its_rotation_phase_held_at_0_and_the_lqr_on_those_three():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gymnasium.make("mjflap/Recover-v0", inputs=3)
+        check_env(env.unwrapped)
+    env = env.unwrapped
+    assert env.action_space.shape == (3,) and env.observation_space.shape == (E.OBSERVATION_SIZE - 1,)
+    four = gymnasium.make("mjflap/Recover-v0").unwrapped
+    a = np.array([0.5, -0.2, 0.3], dtype=np.float32)
+    assert env.drive(a) == four.drive(np.append(a, 0.0)) and env.drive(a)[3] == 0.0
+    # the same actions fly the same flight as the four-input environment's with its 4th at 0
+    actions = np.random.default_rng(1).uniform(-0.3, 0.3, (30, 3)).astype(np.float32)
+    three = _rollout(env, 5, 30, actions)
+    padded = _rollout(four, 5, 30, np.hstack([actions, np.zeros((30, 1), np.float32)]))
+    assert np.array_equal(three[0], padded[0][:, :-1]) and not np.any(padded[0][:, -1])
+    assert all(np.array_equal(x, y) for x, y in zip(three[1:], padded[1:]))
+    with pytest.raises(InputError, match="must be 3 finite numbers in"):
+        env.step(np.zeros(4))
+    policy = E.BeatLqrPolicy(env)
+    assert policy.gain.gain.shape[0] == 3 and policy().shape == (3,)
 
 
 @pytest.mark.slow
@@ -201,6 +237,9 @@ def test_the_lqr_through_the_action_space_recovers_from_a_30_degree_tilt():
     ({"offset_mm": 60}, "offset_mm = 60 mm is outside the allowed range [0, 50] mm"),
     ({"tilt_deg": -1}, "tilt_deg = -1 deg is outside the allowed range [0, 30] deg"),
     ({"render_mode": "human"}, "render_mode = 'human' must be None"),
+    ({"inputs": 2}, "inputs = 2 must be None or 3 or 4 (how many of the servo drive's inputs the action sets)"),
+    ({"inputs": True}, "inputs = True must be None or 3 or 4"),
+    ({"inputs": 3, "actuation": "thorax"}, "inputs = 3 must be None or 4 (how many of the thorax drive's"),
 ])
 def test_bad_keywords_are_refused_in_one_line(kwargs, says):
     with pytest.raises(InputError) as e:
@@ -219,8 +258,8 @@ def test_bad_recover_keywords_actions_and_options_are_refused_in_one_line():
     with pytest.raises(gymnasium.error.ResetNeeded):
         env.step(np.zeros(3))
     env.reset(seed=0)
-    for bad in (np.zeros(2), [0.0, float("nan"), 0.0]):
-        with pytest.raises(InputError, match="must be 3 finite numbers in"):
+    for bad in (np.zeros(3), [0.0, float("nan"), 0.0, 0.0]):
+        with pytest.raises(InputError, match="must be 4 finite numbers in"):
             env.step(bad)
     with pytest.raises(InputError, match="take no reset options"):
         env.reset(options={"tilt": 3})
@@ -274,7 +313,7 @@ def test_gymnasiums_checker_passes_on_the_thorax_environments_with_no_warning(en
         warnings.simplefilter("error")
         env = gymnasium.make(env_id, actuation="thorax")
         check_env(env.unwrapped)
-        assert env.action_space.shape == (4,) and env.observation_space.shape == (E.OBSERVATION_SIZE + 1,)
+        assert env.action_space.shape == (4,) and env.observation_space.shape == (E.OBSERVATION_SIZE,)
         env.close()
 
 
@@ -282,7 +321,7 @@ def test_gymnasiums_checker_passes_on_the_thorax_environments_with_no_warning(en
 def test_the_same_seed_flies_the_same_thorax_rollout_bit_for_bit_and_another_seed_does_not(thorax_env):
     env = gymnasium.make("mjflap/Recover-v0", actuation="thorax")
     a, b, c = _rollout(env, 3, 30), _rollout(env, 3, 30), _rollout(env, 4, 30)
-    assert a[0].shape == (31, E.OBSERVATION_SIZE + 1) and a[0].dtype == np.float32
+    assert a[0].shape == (31, E.OBSERVATION_SIZE) and a[0].dtype == np.float32
     assert all(np.array_equal(x, y) for x, y in zip(a, b))
     assert not np.array_equal(a[0][0], c[0][0])
     fresh = gymnasium.make("mjflap/Recover-v0", actuation="thorax")        # its own rig, the cached orbit

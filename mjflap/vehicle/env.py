@@ -9,17 +9,21 @@ Both take ``actuation``: ``"servo"`` (the default: position servos on both hinge
 wing driven through the paper's thorax, ``thorax`` its design file; ``Vehicle``). The action and the
 observation's last entries are that drive's.
 
-Servo action (3,), each in [-1, 1]: the wingbeat modulation the per-beat LQR sets (``control``,
+Servo action (4,), each in [-1, 1]: the wingbeat modulation the per-beat LQR sets (``control``,
 ``stability.DRIVE_INPUTS``), about the orbit's drive:
 
-    stroke amplitude = Theta_f* + ACTION_SCALE_DEG[0] a[0]    (both wings)
-    stroke offset    = offset*  + ACTION_SCALE_DEG[1] a[1]    (> 0 moves the stroke towards the tail)
-    differential     =            ACTION_SCALE_DEG[2] a[2]    (left minus right amplitude)
+    stroke amplitude     = Theta_f* + ACTION_SCALE_DEG[0] a[0]    (both wings)
+    stroke offset        = offset*  + ACTION_SCALE_DEG[1] a[1]    (> 0 moves the stroke towards the tail)
+    differential         =            ACTION_SCALE_DEG[2] a[2]    (left minus right amplitude)
+    rotation phase diff. =            ACTION_SCALE_DEG[3] a[3]    (deg of the beat's phase: the left wing's
+                                                                   rotation advance minus the right's)
 
-each wing's amplitude (amplitude +- differential / 2) kept in [1, 90] deg and the offset in [-45, 45] deg.
-The action holds until the next step and takes effect at once, mid-beat: the servos' references follow
-Eqs. 17-18 at the beat's phase with the new amplitudes and offset (the position servo's command is
-``Vehicle.beat_commands``'s, sample by sample).
+each wing's amplitude (amplitude +- differential / 2) kept in [1, 90] deg, the offset in [-45, 45] deg and the
+differential rotation phase in [-ROTATION_PHASE_LIMIT_DEG, ROTATION_PHASE_LIMIT_DEG] deg (``WingDrive``; a
+trimmed orbit's differentials are 0). ``inputs=3`` asks for the drive's first three alone, the action (3,) as
+first shipped: the differential rotation phase then stays 0. The action holds until the next step and takes effect
+at once, mid-beat: the servos' references follow Eqs. 17-18 at the beat's phase with the new amplitudes, offset
+and rotation advances (the position servo's command is ``Vehicle.beat_commands``'s, sample by sample).
 
 Thorax action (4,), each in [-1, 1]: the thorax drive's inputs the per-beat LQR sets
 (``stability.THORAX_DRIVE_INPUTS``), about the orbit's ``ThoraxDrive``:
@@ -34,15 +38,14 @@ once, mid-beat: each excitation drive's command is ``Vehicle.thorax_commands``'s
 the new amplitudes and biases; the flap follows through its spring and the rotation turns passively, so
 the wings' own motion answers the change over the next beats.
 
-Observation (17,) float32 (thorax: (18,)), each in [-1, 1]: the body's state less the orbit's at the same
-beat phase, the orbit turned about the vertical to the vehicle's heading (no input of the servo drive turns
-the body about the vertical, so the heading is neutral: ``control``; the thorax's differentials do turn it,
-so a thorax environment's orbit keeps its own heading and the attitude error holds the yaw), world-frame
-parts in that turned frame, each
-divided by its ``OBSERVATION_SCALES`` entry: position (3) by 0.1 m, attitude (3) by pi rad (the rotation
-vector from the reference attitude to the body's, body frame), velocity (3) by 2 m/s, angular velocity
+Observation (18,) float32 (``inputs=3``: (17,)), each in [-1, 1]: the body's state less the orbit's at the same
+beat phase, the orbit turned about the vertical to the vehicle's heading (nothing in the servo vehicle's
+motion depends on its heading, and its LQR leaves the heading out: ``control``; a thorax environment's orbit
+keeps its own heading and the attitude error holds the yaw, as the thorax LQR holds it), world-frame parts in
+that turned frame, each divided by its ``OBSERVATION_SCALES`` entry: position (3) by 0.1 m, attitude (3) by pi
+rad (the rotation vector from the reference attitude to the body's, body frame), velocity (3) by 2 m/s, angular velocity
 (3) by 50 rad/s (body frame), each clipped to [-1, 1]; then the beat phase (cos, sin of 2 pi f t) and the
-drive in effect (the last action after its clip to [-1, 1]: 3 servo inputs, 4 thorax ones). The wings'
+drive in effect (the last action after its clip to [-1, 1]: its 4 inputs, or 3 with ``inputs=3``). The wings'
 hinges are not observed (the servos track their beat; a thorax wing's flap and passive rotation are its
 own, and an agent sees them only through the body's motion). An episode terminates when the body strays
 more than ``BOX_POSITION_M`` along any axis or tilts more than ``BOX_TILT_RAD`` from the orbit, or the
@@ -83,14 +86,17 @@ from mjflap.errors import InputError, SimulationError, require_range, shown
 from mjflap.thorax.params import THETA_E_MIN_DEG
 
 from .control import heading_change
-from .model import ACTUATIONS, MIRROR, PRESETS, ThoraxDrive, Vehicle, WingDrive
+from .model import ACTUATIONS, MIRROR, PRESETS, ROTATION_PHASE_LIMIT_DEG, ThoraxDrive, Vehicle, WingDrive
 from .rig import FreeFlightRig
 from .trim import Trim, trim
 
 CONTROL_HZ = 500.0
 """Hz, environment steps per second of flight."""
-ACTION_SCALE_DEG = np.array([15.0, 15.0, 60.0])
-"""deg, the change of stroke amplitude, stroke offset and differential amplitude at an action of 1."""
+ACTION_SCALE_DEG = np.array([15.0, 15.0, 60.0, ROTATION_PHASE_LIMIT_DEG])
+"""deg, the change of stroke amplitude, stroke offset, differential amplitude and differential rotation phase (deg
+of the beat's phase) at an action of 1: the last spans its whole range about a trim's 0."""
+SERVO_INPUTS = (3, 4)
+"""How many of the servo drive's inputs the action may set (``inputs``): the first three, or all four."""
 THORAX_ACTION_SCALE_DEG = np.array([5.0, 5.0, 5.0, 5.0])
 """deg, the change of a thorax drive's excitation amplitude, bias, differential amplitude and bias differential
 at an action of 1."""
@@ -105,9 +111,9 @@ REWARD_POSITION_M = 0.01
 """m, the position error at which the reward has fallen by exp(-1/2) (module docstring)."""
 REWARD_TILT_RAD = math.radians(10.0)
 """rad, likewise the tilt."""
-OBSERVATION_SIZE = 17
-"""The servo environments' observation size (12 of the body, 2 of the phase, 3 of the drive); a thorax
-environment's is one more (its 4 drive inputs)."""
+OBSERVATION_SIZE = 18
+"""The observation's size: 12 of the body, 2 of the phase, 4 of the drive (servo or thorax); one less with
+``inputs=3``."""
 AMPLITUDE_LIMITS_DEG = (1.0, 90.0)
 OFFSET_LIMIT_DEG = 45.0
 IDS = {"mjflap/Hover-v0": "HoverEnv", "mjflap/Recover-v0": "RecoverEnv"}
@@ -143,9 +149,10 @@ def hover_orbit(rig: FreeFlightRig, vehicle: str, air: str, *, orbit: Trim | Non
 
 
 class DriveBasis:
-    """The servos' commands of any drive at any beat phase, from four tables: the Eqs. 17-18 references
-    are linear in each wing's amplitude and in the offset (``Vehicle.beat_commands``, which this repeats
-    sample by sample for any ``WingDrive``).
+    """The servos' commands of any drive at any beat phase, from four tables and the rotation commands' spectra:
+    the Eqs. 17-18 references are linear in each wing's amplitude and in the offset, and a wing's rotation
+    advance is the shift of its rotation command's discrete Fourier series (``Vehicle.beat_commands``, which
+    this repeats sample by sample for any ``WingDrive``).
 
     Args:
         rig: the rig whose model's actuators the commands are for.
@@ -155,9 +162,10 @@ class DriveBasis:
         v, m = rig.vehicle, rig.model
         th, dth, _ = v.beat_references(WingDrive(amplitude_deg=math.degrees(1.0)))   # 1 rad each wing
         g = v.servo_gains(m)
-        self.rotation = np.zeros((th.shape[0], m.nu))       # (N, nu): the rotation servos' commands
+        self.rotation = np.zeros((th.shape[0], m.nu))       # (N, nu): the rotation servos' commands, no advance
         self.flap = np.zeros((2, th.shape[0], m.nu))        # (2, N, nu): per rad of each wing's amplitude
         self.offset = np.zeros(m.nu)                        # (nu,): per rad of offset
+        self._spectra = []                                  # (actuator, rfft of its command) per rotation servo
         for j, name in enumerate(v.joint_names()):
             a = m.actuator(name).id
             col = th[:, j] + g[j, 1] * dth[:, j] / g[j, 0]
@@ -166,11 +174,35 @@ class DriveBasis:
                 self.offset[a] = MIRROR[j // 2]
             else:
                 self.rotation[:, a] = col
+                self._spectra.append((a, np.fft.rfft(col)))
+        self._advanced = (0.0, self.rotation)               # the last differential asked for, its table
 
-    def commands(self, phases: np.ndarray, left_deg: float, right_deg: float, offset_deg: float) -> np.ndarray:
+    def rotation_commands(self, rotation_phase_deg: float) -> np.ndarray:
+        """(N, nu) the rotation servos' commands over a beat with the differential rotation phase
+        ``rotation_phase_deg`` (deg of the beat's phase; each wing's rotation +-``rotation_phase_deg`` / 2 earlier,
+        left +, right -: ``WingDrive.rotation_advances_deg``), the rest 0. The last one is kept: an action held
+        over a beat's steps shifts the series once."""
+        if rotation_phase_deg == 0.0:
+            return self.rotation
+        if rotation_phase_deg != self._advanced[0]:
+            N = self.rotation.shape[0]
+            table = np.zeros_like(self.rotation)
+            k = np.arange(N // 2 + 1)
+            for (a, X), advance in zip(self._spectra, (0.5 * rotation_phase_deg, -0.5 * rotation_phase_deg)):
+                phase = math.radians(advance)
+                shift = np.exp(1j * k * phase)
+                if N % 2 == 0:
+                    shift[-1] = math.cos(N // 2 * phase)    # the Nyquist term is real on the grid
+                table[:, a] = np.fft.irfft(X * shift, n=N)
+            self._advanced = (rotation_phase_deg, table)
+        return self._advanced[1]
+
+    def commands(self, phases: np.ndarray, left_deg: float, right_deg: float, offset_deg: float,
+                 rotation_phase_deg: float = 0.0) -> np.ndarray:
         """(len(phases), nu) the commands at the beat samples ``phases`` (ints in [0, N)) of the drive whose
-        left and right wings' amplitudes and stroke offset are ``left_deg``, ``right_deg``, ``offset_deg``."""
-        return (self.rotation[phases] + math.radians(left_deg) * self.flap[0, phases]
+        left and right wings' amplitudes, stroke offset and differential rotation phase are ``left_deg``,
+        ``right_deg``, ``offset_deg``, ``rotation_phase_deg`` (0: the nominal rotation, bit for bit)."""
+        return (self.rotation_commands(rotation_phase_deg)[phases] + math.radians(left_deg) * self.flap[0, phases]
                 + math.radians(right_deg) * self.flap[1, phases] + math.radians(offset_deg) * self.offset)
 
 
@@ -220,6 +252,8 @@ class FreeFlightEnv(gymnasium.Env):
             one of kernel API 2 (a quasi-steady one or the vortex lattice).
         actuation: ``"servo"`` or ``"thorax"`` (``model.ACTUATIONS``; thorax: paper-scale only).
         thorax: with ``"thorax"``, the design file's path (None: ``model.THORAX_DESIGN``).
+        inputs: how many of the drive's inputs the action sets: None (all: 4), or with ``"servo"`` 3 (the
+            first three, the differential rotation phase held at 0; ``SERVO_INPUTS``).
         seconds: s, the episode's length before truncation, (0, 600].
         render_mode: None (no rendering).
     """
@@ -227,10 +261,15 @@ class FreeFlightEnv(gymnasium.Env):
     metadata = {"render_modes": []}
 
     def __init__(self, vehicle: str = "paper-scale", air: str = "", *, actuation: str = "servo",
-                 thorax: str | None = None, seconds: float = 2.0, render_mode=None):
+                 thorax: str | None = None, inputs: int | None = None, seconds: float = 2.0, render_mode=None):
         _string("vehicle", vehicle, tuple(PRESETS))
         _string("air", air)
         _string("actuation", actuation, ACTUATIONS)
+        thorax_driven = actuation == "thorax"
+        allowed = (4,) if thorax_driven else SERVO_INPUTS
+        if inputs is not None and (isinstance(inputs, bool) or inputs not in allowed):
+            raise InputError(f"inputs = {shown(inputs)} must be None or " + " or ".join(map(str, allowed))
+                             + f" (how many of the {actuation} drive's inputs the action sets)")
         if thorax is not None and not isinstance(thorax, str):
             raise InputError(f"thorax = {shown(thorax)} must be a thorax design file's path (a string) or None")
         seconds = require_range("seconds", seconds, 0.0, 600.0, "s", lo_open=True)
@@ -242,11 +281,11 @@ class FreeFlightEnv(gymnasium.Env):
         self.vehicle_name, self.air_spec = vehicle, air or self.rig.vehicle.preset.air
         self.orbit = hover_orbit(self.rig, vehicle, self.air_spec)
         self.max_steps = max(1, int(round(seconds * CONTROL_HZ)))
-        thorax_driven = actuation == "thorax"
         self._basis = ThoraxDriveBasis(self.rig) if thorax_driven else DriveBasis(self.rig)
-        self.action_scale_deg = THORAX_ACTION_SCALE_DEG if thorax_driven else ACTION_SCALE_DEG
-        """deg per unit action of each drive input (``ACTION_SCALE_DEG`` or ``THORAX_ACTION_SCALE_DEG``)."""
-        self._turn_reference = not thorax_driven        # the servo drive cannot turn the body: heading neutral
+        self.action_scale_deg = THORAX_ACTION_SCALE_DEG if thorax_driven else ACTION_SCALE_DEG[:inputs]
+        """deg per unit action of each drive input the action sets (``ACTION_SCALE_DEG``, its first three with
+        ``inputs=3``, or ``THORAX_ACTION_SCALE_DEG``)."""
+        self._turn_reference = not thorax_driven        # the servo LQR leaves the heading out: no target
         b = self.orbit.beat
         self._N = self.rig.vehicle.steps_per_beat
         # the orbit at each beat sample: position, attitude, velocity (world), angular velocity (body)
@@ -255,7 +294,7 @@ class FreeFlightEnv(gymnasium.Env):
         self._steps_per_control = 1.0 / (CONTROL_HZ * self.rig.timestep)
         m = self.action_scale_deg.size
         self.action_space = spaces.Box(-1.0, 1.0, (m,), np.float32)
-        self.observation_space = spaces.Box(-1.0, 1.0, (OBSERVATION_SIZE - 3 + m,), np.float32)
+        self.observation_space = spaces.Box(-1.0, 1.0, (OBSERVATION_SIZE - 4 + m,), np.float32)
         self._k = self._i = self._episode = 0
         self._action = np.zeros(m)
         self._obs = None
@@ -319,9 +358,10 @@ class FreeFlightEnv(gymnasium.Env):
 
     # -- what the step reads -----------------------------------------------------------------------------
     def drive(self, action: np.ndarray) -> tuple:
-        """deg, (left amplitude, right amplitude, stroke offset) of a servo ``action`` (3,) in [-1, 1]; a thorax
-        environment's (left excitation amplitude, left bias, right amplitude, right bias) of its (4,) (module
-        docstring's mappings and clips)."""
+        """deg, (left amplitude, right amplitude, stroke offset, differential rotation phase) of a servo
+        ``action`` (m,) in [-1, 1] (m: the inputs it sets; the rest as at an action of 0); a thorax environment's
+        (left excitation amplitude, left bias, right amplitude, right bias) of its (4,) (module docstring's
+        mappings and clips)."""
         base = self.orbit.drive
         if self.actuation == "thorax":
             amp, bias, diff, bdiff = ((base.amplitude_deg, base.bias_deg, 0.0, 0.0)
@@ -331,10 +371,12 @@ class FreeFlightEnv(gymnasium.Env):
                 out += [min(90.0, max(THETA_E_MIN_DEG, amp + sign * diff)),
                         min(OFFSET_LIMIT_DEG, max(-OFFSET_LIMIT_DEG, bias + sign * bdiff))]
             return tuple(float(x) for x in out)
-        amp, off, diff = (base.amplitude_deg, base.offset_deg, 0.0) + ACTION_SCALE_DEG * np.clip(action, -1, 1)
-        lo, hi = AMPLITUDE_LIMITS_DEG
+        a = np.zeros(ACTION_SCALE_DEG.size)
+        a[:np.size(action)] = np.clip(action, -1, 1)
+        amp, off, diff, phase = (base.amplitude_deg, base.offset_deg, 0.0, 0.0) + ACTION_SCALE_DEG * a
+        lo, hi, lim = *AMPLITUDE_LIMITS_DEG, ROTATION_PHASE_LIMIT_DEG
         return (min(hi, max(lo, amp + 0.5 * diff)), min(hi, max(lo, amp - 0.5 * diff)),
-                min(OFFSET_LIMIT_DEG, max(-OFFSET_LIMIT_DEG, off)))
+                min(OFFSET_LIMIT_DEG, max(-OFFSET_LIMIT_DEG, off)), min(lim, max(-lim, float(phase))))
 
     def _body_error(self) -> tuple[np.ndarray, float]:
         """((12,) the body's scaled error from the orbit at this beat phase (module docstring), tilt rad)."""
@@ -382,10 +424,12 @@ class HoverEnv(FreeFlightEnv):
     """
 
     def __init__(self, vehicle: str = "paper-scale", air: str = "", *, offset_mm: float = 3.0, tilt_deg: float = 3.0,
-                 actuation: str = "servo", thorax: str | None = None, seconds: float = 2.0, render_mode=None):
+                 actuation: str = "servo", thorax: str | None = None, inputs: int | None = None, seconds: float = 2.0,
+                 render_mode=None):
         self.offset_mm = require_range("offset_mm", offset_mm, 0.0, 50.0, "mm")
         self.tilt_deg = require_range("tilt_deg", tilt_deg, 0.0, 30.0, "deg")
-        super().__init__(vehicle, air, actuation=actuation, thorax=thorax, seconds=seconds, render_mode=render_mode)
+        super().__init__(vehicle, air, actuation=actuation, thorax=thorax, inputs=inputs, seconds=seconds,
+                         render_mode=render_mode)
 
     def _start(self, rng):
         dp = 1e-3 * self.offset_mm * rng.uniform(-1.0, 1.0, 3)
@@ -413,12 +457,13 @@ class RecoverEnv(FreeFlightEnv):
     """
 
     def __init__(self, vehicle: str = "paper-scale", air: str = "", *, tilt_deg: float = 30.0, rate: float = 3.0,
-                 speed: float = 0.2, actuation: str = "servo", thorax: str | None = None, seconds: float = 2.0,
-                 render_mode=None):
+                 speed: float = 0.2, actuation: str = "servo", thorax: str | None = None, inputs: int | None = None,
+                 seconds: float = 2.0, render_mode=None):
         self.tilt_deg = require_range("tilt_deg", tilt_deg, 0.0, 60.0, "deg")
         self.rate = require_range("rate", rate, 0.0, 10.0, "rad/s")
         self.speed = require_range("speed", speed, 0.0, 0.5, "m/s")
-        super().__init__(vehicle, air, actuation=actuation, thorax=thorax, seconds=seconds, render_mode=render_mode)
+        super().__init__(vehicle, air, actuation=actuation, thorax=thorax, inputs=inputs, seconds=seconds,
+                         render_mode=render_mode)
 
     def _start(self, rng):
         axis = np.append(_direction(rng, 2), 0.0)
@@ -450,7 +495,7 @@ class BeatLqrPolicy:
         self.env = env = env.unwrapped
         rig, orbit = env.rig, env.orbit
         self.gain = beat_lqr(orbit, stability(orbit, rig), position_scale=None, integral_beats=None,
-                             inputs=len(ACTION_SCALE_DEG))      # the action's inputs only
+                             inputs=env.action_scale_deg.size)      # the action's inputs only
         rig.set_state(orbit.qpos, orbit.qvel, orbit.joint_acc)
         cmd = rig.vehicle.beat_commands(rig.model, orbit.drive)
         self._states = []               # the orbit's whole state at each beat sample
