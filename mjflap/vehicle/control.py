@@ -22,9 +22,12 @@ drive's excitation amplitude, bias and their left-minus-right differentials (``s
 each wing's amplitude and bias), kept in the ``ThoraxDrive``'s ranges (``_clipped_thorax``), and its state
 holds the excitation hinges too (``stability.coordinates``: 28 coordinates). K is the gain of the discrete
 LQR of the linear beat map s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*) (``stability``) with the yaw angle
-left out: nothing in the map depends on it, and no input of the servo drive turns the body about the
-vertical, so it is a neutral mode no gain could stabilise (the vehicle keeps its heading open loop; a thorax
-vehicle's too, though its differentials could turn it: the heading is no hover target). The weights are
+left out (the servo vehicle's default, ``beat_lqr(hold_heading=None)``): nothing in the map depends on it (a
+neutral mode), and the heading is no hover target. The drive's differentials do turn the body about the
+vertical (B's yaw-rate row: the differential amplitude's and the differential rotation phase's entries are not
+0), so the vehicle's heading wanders as they act; the yaw rate stays in the state and in Q, and each beat's
+deviation is taken from the orbit turned to the present heading, so a turn moves no set point. A thorax
+vehicle's gain keeps the yaw angle in and holds the orbit's heading (``hold_heading``). The weights are
 Q = diag(1 / scale_i^2), each coordinate in units of its scale (``state.scales``), except the position's,
 weighted by Bryson's rule against ``POSITION_SCALE`` (the largest position error the robustness trials
 allow, ``trials``) unless ``position_scale=None`` asks for the trim's scale (the wing length R); R = I / U^2
@@ -117,8 +120,8 @@ def beat_lqr(orbit: Trim, stability: Stability, *, input_scale: float = INPUT_SC
     over the beats' starts (s_{k+1} = s_k + position_k), each weighed against the position's scale times
     ``integral_beats``. ``position_scale=None, integral_beats=None`` is the LQR as first shipped
     (docs/background/free-flight.md). ``hold_heading``: keep yaw in the model and hold the orbit's heading
-    (a drive that turns the body about the vertical: a thorax vehicle's differentials); None: for a thorax
-    vehicle only. ``inputs``: design on the first ``inputs`` drive inputs alone (columns of B), the rest held
+    (the heading as a target); None: for a thorax vehicle only (the servo vehicle's heading is free: module
+    docstring). ``inputs``: design on the first ``inputs`` drive inputs alone (columns of B), the rest held
     at the orbit's (None: all of them)."""
     m_all = stability.drive.shape[1]
     if inputs is None:
@@ -162,7 +165,7 @@ class HoverFlight:
         deviation: (beats + 1, n) the state's deviation from the orbit's start, ``stability.coordinates``
             (their units; the servo vehicle's ``COORDINATES``).
         drive: (beats, m) deg, each beat's drive inputs (``stability.drive_inputs``: the servo vehicle's
-            amplitude, offset and differential amplitude).
+            amplitude, offset, differential amplitude and differential rotation phase).
         t: (n,) s, the times of ``qpos``: every ``every``-th physics step.
         qpos: (n, nq) the vehicle's positions then (``FlightRecord``).
         force: (n, 3) N, both wings' aerodynamic force then, world frame (``FlightRecord.force``).

@@ -10,7 +10,7 @@ phase held at the orbit's) through three cascades:
     roll:      phi_ref        = -K_y . (y, v_y, sum y),          u_differential = -K_ph . (phi - phi_ref, p, sum)
 
 (the sums run over the beats' starts; the tilt references are kept within +-``TILT_LIMIT``). Yaw is not
-held: no input of this drive turns the body about the vertical (``control``).
+held: the heading is no hover target (the differentials change the yaw rate; ``control``).
 
 The gains follow one rule from the orbit's linear beat map (``stability``: Phi, B), not from flights: each
 loop is taken as its own axis of that map, decoupled from the rest, with an integrator,
