@@ -51,7 +51,7 @@ def _env_steps_per_second(name: str, steps: int) -> tuple[float, float] | None:
     except ImportError:                 # the gym extra is not installed
         return None
     env = HoverEnv(name, offset_mm=0.0, tilt_deg=0.0)
-    action = np.zeros(3, dtype=np.float32)
+    action = np.zeros(env.action_space.shape, dtype=np.float32)     # the orbit's drive
     env.reset(seed=0)
     env.step(action)
     t, cpu = time.perf_counter(), time.process_time()

@@ -2,9 +2,9 @@
 # # The vehicle as a Gymnasium environment
 # `mjflap/Recover-v0`: the paper-scale vehicle thrown off its hover orbit (up to 30 deg of tilt, 3 rad/s, 0.2 m/s)
 # and controlled at 500 Hz through the wingbeat modulation (stroke amplitude, offset, differential amplitude,
-# each in [-1, 1]). Flown open loop (action 0: the orbit's drive) it falls out of its box; flown by the per-beat
-# LQR as a policy on the same action space (`BeatLqrPolicy`, a whole-state baseline) it returns to the hover.
-# Any Gymnasium agent takes the place of the policy.
+# differential rotation phase, each in [-1, 1]). Flown open loop (action 0: the orbit's drive) it falls out of
+# its box; flown by the per-beat LQR on the same four inputs as a policy on the action space (`BeatLqrPolicy`, a
+# whole-state baseline) it returns to the hover. Any Gymnasium agent takes the place of the policy.
 
 # %%
 import matplotlib
@@ -34,7 +34,7 @@ def fly(seed, policy):
     env.reset(seed=seed)
     t, pos, att, total = [], [], [], 0.0
     while True:
-        a = policy() if policy is not None else np.zeros(3, dtype=np.float32)
+        a = policy() if policy is not None else np.zeros(env.action_space.shape, dtype=np.float32)
         _, reward, terminated, truncated, info = env.step(a)
         total += reward
         if "position_error" in info:

@@ -120,7 +120,9 @@ def test_the_servo_commands_are_beat_commands_at_every_phase():
     np.testing.assert_allclose(basis.commands(phases, 50.0, 40.0, 3.0, -20.0),
                                rig.vehicle.beat_commands(rig.model, WingDrive(45.0, 3.0, 10.0, -20.0))[phases],
                                rtol=1e-12, atol=1e-12)
-    assert basis.rotation_commands(0.0) is basis.rotation
+    plain = (basis.rotation[phases] + math.radians(50.0) * basis.flap[0, phases]
+             + math.radians(40.0) * basis.flap[1, phases] + math.radians(3.0) * basis.offset)
+    assert np.array_equal(basis.commands(phases, 50.0, 40.0, 3.0, 0.0), plain)
     # the action's mapping: an action of 0 is the orbit's drive, 1 the stated scales, each wing clipped
     d = env.orbit.drive
     assert env.action_space.shape == (4,) and env.observation_space.shape == (E.OBSERVATION_SIZE,)

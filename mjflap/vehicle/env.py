@@ -165,7 +165,17 @@ class DriveBasis:
         self.rotation = np.zeros((th.shape[0], m.nu))       # (N, nu): the rotation servos' commands, no advance
         self.flap = np.zeros((2, th.shape[0], m.nu))        # (2, N, nu): per rad of each wing's amplitude
         self.offset = np.zeros(m.nu)                        # (nu,): per rad of offset
-        self._spectra = []                                  # (actuator, rfft of its command) per rotation servo
+        N = th.shape[0]
+        k = np.arange(N // 2 + 1)
+        self._k = k
+        # the rotation commands' Fourier series on the grid: sample p of a wing's is Re(E[p] @ c), c its
+        # coefficients with irfft's weights (the constant and Nyquist terms once, the rest twice)
+        self._series = np.exp(2j * math.pi * (np.outer(np.arange(N), k) % N) / N)     # (N, N // 2 + 1)
+        weight = np.full(k.size, 2.0 / N)
+        weight[0] = 1.0 / N
+        if N % 2 == 0:
+            weight[-1] = 1.0 / N
+        self._spectra = []                                  # (actuator, weighted coefficients) per rotation servo
         for j, name in enumerate(v.joint_names()):
             a = m.actuator(name).id
             col = th[:, j] + g[j, 1] * dth[:, j] / g[j, 0]
@@ -174,35 +184,32 @@ class DriveBasis:
                 self.offset[a] = MIRROR[j // 2]
             else:
                 self.rotation[:, a] = col
-                self._spectra.append((a, np.fft.rfft(col)))
-        self._advanced = (0.0, self.rotation)               # the last differential asked for, its table
+                self._spectra.append((a, weight * np.fft.rfft(col)))
 
-    def rotation_commands(self, rotation_phase_deg: float) -> np.ndarray:
-        """(N, nu) the rotation servos' commands over a beat with the differential rotation phase
-        ``rotation_phase_deg`` (deg of the beat's phase; each wing's rotation +-``rotation_phase_deg`` / 2 earlier,
-        left +, right -: ``WingDrive.rotation_advances_deg``), the rest 0. The last one is kept: an action held
-        over a beat's steps shifts the series once."""
+    def rotation_commands(self, phases: np.ndarray, rotation_phase_deg: float) -> np.ndarray:
+        """(len(phases), nu) the rotation servos' commands at the beat samples ``phases`` with the differential
+        rotation phase ``rotation_phase_deg`` (deg of the beat's phase; each wing's rotation
+        +-``rotation_phase_deg`` / 2 earlier, left +, right -: ``WingDrive.rotation_advances_deg``), the rest
+        0: the shift of each command's series, as ``Vehicle.beat_references`` shifts the rotation (0: the
+        nominal table, bit for bit)."""
         if rotation_phase_deg == 0.0:
-            return self.rotation
-        if rotation_phase_deg != self._advanced[0]:
-            N = self.rotation.shape[0]
-            table = np.zeros_like(self.rotation)
-            k = np.arange(N // 2 + 1)
-            for (a, X), advance in zip(self._spectra, (0.5 * rotation_phase_deg, -0.5 * rotation_phase_deg)):
-                phase = math.radians(advance)
-                shift = np.exp(1j * k * phase)
-                if N % 2 == 0:
-                    shift[-1] = math.cos(N // 2 * phase)    # the Nyquist term is real on the grid
-                table[:, a] = np.fft.irfft(X * shift, n=N)
-            self._advanced = (rotation_phase_deg, table)
-        return self._advanced[1]
+            return self.rotation[phases]
+        out = np.zeros((len(phases), self.rotation.shape[1]))
+        phase = math.radians(0.5 * rotation_phase_deg)      # the left wing's advance; the right's is -phase
+        shift = np.exp(1j * phase * self._k)
+        if self.rotation.shape[0] % 2 == 0:
+            shift[-1] = math.cos(self._k[-1] * phase)       # the Nyquist term is real on the grid
+        (left, c_left), (right, c_right) = self._spectra
+        both = np.einsum("pk,wk->pw", self._series[phases], np.stack([c_left * shift, c_right * shift.conj()]))
+        out[:, left], out[:, right] = both.real.T          # einsum: no BLAS threads for a small product
+        return out
 
     def commands(self, phases: np.ndarray, left_deg: float, right_deg: float, offset_deg: float,
                  rotation_phase_deg: float = 0.0) -> np.ndarray:
         """(len(phases), nu) the commands at the beat samples ``phases`` (ints in [0, N)) of the drive whose
         left and right wings' amplitudes, stroke offset and differential rotation phase are ``left_deg``,
-        ``right_deg``, ``offset_deg``, ``rotation_phase_deg`` (0: the nominal rotation, bit for bit)."""
-        return (self.rotation_commands(rotation_phase_deg)[phases] + math.radians(left_deg) * self.flap[0, phases]
+        ``right_deg``, ``offset_deg``, ``rotation_phase_deg`` (deg)."""
+        return (self.rotation_commands(phases, rotation_phase_deg) + math.radians(left_deg) * self.flap[0, phases]
                 + math.radians(right_deg) * self.flap[1, phases] + math.radians(offset_deg) * self.offset)
 
 
