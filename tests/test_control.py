@@ -276,3 +276,15 @@ def test_the_estimator_tracks_the_true_flight_from_noise_free_sensors():
         # w = gyro - the bias estimate, which takes up the trapezoidal turn's error against the motion capture
         assert np.abs(w - rec.qvel[j, 3:6]).max() < 1e-2
         assert 2.0 * np.arccos(min(1.0, abs(q @ rec.qpos[j, 3:7]))) < 2e-3         # rad
+
+
+def test_the_thorax_drive_clip_takes_fewer_inputs_and_holds_the_rest():
+    """``_clipped_thorax`` with the first k of the thorax drive's inputs (an LQR designed on k) is the clip of
+    the same change padded with zeros: the inputs past k keep the base drive's values."""
+    from mjflap.vehicle.control import _clipped_thorax
+    from mjflap.vehicle.model import ThoraxDrive
+    base = ThoraxDrive(20.0, bias_deg=1.0, differential_deg=0.5, bias_differential_deg=-0.4)
+    u = np.radians([1.0, -2.0, 0.3])
+    got = _clipped_thorax(base, u)
+    assert got == _clipped_thorax(base, np.append(u, 0.0))
+    assert got.bias_differential_deg == base.bias_differential_deg and got.amplitude_deg == pytest.approx(21.0)

@@ -118,3 +118,23 @@ def test_the_controller_about_a_set_point_is_the_lqr_about_it(paper):
     e = np.linspace(-1e-3, 1e-3, n)
     for _ in range(3):                                           # the integral sums run alike
         assert np.allclose(law(e), du + ref(e - ds), rtol=0, atol=1e-15)
+
+
+def test_the_controller_about_a_set_point_flies_an_lqr_of_fewer_inputs(paper):
+    """An LQR designed on the first three inputs (``beat_lqr(inputs=3)``) about a set point of all four: its
+    law moves the first three by the LQR's change about the set point and leaves the fourth at the set
+    point's, and it flies (the drive's clip takes the whole change)."""
+    rig, orbit, st = paper
+    three = beat_lqr(orbit, st, inputs=3)
+    n = len(COORDINATES)
+    ds, du = np.zeros(n), np.array([0.01, -0.02, 0.005, 0.003])
+    ds[COORDINATES.index("pitch")] = 0.03
+    sp = WakeSetPoint(state=ds, drive=du, error=np.zeros(n), errors=np.zeros((2, n)))
+    law, ref = WakeLqr(three, sp).law(), three.law()
+    e = np.linspace(-1e-3, 1e-3, n)
+    for _ in range(3):
+        got, want = law(e), ref(e - ds)
+        assert got.shape == (4,) and got[3] == du[3]
+        assert np.allclose(got[:3], du[:3] + want, rtol=0, atol=1e-15)
+    flight = fly_hover(orbit, rig, (orbit.qpos, orbit.qvel, orbit.joint_acc), 2, WakeLqr(three, sp))
+    assert np.allclose(flight.drive[:, 3], np.degrees(du[3]), rtol=0, atol=1e-12)

@@ -162,7 +162,7 @@ class HoverFlight:
         deviation: (beats + 1, n) the state's deviation from the orbit's start, ``stability.coordinates``
             (their units; the servo vehicle's ``COORDINATES``).
         drive: (beats, m) deg, each beat's drive inputs (``stability.drive_inputs``: the servo vehicle's
-            amplitude, offset and differential amplitude).
+            amplitude, offset, differential amplitude and differential rotation phase).
         t: (n,) s, the times of ``qpos``: every ``every``-th physics step.
         qpos: (n, nq) the vehicle's positions then (``FlightRecord``).
         force: (n, 3) N, both wings' aerodynamic force then, world frame (``FlightRecord.force``).
@@ -209,10 +209,13 @@ def _clipped(base: WingDrive, u: np.ndarray) -> WingDrive:
 
 
 def _clipped_thorax(base: ThoraxDrive, u: np.ndarray) -> ThoraxDrive:
-    """A thorax vehicle's ``_clipped``: ``base`` changed by u (rad, ``stability.THORAX_DRIVE_INPUTS``), the
-    excitation amplitude kept 1e-3 deg inside [THETA_E_MIN_DEG, 90] and the bias in [-45, 45] deg first, then
-    each differential limited to what leaves both wings' within those ranges."""
-    amp, bias, diff, bdiff = (getattr(base, n) + math.degrees(x) for n, x in zip(THORAX_DRIVE_INPUTS, u))
+    """A thorax vehicle's ``_clipped``: ``base`` changed by u (rad, the first len(u) of
+    ``stability.THORAX_DRIVE_INPUTS``; the rest left as they are), the excitation amplitude kept 1e-3 deg
+    inside [THETA_E_MIN_DEG, 90] and the bias in [-45, 45] deg first, then each differential limited to what
+    leaves both wings' within those ranges."""
+    full = np.zeros(len(THORAX_DRIVE_INPUTS))
+    full[:len(u)] = u                       # an LQR designed on fewer inputs (beat_lqr(inputs=)) holds the rest
+    amp, bias, diff, bdiff = (getattr(base, n) + math.degrees(x) for n, x in zip(THORAX_DRIVE_INPUTS, full))
     lo = THETA_E_MIN_DEG + 1e-3
     amp = min(90.0 - 1e-3, max(lo, amp))
     bias = min(45.0 - 1e-3, max(-45.0 + 1e-3, bias))

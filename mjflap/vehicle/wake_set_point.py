@@ -160,7 +160,14 @@ class WakeLqr:
 
     def law(self):
         """The control law of one flight: the deviation e (n,) from the orbit's start in, the drive change
-        u - u* (m,) rad out."""
+        u - u* (m,) rad out, m the set point's drive inputs (an LQR designed on fewer, ``beat_lqr(inputs=)``,
+        leaves the rest at the set point's)."""
         inner = self.lqr.law()
         ds, du = self.set_point.state, self.set_point.drive
-        return lambda e: du + inner(e - ds)
+
+        def u(e):
+            out = du.copy()
+            k = self.lqr.gain.shape[0]
+            out[:k] += inner(e - ds)
+            return out
+        return u
