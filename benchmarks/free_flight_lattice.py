@@ -25,7 +25,7 @@ from mjflap.vehicle.control import POSITION_SCALE, _clipped, beat_lqr, fly_hover
 from mjflap.vehicle.hover import PATH_EVERY
 from mjflap.vehicle.model import Vehicle
 from mjflap.vehicle.rig import FreeFlightRig
-from mjflap.vehicle.stability import COORDINATES, perturbed_state, stability
+from mjflap.vehicle.stability import COORDINATES, DRIVE_INPUTS, perturbed_state, stability
 from mjflap.vehicle.trim import periodicity_error, trim
 from mjflap.vehicle.wake_set_point import LATERAL, WakeLqr, wake_set_point
 
@@ -95,7 +95,7 @@ def _wake_set_point(orbit, rig, st, law, kick, beats, a):
     sp = wake_set_point(orbit, rig, st, iterations=a.iterations)
     first, last = sp.beats
     print(f"wake set point ({a.iterations} Newton step(s), beats {first}-{last}): drive change "
-          f"{', '.join(f'{math.degrees(x):+.3f}' for x in sp.drive)} deg (amplitude, offset, differential), "
+          f"{', '.join(f'{math.degrees(x):+.3f}' for x in sp.drive)} deg ({', '.join(DRIVE_INPUTS)}), "
           f"start pitch {math.degrees(sp.state[4]):+.3f} deg; {_since(t)}")
     once = wake_set_point(orbit, rig, st, first=first, last=last) if a.iterations > 1 else None
     grown = (once or sp).errors[first - 1:]

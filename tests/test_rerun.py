@@ -407,6 +407,12 @@ def test_a_hover_recording_draws_the_flight_it_saved(tmp_path):
     np.testing.assert_allclose(tt / 1e9, path[:, 0], atol=1e-9)
     assert abs(float(np.sqrt(np.mean(dist ** 2))) - hover["position_rms"]) < 1e-6
     assert len(series["/plots/drive/amplitude"][1]) == hover["beats"]
+    # the servo drive's four inputs are plotted, the differential rotation phase within the range hover.json states
+    for name in ("amplitude", "offset", "differential", "rotation_phase_differential"):
+        assert len(series[f"/plots/drive/{name}"][1]) == hover["beats"]
+    phase = series["/plots/drive/rotation_phase_differential"][1]
+    np.testing.assert_allclose([phase.min(), phase.max()], hover["rotation_phase_differential_range_deg"], rtol=0,
+                               atol=1e-9)
     assert rows.get("/world/body/aero_force", 0) == t.size
 
 

@@ -20,8 +20,8 @@ Entities (world frame z up, SI units, angles in deg in the plots):
                                   {left,right}_{excitation,flap,rotation} (the rotation passive)
     plots/drive/INPUT             deg, each beat's inputs, at the beat's start, sim_time
                                   (``stability.drive_inputs``): the servo vehicle's amplitude, offset,
-                                  differential; a thorax vehicle's excitation amplitude, bias,
-                                  differential, bias_differential
+                                  differential, rotation_phase_differential; a thorax vehicle's
+                                  excitation amplitude, bias, differential, bias_differential
 Timeline: ``sim_time`` (duration, s of simulated time, as in path.csv).
 """
 from __future__ import annotations
