@@ -90,7 +90,8 @@ class HoverRecord(records.Record):
                                                             "plain explicit coupling)", default=0.0)
     rotation_phase_differential_range_deg: list[float] | None = records.quantity(
         "deg", "least and greatest differential rotation phase the controller set (the left wing's rotation "
-               "advance minus the right's, deg of the beat's phase; null: thorax actuation)", default=None)
+               "advance minus the right's, deg of the beat's phase; null: thorax actuation, or a file written before "
+               "the servo drive had this input)", default=None)
 
 
 @dataclass(frozen=True)
