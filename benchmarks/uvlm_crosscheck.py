@@ -490,7 +490,9 @@ def evidence_table(rows, steps=EVIDENCE_STEPS):
         # blow-up guard does not stop every one): named, and left out of the largest change
         unstable = [k for k in refine if abs(mj[k]["absD"] / base["absD"] - 1) > UNSTABLE]
         stable = [k for k in refine if k not in unstable]
-        big = {q: max((100 * (mj[k][q] / base[q] - 1) for k in stable), key=abs) for q in ("L", "absD")}
+        # nan when every refinement stopped or went unstable (the line then says which)
+        big = {q: max((100 * (mj[k][q] / base[q] - 1) for k in stable), key=abs, default=math.nan)
+               for q in ("L", "absD")}
         half = mj.get("mjflap wake step and core / 2")
         own = {k: r["ptera"][f"Ptera {k} steps, own core"] for k in steps}
         fixed = r["ptera"][f"Ptera {fine} steps, fixed core {EVIDENCE_CORE:g}"]
