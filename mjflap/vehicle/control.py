@@ -23,8 +23,9 @@ each wing's amplitude and bias), kept in the ``ThoraxDrive``'s ranges (``_clippe
 holds the excitation hinges too (``stability.coordinates``: 28 coordinates). K is the gain of the discrete
 LQR of the linear beat map s_{k+1} - s* = Phi (s_k - s*) + B (u_k - u*) (``stability``) with the yaw angle
 left out: nothing in the map depends on it, and no input of the servo drive turns the body about the
-vertical, so it is a neutral mode no gain could stabilise (the vehicle keeps its heading open loop; a thorax
-vehicle's too, though its differentials could turn it: the heading is no hover target). The weights are
+vertical, so it is a neutral mode no gain could stabilise (the vehicle keeps its heading open loop). A thorax
+vehicle's differentials do turn it, so its LQR keeps yaw in the model and holds the orbit's heading
+(``beat_lqr(hold_heading=)``, default for a thorax vehicle). The weights are
 Q = diag(1 / scale_i^2), each coordinate in units of its scale (``state.scales``), except the position's,
 weighted by Bryson's rule against ``POSITION_SCALE`` (the largest position error the robustness trials
 allow, ``trials``) unless ``position_scale=None`` asks for the trim's scale (the wing length R); R = I / U^2
