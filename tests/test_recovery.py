@@ -119,3 +119,12 @@ def test_it_recovers_kicks_that_the_lqr_does_not(kicked):
         assert not old.passed and new.passed
         assert 5.0 < old.tilt_max_judged_deg < 90.0 and old.position_max_judged <= T.ROBUST_BOUND
         assert new.tilt_max_judged_deg <= 5.0 and new.position_max_judged <= T.ROBUST_BOUND
+
+
+def test_it_takes_the_deviation_as_its_lqr_does():
+    """``fly_hover`` measures the deviation from the orbit at its own heading for a gain that reads yaw
+    (``BeatLqr.holds_heading``, a thorax vehicle's default): the limited LQR says what its LQR does."""
+    from mjflap.vehicle.control import BeatLqr
+    for held in (False, True):
+        lqr = BeatLqr(gain=np.zeros((4, 24)), kept=np.arange(24), closed_loop=np.zeros(24), holds_heading=held)
+        assert LimitedLqr(lqr=lqr).holds_heading is held

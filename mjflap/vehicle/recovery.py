@@ -59,6 +59,11 @@ class LimitedLqr:
     velocity_limit: float = VELOCITY_LIMIT
     freeze_tilt: float = FREEZE_TILT
 
+    @property
+    def holds_heading(self) -> bool:
+        """Its LQR's (``BeatLqr.holds_heading``): ``control.fly_hover`` takes the deviation as that gain reads it."""
+        return self.lqr.holds_heading
+
     def law(self):
         """The control law of one flight (its sums start at 0): a function of the deviation e (n,)
         (``control.fly_hover``) returning the drive change (m,) rad, as the LQR's (``BeatLqr.law``)."""
