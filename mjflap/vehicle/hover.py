@@ -152,8 +152,9 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
         vehicle_built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
     actuation = vehicle_built.actuation
     if actuation == "thorax" and controller not in ("lqr", "none"):
-        raise InputError(f"controller = {controller!r} pairs its loops with the servo drive's amplitude, offset and "
-                         "differential; a thorax vehicle flies lqr or none")
+        raise InputError(f"controller = {controller!r} is made for the servo drive (the PID pairs its loops with its "
+                         "amplitude, offset and differential; the limited LQR's limits were chosen on it); a thorax "
+                         "vehicle flies lqr or none")
     wall = time.perf_counter()
     rig = FreeFlightRig(vehicle_built, air, split_added_inertia=bool(split_added_inertia))
     orbit = trim(rig=rig)

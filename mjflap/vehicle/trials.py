@@ -66,8 +66,8 @@ ATTITUDE_BOUND, ATTITUDE_TIME, POSITION_TIME = math.radians(5.0), 0.5, 2.0
 """The recovery trials' criteria: rad of tilt from s on; the position bound from s on."""
 DEFAULT_SECONDS = {"robustness": 10.0, "recovery": 3.0}
 THORAX_CONTROLLERS = ("lqr", "none")
-"""The controllers a thorax vehicle's trials fly: those ``mjflap hover`` flies it with (the PID and the limited
-LQR pair their loops with the servo drive's inputs)."""
+"""The controllers a thorax vehicle's trials fly: those ``mjflap hover`` flies it with (the PID pairs its loops with
+the servo drive's inputs; the limited LQR's limits were chosen on the servo vehicle's recoveries)."""
 
 
 @dataclass(frozen=True)
@@ -288,8 +288,9 @@ def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | No
         raise InputError(f"controller = {controller!r} must be one of {', '.join(controllers)}")
     built = Vehicle(vehicle, actuation=actuation, thorax=thorax)     # refuses a bad vehicle or design here
     if built.actuation == "thorax" and controller not in THORAX_CONTROLLERS:
-        raise InputError(f"controller = {controller!r} pairs its loops with the servo drive's amplitude, offset and "
-                         f"differential; a thorax vehicle flies {' or '.join(THORAX_CONTROLLERS)}")
+        raise InputError(f"controller = {controller!r} is made for the servo drive (the PID pairs its loops with its "
+                         f"amplitude, offset and differential; the limited LQR's limits were chosen on it); a thorax "
+                         f"vehicle flies {' or '.join(THORAX_CONTROLLERS)}")
     if sensors not in SENSOR_MODES:
         raise InputError(f"sensors = {sensors!r} must be one of {', '.join(SENSOR_MODES)}")
     seconds = DEFAULT_SECONDS[kind] if seconds is None else seconds
