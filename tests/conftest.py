@@ -26,7 +26,7 @@ def thorax_default():
 @pytest.fixture(scope="session")
 def thorax_orbit():
     """(rig, Trim): the paper-scale vehicle on the shipped thorax design, trimmed once for the whole session
-    (about 10 s of CPU; every test that takes it is slow). Its rig is shared: a test sets its state."""
+    (a whole thorax trim: every test that takes it is slow). Its rig is shared: a test sets its state."""
     from mjflap.vehicle.model import Vehicle
     from mjflap.vehicle.rig import FreeFlightRig
     from mjflap.vehicle.trim import trim
