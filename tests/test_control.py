@@ -62,9 +62,10 @@ def test_the_lqr_on_the_first_three_inputs_is_the_design_on_those_columns_alone(
     assert np.abs(three.closed_loop).max() < 1.0
     flown = fly_hover(o, rig, _kicked(o), 4, three)
     assert np.all(flown.drive[:, 3] == o.drive.rotation_phase_differential_deg)
-    for bad in (0, 5, 2.5):
+    for bad in (0, 5, 2.5, True):
         with pytest.raises(InputError, match=r"inputs = .* is outside the allowed range \[1, 4\]"):
             beat_lqr(o, s, inputs=bad)
+    np.testing.assert_array_equal(beat_lqr(o, s, inputs=np.int64(3)).gain, three.gain)   # numpy's integers too
 
 
 def test_the_orbit_turned_to_any_heading_is_the_same_hover():

@@ -296,14 +296,22 @@ def test_a_bad_thorax_choice_is_refused_in_one_line_before_any_trim(kwargs, says
 
 
 @pytest.fixture(scope="module")
-def thorax_env(thorax_orbit):
+def thorax_env(thorax_orbit, tmp_path_factory):
     """The session's thorax orbit given to the environments' cache (``hover_orbit(orbit=)``), so no environment
     here trims again; yields a Hover-v0 thorax environment's unwrapped instance."""
+    from mjflap.resources import model_file
+    from mjflap.vehicle.model import Vehicle
+    from mjflap.vehicle.rig import FreeFlightRig
     rig, orbit = thorax_orbit
     air = rig.vehicle.preset.air
     assert E.hover_orbit(rig, "paper-scale", air, orbit=orbit) is orbit
     with pytest.raises(InputError, match="not of this rig's"):         # a servo trim is not the thorax's
         E.hover_orbit(rig, "paper-scale", air, orbit=gymnasium.make("mjflap/Hover-v0").unwrapped.orbit)
+    other = tmp_path_factory.mktemp("design") / "other.json"            # the same values under another name
+    other.write_text(open(model_file("thorax", "designed.json")).read())
+    other_rig = FreeFlightRig(Vehicle("paper-scale", actuation="thorax", thorax=str(other)))
+    with pytest.raises(InputError, match="thorax design"):              # nor is another design's
+        E.hover_orbit(other_rig, "paper-scale", air, orbit=orbit)
     yield gymnasium.make("mjflap/Hover-v0", actuation="thorax").unwrapped
     E._ORBITS.pop(E.orbit_key(rig, air), None)
 

@@ -38,6 +38,7 @@ less symmetric than its model settles on its set point instead of beside it.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field, replace
 
 import mujoco
@@ -126,9 +127,10 @@ def beat_lqr(orbit: Trim, stability: Stability, *, input_scale: float = INPUT_SC
     m_all = stability.drive.shape[1]
     if inputs is None:
         inputs = m_all
-    if not (isinstance(inputs, int) and 1 <= inputs <= m_all):
+    if not (isinstance(inputs, numbers.Integral) and not isinstance(inputs, bool) and 1 <= inputs <= m_all):
         raise InputError(f"inputs = {inputs!r} is outside the allowed range [1, {m_all}] (an integer: the first "
                          f"drive inputs the gain may use)")
+    inputs = int(inputs)
     if not (math.isfinite(input_scale) and input_scale > 0):
         raise InputError(f"input_scale = {input_scale!r} rad must be a positive number")
     if position_scale is not None and not (math.isfinite(position_scale) and position_scale > 0):

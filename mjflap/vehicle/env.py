@@ -61,7 +61,7 @@ coordinate moved by up to ``offset_mm`` and turned about each body axis by up to
 Recover-v0 from the orbit's start tilted by up to ``tilt_deg`` about a horizontal body axis of random
 direction, with an angular velocity of up to ``rate`` rad/s and a velocity of up to ``speed`` m/s, each in
 a random direction. The trim is found once per process for each vehicle, air, actuation and thorax design
-(``hover_orbit``; a thorax trim takes about ten seconds).
+(``hover_orbit``).
 
 Importing this module registers both ids with gymnasium (gymnasium 1.x has no plugin entry point:
 ``gymnasium.make("mjflap.vehicle.env:mjflap/Hover-v0")`` imports it by itself). Only the rig touches the
@@ -86,7 +86,16 @@ from mjflap.errors import InputError, SimulationError, require_range, shown
 from mjflap.thorax.params import THETA_E_MIN_DEG
 
 from .control import heading_change
-from .model import ACTUATIONS, MIRROR, PRESETS, ROTATION_PHASE_LIMIT_DEG, ThoraxDrive, Vehicle, WingDrive
+from .model import (
+    ACTUATIONS,
+    BIAS_LIMIT_DEG,
+    MIRROR,
+    PRESETS,
+    ROTATION_PHASE_LIMIT_DEG,
+    ThoraxDrive,
+    Vehicle,
+    WingDrive,
+)
 from .rig import FreeFlightRig
 from .trim import Trim, trim
 
@@ -133,7 +142,7 @@ def hover_orbit(rig: FreeFlightRig, vehicle: str, air: str, *, orbit: Trim | Non
     """The trimmed hover orbit of ``vehicle`` in ``air`` flown by ``rig`` (its actuation and thorax design
     too: ``orbit_key``), trimmed by ``rig`` the first time this process asks for it and kept. ``orbit``: a
     trim of that vehicle in that air already made (``trim.trim`` on such a rig), kept instead, so the
-    environments made after it fly it without trimming again (a thorax trim's ten seconds)."""
+    environments made after it fly it without trimming again."""
     if vehicle != rig.vehicle.preset.name:
         raise InputError(f"vehicle = {shown(vehicle)} is not the rig's ({rig.vehicle.preset.name!r})")
     key = orbit_key(rig, air)
@@ -142,6 +151,9 @@ def hover_orbit(rig: FreeFlightRig, vehicle: str, air: str, *, orbit: Trim | Non
         if (r.vehicle, r.actuation, r.air) != (key[0], key[2], air_name):
             raise InputError(f"orbit: a trim of {r.vehicle} ({r.actuation}) in {r.air} air, not of this rig's "
                              f"{key[0]} ({key[2]}) in {air_name} air")
+        if r.actuation == "thorax" and r.thorax_design != rig.vehicle.thorax_source:
+            raise InputError(f"orbit: a trim of the thorax design {r.thorax_design}, not of this rig's "
+                             f"{rig.vehicle.thorax_source}")
         _ORBITS[key] = orbit
     elif key not in _ORBITS:
         _ORBITS[key] = trim(rig=rig)
@@ -376,7 +388,7 @@ class FreeFlightEnv(gymnasium.Env):
             out = []
             for sign in (0.5, -0.5):
                 out += [min(90.0, max(THETA_E_MIN_DEG, amp + sign * diff)),
-                        min(OFFSET_LIMIT_DEG, max(-OFFSET_LIMIT_DEG, bias + sign * bdiff))]
+                        min(BIAS_LIMIT_DEG, max(-BIAS_LIMIT_DEG, bias + sign * bdiff))]
             return tuple(float(x) for x in out)
         a = np.zeros(ACTION_SCALE_DEG.size)
         a[:np.size(action)] = np.clip(action, -1, 1)

@@ -55,6 +55,9 @@ THORAX_DESIGN = model_file("thorax", "designed.json")
 ROTATION_PHASE_LIMIT_DEG = 60.0
 """deg of the beat's phase, the largest left-minus-right rotation advance (``WingDrive``): each wing's within
 30 deg, the span of Eqs. 17-18's phi_r."""
+BIAS_LIMIT_DEG = 45.0
+"""deg, the largest excitation bias of either wing of a thorax drive (``ThoraxDrive``), as the servo drive's
+stroke offset."""
 THORAX_PRESETS = ("paper-scale",)
 """The presets a thorax drives: the paper-scale vehicle's wing is the designed thorax's; the hummingbird's
 70 mm wing is no thorax design's."""
@@ -175,7 +178,7 @@ class ThoraxDrive:
     bias_differential_deg: float = 0.0
 
     def __post_init__(self):
-        for name, lo, hi in (("amplitude_deg", THETA_E_MIN_DEG, 90.0), ("bias_deg", -45.0, 45.0),
+        for name, lo, hi in (("amplitude_deg", THETA_E_MIN_DEG, 90.0), ("bias_deg", -BIAS_LIMIT_DEG, BIAS_LIMIT_DEG),
                              ("differential_deg", -90.0, 90.0), ("bias_differential_deg", -90.0, 90.0)):
             v = float(getattr(self, name))
             if not math.isfinite(v) or v < lo or v > hi:
@@ -186,9 +189,9 @@ class ThoraxDrive:
             if not THETA_E_MIN_DEG <= a <= 90.0:
                 raise InputError(f"a wing's excitation amplitude (amplitude +- differential / 2) = {a:g} deg is "
                                  f"outside the allowed range [{THETA_E_MIN_DEG:g}, 90] deg")
-            if not -45.0 <= b <= 45.0:
+            if not -BIAS_LIMIT_DEG <= b <= BIAS_LIMIT_DEG:
                 raise InputError(f"a wing's excitation bias (bias +- bias_differential / 2) = {b:g} deg is "
-                                 f"outside the allowed range [-45, 45] deg")
+                                 f"outside the allowed range [{-BIAS_LIMIT_DEG:g}, {BIAS_LIMIT_DEG:g}] deg")
 
     def per_wing_deg(self) -> tuple:
         """((left Theta_e, left bias), (right Theta_e, right bias)) deg, each in its own stroke plane's sense
