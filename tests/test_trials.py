@@ -84,6 +84,8 @@ def test_mjflap_trials_writes_its_folder(tmp_path, capsys):
     assert t.passed == (t.position_max_judged <= T.ROBUST_BOUND and t.tilt_max_judged_deg <= 5.0)
     rows = (out / "trials.csv").read_text().splitlines()
     assert rows[0].startswith("seed,mass_factor") and len(rows) == 2
+    row = dict(zip(rows[0].split(","), map(float, rows[1].split(","))))      # the row holds the trial's kick
+    assert [row[c] for c in T.KICK_COLUMNS] == t.kick
 
 
 @pytest.mark.parametrize("kw, says", [

@@ -64,6 +64,10 @@ RECOVERY_TILT, RECOVERY_RATE, RECOVERY_SPEED = math.radians(30.0), 3.0, 0.2
 """The recovery trials' kick: rad of tilt, rad/s of angular velocity, m/s of velocity."""
 ATTITUDE_BOUND, ATTITUDE_TIME, POSITION_TIME = math.radians(5.0), 0.5, 2.0
 """The recovery trials' criteria: rad of tilt from s on; the position bound from s on."""
+KICK_COLUMNS = ("kick_tilt_x_rad", "kick_tilt_y_rad", "kick_p_rad_s", "kick_q_rad_s", "kick_r_rad_s", "kick_vx_m_s",
+                "kick_vy_m_s", "kick_vz_m_s")
+"""trials.csv's columns of a trial's ``kick``: the start's tilt about body x and y, its angular velocity (body)
+and its velocity (world), added to the orbit's start (zeros in a robustness trial)."""
 DEFAULT_SECONDS = {"robustness": 10.0, "recovery": 3.0}
 THORAX_CONTROLLERS = ("lqr", "none")
 """The controllers a thorax vehicle's trials fly: those ``mjflap hover`` flies it with (the PID pairs its loops with
@@ -130,10 +134,12 @@ class TrialsResult(SavedAsFolder):
         rows = self.record.trials
         cols = [[t.seed for t in rows], [t.mass_factor for t in rows],
                 *([t.com_shift_mm[i] for t in rows] for i in range(3)), [t.wing_asymmetry for t in rows],
+                *([t.kick[i] for t in rows] for i in range(len(KICK_COLUMNS))),
                 [float(t.diverged) for t in rows], [t.position_max for t in rows],
                 [t.position_max_judged for t in rows], [t.tilt_max_judged_deg for t in rows],
                 [t.final_position_error for t in rows], [float(t.passed) for t in rows]]
-        header = ["seed", "mass_factor", "com_x_mm", "com_y_mm", "com_z_mm", "wing_asymmetry", "diverged",
+        header = ["seed", "mass_factor", "com_x_mm", "com_y_mm", "com_z_mm", "wing_asymmetry", *KICK_COLUMNS,
+                  "diverged",
                   "position_max", "position_max_judged", "tilt_max_judged_deg", "final_position_error", "passed"]
         return {"trials.csv": csv_text(header, cols), TRIALS_MARKER: records.dumps(self.record)}
 
