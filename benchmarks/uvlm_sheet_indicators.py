@@ -46,6 +46,7 @@ VARIANTS = {
     "quarter": (xc.MJ_DEFAULT + ",wake_step=0.125,core=0.05", 1000),
     "quarter2000": (xc.MJ_DEFAULT + ",wake_step=0.125,core=0.05", 2000),
     "quarter4000": (xc.MJ_DEFAULT + ",wake_step=0.125,core=0.05", 4000),
+    "quarterN16": (xc.MJ_DEFAULT + ",wake_step=0.125,core=0.05,N=16", 1000),
 }
 NAMES = ("guard", "G_wake/G_bound", "dF", "KE", "stretch", "wash")
 
