@@ -49,7 +49,7 @@ from mjflap.errors import InputError
 from mjflap.thorax.params import THETA_E_MIN_DEG
 
 from .estimation import Estimator
-from .model import ROTATION_PHASE_LIMIT_DEG, ThoraxDrive, WingDrive
+from .model import BIAS_LIMIT_DEG, OFFSET_LIMIT_DEG, ROTATION_PHASE_LIMIT_DEG, ThoraxDrive, WingDrive
 from .rig import FreeFlightRig
 from .sensors import Sensors, SensorSpec
 from .stability import (
@@ -205,7 +205,7 @@ def _clipped(base: WingDrive, u: np.ndarray) -> WingDrive:
     new = {n: getattr(base, n) + math.degrees(x) for n, x in zip(DRIVE_INPUTS, u)}
     amp = min(90.0 - 1e-3, max(2e-3, new["amplitude_deg"]))
     room = 2.0 * min(90.0 - amp, amp - 1e-3)
-    new.update(amplitude_deg=amp, offset_deg=min(45.0, max(-45.0, new["offset_deg"])),
+    new.update(amplitude_deg=amp, offset_deg=min(OFFSET_LIMIT_DEG, max(-OFFSET_LIMIT_DEG, new["offset_deg"])),
                differential_deg=max(-room, min(room, new["differential_deg"])))
     if "rotation_phase_differential_deg" in new:
         lim = ROTATION_PHASE_LIMIT_DEG
@@ -223,8 +223,8 @@ def _clipped_thorax(base: ThoraxDrive, u: np.ndarray) -> ThoraxDrive:
     amp, bias, diff, bdiff = (getattr(base, n) + math.degrees(x) for n, x in zip(THORAX_DRIVE_INPUTS, full))
     lo = THETA_E_MIN_DEG + 1e-3
     amp = min(90.0 - 1e-3, max(lo, amp))
-    bias = min(45.0 - 1e-3, max(-45.0 + 1e-3, bias))
-    room, broom = 2.0 * min(90.0 - 1e-3 - amp, amp - lo), 2.0 * (45.0 - 1e-3 - abs(bias))
+    bias = min(BIAS_LIMIT_DEG - 1e-3, max(-BIAS_LIMIT_DEG + 1e-3, bias))
+    room, broom = 2.0 * min(90.0 - 1e-3 - amp, amp - lo), 2.0 * (BIAS_LIMIT_DEG - 1e-3 - abs(bias))
     return replace(base, amplitude_deg=amp, bias_deg=bias, differential_deg=max(-room, min(room, diff)),
                    bias_differential_deg=max(-broom, min(broom, bdiff)))
 

@@ -90,11 +90,13 @@ from .model import (
     ACTUATIONS,
     BIAS_LIMIT_DEG,
     MIRROR,
+    OFFSET_LIMIT_DEG,
     PRESETS,
     ROTATION_PHASE_LIMIT_DEG,
     ThoraxDrive,
     Vehicle,
     WingDrive,
+    fourier_shift,
 )
 from .rig import FreeFlightRig
 from .trim import Trim, trim
@@ -124,7 +126,6 @@ OBSERVATION_SIZE = 18
 """The observation's size: 12 of the body, 2 of the phase, 4 of the drive (servo or thorax); one less with
 ``inputs=3``."""
 AMPLITUDE_LIMITS_DEG = (1.0, 90.0)
-OFFSET_LIMIT_DEG = 45.0
 IDS = {"mjflap/Hover-v0": "HoverEnv", "mjflap/Recover-v0": "RecoverEnv"}
 """The registered ids and their classes in this module."""
 
@@ -179,7 +180,6 @@ class DriveBasis:
         self.offset = np.zeros(m.nu)                        # (nu,): per rad of offset
         N = th.shape[0]
         k = np.arange(N // 2 + 1)
-        self._k = k
         # the rotation commands' Fourier series on the grid: sample p of a wing's is Re(E[p] @ c), c its
         # coefficients with irfft's weights (the constant and Nyquist terms once, the rest twice)
         self._series = np.exp(2j * math.pi * (np.outer(np.arange(N), k) % N) / N)     # (N, N // 2 + 1)
@@ -207,10 +207,8 @@ class DriveBasis:
         if rotation_phase_deg == 0.0:
             return self.rotation[phases]
         out = np.zeros((len(phases), self.rotation.shape[1]))
-        phase = math.radians(0.5 * rotation_phase_deg)      # the left wing's advance; the right's is -phase
-        shift = np.exp(1j * phase * self._k)
-        if self.rotation.shape[0] % 2 == 0:
-            shift[-1] = math.cos(self._k[-1] * phase)       # the Nyquist term is real on the grid
+        # the left wing's advance; the right's is its opposite
+        shift = fourier_shift(self.rotation.shape[0], math.radians(0.5 * rotation_phase_deg))
         (left, c_left), (right, c_right) = self._spectra
         both = np.einsum("pk,wk->pw", self._series[phases], np.stack([c_left * shift, c_right * shift.conj()]))
         out[:, left], out[:, right] = both.real.T          # einsum: no BLAS threads for a small product

@@ -55,7 +55,9 @@ THORAX_DESIGN = model_file("thorax", "designed.json")
 ROTATION_PHASE_LIMIT_DEG = 60.0
 """deg of the beat's phase, the largest left-minus-right rotation advance (``WingDrive``): each wing's within
 30 deg, the span of Eqs. 17-18's phi_r."""
-BIAS_LIMIT_DEG = 45.0
+OFFSET_LIMIT_DEG = 45.0
+"""deg, the largest stroke offset of a servo drive (``WingDrive``)."""
+BIAS_LIMIT_DEG = OFFSET_LIMIT_DEG
 """deg, the largest excitation bias of either wing of a thorax drive (``ThoraxDrive``), as the servo drive's
 stroke offset."""
 THORAX_PRESETS = ("paper-scale",)
@@ -134,7 +136,7 @@ class WingDrive:
     rotation_phase_differential_deg: float = 0.0
 
     def __post_init__(self):
-        for name, lo, hi in (("amplitude_deg", 0.0, 90.0), ("offset_deg", -45.0, 45.0),
+        for name, lo, hi in (("amplitude_deg", 0.0, 90.0), ("offset_deg", -OFFSET_LIMIT_DEG, OFFSET_LIMIT_DEG),
                              ("differential_deg", -90.0, 90.0),
                              ("rotation_phase_differential_deg", -ROTATION_PHASE_LIMIT_DEG,
                               ROTATION_PHASE_LIMIT_DEG)):
@@ -205,15 +207,18 @@ def _advanced(signals: tuple, phase: float) -> tuple:
     by the shift of their discrete Fourier series: exact for a series the N samples hold (the rotation angle
     and rate, smooth); a signal with kinks (Eq. 18's acceleration) is interpolated band-limited between its
     samples."""
-    out = []
-    for x in signals:
-        X = np.fft.rfft(x)
-        k = np.arange(X.size)
-        shift = np.exp(1j * k * phase)
-        if x.size % 2 == 0:
-            shift[-1] = math.cos(x.size // 2 * phase)     # the Nyquist term is real on the grid
-        out.append(np.fft.irfft(X * shift, n=x.size))
-    return tuple(out)
+    return tuple(np.fft.irfft(np.fft.rfft(x) * fourier_shift(x.size, phase), n=x.size) for x in signals)
+
+
+def fourier_shift(n: int, phase: float) -> np.ndarray:
+    """(n // 2 + 1,) complex, the factors that fly the real discrete Fourier series (``np.fft.rfft``) of n
+    periodic samples ``phase`` rad of the period earlier: exp(i k phase), the Nyquist term's real part alone
+    for an even n (it is real on the grid)."""
+    k = np.arange(n // 2 + 1)
+    shift = np.exp(1j * k * phase)
+    if n % 2 == 0:
+        shift[-1] = math.cos(n // 2 * phase)
+    return shift
 
 
 def thorax_design(thorax: str | ThoraxParams | None) -> tuple[ThoraxParams, str]:
