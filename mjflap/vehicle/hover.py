@@ -115,6 +115,18 @@ CONTROLLER_DESIGNS = {
     "none": lambda orbit, rig: None,
 }
 """Each controller's design (``control.CONTROLLERS``) from a trimmed orbit and the rig it was trimmed with."""
+THORAX_CONTROLLERS = ("lqr", "none")
+"""The controllers a thorax vehicle flies (the PID pairs its loops with the servo drive's inputs; the limited
+LQR's limits were chosen on the servo vehicle's recoveries)."""
+
+
+def check_controller(vehicle: Vehicle, controller: str) -> None:
+    """InputError (one line) if ``vehicle`` cannot fly ``controller``: a thorax vehicle flies
+    ``THORAX_CONTROLLERS`` only."""
+    if vehicle.actuation == "thorax" and controller not in THORAX_CONTROLLERS:
+        raise InputError(f"controller = {controller!r} is made for the servo drive (the PID pairs its loops with its "
+                         f"amplitude, offset and differential; the limited LQR's limits were chosen on it); a thorax "
+                         f"vehicle flies {' or '.join(THORAX_CONTROLLERS)}")
 
 
 def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, seconds: float = 10.0,
@@ -150,11 +162,7 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
         vehicle_built = vehicle
     else:
         vehicle_built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
-    actuation = vehicle_built.actuation
-    if actuation == "thorax" and controller not in ("lqr", "none"):
-        raise InputError(f"controller = {controller!r} is made for the servo drive (the PID pairs its loops with its "
-                         "amplitude, offset and differential; the limited LQR's limits were chosen on it); a thorax "
-                         "vehicle flies lqr or none")
+    check_controller(vehicle_built, controller)
     wall = time.perf_counter()
     rig = FreeFlightRig(vehicle_built, air, split_added_inertia=bool(split_added_inertia))
     orbit = trim(rig=rig)

@@ -46,7 +46,7 @@ from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
 
 from .control import fly_hover, latency_map
-from .hover import CONTROLLER_DESIGNS
+from .hover import CONTROLLER_DESIGNS, check_controller
 from .model import Vehicle
 from .rig import FreeFlightRig
 from .sensors import SENSOR_MODES, SensorSpec
@@ -69,9 +69,6 @@ KICK_COLUMNS = ("kick_tilt_x_rad", "kick_tilt_y_rad", "kick_p_rad_s", "kick_q_ra
 """trials.csv's columns of a trial's ``kick``: the start's tilt about body x and y, its angular velocity (body)
 and its velocity (world), added to the orbit's start (zeros in a robustness trial)."""
 DEFAULT_SECONDS = {"robustness": 10.0, "recovery": 3.0}
-THORAX_CONTROLLERS = ("lqr", "none")
-"""The controllers a thorax vehicle's trials fly: those ``mjflap hover`` flies it with (the PID pairs its loops with
-the servo drive's inputs; the limited LQR's limits were chosen on the servo vehicle's recoveries)."""
 
 
 @dataclass(frozen=True)
@@ -286,17 +283,14 @@ def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | No
     ``seconds`` ((0, 600] s; default 10 s for robustness, 3 s for recovery, which must exceed 2 s), in
     ``workers`` ([1, 64]) processes. ``actuation`` ("servo" or "thorax") and ``thorax`` (a design file's
     path or a ``ThoraxParams``; None for the shipped design) build the vehicle (``Vehicle``); a thorax vehicle flies
-    ``THORAX_CONTROLLERS``. The same arguments give the same trials, whatever ``workers``."""
+    ``hover.THORAX_CONTROLLERS``. The same arguments give the same trials, whatever ``workers``."""
     if kind not in TRIAL_KINDS:
         raise InputError(f"kind = {kind!r} must be one of {', '.join(TRIAL_KINDS)}")
     controllers = tuple(CONTROLLER_DESIGNS)
     if controller not in controllers:
         raise InputError(f"controller = {controller!r} must be one of {', '.join(controllers)}")
     built = Vehicle(vehicle, actuation=actuation, thorax=thorax)     # refuses a bad vehicle or design here
-    if built.actuation == "thorax" and controller not in THORAX_CONTROLLERS:
-        raise InputError(f"controller = {controller!r} is made for the servo drive (the PID pairs its loops with its "
-                         f"amplitude, offset and differential; the limited LQR's limits were chosen on it); a thorax "
-                         f"vehicle flies {' or '.join(THORAX_CONTROLLERS)}")
+    check_controller(built, controller)
     if sensors not in SENSOR_MODES:
         raise InputError(f"sensors = {sensors!r} must be one of {', '.join(SENSOR_MODES)}")
     seconds = DEFAULT_SECONDS[kind] if seconds is None else seconds
