@@ -10,7 +10,8 @@ straight leading edge along +y), the panels (M chordwise, N spanwise, spacing "u
 "cosine"), the motion (sweep about the geometry x axis, amplitude sweep_deg, then pitch about the
 swept span axis, amplitude pitch_deg and phase pitch_phase_deg, both sine spacing with period T s;
 pitch_axis_chords: the rotation point, chords behind the leading edge), the time steps (dt s,
-steps), a fixed pitch pitch0_deg (optional, about the leading edge), the freestream (v_inf m/s along
+steps), a fixed pitch pitch0_deg (optional, about the leading edge), a plunge plunge_m (optional, m
+along geometry z, sine spacing with period T), the freestream (v_inf m/s along
 geometry +x), the air (rho kg/m^3, nu m^2/s) and prescribed (False: the free wake). Optional, a
 diagnostic of this benchmark only: wake_core_chords, a fixed core radius of every wake vortex in mean
 chords (PteraSoftware's own is 0.03 mean chords at release, growing with age by Lamb-Oseen diffusion and
@@ -52,7 +53,8 @@ def build_problem(case):
         ampAngles_Gs_to_Wn_ixyz=amps,
         periodAngles_Gs_to_Wn_ixyz=tuple(T if a > 0 else 0.0 for a in amps),
         phaseAngles_Gs_to_Wn_ixyz=(0.0, float(case["pitch_phase_deg"]) if amps[1] > 0 else 0.0, 0.0),
-        rotationPointOffset_Gs_Ler=(float(case["pitch_axis_chords"]) * float(case["c_root"]), 0.0, 0.0))
+        rotationPointOffset_Gs_Ler=(float(case["pitch_axis_chords"]) * float(case["c_root"]), 0.0, 0.0),
+        **plunge(case))
     am = ps.movements.airplane_movement.AirplaneMovement(base_airplane=airplane, wing_movements=[wm])
     op = ps.operating_point.OperatingPoint(rho=float(case["rho"]), vCg__E=float(case["v_inf"]), alpha=0.0,
                                            nu=float(case["nu"]))
@@ -60,6 +62,15 @@ def build_problem(case):
     movement = ps.movements.movement.Movement(airplane_movements=[am], operating_point_movement=opm,
                                               delta_time=float(case["dt"]), num_steps=int(case["steps"]))
     return ps.problems.UnsteadyProblem(movement=movement, only_final_results=False)
+
+
+def plunge(case):
+    """The WingMovement keywords of the optional plunge: the leading-edge root moves along the geometry z
+    axis, plunge_m m sine spacing with period T (none without the key)."""
+    h = float(case.get("plunge_m", 0.0))
+    if h == 0.0:
+        return {}
+    return dict(ampLer_Gs_Cgs=(0.0, 0.0, h), periodLer_Gs_Cgs=(0.0, 0.0, float(case["T"])))
 
 
 def fix_wake_core(core_chords):

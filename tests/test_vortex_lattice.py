@@ -16,6 +16,10 @@ Sources and tolerances:
   still +11 % at M = 16 (AR 100, N = 10, against 2 pi alpha). At the flight's
   M = 4 the compiled lattice matches an independent 2D version of its scheme (``_ring_scheme_2d``) within
   3 % for s = 1-20;
+- harmonic plunge at k = 0.25 on the quasi-2D plate vs Theodorsen (NACA Report 496): the lattice converges on
+  it as its regularised sheet is refined, to within 3 % (amplitude) and 3 deg (phase) of the classical
+  discrete-vortex method at the same M, whose own error (+4.6 % at M = 4) is the lumped-vortex chord's
+  (test_harmonic_plunge_*; the finite wings and PteraSoftware: docs/validation-uvlm.md, Third reference);
 - Dickinson, Lehmann & Sane (1999) revolving-wing fits: see test_revolve_*.
 """
 import json
@@ -107,12 +111,14 @@ def _induced_2d(x_vortex, gamma, x):
     return -np.sum(gamma[None, :] / (2 * np.pi * (x[:, None] - x_vortex[None, :])), axis=1)
 
 
-def _discrete_vortex_2d(M, dt, s_max):
+def _discrete_vortex_2d(M, dt, s_max, angle=None):
     """Plain 2D reference: Katz & Plotkin's discrete-vortex sudden start of a flat plate (Sec. 13.7-13.8),
     linearised (planar wake convected with the free stream). Chord 1, U 1, alpha 1 rad (linear), M lumped
     vortices on the panels' quarter chords, collocation at three quarters, one wake vortex shed per step at
     0.25 U dt behind the trailing edge, Kelvin's theorem closing the system; lift = rho U Gamma plus the
-    unsteady rho sum dx d/dt Gamma(x). Returns s (semichords) and C_L / (2 pi alpha)."""
+    unsteady rho sum dx d/dt Gamma(x). ``angle(t)``: the effective angle (rad, uniform over the chord, e.g.
+    -dh/dt / U of a plunge) at t = step x dt instead of 1 rad. Returns s (semichords) and C_L / (2 pi)
+    (C_L / (2 pi alpha) at the fixed 1 rad)."""
     dx = 1.0 / M
     xb, xc = (np.arange(M) + 0.25) * dx, (np.arange(M) + 0.75) * dx
     A = -1.0 / (2 * np.pi * (xc[:, None] - xb[None, :]))
@@ -126,7 +132,8 @@ def _discrete_vortex_2d(M, dt, s_max):
         Am[:M, :M] = A
         Am[:M, M] = -1.0 / (2 * np.pi * (xc - xw[k]))
         Am[M, :] = 1.0
-        rhs = np.r_[-np.ones(M) - _induced_2d(xw[:k], gw[:k], xc), -gw[:k].sum()]
+        a = 1.0 if angle is None else angle((k + 1) * dt)
+        rhs = np.r_[-a * np.ones(M) - _induced_2d(xw[:k], gw[:k], xc), -gw[:k].sum()]
         sol = np.linalg.solve(Am, rhs)
         gw[k] = sol[M]
         cum = np.cumsum(sol[:M])
@@ -229,6 +236,101 @@ def test_impulsive_start_at_the_flight_lattice_is_the_2d_ring_scheme():
     k = int(np.argmin(np.abs(s - 2.0)))
     print(f"M = 4 at s = 2: compiled {CL[k] / CL_inf / _wagner(s[k]) - 1:+.3f}, "
           f"2D scheme {cl2[k] / _wagner(s[k]) - 1:+.3f} against Wagner")
+
+
+THEODORSEN_K = 0.25
+"""Reduced frequency omega c / (2 U) of the harmonic-plunge tests (wavelength of the wake 4 pi chords)."""
+
+
+def _theodorsen(k):
+    """Theodorsen's circulation function C(k) = H1(k) / (H1(k) + i H0(k)), Hankel functions of the second kind
+    (NACA Report 496, 1935)."""
+    from scipy.special import hankel2
+    return hankel2(1, k) / (hankel2(1, k) + 1j * hankel2(0, k))
+
+
+def _first_harmonic(t, y, omega, t0, t1):
+    """Complex Y of y ~ mean + Re(Y exp(i omega t)) over [t0, t1) (least squares on 1, cos, sin)."""
+    sel = (t >= t0 - 1e-12) & (t < t1 - 1e-12)
+    X = np.stack([np.ones(sel.sum()), np.cos(omega * t[sel]), np.sin(omega * t[sel])], axis=1)
+    _, b, c = np.linalg.lstsq(X, y[sel], rcond=None)[0]
+    return complex(b, -c)
+
+
+def _plunge_response(M, wake_step, core_c, k=THEODORSEN_K, cycles=3, steps_per_chord=20):
+    """C_L per rad of effective angle (complex, over the last of ``cycles`` cycles from an impulsive start) of
+    the quasi-2D plate (AR 200, N = 4; chord 1 m, U 1 m/s) plunging h = h0 sin(omega t), the effective angle
+    alpha_e = -dh/dt / U = -a cos(omega t) of amplitude a = 1 deg, attached flow, 24 chords of wake."""
+    st = _rect(200)
+    buf = build_buffer(st, M, 4, core_c, wake_step, 24.0, 20.0, "none")
+    omega = 2 * k
+    T = 2 * math.pi / omega
+    t = np.linspace(0.0, cycles * T, int(round(cycles * T * steps_per_chord)) + 1)
+    a = math.radians(1.0)
+    h0 = a / omega
+    n = t.size
+    X0 = np.stack([h0 * np.sin(omega * t), np.zeros(n), t], axis=1)
+    V0 = np.stack([h0 * omega * np.cos(omega * t), np.zeros(n), np.ones(n)], axis=1)
+    w = fly_rigid(buf, np.repeat(np.eye(3)[None], n, 0), X0, V0, np.zeros((n, 3)), t, 1.2)
+    cl = w[:, 0] / (0.5 * 1.2 * st.area)
+    return _first_harmonic(t, cl, omega, (cycles - 1) * T, cycles * T) / -a
+
+
+def _plunge_references(k=THEODORSEN_K):
+    """Theodorsen's C_L / alpha_e = 2 pi C(k) + i pi k (circulation and apparent mass) and the classical 2D
+    discrete-vortex method's at M = 4, one wake vortex per quarter chord (Katz & Plotkin's U dt = c / M),
+    3 cycles, the last fitted."""
+    omega = 2 * k
+    T = 2 * math.pi / omega
+    s, cl = _discrete_vortex_2d(4, 0.25, 2 * 3 * T, angle=lambda t: -math.cos(omega * t))
+    return 2 * math.pi * _theodorsen(k) + 1j * math.pi * k, _first_harmonic(s / 2, 2 * math.pi * cl, omega, 2 * T,
+                                                                              3 * T + 1e-9) / -1.0
+
+
+def _errors(Z, ref):
+    return abs(Z) / abs(ref) - 1, math.degrees(np.angle(Z / ref))
+
+
+def test_plain_2d_discrete_vortex_reference_follows_theodorsen_in_plunge():
+    """The classical discrete-vortex method (the plain reference above) meets Theodorsen's harmonic plunge at
+    k = 0.25 within the error of a lumped-vortex chord at M = 4: measured +4.6 % in amplitude and +2.6 deg
+    in phase (it converges in M: +2.3 % at M = 8 and 1/8 chord a step). So the harmonic
+    fit, the phase convention and Theodorsen's function agree with an independent solution."""
+    ref, dv = _plunge_references()
+    e_amp, e_ph = _errors(dv, ref)
+    assert 0.0 < e_amp < 0.08
+    assert abs(e_ph) < 4.0
+
+
+def test_harmonic_plunge_converges_on_theodorsen_as_the_sheet_is_refined():
+    """The lattice's lift in harmonic plunge (k = 0.25, the quasi-2D plate, M = 4) against Theodorsen:
+    halving the wake step and the core together (the regularised sheet refined at its ratio core / spacing,
+    Krasny 1986) lowers the amplitude and phase errors, towards the error of the classical discrete-vortex
+    method at the same M (the lumped-vortex chord's, which no refinement of the sheet removes) and not
+    below it by more than 2 % (the spread of that method's error over its step, 4.6-6.1 %). Measured:
+    +11.8 % and +9.6 deg at the default (wake step 0.5, core 0.2 chords), +8.2 % and +6.0 deg at half;
+    the classical method +4.6 %. The default's error is mostly the regularisation's, as on the flapping
+    plates (docs/validation-uvlm.md)."""
+    ref, dv = _plunge_references()
+    e_dv = _errors(dv, ref)[0]
+    e0, p0 = _errors(_plunge_response(4, 0.5, 0.2), ref)
+    e1, p1 = _errors(_plunge_response(4, 0.25, 0.1), ref)
+    assert e0 > e1 > e_dv - 0.02
+    assert abs(p0) > abs(p1)
+
+
+@pytest.mark.slow
+def test_harmonic_plunge_with_the_sheet_refined_meets_the_classical_method():
+    """With the sheet refined twice (wake step 0.125, core 0.05 chords, M = 4), the lattice's lift in
+    harmonic plunge (k = 0.25, the quasi-2D plate) is within 3 % in amplitude and 3 deg in phase of the
+    classical discrete-vortex method at the same M (measured +0.7 % and +0.7 deg; against Theodorsen
+    +5.3 % and +3.3 deg, the method's +4.6 % and +2.6 deg): what is left of its error is the lumped-vortex
+    chord's. 3 % is the tolerance of the impulsive start's match to the 2D scheme above."""
+    ref, dv = _plunge_references()
+    Z = _plunge_response(4, 0.125, 0.05)
+    e, p = _errors(Z, dv)
+    assert abs(e) < 0.03
+    assert abs(p) < 3.0
 
 
 def test_kelvin_the_wake_holds_the_bound_circulation_history():
