@@ -17,7 +17,10 @@ References (both analytic, neither fitted here):
   F = 1 - C1 k^2 / (k^2 + C2^2), G = -C1 C2 k / (k^2 + C2^2), C1 = 0.5 A / (2.32 + A), C2 = 0.181 + 0.772 / A)
   in the circulatory term, the 2-D apparent mass kept. Its steady limit is the elliptic wing's lifting-line
   slope 2 pi A / (A + 2), which a rectangular plate does not reach (Helmbold's estimate and the lattice's
-  steady slope are printed beside it); it is a reference for the trend with A, not a bound.
+  steady slope are printed beside it), and the one-pole fit is itself off Theodorsen's C(k) in its 2-D
+  limit (A -> infinity: |C_L| -7 to +7 %, phase -4.5 to +2 deg over k = 0.1-1, printed by ``--fit``); so it
+  is a reference for the trend with A, not a bound. The exact reference is the nearly 2-D plate (A = 200:
+  steady slope 0.99 x 2 pi) against Theodorsen's own function.
 
 mjflap flies ``vortex_lattice.fly_rigid`` (the kernel of ``mjflap evaluate`` and the rig) along the rigid
 motion (the plate's origin moves at U along +z, leading edge first, the lift along +x; wing frame as in
@@ -28,7 +31,8 @@ fly NCYCLES cycles from an impulsive start; the lift's mean and first harmonic a
 cycle (least squares on 1, cos, sin), and the change of the amplitude from the cycle before is printed,
 the start transient's trace.
 
-Run (2 shared cores: about 10 minutes, PteraSoftware's results cached after the first run):
+Run (2 shared cores, loaded: 6-20 minutes with PteraSoftware not yet cached; its results are cached after the
+first run; the tables and their commands: docs/validation-uvlm.md, Third reference):
 
     .venv/bin/python benchmarks/uvlm_theodorsen.py [--k 0.1,0.25,0.5,1] [--ar 4,8,16] [--pitch] [--no-ptera]
 """
@@ -57,6 +61,9 @@ ALPHA_E_DEG = 2.0      # deg, amplitude of the effective angle (plunge) or of th
 STEPS_PER_CHORD = 40   # mjflap's physics steps per chord of travel
 MJ_DEFAULT = "vortex-lattice-attached:friction=none"
 MJ_REFINED = MJ_DEFAULT + ",M=8,N=16,span_spacing=cosine"
+MJ_SHEET = (("mjflap wake step, core / 2", MJ_DEFAULT + ",wake_step=0.25,core=0.1"),
+            ("mjflap wake step, core / 4", MJ_DEFAULT + ",wake_step=0.125,core=0.05"))
+"""mjflap's regularised sheet refined at its ratio core / spacing (docs/validation-uvlm.md, case by case)."""
 
 
 def theodorsen(k):
@@ -217,10 +224,17 @@ def main(argv=None):
     ap.add_argument("--no-ptera", action="store_true", help="mjflap alone")
     ap.add_argument("--no-refined", action="store_true", help="skip mjflap's refined lattice")
     ap.add_argument("--fresh", action="store_true", help="fly PteraSoftware again (ignore its cache)")
+    ap.add_argument("--fit", action="store_true", help="print Jones' fit in its 2-D limit against Theodorsen, stop")
     ap.add_argument("--out", default=os.path.join(CACHE, "uvlm_theodorsen.json"))
     a = ap.parse_args(argv)
     mode = "pitch" if a.pitch else "plunge"
     ks = [float(x) for x in a.k.split(",")]
+    if a.fit:
+        for k in ks:
+            e = reference(k, mode, jones(k, 1e9)) / reference(k, mode, theodorsen(k))
+            print(f"k {k:g}: Jones' fit at A = 1e9 / Theodorsen, {mode}: |C_L| {100 * (abs(e) - 1):+.1f} %, "
+                  f"phase {math.degrees(np.angle(e)):+.2f} deg")
+        return
     ars = sorted({float(x) for x in a.ar.split(",")} | {a.ptera_ar})
     psteps = [] if a.no_ptera else [int(x) for x in a.ptera_steps.split(",")]
     t_start = time.perf_counter()
@@ -256,6 +270,7 @@ def main(argv=None):
             if AR == a.ptera_ar:
                 if not a.no_refined:
                     flights.append(("mjflap 8 x 16, cosine span", "mjflap", MJ_REFINED))
+                    flights += [(label, "mjflap", spec) for label, spec in MJ_SHEET]
                 flights += [(f"Ptera 4 x 8, {spc} steps/chord", "ptera", spc) for spc in psteps]
             for label, code, what in flights:
                 if code == "mjflap":
@@ -267,7 +282,7 @@ def main(argv=None):
                 m = measure(t, cl, k, mode)
                 ej, pj = err(m, jo)
                 et, pt = err(m, th)
-                print(f"  AR {AR:<5g} {label:<28} |C_L|/a {m['amp']:6.3f} phase {m['phase']:+7.2f}  vs Jones "
+                print(f"  AR {AR:<5g} {label:<30} |C_L|/a {m['amp']:6.3f} phase {m['phase']:+7.2f}  vs Jones "
                       f"{abs(jo):6.3f} {math.degrees(np.angle(jo)):+7.2f}: {ej:+6.1f} % {pj:+6.2f} deg  vs 2-D "
                       f"{et:+6.1f} % {pt:+6.2f} deg  mean {m['mean']:+.1e}  last cycle {m['drift']:+5.2f} %  "
                       f"wall {wall:6.1f} s", flush=True)
