@@ -422,11 +422,13 @@ def evidence(names, fresh=False, steps=EVIDENCE_STEPS):
     a beat with its own wake core (0.03 mean chords, growing with age)
     and with a fixed wake core of EVIDENCE_CORE mean chords (the runner's diagnostic ``wake_core_chords``).
     Prints, per case, each variant's L and mean |D| over the last beat, its change from the coarser step, the
-    rms step-to-step change of PteraSoftware's lift over that beat, and mjflap / each variant; returns rows."""
+    rms step-to-step change of PteraSoftware's lift over that beat, and mjflap / each variant; returns rows
+    ({case, mjflap, ptera, stopped}: ``stopped`` {variant: why} for each mjflap flight that stopped, the default's
+    included, which the table then reports as its line)."""
     out = []
     for name in names:
         c = CASES[name]
-        row = dict(case=name, mjflap={}, ptera={})
+        row = dict(case=name, mjflap={}, ptera={}, stopped={})
         print(f"\ncase {name} ({c}); mean over beat {BEATS}, N; change from the previous line in %")
         pcm = dict(ptera_case(c), vInf_G=[V_INF, 0.0, 0.0])
         for label, spec, spb in (("mjflap default", MJ_DEFAULT, MJ_SAMPLES_PER_BEAT),
@@ -444,14 +446,18 @@ def evidence(names, fresh=False, steps=EVIDENCE_STEPS):
                 t, L, D, Dopp, wall = fly_mjflap(pcm, spec, samples_per_beat=spb)
             except SimulationError as e:
                 print(f"  {label:<40} stopped: {e}", flush=True)
+                row["stopped"][label] = str(e)
                 continue
             m = _means(t, L, D, Dopp)
             row["mjflap"][label] = dict(m, wall_s=wall)
-            base = row["mjflap"]["mjflap default"]
-            print(f"  {label:<40} L {m['L']:8.4f} ({100 * (m['L'] / base['L'] - 1):+6.2f} from default)   "
-                  f"|D| {m['absD']:8.4f} ({100 * (m['absD'] / base['absD'] - 1):+6.2f})   wall {wall:6.1f} s",
-                  flush=True)
-        mj = row["mjflap"]["mjflap default"]
+            base = row["mjflap"].get("mjflap default")
+            # a stopped default leaves nothing to take the changes from: the variant's numbers alone
+            change = (("(default stopped)", "") if base is None else
+                      (f"({100 * (m['L'] / base['L'] - 1):+6.2f} from default)",
+                       f"({100 * (m['absD'] / base['absD'] - 1):+6.2f})"))
+            print(f"  {label:<40} L {m['L']:8.4f} {change[0]}   |D| {m['absD']:8.4f} {change[1]}   "
+                  f"wall {wall:6.1f} s", flush=True)
+        mj = row["mjflap"].get("mjflap default")
         for core_c in (None, EVIDENCE_CORE):
             prev = None
             for spb in steps:
@@ -466,9 +472,10 @@ def evidence(names, fresh=False, steps=EVIDENCE_STEPS):
                 row["ptera"][label] = m
                 ch = ("" if prev is None else f"({100 * (m['L'] / prev['L'] - 1):+6.1f})")
                 chd = ("" if prev is None else f"({100 * (m['absD'] / prev['absD'] - 1):+6.1f})")
+                ratio = (f"mjflap / it: L {mj['L'] / m['L']:6.3f}, |D| {mj['absD'] / m['absD']:6.3f}" if mj is not None
+                         else "mjflap / it: none (mjflap's default stopped)")
                 print(f"  {label:<40} L {m['L']:8.4f} {ch:<9} |D| {m['absD']:8.4f} {chd:<9} jitter "
-                      f"{m['lift_jitter_N']:.4f} N   mjflap / it: L {mj['L'] / m['L']:6.3f}, |D| "
-                      f"{mj['absD'] / m['absD']:6.3f}   wall {res['wall_s']:6.1f} s", flush=True)
+                      f"{m['lift_jitter_N']:.4f} N   {ratio}   wall {res['wall_s']:6.1f} s", flush=True)
                 prev = m
         out.append(row)
     evidence_table(out, steps)
@@ -484,7 +491,11 @@ def evidence_table(rows, steps=EVIDENCE_STEPS):
           f"{coarse} -> {fine} steps a beat, and mjflap / PteraSoftware at {fine} steps (L, |D|)")
     for r in rows:
         mj = r["mjflap"]
-        base = mj["mjflap default"]
+        base = mj.get("mjflap default")
+        if base is None:        # the default flight stopped (blew up): nothing to compare, the stop is the finding
+            why = r.get("stopped", {}).get("mjflap default", "no result")
+            print(f"{r['case']:<3} mjflap default stopped: {why}", flush=True)
+            continue
         refine = [k for k in mj if k not in ("mjflap default", "mjflap core 0.03 (Ptera's at release)")]
         # a refinement whose |D| is off the default's by more than UNSTABLE is a sheet gone unstable (the
         # blow-up guard does not stop every one): named, and left out of the largest change
