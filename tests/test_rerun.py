@@ -456,3 +456,29 @@ def test_a_thorax_hover_recording_draws_its_flight_hinges_and_drive(tmp_path, mo
     for side in SIDES:
         rot = series[f"/plots/hinges/{side}_rotation"][1]
         assert len(rot) == path.shape[0] and rot.min() < -star and rot.max() > star
+
+
+def test_a_thorax_hover_result_without_its_vehicle_is_refused_not_drawn_as_a_servo_one(tmp_path):
+    """``HoverResult.vehicle`` is the typed contract the recording reads (it read ``getattr(result, "vehicle",
+    None)`` and drew a thorax record left without its vehicle as the servo preset): None is for a servo record
+    only; a thorax one is refused in one line and nothing is written."""
+    from types import SimpleNamespace
+
+    from mjflap.errors import InputError
+    from mjflap.vehicle.hover import HoverRecord, HoverResult
+    from mjflap.vehicle.model import Vehicle
+    from mjflap.vehicle.rig import FreeFlightRig
+    rig = FreeFlightRig(Vehicle("paper-scale"), None)
+    n = 4
+    flight = SimpleNamespace(t=np.arange(n) * rig.timestep, qpos=np.tile(rig.model.qpos0, (n, 1)),
+                             deviation=np.zeros((1, 24)), drive=np.zeros((1, 4)), force=None)
+    numbers = dict(latency_ms=5.0, seed=0, seconds=0.05, beats=1, offset_mm=3.0, tilt_deg=3.0, position_rms=0.0,
+                   position_max=0.0, final_position_error=0.0, tilt_rms_deg=0.0, estimate_position_rms=math.nan,
+                   estimate_attitude_rms_deg=math.nan, amplitude_range_deg=[20.0, 20.0], trim_residual=0.0,
+                   wall_s=0.0, versions={})
+    thorax = HoverRecord(vehicle="paper-scale", air="paper", controller="lqr", sensors="ideal", actuation="thorax",
+                         thorax_design="models/thorax/designed.json", **numbers)
+    path = tmp_path / "h.rrd"
+    with pytest.raises(InputError, match="its record is of a thorax vehicle") as e:
+        record(HoverResult(record=thorax, flight=flight, vehicle=None), str(path))
+    assert "\n" not in str(e.value) and not path.exists() and os.listdir(tmp_path) == []

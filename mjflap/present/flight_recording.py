@@ -26,14 +26,20 @@ Timeline: ``sim_time`` (duration, s of simulated time, as in path.csv).
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 from scipy.spatial.transform import Rotation
 
+from mjflap.errors import InputError
 from mjflap.output.recorder import SIM_TIME, scalars
 from mjflap.present.drawing import planform_mesh
+
+if TYPE_CHECKING:
+    from mjflap.vehicle.hover import HoverResult
 
 ARROW_LENGTH = 0.05
 """m, drawn length of the largest aerodynamic force of a flight."""
@@ -46,16 +52,20 @@ def _xyzw(wxyz: np.ndarray) -> np.ndarray:
     return np.concatenate([wxyz[:, 1:], wxyz[:, :1]], axis=1)
 
 
-def record_hover(result, rec: rr.RecordingStream) -> None:
-    """A hover flight (``vehicle.hover.HoverResult``) into ``rec`` (module docstring): the vehicle the result
-    flew (its ``vehicle``; None: the record's preset, servo-driven)."""
+def record_hover(result: HoverResult, rec: rr.RecordingStream) -> None:
+    """A hover flight into ``rec`` (module docstring), drawn on the vehicle the result flew (``HoverResult.vehicle``;
+    None: the record's preset, servo-driven, which only a servo record may leave out: InputError for a thorax
+    record without its vehicle, whose design the record names but does not hold)."""
     from mjflap.vehicle.model import SIDES, Vehicle
     from mjflap.vehicle.rig import FreeFlightRig
     from mjflap.vehicle.stability import drive_inputs
     f, r = result.flight, result.record
     if f.t is None or f.qpos is None:
         raise ValueError("the hover flight holds no path to record (fly it with every > 0)")
-    vehicle = getattr(result, "vehicle", None) or Vehicle(r.vehicle)
+    if result.vehicle is None and r.actuation != "servo":
+        raise InputError(f"record: this HoverResult's vehicle is None, but its record is of a {r.actuation} vehicle "
+                         f"({r.thorax_design}): give the result hover() returned, which holds the vehicle it flew")
+    vehicle = result.vehicle if result.vehicle is not None else Vehicle(r.vehicle)
     rig = FreeFlightRig(vehicle, None)                      # poses only: no air is flown
     m = rig.model
     if f.qpos.shape[1] != m.nq or f.drive.shape[1] != len(drive_inputs(vehicle)):
