@@ -107,6 +107,57 @@ def test_bad_trials_input_is_refused(kw, says):
     assert says in str(e.value)
 
 
+@pytest.mark.parametrize("kw, says", [
+    (dict(seconds="3"), "seconds = '3' is not a number"),
+    (dict(seconds=float("nan")), "seconds = nan must be a finite number"),
+    (dict(latency_ms="5"), "latency = '5' is not a number"),
+    (dict(count=True), "trials = True is outside the allowed range [1, 10000]"),
+    (dict(workers=True), "workers = True is outside the allowed range [1, 64]"),
+    (dict(seed=False), "seed = False is outside the allowed range"),
+    (dict(seed=1.0), "seed = 1.0 is outside the allowed range"),
+    (dict(kind=["robustness"]), "kind = ['robustness'] must be one of robustness, recovery"),
+    (dict(vehicle=["paper-scale"]), "vehicle = ['paper-scale'] must be one of paper-scale, hummingbird"),
+])
+def test_trials_refuses_a_value_of_the_wrong_type_with_input_error(kw, says):
+    """A string, a bool or a list where a number or a name goes: InputError naming it (was a TypeError, or a bool
+    taken for 1), before any trim."""
+    with pytest.raises(InputError) as e:
+        T.trials(**kw)
+    assert says in str(e.value) and "\n" not in str(e.value)
+
+
+def test_trials_takes_numpy_integers_as_the_cli_takes_integers(monkeypatch):
+    """numpy integers (a seed from an array) pass the checks as Python ones do (they were refused)."""
+    def stop(setup):
+        raise RuntimeError("checked")
+    monkeypatch.setattr(T, "_design", stop)
+    with pytest.raises(RuntimeError, match="checked"):
+        T.trials(count=np.int64(2), workers=np.int32(1), seed=np.uint16(7))
+
+
+def _trial(seed, passed):
+    return T.Trial(seed=seed, mass_factor=1.0, com_shift_mm=[0.0, 0.0, 0.0], wing_asymmetry=0.0, kick=[0.0] * 8,
+                   diverged=not passed, position_max=0.01, position_max_judged=0.01, tilt_max_judged_deg=1.0,
+                   final_position_error=0.01, passed=passed)
+
+
+def test_trials_csv_writes_the_seeds_and_flags_as_integers():
+    """trials.csv's seed, diverged and passed columns read back as whole numbers (they were written 100.0, 1.0),
+    the large seeds a user may give exact; the measures stay full-precision floats."""
+    import dataclasses
+    big = 2 ** 62
+    rec = T.TrialsRecord(kind="robustness", vehicle="paper-scale", air="paper", controller="lqr", sensors="noisy",
+                         latency_ms=5.0, seconds=1.0, first_seed=big, criteria=T.criteria("robustness"), count=2,
+                         passed=1, diverged=1, pass_fraction=0.5, trials=[_trial(big, True), _trial(big + 1, False)],
+                         workers=1, wall_s=0.0, versions={})
+    rows = [r.split(",") for r in T.TrialsResult(record=rec).files()["trials.csv"].splitlines()]
+    col = {name: [r[i] for r in rows[1:]] for i, name in enumerate(rows[0])}
+    assert col["seed"] == [str(big), str(big + 1)]
+    assert col["passed"] == ["1", "0"] and col["diverged"] == ["0", "1"]
+    assert col["position_max"] == ["0.01", "0.01"]
+    assert len(rows[0]) == len(dataclasses.fields(T.Trial)) + 2 + len(T.KICK_COLUMNS) - 1   # com 3, kick 8
+
+
 def test_mjflap_trials_refuses_bad_input_in_one_line(capsys):
     from mjflap.cli import main
     assert main(["trials", "recovery", "--seconds", "1"]) == 2

@@ -433,10 +433,18 @@ def write_dir(path: str, files: dict, marker: str) -> str:
 
 
 def csv_text(header, columns) -> str:
-    """CSV text with a header row and full-precision float columns (each (n,))."""
+    """CSV text with a header row and one column per entry of ``columns`` (each (n,)): full-precision
+    floats, but a column of integers or booleans (an integer or bool dtype) as whole numbers (booleans 0
+    and 1), so a seed or a count reads back as the integer it is."""
     import numpy as np
-    a = np.column_stack([np.asarray(c, dtype=float) for c in columns])
-    lines = [",".join(header)] + [",".join(repr(float(v)) for v in row) for row in a]
+    cells = []
+    for c in columns:
+        a = np.asarray(c)
+        if a.ndim != 1 or (cells and a.size != len(cells[0])):
+            raise ValueError(f"csv_text: every column must be (n,) with one n; got shape {a.shape}")
+        whole = a.dtype.kind in "biu"
+        cells.append([str(int(v)) for v in a] if whole else [repr(float(v)) for v in a.astype(float)])
+    lines = [",".join(header)] + [",".join(row) for row in zip(*cells)]
     return "\n".join(lines) + "\n"
 
 

@@ -41,7 +41,7 @@ import mujoco
 import numpy as np
 
 from mjflap import records
-from mjflap.errors import InputError, SimulationError
+from mjflap.errors import InputError, SimulationError, require_int, require_range, shown
 from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
 
@@ -116,7 +116,9 @@ class TrialsRecord(records.Record):
     wall_s: float = records.quantity("s", "wall time, the designs included")
     versions: dict[str, str] = records.quantity("", "the code the result was made with")
     actuation: str = records.quantity("", "how the wings are driven: servo or thorax", default="servo")
-    thorax_design: str | None = records.quantity("", "the thorax design file (thorax actuation; null for servo)",
+    thorax_design: str | None = records.quantity("", "the thorax design file, or ThoraxParams and its values' "
+                                                         "digest for a design given in memory (model.thorax_design; "
+                                                         "thorax actuation; null for servo)",
                                                  default=None)
     varied: str = records.quantity("", "what a robustness trial varies (empty for recovery)", default="")
 
@@ -129,12 +131,12 @@ class TrialsResult(SavedAsFolder):
 
     def files(self) -> dict:
         rows = self.record.trials
-        cols = [[t.seed for t in rows], [t.mass_factor for t in rows],
+        cols = [np.array([t.seed for t in rows], dtype=np.int64), [t.mass_factor for t in rows],
                 *([t.com_shift_mm[i] for t in rows] for i in range(3)), [t.wing_asymmetry for t in rows],
                 *([t.kick[i] for t in rows] for i in range(len(KICK_COLUMNS))),
-                [float(t.diverged) for t in rows], [t.position_max for t in rows],
+                [bool(t.diverged) for t in rows], [t.position_max for t in rows],
                 [t.position_max_judged for t in rows], [t.tilt_max_judged_deg for t in rows],
-                [t.final_position_error for t in rows], [float(t.passed) for t in rows]]
+                [t.final_position_error for t in rows], [bool(t.passed) for t in rows]]
         header = ["seed", "mass_factor", "com_x_mm", "com_y_mm", "com_z_mm", "wing_asymmetry", *KICK_COLUMNS,
                   "diverged",
                   "position_max", "position_max_judged", "tilt_max_judged_deg", "final_position_error", "passed"]
@@ -284,24 +286,21 @@ def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | No
     ``workers`` ([1, 64]) processes. ``actuation`` ("servo" or "thorax") and ``thorax`` (a design file's
     path or a ``ThoraxParams``; None for the shipped design) build the vehicle (``Vehicle``); a thorax vehicle flies
     ``hover.THORAX_CONTROLLERS``. The same arguments give the same trials, whatever ``workers``."""
-    if kind not in TRIAL_KINDS:
-        raise InputError(f"kind = {kind!r} must be one of {', '.join(TRIAL_KINDS)}")
+    if not isinstance(kind, str) or kind not in TRIAL_KINDS:
+        raise InputError(f"kind = {shown(kind)} must be one of {', '.join(TRIAL_KINDS)}")
     controllers = tuple(CONTROLLER_DESIGNS)
-    if controller not in controllers:
-        raise InputError(f"controller = {controller!r} must be one of {', '.join(controllers)}")
+    if not isinstance(controller, str) or controller not in controllers:
+        raise InputError(f"controller = {shown(controller)} must be one of {', '.join(controllers)}")
     built = Vehicle(vehicle, actuation=actuation, thorax=thorax)     # refuses a bad vehicle or design here
     check_controller(built, controller)
-    if sensors not in SENSOR_MODES:
-        raise InputError(f"sensors = {sensors!r} must be one of {', '.join(SENSOR_MODES)}")
-    seconds = DEFAULT_SECONDS[kind] if seconds is None else seconds
-    low = POSITION_TIME if kind == "recovery" else 0.0
-    if not (math.isfinite(seconds) and low < seconds <= 600.0):
-        raise InputError(f"seconds = {seconds!r} s is outside the allowed range ({low:g}, 600] s")
-    if not (math.isfinite(latency_ms) and 0.0 <= latency_ms <= 50.0):
-        raise InputError(f"latency = {latency_ms!r} ms is outside the allowed range [0, 50] ms")
-    for name, v, lo, hi in (("trials", count, 1, 10000), ("workers", workers, 1, 64), ("seed", seed, 0, 2 ** 62)):
-        if not (isinstance(v, int) and lo <= v <= hi):
-            raise InputError(f"{name} = {v!r} is outside the allowed range [{lo}, {hi}] (an integer)")
+    if not isinstance(sensors, str) or sensors not in SENSOR_MODES:
+        raise InputError(f"sensors = {shown(sensors)} must be one of {', '.join(SENSOR_MODES)}")
+    seconds = require_range("seconds", DEFAULT_SECONDS[kind] if seconds is None else seconds,
+                            POSITION_TIME if kind == "recovery" else 0.0, 600.0, "s", lo_open=True)
+    latency_ms = require_range("latency", latency_ms, 0.0, 50.0, "ms")
+    count = require_int("trials", count, 1, 10000)
+    workers = require_int("workers", workers, 1, 64)
+    seed = require_int("seed", seed, 0, 2 ** 62)
     wall = time.perf_counter()
     setup = _Setup(vehicle, air, controller, sensors, float(latency_ms), kind, float(seconds), actuation, thorax)
     orbit, law, _, _, air_name, design = _design(setup)     # refuses a bad air before any flight
