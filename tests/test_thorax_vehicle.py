@@ -46,6 +46,20 @@ def _held(amplitude_deg: float):
     return _HELD[amplitude_deg]
 
 
+def test_a_design_given_in_memory_is_named_by_its_values_digest():
+    """Two ``ThoraxParams`` given in memory were both recorded as "ThoraxParams" (trim.json, hover.json, trials.json
+    told them apart by nothing): the source now carries the values' digest, equal for equal values."""
+    from mjflap.vehicle.model import params_digest, thorax_design
+    other = DESIGN.with_(kf1=1.01 * DESIGN.kf1)
+    (a, sa), (b, sb), (c, sc) = (thorax_design(p) for p in (DESIGN, other, DESIGN.with_()))
+    assert a == DESIGN and b == other and sa != sb and sa == sc == f"ThoraxParams {params_digest(DESIGN)}"
+    assert sa.startswith("ThoraxParams sha256:") and len(sa) == len("ThoraxParams sha256:") + 12
+    with pytest.raises(InputError, match=r"thorax = 3 must be a thorax design file's path, a ThoraxParams or None"):
+        thorax_design(3)            # was "parameter file '3' does not exist"
+    with pytest.raises(InputError, match=r"thorax = \{'kf1': 1\} must be"):
+        Vehicle("paper-scale", actuation="thorax", thorax={"kf1": 1})
+
+
 def test_the_thorax_vehicle_carries_the_designs_thorax_and_no_rotation_actuator():
     v = Vehicle("paper-scale", actuation="thorax")
     m = v.spec.compile()

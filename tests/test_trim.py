@@ -159,6 +159,25 @@ def test_mjflap_trim_refuses_bad_input_in_one_line(capsys, argv, says):
     assert len(err) == 1 and says in err[0] and "Traceback" not in captured.err
 
 
+@pytest.mark.parametrize("kw, says", [
+    (dict(tolerance=math.nan), "tolerance = nan must be a finite number"),
+    (dict(tolerance=-1.0), "tolerance = -1.0 is outside the allowed range (0, 1]"),
+    (dict(tolerance="1e-8"), "tolerance = '1e-8' is not a number"),
+    (dict(rig="paper-scale"), "rig = 'paper-scale' must be a FreeFlightRig or None"),
+])
+def test_trim_refuses_a_bad_tolerance_or_rig_before_any_beat_map(kw, says, monkeypatch):
+    """A NaN or negative tolerance was found out only after the whole trim (a SimulationError), a string or a rig
+    of the wrong type as a TypeError or AttributeError; now InputError before a beat is flown."""
+    from mjflap.vehicle import trim as trim_module
+
+    def no_shooting(rig):
+        raise AssertionError("a beat map was flown")
+    monkeypatch.setattr(trim_module, "_Shooting", no_shooting)
+    with pytest.raises(InputError) as e:
+        trim(**kw)
+    assert says in str(e.value) and "\n" not in str(e.value)
+
+
 @numba.njit(cache=False)
 def _blind_kernel(state, r, c, dr, rho, coeffs, out):
     """Whitney & Wood's kernel with the body's motion hidden from it (a negative control)."""

@@ -212,6 +212,23 @@ def test_bad_vehicle_input_is_refused_in_one_line():
             WingDrive(60.0, rotation_phase_differential_deg=bad)
 
 
+@pytest.mark.parametrize("build, says", [
+    (lambda: Vehicle(["paper-scale"]), "vehicle = ['paper-scale'] must be one of paper-scale, hummingbird"),
+    (lambda: Vehicle(strips=True), "strips = True is outside the allowed range [1, 10000]"),
+    (lambda: FreeFlightRig("paper-scale"), "vehicle = 'paper-scale' must be a Vehicle"),
+    (lambda: FreeFlightRig(Vehicle(), rho=-1.0), "rho = -1.0 kg/m^3 is outside the allowed range [0.001, 10000]"),
+    (lambda: FreeFlightRig(Vehicle(), rho=math.nan), "rho = nan must be a finite number"),
+    (lambda: FreeFlightRig(Vehicle(), rho="1.2"), "rho = '1.2' is not a number"),
+    (lambda: FreeFlightRig(Vehicle(), split_added_inertia="yes"), "split_added_inertia = 'yes' must be True or False"),
+])
+def test_a_vehicle_or_rig_of_the_wrong_type_is_refused_in_one_line(build, says):
+    """Each was a TypeError or AttributeError, or (a bool for strips, a negative or NaN air density, a string for
+    the split) taken without a word."""
+    with pytest.raises(InputError) as e:
+        build()
+    assert says in str(e.value) and "\n" not in str(e.value)
+
+
 def test_the_vortex_lattice_flies_each_wing_with_its_own_wake():
     """A stateful air flies one instance per wing, each returned to rest by ``set_state``: a mirror-symmetric
     beat keeps the body in its plane of symmetry with two wakes (one wake for both wings would not), the

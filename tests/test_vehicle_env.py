@@ -241,6 +241,7 @@ def test_the_lqr_through_the_action_space_recovers_from_a_30_degree_tilt():
     ({"render_mode": "human"}, "render_mode = 'human' must be None"),
     ({"inputs": 2}, "inputs = 2 must be None or 3 or 4 (how many of the servo drive's inputs the action sets)"),
     ({"inputs": True}, "inputs = True must be None or 3 or 4"),
+    ({"inputs": 3.0}, "inputs = 3.0 must be None or 3 or 4"),             # was a TypeError from a slice
     ({"inputs": 3, "actuation": "thorax"}, "inputs = 3 must be None or 4 (how many of the thorax drive's"),
 ])
 def test_bad_keywords_are_refused_in_one_line(kwargs, says):
@@ -260,9 +261,10 @@ def test_bad_recover_keywords_actions_and_options_are_refused_in_one_line():
     with pytest.raises(gymnasium.error.ResetNeeded):
         env.step(np.zeros(3))
     env.reset(seed=0)
-    for bad in (np.zeros(3), [0.0, float("nan"), 0.0, 0.0]):
+    for bad in (np.zeros(3), [0.0, float("nan"), 0.0, 0.0], "abcd", [[0.0, 1.0], [2.0]]):   # the last two: ValueErrors
         with pytest.raises(InputError, match="must be 4 finite numbers in"):
             env.step(bad)
+    assert E.HoverEnv(inputs=np.int64(3)).action_space.shape == (3,)      # a numpy count, as a Python one
     with pytest.raises(InputError, match="take no reset options"):
         env.reset(options={"tilt": 3})
 
@@ -295,6 +297,38 @@ def test_a_bad_thorax_choice_is_refused_in_one_line_before_any_trim(kwargs, says
     assert says in str(e.value) and "\n" not in str(e.value)
 
 
+def _thorax_rig(params):
+    from mjflap.vehicle.model import Vehicle
+    from mjflap.vehicle.rig import FreeFlightRig
+    return FreeFlightRig(Vehicle("paper-scale", actuation="thorax", thorax=params))
+
+
+def test_two_thorax_designs_made_in_memory_that_differ_get_two_orbits(monkeypatch):
+    """``hover_orbit``'s cache and its check of a given orbit tell two ``ThoraxParams`` apart by their values:
+    a design in memory that differs in one parameter is trimmed anew and is refused another's orbit (every
+    design in memory was called "ThoraxParams", so its orbit passed for any other's); equal values share one."""
+    from types import SimpleNamespace
+
+    from mjflap.thorax.params import load_thorax_params
+    from mjflap.vehicle.model import THORAX_DESIGN
+    a = load_thorax_params(THORAX_DESIGN)
+    b = a.with_(kf1=1.01 * a.kf1)
+    rig_a, rig_b, rig_a2 = _thorax_rig(a), _thorax_rig(b), _thorax_rig(a.with_())
+    monkeypatch.setattr(E, "_ORBITS", {})
+    monkeypatch.setattr(E, "trim", lambda rig: SimpleNamespace(trimmed_for=rig.vehicle.thorax))
+    air = rig_a.vehicle.preset.air
+    first, second = E.hover_orbit(rig_a, "paper-scale", air), E.hover_orbit(rig_b, "paper-scale", air)
+    assert first.trimmed_for == a and second.trimmed_for == b
+    assert E.hover_orbit(rig_a2, "paper-scale", air) is first                       # equal values: one orbit
+    # an orbit of design a, as trim.trim makes it (its record names the design as the vehicle does)
+    orbit_a = SimpleNamespace(record=SimpleNamespace(vehicle="paper-scale", actuation="thorax", air=rig_a.air.name,
+                                                     thorax_design=rig_a.vehicle.thorax_source), thorax=a)
+    assert E.hover_orbit(rig_a2, "paper-scale", air, orbit=orbit_a) is orbit_a
+    with pytest.raises(InputError, match="not of this rig's") as e:
+        E.hover_orbit(rig_b, "paper-scale", air, orbit=orbit_a)
+    assert "\n" not in str(e.value)
+
+
 @pytest.fixture(scope="module")
 def thorax_env(thorax_orbit, tmp_path_factory):
     """The session's thorax orbit given to the environments' cache (``hover_orbit(orbit=)``), so no environment
@@ -307,11 +341,17 @@ def thorax_env(thorax_orbit, tmp_path_factory):
     assert E.hover_orbit(rig, "paper-scale", air, orbit=orbit) is orbit
     with pytest.raises(InputError, match="not of this rig's"):         # a servo trim is not the thorax's
         E.hover_orbit(rig, "paper-scale", air, orbit=gymnasium.make("mjflap/Hover-v0").unwrapped.orbit)
-    other = tmp_path_factory.mktemp("design") / "other.json"            # the same values under another name
-    other.write_text(open(model_file("thorax", "designed.json")).read())
+    import json
+    design = json.loads(open(model_file("thorax", "designed.json")).read())
+    other = tmp_path_factory.mktemp("design") / "other.json"            # another design's values
+    other.write_text(json.dumps(dict(design, kf1=1.01 * rig.vehicle.thorax.kf1)))
     other_rig = FreeFlightRig(Vehicle("paper-scale", actuation="thorax", thorax=str(other)))
     with pytest.raises(InputError, match="thorax design"):              # nor is another design's
         E.hover_orbit(other_rig, "paper-scale", air, orbit=orbit)
+    same = tmp_path_factory.mktemp("design") / "same.json"              # the same values under another name
+    same.write_text(json.dumps(design))
+    same_rig = FreeFlightRig(Vehicle("paper-scale", actuation="thorax", thorax=str(same)))
+    assert E.hover_orbit(same_rig, "paper-scale", air, orbit=orbit) is orbit
     yield gymnasium.make("mjflap/Hover-v0", actuation="thorax").unwrapped
     E._ORBITS.pop(E.orbit_key(rig, air), None)
 

@@ -39,6 +39,15 @@ def test_default_strip_count_is_converged():
     assert a.mean_chord == pytest.approx(b.mean_chord, rel=5e-4)
 
 
+def test_a_strip_count_must_be_an_integer_not_a_bool():
+    """``strips=True`` was taken for one strip."""
+    p = load_planform()
+    for bad in (True, 1.0, "40"):
+        with pytest.raises(InputError, match=r"strips = .* is outside the allowed range \[1, 10000\]"):
+            p.strips(bad)
+    assert p.strips(np.int64(3)).n == 3
+
+
 def test_bad_planform_files(tmp_path):
     with pytest.raises(InputError, match="does not exist"):
         load_planform(str(tmp_path / "none.csv"))

@@ -84,7 +84,7 @@ class Planform:
         """N equal-width strips; each strip's chord is the table's mean chord over the strip
         (the exact area of the piecewise-linear outline), which converges much faster near the
         rounded tip than sampling the chord at the strip centre."""
-        if not isinstance(n, (int, np.integer)) or n < 1 or n > 10000:
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1 or n > 10000:
             raise InputError(f"strips = {n!r} is outside the allowed range [1, 10000]")
         edges = np.linspace(0.0, self.length, int(n) + 1)
         centres = 0.5 * (edges[1:] + edges[:-1])

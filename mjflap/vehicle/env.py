@@ -70,6 +70,7 @@ vehicle's ``MjData``.
 from __future__ import annotations
 
 import math
+import numbers
 from types import SimpleNamespace
 
 import mujoco
@@ -134,7 +135,8 @@ _ORBITS: dict[tuple, Trim] = {}
 
 def orbit_key(rig: FreeFlightRig, air: str) -> tuple:
     """What a trimmed orbit depends on besides the air spec ``air``: the vehicle preset, its actuation and its
-    thorax design (``ThoraxParams`` or None): the key of ``hover_orbit``'s cache."""
+    thorax design (``ThoraxParams`` or None, compared by value: two designs that differ in any parameter,
+    from files or made in memory, are two keys): the key of ``hover_orbit``'s cache."""
     v = rig.vehicle
     return v.preset.name, air, v.actuation, v.thorax
 
@@ -143,7 +145,8 @@ def hover_orbit(rig: FreeFlightRig, vehicle: str, air: str, *, orbit: Trim | Non
     """The trimmed hover orbit of ``vehicle`` in ``air`` flown by ``rig`` (its actuation and thorax design
     too: ``orbit_key``), trimmed by ``rig`` the first time this process asks for it and kept. ``orbit``: a
     trim of that vehicle in that air already made (``trim.trim`` on such a rig), kept instead, so the
-    environments made after it fly it without trimming again."""
+    environments made after it fly it without trimming again; InputError if it is another vehicle's, air's or
+    thorax design's (the design compared by its values, ``Trim.thorax``)."""
     if vehicle != rig.vehicle.preset.name:
         raise InputError(f"vehicle = {shown(vehicle)} is not the rig's ({rig.vehicle.preset.name!r})")
     key = orbit_key(rig, air)
@@ -152,9 +155,9 @@ def hover_orbit(rig: FreeFlightRig, vehicle: str, air: str, *, orbit: Trim | Non
         if (r.vehicle, r.actuation, r.air) != (key[0], key[2], air_name):
             raise InputError(f"orbit: a trim of {r.vehicle} ({r.actuation}) in {r.air} air, not of this rig's "
                              f"{key[0]} ({key[2]}) in {air_name} air")
-        if r.actuation == "thorax" and r.thorax_design != rig.vehicle.thorax_source:
+        if orbit.thorax != rig.vehicle.thorax:       # by value: a design's file name does not change its orbit
             raise InputError(f"orbit: a trim of the thorax design {r.thorax_design}, not of this rig's "
-                             f"{rig.vehicle.thorax_source}")
+                             f"{rig.vehicle.thorax_source} (their values differ)")
         _ORBITS[key] = orbit
     elif key not in _ORBITS:
         _ORBITS[key] = trim(rig=rig)
@@ -284,9 +287,11 @@ class FreeFlightEnv(gymnasium.Env):
         _string("actuation", actuation, ACTUATIONS)
         thorax_driven = actuation == "thorax"
         allowed = (4,) if thorax_driven else SERVO_INPUTS
-        if inputs is not None and (isinstance(inputs, bool) or inputs not in allowed):
+        if inputs is not None and (isinstance(inputs, bool) or not isinstance(inputs, numbers.Integral)
+                                   or inputs not in allowed):         # 3.0 is no count of inputs
             raise InputError(f"inputs = {shown(inputs)} must be None or " + " or ".join(map(str, allowed))
                              + f" (how many of the {actuation} drive's inputs the action sets)")
+        inputs = None if inputs is None else int(inputs)
         if thorax is not None and not isinstance(thorax, str):
             raise InputError(f"thorax = {shown(thorax)} must be a thorax design file's path (a string) or None")
         seconds = require_range("seconds", seconds, 0.0, 600.0, "s", lo_open=True)
@@ -348,8 +353,11 @@ class FreeFlightEnv(gymnasium.Env):
     def step(self, action):
         if self._obs is None:
             raise gymnasium.error.ResetNeeded("call reset() before step()")
-        a = np.asarray(action, dtype=float).reshape(-1)
         m = self.action_scale_deg.size
+        try:
+            a = np.asarray(action, dtype=float).reshape(-1)
+        except (TypeError, ValueError):             # a string, a ragged list: no action
+            a = np.full(0, np.nan)
         if a.shape != (m,) or not np.all(np.isfinite(a)):
             raise InputError(f"action = {shown(action)} must be {m} finite numbers in [-1, 1]")
         self._action = np.clip(a, -1.0, 1.0)

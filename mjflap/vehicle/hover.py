@@ -25,7 +25,7 @@ from typing import ClassVar
 import numpy as np
 
 from mjflap import records
-from mjflap.errors import InputError
+from mjflap.errors import InputError, require_bool, require_int, require_range, shown
 from mjflap.geometry.kinematics import KinematicsRecord
 from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
@@ -80,7 +80,9 @@ class HoverRecord(records.Record):
     kinematics: dict | None = records.quantity("", "the measured beat the servos track (KinematicTable.describe()), "
                                                    "or null", default=None)
     actuation: str = records.quantity("", "how the wings are driven: servo or thorax", default="servo")
-    thorax_design: str | None = records.quantity("", "the thorax design file (thorax actuation; null for servo)",
+    thorax_design: str | None = records.quantity("", "the thorax design file, or ThoraxParams and its values' "
+                                                         "digest for a design given in memory (model.thorax_design; "
+                                                         "thorax actuation; null for servo)",
                                                  default=None)
     attitude_rms_deg: float = records.quantity("deg", "RMS of the whole attitude error (roll, pitch and yaw) at the "
                                                       "beats' starts (NaN: not recorded)", default=math.nan,
@@ -96,7 +98,8 @@ class HoverRecord(records.Record):
 
 @dataclass(frozen=True)
 class HoverResult(SavedAsFolder):
-    """A hover flight, its record and the vehicle flown (None: the record's preset, servo-driven)."""
+    """A hover flight, its record and the vehicle flown (``hover`` sets it; None: the record's preset,
+    servo-driven, for a servo record only: the recording refuses a thorax record without it)."""
     MARKER: ClassVar[str] = HOVER_MARKER
     record: HoverRecord
     flight: HoverFlight = field(repr=False)
@@ -140,21 +143,18 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
     ``tilt_deg`` in [0, 30] deg. ``actuation`` and ``thorax`` build the vehicle from a preset's name
     (``Vehicle``). ``split_added_inertia``: the rig's coupling (``FreeFlightRig``), for the trim and the
     flight alike."""
-    for name, v, lo, hi, unit in (("seconds", seconds, 0.0, 600.0, "s"), ("offset", offset_mm, 0.0, 50.0, "mm"),
-                                  ("tilt", tilt_deg, 0.0, 30.0, "deg")):
-        if not (math.isfinite(v) and lo <= v <= hi) or (name == "seconds" and v == 0.0):
-            raise InputError(f"{name} = {v!r} {unit} is outside the allowed range "
-                             f"{'(' if name == 'seconds' else '['}{lo:g}, {hi:g}] {unit}")
+    seconds = require_range("seconds", seconds, 0.0, 600.0, "s", lo_open=True)
+    offset_mm = require_range("offset", offset_mm, 0.0, 50.0, "mm")
+    tilt_deg = require_range("tilt", tilt_deg, 0.0, 30.0, "deg")
     allowed = tuple(c for c in CONTROLLERS if c in CONTROLLER_DESIGNS)
-    if controller not in allowed:
-        raise InputError(f"controller = {controller!r} must be one of {', '.join(allowed)}")
-    if sensors not in SENSOR_MODES:
-        raise InputError(f"sensors = {sensors!r} must be one of {', '.join(SENSOR_MODES)}")
-    if not (math.isfinite(latency_ms) and 0.0 <= latency_ms <= 50.0):
-        raise InputError(f"latency = {latency_ms!r} ms is outside the allowed range [0, 50] ms")
+    if not isinstance(controller, str) or controller not in allowed:
+        raise InputError(f"controller = {shown(controller)} must be one of {', '.join(allowed)}")
+    if not isinstance(sensors, str) or sensors not in SENSOR_MODES:
+        raise InputError(f"sensors = {shown(sensors)} must be one of {', '.join(SENSOR_MODES)}")
+    latency_ms = require_range("latency", latency_ms, 0.0, 50.0, "ms")
     spec = SensorSpec.with_latency(1e-3 * latency_ms)
-    if not (isinstance(seed, int) and 0 <= seed < 2 ** 63):
-        raise InputError(f"seed = {seed!r} is outside the allowed range [0, 2^63) (an integer)")
+    seed = require_int("seed", seed, 0, 2 ** 63 - 1)
+    split_added_inertia = require_bool("split_added_inertia", split_added_inertia)
     if isinstance(vehicle, Vehicle):
         if actuation != "servo" or thorax is not None:
             raise InputError("actuation and thorax build a vehicle from a preset's name; a Vehicle given keeps "
@@ -164,7 +164,7 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
         vehicle_built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
     check_controller(vehicle_built, controller)
     wall = time.perf_counter()
-    rig = FreeFlightRig(vehicle_built, air, split_added_inertia=bool(split_added_inertia))
+    rig = FreeFlightRig(vehicle_built, air, split_added_inertia=split_added_inertia)
     orbit = trim(rig=rig)
     law = CONTROLLER_DESIGNS[controller](orbit, rig)
     noisy = sensors == "noisy" and law is not None

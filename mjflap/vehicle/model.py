@@ -30,12 +30,13 @@ amplitude Theta_e and bias) is what a beat modulates.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
 
 import mujoco
 import numpy as np
 
-from mjflap.errors import InputError
+from mjflap.errors import InputError, shown
 from mjflap.geometry.kinematic_table import KinematicTable
 from mjflap.geometry.kinematics import FIRST_HARMONIC, KinematicParams, WingMotion, beat_reference
 from mjflap.geometry.wing import DEFAULT_PLANFORM, DEFAULT_STRIPS, Planform, Strips, load_planform
@@ -108,8 +109,8 @@ PRESETS = {
 
 def preset(name: str) -> VehiclePreset:
     """The preset called ``name``; InputError (one line) naming the allowed ones otherwise."""
-    if name not in PRESETS:
-        raise InputError(f"vehicle = {name!r} must be one of {', '.join(PRESETS)}")
+    if not isinstance(name, str) or name not in PRESETS:
+        raise InputError(f"vehicle = {shown(name)} must be one of {', '.join(PRESETS)}")
     return PRESETS[name]
 
 
@@ -221,19 +222,33 @@ def fourier_shift(n: int, phase: float) -> np.ndarray:
     return shift
 
 
-def thorax_design(thorax: str | ThoraxParams | None) -> tuple[ThoraxParams, str]:
+def thorax_design(thorax: str | os.PathLike | ThoraxParams | None) -> tuple[ThoraxParams, str]:
     """(parameters, source) of a thorax design: a ``ThoraxParams``, the path of a design file (a JSON object
     of ``ThoraxParams`` fields, as ``models/thorax/designed.json``; the rest keep the Fig. 4 defaults), or
-    None for ``THORAX_DESIGN``. InputError (one line) on a file that cannot be read or holds a value outside
-    its range."""
+    None for ``THORAX_DESIGN``. The source names the file, or for a ``ThoraxParams`` its values' digest
+    (``params_digest``), so two designs held in memory that differ are told apart in every record.
+    InputError (one line) on a file that cannot be read or holds a value outside its range, and on a
+    ``thorax`` that is none of these."""
     if isinstance(thorax, ThoraxParams):
-        return thorax, "ThoraxParams"
-    path = THORAX_DESIGN if thorax is None else str(thorax)
+        return thorax, f"ThoraxParams {params_digest(thorax)}"
+    if thorax is not None and not isinstance(thorax, (str, os.PathLike)):
+        raise InputError(f"thorax = {shown(thorax)} must be a thorax design file's path, a ThoraxParams or None")
+    path = THORAX_DESIGN if thorax is None else os.fspath(thorax)
     source = "models/thorax/designed.json" if thorax is None else path
     try:
         return load_thorax_params(path), source
     except TypeError as e:          # a value of the wrong type reaches a range check
         raise InputError(f"thorax design {path!r}: {e}".splitlines()[0]) from None
+
+
+def params_digest(params: ThoraxParams) -> str:
+    """``sha256:`` and the first 12 hex digits of the SHA-256 of ``params``' fields as JSON (keys sorted,
+    floats by repr): equal for equal values, different for any change of one."""
+    import dataclasses
+    import hashlib
+    import json
+    text = json.dumps(dataclasses.asdict(params), sort_keys=True)
+    return "sha256:" + hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
 def scaled_planform(span: float, mean_chord: float, shape: str = DEFAULT_PLANFORM) -> Planform:

@@ -38,8 +38,8 @@ import numpy as np
 
 from mjflap.aero import AeroModel, get_model
 from mjflap.aero.base import BODY_MOTION, FREE_FLIGHT_API, compiled_for, in_chunks, is_compiled, kernel_coeffs
-from mjflap.errors import InputError, SimulationError, require_int
-from mjflap.geometry.wing import AIR_DENSITY
+from mjflap.errors import InputError, SimulationError, require_bool, require_int, require_range, shown
+from mjflap.geometry.wing import AIR_DENSITY, RHO_MAX, RHO_MIN
 from mjflap.lab import mujoco_native
 
 from .model import BODY, FREE_JOINT, SIDES, Vehicle
@@ -261,13 +261,17 @@ class FreeFlightRig:
             It must be written for kernel API >= ``FREE_FLIGHT_API`` (it sees the body move). A stateful air
             (the vortex lattice) flies one instance per wing (``wing_airs``: ``air`` on the left wing, a copy
             on the right), each with its own wake, returned to rest by ``set_state``.
-        rho: kg/m^3, air density.
+        rho: kg/m^3, air density, [RHO_MIN, RHO_MAX] (``geometry.wing``).
         split_added_inertia: move the rotation hinges' added-inertia estimate to their side of the coupling
             (module docstring); False (default): the plain explicit coupling.
     """
 
     def __init__(self, vehicle: Vehicle, air: str | AeroModel | None = "", *, rho: float = AIR_DENSITY,
                  split_added_inertia: bool = False):
+        if not isinstance(vehicle, Vehicle):
+            raise InputError(f"vehicle = {shown(vehicle)} must be a Vehicle (model.Vehicle(name) builds one)")
+        split_added_inertia = require_bool("split_added_inertia", split_added_inertia)
+        rho = require_range("rho", rho, RHO_MIN, RHO_MAX, "kg/m^3")
         self.vehicle = vehicle
         spec = air if air != "" else vehicle.preset.air
         self.air = None if spec is None else (spec if isinstance(spec, AeroModel) else get_model(spec))

@@ -34,10 +34,10 @@ import numpy as np
 from scipy.optimize import root
 
 from mjflap import records
-from mjflap.errors import InputError, SimulationError
+from mjflap.errors import InputError, SimulationError, require_range, shown
 from mjflap.geometry.kinematics import KinematicsRecord
 from mjflap.output.versions import versions
-from mjflap.thorax.params import THETA_E_MIN_DEG
+from mjflap.thorax.params import THETA_E_MIN_DEG, ThoraxParams
 
 from .coupling import check_added_mass_coupling
 from .model import MIRROR, ThoraxDrive, Vehicle, WingDrive
@@ -100,7 +100,9 @@ class TrimRecord(records.Record):
     cpu_s: float = records.quantity("s", "process CPU time of the trim")
     versions: dict[str, str] = records.quantity("", "the code the result was made with")
     actuation: str = records.quantity("", "how the wings are driven: servo or thorax", default="servo")
-    thorax_design: str | None = records.quantity("", "the thorax design file (thorax actuation; null for servo)",
+    thorax_design: str | None = records.quantity("", "the thorax design file, or ThoraxParams and its values' "
+                                                         "digest for a design given in memory (model.thorax_design; "
+                                                         "thorax actuation; null for servo)",
                                                  default=None)
     excitation_amplitude_deg: float | None = records.quantity("deg", "trimmed excitation amplitude Theta_e of "
                                                                      "both wings (thorax; null for servo)",
@@ -135,6 +137,8 @@ class Trim:
         joint_qpos, excitation_qpos: a thorax vehicle's qpos addresses of its wing joints (4,)
             (``Vehicle.joint_names()`` order) and excitation hinges (2,); None for a servo vehicle, whose
             wing joints are qpos[7:11].
+        thorax: a thorax vehicle's design (``Vehicle.thorax``), the values the orbit was trimmed with,
+            whatever file or object they came from; None for a servo vehicle.
     """
     record: TrimRecord
     drive: WingDrive | ThoraxDrive
@@ -145,6 +149,7 @@ class Trim:
     scales: np.ndarray = field(repr=False)
     joint_qpos: np.ndarray | None = field(default=None, repr=False)
     excitation_qpos: np.ndarray | None = field(default=None, repr=False)
+    thorax: ThoraxParams | None = field(default=None, repr=False)
 
 
 def _pitch(quat: np.ndarray) -> float:
@@ -379,14 +384,17 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
          rig: FreeFlightRig | None = None, actuation: str = "servo", thorax=None) -> Trim:
     """The hover orbit of ``vehicle`` (a preset name or a ``Vehicle``) in ``air`` (an aero model spec;
     default the preset's). ``actuation`` and ``thorax`` (a design file or ``ThoraxParams``) build the
-    vehicle from a preset name (``Vehicle``); a ``Vehicle`` or ``rig`` given keeps its own. Raises
-    InputError (one line) for an air whose added mass the free-flight loop cannot carry on this vehicle
-    (``coupling.check_added_mass_coupling``), and SimulationError (one line, with the residual reached) when
-    no orbit within ``tolerance`` is found:
+    vehicle from a preset name (``Vehicle``); a ``Vehicle`` or ``rig`` given keeps its own. ``tolerance`` in
+    (0, 1]. Raises InputError (one line) for a bad argument, for an air whose added mass the free-flight
+    loop cannot carry on this vehicle (``coupling.check_added_mass_coupling``), and SimulationError (one
+    line, with the residual reached) when no orbit within ``tolerance`` is found:
     within ``MAX_BEAT_MAPS`` beat maps, or once a solver pass from a fresh Jacobian gains less than a
     factor 10 on the best residual. A rig that splits its added inertia (``FreeFlightRig.split``) starts
     from the plain coupling's orbit (``_plain_start``; its beat maps are not counted in this trim's)."""
     cpu = time.process_time()
+    tolerance = require_range("tolerance", tolerance, 0.0, 1.0, lo_open=True)
+    if rig is not None and not isinstance(rig, FreeFlightRig):
+        raise InputError(f"rig = {shown(rig)} must be a FreeFlightRig or None")
     if rig is None:
         rig = FreeFlightRig(vehicle if isinstance(vehicle, Vehicle) else
                             Vehicle(vehicle, actuation=actuation, thorax=thorax), air)
@@ -445,4 +453,5 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
         pitch_range_deg=[min(pitch), max(pitch)], cpu_s=time.process_time() - cpu, versions=versions(),
         added_inertia_split=rig.split, **extra)
     return Trim(record=rec, drive=drive, qpos=q0, qvel=v0, joint_acc=a0, beat=beat, scales=shoot.scales,
+                thorax=rig.vehicle.thorax,
                 **({"joint_qpos": shoot.jq, "excitation_qpos": shoot.eq} if thorax else {}))

@@ -1,0 +1,49 @@
+"""``vehicle.hover.hover``'s refusals of bad input: what the command line refuses, the Python API refuses with
+InputError (one line, the value and its range) before any trim, whatever the type it is given; what it accepts
+(numpy integers included) passes. The flights themselves: tests/test_control.py."""
+import numpy as np
+import pytest
+
+from mjflap.errors import InputError
+from mjflap.vehicle import hover as H
+
+
+class _Checked(Exception):
+    """Raised where the trim would begin: every check has passed."""
+
+
+@pytest.fixture
+def no_trim(monkeypatch):
+    def stop(*args, **kwargs):
+        raise _Checked()
+    monkeypatch.setattr(H, "FreeFlightRig", stop)
+    monkeypatch.setattr(H, "trim", stop)
+
+
+@pytest.mark.parametrize("kw, says", [
+    (dict(seconds="1"), "seconds = '1' is not a number"),
+    (dict(seconds=None), "seconds = None is not a number"),
+    (dict(seconds=True), "seconds = True is not a number"),
+    (dict(offset_mm="3"), "offset = '3' is not a number"),
+    (dict(tilt_deg=[3.0]), "tilt = [3.0] is not a number"),
+    (dict(latency_ms="5"), "latency = '5' is not a number"),
+    (dict(latency_ms=float("inf")), "latency = inf must be a finite number"),
+    (dict(seed=True), "seed = True is outside the allowed range [0, 9223372036854775807] (an integer)"),
+    (dict(seed=1.0), "seed = 1.0 is outside the allowed range"),
+    (dict(controller=["lqr"]), "controller = ['lqr'] must be one of lqr, lqr-limited, pid, none"),
+    (dict(split_added_inertia="no"), "split_added_inertia = 'no' must be True or False"),
+    (dict(vehicle=["paper-scale"]), "vehicle = ['paper-scale'] must be one of paper-scale, hummingbird"),
+    (dict(actuation="thorax", thorax=3), "thorax = 3 must be a thorax design file's path, a ThoraxParams or None"),
+])
+def test_hover_refuses_a_value_of_the_wrong_type_with_input_error_before_any_trim(no_trim, kw, says):
+    """Each was a TypeError, a bool taken for a number, or (split_added_inertia="no") a split rig."""
+    with pytest.raises(InputError) as e:
+        H.hover(**kw)
+    assert says in str(e.value) and "\n" not in str(e.value)
+
+
+def test_hover_takes_numpy_numbers_as_the_cli_takes_numbers(no_trim):
+    """A numpy seed (refused before) and numpy floats pass the checks."""
+    with pytest.raises(_Checked):
+        H.hover(seconds=np.float64(0.5), offset_mm=np.float32(1.0), latency_ms=np.float64(5.0), seed=np.int64(3),
+                sensors="noisy")
