@@ -259,3 +259,17 @@ def test_mjflap_trials_flies_a_thorax_recovery_open_loop(thorax_design, tmp_path
     doc = json.loads((out / "trials.json").read_text())
     assert doc["controller"] == "none" and doc["sensors"] == "ideal" and doc["varied"] == ""
     assert doc["passed"] == 0 and doc["trials"][0]["passed"] is False
+
+
+@pytest.mark.parametrize("argv", [["--air", "nonsense"], ["--seconds", "0"], ["--trials", "0"],
+                                  ["--actuation", "thorax", "--controller", "pid"]])
+def test_mjflap_trials_checks_everything_before_it_takes_its_out(argv, tmp_path, monkeypatch, capsys):
+    """Every refusal comes before ``--out`` is made (the folder was made, stamped, then removed again when
+    ``trials`` refused an air or a range inside the hold): ``check_trials`` runs first."""
+    from mjflap.cli import commands, main
+
+    def no_hold(out, marker):
+        raise AssertionError("--out was taken before the checks")
+    monkeypatch.setattr(commands, "held", no_hold)
+    assert main(["trials", "robustness", *argv, "--out", str(tmp_path / "out")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()

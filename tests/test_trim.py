@@ -219,3 +219,16 @@ def test_the_damping_comparison_fails_for_an_air_blind_to_the_body():
                                                        damping.orbit_damping(o, rig))}
     for d in ("X_u", "Y_v", "Z_w"):
         assert not ratios[d].agrees and abs(ratios[d].ratio) < 0.2, (d, ratios[d].ratio)
+
+
+@pytest.mark.parametrize("argv", [["--air", "nonsense"], ["--actuation", "thorax", "--split-added-inertia"]])
+def test_mjflap_trim_checks_its_air_and_split_before_it_takes_its_out(argv, tmp_path, monkeypatch, capsys):
+    """The rig (its air, its split) is built before ``--out`` is made (it was built inside the hold: the
+    folder made, stamped, then removed again)."""
+    from mjflap.cli import commands, main
+
+    def no_hold(out, marker):
+        raise AssertionError("--out was taken before the checks")
+    monkeypatch.setattr(commands, "held", no_hold)
+    assert main(["trim", *argv, "--out", str(tmp_path / "out")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()

@@ -251,8 +251,9 @@ def trim(a):
     from mjflap.vehicle.stability import stability
     from mjflap.vehicle.trim import trim
     vehicle = args.vehicle_from(a)             # a bad table is refused before the folder is made
+    # so are a bad air and a split the vehicle cannot take (building the rig flies nothing)
+    rig = FreeFlightRig(vehicle, a.air if a.air is not None else "", split_added_inertia=a.split_added_inertia)
     with held(a.out, TRIM_MARKER):
-        rig = FreeFlightRig(vehicle, a.air if a.air is not None else "", split_added_inertia=a.split_added_inertia)
         orbit = trim(rig=rig)
         result = TrimResult(orbit=orbit, stability=stability(orbit, rig))
         if a.out is not None:
@@ -300,11 +301,13 @@ def hover(a):
 
 def trials(a):
     from mjflap import records
-    from mjflap.vehicle.trials import TRIALS_MARKER, trials
+    from mjflap.vehicle.trials import TRIALS_MARKER, check_trials, trials
+    chosen = dict(count=a.trials, seed=a.seed, seconds=a.seconds, controller=a.controller, sensors=a.sensors,
+                  latency_ms=a.latency, workers=a.workers, actuation=a.actuation, thorax=a.thorax)
+    air = a.air if a.air is not None else ""
+    check_trials(a.kind, a.vehicle, air, **chosen)     # every check before --out is taken
     with held(a.out, TRIALS_MARKER):        # from before the first trial to the last write
-        r = trials(a.kind, a.vehicle, a.air if a.air is not None else "", count=a.trials, seed=a.seed,
-                   seconds=a.seconds, controller=a.controller, sensors=a.sensors, latency_ms=a.latency,
-                   workers=a.workers, actuation=a.actuation, thorax=a.thorax)
+        r = trials(a.kind, a.vehicle, air, **chosen)
         if a.out is not None:
             r.save(a.out)
     if a.json:

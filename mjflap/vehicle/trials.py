@@ -274,6 +274,30 @@ def _run_many(setup: _Setup, seeds: list) -> list:
     return [run_trial(setup, s) for s in seeds]
 
 
+def check_trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | None = "", *, count: int = 100,
+                 seed: int = 0, seconds: float | None = None, controller: str = "lqr", sensors: str = "noisy",
+                 latency_ms: float = 5.0, workers: int = 1, actuation: str = "servo", thorax=None) -> None:
+    """Every check ``trials`` makes of its arguments (the same) before any work: InputError (one line) for a
+    bad value, a vehicle or design that cannot be built, or an air the free-flight rig cannot fly; a command
+    makes them before it takes its ``--out``. Nothing is trimmed or flown."""
+    if not isinstance(kind, str) or kind not in TRIAL_KINDS:
+        raise InputError(f"kind = {shown(kind)} must be one of {', '.join(TRIAL_KINDS)}")
+    controllers = tuple(CONTROLLER_DESIGNS)
+    if not isinstance(controller, str) or controller not in controllers:
+        raise InputError(f"controller = {shown(controller)} must be one of {', '.join(controllers)}")
+    built = Vehicle(vehicle, actuation=actuation, thorax=thorax)     # refuses a bad vehicle or design here
+    check_controller(built, controller)
+    if not isinstance(sensors, str) or sensors not in SENSOR_MODES:
+        raise InputError(f"sensors = {shown(sensors)} must be one of {', '.join(SENSOR_MODES)}")
+    require_range("seconds", DEFAULT_SECONDS[kind] if seconds is None else seconds,
+                  POSITION_TIME if kind == "recovery" else 0.0, 600.0, "s", lo_open=True)
+    require_range("latency", latency_ms, 0.0, 50.0, "ms")
+    require_int("trials", count, 1, 10000)
+    require_int("workers", workers, 1, 64)
+    require_int("seed", seed, 0, 2 ** 62)
+    FreeFlightRig(built, air)       # the air spec: an unknown or unflyable one refused (no beat flown)
+
+
 def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | None = "", *, count: int = 100,
            seed: int = 0, seconds: float | None = None, controller: str = "lqr", sensors: str = "noisy",
            latency_ms: float = 5.0, workers: int = 1, actuation: str = "servo",
@@ -286,21 +310,11 @@ def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | No
     ``workers`` ([1, 64]) processes. ``actuation`` ("servo" or "thorax") and ``thorax`` (a design file's
     path or a ``ThoraxParams``; None for the shipped design) build the vehicle (``Vehicle``); a thorax vehicle flies
     ``hover.THORAX_CONTROLLERS``. The same arguments give the same trials, whatever ``workers``."""
-    if not isinstance(kind, str) or kind not in TRIAL_KINDS:
-        raise InputError(f"kind = {shown(kind)} must be one of {', '.join(TRIAL_KINDS)}")
-    controllers = tuple(CONTROLLER_DESIGNS)
-    if not isinstance(controller, str) or controller not in controllers:
-        raise InputError(f"controller = {shown(controller)} must be one of {', '.join(controllers)}")
-    built = Vehicle(vehicle, actuation=actuation, thorax=thorax)     # refuses a bad vehicle or design here
-    check_controller(built, controller)
-    if not isinstance(sensors, str) or sensors not in SENSOR_MODES:
-        raise InputError(f"sensors = {shown(sensors)} must be one of {', '.join(SENSOR_MODES)}")
-    seconds = require_range("seconds", DEFAULT_SECONDS[kind] if seconds is None else seconds,
-                            POSITION_TIME if kind == "recovery" else 0.0, 600.0, "s", lo_open=True)
-    latency_ms = require_range("latency", latency_ms, 0.0, 50.0, "ms")
-    count = require_int("trials", count, 1, 10000)
-    workers = require_int("workers", workers, 1, 64)
-    seed = require_int("seed", seed, 0, 2 ** 62)
+    check_trials(kind, vehicle, air, count=count, seed=seed, seconds=seconds, controller=controller, sensors=sensors,
+                 latency_ms=latency_ms, workers=workers, actuation=actuation, thorax=thorax)
+    seconds = float(DEFAULT_SECONDS[kind] if seconds is None else seconds)
+    latency_ms, count, workers, seed = float(latency_ms), int(count), int(workers), int(seed)
+    built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
     wall = time.perf_counter()
     setup = _Setup(vehicle, air, controller, sensors, float(latency_ms), kind, float(seconds), actuation, thorax)
     orbit, law, _, _, air_name, design = _design(setup)     # refuses a bad air before any flight
