@@ -47,3 +47,18 @@ def test_hover_takes_numpy_numbers_as_the_cli_takes_numbers(no_trim):
     with pytest.raises(_Checked):
         H.hover(seconds=np.float64(0.5), offset_mm=np.float32(1.0), latency_ms=np.float64(5.0), seed=np.int64(3),
                 sensors="noisy")
+
+
+@pytest.mark.parametrize("argv", [["--seconds", "0"], ["--controller", "mpc"], ["--air", "nonsense"],
+                                  ["--actuation", "thorax", "--controller", "pid"],
+                                  ["--actuation", "thorax", "--split-added-inertia"]])
+def test_mjflap_hover_checks_everything_before_it_takes_its_out(argv, tmp_path, monkeypatch, capsys):
+    """Every refusal comes before ``--out`` is made (the folder was made, stamped and removed again when
+    ``hover`` refused a range, a controller or an air inside the hold): ``check_hover`` runs first."""
+    from mjflap.cli import commands, main
+
+    def no_hold(out, marker):
+        raise AssertionError("--out was taken before the checks")
+    monkeypatch.setattr(commands, "held", no_hold)
+    assert main(["hover", *argv, "--out", str(tmp_path / "out")]) == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()

@@ -266,13 +266,15 @@ def trim(a):
 
 def hover(a):
     from mjflap import records
-    from mjflap.vehicle.hover import HOVER_MARKER, hover
+    from mjflap.vehicle.hover import HOVER_MARKER, check_hover, hover
     args.check_rerun(a.rerun, a.out)
     vehicle = args.vehicle_from(a)             # a bad table is refused before the folder is made
+    chosen = dict(seconds=a.seconds, offset_mm=a.offset, tilt_deg=a.tilt, controller=a.controller, sensors=a.sensors,
+                  latency_ms=a.latency, seed=a.seed, split_added_inertia=a.split_added_inertia)
+    air = a.air if a.air is not None else ""
+    check_hover(vehicle, air, **chosen)        # and every other check (flies nothing)
     with held(a.out, HOVER_MARKER):
-        r = hover(vehicle, a.air if a.air is not None else "", seconds=a.seconds, offset_mm=a.offset,
-                  tilt_deg=a.tilt, controller=a.controller, sensors=a.sensors, latency_ms=a.latency, seed=a.seed,
-                  split_added_inertia=a.split_added_inertia)
+        r = hover(vehicle, air, **chosen)
         if a.out is not None:
             r.save(a.out)
         if a.rerun is not None:       # after --out: a recording failure never costs the flight's files

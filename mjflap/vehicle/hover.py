@@ -132,6 +132,36 @@ def check_controller(vehicle: Vehicle, controller: str) -> None:
                          f"vehicle flies {' or '.join(THORAX_CONTROLLERS)}")
 
 
+def check_hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, seconds: float = 10.0,
+                offset_mm: float = 3.0, tilt_deg: float = 3.0, controller: str = "lqr", sensors: str = "ideal",
+                latency_ms: float = 5.0, seed: int = 0, actuation: str = "servo", thorax=None,
+                split_added_inertia: bool = False) -> FreeFlightRig:
+    """Every check ``hover`` makes of its arguments (the same ones) before any work, its rig's air and split
+    included; returns the rig it would fly (built, nothing flown). InputError (one line) for a bad one; a
+    command makes them before it takes its ``--out``."""
+    require_range("seconds", seconds, 0.0, 600.0, "s", lo_open=True)
+    require_range("offset", offset_mm, 0.0, 50.0, "mm")
+    require_range("tilt", tilt_deg, 0.0, 30.0, "deg")
+    allowed = tuple(c for c in CONTROLLERS if c in CONTROLLER_DESIGNS)
+    if not isinstance(controller, str) or controller not in allowed:
+        raise InputError(f"controller = {shown(controller)} must be one of {', '.join(allowed)}")
+    if not isinstance(sensors, str) or sensors not in SENSOR_MODES:
+        raise InputError(f"sensors = {shown(sensors)} must be one of {', '.join(SENSOR_MODES)}")
+    require_range("latency", latency_ms, 0.0, 50.0, "ms")
+    SensorSpec.with_latency(1e-3 * latency_ms)
+    require_int("seed", seed, 0, 2 ** 63 - 1)
+    split_added_inertia = require_bool("split_added_inertia", split_added_inertia)
+    if isinstance(vehicle, Vehicle):
+        if actuation != "servo" or thorax is not None:
+            raise InputError("actuation and thorax build a vehicle from a preset's name; a Vehicle given keeps "
+                             "its own")
+        vehicle_built = vehicle
+    else:
+        vehicle_built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
+    check_controller(vehicle_built, controller)
+    return FreeFlightRig(vehicle_built, air, split_added_inertia=split_added_inertia)
+
+
 def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, seconds: float = 10.0,
           offset_mm: float = 3.0, tilt_deg: float = 3.0, controller: str = "lqr", sensors: str = "ideal",
           latency_ms: float = 5.0, seed: int = 0, actuation: str = "servo", thorax=None,
@@ -143,28 +173,13 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
     ``tilt_deg`` in [0, 30] deg. ``actuation`` and ``thorax`` build the vehicle from a preset's name
     (``Vehicle``). ``split_added_inertia``: the rig's coupling (``FreeFlightRig``), for the trim and the
     flight alike."""
-    seconds = require_range("seconds", seconds, 0.0, 600.0, "s", lo_open=True)
-    offset_mm = require_range("offset", offset_mm, 0.0, 50.0, "mm")
-    tilt_deg = require_range("tilt", tilt_deg, 0.0, 30.0, "deg")
-    allowed = tuple(c for c in CONTROLLERS if c in CONTROLLER_DESIGNS)
-    if not isinstance(controller, str) or controller not in allowed:
-        raise InputError(f"controller = {shown(controller)} must be one of {', '.join(allowed)}")
-    if not isinstance(sensors, str) or sensors not in SENSOR_MODES:
-        raise InputError(f"sensors = {shown(sensors)} must be one of {', '.join(SENSOR_MODES)}")
-    latency_ms = require_range("latency", latency_ms, 0.0, 50.0, "ms")
-    spec = SensorSpec.with_latency(1e-3 * latency_ms)
-    seed = require_int("seed", seed, 0, 2 ** 63 - 1)
-    split_added_inertia = require_bool("split_added_inertia", split_added_inertia)
-    if isinstance(vehicle, Vehicle):
-        if actuation != "servo" or thorax is not None:
-            raise InputError("actuation and thorax build a vehicle from a preset's name; a Vehicle given keeps "
-                             "its own")
-        vehicle_built = vehicle
-    else:
-        vehicle_built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
-    check_controller(vehicle_built, controller)
     wall = time.perf_counter()
-    rig = FreeFlightRig(vehicle_built, air, split_added_inertia=split_added_inertia)
+    rig = check_hover(vehicle, air, seconds=seconds, offset_mm=offset_mm, tilt_deg=tilt_deg, controller=controller,
+                      sensors=sensors, latency_ms=latency_ms, seed=seed, actuation=actuation, thorax=thorax,
+                      split_added_inertia=split_added_inertia)
+    seconds, offset_mm, tilt_deg, latency_ms, seed = (float(seconds), float(offset_mm), float(tilt_deg),
+                                                      float(latency_ms), int(seed))
+    spec = SensorSpec.with_latency(1e-3 * latency_ms)
     orbit = trim(rig=rig)
     law = CONTROLLER_DESIGNS[controller](orbit, rig)
     noisy = sensors == "noisy" and law is not None
