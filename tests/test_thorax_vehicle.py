@@ -60,6 +60,19 @@ def test_a_design_given_in_memory_is_named_by_its_values_digest():
         Vehicle("paper-scale", actuation="thorax", thorax={"kf1": 1})
 
 
+def test_a_bad_value_in_a_design_file_names_the_file(tmp_path):
+    """``{"kf1": true}`` said "kf1 = True is not a number", naming no file; a refusal that names it already is
+    left as it is."""
+    bad = tmp_path / "design.json"
+    bad.write_text('{"kf1": true}')
+    with pytest.raises(InputError) as e:
+        Vehicle("paper-scale", actuation="thorax", thorax=bad)          # a path object, as a string
+    assert str(e.value) == f"thorax design {str(bad)!r}: kf1 = True is not a number"
+    with pytest.raises(InputError) as e:
+        Vehicle("paper-scale", actuation="thorax", thorax=str(tmp_path / "none.json"))
+    assert str(e.value).count("none.json") == 1 and "does not exist" in str(e.value)
+
+
 def test_the_thorax_vehicle_carries_the_designs_thorax_and_no_rotation_actuator():
     v = Vehicle("paper-scale", actuation="thorax")
     m = v.spec.compile()

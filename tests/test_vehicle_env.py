@@ -8,6 +8,7 @@ ids register on import, and gymnasium's module:id form finds them in a fresh pro
 excitation commands as ``Vehicle.thorax_commands`` gives them, and the LQR on the four thorax inputs bringing
 back an offset that open loop keeps."""
 import math
+import pathlib
 import subprocess
 import sys
 import warnings
@@ -289,6 +290,8 @@ def test_the_thorax_drive_basis_gives_the_vehicles_own_commands_at_every_phase()
     ({"actuation": "muscle"}, "actuation = 'muscle' must be one of servo, thorax"),
     ({"actuation": "thorax", "vehicle": "hummingbird"}, "drives the paper-scale vehicle only"),
     ({"actuation": "thorax", "thorax": 3}, "thorax = 3 must be a thorax design file's path"),
+    # a path object is a path, as for Vehicle (it was refused as no string)
+    ({"actuation": "thorax", "thorax": pathlib.Path("/nonexistent/design.json")}, "does not exist"),
     ({"thorax": "models/thorax/designed.json"}, "actuation = 'servo'"),
 ])
 def test_a_bad_thorax_choice_is_refused_in_one_line_before_any_trim(kwargs, says):

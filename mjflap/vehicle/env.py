@@ -71,6 +71,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from types import SimpleNamespace
 
 import mujoco
@@ -292,7 +293,7 @@ class FreeFlightEnv(gymnasium.Env):
             raise InputError(f"inputs = {shown(inputs)} must be None or " + " or ".join(map(str, allowed))
                              + f" (how many of the {actuation} drive's inputs the action sets)")
         inputs = None if inputs is None else int(inputs)
-        if thorax is not None and not isinstance(thorax, str):
+        if thorax is not None and not isinstance(thorax, (str, os.PathLike)):
             raise InputError(f"thorax = {shown(thorax)} must be a thorax design file's path (a string) or None")
         seconds = require_range("seconds", seconds, 0.0, 600.0, "s", lo_open=True)
         if render_mode is not None:

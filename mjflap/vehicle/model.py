@@ -239,6 +239,9 @@ def thorax_design(thorax: str | os.PathLike | ThoraxParams | None) -> tuple[Thor
         return load_thorax_params(path), source
     except TypeError as e:          # a value of the wrong type reaches a range check
         raise InputError(f"thorax design {path!r}: {e}".splitlines()[0]) from None
+    except InputError as e:         # a value's refusal names the file it came from ("kf1 = True is not a number")
+        said = str(e)
+        raise InputError(said if path in said else f"thorax design {path!r}: {said}") from None
 
 
 def params_digest(params: ThoraxParams) -> str:
