@@ -233,11 +233,28 @@ def compare_damping(aero: np.ndarray, initial: np.ndarray, analytic: np.ndarray)
     return out
 
 
+def check_trimmed_on(orbit: Trim, rig: FreeFlightRig) -> None:
+    """InputError (one line) unless ``rig`` flies the vehicle ``orbit`` was trimmed on, as far as its record
+    says: the preset, the actuation, the thorax design (by value, ``Trim.thorax``) and the beat the servos
+    track, which give the orbit's state and drive their meaning. The air and the coupling's split may differ:
+    the same beats flown in another air is a diagnostic (the orbit is then no orbit there). The strip count
+    is not recorded, so not checked."""
+    r, v = orbit.record, rig.vehicle
+    told = {"vehicle": (r.vehicle, v.preset.name), "actuation": (r.actuation, v.actuation),
+            "kinematics": ({"params": r.params, "kinematics": r.kinematics}, v.kinematics_record())}
+    differ = [k for k, (a, b) in told.items() if a != b] + (["thorax design"] if orbit.thorax != v.thorax else [])
+    if differ:
+        raise InputError(f"the orbit was trimmed on another vehicle than this rig's ({', '.join(differ)} not the "
+                         f"same; the orbit's: {r.vehicle}, {r.actuation}; the rig's: {v.preset.name}, "
+                         f"{v.actuation}): give the rig it was trimmed with")
+
+
 def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
     """The Floquet multipliers, drive matrix and stability derivatives (per unit initial and per unit
     beat-averaged motion) of ``orbit`` (flown by ``rig``, the rig it was trimmed with: the same vehicle and
-    air), and, for an air ``damping.coefficients_of`` knows, Cheng & Deng's analytic damping derivatives on
-    the orbit's kinematics compared with them (``compare_damping``)."""
+    air; another vehicle is refused, ``check_trimmed_on``), and, for an air ``damping.coefficients_of`` knows, Cheng &
+    Deng's analytic damping derivatives on the orbit's kinematics compared with them (``compare_damping``)."""
+    check_trimmed_on(orbit, rig)
     cpu = time.process_time()
     s0, s = (orbit.qpos, orbit.qvel, orbit.joint_acc), orbit.scales
     step = finite_difference_step(rig.vehicle)
