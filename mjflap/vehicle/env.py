@@ -294,7 +294,8 @@ class FreeFlightEnv(gymnasium.Env):
                              + f" (how many of the {actuation} drive's inputs the action sets)")
         inputs = None if inputs is None else int(inputs)
         if thorax is not None and not isinstance(thorax, (str, os.PathLike)):
-            raise InputError(f"thorax = {shown(thorax)} must be a thorax design file's path (a string or a path object) or None")
+            raise InputError(f"thorax = {shown(thorax)} must be a thorax design file's path (a string or a path "
+                             "object) or None")
         seconds = require_range("seconds", seconds, 0.0, 600.0, "s", lo_open=True)
         if render_mode is not None:
             raise InputError(f"render_mode = {shown(render_mode)} must be None (these environments do not render)")
