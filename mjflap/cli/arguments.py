@@ -402,6 +402,11 @@ def add_trim_args(p):
                    help="move a flat-plate estimate of each rotation hinge's added inertia to its side of the "
                         "explicit coupling (damps the vortex lattice's step-rate ringing; default: the plain "
                         "coupling)")
+    from mjflap.vehicle.rig import COUPLINGS
+    p.add_argument("--coupling", default=COUPLINGS[0], metavar="KIND",
+                   help=f"how each physics step couples the air to the vehicle: {' or '.join(COUPLINGS)} (explicit: "
+                        f"the air of the step before's accelerations, compiled; iterated: sub-iterated to the "
+                        f"step's own, several air evaluations a step, through the bindings) (default %(default)s)")
 
 
 def add_trim_command_args(p):
@@ -443,6 +448,11 @@ def add_hover_args(p):
                                 "drive every beat)")
     p.add_argument("--seed", type=integer, default=lib.seed, metavar="N",
                    help="the sensors' seed with --sensors noisy, >= 0 (default %(default)s)")
+    from mjflap.vehicle.hover import SET_POINTS
+    p.add_argument("--set-point", default=lib.set_point, metavar="WHERE",
+                   help=f"what the LQR holds: {' or '.join(SET_POINTS)} (orbit: the orbit's start; wake: the orbit's "
+                        f"set point in its own grown wake, the vortex lattice and --controller lqr only) (default "
+                        f"%(default)s)")
     p.add_argument("--rerun", default=None, metavar="FILE.rrd",
                    help="also save a rerun recording of the flight (the body and wings in 3D, the path, the air's "
                         "force, the controller's inputs)")

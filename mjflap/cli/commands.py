@@ -252,7 +252,8 @@ def trim(a):
     from mjflap.vehicle.trim import trim
     vehicle = args.vehicle_from(a)             # a bad table is refused before the folder is made
     with held(a.out, TRIM_MARKER):
-        rig = FreeFlightRig(vehicle, a.air if a.air is not None else "", split_added_inertia=a.split_added_inertia)
+        rig = FreeFlightRig(vehicle, a.air if a.air is not None else "", split_added_inertia=a.split_added_inertia,
+                            coupling=a.coupling)
         orbit = trim(rig=rig)
         result = TrimResult(orbit=orbit, stability=stability(orbit, rig))
         if a.out is not None:
@@ -271,7 +272,7 @@ def hover(a):
     with held(a.out, HOVER_MARKER):
         r = hover(vehicle, a.air if a.air is not None else "", seconds=a.seconds, offset_mm=a.offset,
                   tilt_deg=a.tilt, controller=a.controller, sensors=a.sensors, latency_ms=a.latency, seed=a.seed,
-                  split_added_inertia=a.split_added_inertia)
+                  split_added_inertia=a.split_added_inertia, coupling=a.coupling, set_point=a.set_point)
         if a.out is not None:
             r.save(a.out)
         if a.rerun is not None:       # after --out: a recording failure never costs the flight's files
@@ -290,6 +291,11 @@ def hover(a):
           f"({h.seconds:.3f} s) from {h.offset_mm:g} mm and {h.tilt_deg:g} deg off the orbit")
     print(f"  position error: RMS {1e3 * h.position_rms:.3f} mm, largest {1e3 * h.position_max:.3f} mm, at the end "
           f"{1e3 * h.final_position_error:.4f} mm; tilt RMS {h.tilt_rms_deg:.3f} deg")
+    if h.coupling == "iterated":
+        print(f"  coupling: iterated, {h.sub_iterations_mean:.2f} air evaluations a physics step in the flight "
+              f"(at most {h.sub_iterations_max}), {h.unconverged_steps} steps above the tolerance")
+    if h.set_point == "wake":
+        print("  set point: the orbit's in its own grown wake")
     if h.added_inertia_split:
         print(f"  coupling: {h.added_inertia_split:.4g} kg m^2 of each rotation hinge's added inertia split "
               f"to its side")

@@ -77,10 +77,11 @@ def lagged_acceleration_gain(rig) -> tuple[float, float]:
 
 def check_added_mass_coupling(rig) -> None:
     """InputError (one line) when ``rig``'s vehicle and air make the lagged added mass unstable
-    (``lagged_acceleration_gain`` >= ``GAIN_LIMIT``); nothing for a rig without air. It flies the rig (one
-    step at a time), so call it before a flight, not during one."""
-    if rig.air is None:
-        return
+    (``lagged_acceleration_gain`` >= ``GAIN_LIMIT``); nothing for a rig without air or on the iterated
+    coupling (``FreeFlightRig(coupling="iterated")``, which evaluates each step's air at its own
+    accelerations). It flies the rig (one step at a time), so call it before a flight, not during one."""
+    if rig.air is None or rig.coupling == "iterated":
+        return                          # the iterated coupling applies no load a step late
     radius, deg = lagged_acceleration_gain(rig)
     if radius >= GAIN_LIMIT:
         raise InputError(f"air = {rig.air.name!r} on the {rig.vehicle.preset.name} vehicle: its added mass, applied "

@@ -12,7 +12,10 @@ of it); the tilt error is the roll-and-pitch part of the rotation from the orbit
 beat's start, the attitude error the whole rotation (yaw included, which no controller holds: the vehicle
 keeps its heading open loop, ``control``). A thorax vehicle (``actuation="thorax"``, ``thorax`` its design)
 flies the LQR on its drive's excitation amplitude, bias and their differentials (``control``); the cascaded
-PID, paired with the servo drive's inputs, is refused for it. Files: ``hover.json`` (``HoverRecord``, the
+PID, paired with the servo drive's inputs, is refused for it. In a stateful air (the vortex lattice) the LQR
+may fly about the orbit's set point in its own grown wake instead of the orbit's start (``set_point="wake"``,
+``wake_set_point``); ``coupling`` picks the rig's coupling of air and vehicle (``FreeFlightRig``), its
+sub-iterations counted in the record. Files: ``hover.json`` (``HoverRecord``, the
 marker) and ``path.csv`` (t s, the body's x, y, z m, world frame).
 """
 from __future__ import annotations
@@ -34,10 +37,11 @@ from .control import CONTROLLERS, HoverFlight, beat_lqr, fly_hover, latency_map
 from .model import Vehicle
 from .pid import cascaded_pid
 from .recovery import limited_lqr
-from .rig import FreeFlightRig
+from .rig import COUPLINGS, FreeFlightRig
 from .sensors import SENSOR_MODES, SensorSpec
 from .stability import perturbed_state, stability
 from .trim import trim
+from .wake_set_point import WakeLqr, wake_set_point
 
 HOVER_MARKER = "hover.json"
 PATH_EVERY = 10
@@ -88,6 +92,18 @@ class HoverRecord(records.Record):
     added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge carries on its "
                                                             "side of the coupling (FreeFlightRig.split; 0: the "
                                                             "plain explicit coupling)", default=0.0)
+    coupling: str = records.quantity("", "how the air was coupled to the vehicle: explicit (each step's air from "
+                                         "the step before's accelerations) or iterated (sub-iterated to the step's "
+                                         "own; FreeFlightRig)", default="explicit")
+    sub_iterations_mean: float = records.quantity("", "the hover flight's air evaluations per physics step (1: "
+                                                      "explicit), trim and stability not counted", default=1.0)
+    sub_iterations_max: int = records.quantity("", "the most air evaluations of one physics step (trim and "
+                                                   "stability included)", default=1)
+    unconverged_steps: int = records.quantity("", "the hover flight's physics steps whose sub-iterations "
+                                                  "stopped at their limit above the tolerance (rig.MAX_ITERATIONS, "
+                                                  "rig.ITERATION_RTOL)", default=0)
+    set_point: str = records.quantity("", "orbit (the LQR holds the orbit's start) or wake (the orbit's set point "
+                                          "in its own grown wake, wake_set_point)", default="orbit")
     rotation_phase_differential_range_deg: list[float] | None = records.quantity(
         "deg", "least and greatest differential rotation phase the controller set (the left wing's rotation "
                "advance minus the right's, deg of the beat's phase; null: thorax actuation, or a file written before "
@@ -108,6 +124,8 @@ class HoverResult(SavedAsFolder):
                 HOVER_MARKER: records.dumps(self.record)}
 
 
+SET_POINTS = ("orbit", "wake")
+"""What the LQR holds (``hover``'s ``set_point``): the orbit's start, or its set point in its own grown wake."""
 CONTROLLER_DESIGNS = {
     "lqr": lambda orbit, rig: beat_lqr(orbit, stability(orbit, rig)),
     "lqr-limited": lambda orbit, rig: limited_lqr(orbit, stability(orbit, rig)),
@@ -132,19 +150,28 @@ def check_controller(vehicle: Vehicle, controller: str) -> None:
 def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, seconds: float = 10.0,
           offset_mm: float = 3.0, tilt_deg: float = 3.0, controller: str = "lqr", sensors: str = "ideal",
           latency_ms: float = 5.0, seed: int = 0, actuation: str = "servo", thorax=None,
-          split_added_inertia: bool = False) -> HoverResult:
+          split_added_inertia: bool = False, coupling: str = "explicit", set_point: str = "orbit") -> HoverResult:
     """Trim ``vehicle`` (a preset name, or a ``Vehicle``: e.g. one tracking a kinematics table) in ``air``
     (default the preset's), kick it (module docstring) and fly it for ``seconds`` ((0, 600] s) under
     ``controller`` ("lqr", "lqr-limited", "pid" or "none") reading ``sensors`` ("ideal" or "noisy", with
     ``latency_ms`` in [0, 50] ms and ``seed`` >= 0). ``offset_mm`` in [0, 50] mm,
     ``tilt_deg`` in [0, 30] deg. ``actuation`` and ``thorax`` build the vehicle from a preset's name
     (``Vehicle``). ``split_added_inertia``: the rig's coupling (``FreeFlightRig``), for the trim and the
-    flight alike."""
+    flight alike; ``coupling`` ("explicit" or "iterated") likewise. ``set_point``: "orbit" (the orbit's start)
+    or "wake" (the LQR about the orbit's set point in its own grown wake: a stateful air and
+    ``controller="lqr"`` only)."""
     for name, v, lo, hi, unit in (("seconds", seconds, 0.0, 600.0, "s"), ("offset", offset_mm, 0.0, 50.0, "mm"),
                                   ("tilt", tilt_deg, 0.0, 30.0, "deg")):
         if not (math.isfinite(v) and lo <= v <= hi) or (name == "seconds" and v == 0.0):
             raise InputError(f"{name} = {v!r} {unit} is outside the allowed range "
                              f"{'(' if name == 'seconds' else '['}{lo:g}, {hi:g}] {unit}")
+    if coupling not in COUPLINGS:
+        raise InputError(f"coupling = {coupling!r} must be one of {', '.join(COUPLINGS)}")
+    if set_point not in SET_POINTS:
+        raise InputError(f"set_point = {set_point!r} must be one of {', '.join(SET_POINTS)}")
+    if set_point == "wake" and controller != "lqr":
+        raise InputError(f"set_point = 'wake' moves the LQR's set point; controller = {controller!r} has none to "
+                         f"move (give controller = 'lqr')")
     allowed = tuple(c for c in CONTROLLERS if c in CONTROLLER_DESIGNS)
     if controller not in allowed:
         raise InputError(f"controller = {controller!r} must be one of {', '.join(allowed)}")
@@ -163,10 +190,17 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
     else:
         vehicle_built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
     check_controller(vehicle_built, controller)
+    rig = FreeFlightRig(vehicle_built, air, split_added_inertia=bool(split_added_inertia), coupling=coupling)
+    if set_point == "wake" and not rig.air.stateful:
+        raise InputError(f"set_point = 'wake' is the set point in a stateful air's grown wake; air = "
+                         f"{rig.air.name!r} keeps no wake (its orbit is its set point): fly set_point = 'orbit'")
     wall = time.perf_counter()
-    rig = FreeFlightRig(vehicle_built, air, split_added_inertia=bool(split_added_inertia))
     orbit = trim(rig=rig)
-    law = CONTROLLER_DESIGNS[controller](orbit, rig)
+    if set_point == "wake":
+        st = stability(orbit, rig)
+        law = WakeLqr(beat_lqr(orbit, st), wake_set_point(orbit, rig, st))
+    else:
+        law = CONTROLLER_DESIGNS[controller](orbit, rig)
     noisy = sensors == "noisy" and law is not None
     carry = latency_map(orbit, rig, spec.imu.latency, 1.0 / spec.imu.rate) if noisy else None
     beats = max(1, int(round(seconds * rig.vehicle.f)))
@@ -174,8 +208,10 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
     d[0] = 1e-3 * offset_mm
     d[3] = d[4] = math.radians(tilt_deg)
     start = perturbed_state((orbit.qpos, orbit.qvel, orbit.joint_acc), d)
+    before = rig.coupling_counts()
     flight = fly_hover(orbit, rig, start, beats, law, every=PATH_EVERY, sensors=spec if noisy else None, seed=seed,
                        carry=carry)
+    counts = rig.coupling_counts().since(before)
     est = flight.estimate_error
     dist = np.linalg.norm(flight.qpos[:, :3] - orbit.qpos[:3], axis=1)
     tilt = np.degrees(np.linalg.norm(flight.deviation[:, 3:5], axis=1))
@@ -194,6 +230,8 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
         params=orbit.record.params, kinematics=orbit.record.kinematics,
         actuation=rig.vehicle.actuation, thorax_design=rig.vehicle.thorax_source,
         attitude_rms_deg=float(np.sqrt(np.mean(attitude ** 2))), added_inertia_split=rig.split,
+        coupling=rig.coupling, sub_iterations_mean=counts.mean, sub_iterations_max=counts.most,
+        unconverged_steps=counts.unconverged, set_point=set_point,
         rotation_phase_differential_range_deg=None if rig.vehicle.actuation == "thorax" else
         [float(flight.drive[:, 3].min()), float(flight.drive[:, 3].max())])
     return HoverResult(record=rec, flight=flight, vehicle=rig.vehicle)

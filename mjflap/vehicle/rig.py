@@ -74,6 +74,36 @@ class FlightRecord:
     mean_moment: np.ndarray
 
 
+@dataclass(frozen=True)
+class CouplingCounts:
+    """How much a rig's coupling worked (``FreeFlightRig.coupling_counts``).
+
+    Attributes:
+        steps: physics steps flown.
+        evaluations: evaluations of the air (both wings once each): one a step for the explicit coupling, one
+            per sub-iteration for the iterated one.
+        most: the most evaluations of one step.
+        unconverged: steps whose sub-iterations stopped at ``MAX_ITERATIONS`` above ``ITERATION_RTOL``.
+        worst_residual: the largest relative residual a step was flown at (``_iterated_loop``; 0: explicit).
+    """
+    steps: int
+    evaluations: int
+    most: int
+    unconverged: int
+    worst_residual: float
+
+    def since(self, before: CouplingCounts) -> CouplingCounts:
+        """The counts of the stretch flown after ``before`` (its ``most`` and ``worst_residual`` are the
+        rig's own since it was made, if those grew before the stretch)."""
+        return CouplingCounts(self.steps - before.steps, self.evaluations - before.evaluations, self.most,
+                              self.unconverged - before.unconverged, self.worst_residual)
+
+    @property
+    def mean(self) -> float:
+        """Air evaluations per step (0 for no steps)."""
+        return self.evaluations / self.steps if self.steps else 0.0
+
+
 @numba.njit(cache=True)
 def _air_on_wing(kernel, use_aero, wing, gain, xb, vb, wb, qpos, qvel, qacc, xmat, xpos, xipos, xfrc, r, c, dr,
                  rho, coeffs, t, state, w, force, moment):
@@ -244,6 +274,127 @@ def _python_loop(m, d, kernel, use_aero, ctrl_cmd, wings, gains, split, free, r,
     return ctrl_cmd.shape[0]
 
 
+COUPLINGS = ("explicit", "iterated")
+"""How the free-flight loop couples the air to the vehicle (module docstring)."""
+ITERATION_RTOL = 1e-4
+"""The iterated coupling's tolerance: a step's sub-iterations stop once no wing joint's acceleration (the
+joints the air's added mass acts on) changes by more than this times the largest one's magnitude, plus
+``ITERATION_ATOL``. Not much tighter: a lattice's step is not smooth in the accelerations to round-off (its
+wake steps and refused Kutta solves switch on the motion), and its fixed point is known to about 1e-5 of them."""
+ITERATION_ATOL = 1e-3
+"""rad/s^2, the absolute part of that tolerance (a step whose joints are all about still)."""
+MAX_ITERATIONS = 20
+"""The air evaluations a step may take. A step that has not converged by then (an air whose load jumps with
+the motion, e.g. a strip's inflow changing sides, may have no fixed point: the iterates alternate between its
+two branches) is flown from the iterate of least residual, evaluated once more, and counted
+(``FreeFlightRig.coupling_counts``)."""
+FIRST_RELAXATION = 0.5
+"""The first sub-iteration's relaxation factor, before the quasi-Newton update has a change to go on: an added
+inertia equal to the hinge's own converges in one step at 0.5."""
+
+
+def _air_at_end(m, d, scratch, a, kernel, use_aero, wings, gains, free, r, c, dr, rho, coeffs_l, coeffs_r, kept,
+                t_end, dt, state, w, wb, force, moment, aero):
+    """One evaluation of the iterated coupling: the air of both wings at the end state that the accelerations
+    ``a`` (nv,) give the step (MuJoCo's semi-implicit Euler: v + dt a, then the positions), at ``t_end``, a
+    stateful air's buffers first put back to ``kept``; its wrench into ``d.xfrc_applied``, ``force``,
+    ``moment``, ``aero`` (2, 6); then the accelerations it gives (``d.qacc``). False if a wrench is not
+    finite."""
+    bid, dof = int(free[2]), int(free[1])
+    v1 = d.qvel + dt * a
+    scratch.qpos[:] = d.qpos
+    mujoco.mj_integratePos(m, scratch.qpos, v1, dt)
+    scratch.qvel[:] = v1
+    scratch.qacc[:] = a
+    mujoco.mj_kinematics(m, scratch)
+    if kept is not None:
+        coeffs_l[:] = kept[0]
+        coeffs_r[:] = kept[1]
+    wb[:] = scratch.xmat[bid].reshape(3, 3) @ v1[dof + 3:dof + 6]
+    force[:] = 0.0
+    moment[:] = 0.0
+    for s in range(wings.shape[0]):
+        if not _air_on_wing(kernel, use_aero, wings[s], gains[s], scratch.xpos[bid], v1[dof:dof + 3], wb,
+                            scratch.qpos, v1, a, scratch.xmat, scratch.xpos, scratch.xipos, d.xfrc_applied, r, c, dr,
+                            rho, coeffs_l if s == 0 else coeffs_r, t_end, state, w, force, moment):
+            return False
+        aero[s] = w
+    mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 1)
+    return True
+
+
+def _iterated_loop(m, d, scratch, kernel, use_aero, ctrl_cmd, wings, gains, free, r, c, dr, rho, coeffs_l,
+                   coeffs_r, stateful, k0, dt, every, out_qpos, out_qvel, out_aero, out_force, out_moment,
+                   out_sensor, sums, counts, residuals):
+    """The iterated coupling (module docstring): each step's air is evaluated at the step's own end state
+    (positions and velocities at t + dt from the step's own accelerations a, ``_air_at_end``), and a is the
+    fixed point of a -> the accelerations that air gives, found by interface quasi-Newton iterations with a
+    least-squares inverse Jacobian built from the step's own iterates (IQN-ILS: Degroote, Bathe & Vierendeels,
+    Comput. Struct. 87, 2009), each evaluation re-running the air's step from the state it had before the step
+    (a stateful air's buffers copied). ``scratch``: an MjData of the same model (the end state's kinematics).
+    ``counts`` (n,) receives each step's air evaluations, ``residuals`` (n,) its largest wing-joint
+    acceleration change at the last one over the largest wing-joint acceleration (``ITERATION_RTOL``).
+    Returns the steps completed (as ``_compiled_loop``)."""
+    joints = wings[:, 2:4].ravel()
+    state, w, wb = np.zeros(13), np.zeros(6), np.zeros(3)
+    force, moment, aero = np.zeros(3), np.zeros(3), np.zeros((2, 6))
+    kept = (coeffs_l.copy(), coeffs_r.copy()) if stateful else None
+    args = (kernel, use_aero, wings, gains, free, r, c, dr, rho, coeffs_l, coeffs_r, kept)
+    for k in range(ctrl_cmd.shape[0]):
+        d.ctrl[:] = ctrl_cmd[k]
+        mujoco.mj_step1(m, d)
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            return k
+        if stateful:
+            kept[0][:] = coeffs_l
+            kept[1][:] = coeffs_r
+        t_end = (k0 + k + 1) * dt
+        a = d.qacc.copy()               # the first guess: the step before's accelerations (the explicit one's)
+        r_old = g_old = None
+        dR, dG, best = [], [], (math.inf, a)
+        it = 0
+        while True:
+            it += 1
+            if not _air_at_end(m, d, scratch, a, *args, t_end, dt, state, w, wb, force, moment, aero):
+                return k
+            g = d.qacc.copy()
+            res = g - a
+            if not np.all(np.isfinite(res)):
+                return k
+            rel = np.max(np.abs(res[joints])) / (ITERATION_ATOL + np.max(np.abs(g[joints])))
+            if rel < best[0]:
+                best = (rel, a)
+            if rel <= ITERATION_RTOL:
+                break
+            if it == MAX_ITERATIONS:
+                # no fixed point within the tolerance: fly the best iterate
+                a = best[1]
+                it += 1
+                if not _air_at_end(m, d, scratch, a, *args, t_end, dt, state, w, wb, force, moment, aero):
+                    return k
+                rel = best[0]
+                break
+            if r_old is None:
+                a = a + FIRST_RELAXATION * res
+            else:
+                # IQN-ILS: the residual's and the map's changes over the step's iterations, newest first
+                dR.insert(0, res - r_old)
+                dG.insert(0, g - g_old)
+                coef = np.linalg.lstsq(np.array(dR).T, -res, rcond=None)[0]
+                a = g + np.array(dG).T @ coef
+            r_old, g_old = res, g
+        counts[k], residuals[k] = it, rel
+        if k % every == 0:
+            j = k // every
+            out_aero[j] = aero
+            out_qpos[j], out_qvel[j], out_force[j], out_moment[j] = d.qpos, d.qvel, force, moment
+            out_sensor[j] = d.sensordata
+        sums[:3] += force
+        sums[3:] += moment
+        mujoco.mj_step2(m, d)
+    return ctrl_cmd.shape[0]
+
+
 def rotation_added_inertia(strips, rho: float) -> float:
     """kg m^2, the added inertia of a wing turning about its leading edge as 2-D flat-plate strips: the sum of
     pi rho b^4 (1/8 + a^2) dr with b = c / 2 and the axis a = -1 half-chords from mid-chord (Theodorsen, NACA
@@ -264,10 +415,20 @@ class FreeFlightRig:
         rho: kg/m^3, air density.
         split_added_inertia: move the rotation hinges' added-inertia estimate to their side of the coupling
             (module docstring); False (default): the plain explicit coupling.
+        coupling: "explicit" (default: each step's air from the step before's accelerations, compiled) or
+            "iterated" (sub-iterated to the step's own, through the bindings; module docstring). Not with
+            ``split_added_inertia`` (the split is a remedy for the explicit coupling).
     """
 
     def __init__(self, vehicle: Vehicle, air: str | AeroModel | None = "", *, rho: float = AIR_DENSITY,
-                 split_added_inertia: bool = False):
+                 split_added_inertia: bool = False, coupling: str = "explicit"):
+        if coupling not in COUPLINGS:
+            raise InputError(f"coupling = {coupling!r} must be one of {', '.join(COUPLINGS)}")
+        if coupling == "iterated" and split_added_inertia:
+            raise InputError("coupling = 'iterated' takes the air's added mass in full at every step; the added "
+                             "inertia split (split_added_inertia) is for the explicit coupling, not both")
+        self.coupling = coupling
+        """"explicit" or "iterated" (module docstring)."""
         self.vehicle = vehicle
         spec = air if air != "" else vehicle.preset.air
         self.air = None if spec is None else (spec if isinstance(spec, AeroModel) else get_model(spec))
@@ -312,6 +473,8 @@ class FreeFlightRig:
         """kg m^2, the added inertia each rotation hinge carries on its side of the coupling (0: none)."""
         self._varied = False
         self._steps = 0
+        self._scratch = mujoco.MjData(self.model) if coupling == "iterated" else None
+        self._counts = [0, 0, 0, 0, 0.0]        # ``coupling_counts``
         self._code = None           # (kernel, the compiled loop's machine code for it): typing 33 arguments
         #                             costs more than a short flight's physics (an environment's 2 ms step)
 
@@ -393,6 +556,11 @@ class FreeFlightRig:
             raise InputError("wake_here needs a stateful air (the vortex lattice)")
         return tuple(air.rebased(self._steps * self.timestep) for air in self.wing_airs)
 
+    def coupling_counts(self) -> CouplingCounts:
+        """The coupling's counts since the rig was made (``CouplingCounts``); ``CouplingCounts.since`` takes
+        a stretch's."""
+        return CouplingCounts(*self._counts)
+
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """(qpos (nq,), qvel (nv,)) now, copies."""
         return self.data.qpos.copy(), self.data.qvel.copy()
@@ -432,7 +600,13 @@ class FreeFlightRig:
         warned = [int(d.warning[i].number) for i in range(len(d.warning))]
         k0, dt = float(self._steps), self.timestep
         native = mujoco_native.load() if loop == "compiled" and mujoco_native.available() else None
-        if native is not None:
+        counts = None
+        if self.coupling == "iterated":
+            counts, residuals = np.zeros(n, dtype=np.int64), np.zeros(n)
+            done = _iterated_loop(m, d, self._scratch, air.kernel(), self.air is not None, ctrl, self._wings,
+                                  self._gains, self._free, *geo, self.air is not None and self.air.stateful, k0, dt,
+                                  every, *outs, sums, counts, residuals)
+        elif native is not None:
             head = (native.mj_step1, native.mj_step2, *mujoco_native.addresses(m, d), air.kernel(),
                     self.air is not None)
             data = (d.ctrl, d.qpos, d.qvel, d.qacc, d.xmat, d.xpos, d.xipos, d.xfrc_applied, d.qfrc_applied,
@@ -458,6 +632,15 @@ class FreeFlightRig:
             done = _python_loop(m, d, air.kernel(), self.air is not None, ctrl, self._wings, self._gains, self._split,
                                 self._free, *geo, k0, dt, every, *outs, sums)
         self._steps += done
+        if counts is not None:
+            counts, residuals = counts[:done], residuals[:done]
+            self._counts = [self._counts[0] + done, self._counts[1] + int(counts.sum()),
+                            max(self._counts[2], int(counts.max(initial=0))),
+                            self._counts[3] + int(np.sum(residuals > ITERATION_RTOL)),
+                            max(self._counts[4], float(residuals.max(initial=0.0)))]
+        else:
+            self._counts = [self._counts[0] + done, self._counts[1] + done, max(self._counts[2], min(done, 1)),
+                            *self._counts[3:]]
         failures = [a.failure() for a in self.wing_airs if a is not None]
         if any(failures):
             raise SimulationError(next(f for f in failures if f))

@@ -360,8 +360,9 @@ def _unknowns(shoot: _Shooting, orbit: Trim) -> np.ndarray:
 
 
 def _plain_start(shoot: _Shooting) -> np.ndarray:
-    """The first guess of a rig that splits its rotation hinges' added inertia (``FreeFlightRig.split``): the
-    orbit of the same vehicle and air on the plain coupling (a continuation: the split changes each step by a
+    """The first guess of a rig that splits its rotation hinges' added inertia (``FreeFlightRig.split``) or
+    iterates its coupling (``FreeFlightRig.coupling``; each of its beat maps costs several of the plain one's):
+    the orbit of the same vehicle and air on the plain coupling (a continuation: the split changes each step by a
     step's change of the hinges' accelerations times the split, so the two orbits lie close). From
     ``_start``, the split rig's shooting can stall on a kink of the lattice's beat map (its wake steps are
     events: docs/background/vortex-lattice.md, "On a free body"). An air the plain coupling cannot carry
@@ -384,8 +385,9 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
     (``coupling.check_added_mass_coupling``), and SimulationError (one line, with the residual reached) when
     no orbit within ``tolerance`` is found:
     within ``MAX_BEAT_MAPS`` beat maps, or once a solver pass from a fresh Jacobian gains less than a
-    factor 10 on the best residual. A rig that splits its added inertia (``FreeFlightRig.split``) starts
-    from the plain coupling's orbit (``_plain_start``; its beat maps are not counted in this trim's)."""
+    factor 10 on the best residual. A rig that splits its added inertia (``FreeFlightRig.split``) or iterates
+    its coupling (``FreeFlightRig.coupling``) starts from the plain coupling's orbit (``_plain_start``; its
+    beat maps are not counted in this trim's)."""
     cpu = time.process_time()
     if rig is None:
         rig = FreeFlightRig(vehicle if isinstance(vehicle, Vehicle) else
@@ -395,7 +397,8 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
     check_added_mass_coupling(rig)          # an air the loop's lagged added mass cannot carry: refused
     thorax = rig.vehicle.actuation == "thorax"
     shoot = _ThoraxShooting(rig) if thorax else _Shooting(rig)
-    x = shoot.start() if thorax else _plain_start(shoot) if rig.split else _start(shoot)
+    x = shoot.start() if thorax else _plain_start(shoot) if rig.split or rig.coupling == "iterated" \
+        else _start(shoot)
     iterations = 0
     best = (np.inf, x)
     while shoot.evaluations < MAX_BEAT_MAPS:
