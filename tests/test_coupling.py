@@ -71,3 +71,100 @@ def test_the_split_is_refused_for_a_thorax_vehicle_in_one_line():
     with pytest.raises(InputError, match="split_added_inertia is for the servo vehicle") as e:
         FreeFlightRig(Vehicle("paper-scale", actuation="thorax"), split_added_inertia=True)
     assert "\n" not in str(e.value)
+
+
+# --- the iterated coupling (FreeFlightRig(coupling="iterated")) ---
+
+def _beat_from_rest(air: str, coupling: str, beats: int = 1):
+    rig = FreeFlightRig(Vehicle("paper-scale"), air, coupling=coupling)
+    v = rig.vehicle
+    rig.set_state(rig.model.key("rest").qpos, np.zeros(rig.model.nv))
+    cmd = v.beat_commands(rig.model, v.nominal_drive())
+    return rig, [rig.fly(cmd, every=1) for _ in range(beats)]
+
+
+def test_the_iterated_coupling_flies_the_air_the_explicit_one_cannot():
+    """Whitney & Wood's air on the paper-scale wing: its added inertia about the rotation hinge exceeds the
+    hinge's own, so the one-step-late loop diverges within a beat (the measure refuses it, test above); the
+    iterated coupling takes the added mass in the step it accelerates and flies two beats, every step to
+    its tolerance, in a few evaluations a step, without the step-rate ringing (the rotation hinge's
+    acceleration's second difference stays below its own RMS: a step-rate alternation of amplitude A gives
+    a second difference of 4 A)."""
+    from mjflap.vehicle.rig import ITERATION_RTOL, MAX_ITERATIONS
+    assert not _flies_a_beat(FreeFlightRig(Vehicle("paper-scale"), "whitney-wood"))
+    rig, recs = _beat_from_rest("whitney-wood", "iterated", beats=2)
+    check_added_mass_coupling(rig)                  # the iterated rig is not refused
+    counts = rig.coupling_counts()
+    assert counts.steps == 2 * rig.vehicle.steps_per_beat and counts.unconverged == 0
+    assert counts.worst_residual <= ITERATION_RTOL and 1.0 < counts.mean < 8.0 and counts.most <= MAX_ITERATIONS
+    _, jv = rig.joint_indices()
+    a = np.diff(np.concatenate([r.qvel[:, jv[1]] for r in recs])) / rig.timestep
+    a = a[rig.vehicle.steps_per_beat:]              # the second beat: the start from rest is behind
+    assert np.sqrt(np.mean(np.diff(a, 2) ** 2)) < np.sqrt(np.mean(a ** 2))
+
+
+def test_the_iterated_and_explicit_couplings_agree_where_both_are_stable():
+    """Paul's quasi-steady air (paper), whose lagged added mass the explicit loop carries: the two couplings
+    are two first-order discretisations of one flight (the iterated one evaluates the air at the step's end),
+    so they differ by O(dt) per step. Over the second beat from rest, the wing joints' angles agree to 1 % of
+    their range and the beat's mean force to 3 % of the weight (measured: 0.24 % and about 1.2 % of the
+    weight, docs/background/free-flight.md). Not an independent check of either: both fly the same air."""
+    out = {}
+    for coupling in ("explicit", "iterated"):
+        rig, recs = _beat_from_rest("paper", coupling, beats=2)
+        out[coupling] = recs[1]
+    a, b = out["explicit"], out["iterated"]
+    span = np.ptp(a.qpos[:, 7:], axis=0)
+    assert np.all(np.abs(a.qpos[:, 7:] - b.qpos[:, 7:]).max(axis=0) <= 0.01 * span)
+    assert np.abs(a.mean_force - b.mean_force).max() <= 0.03 * rig.weight
+    assert out["explicit"].qpos.shape == out["iterated"].qpos.shape
+
+
+def test_the_iterated_coupling_is_deterministic_and_starts_from_the_same_state():
+    _, (x,) = _beat_from_rest("paper", "iterated")
+    _, (y,) = _beat_from_rest("paper", "iterated")
+    for field in ("qpos", "qvel", "aero", "force"):
+        np.testing.assert_array_equal(getattr(x, field), getattr(y, field))
+
+
+@pytest.mark.slow
+def test_the_iterated_coupling_takes_the_lattices_ringing_away():
+    """The vortex lattice, 150 steps from rest into a 60 deg beat (as test_vehicle's split test): the
+    explicit coupling's rotation hinge rings at the step rate (its acceleration's second difference larger
+    than the acceleration); the iterated one's is less than a quarter of that (measured 0.24 against 1.63:
+    what is left is the beat's own start from rest and the lattice's wake-step events)."""
+    from mjflap.vehicle.model import WingDrive
+    ringing = {}
+    for coupling in ("explicit", "iterated"):
+        rig = FreeFlightRig(Vehicle("paper-scale"), "vortex-lattice", coupling=coupling)
+        _, jv = rig.joint_indices()
+        rig.set_state(rig.model.key("rest").qpos, np.zeros(rig.model.nv))
+        rec = rig.fly(rig.vehicle.beat_commands(rig.model, WingDrive(60.0))[:150])
+        a = np.diff(rec.qvel[:, jv[1]]) / rig.timestep
+        ringing[coupling] = np.sqrt(np.mean(np.diff(a, 2) ** 2)) / np.sqrt(np.mean(a ** 2))
+    counts = rig.coupling_counts()
+    assert counts.steps == 150 and counts.evaluations > 150
+    assert ringing["explicit"] > 1.0 and ringing["iterated"] < 0.25 * ringing["explicit"]
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(coupling="implicit"), "coupling = 'implicit' must be one of explicit, iterated"),
+    (dict(coupling="iterated", split_added_inertia=True), "not both"),
+])
+def test_a_bad_coupling_is_refused_in_one_line(kwargs, match):
+    with pytest.raises(InputError, match=match) as e:
+        FreeFlightRig(Vehicle("paper-scale"), **kwargs)
+    assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("flags, match", [
+    (["--coupling", "implicit"], "coupling = 'implicit' must be one of"),
+    (["--set-point", "beat"], "set_point = 'beat' must be one of orbit, wake"),
+    (["--set-point", "wake"], "keeps no wake"),
+    (["--set-point", "wake", "--air", "vortex-lattice", "--controller", "pid"], "controller = 'pid' has none"),
+])
+def test_mjflap_hover_refuses_a_bad_coupling_or_set_point_in_one_line(flags, match, capsys, tmp_path):
+    out = tmp_path / "out"
+    code, _, err = _cli(capsys, "hover", *flags, "--out", out)
+    assert code == 2 and match in _one_line(err)
+    assert not out.exists()

@@ -17,7 +17,8 @@ least ``GAIN_LIMIT``: their flights would diverge within a beat.
 The measure sees only an added mass the air computes from the joints' accelerations. A stateful air that
 carries its added mass in its own state (the vortex lattice: -rho dGamma/dt, its wake reset for each
 measure) reads no joint acceleration, so it measures 0 and passes; its step-to-step ringing is not judged
-here (docs/background/free-flight.md, "In the vortex lattice").
+here (docs/background/free-flight.md, "In the vortex lattice"). A rig on the iterated coupling
+(``FreeFlightRig(coupling="iterated")``) applies no load a step late, and is not measured.
 """
 from __future__ import annotations
 
