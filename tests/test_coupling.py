@@ -107,8 +107,8 @@ def test_the_iterated_and_explicit_couplings_agree_where_both_are_stable():
     """Paul's quasi-steady air (paper), whose lagged added mass the explicit loop carries: the two couplings
     are two first-order discretisations of one flight (the iterated one evaluates the air at the step's end),
     so they differ by O(dt) per step. Over the second beat from rest, the wing joints' angles agree to 1 % of
-    their range and the beat's mean force to 3 % of the weight (measured: 0.24 % and about 1.2 % of the
-    weight, docs/background/free-flight.md). Not an independent check of either: both fly the same air."""
+    their range and the beat's mean force to 3 % of the weight (docs/background/free-flight.md gives the
+    figures). Not an independent check of either: both fly the same air and vehicle."""
     out = {}
     for coupling in ("explicit", "iterated"):
         rig, recs = _beat_from_rest("paper", coupling, beats=2)
@@ -131,8 +131,8 @@ def test_the_iterated_coupling_is_deterministic_and_starts_from_the_same_state()
 def test_the_iterated_coupling_takes_the_lattices_ringing_away():
     """The vortex lattice, 150 steps from rest into a 60 deg beat (as test_vehicle's split test): the
     explicit coupling's rotation hinge rings at the step rate (its acceleration's second difference larger
-    than the acceleration); the iterated one's is less than a quarter of that (measured 0.24 against 1.63:
-    what is left is the beat's own start from rest and the lattice's wake-step events)."""
+    than the acceleration); the iterated one's is less than a quarter of that (what is left is the beat's own
+    start from rest and the lattice's wake-step events; docs/background/free-flight.md gives the figures)."""
     from mjflap.vehicle.model import WingDrive
     ringing = {}
     for coupling in ("explicit", "iterated"):

@@ -286,12 +286,13 @@ def _python_loop(m, d, kernel, use_aero, ctrl_cmd, wings, gains, split, free, r,
 COUPLINGS = ("explicit", "iterated")
 """How the free-flight loop couples the air to the vehicle (module docstring)."""
 ITERATION_RTOL = 1e-4
-"""The iterated coupling's tolerance: a step's sub-iterations stop once no wing joint's acceleration (the
-joints the air's added mass acts on) changes by more than this times the largest one's magnitude, plus
-``ITERATION_ATOL``. Not much tighter: a lattice's step is not smooth in the accelerations to round-off (its
-wake steps and refused Kutta solves switch on the motion), and its fixed point is known to about 1e-5 of them."""
-ITERATION_ATOL = 1e-3
-"""rad/s^2, the absolute part of that tolerance (a step whose joints are all about still)."""
+"""The iterated coupling's tolerance: a step's sub-iterations stop once no component of the wings' wrench
+(world frame, each wing's force and its moment about its COM) changes by more than this times the largest
+force's magnitude (for the forces) or the largest moment's (for the moments), plus ``ITERATION_ATOL``. Not much
+tighter: a lattice's step is not smooth in the motion to round-off (its wake steps and refused Kutta solves
+switch on it)."""
+ITERATION_ATOL = 1e-9
+"""N and N m, the absolute part of that tolerance (a step whose air is about still)."""
 MAX_ITERATIONS = 20
 """The air evaluations a step may take. A step that has not converged by then (an air whose load jumps with
 the motion, e.g. a strip's inflow changing sides, may have no fixed point: the iterates alternate between its
@@ -302,49 +303,49 @@ FIRST_RELAXATION = 0.5
 inertia equal to the hinge's own converges in one step at 0.5."""
 
 
-def _air_at_end(m, d, scratch, a, kernel, use_aero, wings, gains, free, r, c, dr, rho, coeffs_l, coeffs_r, kept,
-                t_end, dt, state, w, wb, force, moment, aero):
-    """One evaluation of the iterated coupling: the air of both wings at the end state that the accelerations
-    ``a`` (nv,) give the step (MuJoCo's semi-implicit Euler: v + dt a, then the positions), at ``t_end``, a
-    stateful air's buffers first put back to ``kept``; its wrench into ``d.xfrc_applied``, ``force``,
-    ``moment``, ``aero`` (2, 6); then the accelerations it gives (``d.qacc``). False if a wrench is not
-    finite."""
+def _air_at_end(m, d, scratch, load, kernel, use_aero, wings, gains, free, r, c, dr, rho, coeffs_l, coeffs_r, kept,
+                t_end, state, w, wb, force, moment, aero):
+    """One evaluation of the iterated coupling: the step of ``d`` (after ``mj_step1``) flown on ``scratch``
+    with the wings' applied wrench ``load`` (2, 6) (``xfrc_applied`` rows, world frame, at each wing's COM),
+    by MuJoCo's own ``mj_step2``, so the end state is the one the integrator reaches; then both wings' air
+    at that end state at ``t_end`` (a stateful air's buffers first put back to ``kept``). Returns the air's
+    wrench (2, 6) as ``xfrc_applied`` rows, with ``force``, ``moment`` and ``aero`` (2, 6) as
+    ``_compiled_loop`` records them, or None if one is not finite."""
     bid, dof = int(free[2]), int(free[1])
-    v1 = d.qvel + dt * a
-    scratch.qpos[:] = d.qpos
-    mujoco.mj_integratePos(m, scratch.qpos, v1, dt)
-    scratch.qvel[:] = v1
-    scratch.qacc[:] = a
+    mujoco.mj_copyData(scratch, m, d)
+    for s in range(wings.shape[0]):
+        scratch.xfrc_applied[wings[s, 4]] = load[s]
+    mujoco.mj_step2(m, scratch)
     mujoco.mj_kinematics(m, scratch)
     if kept is not None:
         coeffs_l[:] = kept[0]
         coeffs_r[:] = kept[1]
+    v1 = scratch.qvel
     wb[:] = scratch.xmat[bid].reshape(3, 3) @ v1[dof + 3:dof + 6]
     force[:] = 0.0
     moment[:] = 0.0
     for s in range(wings.shape[0]):
         if not _air_on_wing(kernel, use_aero, wings[s], gains[s], scratch.xpos[bid], v1[dof:dof + 3], wb,
-                            scratch.qpos, v1, a, scratch.xmat, scratch.xpos, scratch.xipos, d.xfrc_applied, r, c, dr,
-                            rho, coeffs_l if s == 0 else coeffs_r, t_end, state, w, force, moment):
-            return False
+                            scratch.qpos, v1, scratch.qacc, scratch.xmat, scratch.xpos, scratch.xipos,
+                            scratch.xfrc_applied, r, c, dr, rho, coeffs_l if s == 0 else coeffs_r, t_end, state, w,
+                            force, moment):
+            return None
         aero[s] = w
-    mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 1)
-    return True
+    return scratch.xfrc_applied[wings[:, 4]].copy()
 
 
 def _iterated_loop(m, d, scratch, kernel, use_aero, ctrl_cmd, wings, gains, free, r, c, dr, rho, coeffs_l,
                    coeffs_r, stateful, k0, dt, every, out_qpos, out_qvel, out_aero, out_force, out_moment,
                    out_sensor, sums, counts, residuals):
     """The iterated coupling (module docstring): each step's air is evaluated at the step's own end state
-    (positions and velocities at t + dt from the step's own accelerations a, ``_air_at_end``), and a is the
-    fixed point of a -> the accelerations that air gives, found by interface quasi-Newton iterations with a
+    (``_air_at_end``: the step flown with a trial wrench), and the wrench applied is the fixed point of
+    wrench -> the air at the end state it gives, found by interface quasi-Newton iterations with a
     least-squares inverse Jacobian built from the step's own iterates (IQN-ILS: Degroote, Bathe & Vierendeels,
     Comput. Struct. 87, 2009), each evaluation re-running the air's step from the state it had before the step
-    (a stateful air's buffers copied). ``scratch``: an MjData of the same model (the end state's kinematics).
-    ``counts`` (n,) receives each step's air evaluations, ``residuals`` (n,) its largest wing-joint
-    acceleration change at the last one over the largest wing-joint acceleration (``ITERATION_RTOL``).
-    Returns the steps completed (as ``_compiled_loop``)."""
-    joints = wings[:, 2:4].ravel()
+    (a stateful air's buffers copied). ``scratch``: an MjData of the same model. ``counts`` (n,) receives each
+    step's air evaluations, ``residuals`` (n,) its relative wrench change at the one flown
+    (``ITERATION_RTOL``). Returns the steps completed (as ``_compiled_loop``)."""
+    ids = wings[:, 4]
     state, w, wb = np.zeros(13), np.zeros(6), np.zeros(3)
     force, moment, aero = np.zeros(3), np.zeros(3), np.zeros((2, 6))
     kept = (coeffs_l.copy(), coeffs_r.copy()) if stateful else None
@@ -358,41 +359,44 @@ def _iterated_loop(m, d, scratch, kernel, use_aero, ctrl_cmd, wings, gains, free
             kept[0][:] = coeffs_l
             kept[1][:] = coeffs_r
         t_end = (k0 + k + 1) * dt
-        a = d.qacc.copy()               # the first guess: the step before's accelerations (the explicit one's)
+        x = d.xfrc_applied[ids].copy()  # the first guess: the step before's wrench (the explicit one's, nearly)
         r_old = g_old = None
-        dR, dG, best = [], [], (math.inf, a)
+        dR, dG, best = [], [], (math.inf, x)
         it = 0
         while True:
             it += 1
-            if not _air_at_end(m, d, scratch, a, *args, t_end, dt, state, w, wb, force, moment, aero):
+            g = _air_at_end(m, d, scratch, x, *args, t_end, state, w, wb, force, moment, aero)
+            if g is None:
                 return k
-            g = d.qacc.copy()
-            res = g - a
-            if not np.all(np.isfinite(res)):
-                return k
-            rel = np.max(np.abs(res[joints])) / (ITERATION_ATOL + np.max(np.abs(g[joints])))
+            res = g - x
+            scale = np.array([np.max(np.abs(g[:, :3])), np.max(np.abs(g[:, 3:]))]) + ITERATION_ATOL
+            rel = max(np.max(np.abs(res[:, :3])) / scale[0], np.max(np.abs(res[:, 3:])) / scale[1])
             if rel < best[0]:
-                best = (rel, a)
+                best = (rel, x)
             if rel <= ITERATION_RTOL:
                 break
             if it == MAX_ITERATIONS:
                 # no fixed point within the tolerance: fly the best iterate
-                a = best[1]
+                x = best[1]
                 it += 1
-                if not _air_at_end(m, d, scratch, a, *args, t_end, dt, state, w, wb, force, moment, aero):
+                g = _air_at_end(m, d, scratch, x, *args, t_end, state, w, wb, force, moment, aero)
+                if g is None:
                     return k
                 rel = best[0]
                 break
             if r_old is None:
-                a = a + FIRST_RELAXATION * res
+                x = x + FIRST_RELAXATION * res
             else:
-                # IQN-ILS: the residual's and the map's changes over the step's iterations, newest first
-                dR.insert(0, res - r_old)
-                dG.insert(0, g - g_old)
-                coef = np.linalg.lstsq(np.array(dR).T, -res, rcond=None)[0]
-                a = g + np.array(dG).T @ coef
+                # IQN-ILS: the residual's and the map's changes over the step's iterations, newest first,
+                # each component in units of its kind's scale
+                dR.insert(0, ((res - r_old) / scale[None, [0, 0, 0, 1, 1, 1]]).ravel())
+                dG.insert(0, (g - g_old).ravel())
+                coef = np.linalg.lstsq(np.array(dR).T, -(res / scale[None, [0, 0, 0, 1, 1, 1]]).ravel(),
+                                       rcond=None)[0]
+                x = g + (np.array(dG).T @ coef).reshape(g.shape)
             r_old, g_old = res, g
         counts[k], residuals[k] = it, rel
+        d.xfrc_applied[ids] = x         # what the end state evaluated was flown with
         if k % every == 0:
             j = k // every
             out_aero[j] = aero
