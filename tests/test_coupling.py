@@ -169,3 +169,17 @@ def test_mjflap_hover_refuses_a_bad_coupling_or_set_point_in_one_line(flags, mat
     code, _, err = _cli(capsys, "hover", *flags, "--out", out)
     assert code == 2 and match in _one_line(err)
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_hover_on_the_iterated_coupling_records_its_sub_iterations():
+    """hover(coupling="iterated") trims, designs and flies on the iterated rig and says so in hover.json: the
+    coupling, more than one air evaluation a step, none above the tolerance; and it holds the kicked vehicle as
+    the explicit hover does (the same controller design on a slightly different orbit: within 1 mm RMS)."""
+    from mjflap.vehicle.hover import hover
+    runs = {c: hover("paper-scale", "paper", seconds=0.2, coupling=c).record for c in ("explicit", "iterated")}
+    it, ex = runs["iterated"], runs["explicit"]
+    assert ex.coupling == "explicit" and ex.sub_iterations_mean == 1.0 and ex.sub_iterations_max == 1
+    assert it.coupling == "iterated" and it.sub_iterations_mean > 1.0 and it.unconverged_steps == 0
+    assert it.set_point == ex.set_point == "orbit"
+    assert abs(it.position_rms - ex.position_rms) <= 1e-3

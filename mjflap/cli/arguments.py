@@ -449,10 +449,10 @@ def add_hover_args(p):
     p.add_argument("--seed", type=integer, default=lib.seed, metavar="N",
                    help="the sensors' seed with --sensors noisy, >= 0 (default %(default)s)")
     from mjflap.vehicle.hover import SET_POINTS
-    p.add_argument("--set-point", default=lib.set_point, metavar="WHERE",
+    p.add_argument("--set-point", default=None, metavar="WHERE",
                    help=f"what the LQR holds: {' or '.join(SET_POINTS)} (orbit: the orbit's start; wake: the orbit's "
-                        f"set point in its own grown wake, the vortex lattice and --controller lqr only) (default "
-                        f"%(default)s)")
+                        f"set point in its own grown wake, the vortex lattice and --controller lqr only) (default: "
+                        f"wake for --controller lqr in the vortex lattice, else orbit)")
     p.add_argument("--rerun", default=None, metavar="FILE.rrd",
                    help="also save a rerun recording of the flight (the body and wings in 3D, the path, the air's "
                         "force, the controller's inputs)")

@@ -150,7 +150,7 @@ def check_controller(vehicle: Vehicle, controller: str) -> None:
 def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, seconds: float = 10.0,
           offset_mm: float = 3.0, tilt_deg: float = 3.0, controller: str = "lqr", sensors: str = "ideal",
           latency_ms: float = 5.0, seed: int = 0, actuation: str = "servo", thorax=None,
-          split_added_inertia: bool = False, coupling: str = "explicit", set_point: str = "orbit") -> HoverResult:
+          split_added_inertia: bool = False, coupling: str = "explicit", set_point: str | None = None) -> HoverResult:
     """Trim ``vehicle`` (a preset name, or a ``Vehicle``: e.g. one tracking a kinematics table) in ``air``
     (default the preset's), kick it (module docstring) and fly it for ``seconds`` ((0, 600] s) under
     ``controller`` ("lqr", "lqr-limited", "pid" or "none") reading ``sensors`` ("ideal" or "noisy", with
@@ -159,7 +159,8 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
     (``Vehicle``). ``split_added_inertia``: the rig's coupling (``FreeFlightRig``), for the trim and the
     flight alike; ``coupling`` ("explicit" or "iterated") likewise. ``set_point``: "orbit" (the orbit's start)
     or "wake" (the LQR about the orbit's set point in its own grown wake: a stateful air and
-    ``controller="lqr"`` only)."""
+    ``controller="lqr"`` only); None (default): "wake" for the LQR in a stateful air, else "orbit"
+    (docs/background/free-flight.md, "In the vortex lattice", has the kicks that chose it)."""
     for name, v, lo, hi, unit in (("seconds", seconds, 0.0, 600.0, "s"), ("offset", offset_mm, 0.0, 50.0, "mm"),
                                   ("tilt", tilt_deg, 0.0, 30.0, "deg")):
         if not (math.isfinite(v) and lo <= v <= hi) or (name == "seconds" and v == 0.0):
@@ -167,7 +168,7 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
                              f"{'(' if name == 'seconds' else '['}{lo:g}, {hi:g}] {unit}")
     if coupling not in COUPLINGS:
         raise InputError(f"coupling = {coupling!r} must be one of {', '.join(COUPLINGS)}")
-    if set_point not in SET_POINTS:
+    if set_point is not None and set_point not in SET_POINTS:
         raise InputError(f"set_point = {set_point!r} must be one of {', '.join(SET_POINTS)}")
     if set_point == "wake" and controller != "lqr":
         raise InputError(f"set_point = 'wake' moves the LQR's set point; controller = {controller!r} has none to "
@@ -191,6 +192,8 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
         vehicle_built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
     check_controller(vehicle_built, controller)
     rig = FreeFlightRig(vehicle_built, air, split_added_inertia=bool(split_added_inertia), coupling=coupling)
+    if set_point is None:
+        set_point = "wake" if controller == "lqr" and rig.air is not None and rig.air.stateful else "orbit"
     if set_point == "wake" and not rig.air.stateful:
         raise InputError(f"set_point = 'wake' is the set point in a stateful air's grown wake; air = "
                          f"{rig.air.name!r} keeps no wake (its orbit is its set point): fly set_point = 'orbit'")
