@@ -25,14 +25,15 @@ same loop: ``loop="compiled"`` (numba, MuJoCo's C ``mj_step1``/``mj_step2``; the
 ``loop="python"`` (the plain reference through the bindings, where the body's motion at B comes from
 ``mj_objectVelocity``). tests/test_vehicle.py checks they agree.
 
-A rig with ``coupling="iterated"`` couples strongly instead: step k's air is evaluated at the step's own end
-state, the positions and velocities at t_{k+1} that its own accelerations a_k give (v_{k+1} = v_k + dt a_k,
-then the positions, as MuJoCo's semi-implicit Euler; the joints' accelerations a_k too), and a_k is the fixed
-point of a -> M^-1 (f + air(a)), found by sub-iterations (``_iterated_loop``: a relaxed first step, then
-interface quasi-Newton) to ``ITERATION_RTOL``, each one re-running a stateful air's step from a copy of its
-buffer. A lattice's added mass (-rho dGamma/dt, Gamma from the wing's motion at t_{k+1}) is then in the step
-that it accelerates, a backward-Euler coupling with no step-to-step ringing from a lag. It costs one air
-evaluation per sub-iteration (``coupling_counts``) and runs through the bindings. Only this module touches the
+A rig with ``coupling="iterated"`` couples strongly instead: the wrench W applied in step k is the air at the
+step's own end state, the positions and velocities at t_{k+1} (and the joints' accelerations a_k) that MuJoCo's
+integrator reaches with W applied, so W is the fixed point of W -> air(end state(W)). Sub-iterations find it
+(``_iterated_loop``: each flies the step with a trial W through ``mj_step2`` on a scratch copy of the data,
+re-runs a stateful air's step from a copy of its buffer, and updates W, a relaxed first step, then interface
+quasi-Newton) to ``ITERATION_RTOL``. A lattice's added mass (-rho dGamma/dt, Gamma from the wing's motion at
+t_{k+1}) is then in the step that it accelerates, a backward-Euler coupling with no step-to-step ringing from
+a lag. It costs one air evaluation per sub-iteration (``coupling_counts``) and runs through the bindings.
+Only this module touches the
 vehicle's ``MjData``.
 """
 from __future__ import annotations
