@@ -119,6 +119,9 @@ class TrimRecord(records.Record):
     added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge carries on its "
                                                             "side of the coupling (FreeFlightRig.split; 0: the "
                                                             "plain explicit coupling)", default=0.0)
+    coupling: str = records.quantity("", "how the air was coupled to the vehicle: explicit (each step's air from "
+                                         "the step before's accelerations) or iterated (sub-iterated to the step's "
+                                         "own; FreeFlightRig)", default="explicit")
 
 
 @dataclass(frozen=True)
@@ -446,6 +449,6 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
         converged=True, mean_force=beat.mean_force.tolist(),
         vertical_force_over_weight=float(beat.mean_force[2] / rig.weight),
         pitch_range_deg=[min(pitch), max(pitch)], cpu_s=time.process_time() - cpu, versions=versions(),
-        added_inertia_split=rig.split, **extra)
+        added_inertia_split=rig.split, coupling=rig.coupling, **extra)
     return Trim(record=rec, drive=drive, qpos=q0, qvel=v0, joint_acc=a0, beat=beat, scales=shoot.scales,
                 **({"joint_qpos": shoot.jq, "excitation_qpos": shoot.eq} if thorax else {}))
