@@ -1,10 +1,10 @@
 """The paper-scale vehicle in the vortex lattice, against the issue's target (1 s of hover within 5 mm RMS, in
 at most 10 min): the hover trim (every beat map from rest), the mean vertical force of the beats flown on from
 the orbit as the wake grows, 1 s of hover from ``mjflap hover``'s default kick under the LQR of that orbit's beat
-map (the flight ``mjflap hover --air vortex-lattice --seconds 1`` flies), and the explicit coupling's ringing:
+map (``mjflap hover --air vortex-lattice --seconds 1 --set-point orbit``), and the explicit coupling's ringing:
 10 beats from the orbit's own start under the same LQR, and the same hover, on the plain coupling and with the
 rotation hinges' added inertia split (``FreeFlightRig(split_added_inertia=True)``, with its own trim, stability
-and LQR: ``mjflap hover --air vortex-lattice --seconds 1 --split-added-inertia``), with wall and CPU times; and
+and LQR: ``mjflap hover ... --set-point orbit --split-added-inertia``), with wall and CPU times; and
 the same LQR about the orbit's set point in its own grown wake (``wake_set_point``: its beats 4-16 flown with
 the body put back each beat, one Newton step, or ``--iterations N``), its mean periodicity error before and
 after, and its hover from the default kick; the LQR's linear closed loop driven by the orbit's grown-wake beat
