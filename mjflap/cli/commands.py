@@ -252,7 +252,8 @@ def trim(a):
     from mjflap.vehicle.trim import trim
     vehicle = args.vehicle_from(a)             # a bad table is refused before the folder is made
     # so are a bad air and a split the vehicle cannot take (building the rig flies nothing)
-    rig = FreeFlightRig(vehicle, a.air if a.air is not None else "", split_added_inertia=a.split_added_inertia)
+    rig = FreeFlightRig(vehicle, a.air if a.air is not None else "", split_added_inertia=a.split_added_inertia,
+                        coupling=a.coupling)
     with held(a.out, TRIM_MARKER):
         orbit = trim(rig=rig)
         result = TrimResult(orbit=orbit, stability=stability(orbit, rig))
@@ -270,7 +271,8 @@ def hover(a):
     args.check_rerun(a.rerun, a.out)
     vehicle = args.vehicle_from(a)             # a bad table is refused before the folder is made
     chosen = dict(seconds=a.seconds, offset_mm=a.offset, tilt_deg=a.tilt, controller=a.controller, sensors=a.sensors,
-                  latency_ms=a.latency, seed=a.seed, split_added_inertia=a.split_added_inertia)
+                  latency_ms=a.latency, seed=a.seed, split_added_inertia=a.split_added_inertia,
+                  coupling=a.coupling, set_point=a.set_point)
     air = a.air if a.air is not None else ""
     check_hover(vehicle, air, **chosen)        # and every other check (flies nothing)
     with held(a.out, HOVER_MARKER):
@@ -293,6 +295,11 @@ def hover(a):
           f"({h.seconds:.3f} s) from {h.offset_mm:g} mm and {h.tilt_deg:g} deg off the orbit")
     print(f"  position error: RMS {1e3 * h.position_rms:.3f} mm, largest {1e3 * h.position_max:.3f} mm, at the end "
           f"{1e3 * h.final_position_error:.4f} mm; tilt RMS {h.tilt_rms_deg:.3f} deg")
+    if h.coupling == "iterated":
+        print(f"  coupling: iterated, {h.sub_iterations_mean:.2f} air evaluations a physics step in the flight "
+              f"(at most {h.sub_iterations_max}), {h.unconverged_steps} steps above the tolerance")
+    if h.set_point == "wake":
+        print("  set point: the orbit's in its own grown wake")
     if h.added_inertia_split:
         print(f"  coupling: {h.added_inertia_split:.4g} kg m^2 of each rotation hinge's added inertia split "
               f"to its side")

@@ -121,6 +121,9 @@ class TrimRecord(records.Record):
     added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge carries on its "
                                                             "side of the coupling (FreeFlightRig.split; 0: the "
                                                             "plain explicit coupling)", default=0.0)
+    coupling: str = records.quantity("", "how the air was coupled to the vehicle: explicit (each step's air from "
+                                         "the step before's accelerations) or iterated (sub-iterated to the step's "
+                                         "own; FreeFlightRig)", default="explicit")
 
 
 @dataclass(frozen=True)
@@ -365,8 +368,9 @@ def _unknowns(shoot: _Shooting, orbit: Trim) -> np.ndarray:
 
 
 def _plain_start(shoot: _Shooting) -> np.ndarray:
-    """The first guess of a rig that splits its rotation hinges' added inertia (``FreeFlightRig.split``): the
-    orbit of the same vehicle and air on the plain coupling (a continuation: the split changes each step by a
+    """The first guess of a rig that splits its rotation hinges' added inertia (``FreeFlightRig.split``) or
+    iterates its coupling (``FreeFlightRig.coupling``; each of its beat maps costs several of the plain one's):
+    the orbit of the same vehicle and air on the plain coupling (a continuation: the split changes each step by a
     step's change of the hinges' accelerations times the split, so the two orbits lie close). From
     ``_start``, the split rig's shooting can stall on a kink of the lattice's beat map (its wake steps are
     events: docs/background/vortex-lattice.md, "On a free body"). An air the plain coupling cannot carry
@@ -389,8 +393,9 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
     loop cannot carry on this vehicle (``coupling.check_added_mass_coupling``), and SimulationError (one
     line, with the residual reached) when no orbit within ``tolerance`` is found:
     within ``MAX_BEAT_MAPS`` beat maps, or once a solver pass from a fresh Jacobian gains less than a
-    factor 10 on the best residual. A rig that splits its added inertia (``FreeFlightRig.split``) starts
-    from the plain coupling's orbit (``_plain_start``; its beat maps are not counted in this trim's)."""
+    factor 10 on the best residual. A rig that splits its added inertia (``FreeFlightRig.split``) or iterates
+    its coupling (``FreeFlightRig.coupling``) starts from the plain coupling's orbit (``_plain_start``; its
+    beat maps are not counted in this trim's)."""
     cpu = time.process_time()
     tolerance = require_range("tolerance", tolerance, 0.0, 1.0, lo_open=True)
     if rig is not None and not isinstance(rig, FreeFlightRig):
@@ -403,7 +408,8 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
     check_added_mass_coupling(rig)          # an air the loop's lagged added mass cannot carry: refused
     thorax = rig.vehicle.actuation == "thorax"
     shoot = _ThoraxShooting(rig) if thorax else _Shooting(rig)
-    x = shoot.start() if thorax else _plain_start(shoot) if rig.split else _start(shoot)
+    x = shoot.start() if thorax else _plain_start(shoot) if rig.split or rig.coupling == "iterated" \
+        else _start(shoot)
     iterations = 0
     best = (np.inf, x)
     while shoot.evaluations < MAX_BEAT_MAPS:
@@ -451,7 +457,7 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
         converged=True, mean_force=beat.mean_force.tolist(),
         vertical_force_over_weight=float(beat.mean_force[2] / rig.weight),
         pitch_range_deg=[min(pitch), max(pitch)], cpu_s=time.process_time() - cpu, versions=versions(),
-        added_inertia_split=rig.split, **extra)
+        added_inertia_split=rig.split, coupling=rig.coupling, **extra)
     return Trim(record=rec, drive=drive, qpos=q0, qvel=v0, joint_acc=a0, beat=beat, scales=shoot.scales,
                 thorax=rig.vehicle.thorax,
                 **({"joint_qpos": shoot.jq, "excitation_qpos": shoot.eq} if thorax else {}))
