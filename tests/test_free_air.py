@@ -231,3 +231,37 @@ def test_a_plate_carried_through_still_air_meets_the_freestream_lattice():
           f"{lift[late].min() / steady - 1:+.4f} to {lift[late].max() / steady - 1:+.4f}")
     assert lift[late].mean() == pytest.approx(steady, rel=0.01)
     np.testing.assert_allclose(lift[late], steady, rtol=0.02)
+
+
+def _mirror_flight(polar_w=False):
+    """(left, right) (n, 6) wrenches of one wing and its mirror image through the wing's plane (x_w -> -x_w)
+    flown from rest on two instances: the angles, their rates and accelerations negated, the body's velocity
+    mirrored as a vector (u_x negated) and its angular velocity as an axial vector (w_y, w_z negated; with
+    ``polar_w`` wrongly as a vector instead, w_x negated)."""
+    t = np.arange(1200) * 2e-4
+    th_r, dth_r = 0.6 * np.cos(20 * t), -12 * np.sin(20 * t)
+    ddth_r, ddth_f = -240 * np.cos(20 * t), -200 * np.sin(20 * t)
+    th_f, dth_f = 0.5 * np.sin(20 * t), 10 * np.cos(20 * t)
+    u = np.stack([0.2 * np.sin(7 * t), 0.1 + 0 * t, -0.3 * np.cos(5 * t)], axis=1)
+    w = np.stack([1.5 * np.cos(3 * t), -0.8 + 0 * t, 2.0 * np.sin(4 * t)], axis=1)
+    mu, mw = u * [-1.0, 1.0, 1.0], w * ([-1.0, 1.0, 1.0] if polar_w else [1.0, -1.0, -1.0])
+    out = []
+    for s, uu, ww in ((1.0, u, w), (-1.0, mu, mw)):
+        r = VortexLatticeModel().wrench(VL_STRIPS, RHO, s * th_r, s * dth_f, s * dth_r, s * ddth_f, s * ddth_r,
+                                        theta_f=s * th_f, t=t, u=uu, w=ww)
+        out.append(np.concatenate([r.force, r.moment], axis=1))
+    return out
+
+
+def test_the_lattice_on_mirrored_inputs_gives_the_mirrored_wrench_bit_for_bit():
+    """The kernel's arithmetic is mirror-exact: on exactly mirrored inputs (``_mirror_flight``), with a wake of
+    a dozen wake steps and the body moving, the mirror wing's wrench is the mirror of the wing's (F_x and the
+    moment's y, z negated), to the last bit (IEEE negation is exact and every sum runs in the same order). So
+    the vehicle's left/right asymmetry in this air is seeded outside the kernel (docs/background/vortex-
+    lattice.md, Mirror symmetry). A symmetry check of the arithmetic, not of the physics; the wrongly mirrored
+    angular velocity shows it can fail."""
+    left, right = _mirror_flight()
+    assert np.abs(left[:, 4]).max() > 1e-4 and np.abs(left[:, 0]).max() > 1e-2
+    np.testing.assert_array_equal(right, left * [-1.0, 1.0, 1.0, 1.0, -1.0, -1.0])
+    left, wrong = _mirror_flight(polar_w=True)
+    assert np.abs(wrong - left * [-1.0, 1.0, 1.0, 1.0, -1.0, -1.0]).max() > 1e-3 * np.abs(left).max()
