@@ -15,16 +15,23 @@ CPU time of the flight (CPU time: less sensitive than wall time to other jobs on
   settling + 10 measured beats), in ``vortex-lattice`` and ``vortex-lattice-attached``: the run's measured
   C_L and C_D (mean |drag| coefficient).
 
+``--wake-lengths 4,8,12,24,48`` flies the default lattice instead with each kept wake length (the
+``wake_chords`` option, mean chords of the fastest corner's travel) on the flights ``--family`` and ``--rig``
+select (both without either), and prints each value, its change from the longest wake's in %, and the wall
+and CPU time of the flight.
+
 Without ``--family``, ``--steady`` or ``--rig`` all three run. The flights fly one after another (never
 in parallel); numba's kernels are compiled (or loaded from its disk cache) by a short flight first, so
 the times are the flights' own.
 
 Run:  .venv/bin/python benchmarks/lattice_convergence.py [--family] [--steady] [--rig] [--cases A,E]
           [--spacings uniform/uniform,uniform/cosine] [--base 4x8] [--meshes M,N,MN] [--airs vortex-lattice]
+      .venv/bin/python benchmarks/lattice_convergence.py --wake-lengths 4,8,12,24,48 [--family] [--rig]
 """
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -115,6 +122,28 @@ def study(label, names, flight, spacings, M, N, value_names, which=tuple(MESHES)
     return rows
 
 
+def wake_study(label, names, flight, lengths, value_names):
+    """Fly every kept wake length of ``lengths`` (mean chords), the longest first, for each name; print each
+    value's change from the longest's; return the rows."""
+    rows = []
+    print(f"\n{label}: change from the longest wake's in %; wall / CPU s per flight")
+    print(f"{'case':<24} {'wake_chords':>11} {value_names[0]:>9} {'%':>7} {value_names[1]:>9} {'%':>7} "
+          f"{'wall s':>7} {'CPU s':>7}")
+    for name in names:
+        ref = None
+        for W in sorted(lengths, reverse=True):
+            (a, b), wall, cpu = timed(flight, name, W)
+            ref = (a, b) if ref is None else ref
+            da, db = 100 * (a / ref[0] - 1), 100 * (b / ref[1] - 1)
+            rows.append(dict(case=name, wake_chords=W, values=(a, b), change=(da, db), wall_s=wall, cpu_s=cpu))
+            print(f"{name:<24} {W:11g} {a:9.4f} {da:+7.2f} {b:9.4f} {db:+7.2f} {wall:7.1f} {cpu:7.1f}", flush=True)
+    print("largest |change| from the longest wake's, over " + ", ".join(names) + ":")
+    for W in sorted(lengths, reverse=True)[1:]:
+        worst = max((max(abs(c) for c in r["change"]), r["case"]) for r in rows if r["wake_chords"] == W)
+        print(f"  wake_chords {W:g}: {worst[0]:.2f} % ({worst[1]})")
+    return rows
+
+
 def verdict(rows, spacings):
     """Print, per spacing, the largest change of both doublings together and whether it meets CRITERION."""
     print(f"\nlargest |change| with M and N doubled together (criterion {CRITERION:g} %), and with each alone:")
@@ -145,13 +174,37 @@ def main(argv=None):
     ap.add_argument("--base", default="4x8", help="the base mesh MxN")
     ap.add_argument("--meshes", default=",".join(MESHES),
                     help="which meshes besides the base: M (M x 2), N (N x 2), MN (both x 2); default all")
+    ap.add_argument("--wake-lengths", metavar="W,...",
+                    help="fly the default lattice at each kept wake length (wake_chords, mean chords) instead")
     a = ap.parse_args(argv)
+    if a.wake_lengths:
+        try:
+            lengths = [float(w) for w in a.wake_lengths.split(",")]
+        except ValueError:
+            lengths = [math.nan]
+        if not all(0.5 <= w <= 200 for w in lengths):
+            print(f"--wake-lengths {a.wake_lengths}: each must lie in [0.5, 200] mean chords", file=sys.stderr)
+            return 2
     M, N = (int(v) for v in a.base.split("x"))
     spacings, which = a.spacings.split(","), tuple(a.meshes.split(","))
     every = not (a.family or a.steady or a.rig)
     load = os.getloadavg()[0]
     print(f"machine: {os.cpu_count()} cores, 1-minute load average {load:.2f} at the start")
     t0 = time.perf_counter()
+    if a.wake_lengths:
+        if a.family or not a.rig:
+            family_case("A", "vortex-lattice-attached:M=2,N=2,friction=none")                      # compile
+            wake_study("family (fly_rigid, vortex-lattice-attached:friction=none,wake_chords=W, beat 3)",
+                       a.cases.split(","),
+                       lambda name, W: family_case(name, f"vortex-lattice-attached:friction=none,wake_chords={W:g}"),
+                       lengths, ("L N", "|D| N"))
+        if a.rig or not a.family:
+            rig_flight("vortex-lattice", cycles=1)                                               # compile
+            wake_study("rig flight (mjflap run --physics AIR:wake_chords=W --cycles 10, measured)", a.airs.split(","),
+                       lambda air, W: rig_flight(f"{air}:wake_chords={W:g}"), lengths, ("C_L", "C_D"))
+        print(f"\ntotal wall {time.perf_counter() - t0:.0f} s; 1-minute load average "
+              f"{os.getloadavg()[0]:.2f} at the end")
+        return 0
     if a.family or every:
         family_case("A", spec_of("vortex-lattice-attached", 2, 2, spacings[0], ",friction=none"))   # compile
         rows = study("family (fly_rigid, vortex-lattice-attached:friction=none, beat 3)", a.cases.split(","),

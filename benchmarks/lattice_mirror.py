@@ -13,13 +13,21 @@
 4. One wing alone (no body, no mirror: the orbit's left-wing joint motion on the fixed rig's path), two buffers
    the second of which had its rotation angle moved by 1e-12 rad at the first step only: their forces'
    difference beat by beat, at the default lattice and with a larger core, a finer wake step and a short wake.
+With ``--wake-lengths 4,8,12,24,48`` only 4. runs (after the trim), at the default lattice with each of these
+kept wake lengths (``wake_chords``, mean chords), and then 5.: the same wing flown with the longest of them,
+and at every 10th step of its second half the wash its wake induces at the lattice's collocation points
+normal to the plate, all of it and that of the rings older than each shorter length (the rows past
+round(W / wake_step)): their RMS over points and steps, over the whole wake's and over the fastest wing
+corner's speed (what a wake cut at W leaves out, as the wake stood in the longer flight).
+
 Growth per beat: the geometric mean of the beat-to-beat factors while the error lies within 1e-13 to 1e-3 of
 its scale (before it saturates).
 
-Run: python benchmarks/lattice_mirror.py [--beats N]
+Run: python benchmarks/lattice_mirror.py [--beats N] [--wake-lengths W,...]
 """
 import argparse
 import math
+import sys
 import time
 
 import mujoco
@@ -119,12 +127,12 @@ def vehicle(rig, orbit, beats):
         print("\n".join(rows))
 
 
-def one_wing(rig, orbit, beats, eps=1e-12):
+def one_wing(rig, orbit, beats, eps=1e-12, cases=WING_CASES):
     st = rig.vehicle.strips
     geo = [np.ascontiguousarray(x, float) for x in (st.r, st.c, st.dr)]
     q, v, dt = orbit.beat.qpos, orbit.beat.qvel, rig.timestep
     n = q.shape[0]
-    for opts in WING_CASES:
+    for opts in cases:
         t = time.perf_counter()
         a, b = (kernel_coeffs(VortexLatticeModel(**opts), st) for _ in range(2))
         sa, wa, wb = np.zeros(13), np.zeros(6), np.zeros(6)
@@ -146,19 +154,74 @@ def one_wing(rig, orbit, beats, eps=1e-12):
               f"({time.perf_counter() - t:.1f} s wall)")
 
 
+def old_wash(rig, orbit, beats, lengths):
+    st = rig.vehicle.strips
+    geo = [np.ascontiguousarray(x, float) for x in (st.r, st.c, st.dr)]
+    q, v, dt = orbit.beat.qpos, orbit.beat.qvel, rig.timestep
+    n, longest = q.shape[0], max(lengths)
+    t = time.perf_counter()
+    model = VortexLatticeModel(wake_chords=longest)
+    buf = kernel_coeffs(model, st)
+    view = core.views(buf)
+    s, w, Rs = np.zeros(13), np.zeros(6), np.zeros((3, 3))
+    cuts = sorted(W for W in lengths if W < longest)
+    rows = [int(round(W / model.wake_step)) for W in cuts]
+    sq = np.zeros(len(cuts) + 1)
+    speed2, samples = 0.0, 0
+    for i in range(beats * n):
+        k = i % n
+        s[0], s[1], s[2], s[5], s[6] = q[k, 8], v[k, 6], v[k, 7], q[k, 7], i * dt
+        core.vortex_lattice_kernel(s, *geo, AIR_DENSITY, buf, w)
+        if i < beats * n // 2 or i % 10:
+            continue
+        core.flapper_pose(s[5], s[0], Rs)
+        pts = np.ascontiguousarray(view.col @ Rs.T)                 # the body never moves: inertial = Rs p
+        normal = Rs[:, 0]                                           # the plate's normal, x_w
+        K = int(buf[core.I_K])
+        X, G = np.ascontiguousarray(view.te[:K + 1]), np.ascontiguousarray(view.te_gamma[:K])
+        for j, a in enumerate([0, *rows]):
+            u = np.zeros_like(pts)
+            core.grid_induce(X, G, int(buf[core.I_N]), a, K, pts, pts.shape[0], buf[core.I_CORE2], u)
+            sq[j] += np.sum((u @ normal) ** 2)
+        speed2 += buf[core.I_VMAX] ** 2 * pts.shape[0]
+        samples += pts.shape[0]
+    rms = np.sqrt(sq / samples)
+    print(f"5. one wing, wake_chords={longest:g}, {beats} beats: the normal wash of its whole wake at the lattice "
+          f"{rms[0]:.3f} m/s RMS ({rms[0] / math.sqrt(speed2 / samples):.3f} of the fastest corner's speed, "
+          f"{time.perf_counter() - t:.1f} s wall); of the rings older than")
+    for W, r, x in zip(cuts, rows, rms[1:]):
+        print(f"   {W:g} mean chords (rows {r} on): {x:.4f} m/s RMS, {x / rms[0]:.3f} of the whole wake's, "
+              f"{x / math.sqrt(speed2 / samples):.4f} of the corner's speed")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--beats", type=int, default=10, help="beats flown in 3. and 4. (default 10)")
+    ap.add_argument("--wake-lengths", metavar="W,...",
+                    help="only 4., at each of these kept wake lengths (wake_chords, mean chords)")
     a = ap.parse_args()
+    lengths = []
+    if a.wake_lengths:
+        try:
+            lengths = [float(w) for w in a.wake_lengths.split(",")]
+        except ValueError:
+            lengths = [math.nan]
+        if not all(0.5 <= w <= 200 for w in lengths):
+            print(f"--wake-lengths {a.wake_lengths}: each must lie in [0.5, 200] mean chords", file=sys.stderr)
+            sys.exit(2)
     total = time.perf_counter()
     rig = FreeFlightRig(Vehicle("paper-scale"), "vortex-lattice")
     t = time.perf_counter()
     orbit = trim(rig=rig)
     print(f"trim: residual {orbit.record.residual:.2e} ({time.perf_counter() - t:.1f} s wall)")
-    kinematics(rig, orbit)
-    kernel(rig, orbit)
-    vehicle(rig, orbit, a.beats)
-    one_wing(rig, orbit, a.beats)
+    if lengths:
+        one_wing(rig, orbit, a.beats, cases=[{"wake_chords": w} for w in lengths])
+        old_wash(rig, orbit, a.beats, lengths)
+    else:
+        kinematics(rig, orbit)
+        kernel(rig, orbit)
+        vehicle(rig, orbit, a.beats)
+        one_wing(rig, orbit, a.beats)
     print(f"total: {time.perf_counter() - total:.1f} s wall")
 
 
