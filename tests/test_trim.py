@@ -232,3 +232,24 @@ def test_mjflap_trim_checks_its_air_and_split_before_it_takes_its_out(argv, tmp_
     monkeypatch.setattr(commands, "held", no_hold)
     assert main(["trim", *argv, "--out", str(tmp_path / "out")]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+def _tagged_paper(tag=0):
+    """The paper air under another name, with one option that changes nothing: a spec with options."""
+    from mjflap.aero import PaperModel
+    return PaperModel()
+
+
+def test_the_trim_record_names_its_air_with_the_options_given():
+    """The records name the air by its spec as given (``rig.air_label``): `vortex-lattice:wake_chords=20`
+    was recorded as `vortex-lattice`, so a hover.json could not say which lattice it flew in."""
+    from mjflap.aero import register_model
+    from mjflap.aero.registry import _REGISTERED, ModelOption
+    register_model("paper-tagged", _tagged_paper, options=[ModelOption("tag", int, 0, 0, 10)], replace=True)
+    try:
+        rig = FreeFlightRig(Vehicle("paper-scale"), "paper-tagged:tag=3")
+        assert rig.air_label == "paper-tagged:tag=3"
+        assert trim(rig=rig).record.air == "paper-tagged:tag=3"
+    finally:
+        _REGISTERED.pop("paper-tagged", None)
+    assert FreeFlightRig(Vehicle("paper-scale")).air_label == "paper"

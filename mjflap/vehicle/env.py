@@ -152,7 +152,7 @@ def hover_orbit(rig: FreeFlightRig, vehicle: str, air: str, *, orbit: Trim | Non
         raise InputError(f"vehicle = {shown(vehicle)} is not the rig's ({rig.vehicle.preset.name!r})")
     key = orbit_key(rig, air)
     if orbit is not None:
-        r, air_name = orbit.record, rig.air.name if rig.air is not None else None
+        r, air_name = orbit.record, rig.air_label
         if (r.vehicle, r.actuation, r.air) != (key[0], key[2], air_name):
             raise InputError(f"orbit: a trim of {r.vehicle} ({r.actuation}) in {r.air} air, not of this rig's "
                              f"{key[0]} ({key[2]}) in {air_name} air")

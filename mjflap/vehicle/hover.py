@@ -247,7 +247,7 @@ def hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, secon
     tilt = np.degrees(np.linalg.norm(flight.deviation[:, 3:5], axis=1))
     attitude = np.degrees(flight.attitude_error)
     rec = HoverRecord(
-        vehicle=rig.vehicle.preset.name, air=rig.air.name, controller=controller,
+        vehicle=rig.vehicle.preset.name, air=rig.air_label, controller=controller,
         sensors="noisy" if noisy else "ideal",       # open loop ("none"), no sensor is read
         latency_ms=float(latency_ms), seed=int(seed), seconds=beats / rig.vehicle.f,
         beats=beats, offset_mm=float(offset_mm), tilt_deg=float(tilt_deg),

@@ -48,6 +48,7 @@ import numpy as np
 
 from mjflap.aero import AeroModel, get_model
 from mjflap.aero.base import BODY_MOTION, FREE_FLIGHT_API, compiled_for, in_chunks, is_compiled, kernel_coeffs
+from mjflap.aero.registry import model_label
 from mjflap.errors import InputError, SimulationError, require_bool, require_int, require_range, shown
 from mjflap.geometry.wing import AIR_DENSITY, RHO_MAX, RHO_MIN
 from mjflap.lab import mujoco_native
@@ -450,6 +451,9 @@ class FreeFlightRig:
         self.vehicle = vehicle
         spec = air if air != "" else vehicle.preset.air
         self.air = None if spec is None else (spec if isinstance(spec, AeroModel) else get_model(spec))
+        self.air_label = None if spec is None else model_label(spec)
+        """What the records name the air by: its spec as given, options included (``registry.model_label``;
+        an instance's name with `` (instance)``); None in vacuum."""
         if self.air is not None:
             name = getattr(self.air, "name", "") or type(self.air).__name__
             if self.air.kernel_api < FREE_FLIGHT_API:

@@ -308,7 +308,7 @@ def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
     mult = [Multiplier(real=float(z.real), imag=float(z.imag), modulus=float(abs(z)),
                        rate=float(math.log(abs(z)) * f) if abs(z) > 0 else float("nan")) for z in mu]
     rec = StabilityRecord(
-        vehicle=rig.vehicle.preset.name, air=rig.air.name, f=f, coordinates=list(coordinates(rig.model)),
+        vehicle=rig.vehicle.preset.name, air=rig.air_label, f=f, coordinates=list(coordinates(rig.model)),
         multipliers=mult,
         unstable=int(np.sum(np.abs(mu) > 1.0 + 1e-6)), monodromy=Phi.tolist(), drive=B.tolist(),
         derivative_rows=list(DERIVATIVE_ROWS), derivative_columns=list(DERIVATIVE_COLUMNS), derivatives=D.tolist(),

@@ -195,7 +195,7 @@ def _design(setup: _Setup) -> tuple:
                 else None)
         carry = latency_map(orbit, rig, spec.imu.latency, 1.0 / spec.imu.rate) if spec is not None else None
         _DESIGN.clear()
-        _DESIGN[setup] = (orbit, law, carry, spec, rig.air.name, rig.vehicle.thorax_source)
+        _DESIGN[setup] = (orbit, law, carry, spec, rig.air_label, rig.vehicle.thorax_source)
     return _DESIGN[setup]
 
 

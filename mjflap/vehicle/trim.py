@@ -449,7 +449,7 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
     else:
         amplitude, offset, extra = drive.amplitude_deg, drive.offset_deg, rig.vehicle.kinematics_record()
     rec = TrimRecord(
-        vehicle=rig.vehicle.preset.name, air=rig.air.name, f=rig.vehicle.f, steps_per_beat=rig.vehicle.steps_per_beat,
+        vehicle=rig.vehicle.preset.name, air=rig.air_label, f=rig.vehicle.f, steps_per_beat=rig.vehicle.steps_per_beat,
         mass=rig.mass, weight=rig.weight, amplitude_deg=amplitude, offset_deg=offset,
         pitch_deg=math.degrees(_pitch(q0[3:7])), qpos=q0.tolist(), qvel=v0.tolist(), joint_acc=a0.tolist(),
         residual=residual,
