@@ -51,7 +51,7 @@ def test_hover_takes_numpy_numbers_as_the_cli_takes_numbers(no_trim):
 
 @pytest.mark.parametrize("argv", [["--seconds", "0"], ["--controller", "mpc"], ["--air", "nonsense"],
                                   ["--actuation", "thorax", "--controller", "pid"],
-                                  ["--actuation", "thorax", "--split-added-inertia"]])
+                                  ["--actuation", "thorax", "--split-added-inertia"], ["--air", "whitney-wood"]])
 def test_mjflap_hover_checks_everything_before_it_takes_its_out(argv, tmp_path, monkeypatch, capsys):
     """Every refusal comes before ``--out`` is made (the folder was made, stamped and removed again when
     ``hover`` refused a range, a controller or an air inside the hold): ``check_hover`` runs first."""
@@ -62,3 +62,24 @@ def test_mjflap_hover_checks_everything_before_it_takes_its_out(argv, tmp_path, 
     monkeypatch.setattr(commands, "held", no_hold)
     assert main(["hover", *argv, "--out", str(tmp_path / "out")]) == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("air, controller, actuation, expected", [
+    ("vortex-lattice", "lqr", "servo", "wake"), ("vortex-lattice-attached", "lqr", "servo", "wake"),
+    ("vortex-lattice", "lqr", "thorax", "wake"), ("vortex-lattice", "lqr-limited", "servo", "orbit"),
+    ("vortex-lattice", "pid", "servo", "orbit"), ("vortex-lattice", "none", "servo", "orbit"),
+    ("", "lqr", "servo", "orbit"), ("paper", "lqr", "servo", "orbit")])
+def test_the_default_set_point_is_the_wake_s_for_the_lqr_in_a_stateful_air_only(air, controller, actuation,
+                                                                                 expected):
+    """``set_point=None`` resolves to "wake" for the LQR in an air that keeps a wake, else "orbit"; the rig
+    is built, nothing flown."""
+    rig, chosen = H._checked("paper-scale", air, seconds=1.0, offset_mm=3.0, tilt_deg=3.0, controller=controller,
+                             sensors="ideal", latency_ms=5.0, seed=0, actuation=actuation, thorax=None,
+                             split_added_inertia=False, coupling="explicit", set_point=None)
+    assert chosen == expected
+
+
+def test_an_air_whose_added_mass_the_loop_cannot_carry_is_refused_by_check_hover_naming_the_remedy():
+    with pytest.raises(InputError) as e:
+        H.check_hover("paper-scale", "whitney-wood")
+    assert "--coupling iterated" in str(e.value) and "\n" not in str(e.value)

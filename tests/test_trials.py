@@ -262,7 +262,7 @@ def test_mjflap_trials_flies_a_thorax_recovery_open_loop(thorax_design, tmp_path
 
 
 @pytest.mark.parametrize("argv", [["--air", "nonsense"], ["--seconds", "0"], ["--trials", "0"],
-                                  ["--actuation", "thorax", "--controller", "pid"]])
+                                  ["--actuation", "thorax", "--controller", "pid"], ["--air", "whitney-wood"]])
 def test_mjflap_trials_checks_everything_before_it_takes_its_out(argv, tmp_path, monkeypatch, capsys):
     """Every refusal comes before ``--out`` is made (the folder was made, stamped, then removed again when
     ``trials`` refused an air or a range inside the hold): ``check_trials`` runs first."""

@@ -221,7 +221,8 @@ def test_the_damping_comparison_fails_for_an_air_blind_to_the_body():
         assert not ratios[d].agrees and abs(ratios[d].ratio) < 0.2, (d, ratios[d].ratio)
 
 
-@pytest.mark.parametrize("argv", [["--air", "nonsense"], ["--actuation", "thorax", "--split-added-inertia"]])
+@pytest.mark.parametrize("argv", [["--air", "nonsense"], ["--actuation", "thorax", "--split-added-inertia"],
+                                  ["--air", "whitney-wood"]])
 def test_mjflap_trim_checks_its_air_and_split_before_it_takes_its_out(argv, tmp_path, monkeypatch, capsys):
     """The rig (its air, its split) is built before ``--out`` is made (it was built inside the hold: the
     folder made, stamped, then removed again)."""

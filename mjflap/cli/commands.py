@@ -246,6 +246,7 @@ def revolve(a):
 def trim(a):
     from mjflap import records
     from mjflap.present import text
+    from mjflap.vehicle.coupling import check_added_mass_coupling
     from mjflap.vehicle.result import TRIM_MARKER, TrimResult
     from mjflap.vehicle.rig import FreeFlightRig
     from mjflap.vehicle.stability import stability
@@ -254,6 +255,7 @@ def trim(a):
     # so are a bad air and a split the vehicle cannot take (building the rig flies nothing)
     rig = FreeFlightRig(vehicle, a.air if a.air is not None else "", split_added_inertia=a.split_added_inertia,
                         coupling=a.coupling)
+    check_added_mass_coupling(rig)             # and an air the loop cannot carry (single steps flown)
     with held(a.out, TRIM_MARKER):
         orbit = trim(rig=rig)
         result = TrimResult(orbit=orbit, stability=stability(orbit, rig))

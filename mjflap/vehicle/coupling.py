@@ -88,5 +88,5 @@ def check_added_mass_coupling(rig) -> None:
         raise InputError(f"air = {rig.air.name!r} on the {rig.vehicle.preset.name} vehicle: its added mass, applied "
                          f"one physics step late by the free-flight loop, makes a step-to-step alternating mode grow "
                          f"{radius:.3g} times a step (at a wing rotation of {deg:g} deg; the loop is stable below 1): "
-                         f"its added inertia is too large against this wing's own; fly an air with less added mass "
-                         f"(paper, sane-dickinson)")
+                         f"its added inertia is too large against this wing's own; fly it on the iterated coupling "
+                         f"(--coupling iterated) or an air with less added mass (paper, sane-dickinson)")

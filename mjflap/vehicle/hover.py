@@ -34,6 +34,7 @@ from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
 
 from .control import CONTROLLERS, HoverFlight, beat_lqr, fly_hover, latency_map
+from .coupling import check_added_mass_coupling
 from .model import Vehicle
 from .pid import cascaded_pid
 from .recovery import limited_lqr
@@ -157,15 +158,20 @@ def check_hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *,
                 set_point: str | None = None) -> FreeFlightRig:
     """Every check ``hover`` makes of its arguments (the same ones) before any work, its rig's air, split,
     coupling and set point included; returns the rig it would fly (built, nothing flown). InputError (one
-    line) for a bad one; a command makes them before it takes its ``--out``."""
-    return _checked(vehicle, air, seconds=seconds, offset_mm=offset_mm, tilt_deg=tilt_deg, controller=controller,
+    line) for a bad one, an air whose added mass the rig's loop cannot carry included
+    (``coupling.check_added_mass_coupling``, which flies single steps; ``trim`` makes it too); a command makes
+    them before it takes its ``--out``."""
+    rig = _checked(vehicle, air, seconds=seconds, offset_mm=offset_mm, tilt_deg=tilt_deg, controller=controller,
                     sensors=sensors, latency_ms=latency_ms, seed=seed, actuation=actuation, thorax=thorax,
-                    split_added_inertia=split_added_inertia, coupling=coupling, set_point=set_point)[0]
+                   split_added_inertia=split_added_inertia, coupling=coupling, set_point=set_point)[0]
+    check_added_mass_coupling(rig)
+    return rig
 
 
 def _checked(vehicle, air, *, seconds, offset_mm, tilt_deg, controller, sensors, latency_ms, seed, actuation,
              thorax, split_added_inertia, coupling, set_point) -> tuple[FreeFlightRig, str]:
-    """``check_hover``'s checks; (the rig, the set point resolved: "orbit" or "wake")."""
+    """``check_hover``'s checks but the added mass's (``trim`` makes that one); (the rig, the set point
+    resolved: "orbit" or "wake")."""
     require_range("seconds", seconds, 0.0, 600.0, "s", lo_open=True)
     require_range("offset", offset_mm, 0.0, 50.0, "mm")
     require_range("tilt", tilt_deg, 0.0, 30.0, "deg")
@@ -190,8 +196,8 @@ def _checked(vehicle, air, *, seconds, offset_mm, tilt_deg, controller, sensors,
     if set_point is not None and (not isinstance(set_point, str) or set_point not in SET_POINTS):
         raise InputError(f"set_point = {shown(set_point)} must be one of {', '.join(SET_POINTS)}")
     if set_point == "wake" and controller != "lqr":
-        raise InputError(f"set_point = 'wake' moves the LQR's set point; controller = {controller!r} has none to "
-                         f"move (give controller = 'lqr')")
+        raise InputError(f"set_point = 'wake' is designed for controller = 'lqr' only; controller = "
+                         f"{controller!r} flies about the orbit (give controller = 'lqr', or set_point = 'orbit')")
     check_controller(vehicle_built, controller)
     rig = FreeFlightRig(vehicle_built, air, split_added_inertia=split_added_inertia, coupling=coupling)
     if set_point is None:

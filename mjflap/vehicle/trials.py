@@ -46,6 +46,7 @@ from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
 
 from .control import fly_hover, latency_map
+from .coupling import check_added_mass_coupling
 from .hover import CONTROLLER_DESIGNS, check_controller
 from .model import Vehicle
 from .rig import FreeFlightRig
@@ -278,8 +279,17 @@ def check_trials(kind: str = "robustness", vehicle: str = "paper-scale", air: st
                  seed: int = 0, seconds: float | None = None, controller: str = "lqr", sensors: str = "noisy",
                  latency_ms: float = 5.0, workers: int = 1, actuation: str = "servo", thorax=None) -> None:
     """Every check ``trials`` makes of its arguments (the same) before any work: InputError (one line) for a
-    bad value, a vehicle or design that cannot be built, or an air the free-flight rig cannot fly; a command
-    makes them before it takes its ``--out``. Nothing is trimmed or flown."""
+    bad value, a vehicle or design that cannot be built, or an air the free-flight rig cannot fly, its added
+    mass included (``coupling.check_added_mass_coupling``, which flies single steps); a command makes them
+    before it takes its ``--out``. Nothing is trimmed and no beat is flown."""
+    check_added_mass_coupling(_checked(kind, vehicle, air, count=count, seed=seed, seconds=seconds,
+                                       controller=controller, sensors=sensors, latency_ms=latency_ms,
+                                       workers=workers, actuation=actuation, thorax=thorax))
+
+
+def _checked(kind, vehicle, air, *, count, seed, seconds, controller, sensors, latency_ms, workers, actuation,
+             thorax) -> FreeFlightRig:
+    """``check_trials``' checks but the added mass's (the trim makes that one): the rig they build."""
     if not isinstance(kind, str) or kind not in TRIAL_KINDS:
         raise InputError(f"kind = {shown(kind)} must be one of {', '.join(TRIAL_KINDS)}")
     controllers = tuple(CONTROLLER_DESIGNS)
@@ -295,7 +305,7 @@ def check_trials(kind: str = "robustness", vehicle: str = "paper-scale", air: st
     require_int("trials", count, 1, 10000)
     require_int("workers", workers, 1, 64)
     require_int("seed", seed, 0, 2 ** 62)
-    FreeFlightRig(built, air)       # the air spec: an unknown or unflyable one refused (no beat flown)
+    return FreeFlightRig(built, air)       # the air spec: an unknown or unflyable one refused (no beat flown)
 
 
 def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | None = "", *, count: int = 100,
@@ -310,14 +320,14 @@ def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | No
     ``workers`` ([1, 64]) processes. ``actuation`` ("servo" or "thorax") and ``thorax`` (a design file's
     path or a ``ThoraxParams``; None for the shipped design) build the vehicle (``Vehicle``); a thorax vehicle flies
     ``hover.THORAX_CONTROLLERS``. The same arguments give the same trials, whatever ``workers``."""
-    check_trials(kind, vehicle, air, count=count, seed=seed, seconds=seconds, controller=controller, sensors=sensors,
-                 latency_ms=latency_ms, workers=workers, actuation=actuation, thorax=thorax)
+    built = _checked(kind, vehicle, air, count=count, seed=seed, seconds=seconds, controller=controller,
+                     sensors=sensors, latency_ms=latency_ms, workers=workers, actuation=actuation,
+                     thorax=thorax).vehicle
     seconds = float(DEFAULT_SECONDS[kind] if seconds is None else seconds)
     latency_ms, count, workers, seed = float(latency_ms), int(count), int(workers), int(seed)
-    built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
     wall = time.perf_counter()
     setup = _Setup(vehicle, air, controller, sensors, float(latency_ms), kind, float(seconds), actuation, thorax)
-    orbit, law, _, _, air_name, design = _design(setup)     # refuses a bad air before any flight
+    orbit, law, _, _, air_name, design = _design(setup)     # the trim refuses an air its loop cannot carry
     seeds = list(range(seed, seed + count))
     if workers == 1:
         out = _run_many(setup, seeds)

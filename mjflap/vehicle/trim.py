@@ -435,7 +435,7 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
         bound = "the excitation's drive reached its range's bound" if thorax else \
             "the stroke amplitude reached its 90 deg bound"
         hint = f" ({bound}: this air may not lift the vehicle's weight)" if shoot.out_of_range else ""
-        raise SimulationError(f"trim found no hover orbit of {rig.vehicle.preset.name} in {rig.air.name}: the "
+        raise SimulationError(f"trim found no hover orbit of {rig.vehicle.preset.name} in {rig.air_label}: the "
                               f"residual reached {residual:.3g} (tolerance {tolerance:g}) in {shoot.evaluations} "
                               f"beat maps{hint}")
     # ``beat``: the whole beat, every step (shoot.fly records each), for the orbit's figures
