@@ -31,7 +31,6 @@ Run:  .venv/bin/python benchmarks/lattice_convergence.py [--family] [--steady] [
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -40,6 +39,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
 import uvlm_crosscheck as xc  # noqa: E402
+from lattice_mirror import parse_wake_lengths  # noqa: E402
 
 from mjflap import KinematicParams, RunConfig  # noqa: E402
 from mjflap.lab.runner import run_flapper  # noqa: E402
@@ -178,11 +178,8 @@ def main(argv=None):
                     help="fly the default lattice at each kept wake length (wake_chords, mean chords) instead")
     a = ap.parse_args(argv)
     if a.wake_lengths:
-        try:
-            lengths = [float(w) for w in a.wake_lengths.split(",")]
-        except ValueError:
-            lengths = [math.nan]
-        if not all(0.5 <= w <= 200 for w in lengths):
+        lengths = parse_wake_lengths(a.wake_lengths)
+        if lengths is None:
             print(f"--wake-lengths {a.wake_lengths}: each must lie in [0.5, 200] mean chords", file=sys.stderr)
             return 2
     M, N = (int(v) for v in a.base.split("x"))

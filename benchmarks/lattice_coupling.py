@@ -13,7 +13,8 @@ Run: python benchmarks/lattice_coupling.py [--couplings explicit,iterated] [--se
 """
 import argparse
 import math
-import time
+import os
+import sys
 
 import numpy as np
 
@@ -26,17 +27,8 @@ from mjflap.vehicle.stability import COORDINATES, perturbed_state, stability
 from mjflap.vehicle.trim import trim
 from mjflap.vehicle.wake_set_point import WakeLqr, wake_set_point
 
-TARGET_MM = 5.0
-KICKS = ((1, 1, 1), (-1, 1, 1), (1, -1, 1), (1, 1, -1), (-1, -1, -1), (1, -1, -1))
-"""The signs of the default kick's offset, roll and pitch: the default first (as free_flight_lattice.py)."""
-
-
-def _clock():
-    return time.perf_counter(), time.process_time()
-
-
-def _since(t):
-    return f"{time.perf_counter() - t[0]:.1f} s wall, {time.process_time() - t[1]:.1f} s CPU"
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from free_flight_lattice import KICKS, TARGET_MM, _clock, _since  # noqa: E402  (the same kicks and clocks)
 
 
 def main() -> None:

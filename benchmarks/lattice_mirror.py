@@ -49,6 +49,15 @@ SEEDS = (1e-12, 1e-9, math.radians(3.0))
 WING_CASES = ({}, {"core": 0.5}, {"wake_step": 0.25}, {"wake_chords": 4.0})
 
 
+
+def parse_wake_lengths(text: str) -> list | None:
+    """``--wake-lengths W,...`` as floats (mean chords), or None if one is no number or outside [0.5, 200]."""
+    try:
+        lengths = [float(w) for w in text.split(",")]
+    except ValueError:
+        return None
+    return lengths if all(0.5 <= w <= 200 for w in lengths) else None
+
 def _growth(errors):
     """The geometric mean of the beat-to-beat factors of ``errors`` (relative) while within ``LINEAR``."""
     f = [b / a for a, b in zip(errors, errors[1:]) if LINEAR[0] <= a <= LINEAR[1] and LINEAR[0] <= b <= 10 * LINEAR[1]]
@@ -200,15 +209,10 @@ def main() -> None:
     ap.add_argument("--wake-lengths", metavar="W,...",
                     help="only 4., at each of these kept wake lengths (wake_chords, mean chords)")
     a = ap.parse_args()
-    lengths = []
-    if a.wake_lengths:
-        try:
-            lengths = [float(w) for w in a.wake_lengths.split(",")]
-        except ValueError:
-            lengths = [math.nan]
-        if not all(0.5 <= w <= 200 for w in lengths):
-            print(f"--wake-lengths {a.wake_lengths}: each must lie in [0.5, 200] mean chords", file=sys.stderr)
-            sys.exit(2)
+    lengths = parse_wake_lengths(a.wake_lengths) if a.wake_lengths else []
+    if lengths is None:
+        print(f"--wake-lengths {a.wake_lengths}: each must lie in [0.5, 200] mean chords", file=sys.stderr)
+        sys.exit(2)
     total = time.perf_counter()
     rig = FreeFlightRig(Vehicle("paper-scale"), "vortex-lattice")
     t = time.perf_counter()

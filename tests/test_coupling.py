@@ -162,7 +162,8 @@ def test_a_bad_coupling_is_refused_in_one_line(kwargs, match):
     (["--coupling", "implicit"], "coupling = 'implicit' must be one of"),
     (["--set-point", "beat"], "set_point = 'beat' must be one of orbit, wake"),
     (["--set-point", "wake"], "keeps no wake"),
-    (["--set-point", "wake", "--air", "vortex-lattice", "--controller", "pid"], "controller = 'pid' flies about the orbit"),
+    (["--set-point", "wake", "--air", "vortex-lattice", "--controller", "pid"],
+     "controller = 'pid' flies about the orbit"),
 ])
 def test_mjflap_hover_refuses_a_bad_coupling_or_set_point_in_one_line(flags, match, capsys, tmp_path):
     out = tmp_path / "out"
