@@ -812,3 +812,78 @@ def test_the_lattices_state_estimate_bounds_its_measured_peak():
     finally:
         tracemalloc.stop()
     assert buf.nbytes <= peak <= est and est < 2 * BUILD_PEAK * buf.nbytes, (buf.nbytes, peak, est)
+
+
+def test_aged_grid_sum_without_growth_is_the_fixed_core_sum_bit_for_bit():
+    """``viscous_core`` off (grow = 0): ``grid_induce_aged`` is ``grid_induce`` to the last bit whatever the
+    ages hold (they are not read), so the default lattice is unchanged by the option's code."""
+    rng = np.random.default_rng(11)
+    N = 4
+    X, G, pts = rng.normal(size=(6, N + 1, 3)), rng.normal(size=(5, N)), rng.normal(size=(15, 3))
+    a = np.zeros((len(pts), 3))
+    b = np.zeros((len(pts), 3))
+    core.grid_induce(X, G, N, 0, 5, pts, len(pts), 0.01, a, True)
+    core.grid_induce_aged(X, G, N, 0, 5, pts, len(pts), 0.01, b, True, rng.uniform(1, 2, 6), 0.0)
+    np.testing.assert_array_equal(a, b)
+
+
+def test_aged_grid_sum_gives_each_segment_the_core_of_its_mean_age():
+    """Plain reference: ``_seg`` on each segment in turn with the core radius^2 core2 + grow (age_p + age_q) / 2
+    of its end rows p, q (spanwise segments: p = q), equal to the last bit; and the ages change the result."""
+    rng = np.random.default_rng(12)
+    N = 3
+    X, G, pts = rng.normal(size=(5, N + 1, 3)), rng.normal(size=(4, N)), rng.normal(size=(10, 3))
+    age, grow, core2 = np.array([0.0, 0.1, 0.3, 0.7, 1.2]), 0.05, 0.01
+    out = np.zeros((len(pts), 3))
+    core.grid_induce_aged(X, G, N, 0, 4, pts, len(pts), core2, out, False, age, grow)
+    ref = np.zeros((len(pts), 3))
+    for p in range(5):
+        for j in range(N):
+            s = (G[p - 1, j] if p >= 1 else 0.0) - (G[p, j] if p < 4 else 0.0)
+            core._seg(*X[p, j], *X[p, j + 1], s, pts, len(pts), core2 + grow * 0.5 * (age[p] + age[p]), ref)
+    for p in range(4):
+        for j in range(N + 1):
+            s = (G[p, j] if j < N else 0.0) - (G[p, j - 1] if j >= 1 else 0.0)
+            core._seg(*X[p, j], *X[p + 1, j], s, pts, len(pts), core2 + grow * 0.5 * (age[p] + age[p + 1]), ref)
+    np.testing.assert_array_equal(out, ref)
+    fixed = np.zeros((len(pts), 3))
+    core.grid_induce(X, G, N, 0, 4, pts, len(pts), core2, fixed)
+    assert np.abs(out - fixed).max() > 1e-3 * np.abs(fixed).max()
+
+
+def test_viscous_core_grows_with_the_age_of_each_wake_row():
+    """On: d(r_c^2)/dt = 4 alpha delta nu (Lamb-Oseen alpha 1.25643; Bhagwat & Leishman 2002) and each wake
+    vertex row's age is the time since its vorticity was shed, counted at wake steps: the forming row's
+    (1 - FORMING_FRACTION) of the interval it was released in, then every later interval in full (plain
+    reference: the wake-step intervals logged from the buffer). Off (the default): no growth, no ages."""
+    st = load_planform().strips(40)
+    on = VortexLatticeModel(viscous_core=30.0)
+    assert on.core_growth == pytest.approx(4 * 1.25643 * 30.0 * on.nu, rel=1e-15)
+    assert VortexLatticeModel().core_growth == 0.0 == VortexLatticeModel().kernel_data(st)[core.I_GROW]
+    buf = on.kernel_data(st)
+    assert buf[core.I_GROW] == on.core_growth
+    T = 0.05
+    t = np.arange(500) * (T / 250)
+    state, out = np.zeros(13), np.zeros(6)
+    intervals = []
+    for k in range(t.size):
+        sheds = buf[core.I_NSHED]
+        w = 2 * math.pi / T
+        state[:7] = 0.6, -1.2 * w * math.sin(w * t[k]), 0.0, 0.0, 0.0, 1.2 * math.cos(w * t[k]), t[k]
+        core.vortex_lattice_kernel(state, st.r, st.c, st.dr, 1.2, buf, out)
+        if buf[core.I_NSHED] > sheds:
+            intervals.append(buf[core.I_DTW])
+    K = int(buf[core.I_K])
+    age = core.views(buf).age
+    n = len(intervals)
+    assert 10 < K <= n and intervals[0] == 0.0 and age[0] == age[1] == 0.0
+    f = core.FORMING_FRACTION
+    for p in range(2, K + 1):
+        # vertex row p was released at wake step n - p (the first is step 0), formed over the next interval
+        released = n - p
+        expect = (1 - f) * intervals[released + 1] + sum(intervals[released + 2:])
+        assert age[p] == pytest.approx(expect, rel=1e-12, abs=1e-15), p
+    on.reset()
+    assert np.all(core.views(buf).age == 0.0)
+    with pytest.raises(InputError, match="viscous_core"):
+        VortexLatticeModel(viscous_core=-1.0)

@@ -8,7 +8,8 @@ wing frame); ``vortex_lattice_kernel`` is the ``AeroModel`` kernel around it. SI
 inertial. The method (Katz & Plotkin, Low-Speed Aerodynamics, 2nd ed., Sec. 13.8-13.12), per step:
   1. the wake's row 0 follows the trailing edge, its forming row at FORMING_FRACTION of that motion;
   2. once a lattice corner has moved ``buf[I_DS]`` since the last, a wake step: every free wake point
-     moves with the local velocity (bound + wake, Scully cores; explicit Euler over the interval), the
+     moves with the local velocity (bound + wake, Scully cores, on the wake's segments growing with the
+     age of their vorticity when ``buf[I_GROW]`` > 0; explicit Euler over the interval), the
      rows shift, a ring of zero area is released at the edge, rows beyond Kmax are dropped, and the far
      wake's velocity at the lattice is evaluated now and an interval ahead (interpolated in between);
      the first step after a reset is one;
@@ -35,7 +36,10 @@ from .skin_friction import add_laminar_friction
  I_K, I_TPREV, I_TSHED, I_DTW, I_INIT, I_STATUS, I_VMAX, I_NSTEP, I_NSHED, I_CORN) = range(22)
 I_BODY = I_CORN + 12
 I_MOVED = I_BODY + 12
-H = I_MOVED + 1
+I_GROW = I_MOVED + 1
+"""m^2/s, the growth rate of the wake's core squared with the age of its vorticity, 4 alpha delta nu
+(``viscous_core``; 0: every wake segment keeps the core ``I_CORE2``)."""
+H = I_GROW + 1
 """Floats in the header; the arrays of ``Views`` follow it."""
 STATUS_OK, STATUS_NONFINITE, STATUS_FAST = 0, 1, 2
 EDGE_ATTACHED, EDGE_POLHAMUS, EDGE_NO_SUCTION = 0, 1, 2
@@ -49,6 +53,9 @@ of the edge's motion, so it lies halfway along the edge's path since then: the c
 a steady rate along that path, where the vorticity it carries was shed (the classical discrete-vortex method
 puts its newest wake vortex 0.2-0.3 of the last step's travel behind the trailing edge, Katz & Plotkin,
 Sec. 13.7)."""
+LAMB_OSEEN_ALPHA = 1.25643
+"""Lamb-Oseen's constant: the core radius (peak swirl) of a diffusing line vortex grows as r_c^2 = r_0^2 +
+4 alpha nu t (Bhagwat & Leishman, J. Am. Helicopter Soc. 47, 2002)."""
 FOLD_GAIN = 10.0
 """The every-step Kutta solve is refused (the wake's ring 0 keeps its strengths) where it would give the
 edge rings more than FOLD_GAIN times the larger of their last strengths and the solve without the wake ring."""
@@ -85,7 +92,19 @@ def _seg(ax, ay, az, bx, by, bz, s, pts, n, core2, out):
 def grid_induce(X, G, N, a, b, pts, n, core2, out, skip_front=False):
     """Velocity at pts[:n] (added to out) of the rings of rows [a, b) of the ring grid with
     vertices X (rows+1, N+1, 3) and strengths G (rows, N); see lattice.py for the segment rule.
-    ``skip_front`` leaves out the spanwise segments on vertex row a (see ``front_row``).
+    ``skip_front`` leaves out the spanwise segments on vertex row a (see ``front_row``). Every segment
+    has the core radius^2 ``core2`` (m^2); ``grid_induce_aged`` with ``grow`` = 0, operation for operation."""
+    grid_induce_aged(X, G, N, a, b, pts, n, core2, out, skip_front, _NO_AGE, 0.0)
+
+
+_NO_AGE = np.zeros(1)
+
+
+@numba.njit(cache=True)
+def grid_induce_aged(X, G, N, a, b, pts, n, core2, out, skip_front, age, grow):
+    """``grid_induce`` with cores that grow with age: a segment from vertex row p to row q has the core
+    radius^2 core2 + grow (age[p] + age[q]) / 2 (m^2; age (rows+1,) s per vertex row, grow m^2/s); with
+    ``grow`` = 0 every segment has ``core2`` and ``age`` is not read.
 
     The same sum as ``_seg`` over the grid's segments, spanwise rows first and then chordwise, each point
     adding them in that order with the same arithmetic, so bit for bit the same; but a point's distances
@@ -132,7 +151,10 @@ def grid_induce(X, G, N, a, b, pts, n, core2, out, skip_front=False):
             continue
         ia[m], ib[m] = k0, k1
         seg[m, 0], seg[m, 1], seg[m, 2] = r0x, r0y, r0z
-        seg[m, 3] = (core2 + 1e-12 * l2) * l2
+        c2q = core2
+        if grow > 0.0:
+            c2q = core2 + grow * 0.5 * (age[a + k0 // np1] + age[a + k1 // np1])
+        seg[m, 3] = (c2q + 1e-12 * l2) * l2
         seg[m, 4] = seg[q, 4] / (4.0 * math.pi)
         m += 1
     rv = np.empty((nv, 4))              # point to vertex (3) and its inverse length
@@ -174,7 +196,8 @@ def front_row(X, G, N, p, pts, n, core2, out):
 
 
 Views = namedtuple("Views", ("col", "area", "cent", "verts", "ainv", "smid", "slen", "scoef", "bmat", "gamma",
-                             "gamma_prev", "dgamma", "te", "te_gamma", "far", "far_next", "work", "strips"))
+                             "gamma_prev", "dgamma", "te", "te_gamma", "far", "far_next", "work", "strips",
+                             "age"))
 """The buffer's arrays after its header, in their order there (``views``; shapes in ``shapes``)."""
 
 
@@ -195,7 +218,8 @@ def shapes(M, N, S, Kmax, P):
         (Kmax, N),                    # te_gamma: wake ring strengths m^2/s, ring 0 next to the edge
         (MN + S, 3), (MN + S, 3),     # far, far_next: the held far wake's velocity now and a wake interval on
         (work, 3),                    # work: scratch (wake points and velocities, bound vertices, lattice points)
-        (3, P))                       # strips: the blade elements' r, c, dr m (skin friction)
+        (3, P),                       # strips: the blade elements' r, c, dr m (skin friction)
+        (Kmax + 1,))                  # age: s, the age of each wake vertex row's vorticity (at the last wake step)
 
 
 @numba.njit(cache=True)
@@ -228,8 +252,9 @@ def views(buf):
     far_next, o = _take(buf, o, sh.far_next)
     work, o = _take(buf, o, sh.work)
     strips, o = _take(buf, o, sh.strips)
+    age, o = _take(buf, o, sh.age)
     return Views(col, area, cent, verts, ainv, smid, slen, scoef, bmat, gamma, gamma_prev, dgamma, te, te_gamma,
-                 far, far_next, work, strips)
+                 far, far_next, work, strips, age)
 
 
 @numba.njit(cache=True)
@@ -290,8 +315,10 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
     M, N, Kmax, S = int(buf[I_M]), int(buf[I_N]), int(buf[I_KMAX]), int(buf[I_S])
     K = int(buf[I_K])
     core2 = buf[I_CORE2]
+    grow = buf[I_GROW]
     v = views(buf)
     verts, te, teG, far, work = v.verts, v.te, v.te_gamma, v.far, v.work
+    age = v.age
     MN = M * N
     np1 = N + 1
     if K > 0 and dtw > 0.0:
@@ -307,7 +334,7 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
         bv = work[2 * npts:2 * npts + (M + 1) * np1].reshape(((M + 1) * np1, 3))
         _to_inertial(Rm, X0, verts.reshape(((M + 1) * np1, 3)), bv, (M + 1) * np1)
         grid_induce(bv.reshape((M + 1, np1, 3)), v.gamma.reshape((M, N)), N, 0, M, pts, npts, core2, vel)
-        grid_induce(te, teG, N, 0, K, pts, npts, core2, vel)
+        grid_induce_aged(te, teG, N, 0, K, pts, npts, core2, vel, False, v.age, grow)
         bound = buf[I_VFAC] * max(buf[I_VMAX], 1e-3)
         for k in range(npts):
             v2 = vel[k, 0] * vel[k, 0] + vel[k, 1] * vel[k, 1] + vel[k, 2] * vel[k, 2]
@@ -324,11 +351,15 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
             dt_k = (1.0 - FORMING_FRACTION) * dtw if k == 0 else dtw
             for j in range(np1):
                 _move_off_plate(te[k + 1, j], vel[k * np1 + j], dt_k, Rm, X0, verts, N, hmin)
+            # the vorticity's age, on the same clock as its motion
+            age[k + 1] += dt_k
     newK = min(K + 1, Kmax)
     for p in range(newK, 1, -1):
+        age[p] = age[p - 1]
         for j in range(np1):
             for i in range(3):
                 te[p, j, i] = te[p - 1, j, i]
+    age[1] = 0.0
     for k in range(newK - 1, 0, -1):
         for j in range(N):
             teG[k, j] = teG[k - 1, j]
@@ -345,7 +376,7 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
     if newK > nn:
         pts = work[:MN + S]
         _lattice_points_inertial(buf, Rm, X0, pts)
-        grid_induce(te, teG, N, nn, newK, pts, MN + S, core2, far, True)
+        grid_induce_aged(te, teG, N, nn, newK, pts, MN + S, core2, far, True, age, grow)
         # the same far wake at the lattice points one interval ahead (the wing's current
         # velocity), so the step can interpolate instead of holding
         f1 = v.far_next
@@ -360,7 +391,7 @@ def _wake_step(buf, Rm, X0, V0, om, dtw):
             vz = V0[2] + om[0] * py - om[1] * px
             for a in range(3):
                 pts[k, a] += (Rm[a, 0] * vx + Rm[a, 1] * vy + Rm[a, 2] * vz) * dtw
-        grid_induce(te, teG, N, nn, newK, pts, MN + S, core2, f1, True)
+        grid_induce_aged(te, teG, N, nn, newK, pts, MN + S, core2, f1, True, age, grow)
     else:
         v.far_next[:, :] = 0.0
     buf[I_DTW] = dtw
@@ -378,19 +409,20 @@ def _corners(buf, Rm, X0, out4):
 
 
 @numba.njit(cache=True)
-def _near_known(X, G, N, nn, K, pts, n, core2, out):
+def _near_known(X, G, N, nn, K, pts, n, core2, out, age, grow):
     """The known part of the near wake at pts[:n]: rings 1..nn-1 and the front row of the held
-    rings (ring 0 joins the solve, see ``_ring0_unit``)."""
+    rings (ring 0 joins the solve, see ``_ring0_unit``); cores as ``grid_induce_aged``."""
     if nn >= 2:
-        grid_induce(X, G, N, 1, nn, pts, n, core2, out)
+        grid_induce_aged(X, G, N, 1, nn, pts, n, core2, out, False, age, grow)
     if K > nn:
-        front_row(X, G, N, nn, pts, n, core2, out)
+        front_row(X, G, N, nn, pts, n, core2 + grow * age[nn] if grow > 0.0 else core2, out)
 
 
 @numba.njit(cache=True)
 def _ring0_unit(X, N, pts, n, core2, u0):
     """Unit-strength velocity of each wake ring 0 (vertex rows 0-1) at pts[:n] into u0[:, :, j]; the
-    edge row lies on the lattice's trailing-edge segment: unregularised, like it."""
+    edge row lies on the lattice's trailing-edge segment: unregularised, like it. Its vorticity is at most a
+    wake interval old: it keeps the core ``core2`` with or without ``I_GROW``."""
     for j in range(N):
         uj = u0[:, :, j]
         _seg(X[0, j, 0], X[0, j, 1], X[0, j, 2], X[1, j, 0], X[1, j, 1], X[1, j, 2], 1.0, pts, n, core2, uj)
@@ -482,7 +514,7 @@ def step(buf, Rm, X0, V0, om, t, rho, out):
     if K > 0:
         nn = min(int(buf[I_NEAR]), K)
         _lattice_points_inertial(buf, Rm, X0, pts)
-        _near_known(te, teG, N, nn, K, pts, MN + S, core2, vw)
+        _near_known(te, teG, N, nn, K, pts, MN + S, core2, vw, v.age, buf[I_GROW])
         _ring0_unit(te, N, pts, MN + S, core2, u0)
     for k in range(MN + S):
         x = Rm[0, 0] * vw[k, 0] + Rm[1, 0] * vw[k, 1] + Rm[2, 0] * vw[k, 2]

@@ -10,7 +10,10 @@ wrench out (N, N m about the wing base B, wing frame). Stateful: the buffer hold
 inertial frame (the stroke-plane frame at the first step after ``reset()``), flown from rest.
 Options (``OPTIONS``, ``EDGE_OPTION``; ``vortex-lattice:M=8,N=16``): the panels M x N and their spacing,
 chordwise ``spacing`` and spanwise ``span_spacing`` (``lattice.CHORD_SPACINGS``, ``SPAN_SPACINGS``); the Scully core
-``core``, a regularisation set by the wake's filament spacing (Krasny, J. Comput. Phys. 65, 1986); the
+``core``, a regularisation set by the wake's filament spacing (Krasny, J. Comput. Phys. 65, 1986), and
+``viscous_core`` (off by default): that core growing with the age t of the segment's vorticity as a diffusing
+Lamb-Oseen vortex's, r_c^2 = r_0^2 + 4 alpha delta nu t (alpha = ``uvlm_core.LAMB_OSEEN_ALPHA``, delta the option,
+an effective-viscosity factor, nu ``nu``; Bhagwat & Leishman, J. Am. Helicopter Soc. 47, 2002); the
 wake clock ``wake_step`` and the wake's age ``wake_chords`` (mean chords of travel of the fastest wing
 corner); ``blowup_factor``; ``friction``; and, for ``vortex-lattice``, its separated leading edge ``edge``:
 - ``no-suction`` (default): the sharp edge holds no suction and gets none back (Polhamus' K_v = 0), so
@@ -48,6 +51,7 @@ from .lattice import (
     segment_tables,
     segment_velocity,
 )
+from .uvlm_core import LAMB_OSEEN_ALPHA
 
 NEAR_ROWS = 2
 """Wake rows next to the edges recomputed every physics step (the rest is interpolated between wake steps).
@@ -59,13 +63,15 @@ DEFAULTS = dict(M=4, N=8, core=0.2, wake_step=0.5, wake_chords=24.0, blowup_fact
 flapping wing; the root turns on the stroke axis), the mesh chosen for its convergence at a 10-beat
 flight's cost (docs/background/vortex-lattice.md, Mesh and spacing)."""
 RANGES = dict(core=(1e-3, 1.0, "mean chords"), wake_step=(0.02, 4.0, "mean chords"),
-              wake_chords=(0.5, 200.0, "mean chords"), blowup_factor=(0.01, 1e6, ""))
+              wake_chords=(0.5, 200.0, "mean chords"), blowup_factor=(0.01, 1e6, ""), viscous_core=(0.0, 1e5, ""))
+VISCOUS_CORE_OFF = 0.0
+"""``viscous_core``'s default: every wake segment keeps the core ``core``."""
 
 
-def check_params(M, N, core, wake_step, wake_chords, blowup_factor):
+def check_params(M, N, core, wake_step, wake_chords, blowup_factor, viscous_core=VISCOUS_CORE_OFF):
     check_sizes(M, N)
     for name, v in (("core", core), ("wake_step", wake_step), ("wake_chords", wake_chords),
-                    ("blowup_factor", blowup_factor)):
+                    ("blowup_factor", blowup_factor), ("viscous_core", viscous_core)):
         lo, hi, unit = RANGES[name]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
             raise InputError(f"vortex-lattice {name} = {v!r} is outside the allowed range "
@@ -93,6 +99,8 @@ OPTIONS = (
                 doc="travel of the fastest wing corner per wake step"),
     ModelOption("wake_chords", float, DEFAULTS["wake_chords"], *RANGES["wake_chords"][:2], unit="mean chords",
                 doc="length of wake kept (at most 5000 rows of wake_step)"),
+    ModelOption("viscous_core", float, VISCOUS_CORE_OFF, *RANGES["viscous_core"][:2],
+                doc="delta: the wake's cores grow with age, r_c^2 = core^2 + 4 x 1.25643 delta nu t (0: off)"),
     ModelOption("blowup_factor", float, DEFAULTS["blowup_factor"], *RANGES["blowup_factor"][:2],
                 doc="a wake velocity above this times the fastest wing speed is a blow-up"),
     ModelOption("friction", str, "laminar", choices=FRICTION,
@@ -121,10 +129,11 @@ numpy temporaries of their size) before they are copied in."""
 
 
 def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, separation, nu=0.0,
-                 spacing="uniform", span_spacing="uniform"):
+                 spacing="uniform", span_spacing="uniform", core_growth=0.0):
     """The model's flat float64 buffer (header slots ``uvlm_core.I_*``, arrays ``uvlm_core.Views``), reset
     to rest. ``nu`` m^2/s: the kinematic viscosity of the skin friction on the strips' blade elements (0: none);
-    ``spacing``, ``span_spacing``: the panel edges (``lattice.build_lattice``)."""
+    ``spacing``, ``span_spacing``: the panel edges (``lattice.build_lattice``); ``core_growth`` m^2/s: the rate
+    at which the wake cores' radius^2 grows with the age of their vorticity (``uvlm_core.I_GROW``; 0: fixed)."""
     lat = build_lattice(strips, M, N, spacing, span_spacing)
     cbar = float(strips.mean_chord)
     MN = M * N
@@ -145,6 +154,7 @@ def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, se
     buf[core.I_NEAR] = NEAR_ROWS
     buf[core.I_CBAR] = cbar
     buf[core.I_NU] = nu
+    buf[core.I_GROW] = core_growth
     v = core.views(buf)
     ring_area, ring_centre = ring_areas(lat)     # where -rho dGamma/dt acts (lattice.ring_areas)
     v.col[...], v.area[...], v.cent[...], v.verts[...] = lat.collocation, ring_area, ring_centre, lat.vertices
@@ -158,7 +168,7 @@ def build_buffer(strips, M, N, core_c, wake_step, wake_chords, blowup_factor, se
 def reset_buffer(buf):
     """Back to rest: no circulation, no wake, status OK (the constant lattice data are kept)."""
     v = core.views(buf)
-    for a in (v.gamma, v.gamma_prev, v.dgamma, v.te, v.te_gamma, v.far, v.far_next, v.work):
+    for a in (v.gamma, v.gamma_prev, v.dgamma, v.te, v.te_gamma, v.far, v.far_next, v.work, v.age):
         a[...] = 0.0
     for i in (core.I_DTW, core.I_K, core.I_TPREV, core.I_TSHED, core.I_INIT, core.I_STATUS, core.I_VMAX, core.I_NSTEP,
               core.I_NSHED, core.I_MOVED):
@@ -230,6 +240,8 @@ class VortexLatticeModel(AeroModel):
         wake_step: travel of the fastest lattice corner between wake steps, mean chords.
         wake_chords: wake age kept, in the same travel, mean chords.
         blowup_factor: wake speeds above this many times the fastest wing-point speed are a blow-up.
+        viscous_core: delta, the effective-viscosity factor of wake cores that grow with the age t of their
+            vorticity, r_c^2 = (core cbar)^2 + 4 alpha delta nu t (``core_growth``); 0 (default): fixed cores.
         friction: ``"laminar"`` (Blasius' skin friction per blade element, ``skin_friction``) or ``"none"``.
         nu: m^2/s, kinematic viscosity of that friction (the rig's air, ``AIR_VISCOSITY``).
     """
@@ -245,7 +257,8 @@ class VortexLatticeModel(AeroModel):
     def __init__(self, separation="no-suction", M=DEFAULTS["M"], N=DEFAULTS["N"], core=DEFAULTS["core"],
                  wake_step=DEFAULTS["wake_step"], wake_chords=DEFAULTS["wake_chords"],
                  blowup_factor=DEFAULTS["blowup_factor"], friction="laminar", nu=AIR_VISCOSITY,
-                 spacing=DEFAULTS["spacing"], span_spacing=DEFAULTS["span_spacing"]):
+                 spacing=DEFAULTS["spacing"], span_spacing=DEFAULTS["span_spacing"],
+                 viscous_core=VISCOUS_CORE_OFF):
         if separation not in SEPARATION:
             raise InputError(f"vortex-lattice separation = {separation!r} must be one of {', '.join(SEPARATION)}")
         if friction not in FRICTION:
@@ -255,7 +268,8 @@ class VortexLatticeModel(AeroModel):
                 raise InputError(f"vortex-lattice {name} = {v!r} must be one of {', '.join(allowed)}")
         self.spacing, self.span_spacing = spacing, span_spacing
         nu = require_range("vortex-lattice nu", nu, 0.0, 1.0, "m^2/s", lo_open=True)
-        check_params(M, N, core, wake_step, wake_chords, blowup_factor)
+        check_params(M, N, core, wake_step, wake_chords, blowup_factor, viscous_core)
+        self.viscous_core = float(viscous_core)
         self.friction, self.nu = friction, nu
         self.separation = separation
         self.M, self.N = int(M), int(N)
@@ -284,7 +298,11 @@ class VortexLatticeModel(AeroModel):
                       f"free wake leaving the trailing edge (Kutta condition at every step; the forming row halfway "
                       f"along the edge's path, the first row released on the first step); {edge}; Scully cores of "
                       f"{self.core:g} mean chords on every "
-                      f"wake segment; a wake step each {self.wake_step:g} mean chords of travel of the fastest wing "
+                      f"wake segment"
+                      + (f", growing with the age t of their vorticity, r_c^2 = r_0^2 + 4 alpha delta nu t "
+                         f"(Lamb-Oseen alpha {LAMB_OSEEN_ALPHA}, delta {self.viscous_core:g}, nu {self.nu:g} "
+                         f"m^2/s)" if self.viscous_core > 0.0 else "")
+                      + f"; a wake step each {self.wake_step:g} mean chords of travel of the fastest wing "
                       f"corner, wake kept {self.wake_chords:g} mean chords; loads by Kutta-Joukowski per bound "
                       f"segment + rho dGamma/dt A (unsteady Bernoulli)"
                       + (f" + Blasius' laminar skin friction on both faces of every blade element (nu = {self.nu:g} "
@@ -299,6 +317,11 @@ class VortexLatticeModel(AeroModel):
                          ", edge=no-suction (or edge=polhamus: experimental)."))
         self._buf = None
         self._key = None
+
+    @property
+    def core_growth(self) -> float:
+        """m^2/s, d(r_c^2)/dt of the wake's cores: 4 alpha delta nu (``viscous_core`` = delta; 0: off)."""
+        return 4.0 * LAMB_OSEEN_ALPHA * self.viscous_core * self.nu
 
     @property
     def friction_nu(self) -> float:
@@ -327,7 +350,7 @@ class VortexLatticeModel(AeroModel):
         if self._buf is None or key != self._key:
             self._buf = build_buffer(strips, self.M, self.N, self.core, self.wake_step, self.wake_chords,
                                      self.blowup_factor, self.separation, self.friction_nu, self.spacing,
-                                     self.span_spacing)
+                                     self.span_spacing, self.core_growth)
             self._key = key
         return self._buf
 
