@@ -601,8 +601,10 @@ class FreeFlightRig:
 
     def fly(self, ctrl: np.ndarray, *, every: int = 1, loop: str = "compiled") -> FlightRecord:
         """Fly ``ctrl.shape[0]`` physics steps from the current state with the servo commands ``ctrl``
-        (n, nu), recording every ``every``-th step. Raises SimulationError on a non-finite state or wrench,
-        or on any MuJoCo warning."""
+        (n, nu), recording every ``every``-th step. ``loop`` picks the explicit coupling's loop: "compiled"
+        (the native step loop where it is available) or "python" (the plain reference); an iterated rig
+        (``coupling="iterated"``) flies its own sub-iterated loop whichever is given. Raises SimulationError
+        on a non-finite state or wrench, or on any MuJoCo warning."""
         if loop not in ("compiled", "python"):
             raise InputError(f"loop = {loop!r} must be 'compiled' or 'python'")
         m, d = self.model, self.data
