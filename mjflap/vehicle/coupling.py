@@ -23,6 +23,7 @@ here (docs/background/free-flight.md, "In the vortex lattice"). A rig on the ite
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 
@@ -36,6 +37,9 @@ STEP = 1e-6
 """The central differences' step, in units of each coordinate's scale (``state.scales``)."""
 GAIN_LIMIT = 1.0
 """The spectral radius of G from which the lagged added mass grows step by step."""
+_MEASURED: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+"""``lagged_acceleration_gain`` of each rig already checked: a rig's vehicle, air and step do not change, so a
+command that checks before taking its ``--out`` and the trim that checks again measure it once."""
 
 
 def lagged_acceleration_gain(rig) -> tuple[float, float]:
@@ -83,7 +87,9 @@ def check_added_mass_coupling(rig) -> None:
     accelerations). It flies the rig (one step at a time), so call it before a flight, not during one."""
     if rig.air is None or rig.coupling == "iterated":
         return                          # the iterated coupling applies no load a step late
-    radius, deg = lagged_acceleration_gain(rig)
+    if rig not in _MEASURED:
+        _MEASURED[rig] = lagged_acceleration_gain(rig)
+    radius, deg = _MEASURED[rig]
     if radius >= GAIN_LIMIT:
         raise InputError(f"air = {rig.air.name!r} on the {rig.vehicle.preset.name} vehicle: its added mass, applied "
                          f"one physics step late by the free-flight loop, makes a step-to-step alternating mode grow "
