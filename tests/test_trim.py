@@ -103,6 +103,26 @@ def test_the_orbit_stability_respects_the_symmetries_of_still_air(name):
     assert back.unstable == s.record.unstable and len(back.multipliers) == len(COORDINATES)
 
 
+@pytest.mark.parametrize("rig_kwargs", [dict(split_added_inertia=True),
+                                        pytest.param(dict(coupling="iterated"), marks=pytest.mark.slow)],
+                         ids=["split", "iterated"])
+def test_stability_json_records_the_coupling_of_the_rig_that_flew_it(rig_kwargs):
+    """The beat maps of the plain orbit flown on a split or an iterated rig (the vehicle's own orbit: the
+    coupling may differ, ``check_trimmed_on``): stability.json says which rig flew them, as trim.json does,
+    and validates; the plain rig's says explicit and 0."""
+    rig, o = _orbit("hummingbird")
+    other = FreeFlightRig(rig.vehicle, **rig_kwargs)
+    r = stability(o, other).record
+    assert (r.coupling, r.added_inertia_split) == (other.coupling, other.split)
+    assert r.coupling == rig_kwargs.get("coupling", "explicit")
+    assert (r.added_inertia_split > 0) == ("split_added_inertia" in rig_kwargs)
+    doc = json.loads(records.dumps(r))
+    validate("stability", doc)
+    assert doc["coupling"] == other.coupling and doc["added_inertia_split"] == other.split
+    plain = stability(o, rig).record
+    assert (plain.coupling, plain.added_inertia_split) == ("explicit", 0.0)
+
+
 def test_the_monodromy_matrix_predicts_a_perturbed_beat():
     """A small random perturbation d flown for one beat ends at Phi d, to second order in d."""
     rig, o = _orbit("paper-scale")

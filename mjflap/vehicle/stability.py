@@ -170,6 +170,14 @@ class StabilityRecord(records.Record):
             "rotation_phase_differential_deg for servo; amplitude_deg, bias_deg, differential_deg, "
             "bias_differential_deg for thorax), per rad",
         default_factory=lambda: list(DRIVE_INPUTS[:3]))    # a file without it holds the first three's columns
+    added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge of the rig that "
+                                                            "flew the beat maps carries on its side of the coupling "
+                                                            "(FreeFlightRig.split; 0: the plain explicit coupling)",
+                                                  default=0.0)
+    coupling: str = records.quantity("", "how the rig that flew the beat maps coupled the air to the vehicle: "
+                                         "explicit (each step's air from the step before's accelerations) or "
+                                         "iterated (sub-iterated to the step's own; FreeFlightRig)",
+                                     default="explicit")
 
 
 @dataclass(frozen=True)
@@ -315,6 +323,6 @@ def stability(orbit: Trim, rig: FreeFlightRig) -> Stability:
         beat_maps=maps, cpu_s=time.process_time() - cpu, versions=versions(), mean_motion=AV.tolist(),
         aero_derivatives=aero.tolist(), analytic_derivatives=None if analytic is None else analytic.tolist(),
         damping=[] if analytic is None else compare_damping(aero, D, analytic), actuation=rig.vehicle.actuation,
-        step=step, drive_inputs=list(inputs))
+        step=step, drive_inputs=list(inputs), added_inertia_split=rig.split, coupling=rig.coupling)
     return Stability(record=rec, monodromy=Phi, drive=B, derivatives=D, multipliers=mu, aero_derivatives=aero,
                      analytic=analytic)
