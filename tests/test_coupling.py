@@ -127,6 +127,25 @@ def test_the_iterated_coupling_is_deterministic_and_starts_from_the_same_state()
         np.testing.assert_array_equal(getattr(x, field), getattr(y, field))
 
 
+@pytest.mark.parametrize("loop", ["compiled", "python"])
+def test_an_iterated_rig_refuses_a_loop_of_the_explicit_coupling(loop):
+    """``fly(loop=...)`` picks one of the explicit coupling's two loops; the iterated rig flew its own whichever
+    was given, so a caller asking for the plain reference got another loop without a word. Now InputError naming
+    the value, before a step is flown; the default (None) flies the rig's own loop on either coupling."""
+    rig = FreeFlightRig(Vehicle("paper-scale"), "paper", coupling="iterated")
+    rig.set_state(rig.model.key("rest").qpos, np.zeros(rig.model.nv))
+    cmd = rig.vehicle.beat_commands(rig.model, rig.vehicle.nominal_drive())[:3]
+    with pytest.raises(InputError, match=f"loop = '{loop}' is a loop of the explicit coupling") as e:
+        rig.fly(cmd, loop=loop)
+    assert "\n" not in str(e.value) and rig.coupling_counts().steps == 0
+    assert rig.fly(cmd).qpos.shape[0] == 3 and rig.coupling_counts().steps == 3
+    explicit = FreeFlightRig(Vehicle("paper-scale"), "paper")
+    explicit.set_state(explicit.model.key("rest").qpos, np.zeros(explicit.model.nv))
+    assert explicit.fly(cmd, loop=loop).qpos.shape[0] == 3
+    with pytest.raises(InputError, match="loop = 'native' must be None, 'compiled' or 'python'"):
+        explicit.fly(cmd, loop="native")
+
+
 @pytest.mark.slow
 def test_the_iterated_coupling_takes_the_lattices_ringing_away():
     """The vortex lattice, 150 steps from rest into a 60 deg beat (as test_vehicle's split test): the

@@ -599,14 +599,19 @@ class FreeFlightRig:
         """(qpos addresses (4,), dof addresses (4,)) of the wing joints, ``Vehicle.joint_names()`` order."""
         return self._joint_q.copy(), self._joint_v.copy()
 
-    def fly(self, ctrl: np.ndarray, *, every: int = 1, loop: str = "compiled") -> FlightRecord:
+    def fly(self, ctrl: np.ndarray, *, every: int = 1, loop: str | None = None) -> FlightRecord:
         """Fly ``ctrl.shape[0]`` physics steps from the current state with the servo commands ``ctrl``
         (n, nu), recording every ``every``-th step. ``loop`` picks the explicit coupling's loop: "compiled"
-        (the native step loop where it is available) or "python" (the plain reference); an iterated rig
-        (``coupling="iterated"``) flies its own sub-iterated loop whichever is given. Raises SimulationError
-        on a non-finite state or wrench, or on any MuJoCo warning."""
-        if loop not in ("compiled", "python"):
-            raise InputError(f"loop = {loop!r} must be 'compiled' or 'python'")
+        (the native step loop where it is available) or "python" (the plain reference); None (the default):
+        the rig's own, "compiled" on the explicit coupling and the sub-iterated loop on the iterated one
+        (``coupling="iterated"``), which flies no other: InputError for a ``loop`` given to it. Raises
+        SimulationError on a non-finite state or wrench, or on any MuJoCo warning."""
+        if loop not in (None, "compiled", "python"):
+            raise InputError(f"loop = {shown(loop)} must be None, 'compiled' or 'python'")
+        if loop is not None and self.coupling == "iterated":
+            raise InputError(f"loop = {loop!r} is a loop of the explicit coupling; this rig's coupling = 'iterated' "
+                             f"flies its own sub-iterated loop: leave loop out (None)")
+        loop = "compiled" if loop is None else loop
         m, d = self.model, self.data
         ctrl = np.ascontiguousarray(ctrl, dtype=float)
         if ctrl.ndim != 2 or ctrl.shape[0] < 1:
