@@ -21,8 +21,36 @@ def one_line(text, limit: int = MESSAGE_CHARS) -> str:
     return s[:keep - keep // 3] + cut + s[len(s) - keep // 3:]
 
 
+_NAMED = "\x1f"
+"""What marks an argument's name in a message (``named``): a control character, which ``repr``, and so every
+value a message shows (``shown``), writes as its escape."""
+
+
+def named(name: str) -> str:
+    """``name``, an argument of the Python API, marked for an InputError's message: ``str(error)`` writes it
+    as it is (``set_point``), a command line as the flag it is given by (``--set-point``,
+    ``InputError.spelled``)."""
+    return f"{_NAMED}{name}{_NAMED}"
+
+
 class InputError(ValueError):
-    """A value outside its allowed range, a malformed file, or a missing model file."""
+    """A value outside its allowed range, a malformed file, or a missing model file.
+
+    Its message names the Python API's arguments (``str(error)``); those it marks with ``named`` a command line
+    writes as its own flags (``spelled``)."""
+
+    def __str__(self) -> str:
+        return self.spelled({})
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({str(self)!r})"
+
+    def spelled(self, flags) -> str:
+        """The message with each argument ``named`` in it written as ``flags`` ({argument: flag}) writes it,
+        and as it is where ``flags`` has none."""
+        parts = super().__str__().split(_NAMED)
+        parts[1::2] = [flags.get(p, p) for p in parts[1::2]]
+        return "".join(parts)
 
 
 class SimulationError(RuntimeError):
@@ -39,13 +67,13 @@ def shown(value, limit: int = 40) -> str:
 def require_finite(name, value):
     """Return ``float(value)``; raise InputError if it is not a finite number."""
     if isinstance(value, (str, bool, bytes)) or value is None:
-        raise InputError(f"{name} = {shown(value)} is not a number")
+        raise InputError(f"{named(name)} = {shown(value)} is not a number")
     try:
         v = float(value)
     except (TypeError, ValueError, OverflowError):
-        raise InputError(f"{name} = {shown(value)} is not a number") from None
+        raise InputError(f"{named(name)} = {shown(value)} is not a number") from None
     if v != v or v in (float("inf"), float("-inf")):
-        raise InputError(f"{name} = {shown(value)} must be a finite number")
+        raise InputError(f"{named(name)} = {shown(value)} must be a finite number")
     return v
 
 
@@ -58,7 +86,8 @@ def require_range(name, value, lo, hi, unit="", lo_open=False, hi_open=False):
         left = "(" if lo_open else "["
         right = ")" if hi_open else "]"
         u = f" {unit}" if unit else ""
-        raise InputError(f"{name} = {shown(value)}{u} is outside the allowed range {left}{lo:g}, {hi:g}{right}{u}")
+        raise InputError(f"{named(name)} = {shown(value)}{u} is outside the allowed range "
+                         f"{left}{lo:g}, {hi:g}{right}{u}")
     return v
 
 
@@ -68,7 +97,7 @@ def require_int(name, value, lo, hi, what=""):
     import numbers
     if isinstance(value, bool) or not isinstance(value, numbers.Integral) or not lo <= value <= hi:
         said = f"an integer, {what}" if what else "an integer"
-        raise InputError(f"{name} = {shown(value)} is outside the allowed range [{lo}, {hi}] ({said})")
+        raise InputError(f"{named(name)} = {shown(value)} is outside the allowed range [{lo}, {hi}] ({said})")
     return int(value)
 
 
@@ -87,5 +116,5 @@ def require_bool(name: str, value) -> bool:
     """Return ``value`` after checking it is True or False; else InputError (a string such as "yes" is
     not a switch)."""
     if not isinstance(value, bool):
-        raise InputError(f"{name} = {shown(value)} must be True or False")
+        raise InputError(f"{named(name)} = {shown(value)} must be True or False")
     return value

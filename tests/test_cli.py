@@ -351,3 +351,37 @@ def test_numba_disable_jit_is_refused_in_one_line(capsys, monkeypatch):
     assert main(["run", "--cycles", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "NUMBA_DISABLE_JIT = '1'" in err[0], err
+
+
+def test_an_input_error_names_the_api_argument_and_a_command_line_its_flag():
+    """``named`` marks an argument in an InputError's message: ``str`` writes the API's name, ``spelled`` the
+    flag a command maps it to (the name itself where it maps none), and a value shown in the message cannot
+    pass for a name (``repr`` escapes the mark); the marks survive pickling (a worker's error)."""
+    import pickle
+
+    from mjflap.errors import InputError, named, require_range, shown
+    e = InputError(f"{named('set_point')} = {shown(chr(0x1f) + 'x')} needs {named('controller')} = 'lqr'")
+    assert str(e) == r"set_point = '\x1fx' needs controller = 'lqr'"
+    assert e.spelled({"set_point": "--set-point"}) == r"--set-point = '\x1fx' needs controller = 'lqr'"
+    assert repr(e) == "InputError(" + repr(str(e)) + ")"
+    back = pickle.loads(pickle.dumps(e))
+    assert str(back) == str(e) and back.spelled({"controller": "--controller"}).endswith("--controller = 'lqr'")
+    with pytest.raises(InputError) as r:
+        require_range("offset_mm", 60.0, 0.0, 50.0, "mm")
+    assert str(r.value).startswith("offset_mm = 60.0 mm") and r.value.spelled({"offset_mm": "--offset"}).startswith(
+        "--offset = 60.0 mm")
+
+
+def test_the_flags_free_flight_refusals_name_are_the_commands_own():
+    """Every flag ``FREE_FLIGHT_FLAGS`` spells an argument as is one of trim's, hover's or trials' (KIND: trials'
+    positional argument), and those three commands refuse with it."""
+    import argparse
+
+    from mjflap.cli import build_parser
+    from mjflap.cli.arguments import FREE_FLIGHT_FLAGS
+    from mjflap.cli.commands import COMMANDS
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    options = {"KIND"} | {o for c in ("trim", "hover", "trials") for a in sub.choices[c]._actions
+                          for o in a.option_strings}
+    assert set(FREE_FLIGHT_FLAGS.values()) <= options
+    assert {c.name for c in COMMANDS if c.flags is FREE_FLIGHT_FLAGS} == {"trim", "hover", "trials"}

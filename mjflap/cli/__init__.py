@@ -117,6 +117,7 @@ def _main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     from mjflap.cli.commands import COMMANDS
     runs = {c.name: c.run for c in COMMANDS}
+    flags = {c.name: c.flags for c in COMMANDS}
     name = next((w for w in argv if not w.startswith("-")), None)
     if name in runs and any(w in ("-h", "--help") for w in argv):
         from mjflap.cli.help_text import stored_help
@@ -138,7 +139,8 @@ def _main(argv=None) -> int:
         mujoco.set_mju_user_warning(mujoco_warnings.append)
         runs[a.command](a)
     except InputError as e:
-        print(f"mjflap: error: {one_line(e)}", file=sys.stderr)
+        # the library names its arguments; the command line names the flags that give them
+        print(f"mjflap: error: {one_line(e.spelled(flags.get(name, {})))}", file=sys.stderr)
         return 2
     except SimulationError as e:
         said = f" (MuJoCo: {mujoco_warnings[0].strip()})" if mujoco_warnings else ""

@@ -377,6 +377,17 @@ def add_revolve_args(p):
     p.add_argument("--json", action="store_true", help="print revolve.json")
 
 
+FREE_FLIGHT_FLAGS = {
+    "vehicle": "--vehicle", "air": "--air", "strips": "--strips", "kinematics": "--kinematics",
+    "harmonics": "--harmonics", "split_added_inertia": "--split-added-inertia", "coupling": "--coupling",
+    "actuation": "--actuation", "thorax": "--thorax", "seconds": "--seconds", "offset_mm": "--offset",
+    "tilt_deg": "--tilt", "controller": "--controller", "sensors": "--sensors", "latency_ms": "--latency",
+    "latency": "--latency", "seed": "--seed", "set_point": "--set-point", "kind": "KIND", "count": "--trials",
+    "workers": "--workers"}
+"""{the library's argument: the flag of trim, hover and trials that gives it}: their refusals name the flag
+(``InputError.spelled``) where the library's name the argument."""
+
+
 def add_trim_args(p):
     from mjflap.geometry.wing import DEFAULT_STRIPS
     from mjflap.vehicle.model import PRESETS, Vehicle

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
 
 from mjflap.cli import arguments as args
 from mjflap.errors import InputError
@@ -369,7 +369,8 @@ def schema(a):
 @dataclass(frozen=True)
 class Command:
     """One ``mjflap`` command: its name, its group in ``mjflap --help``, one line of help, a
-    description, an example, its arguments' builder and what it runs."""
+    description, an example, its arguments' builder, what it runs and the flags its refusals name
+    (``flags``: {the library's argument: its flag}, ``InputError.spelled``)."""
     name: str
     group: str
     help: str
@@ -377,6 +378,7 @@ class Command:
     example: str
     add_arguments: Callable
     run: Callable
+    flags: Mapping[str, str] = field(default_factory=dict)
 
 
 GROUPS = ("fly", "analyse", "paper", "tools")
@@ -399,7 +401,8 @@ COMMANDS = (
             "stability derivatives. With --actuation thorax the unknowns are the thorax drive's excitation "
             "amplitude and bias and the start state, passive rotation included, and its stability is taken in its "
             "own state (the excitation hinges too) with the drive matrix on each wing's amplitude and bias.",
-            "mjflap trim --vehicle hummingbird --out runs/trim", args.add_trim_command_args, trim),
+            "mjflap trim --vehicle hummingbird --out runs/trim", args.add_trim_command_args, trim,
+            args.FREE_FLIGHT_FLAGS),
     Command("hover", "fly", "a free-flight vehicle kicked off its hover orbit and held by a per-beat controller",
             "Trim the vehicle, move its start off the orbit (--offset along x, --tilt in roll and pitch) and fly "
             "it for --seconds with the stroke amplitude, offset, differential amplitude and differential rotation "
@@ -408,14 +411,15 @@ COMMANDS = (
             "demand), a cascaded PID, or open loop, reading the exact state "
             "or the estimate from noisy, late sensors (--sensors noisy); report the position and tilt errors. "
             "With --actuation thorax the LQR sets the thorax drive's excitation amplitude and bias per wing.",
-            "mjflap hover --vehicle hummingbird --seconds 2 --out runs/hover", args.add_hover_args, hover),
+            "mjflap hover --vehicle hummingbird --seconds 2 --out runs/hover", args.add_hover_args, hover,
+            args.FREE_FLIGHT_FLAGS),
     Command("trials", "fly", "robustness or recovery trials of a hover controller over many seeds",
             "Fly many seeded hovers of a vehicle whose mass, centre of mass and wings differ from its model "
             "(robustness) or that starts tilted, turning and moving (recovery), the controller reading noisy, "
             "late sensors; count the flights that stay within the bounds. With --actuation thorax the vehicle is "
             "driven through the paper's thorax and flown by the LQR on its drive (or open loop).",
             "mjflap trials robustness --vehicle paper-scale --trials 100 --workers 2 --out runs/robust",
-            args.add_trials_args, trials),
+            args.add_trials_args, trials, args.FREE_FLIGHT_FLAGS),
     Command("evaluate", "analyse", "the analysis model on an encoder log",
             "Read a recorded motion (an encoder log or a kinematics table) and evaluate the analysis model on it: "
             "its cycle-averaged forces and power.",
