@@ -136,12 +136,12 @@ def test_mjflap_hover_with_the_split_coupling_records_it(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, says", [
-    (["--seconds", "0"], "seconds = 0.0 s is outside the allowed range (0, 600] s"),
-    (["--tilt", "31"], "tilt = 31.0 deg is outside the allowed range [0, 30] deg"),
-    (["--offset", "-1"], "offset = -1.0 mm is outside the allowed range [0, 50] mm"),
-    (["--controller", "mpc"], "controller = 'mpc' must be one of lqr, lqr-limited, pid, none"),
-    (["--sensors", "perfect"], "sensors = 'perfect' must be one of ideal, noisy"),
-    (["--latency", "51"], "latency = 51.0 ms is outside the allowed range [0, 50] ms"),
+    (["--seconds", "0"], "--seconds = 0.0 s is outside the allowed range (0, 600] s"),
+    (["--tilt", "31"], "--tilt = 31.0 deg is outside the allowed range [0, 30] deg"),
+    (["--offset", "-1"], "--offset = -1.0 mm is outside the allowed range [0, 50] mm"),
+    (["--controller", "mpc"], "--controller = 'mpc' must be one of lqr, lqr-limited, pid, none"),
+    (["--sensors", "perfect"], "--sensors = 'perfect' must be one of ideal, noisy"),
+    (["--latency", "51"], "--latency = 51.0 ms is outside the allowed range [0, 50] ms"),
 ])
 def test_mjflap_hover_refuses_bad_input_in_one_line(capsys, argv, says):
     from mjflap.cli import main

@@ -50,7 +50,7 @@ def test_mjflap_refuses_the_paper_scale_vehicle_in_whitney_wood_air_in_one_line(
     out = tmp_path / "out"
     code, _, err = _cli(capsys, command, "--air", "whitney-wood", "--out", out)
     line = _one_line(err)
-    assert code == 2 and "air = 'whitney-wood' on the paper-scale vehicle" in line and "stable below 1" in line
+    assert code == 2 and "--air = 'whitney-wood' on the paper-scale vehicle" in line and "stable below 1" in line
     assert not out.exists()
 
 
@@ -178,11 +178,11 @@ def test_a_bad_coupling_is_refused_in_one_line(kwargs, match):
 
 
 @pytest.mark.parametrize("flags, match", [
-    (["--coupling", "implicit"], "coupling = 'implicit' must be one of"),
-    (["--set-point", "beat"], "set_point = 'beat' must be one of orbit, wake"),
+    (["--coupling", "implicit"], "--coupling = 'implicit' must be one of"),
+    (["--set-point", "beat"], "--set-point = 'beat' must be one of orbit, wake"),
     (["--set-point", "wake"], "keeps no wake"),
     (["--set-point", "wake", "--air", "vortex-lattice", "--controller", "pid"],
-     "controller = 'pid' flies about the orbit"),
+     "--controller = 'pid' flies about the orbit"),
 ])
 def test_mjflap_hover_refuses_a_bad_coupling_or_set_point_in_one_line(flags, match, capsys, tmp_path):
     out = tmp_path / "out"

@@ -24,10 +24,10 @@ def no_trim(monkeypatch):
     (dict(seconds="1"), "seconds = '1' is not a number"),
     (dict(seconds=None), "seconds = None is not a number"),
     (dict(seconds=True), "seconds = True is not a number"),
-    (dict(offset_mm="3"), "offset = '3' is not a number"),
-    (dict(tilt_deg=[3.0]), "tilt = [3.0] is not a number"),
-    (dict(latency_ms="5"), "latency = '5' is not a number"),
-    (dict(latency_ms=float("inf")), "latency = inf must be a finite number"),
+    (dict(offset_mm="3"), "offset_mm = '3' is not a number"),
+    (dict(tilt_deg=[3.0]), "tilt_deg = [3.0] is not a number"),
+    (dict(latency_ms="5"), "latency_ms = '5' is not a number"),
+    (dict(latency_ms=float("inf")), "latency_ms = inf must be a finite number"),
     (dict(seed=True), "seed = True is outside the allowed range [0, 9223372036854775807] (an integer)"),
     (dict(seed=1.0), "seed = 1.0 is outside the allowed range"),
     (dict(controller=["lqr"]), "controller = ['lqr'] must be one of lqr, lqr-limited, pid, none"),
@@ -82,4 +82,44 @@ def test_the_default_set_point_is_the_wake_s_for_the_lqr_in_a_stateful_air_only(
 def test_an_air_whose_added_mass_the_loop_cannot_carry_is_refused_by_check_hover_naming_the_remedy():
     with pytest.raises(InputError) as e:
         H.check_hover("paper-scale", "whitney-wood")
-    assert "--coupling iterated" in str(e.value) and "\n" not in str(e.value)
+    assert "(coupling = 'iterated')" in str(e.value) and "--" not in str(e.value) and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("kw, argv, api_says, cli_says", [
+    (dict(set_point="beat"), ["--set-point", "beat"], "set_point = 'beat' must be one of orbit, wake",
+     "--set-point = 'beat' must be one of orbit, wake"),
+    (dict(set_point="wake"), ["--set-point", "wake"], "fly set_point = 'orbit'", "fly --set-point = 'orbit'"),
+    (dict(coupling="implicit"), ["--coupling", "implicit"], "coupling = 'implicit' must be one of explicit, iterated",
+     "--coupling = 'implicit' must be one of explicit, iterated"),
+    (dict(coupling="iterated", split_added_inertia=True), ["--coupling", "iterated", "--split-added-inertia"],
+     "coupling = 'iterated' takes the air's added mass in full at every step; the added inertia split "
+     "(split_added_inertia)", "--coupling = 'iterated' takes the air's added mass in full at every step; the added "
+                              "inertia split (--split-added-inertia)"),
+    (dict(actuation="thorax", split_added_inertia=True), ["--actuation", "thorax", "--split-added-inertia"],
+     "split_added_inertia is for the servo vehicle", "--split-added-inertia is for the servo vehicle"),
+    (dict(offset_mm=60.0), ["--offset", "60"], "offset_mm = 60.0 mm is outside the allowed range [0, 50] mm",
+     "--offset = 60.0 mm is outside the allowed range [0, 50] mm"),
+    (dict(air="whitney-wood"), ["--air", "whitney-wood"], "iterated coupling (coupling = 'iterated')",
+     "iterated coupling (--coupling = 'iterated')"),
+], ids=["set-point", "wake-set-point", "coupling", "coupling-and-split", "split", "offset", "added-mass"])
+def test_a_refusal_names_the_api_argument_in_python_and_the_flag_on_the_command_line(kw, argv, api_says, cli_says,
+                                                                                     capsys):
+    """``check_hover`` (which ``hover`` and ``mjflap hover`` both make) names the argument the Python API takes
+    (``set_point``); the command line's one line names the flag the user typed (``--set-point``) instead, and
+    only that line: exit 2, no traceback. Was: the command line named ``set_point`` and ``split_added_inertia``,
+    and the Python API ``--coupling iterated``."""
+    from fault_helpers import _cli, _one_line
+
+    from mjflap.cli.arguments import FREE_FLIGHT_FLAGS
+    kw = {"air": "", **kw}
+    with pytest.raises(InputError) as e:
+        H.check_hover("paper-scale", **kw)
+    api = str(e.value)
+    assert api_says in api and "--" not in api and "\n" not in api
+    code, _, err = _cli(capsys, "hover", *argv)
+    line = _one_line(err)
+    assert code == 2 and cli_says in line
+    bare = line
+    for flag in FREE_FLIGHT_FLAGS.values():
+        bare = bare.replace(flag, "")
+    assert not any(name in bare for name in ("set_point", "split_added_inertia", "offset_mm", "coupling ="))

@@ -90,7 +90,7 @@ def test_mjflap_trials_writes_its_folder(tmp_path, capsys):
 
 @pytest.mark.parametrize("kw, says", [
     (dict(kind="sideways"), "kind = 'sideways' must be one of robustness, recovery"),
-    (dict(count=0), "trials = 0 is outside the allowed range [1, 10000]"),
+    (dict(count=0), "count = 0 is outside the allowed range [1, 10000]"),
     (dict(controller="sideways"), "controller = 'sideways' must be one of lqr, lqr-limited, pid, none"),
     (dict(actuation="muscle"), "actuation = 'muscle' must be one of servo, thorax"),
     (dict(actuation="thorax", controller="pid"), "a thorax vehicle flies lqr or none"),
@@ -98,7 +98,7 @@ def test_mjflap_trials_writes_its_folder(tmp_path, capsys):
     (dict(actuation="thorax", vehicle="hummingbird"), "drives the paper-scale vehicle only"),
     (dict(thorax="models/thorax/designed.json"), "actuation = 'servo'"),
     (dict(kind="recovery", seconds=2.0), "seconds = 2.0 s is outside the allowed range (2, 600] s"),
-    (dict(latency_ms=-1.0), "latency = -1.0 ms is outside the allowed range [0, 50] ms"),
+    (dict(latency_ms=-1.0), "latency_ms = -1.0 ms is outside the allowed range [0, 50] ms"),
     (dict(workers=0), "workers = 0 is outside the allowed range [1, 64]"),
 ])
 def test_bad_trials_input_is_refused(kw, says):
@@ -110,8 +110,8 @@ def test_bad_trials_input_is_refused(kw, says):
 @pytest.mark.parametrize("kw, says", [
     (dict(seconds="3"), "seconds = '3' is not a number"),
     (dict(seconds=float("nan")), "seconds = nan must be a finite number"),
-    (dict(latency_ms="5"), "latency = '5' is not a number"),
-    (dict(count=True), "trials = True is outside the allowed range [1, 10000]"),
+    (dict(latency_ms="5"), "latency_ms = '5' is not a number"),
+    (dict(count=True), "count = True is outside the allowed range [1, 10000]"),
     (dict(workers=True), "workers = True is outside the allowed range [1, 64]"),
     (dict(seed=False), "seed = False is outside the allowed range"),
     (dict(seed=1.0), "seed = 1.0 is outside the allowed range"),
@@ -162,7 +162,24 @@ def test_mjflap_trials_refuses_bad_input_in_one_line(capsys):
     from mjflap.cli import main
     assert main(["trials", "recovery", "--seconds", "1"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "seconds = 1.0 s is outside the allowed range (2, 600] s" in err[0]
+    assert len(err) == 1 and "--seconds = 1.0 s is outside the allowed range (2, 600] s" in err[0]
+
+
+@pytest.mark.parametrize("kw, argv, api_says, cli_says", [
+    (dict(count=0), ["robustness", "--trials", "0"], "count = 0 is outside", "--trials = 0 is outside"),
+    (dict(latency_ms=60.0), ["robustness", "--latency", "60"], "latency_ms = 60.0 ms", "--latency = 60.0 ms"),
+    (dict(kind="sideways"), ["sideways"], "kind = 'sideways' must be", "KIND = 'sideways' must be"),
+])
+def test_a_trials_refusal_names_the_api_argument_in_python_and_the_flag_on_the_command_line(kw, argv, api_says,
+                                                                                            cli_says, capsys):
+    """``trials(count=0)`` said ``trials = 0`` (no such argument); ``mjflap trials --trials 0`` said it too."""
+    from fault_helpers import _cli, _one_line
+    kw = {"kind": "robustness", **kw}
+    with pytest.raises(InputError) as e:
+        T.check_trials(**kw)
+    assert api_says in str(e.value) and "--" not in str(e.value)
+    code, _, err = _cli(capsys, "trials", *argv)
+    assert code == 2 and cli_says in _one_line(err)
 
 
 @pytest.mark.parametrize("argv, says", [

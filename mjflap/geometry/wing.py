@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mjflap.errors import InputError
+from mjflap.errors import InputError, named
 from mjflap.resources import model_file
 
 DEFAULT_PLANFORM = model_file("flapper", "wing.csv")
@@ -85,7 +85,7 @@ class Planform:
         (the exact area of the piecewise-linear outline), which converges much faster near the
         rounded tip than sampling the chord at the strip centre."""
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1 or n > 10000:
-            raise InputError(f"strips = {n!r} is outside the allowed range [1, 10000]")
+            raise InputError(f"{named('strips')} = {n!r} is outside the allowed range [1, 10000]")
         edges = np.linspace(0.0, self.length, int(n) + 1)
         centres = 0.5 * (edges[1:] + edges[:-1])
         area = np.concatenate([[0.0], np.cumsum(0.5 * (self.c[1:] + self.c[:-1]) * np.diff(self.r))])

@@ -45,7 +45,7 @@ import mujoco
 import numpy as np
 from scipy.linalg import solve_discrete_are
 
-from mjflap.errors import InputError
+from mjflap.errors import InputError, named
 from mjflap.thorax.params import THETA_E_MIN_DEG
 
 from .estimation import Estimator
@@ -308,7 +308,8 @@ def latency_map(orbit: Trim, rig: FreeFlightRig, latency: float, sample_period: 
     if hi > n - 1:
         # an estimate older than a beat would be carried across the beat's start it is needed at
         limit = (n - 1) * dt - sample_period
-        raise InputError(f"latency = {1e3 * latency:g} ms is outside the allowed range [0, {1e3 * limit:.4g}] ms "
+        raise InputError(f"{named('latency')} = {1e3 * latency:g} ms is outside the allowed range "
+                         f"[0, {1e3 * limit:.4g}] ms "
                          f"for the {rig.vehicle.preset.name} vehicle (with the IMU's {1e3 * sample_period:g} ms "
                          f"sample period it must stay within one beat, {1e3 * n * dt:.4g} ms)")
     maps, drives = {}, {}

@@ -27,7 +27,7 @@ import weakref
 
 import numpy as np
 
-from mjflap.errors import InputError
+from mjflap.errors import InputError, named
 
 from .state import periodicity_error, perturbed_state, scales
 
@@ -91,8 +91,9 @@ def check_added_mass_coupling(rig) -> None:
         _MEASURED[rig] = lagged_acceleration_gain(rig)
     radius, deg = _MEASURED[rig]
     if radius >= GAIN_LIMIT:
-        raise InputError(f"air = {rig.air.name!r} on the {rig.vehicle.preset.name} vehicle: its added mass, applied "
-                         f"one physics step late by the free-flight loop, makes a step-to-step alternating mode grow "
+        raise InputError(f"{named('air')} = {rig.air.name!r} on the {rig.vehicle.preset.name} vehicle: its added "
+                         f"mass, applied one physics step late by the free-flight loop, makes a step-to-step "
+                         f"alternating mode grow "
                          f"{radius:.3g} times a step (at a wing rotation of {deg:g} deg; the loop is stable below 1): "
                          f"its added inertia is too large against this wing's own; fly it on the iterated coupling "
-                         f"(--coupling iterated) or an air with less added mass (paper, sane-dickinson)")
+                         f"({named('coupling')} = 'iterated') or an air with less added mass (paper, sane-dickinson)")

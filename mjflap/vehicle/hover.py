@@ -28,7 +28,7 @@ from typing import ClassVar
 import numpy as np
 
 from mjflap import records
-from mjflap.errors import InputError, require_bool, require_int, require_range, shown
+from mjflap.errors import InputError, named, require_bool, require_int, require_range, shown
 from mjflap.geometry.kinematics import KinematicsRecord
 from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
@@ -146,9 +146,9 @@ def check_controller(vehicle: Vehicle, controller: str) -> None:
     """InputError (one line) if ``vehicle`` cannot fly ``controller``: a thorax vehicle flies
     ``THORAX_CONTROLLERS`` only."""
     if vehicle.actuation == "thorax" and controller not in THORAX_CONTROLLERS:
-        raise InputError(f"controller = {controller!r} is made for the servo drive (the PID pairs its loops with its "
-                         f"amplitude, offset and differential; the limited LQR's limits were chosen on it); a thorax "
-                         f"vehicle flies {' or '.join(THORAX_CONTROLLERS)}")
+        raise InputError(f"{named('controller')} = {controller!r} is made for the servo drive (the PID pairs its "
+                         f"loops with its amplitude, offset and differential; the limited LQR's limits were "
+                         f"chosen on it); a thorax vehicle flies {' or '.join(THORAX_CONTROLLERS)}")
 
 
 def check_hover(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, seconds: float = 10.0,
@@ -173,14 +173,14 @@ def _checked(vehicle, air, *, seconds, offset_mm, tilt_deg, controller, sensors,
     """``check_hover``'s checks but the added mass's (``trim`` makes that one); (the rig, the set point
     resolved: "orbit" or "wake")."""
     require_range("seconds", seconds, 0.0, 600.0, "s", lo_open=True)
-    require_range("offset", offset_mm, 0.0, 50.0, "mm")
-    require_range("tilt", tilt_deg, 0.0, 30.0, "deg")
+    require_range("offset_mm", offset_mm, 0.0, 50.0, "mm")
+    require_range("tilt_deg", tilt_deg, 0.0, 30.0, "deg")
     allowed = tuple(c for c in CONTROLLERS if c in CONTROLLER_DESIGNS)
     if not isinstance(controller, str) or controller not in allowed:
-        raise InputError(f"controller = {shown(controller)} must be one of {', '.join(allowed)}")
+        raise InputError(f"{named('controller')} = {shown(controller)} must be one of {', '.join(allowed)}")
     if not isinstance(sensors, str) or sensors not in SENSOR_MODES:
-        raise InputError(f"sensors = {shown(sensors)} must be one of {', '.join(SENSOR_MODES)}")
-    require_range("latency", latency_ms, 0.0, 50.0, "ms")
+        raise InputError(f"{named('sensors')} = {shown(sensors)} must be one of {', '.join(SENSOR_MODES)}")
+    require_range("latency_ms", latency_ms, 0.0, 50.0, "ms")
     SensorSpec.with_latency(1e-3 * latency_ms)
     require_int("seed", seed, 0, 2 ** 63 - 1)
     split_added_inertia = require_bool("split_added_inertia", split_added_inertia)
@@ -192,20 +192,22 @@ def _checked(vehicle, air, *, seconds, offset_mm, tilt_deg, controller, sensors,
     else:
         vehicle_built = Vehicle(vehicle, actuation=actuation, thorax=thorax)
     if not isinstance(coupling, str) or coupling not in COUPLINGS:
-        raise InputError(f"coupling = {shown(coupling)} must be one of {', '.join(COUPLINGS)}")
+        raise InputError(f"{named('coupling')} = {shown(coupling)} must be one of {', '.join(COUPLINGS)}")
     if set_point is not None and (not isinstance(set_point, str) or set_point not in SET_POINTS):
-        raise InputError(f"set_point = {shown(set_point)} must be one of {', '.join(SET_POINTS)}")
+        raise InputError(f"{named('set_point')} = {shown(set_point)} must be one of {', '.join(SET_POINTS)}")
     if set_point == "wake" and controller != "lqr":
-        raise InputError(f"set_point = 'wake' is designed for controller = 'lqr' only; controller = "
-                         f"{controller!r} flies about the orbit (give controller = 'lqr', or set_point = 'orbit')")
+        raise InputError(f"{named('set_point')} = 'wake' is designed for {named('controller')} = 'lqr' only; "
+                         f"{named('controller')} = {controller!r} flies about the orbit (give {named('controller')} = "
+                         f"'lqr', or {named('set_point')} = 'orbit')")
     check_controller(vehicle_built, controller)
     rig = FreeFlightRig(vehicle_built, air, split_added_inertia=split_added_inertia, coupling=coupling)
     if set_point is None:
         set_point = "wake" if controller == "lqr" and rig.air is not None and rig.air.stateful else "orbit"
     if set_point == "wake" and (rig.air is None or not rig.air.stateful):
         name = "vacuum" if rig.air is None else rig.air.name
-        raise InputError(f"set_point = 'wake' is the set point in a stateful air's grown wake; air = "
-                         f"{name!r} keeps no wake (its orbit is its set point): fly set_point = 'orbit'")
+        raise InputError(f"{named('set_point')} = 'wake' is the set point in a stateful air's grown wake; "
+                         f"{named('air')} = {name!r} keeps no wake (its orbit is its set point): fly "
+                         f"{named('set_point')} = 'orbit'")
     return rig, set_point
 
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field, replace
 import mujoco
 import numpy as np
 
-from mjflap.errors import InputError, shown
+from mjflap.errors import InputError, named, shown
 from mjflap.geometry.kinematic_table import KinematicTable
 from mjflap.geometry.kinematics import FIRST_HARMONIC, KinematicParams, WingMotion, beat_reference
 from mjflap.geometry.wing import DEFAULT_PLANFORM, DEFAULT_STRIPS, Planform, Strips, load_planform
@@ -110,7 +110,7 @@ PRESETS = {
 def preset(name: str) -> VehiclePreset:
     """The preset called ``name``; InputError (one line) naming the allowed ones otherwise."""
     if not isinstance(name, str) or name not in PRESETS:
-        raise InputError(f"vehicle = {shown(name)} must be one of {', '.join(PRESETS)}")
+        raise InputError(f"{named('vehicle')} = {shown(name)} must be one of {', '.join(PRESETS)}")
     return PRESETS[name]
 
 
@@ -285,15 +285,15 @@ class Vehicle:
         self.preset = preset(name)
         p = self.preset
         if actuation not in ACTUATIONS:
-            raise InputError(f"actuation = {actuation!r} must be one of {', '.join(ACTUATIONS)}")
+            raise InputError(f"{named('actuation')} = {actuation!r} must be one of {', '.join(ACTUATIONS)}")
         if actuation == "servo" and thorax is not None:
-            raise InputError("a thorax design is given but actuation = 'servo': the design drives only "
-                             "actuation = 'thorax'")
+            raise InputError(f"a thorax design is given ({named('thorax')}) but {named('actuation')} = 'servo': the "
+                             f"design drives only {named('actuation')} = 'thorax'")
         self.kinematics = self._servo_kinematics(kinematics, actuation)
         self._table_beat: WingMotion | None = None
         if actuation == "thorax" and name not in THORAX_PRESETS:
-            raise InputError(f"actuation = 'thorax' drives the {', '.join(THORAX_PRESETS)} vehicle only, not "
-                             f"{name!r} (its wing is no thorax design's)")
+            raise InputError(f"{named('actuation')} = 'thorax' drives the {', '.join(THORAX_PRESETS)} vehicle only, "
+                             f"not {name!r} (its wing is no thorax design's)")
         self.actuation = actuation
         self.thorax: ThoraxParams | None = None
         self.thorax_source: str | None = None
@@ -396,8 +396,8 @@ class Vehicle:
         if kinematics is None:
             return self.preset.kinematics
         if actuation != "servo":
-            raise InputError("kinematics are given but actuation = 'thorax': the thorax's passive beat is its own; "
-                             "kinematics drive only actuation = 'servo'")
+            raise InputError(f"{named('kinematics')} are given but {named('actuation')} = 'thorax': the thorax's "
+                             f"passive beat is its own; kinematics drive only {named('actuation')} = 'servo'")
         if not isinstance(kinematics, (KinematicParams, KinematicTable)):
             raise InputError(f"kinematics must be a KinematicParams or a KinematicTable, not a "
                              f"{type(kinematics).__name__}")
@@ -407,8 +407,8 @@ class Vehicle:
         if isinstance(kinematics, KinematicTable):
             fitted, n = kinematics.describe()["harmonics"], self.preset.steps_per_beat
             if fitted >= n:       # the flap is scaled about its samples' mean, the series' constant for H < N
-                raise InputError(f"kinematics table {kinematics.source}: harmonics = {fitted} is outside the allowed "
-                                 f"range [1, {n - 1}] for the {n} steps of the vehicle's beat")
+                raise InputError(f"kinematics table {kinematics.source}: {named('harmonics')} = {fitted} is outside "
+                                 f"the allowed range [1, {n - 1}] for the {n} steps of the vehicle's beat")
         if isinstance(kinematics, KinematicTable) and not 0.0 < math.degrees(kinematics.amplitude) <= 90.0:
             raise InputError(f"kinematics table {kinematics.source}: its flap's first-harmonic amplitude "
                              f"{math.degrees(kinematics.amplitude):.3g} deg is outside the allowed range (0, 90] deg")

@@ -49,7 +49,7 @@ import numpy as np
 from mjflap.aero import AeroModel, get_model
 from mjflap.aero.base import BODY_MOTION, FREE_FLIGHT_API, compiled_for, in_chunks, is_compiled, kernel_coeffs
 from mjflap.aero.registry import model_label
-from mjflap.errors import InputError, SimulationError, require_bool, require_int, require_range, shown
+from mjflap.errors import InputError, SimulationError, named, require_bool, require_int, require_range, shown
 from mjflap.geometry.wing import AIR_DENSITY, RHO_MAX, RHO_MIN
 from mjflap.lab import mujoco_native
 
@@ -442,10 +442,11 @@ class FreeFlightRig:
         split_added_inertia = require_bool("split_added_inertia", split_added_inertia)
         rho = require_range("rho", rho, RHO_MIN, RHO_MAX, "kg/m^3")
         if not isinstance(coupling, str) or coupling not in COUPLINGS:
-            raise InputError(f"coupling = {shown(coupling)} must be one of {', '.join(COUPLINGS)}")
+            raise InputError(f"{named('coupling')} = {shown(coupling)} must be one of {', '.join(COUPLINGS)}")
         if coupling == "iterated" and split_added_inertia:
-            raise InputError("coupling = 'iterated' takes the air's added mass in full at every step; the added "
-                             "inertia split (split_added_inertia) is for the explicit coupling, not both")
+            raise InputError(f"{named('coupling')} = 'iterated' takes the air's added mass in full at every step; the "
+                             f"added inertia split ({named('split_added_inertia')}) is for the explicit coupling, not "
+                             f"both")
         self.coupling = coupling
         """"explicit" or "iterated" (module docstring)."""
         self.vehicle = vehicle
@@ -457,12 +458,13 @@ class FreeFlightRig:
         if self.air is not None:
             name = getattr(self.air, "name", "") or type(self.air).__name__
             if self.air.kernel_api < FREE_FLIGHT_API:
-                raise InputError(f"air = {name!r} cannot fly on a free body (its kernel does not see the body "
-                                 f"move); the allowed airs are those of kernel API >= {FREE_FLIGHT_API}: paper, "
+                raise InputError(f"{named('air')} = {name!r} cannot fly on a free body (its kernel does not see the "
+                                 f"body move); the allowed airs are those of kernel API >= {FREE_FLIGHT_API}: paper, "
                                  f"paper-truncated, sane-dickinson, whitney-wood, mujoco-fluid, vortex-lattice, "
                                  f"vortex-lattice-attached")
             if not is_compiled(self.air.kernel()):
-                raise InputError(f"air = {name!r} has a plain Python kernel; free flight needs a numba kernel")
+                raise InputError(f"{named('air')} = {name!r} has a plain Python kernel; free flight needs a numba "
+                                 f"kernel")
         self.wing_airs = (self.air, copy.deepcopy(self.air) if self.air is not None and self.air.stateful
                           else self.air)
         """The air of each wing (left, right): the same instance unless it is stateful."""
@@ -487,8 +489,8 @@ class FreeFlightRig:
         self._split = np.zeros(2)
         if split_added_inertia:
             if vehicle.actuation != "servo":
-                raise InputError(f"split_added_inertia is for the servo vehicle; a {vehicle.actuation!r} vehicle's "
-                                 f"passive rotation is not split (its trim does not converge with it)")
+                raise InputError(f"{named('split_added_inertia')} is for the servo vehicle; a {vehicle.actuation!r} "
+                                 f"vehicle's passive rotation is not split (its trim does not converge with it)")
             self._split[:] = rotation_added_inertia(vehicle.strips, self.rho)
             m.dof_armature[self._wings[:, 3]] += self._split
         self.split = float(self._split[0])

@@ -41,7 +41,7 @@ import mujoco
 import numpy as np
 
 from mjflap import records
-from mjflap.errors import InputError, SimulationError, require_int, require_range, shown
+from mjflap.errors import InputError, SimulationError, named, require_int, require_range, shown
 from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
 
@@ -291,18 +291,18 @@ def _checked(kind, vehicle, air, *, count, seed, seconds, controller, sensors, l
              thorax) -> FreeFlightRig:
     """``check_trials``' checks but the added mass's (the trim makes that one): the rig they build."""
     if not isinstance(kind, str) or kind not in TRIAL_KINDS:
-        raise InputError(f"kind = {shown(kind)} must be one of {', '.join(TRIAL_KINDS)}")
+        raise InputError(f"{named('kind')} = {shown(kind)} must be one of {', '.join(TRIAL_KINDS)}")
     controllers = tuple(CONTROLLER_DESIGNS)
     if not isinstance(controller, str) or controller not in controllers:
-        raise InputError(f"controller = {shown(controller)} must be one of {', '.join(controllers)}")
+        raise InputError(f"{named('controller')} = {shown(controller)} must be one of {', '.join(controllers)}")
     built = Vehicle(vehicle, actuation=actuation, thorax=thorax)     # refuses a bad vehicle or design here
     check_controller(built, controller)
     if not isinstance(sensors, str) or sensors not in SENSOR_MODES:
-        raise InputError(f"sensors = {shown(sensors)} must be one of {', '.join(SENSOR_MODES)}")
+        raise InputError(f"{named('sensors')} = {shown(sensors)} must be one of {', '.join(SENSOR_MODES)}")
     require_range("seconds", DEFAULT_SECONDS[kind] if seconds is None else seconds,
                   POSITION_TIME if kind == "recovery" else 0.0, 600.0, "s", lo_open=True)
-    require_range("latency", latency_ms, 0.0, 50.0, "ms")
-    require_int("trials", count, 1, 10000)
+    require_range("latency_ms", latency_ms, 0.0, 50.0, "ms")
+    require_int("count", count, 1, 10000)
     require_int("workers", workers, 1, 64)
     require_int("seed", seed, 0, 2 ** 62)
     return FreeFlightRig(built, air)       # the air spec: an unknown or unflyable one refused (no beat flown)

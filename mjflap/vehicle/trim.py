@@ -34,7 +34,7 @@ import numpy as np
 from scipy.optimize import root
 
 from mjflap import records
-from mjflap.errors import InputError, SimulationError, require_range, shown
+from mjflap.errors import InputError, SimulationError, named, require_range, shown
 from mjflap.geometry.kinematics import KinematicsRecord
 from mjflap.output.versions import versions
 from mjflap.thorax.params import THETA_E_MIN_DEG, ThoraxParams
@@ -404,7 +404,7 @@ def trim(vehicle: str | Vehicle = "paper-scale", air: str | None = "", *, tolera
         rig = FreeFlightRig(vehicle if isinstance(vehicle, Vehicle) else
                             Vehicle(vehicle, actuation=actuation, thorax=thorax), air)
     if rig.air is None:
-        raise InputError("air = none: a vehicle in vacuum has no hover orbit; give an aero model")
+        raise InputError(f"{named('air')} = none: a vehicle in vacuum has no hover orbit; give an aero model")
     check_added_mass_coupling(rig)          # an air the loop's lagged added mass cannot carry: refused
     thorax = rig.vehicle.actuation == "thorax"
     shoot = _ThoraxShooting(rig) if thorax else _Shooting(rig)
