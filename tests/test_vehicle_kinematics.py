@@ -69,7 +69,7 @@ def test_the_trim_scales_a_tables_flap_to_the_amplitude_that_hovers(preset_orbit
 
 def test_bad_vehicle_kinematics_are_refused_in_one_line():
     table = _own_beat_table(50.0)
-    cases = [(dict(actuation="thorax", kinematics=table), "drive only --actuation = 'servo'"),
+    cases = [(dict(actuation="thorax", kinematics=table), "drive only actuation = 'servo'"),
              (dict(kinematics=dataclasses.replace(table, beta_deg=30.0)), "must be 0"),
              (dict(kinematics=dataclasses.replace(table, theta_f=2.2 * np.asarray(table.theta_f))),
               "outside the allowed range (0, 90] deg"),
