@@ -41,8 +41,9 @@ def _spec(base, variant):
 
 
 def _options(variant):
-    """{name: float} of a variant string ``a=1,b=2``."""
-    return {k: float(v) for k, v in (p.split("=") for p in variant.split(",") if p)}
+    """{name: value} of a variant string ``a=1,b=2``: the panel counts M and N as int (the lattice takes
+    only whole counts), every other option as float."""
+    return {k: int(v) if k in ("M", "N") else float(v) for k, v in (p.split("=") for p in variant.split(",") if p)}
 
 
 def theodorsen(variants, ks):
