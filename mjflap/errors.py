@@ -33,6 +33,25 @@ def named(name: str) -> str:
     return f"{_NAMED}{name}{_NAMED}"
 
 
+_VALUE = "\x1e"
+"""What parts a suggested setting's argument from its value inside a ``named`` mark (``setting``)."""
+
+
+def setting(name: str, value: str) -> str:
+    """A setting a message suggests, ``name`` given ``value`` (one of its choices), marked for an InputError's
+    message: ``str(error)`` writes it as Python does (``coupling = 'iterated'``), a command line as its flag
+    and value (``--coupling iterated``, ``InputError.spelled``)."""
+    return f"{_NAMED}{name}{_VALUE}{value}{_NAMED}"
+
+
+def _spell(part: str, flags) -> str:
+    name, _, value = part.partition(_VALUE)
+    flag = flags.get(name)
+    if not _:
+        return flag or name
+    return f"{flag} {value}" if flag else f"{name} = {value!r}"
+
+
 class InputError(ValueError):
     """A value outside its allowed range, a malformed file, or a missing model file.
 
@@ -47,9 +66,10 @@ class InputError(ValueError):
 
     def spelled(self, flags) -> str:
         """The message with each argument ``named`` in it written as ``flags`` ({argument: flag}) writes it,
-        and as it is where ``flags`` has none."""
+        and as it is where ``flags`` has none; each ``setting`` likewise, as ``--flag value`` or
+        ``name = 'value'``."""
         parts = super().__str__().split(_NAMED)
-        parts[1::2] = [flags.get(p, p) for p in parts[1::2]]
+        parts[1::2] = [_spell(p, flags) for p in parts[1::2]]
         return "".join(parts)
 
 

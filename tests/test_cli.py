@@ -372,6 +372,26 @@ def test_an_input_error_names_the_api_argument_and_a_command_line_its_flag():
         "--offset = 60.0 mm")
 
 
+def test_a_suggested_setting_reads_as_python_in_python_and_as_a_flag_on_the_command_line():
+    """``setting`` writes a remedy as the caller would type it: ``coupling = 'iterated'`` in Python,
+    ``--coupling iterated`` on a command line that has the flag, and the Python form where it has none."""
+    from mjflap.errors import InputError, setting
+    e = InputError(f"fly it on the iterated coupling ({setting('coupling', 'iterated')})")
+    assert str(e) == "fly it on the iterated coupling (coupling = 'iterated')"
+    assert e.spelled({"coupling": "--coupling"}) == "fly it on the iterated coupling (--coupling iterated)"
+    assert e.spelled({"air": "--air"}) == str(e)
+
+
+def test_a_refusal_names_only_flags_its_own_command_has():
+    """``mjflap trials`` has no ``--coupling`` or ``--set-point``: the shared map is cut to each command's own
+    options (and positionals' metavars: trials' KIND, not trim's ``--coupling KIND``)."""
+    from mjflap.cli import _own_flags, build_parser
+    from mjflap.cli.arguments import FREE_FLIGHT_FLAGS
+    trials, trim = (_own_flags(build_parser(c), c, FREE_FLIGHT_FLAGS) for c in ("trials", "trim"))
+    assert "coupling" not in trials and "set_point" not in trials and trials["kind"] == "KIND"
+    assert trim["coupling"] == "--coupling" and "kind" not in trim and "set_point" not in trim
+
+
 def test_the_flags_free_flight_refusals_name_are_the_commands_own():
     """Every flag ``FREE_FLIGHT_FLAGS`` spells an argument as is one of trim's, hover's or trials' (KIND: trials'
     positional argument), and those three commands refuse with it."""

@@ -88,7 +88,7 @@ def test_an_air_whose_added_mass_the_loop_cannot_carry_is_refused_by_check_hover
 @pytest.mark.parametrize("kw, argv, api_says, cli_says", [
     (dict(set_point="beat"), ["--set-point", "beat"], "set_point = 'beat' must be one of orbit, wake",
      "--set-point = 'beat' must be one of orbit, wake"),
-    (dict(set_point="wake"), ["--set-point", "wake"], "fly set_point = 'orbit'", "fly --set-point = 'orbit'"),
+    (dict(set_point="wake"), ["--set-point", "wake"], "fly set_point = 'orbit'", "fly --set-point orbit"),
     (dict(coupling="implicit"), ["--coupling", "implicit"], "coupling = 'implicit' must be one of explicit, iterated",
      "--coupling = 'implicit' must be one of explicit, iterated"),
     (dict(coupling="iterated", split_added_inertia=True), ["--coupling", "iterated", "--split-added-inertia"],
@@ -100,8 +100,11 @@ def test_an_air_whose_added_mass_the_loop_cannot_carry_is_refused_by_check_hover
     (dict(offset_mm=60.0), ["--offset", "60"], "offset_mm = 60.0 mm is outside the allowed range [0, 50] mm",
      "--offset = 60.0 mm is outside the allowed range [0, 50] mm"),
     (dict(air="whitney-wood"), ["--air", "whitney-wood"], "iterated coupling (coupling = 'iterated')",
-     "iterated coupling (--coupling = 'iterated')"),
-], ids=["set-point", "wake-set-point", "coupling", "coupling-and-split", "split", "offset", "added-mass"])
+     "iterated coupling (--coupling iterated)"),
+    (dict(set_point="wake", controller="pid"), ["--set-point", "wake", "--controller", "pid"],
+     "(give controller = 'lqr', or set_point = 'orbit')", "(give --controller lqr, or --set-point orbit)"),
+], ids=["set-point", "wake-set-point", "coupling", "coupling-and-split", "split", "offset", "added-mass",
+        "wake-with-pid"])
 def test_a_refusal_names_the_api_argument_in_python_and_the_flag_on_the_command_line(kw, argv, api_says, cli_says,
                                                                                      capsys):
     """``check_hover`` (which ``hover`` and ``mjflap hover`` both make) names the argument the Python API takes

@@ -169,17 +169,23 @@ def test_mjflap_trials_refuses_bad_input_in_one_line(capsys):
     (dict(count=0), ["robustness", "--trials", "0"], "count = 0 is outside", "--trials = 0 is outside"),
     (dict(latency_ms=60.0), ["robustness", "--latency", "60"], "latency_ms = 60.0 ms", "--latency = 60.0 ms"),
     (dict(kind="sideways"), ["sideways"], "kind = 'sideways' must be", "KIND = 'sideways' must be"),
-])
+    (dict(air="whitney-wood"), ["robustness", "--air", "whitney-wood"],
+     "this flight has the explicit coupling only: fly it in an air with less added mass",
+     "this flight has the explicit coupling only: fly it in an air with less added mass"),
+], ids=["count", "latency", "kind", "added-mass"])
 def test_a_trials_refusal_names_the_api_argument_in_python_and_the_flag_on_the_command_line(kw, argv, api_says,
                                                                                             cli_says, capsys):
-    """``trials(count=0)`` said ``trials = 0`` (no such argument); ``mjflap trials --trials 0`` said it too."""
+    """``trials(count=0)`` said ``trials = 0`` (no such argument); ``mjflap trials --trials 0`` said it too.
+    Neither suggests the iterated coupling, which trials cannot fly (``mjflap trials`` has no ``--coupling``)."""
     from fault_helpers import _cli, _one_line
     kw = {"kind": "robustness", **kw}
     with pytest.raises(InputError) as e:
         T.check_trials(**kw)
     assert api_says in str(e.value) and "--" not in str(e.value)
+    assert "iterated" not in str(e.value)
     code, _, err = _cli(capsys, "trials", *argv)
-    assert code == 2 and cli_says in _one_line(err)
+    line = _one_line(err)
+    assert code == 2 and cli_says in line and "coupling" not in line.replace("explicit coupling", "")
 
 
 @pytest.mark.parametrize("argv, says", [

@@ -106,7 +106,7 @@ def test_mjflap_hover_and_trim_fly_a_table_and_record_it(tmp_path, capsys):
 @pytest.mark.parametrize("argv, says", [
     (["trim", "--harmonics", "5"], "--harmonics applies to --kinematics only"),
     (["hover", "--kinematics", "no-such-table.csv"], "no-such-table.csv"),
-    (["trim", "--kinematics", "TABLE", "--actuation", "thorax"], "drive only --actuation = 'servo'"),
+    (["trim", "--kinematics", "TABLE", "--actuation", "thorax"], "drive only --actuation servo"),
 ])
 def test_mjflap_refuses_bad_kinematics_flags_before_any_write(tmp_path, capsys, argv, says):
     csv = _write(_own_beat_table(50.0), tmp_path / "beat.csv")

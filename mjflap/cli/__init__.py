@@ -94,6 +94,18 @@ def help_texts() -> dict[str, str]:
             os.environ["COLUMNS"] = old
 
 
+def _own_flags(parser, name, flags) -> dict:
+    """The entries of ``flags`` ({argument: flag}) whose flag command ``name`` of ``parser`` has (an option or
+    a positional's metavar): a refusal never names a flag of another command."""
+    import argparse
+    sub = next((a for a in getattr(parser, "_actions", ()) if isinstance(a, argparse._SubParsersAction)), None)
+    command = sub.choices.get(name) if sub is not None else None
+    if command is None:
+        return {}
+    own = {o for a in command._actions for o in (a.option_strings or [a.metavar]) if isinstance(o, str)}
+    return {k: v for k, v in flags.items() if v in own}
+
+
 def main(argv=None) -> int:
     """The command line; returns the exit status (0, 1 for a failed run or write, 2 for bad input,
     130 and 143 for Ctrl-C and SIGTERM)."""
@@ -130,8 +142,10 @@ def _main(argv=None) -> int:
     main_thread = threading.current_thread() is threading.main_thread()
     previous_term = signal.signal(signal.SIGTERM, _on_sigterm) if main_thread else None
     mujoco_warnings, previous = [], None
+    parser = None
     try:
-        a = build_parser(name if name in runs else None).parse_args(argv)
+        parser = build_parser(name if name in runs else None)
+        a = parser.parse_args(argv)
         import mujoco
         # MuJoCo prints its warnings itself; keep them for the one-line error instead. The rig
         # counts them through MjData.warning and raises SimulationError either way.
@@ -140,7 +154,8 @@ def _main(argv=None) -> int:
         runs[a.command](a)
     except InputError as e:
         # the library names its arguments; the command line names the flags that give them
-        print(f"mjflap: error: {one_line(e.spelled(flags.get(name, {})))}", file=sys.stderr)
+        print(f"mjflap: error: {one_line(e.spelled(_own_flags(parser, name, flags.get(name, {}))))}",
+              file=sys.stderr)
         return 2
     except SimulationError as e:
         said = f" (MuJoCo: {mujoco_warnings[0].strip()})" if mujoco_warnings else ""

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mjflap.errors import InputError, require_range
+from mjflap.errors import InputError, named, require_range
 from mjflap.geometry.kinematics import WingMotion
 from mjflap.geometry.wing import AIR_VISCOSITY, Strips, frequency_for_reynolds
 
@@ -105,8 +105,8 @@ class KinematicTable:
         most = rows // 2 if uniform else min((rows - 1) // 2, 50)
         H = most if self.harmonics is None else self.harmonics
         if isinstance(H, bool) or not isinstance(H, (int, np.integer)) or not 1 <= H <= MAX_HARMONICS:
-            raise InputError(f"harmonics = {self.harmonics!r} is outside the allowed range [1, {MAX_HARMONICS}] "
-                             f"(an integer, or None for all the table holds)")
+            raise InputError(f"{named('harmonics')} = {self.harmonics!r} is outside the allowed range "
+                             f"[1, {MAX_HARMONICS}] (an integer, or None for all the table holds)")
         if H > most:
             raise InputError(f"kinematics table {self.source}: {rows} distinct rows hold at most {most} harmonics "
                              f"({'a uniform' if uniform else 'a non-uniform'} grid), fewer than the {H} asked: "

@@ -27,7 +27,7 @@ import weakref
 
 import numpy as np
 
-from mjflap.errors import InputError, named
+from mjflap.errors import InputError, named, setting
 
 from .state import periodicity_error, perturbed_state, scales
 
@@ -80,11 +80,13 @@ def lagged_acceleration_gain(rig) -> tuple[float, float]:
     return worst
 
 
-def check_added_mass_coupling(rig) -> None:
+def check_added_mass_coupling(rig, iterated_remedy: bool = True) -> None:
     """InputError (one line) when ``rig``'s vehicle and air make the lagged added mass unstable
     (``lagged_acceleration_gain`` >= ``GAIN_LIMIT``); nothing for a rig without air or on the iterated
     coupling (``FreeFlightRig(coupling="iterated")``, which evaluates each step's air at its own
-    accelerations). It flies the rig (one step at a time), so call it before a flight, not during one."""
+    accelerations). It flies the rig (one step at a time), so call it before a flight, not during one.
+    ``iterated_remedy``: whether the message may suggest the iterated coupling (False for a caller that
+    cannot fly it, as trials)."""
     if rig.air is None or rig.coupling == "iterated":
         return                          # the iterated coupling applies no load a step late
     if rig not in _MEASURED:
@@ -95,5 +97,7 @@ def check_added_mass_coupling(rig) -> None:
                          f"mass, applied one physics step late by the free-flight loop, makes a step-to-step "
                          f"alternating mode grow "
                          f"{radius:.3g} times a step (at a wing rotation of {deg:g} deg; the loop is stable below 1): "
-                         f"its added inertia is too large against this wing's own; fly it on the iterated coupling "
-                         f"({named('coupling')} = 'iterated') or an air with less added mass (paper, sane-dickinson)")
+                         f"its added inertia is too large against this wing's own; "
+                         + (f"fly it on the iterated coupling ({setting('coupling', 'iterated')}) or" if iterated_remedy
+                            else "this flight has the explicit coupling only: fly it")
+                         + " in an air with less added mass (paper, sane-dickinson)")

@@ -28,7 +28,7 @@ from typing import ClassVar
 import numpy as np
 
 from mjflap import records
-from mjflap.errors import InputError, named, require_bool, require_int, require_range, shown
+from mjflap.errors import InputError, named, require_bool, require_int, require_range, setting, shown
 from mjflap.geometry.kinematics import KinematicsRecord
 from mjflap.output.atomic import SavedAsFolder, csv_text
 from mjflap.output.versions import versions
@@ -197,8 +197,8 @@ def _checked(vehicle, air, *, seconds, offset_mm, tilt_deg, controller, sensors,
         raise InputError(f"{named('set_point')} = {shown(set_point)} must be one of {', '.join(SET_POINTS)}")
     if set_point == "wake" and controller != "lqr":
         raise InputError(f"{named('set_point')} = 'wake' is designed for {named('controller')} = 'lqr' only; "
-                         f"{named('controller')} = {controller!r} flies about the orbit (give {named('controller')} = "
-                         f"'lqr', or {named('set_point')} = 'orbit')")
+                         f"{named('controller')} = {controller!r} flies about the orbit "
+                         f"(give {setting('controller', 'lqr')}, or {setting('set_point', 'orbit')})")
     check_controller(vehicle_built, controller)
     rig = FreeFlightRig(vehicle_built, air, split_added_inertia=split_added_inertia, coupling=coupling)
     if set_point is None:
@@ -207,7 +207,7 @@ def _checked(vehicle, air, *, seconds, offset_mm, tilt_deg, controller, sensors,
         name = "vacuum" if rig.air is None else rig.air.name
         raise InputError(f"{named('set_point')} = 'wake' is the set point in a stateful air's grown wake; "
                          f"{named('air')} = {name!r} keeps no wake (its orbit is its set point): fly "
-                         f"{named('set_point')} = 'orbit'")
+                         f"{setting('set_point', 'orbit')}")
     return rig, set_point
 
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field, replace
 import mujoco
 import numpy as np
 
-from mjflap.errors import InputError, named, shown
+from mjflap.errors import InputError, named, setting, shown
 from mjflap.geometry.kinematic_table import KinematicTable
 from mjflap.geometry.kinematics import FIRST_HARMONIC, KinematicParams, WingMotion, beat_reference
 from mjflap.geometry.wing import DEFAULT_PLANFORM, DEFAULT_STRIPS, Planform, Strips, load_planform
@@ -288,7 +288,7 @@ class Vehicle:
             raise InputError(f"{named('actuation')} = {actuation!r} must be one of {', '.join(ACTUATIONS)}")
         if actuation == "servo" and thorax is not None:
             raise InputError(f"a thorax design is given ({named('thorax')}) but {named('actuation')} = 'servo': the "
-                             f"design drives only {named('actuation')} = 'thorax'")
+                             f"design drives only {setting('actuation', 'thorax')}")
         self.kinematics = self._servo_kinematics(kinematics, actuation)
         self._table_beat: WingMotion | None = None
         if actuation == "thorax" and name not in THORAX_PRESETS:
@@ -396,8 +396,8 @@ class Vehicle:
         if kinematics is None:
             return self.preset.kinematics
         if actuation != "servo":
-            raise InputError(f"{named('kinematics')} are given but {named('actuation')} = 'thorax': the thorax's "
-                             f"passive beat is its own; kinematics drive only {named('actuation')} = 'servo'")
+            raise InputError(f"{named('kinematics')} is given but {named('actuation')} = 'thorax': the thorax's "
+                             f"passive beat is its own; kinematics drive only {setting('actuation', 'servo')}")
         if not isinstance(kinematics, (KinematicParams, KinematicTable)):
             raise InputError(f"kinematics must be a KinematicParams or a KinematicTable, not a "
                              f"{type(kinematics).__name__}")

@@ -284,7 +284,8 @@ def check_trials(kind: str = "robustness", vehicle: str = "paper-scale", air: st
     before it takes its ``--out``. Nothing is trimmed and no beat is flown."""
     check_added_mass_coupling(_checked(kind, vehicle, air, count=count, seed=seed, seconds=seconds,
                                        controller=controller, sensors=sensors, latency_ms=latency_ms,
-                                       workers=workers, actuation=actuation, thorax=thorax))
+                                       workers=workers, actuation=actuation, thorax=thorax),
+                               iterated_remedy=False)        # trials fly the explicit coupling only
 
 
 def _checked(kind, vehicle, air, *, count, seed, seconds, controller, sensors, latency_ms, workers, actuation,
