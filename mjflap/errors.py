@@ -45,9 +45,9 @@ def setting(name: str, value: str) -> str:
 
 
 def _spell(part: str, flags) -> str:
-    name, _, value = part.partition(_VALUE)
+    name, marked, value = part.partition(_VALUE)
     flag = flags.get(name)
-    if not _:
+    if not marked:
         return flag or name
     return f"{flag} {value}" if flag else f"{name} = {value!r}"
 

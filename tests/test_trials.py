@@ -183,6 +183,10 @@ def test_a_trials_refusal_names_the_api_argument_in_python_and_the_flag_on_the_c
         T.check_trials(**kw)
     assert api_says in str(e.value) and "--" not in str(e.value)
     assert "iterated" not in str(e.value)
+    if kw.get("air"):       # trials itself refuses it before its trim, whose message offers the iterated coupling
+        with pytest.raises(InputError, match="explicit coupling only") as e:
+            T.trials(**kw)
+        assert "iterated" not in str(e.value)
     code, _, err = _cli(capsys, "trials", *argv)
     line = _one_line(err)
     assert code == 2 and cli_says in line and "coupling" not in line.replace("explicit coupling", "")

@@ -321,9 +321,11 @@ def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | No
     ``workers`` ([1, 64]) processes. ``actuation`` ("servo" or "thorax") and ``thorax`` (a design file's
     path or a ``ThoraxParams``; None for the shipped design) build the vehicle (``Vehicle``); a thorax vehicle flies
     ``hover.THORAX_CONTROLLERS``. The same arguments give the same trials, whatever ``workers``."""
-    built = _checked(kind, vehicle, air, count=count, seed=seed, seconds=seconds, controller=controller,
-                     sensors=sensors, latency_ms=latency_ms, workers=workers, actuation=actuation,
-                     thorax=thorax).vehicle
+    rig = _checked(kind, vehicle, air, count=count, seed=seed, seconds=seconds, controller=controller,
+                   sensors=sensors, latency_ms=latency_ms, workers=workers, actuation=actuation, thorax=thorax)
+    # before the trim, whose refusal would suggest the iterated coupling, which trials do not fly
+    check_added_mass_coupling(rig, iterated_remedy=False)
+    built = rig.vehicle
     seconds = float(DEFAULT_SECONDS[kind] if seconds is None else seconds)
     latency_ms, count, workers, seed = float(latency_ms), int(count), int(workers), int(seed)
     wall = time.perf_counter()
