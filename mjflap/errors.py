@@ -55,22 +55,28 @@ def _spell(part: str, flags) -> str:
 class InputError(ValueError):
     """A value outside its allowed range, a malformed file, or a missing model file.
 
-    Its message names the Python API's arguments (``str(error)``); those it marks with ``named`` a command line
-    writes as its own flags (``spelled``)."""
+    Its message names the Python API's arguments (``str(error)``, ``args``); those it marks with ``named`` a
+    command line writes as its own flags (``spelled``). The marks stay out of ``args``."""
 
-    def __str__(self) -> str:
-        return self.spelled({})
+    def __init__(self, *args):
+        self._marked = str(args[0]) if args else ""
+        super().__init__(*((_spelled(self._marked, {}), *args[1:]) if args else ()))
 
-    def __repr__(self) -> str:
-        return f"{type(self).__name__}({str(self)!r})"
+    def __reduce__(self):
+        # a worker's error keeps its marks across pickling
+        return type(self), (self._marked, *self.args[1:])
 
     def spelled(self, flags) -> str:
         """The message with each argument ``named`` in it written as ``flags`` ({argument: flag}) writes it,
         and as it is where ``flags`` has none; each ``setting`` likewise, as ``--flag value`` or
         ``name = 'value'``."""
-        parts = super().__str__().split(_NAMED)
-        parts[1::2] = [_spell(p, flags) for p in parts[1::2]]
-        return "".join(parts)
+        return _spelled(self._marked, flags)
+
+
+def _spelled(marked: str, flags) -> str:
+    parts = marked.split(_NAMED)
+    parts[1::2] = [_spell(p, flags) for p in parts[1::2]]
+    return "".join(parts)
 
 
 class SimulationError(RuntimeError):

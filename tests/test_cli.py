@@ -363,7 +363,7 @@ def test_an_input_error_names_the_api_argument_and_a_command_line_its_flag():
     e = InputError(f"{named('set_point')} = {shown(chr(0x1f) + 'x')} needs {named('controller')} = 'lqr'")
     assert str(e) == r"set_point = '\x1fx' needs controller = 'lqr'"
     assert e.spelled({"set_point": "--set-point"}) == r"--set-point = '\x1fx' needs controller = 'lqr'"
-    assert repr(e) == "InputError(" + repr(str(e)) + ")"
+    assert repr(e) == "InputError(" + repr(str(e)) + ")" and e.args == (str(e),)
     back = pickle.loads(pickle.dumps(e))
     assert str(back) == str(e) and back.spelled({"controller": "--controller"}).endswith("--controller = 'lqr'")
     with pytest.raises(InputError) as r:
