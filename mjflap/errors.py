@@ -64,7 +64,7 @@ class InputError(ValueError):
 
     def __reduce__(self):
         # a worker's error keeps its marks across pickling
-        return type(self), (self._marked, *self.args[1:])
+        return type(self), ((self._marked, *self.args[1:]) if self.args else ())
 
     def spelled(self, flags) -> str:
         """The message with each argument ``named`` in it written as ``flags`` ({argument: flag}) writes it,
