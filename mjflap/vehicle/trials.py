@@ -190,6 +190,9 @@ def _design(setup: _Setup) -> tuple:
     designed once per process; open loop (``none``) reads no sensor."""
     if setup not in _DESIGN:
         rig = FreeFlightRig(_vehicle(setup), setup.air)
+        # before the trim (which then finds it measured): its refusal would offer the iterated coupling,
+        # which trials do not fly
+        check_added_mass_coupling(rig, iterated_remedy=False)
         orbit = trim(rig=rig)
         law = CONTROLLER_DESIGNS[setup.controller](orbit, rig)
         spec = (SensorSpec.with_latency(1e-3 * setup.latency_ms) if setup.sensors == "noisy" and law is not None
@@ -321,16 +324,14 @@ def trials(kind: str = "robustness", vehicle: str = "paper-scale", air: str | No
     ``workers`` ([1, 64]) processes. ``actuation`` ("servo" or "thorax") and ``thorax`` (a design file's
     path or a ``ThoraxParams``; None for the shipped design) build the vehicle (``Vehicle``); a thorax vehicle flies
     ``hover.THORAX_CONTROLLERS``. The same arguments give the same trials, whatever ``workers``."""
-    rig = _checked(kind, vehicle, air, count=count, seed=seed, seconds=seconds, controller=controller,
-                   sensors=sensors, latency_ms=latency_ms, workers=workers, actuation=actuation, thorax=thorax)
-    # before the trim, whose refusal would suggest the iterated coupling, which trials do not fly
-    check_added_mass_coupling(rig, iterated_remedy=False)
-    built = rig.vehicle
+    built = _checked(kind, vehicle, air, count=count, seed=seed, seconds=seconds, controller=controller,
+                     sensors=sensors, latency_ms=latency_ms, workers=workers, actuation=actuation,
+                     thorax=thorax).vehicle
     seconds = float(DEFAULT_SECONDS[kind] if seconds is None else seconds)
     latency_ms, count, workers, seed = float(latency_ms), int(count), int(workers), int(seed)
     wall = time.perf_counter()
     setup = _Setup(vehicle, air, controller, sensors, float(latency_ms), kind, float(seconds), actuation, thorax)
-    orbit, law, _, _, air_name, design = _design(setup)     # the trim refuses an air its loop cannot carry
+    orbit, law, _, _, air_name, design = _design(setup)     # refuses an air its loop cannot carry
     seeds = list(range(seed, seed + count))
     if workers == 1:
         out = _run_many(setup, seeds)
