@@ -38,7 +38,7 @@ from .coupling import check_added_mass_coupling
 from .model import Vehicle
 from .pid import cascaded_pid
 from .recovery import limited_lqr
-from .rig import COUPLINGS, FreeFlightRig
+from .rig import COUPLINGS, FreeFlightRig, coupling_field, split_field
 from .sensors import SENSOR_MODES, SensorSpec
 from .stability import perturbed_state, stability
 from .trim import trim
@@ -92,12 +92,8 @@ class HoverRecord(records.Record):
     attitude_rms_deg: float = records.quantity("deg", "RMS of the whole attitude error (roll, pitch and yaw) at the "
                                                       "beats' starts (NaN: not recorded)", default=math.nan,
                                                nullable=True)
-    added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge carries on its "
-                                                            "side of the coupling (FreeFlightRig.split; 0: the "
-                                                            "plain explicit coupling)", default=0.0)
-    coupling: str = records.quantity("", "how the air was coupled to the vehicle: explicit (each step's air from "
-                                         "the step before's accelerations) or iterated (sub-iterated to the step's "
-                                         "own; FreeFlightRig)", default="explicit")
+    added_inertia_split: float = split_field()
+    coupling: str = coupling_field()
     sub_iterations_mean: float = records.quantity("", "the hover flight's air evaluations per physics step (1: "
                                                       "explicit), trim and stability not counted", default=1.0)
     sub_iterations_max: int = records.quantity("", "the most air evaluations of one physics step (trim and "

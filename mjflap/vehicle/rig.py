@@ -46,6 +46,7 @@ import mujoco
 import numba
 import numpy as np
 
+from mjflap import records
 from mjflap.aero import AeroModel, get_model
 from mjflap.aero.base import BODY_MOTION, FREE_FLIGHT_API, compiled_for, in_chunks, is_compiled, kernel_coeffs
 from mjflap.aero.registry import model_label
@@ -287,6 +288,19 @@ def _python_loop(m, d, kernel, use_aero, ctrl_cmd, wings, gains, split, free, r,
 
 COUPLINGS = ("explicit", "iterated")
 """How the free-flight loop couples the air to the vehicle (module docstring)."""
+
+
+def coupling_field():
+    """A record's ``coupling`` field: the ``FreeFlightRig.coupling`` of the rig that made it."""
+    return records.quantity("", "how the air was coupled to the vehicle: explicit (each step's air from the step "
+                                "before's accelerations) or iterated (sub-iterated to the step's own; FreeFlightRig)",
+                            default="explicit")
+
+
+def split_field():
+    """A record's ``added_inertia_split`` field, kg m^2: the ``FreeFlightRig.split`` of the rig that made it."""
+    return records.quantity("kg m^2", "the added inertia each rotation hinge carries on its side of the coupling "
+                                      "(FreeFlightRig.split; 0: the plain explicit coupling)", default=0.0)
 ITERATION_RTOL = 1e-4
 """The iterated coupling's tolerance: a step's sub-iterations stop once no component of the wings' wrench
 (world frame, each wing's force and its moment about its COM) changes by more than this times the largest

@@ -46,7 +46,7 @@ from mjflap.errors import InputError
 from mjflap.output.versions import versions
 
 from . import damping
-from .rig import FlightRecord, FreeFlightRig
+from .rig import FlightRecord, FreeFlightRig, coupling_field, split_field
 from .state import perturbed_state
 from .trim import Trim, periodicity_error
 
@@ -170,14 +170,8 @@ class StabilityRecord(records.Record):
             "rotation_phase_differential_deg for servo; amplitude_deg, bias_deg, differential_deg, "
             "bias_differential_deg for thorax), per rad",
         default_factory=lambda: list(DRIVE_INPUTS[:3]))    # a file without it holds the first three's columns
-    added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge of the rig that "
-                                                            "flew the beat maps carries on its side of the coupling "
-                                                            "(FreeFlightRig.split; 0: the plain explicit coupling)",
-                                                  default=0.0)
-    coupling: str = records.quantity("", "how the rig that flew the beat maps coupled the air to the vehicle: "
-                                         "explicit (each step's air from the step before's accelerations) or "
-                                         "iterated (sub-iterated to the step's own; FreeFlightRig)",
-                                     default="explicit")
+    added_inertia_split: float = split_field()
+    coupling: str = coupling_field()
 
 
 @dataclass(frozen=True)

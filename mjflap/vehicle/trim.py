@@ -41,7 +41,7 @@ from mjflap.thorax.params import THETA_E_MIN_DEG, ThoraxParams
 
 from .coupling import check_added_mass_coupling
 from .model import MIRROR, ThoraxDrive, Vehicle, WingDrive
-from .rig import FlightRecord, FreeFlightRig
+from .rig import FlightRecord, FreeFlightRig, coupling_field, split_field
 from .state import periodicity_error, scales
 
 UNKNOWNS = ("pitch", "u", "w", "q", "flap", "rotation", "flap_rate", "rotation_rate", "flap_acc", "rotation_acc",
@@ -118,12 +118,8 @@ class TrimRecord(records.Record):
     kinematics: dict | None = records.quantity("", "the measured beat the servos track (KinematicTable.describe(); "
                                                    "flown at f, its flap scaled to amplitude_deg), or null",
                                                default=None)
-    added_inertia_split: float = records.quantity("kg m^2", "the added inertia each rotation hinge carries on its "
-                                                            "side of the coupling (FreeFlightRig.split; 0: the "
-                                                            "plain explicit coupling)", default=0.0)
-    coupling: str = records.quantity("", "how the air was coupled to the vehicle: explicit (each step's air from "
-                                         "the step before's accelerations) or iterated (sub-iterated to the step's "
-                                         "own; FreeFlightRig)", default="explicit")
+    added_inertia_split: float = split_field()
+    coupling: str = coupling_field()
 
 
 @dataclass(frozen=True)
