@@ -11,13 +11,14 @@ default; e.g. ``wake_step=0.25``, ``core=0.1``, ``viscous_core=100``), flown on:
   per beat of their force difference (``--beats``);
 - ``--family``: the cross-check family's cases (benchmarks/uvlm_crosscheck.py ``CASES``, ``--cases``) as
   benchmarks/lattice_convergence.py flies them: beat-3 lift L and mean |D|, N;
-- ``--rig``: ``mjflap run --physics vortex-lattice:VARIANT --cycles 10``'s measured C_L and C_D.
+- ``--rig``: ``mjflap run --physics AIR:VARIANT --cycles 10``'s measured C_L and C_D, AIR ``--rig-air``
+  (``vortex-lattice`` or ``vortex-lattice-attached``).
 
 Every flight prints its wall and CPU time (the machine is shared: CPU time is the steadier of the two); a
 blow-up prints as such. Flights run one after another; numba's kernels are loaded by a short flight first.
 
 Run:  .venv/bin/python benchmarks/wake_regularisation.py --variants ",wake_step=0.25" [--theodorsen] [--wing]
-          [--family] [--rig] [--k 0.25,0.5,1] [--cases A] [--beats 10]
+          [--family] [--rig] [--rig-air vortex-lattice-attached] [--k 0.25,0.5,1] [--cases A] [--beats 10]
 """
 from __future__ import annotations
 
@@ -93,11 +94,11 @@ def family(variants, cases):
             print(f"{variant or 'default':<36} {name:<5} {L:9.4f} {D:9.4f} {wall:7.1f} {cpu:7.1f}", flush=True)
 
 
-def rig(variants, cycles):
-    print(f"\nrig: mjflap run --physics vortex-lattice:VARIANT --cycles {cycles}, measured C_L, C_D")
+def rig(variants, cycles, air="vortex-lattice"):
+    print(f"\nrig: mjflap run --physics {air}:VARIANT --cycles {cycles}, measured C_L, C_D")
     print(f"{'variant':<36} {'C_L':>8} {'C_D':>8} {'wall s':>7} {'CPU s':>7}")
     for variant in variants:
-        spec = f"vortex-lattice:{variant}" if variant else "vortex-lattice"
+        spec = f"{air}:{variant}" if variant else air
         try:
             (CL, CD), wall, cpu = lc.timed(lc.rig_flight, spec, cycles)
         except SimulationError as e:
@@ -113,6 +114,8 @@ def main(argv=None):
     ap.add_argument("--wing", action="store_true")
     ap.add_argument("--family", action="store_true")
     ap.add_argument("--rig", action="store_true")
+    ap.add_argument("--rig-air", default="vortex-lattice", choices=("vortex-lattice", "vortex-lattice-attached"),
+                    help="the rig's air for --rig")
     ap.add_argument("--k", default="0.25,0.5,1")
     ap.add_argument("--cases", default="A")
     ap.add_argument("--beats", type=int, default=10)
@@ -127,7 +130,7 @@ def main(argv=None):
     if a.family:
         family(variants, a.cases.split(","))
     if a.rig:
-        rig(variants, a.cycles)
+        rig(variants, a.cycles, a.rig_air)
     print(f"\ntotal {time.perf_counter() - t0:.0f} s wall", flush=True)
     return 0
 
