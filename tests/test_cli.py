@@ -193,7 +193,7 @@ def test_console_script_reports_bad_input_without_traceback():
     """The installed entry point, as a user calls it."""
     p = subprocess.run([sys.executable, "-m", "mjflap", "run", "--theta-f", "120"], capture_output=True, text=True)
     assert p.returncode == 2
-    assert p.stderr.strip() == "mjflap: error: theta_f = 120.0 deg is outside the allowed range (0, 90] deg"
+    assert p.stderr.strip() == "mjflap: error: --theta-f = 120.0 deg is outside the allowed range (0, 90] deg"
 
 
 @pytest.mark.parametrize("params, said", [({"kf1": list(range(100000))}, "a list of 100000 items"),
@@ -405,3 +405,51 @@ def test_the_flags_free_flight_refusals_name_are_the_commands_own():
                           for o in a.option_strings}
     assert set(FREE_FLIGHT_FLAGS.values()) <= options
     assert {c.name for c in COMMANDS if c.flags is FREE_FLIGHT_FLAGS} == {"trim", "hover", "trials"}
+
+
+@pytest.mark.parametrize("argv, said", [
+    (("run", "--cycles", "0"), "--cycles = 0 is outside the allowed range [1, 1000] (an integer)"),
+    (("run", "--alpha", "95"), "--alpha = 95.0 deg is outside the allowed range (0, 90) deg"),
+    (("run", "--alpha", "95", "--alpha-d", "30"), "--alpha = 95.0 deg"),
+    (("run", "--alpha-u", "95"), "--alpha-u = 95.0 deg"),
+    (("run", "--phi-r", "500"), "--phi-r = 500.0 deg is outside the allowed range [-30, 30] deg"),
+    (("run", "--max-memory", "0"), "--max-memory = 0.0 GB"),
+    (("run", "--settle-cycles", "0"), "--settle-cycles = 0"),
+    (("revolve", "--alpha", "100"), "--alpha = 100.0 deg is outside the allowed range (0, 90) deg"),
+    (("revolve", "--chords", "0"), "--chords = 0.0 mean chords is outside the allowed range (0, 100] mean chords"),
+    (("compare", "--cycles", "0"), "--cycles = 0"),
+    (("compare", "--workers", "0"), "--workers = 0 is outside the allowed range [1, 256] (an integer)"),
+    (("replay", "--workers", "0"), "--workers = 0"),
+    (("experiment", "exp2", "--workers", "0"), "--workers = 0")])
+def test_refusals_of_run_revolve_compare_and_replay_name_the_flag_given(capsys, argv, said):
+    """The value a user typed is named by the flag they typed it with (``--alpha`` too, which sets both angles
+    of attack), in one line with exit 2."""
+    code, out, err = _run(capsys, *argv)
+    assert code == 2 and out == "" and err.startswith(f"mjflap: error: {said}") and err.count("\n") == 1, err
+
+
+def test_the_python_api_names_its_own_arguments():
+    """The same checks from Python name the API's arguments, not flags."""
+    import mjflap
+    from mjflap.engine.config import check_workers
+    from mjflap.lab.revolve import revolve
+    from mjflap.lab.runner import RunConfig
+    for call, said in ((lambda: RunConfig(cycles=0), "cycles = 0 is outside"),
+                       (lambda: revolve(alpha_deg=100), "alpha_deg = 100 deg is outside"),
+                       (lambda: check_workers(2.5), "workers = 2.5 is outside the allowed range [1, 256]")):
+        with pytest.raises(mjflap.InputError) as e:
+            call()
+        assert str(e.value).startswith(said) and "--" not in str(e.value)
+
+
+def test_every_command_flag_map_names_its_own_options():
+    """Each command's {argument: flag} map names only options that command has, so ``_own_flags`` drops none
+    of them: a flag renamed in the parser fails here, not as a refusal that names the library's argument."""
+    from mjflap.cli import _own_flags, build_parser
+    from mjflap.cli.commands import COMMANDS
+    mapped = {c.name: c.flags for c in COMMANDS if c.flags}
+    assert {"run", "revolve", "compare", "replay", "experiment", "trim", "hover", "trials"} <= set(mapped)
+    for name, flags in mapped.items():
+        if name in ("trim", "hover", "trials"):      # one shared map, cut per command (the test above)
+            continue
+        assert _own_flags(build_parser(name), name, flags) == dict(flags), name

@@ -135,7 +135,9 @@ def check_rerun(path, out=None):
 
 
 def params_from(a):
-    from mjflap.geometry.kinematics import KinematicParams
+    from mjflap.geometry.kinematics import KinematicParams, require_angle_of_attack
+    if a.alpha is not None and (a.alpha_d is None or a.alpha_u is None):
+        require_angle_of_attack("alpha", a.alpha)       # refused as --alpha, the flag the user gave
     alpha = KinematicParams.alpha_d_deg if a.alpha is None else a.alpha
     return KinematicParams(theta_f_deg=a.theta_f, alpha_d_deg=alpha if a.alpha_d is None else a.alpha_d,
                            alpha_u_deg=alpha if a.alpha_u is None else a.alpha_u, phi_r_deg=a.phi_r,
@@ -143,6 +145,23 @@ def params_from(a):
 
 
 PARAMETER_FLAGS = ("theta_f", "alpha", "alpha_d", "alpha_u", "phi_r", "delta_t")
+
+RUN_FLAGS = {
+    "theta_f": "--theta-f", "alpha": "--alpha", "alpha_d": "--alpha-d", "alpha_u": "--alpha-u", "phi_r": "--phi-r",
+    "delta_t": "--delta-t", "beta": "--beta", "re": "--re", "frequency": "--frequency", "harmonics": "--harmonics",
+    "cycles": "--cycles", "settle_cycles": "--settle-cycles", "strips": "--strips", "seed": "--seed", "rho": "--rho",
+    "max_memory_gb": "--max-memory"}
+"""{the library's argument: the flag of ``mjflap run`` that gives it, in the same unit}: its refusals name the flag
+(``InputError.spelled``). Only arguments no file of the command (lab, planform, kinematics table) is checked under."""
+
+REVOLVE_FLAGS = {"alpha_deg": "--alpha", "chords": "--chords", "re": "--re"}
+"""``mjflap revolve``'s, as ``RUN_FLAGS``."""
+
+WORKERS_FLAGS = {"workers": "--workers"}
+"""``mjflap replay``'s and ``mjflap experiment``'s, as ``RUN_FLAGS``."""
+
+COMPARE_FLAGS = {"cycles": "--cycles", **WORKERS_FLAGS}
+"""``mjflap compare``'s, as ``RUN_FLAGS``."""
 
 
 def kinematics_from(a):

@@ -386,7 +386,7 @@ COMMANDS = (
     Command("run", "fly", "one virtual experiment on the flapper",
             "Fly the wing on its two servos (Eqs. 17-18, or a measured beat with --kinematics), measure it through "
             "the simulated F/T sensor and the lab's processing, and compare it with the analysis model.",
-            "mjflap run --theta-f 90 --phi-r 10 --out runs/a", args.add_run_args, run),
+            "mjflap run --theta-f 90 --phi-r 10 --out runs/a", args.add_run_args, run, args.RUN_FLAGS),
     Command("thorax", "fly", "the insect-thorax model to its periodic steady state (Fig. 4)",
             "Drive the wing through the thorax's springs and clamp from its excitation joint; the wing rotates "
             "passively. Reports the steady beat, its Eq. 17-18 fit, the forces and the energy balance.",
@@ -394,7 +394,7 @@ COMMANDS = (
     Command("revolve", "fly", "the revolving-wing experiment: impulsive start, constant revolution, fixed alpha",
             "The wing started impulsively into a constant revolution at a fixed angle of attack, as in Dickinson's "
             "revolving-wing experiments; C_L and C_D after a travel of some mean chords.",
-            "mjflap revolve --alpha 45 --json", args.add_revolve_args, revolve),
+            "mjflap revolve --alpha 45 --json", args.add_revolve_args, revolve, args.REVOLVE_FLAGS),
     Command("trim", "fly", "the periodic hover orbit of a free-flight vehicle and its stability",
             "Shoot on the one-beat map for the stroke amplitude, stroke offset and start state whose beat returns "
             "the vehicle to where it began; report the orbit, its Floquet multipliers and its cycle-averaged "
@@ -427,15 +427,18 @@ COMMANDS = (
     Command("compare", "analyse", "every physics model flown, analysed with one model (and calibrated)",
             "Fly the nominal point and Exp. 3's sweep in each physics model and measure each against one "
             "analysis model; optionally identify each one's quasi-steady coefficients (Sec. III.C).",
-            "mjflap compare --physics paper,vortex-lattice --out results/compare", args.add_compare_args, compare),
+            "mjflap compare --physics paper,vortex-lattice --out results/compare", args.add_compare_args, compare,
+            args.COMPARE_FLAGS),
     Command("replay", "paper", "every experiment of the paper on the virtual flapper, with the report",
             "Fly every experiment of the paper (experiments/*.json), tabulate them, draw the figures and judge "
             "each of the paper's claims; --resume continues an interrupted replay.",
-            "mjflap replay --quick --out results/quick", lambda p: args.add_replay_args(p, "results"), replay),
+            "mjflap replay --quick --out results/quick", lambda p: args.add_replay_args(p, "results"), replay,
+            args.WORKERS_FLAGS),
     Command("experiment", "paper", "one experiment alone: the paper's or a sweep file of your own",
             "Run one experiment of the paper into --out (the others there keep their verdicts), or a sweep file "
             "of your own whose points may name measured kinematics tables.",
-            "mjflap experiment exp2 --quick --out results", args.add_experiment_args, experiment),
+            "mjflap experiment exp2 --quick --out results", args.add_experiment_args, experiment,
+            args.WORKERS_FLAGS),
     Command("design", "paper", "CMA-ES search of the thorax's parameters for the best passive hover",
             "Search the thorax's springs, clamp and excitation (CMA-ES on the sweep engine) for the passive beat "
             "that hovers best, then check the design's kinematics on the flapper.",

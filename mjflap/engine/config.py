@@ -8,7 +8,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
-from mjflap.errors import InputError
+from mjflap.errors import InputError, require_int
 
 ENGINES = ("local", "dask")
 JOBQUEUES = ("slurm", "pbs", "sge", "lsf")
@@ -20,11 +20,8 @@ def default_workers() -> int:
 
 
 def check_workers(workers) -> int:
-    """The worker count to use (None: all local cores); InputError outside [1, 256]."""
-    workers = default_workers() if workers is None else int(workers)
-    if workers < 1 or workers > 256:
-        raise InputError(f"workers = {workers} is outside the allowed range [1, 256]")
-    return workers
+    """The worker count to use (None: all local cores); InputError unless an integer in [1, 256]."""
+    return default_workers() if workers is None else require_int("workers", workers, 1, 256)
 
 
 HOST_PORT_SCHEMES = ("tcp", "tls", "ws", "wss")

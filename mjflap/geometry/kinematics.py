@@ -54,6 +54,12 @@ FORCING_GRID = 8192
 harmonics up to half this many (they fall as 1/n^2, and the filter's response as 1/n^2 too)."""
 
 
+def require_angle_of_attack(name: str, value) -> float:
+    """Return ``float(value)`` after checking it is an angle of attack the wing can be held at: deg, in the open
+    interval (0, 90) (at 0 or 90 the rotation's plateau is edge-on or flat to the stroke); else InputError."""
+    return require_range(name, value, 0.0, 90.0, "deg", lo_open=True, hi_open=True)
+
+
 @dataclass(frozen=True)
 class KinematicParams:
     """One kinematic set {Theta_f, alpha_u, alpha_d, phi_r, Delta_T, beta} (Sec. II.C, III.A).
@@ -80,8 +86,8 @@ class KinematicParams:
         # Bounds of Eqs. 23-25. Theta_f = 90 deg and phi_r = +-30 deg are included because the
         # paper's own experiments use them; the angles of attack stay strictly inside (0, 90).
         require_range("theta_f", self.theta_f_deg, 0.0, 90.0, "deg", lo_open=True)
-        require_range("alpha_d", self.alpha_d_deg, 0.0, 90.0, "deg", lo_open=True, hi_open=True)
-        require_range("alpha_u", self.alpha_u_deg, 0.0, 90.0, "deg", lo_open=True, hi_open=True)
+        require_angle_of_attack("alpha_d", self.alpha_d_deg)
+        require_angle_of_attack("alpha_u", self.alpha_u_deg)
         require_range("phi_r", self.phi_r_deg, -30.0, 30.0, "deg")
         require_range("delta_t", self.delta_t, 0.0, 1e6, lo_open=True)
         require_range("beta", self.beta_deg, 0.0, 90.0, "deg")

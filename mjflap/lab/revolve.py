@@ -23,7 +23,8 @@ import numpy as np
 
 from mjflap import records
 from mjflap.aero import AeroModel, get_model, model_label, parse_model_spec
-from mjflap.errors import InputError, require_int, require_range
+from mjflap.errors import require_int, require_range
+from mjflap.geometry.kinematics import require_angle_of_attack
 from mjflap.geometry.wing import (
     AIR_DENSITY,
     AIR_VISCOSITY,
@@ -139,11 +140,8 @@ def revolve(*, alpha_deg: float = 45.0, chords: float = 3.0, physics: str | Aero
         SimulationError: the model's state (a vortex-lattice wake) blew up.
     """
     start = time.perf_counter()
-    for name, v, lo, hi, close in (("alpha", alpha_deg, 0.0, 90.0, ") deg"),
-                                   ("chords", chords, 0.0, 100.0, "] chords")):
-        if (isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or not lo < v <= hi
-                or (close[0] == ")" and v >= hi)):
-            raise InputError(f"{name} = {v!r} is outside the allowed range ({lo:g}, {hi:g}{close}")
+    require_angle_of_attack("alpha_deg", alpha_deg)
+    require_range("chords", chords, 0.0, 100.0, "mean chords", lo_open=True)
     require_int("steps_per_chord", steps_per_chord, 10, 10000)
     require_range("rho", rho, RHO_MIN, RHO_MAX, "kg/m^3")
     require_range("re", re, 0.0, 1e7, lo_open=True)
