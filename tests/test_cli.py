@@ -4,6 +4,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from fault_helpers import _cli, _one_line
 from sweep_helpers import ROOT
@@ -415,17 +416,33 @@ def test_the_flags_free_flight_refusals_name_are_the_commands_own():
     (("run", "--phi-r", "500"), "--phi-r = 500.0 deg is outside the allowed range [-30, 30] deg"),
     (("run", "--max-memory", "0"), "--max-memory = 0.0 GB"),
     (("run", "--settle-cycles", "0"), "--settle-cycles = 0"),
+    (("run", "--alpha", "40", "--alpha-d", "30", "--alpha-u", "30"), "--alpha sets both angles of attack: it does "
+                                                                     "not go with both --alpha-d and --alpha-u"),
+    (("run", "--re", "1e-5"), "--re = 1e-05 with --theta-f = 70 deg needs f = "),
     (("revolve", "--alpha", "100"), "--alpha = 100.0 deg is outside the allowed range (0, 90) deg"),
     (("revolve", "--chords", "0"), "--chords = 0.0 mean chords is outside the allowed range (0, 100] mean chords"),
     (("compare", "--cycles", "0"), "--cycles = 0"),
     (("compare", "--workers", "0"), "--workers = 0 is outside the allowed range [1, 256] (an integer)"),
     (("replay", "--workers", "0"), "--workers = 0"),
     (("experiment", "exp2", "--workers", "0"), "--workers = 0")])
-def test_refusals_of_run_revolve_compare_and_replay_name_the_flag_given(capsys, argv, said):
+def test_refusals_of_run_revolve_compare_replay_and_experiment_name_the_flag_given(capsys, argv, said):
     """The value a user typed is named by the flag they typed it with (``--alpha`` too, which sets both angles
     of attack), in one line with exit 2."""
     code, out, err = _run(capsys, *argv)
     assert code == 2 and out == "" and err.startswith(f"mjflap: error: {said}") and err.count("\n") == 1, err
+
+
+def test_a_table_frequency_set_by_re_is_refused_as_re(tmp_path, capsys):
+    """A kinematics table's frequency comes from --re when no --frequency is given: a --re that needs one beyond
+    the table's range names --re, not the --frequency the user did not type."""
+    t = [float(x) for x in np.linspace(0.0, 0.1, 251)]
+    table = tmp_path / "beat.csv"
+    table.write_text("t,theta_f,theta_r\n" + "".join(f"{ti!r},{1.0 * math.cos(20 * math.pi * ti)!r},"
+                                                  f"{0.5 * math.sin(20 * math.pi * ti)!r}\n" for ti in t))
+    tiny = tmp_path / "tiny.csv"
+    tiny.write_text("r,c\n0,0.002\n0.01,0.002\n")
+    code, _, err = _run(capsys, "run", "--kinematics", str(table), "--re", "1e7", "--planform", str(tiny))
+    assert code == 2 and err.startswith("mjflap: error: --re = 1e+07 needs f = ") and "Hz on this wing" in err, err
 
 
 def test_the_python_api_names_its_own_arguments():

@@ -136,7 +136,9 @@ def check_rerun(path, out=None):
 
 def params_from(a):
     from mjflap.geometry.kinematics import KinematicParams, require_angle_of_attack
-    if a.alpha is not None and (a.alpha_d is None or a.alpha_u is None):
+    if a.alpha is not None:
+        if a.alpha_d is not None and a.alpha_u is not None:
+            raise InputError("--alpha sets both angles of attack: it does not go with both --alpha-d and --alpha-u")
         require_angle_of_attack("alpha", a.alpha)       # refused as --alpha, the flag the user gave
     alpha = KinematicParams.alpha_d_deg if a.alpha is None else a.alpha
     return KinematicParams(theta_f_deg=a.theta_f, alpha_d_deg=alpha if a.alpha_d is None else a.alpha_d,

@@ -36,6 +36,9 @@ stays an angle of attack), the same bound an encoder log is held to."""
 MIN_AMPLITUDE_DEG = 1e-3
 """deg, the least Theta_f a table may flap with: below it no Reynolds number sets a frequency the rig
 can fly."""
+FREQUENCY_MAX_HZ = 1e4
+"""Hz, the highest frequency a table may be flown at, given or set by a Reynolds number (the rig's own range,
+``runner.F_MAX_HZ``, is checked where it flies)."""
 MAX_PERIOD_S = 1e4
 """s, the longest beat a table may span (the rig flies at most 1e4 s a beat at any frequency asked)."""
 RATE_TOLERANCE = 0.05
@@ -112,7 +115,7 @@ class KinematicTable:
                              f"({'a uniform' if uniform else 'a non-uniform'} grid), fewer than the {H} asked: "
                              f"give more rows or fewer harmonics")
         if self.frequency is not None:
-            require_range("frequency", self.frequency, 0.0, 1e4, "Hz", lo_open=True)
+            require_range("frequency", self.frequency, 0.0, FREQUENCY_MAX_HZ, "Hz", lo_open=True)
         T = float(t[-1] - t[0])
         fit = {name: _fourier(t[:-1] - t[0], x[:-1], T, int(H), uniform=uniform) for name, x in cols.items()}
         object.__setattr__(self, "_fit", (T, fit))
@@ -154,7 +157,11 @@ class KinematicTable:
         if not math.degrees(self.amplitude) >= MIN_AMPLITUDE_DEG:
             raise InputError(f"kinematics table {self.source} flaps with Theta_f = {math.degrees(self.amplitude):.3g} "
                              f"deg, below the {MIN_AMPLITUDE_DEG:g} deg a frequency for re = {re:g} needs")
-        return dataclasses.replace(self, frequency=frequency_for_reynolds(re, self.amplitude, strips, nu))
+        f = frequency_for_reynolds(re, self.amplitude, strips, nu)
+        if not 0.0 < f <= FREQUENCY_MAX_HZ:     # named as the re it comes from, not as a frequency given
+            raise InputError(f"{named('re')} = {re:g} needs f = {f:.4g} Hz on this wing, outside the allowed range "
+                             f"(0, {FREQUENCY_MAX_HZ:g}] Hz")
+        return dataclasses.replace(self, frequency=f)
 
     def samples(self) -> dict:
         """JSON-plain: the table's rows and settings, which ``table_from_samples`` turns back into

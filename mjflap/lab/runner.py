@@ -16,7 +16,7 @@ import numpy as np
 
 from mjflap import records
 from mjflap.aero import AeroModel, WingWrench, get_model, model_label
-from mjflap.errors import InputError, SimulationError, require_int, require_range
+from mjflap.errors import InputError, SimulationError, named, require_int, require_range
 from mjflap.geometry.kinematic_fit import reversal_phase_deg
 from mjflap.geometry.kinematic_table import KinematicTable
 from mjflap.geometry.kinematics import KinematicParams, KinematicsRecord, WingMotion, beat_reference, reference_motion
@@ -463,7 +463,8 @@ def _flight_frequency(params, kinematics, config: RunConfig, strips) -> tuple:
     params = params if params is not None else KinematicParams()
     f = frequency_for_reynolds(config.re, params.theta_f, strips, config.nu)
     if not F_MIN_HZ <= f <= F_MAX_HZ:
-        raise InputError(f"re = {config.re:g} with theta_f = {params.theta_f_deg:g} deg needs f = {f:.4g} Hz, "
+        raise InputError(f"{named('re')} = {config.re:g} with {named('theta_f')} = {params.theta_f_deg:g} deg needs "
+                         f"f = {f:.4g} Hz, "
                          f"outside the rig's range [{F_MIN_HZ:g}, {F_MAX_HZ:g}] Hz (f = Re nu / (4 Theta_f R cbar))")
     return params, f
 
