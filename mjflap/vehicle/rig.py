@@ -301,6 +301,8 @@ def split_field():
     """A record's ``added_inertia_split`` field, kg m^2: the ``FreeFlightRig.split`` of the rig that made it."""
     return records.quantity("kg m^2", "the added inertia each rotation hinge carries on its side of the coupling "
                                       "(FreeFlightRig.split; 0: the plain explicit coupling)", default=0.0)
+
+
 ITERATION_RTOL = 1e-4
 """The iterated coupling's tolerance: a step's sub-iterations stop once no component of the wings' wrench
 (world frame, each wing's force and its moment about its COM) changes by more than this times the largest
